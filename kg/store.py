@@ -1,0 +1,192 @@
+"""The store protocol every backend implements, and the value types it returns."""
+
+from __future__ import annotations
+
+__all__ = [
+    "FORMAT_EXTENSIONS",
+    "RDF_FORMATS",
+    "RdfFormat",
+    "SelectResult",
+    "Store",
+    "guess_format",
+]
+
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Protocol, runtime_checkable
+
+from kg.terms import BNode, Quad, Term, Triple
+from kg.terms import Literal as RdfLiteral
+from ontology.errors import InputError
+
+RdfFormat = Literal["turtle", "ntriples", "nquads", "trig", "jsonld", "rdfxml"]
+RDF_FORMATS: tuple[RdfFormat, ...] = ("turtle", "ntriples", "nquads", "trig", "jsonld", "rdfxml")
+
+FORMAT_EXTENSIONS: dict[str, RdfFormat] = {
+    ".ttl": "turtle",
+    ".turtle": "turtle",
+    ".nt": "ntriples",
+    ".ntriples": "ntriples",
+    ".nq": "nquads",
+    ".nquads": "nquads",
+    ".trig": "trig",
+    ".jsonld": "jsonld",
+    ".json": "jsonld",
+    ".rdf": "rdfxml",
+    ".owl": "rdfxml",
+    ".xml": "rdfxml",
+}
+
+_FORMAT_ALIASES: dict[str, RdfFormat] = {
+    "ttl": "turtle",
+    "nt": "ntriples",
+    "n-triples": "ntriples",
+    "nq": "nquads",
+    "n-quads": "nquads",
+    "json-ld": "jsonld",
+    "xml": "rdfxml",
+    "rdf/xml": "rdfxml",
+    "rdf-xml": "rdfxml",
+}
+
+
+def guess_format(path: str | Path | None, given: str | None = None) -> RdfFormat:
+    """The RDF format named by ``given`` (aliases allowed) or by the file extension of ``path``.
+
+    Raises
+    ------
+    InputError
+        When neither names a known format.
+    """
+    if given:
+        name = given.lower()
+        if name in RDF_FORMATS:
+            return name  # type: ignore[return-value]
+        if name in _FORMAT_ALIASES:
+            return _FORMAT_ALIASES[name]
+        raise InputError(
+            f"unknown RDF format {given!r} (known: {', '.join(RDF_FORMATS)})", source="--format"
+        )
+    if path is not None:
+        ext = Path(path).suffix.lower()
+        if ext in FORMAT_EXTENSIONS:
+            return FORMAT_EXTENSIONS[ext]
+        raise InputError(
+            f"cannot tell the RDF format from the extension {ext or '(none)'!r}; give --format",
+            source=str(path),
+        )
+    return "turtle"
+
+
+def _term_json(term: Term) -> dict[str, str]:
+    if isinstance(term, RdfLiteral):
+        out = {"type": "literal", "value": term.value}
+        if term.lang:
+            out["xml:lang"] = term.lang
+        elif term.datatype and term.datatype != "http://www.w3.org/2001/XMLSchema#string":
+            out["datatype"] = term.datatype
+        return out
+    if isinstance(term, BNode):
+        return {"type": "bnode", "value": str(term)}
+    return {"type": "uri", "value": str(term)}
+
+
+@dataclass(slots=True)
+class SelectResult:
+    """A SELECT result: ordered variables and one dict per row (unbound = absent)."""
+
+    variables: list[str]
+    rows: list[dict[str, Term]] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def to_json(self) -> dict[str, Any]:
+        """The W3C SPARQL 1.1 Query Results JSON document."""
+        return {
+            "head": {"vars": list(self.variables)},
+            "results": {
+                "bindings": [{k: _term_json(v) for k, v in row.items()} for row in self.rows]
+            },
+        }
+
+    def to_json_text(self) -> str:
+        return json.dumps(self.to_json(), ensure_ascii=False, indent=2)
+
+    def column(self, name: str) -> list[Term | None]:
+        """The values of one variable, ``None`` where unbound."""
+        return [row.get(name) for row in self.rows]
+
+    def python_rows(self) -> list[dict[str, Any]]:
+        """Rows with literals converted to Python values and IRIs as ``str``."""
+        return [
+            {k: (v.to_python() if isinstance(v, RdfLiteral) else str(v)) for k, v in row.items()}
+            for row in self.rows
+        ]
+
+
+@runtime_checkable
+class Store(Protocol):
+    """A SPARQL 1.1 dataset: what intero needs from any backend.
+
+    Queries without ``FROM`` or ``GRAPH`` see the union of all graphs. Writes are atomic: a failed
+    load or update leaves the store as it was.
+    """
+
+    @property
+    def location(self) -> str:
+        """A directory, ``memory:`` or the query URL: used in messages."""
+        ...
+
+    def load(
+        self,
+        data: bytes | str | Path,
+        *,
+        format: RdfFormat | None = None,
+        graph: str | None = None,
+        base_iri: str | None = None,
+        source: str | None = None,
+    ) -> int:
+        """Parse ``data`` (bytes/str content, or a file path) and add it; returns triples added.
+
+        Raises ``RdfParseError`` (store unchanged) and ``StoreUnavailableError``.
+        """
+        ...
+
+    def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult: ...
+
+    def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool: ...
+
+    def construct(self, query: str, bindings: Mapping[str, Term] | None = None) -> list[Triple]: ...
+
+    def update(self, update: str, bindings: Mapping[str, Term] | None = None) -> None: ...
+
+    def insert(self, quads: Iterable[Quad]) -> int:
+        """Add quads without going through SPARQL text; returns how many were new."""
+        ...
+
+    def remove(self, quads: Iterable[Quad]) -> int:
+        """Remove quads; returns how many were there."""
+        ...
+
+    def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes: ...
+
+    def count(self, *, graph: str | None = None) -> int:
+        """Quads in ``graph`` (``None``: in the whole dataset)."""
+        ...
+
+    def graphs(self) -> list[str]:
+        """The named graphs holding at least one triple."""
+        ...
+
+    def clear(self, *, graph: str | None = None) -> None:
+        """Remove ``graph``'s triples (``None``: everything)."""
+        ...
+
+    def state_token(self) -> str | None:
+        """A value that changes whenever this process changes the data; ``None`` if unknowable."""
+        ...
+
+    def close(self) -> None: ...

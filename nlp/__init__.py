@@ -1,0 +1,1 @@
+"""Rationale text to grounded facts with provenance."""

@@ -1,0 +1,1 @@
+"""Knowledge-aware planning: grid search, multi-robot space-time planning, motion."""

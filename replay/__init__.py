@@ -1,0 +1,1 @@
+"""Velocity replay (a later issue)."""

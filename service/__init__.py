@@ -1,0 +1,1 @@
+"""The composition root: settings, the CLI, later the HTTP service. Nothing imports it."""

@@ -1,0 +1,118 @@
+"""The ``intero`` command line.
+
+Global options choose the store (``--store DIR`` or ``--endpoint URL``); each command group lives
+in a module of :mod:`service.commands`. Domain errors become one line on stderr and an exit code
+(see :mod:`service.errors`); no traceback reaches the user unless ``--debug`` is given.
+"""
+
+from __future__ import annotations
+
+__all__ = ["build_parser", "main"]
+
+import argparse
+import dataclasses
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from ontology.errors import InteroError, ValidationError
+from service.commands import COMMAND_MODULES
+from service.context import CliContext
+from service.errors import EXIT_ERROR, EXIT_INPUT, exit_code
+from service.settings import Settings
+
+logger = logging.getLogger(__name__)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="intero",
+        description="A memory of what supervisors taught construction-site robots.",
+    )
+    store = parser.add_argument_group("store (default: embedded Oxigraph under INTERO_STORE)")
+    store.add_argument("--store", metavar="DIR", type=Path, help="Oxigraph store directory")
+    store.add_argument("--endpoint", metavar="URL", help="SPARQL 1.1 query endpoint")
+    store.add_argument("--update-endpoint", metavar="URL", help="SPARQL 1.1 update endpoint")
+    store.add_argument("--user", help="user for the endpoint")
+    store.add_argument("--password", help="password for the endpoint")
+    store.add_argument("--auth", choices=("basic", "digest"), help="HTTP authentication scheme")
+    store.add_argument("--timeout", type=float, metavar="S", help="endpoint timeout in seconds")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def _settings(args: argparse.Namespace) -> Settings:
+    s = Settings.from_env()
+    changes: dict[str, object] = {}
+    if args.store is not None:
+        changes["store_dir"] = args.store
+        changes["endpoint"] = None
+    if args.endpoint:
+        changes["endpoint"] = args.endpoint
+    for name in ("update_endpoint", "user", "password", "auth", "timeout"):
+        value = getattr(args, name)
+        if value is not None:
+            changes[name] = value
+    return dataclasses.replace(s, **changes)  # type: ignore[arg-type]
+
+
+def _report(exc: InteroError, err: object) -> None:
+    stream = err if hasattr(err, "write") else sys.stderr
+    print(f"intero: error: {exc}", file=stream)  # type: ignore[arg-type]
+    if isinstance(exc, ValidationError):
+        for v in exc.violations[:50]:
+            print(f"  - {v.focus_node} {v.path or ''}: {v.message}", file=stream)  # type: ignore[arg-type]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    settings = _settings(args)
+    level = logging.DEBUG if args.verbose > 1 else logging.INFO if args.verbose else None
+    logging.basicConfig(
+        level=level or getattr(logging, settings.log_level.upper(), logging.WARNING),
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    ctx = CliContext(settings)
+    try:
+        code: int = args.func(args, ctx)
+    except InteroError as exc:
+        if args.debug:
+            raise
+        _report(exc, ctx.err)
+        code = exit_code(exc)
+    except KeyboardInterrupt:
+        code = 130
+    except BrokenPipeError:
+        code = 0
+    except OSError as exc:
+        if args.debug:
+            raise
+        print(f"intero: error: {exc}", file=sys.stderr)
+        code = EXIT_INPUT
+    except Exception as exc:  # the outermost handler: never a bare traceback
+        if args.debug:
+            raise
+        logger.debug("unexpected error", exc_info=True)
+        print(
+            f"intero: internal error: {type(exc).__name__}: {exc} (run with --debug)",
+            file=sys.stderr,
+        )
+        code = EXIT_ERROR
+    finally:
+        try:
+            ctx.close()
+        except InteroError as exc:
+            _report(exc, ctx.err)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

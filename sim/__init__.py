@@ -1,0 +1,1 @@
+"""The pybullet digital twin (a later issue)."""
