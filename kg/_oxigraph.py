@@ -1,16 +1,36 @@
 """The embedded backend: Oxigraph (pyoxigraph), on disk or in memory.
 
-All translation between pyoxigraph's types and :mod:`kg.terms` happens in this module.
+All translation between pyoxigraph's types and :mod:`kg.terms` happens in this module; it is the
+only module that imports pyoxigraph. Besides :class:`OxigraphStore` it offers the RDF parsing and
+serialisation the other backends need (:func:`parse_rdf`, :func:`serialize_triples`,
+:func:`serialize_quads`), so that a malformed file is rejected locally, with file, line and
+column, before any backend sees it.
+
+Atomicity: :meth:`OxigraphStore.load`, :meth:`~OxigraphStore.load_many`,
+:meth:`~OxigraphStore.insert` and :meth:`~OxigraphStore.update` are single Oxigraph transactions
+(all or nothing, also across a crash of the process). :meth:`~OxigraphStore.remove` is one
+transaction unless the quads hold blank nodes (SPARQL's ``DELETE DATA`` cannot name them; those
+are removed one by one).
 """
 
 from __future__ import annotations
 
-__all__ = ["OxigraphStore"]
+__all__ = [
+    "OxigraphStore",
+    "UploadGraph",
+    "from_ox",
+    "parse_for_upload",
+    "parse_rdf",
+    "serialize_quads",
+    "serialize_triples",
+    "to_ox",
+]
 
 import logging
 import re
 import uuid
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import pyoxigraph as ox
@@ -31,7 +51,8 @@ _FORMATS: dict[str, ox.RdfFormat] = {
     "rdfxml": ox.RdfFormat.RDF_XML,
 }
 _QUAD_FORMATS = frozenset({"nquads", "trig"})
-_POSITION = re.compile(r"(?:at |line )(\d+)(?::(\d+)| between columns (\d+))?")
+# Oxigraph's messages: "at line 3 between columns 9 and 13", "line 1 column 36", "error at 1:25".
+_POSITION = re.compile(r"(?:at |line )(\d+)(?::(\d+)| between columns (\d+)| column (\d+))?")
 
 
 def to_ox(term: Term) -> ox.NamedNode | ox.BlankNode | ox.Literal:
@@ -48,7 +69,7 @@ def to_ox(term: Term) -> ox.NamedNode | ox.BlankNode | ox.Literal:
 
 
 def from_ox(term: object) -> Term:
-    """A pyoxigraph term as ours."""
+    """A pyoxigraph term as ours (literals always carry their datatype IRI)."""
     if isinstance(term, ox.NamedNode):
         return IRI(term.value)
     if isinstance(term, ox.BlankNode):
@@ -69,9 +90,230 @@ def _syntax_position(exc: SyntaxError) -> tuple[int | None, int | None]:
         match = _POSITION.search(str(exc))
         if match:
             line = int(match.group(1))
-            col_text = match.group(2) or match.group(3)
+            col_text = match.group(2) or match.group(3) or match.group(4)
             col = int(col_text) if col_text else None
     return line, col
+
+
+def _parse_error(exc: SyntaxError, source: str) -> RdfParseError:
+    line, col = _syntax_position(exc)
+    message = getattr(exc, "msg", None) or str(exc)
+    return RdfParseError(message, source=source, line=line, column=col)
+
+
+def _resolve(
+    data: bytes | str | Path, format: RdfFormat | None, source: str | None
+) -> tuple[RdfFormat, str]:
+    path = data if isinstance(data, Path) else None
+    name = source or (str(path) if path is not None else "<data>")
+    fmt = guess_format(path, format) if format or path is not None else "turtle"
+    return fmt, name
+
+
+def _parse_ox(
+    data: bytes | str | Path,
+    fmt: RdfFormat,
+    *,
+    graph: str | None,
+    base_iri: str | None,
+    name: str,
+    rename_blank_nodes: bool = True,
+) -> list[ox.Quad]:
+    """All quads of ``data``; triples (and default-graph quads) go to ``graph``."""
+    target = _graph_node(graph)
+    kwargs: dict[str, object] = {
+        "format": _FORMATS[fmt],
+        "base_iri": base_iri,
+        "rename_blank_nodes": rename_blank_nodes,
+    }
+    try:
+        if isinstance(data, Path):
+            parser = ox.parse(path=str(data), **kwargs)  # type: ignore[arg-type]
+        else:
+            parser = ox.parse(data, **kwargs)  # type: ignore[arg-type]
+        quads = list(parser)
+    except SyntaxError as exc:
+        raise _parse_error(exc, name) from exc
+    except ValueError as exc:
+        raise RdfParseError(str(exc), source=name) from exc
+    except OSError as exc:
+        raise RdfParseError(f"cannot read: {exc.strerror or exc}", source=name) from exc
+    if graph is None:
+        return quads
+    return [
+        ox.Quad(q.subject, q.predicate, q.object, target)
+        if isinstance(q.graph_name, ox.DefaultGraph)
+        else q
+        for q in quads
+    ]
+
+
+def parse_rdf(
+    data: bytes | str | Path,
+    format: RdfFormat | None = None,
+    base_iri: str | None = None,
+    source: str | None = None,
+    *,
+    graph: str | None = None,
+    rename_blank_nodes: bool = True,
+) -> list[Quad]:
+    """Parse RDF into quads without touching any store.
+
+    Parameters
+    ----------
+    data
+        The content (``bytes``/``str``) or a file ``Path``.
+    format
+        The RDF format; from the file extension when ``None`` and ``data`` is a path, else Turtle.
+    base_iri
+        Base for relative IRIs.
+    source
+        The name used in error messages (default: the path, or ``<data>``).
+    graph
+        Where triples and default-graph quads go (``None``: the default graph).
+    rename_blank_nodes
+        Give blank nodes fresh random ids (the default: two parses never share a blank node).
+
+    Raises
+    ------
+    RdfParseError
+        With source, line and column (as far as the parser reports them).
+    InputError
+        When the format cannot be determined.
+    """
+    fmt, name = _resolve(data, format, source)
+    quads = _parse_ox(
+        data, fmt, graph=graph, base_iri=base_iri, name=name, rename_blank_nodes=rename_blank_nodes
+    )
+    return [_from_ox_quad(q) for q in quads]
+
+
+@dataclass(frozen=True, slots=True)
+class UploadGraph:
+    """One graph's share of a parsed source, as N-Triples ready to send to another store.
+
+    ``graph`` is ``None`` for the default graph. Triples holding blank nodes are kept apart: they
+    must travel in one request to stay the same nodes.
+    """
+
+    graph: str | None
+    ground: bytes
+    with_bnodes: bytes
+    size: int
+
+
+def parse_for_upload(
+    items: Sequence[tuple[bytes | str | Path, RdfFormat | None, str | None]],
+    *,
+    graph: str | None = None,
+    base_iri: str | None = None,
+) -> list[list[UploadGraph]]:
+    """Parse sources (``(data, format, source name)``) and group each by graph, as N-Triples.
+
+    A ground quad that an earlier source already holds is left out of the later one, so the
+    sources' sizes add up to the distinct quads. Everything is parsed before anything is
+    returned: the first malformed source raises.
+
+    Raises
+    ------
+    RdfParseError
+        Naming the malformed source, line and column.
+    InputError
+        When a format cannot be determined.
+    """
+    parsed: list[list[ox.Quad]] = []
+    for data, fmt_given, source in items:
+        fmt, name = _resolve(data, fmt_given, source)
+        parsed.append(_parse_ox(data, fmt, graph=graph, base_iri=base_iri, name=name))
+    seen: set[ox.Quad] = set()
+    out: list[list[UploadGraph]] = []
+    for quads in parsed:
+        groups: dict[str | None, tuple[list[ox.Triple], list[ox.Triple]]] = {}
+        for q in quads:
+            bnode = _has_bnode(q)
+            if not bnode:
+                if q in seen:
+                    continue
+                seen.add(q)
+            g = q.graph_name
+            key = g.value if isinstance(g, ox.NamedNode) else None
+            ground, with_bnodes = groups.setdefault(key, ([], []))
+            (with_bnodes if bnode else ground).append(q.triple)
+        out.append(
+            [
+                UploadGraph(
+                    key,
+                    _ntriples(ground),
+                    _ntriples(with_bnodes),
+                    len(ground) + len(with_bnodes),
+                )
+                for key, (ground, with_bnodes) in groups.items()
+            ]
+        )
+    return out
+
+
+def _ntriples(triples: list[ox.Triple]) -> bytes:
+    if not triples:
+        return b""
+    return ox.serialize(triples, format=ox.RdfFormat.N_TRIPLES) or b""
+
+
+def _from_ox_quad(q: ox.Quad) -> Quad:
+    g = q.graph_name
+    graph = IRI(g.value) if isinstance(g, ox.NamedNode) else None
+    return Quad(from_ox(q.subject), from_ox(q.predicate), from_ox(q.object), graph)  # type: ignore[arg-type]
+
+
+def _to_ox_triple(t: Triple) -> ox.Triple:
+    try:
+        return ox.Triple(to_ox(t.subject), ox.NamedNode(t.predicate), to_ox(t.object))  # type: ignore[arg-type]
+    except ValueError as exc:
+        raise StoreError(f"invalid term in {t!r}: {exc}") from exc
+
+
+def serialize_triples(triples: Iterable[Triple], format: RdfFormat = "turtle") -> bytes:
+    """``triples`` as RDF text (intero's prefixes declared where the format has prefixes).
+
+    Raises
+    ------
+    StoreError
+        On an invalid term or a format that cannot hold triples.
+    """
+    batch = [_to_ox_triple(t) for t in triples]
+    try:
+        out = ox.serialize(batch, format=_FORMATS[format], prefixes=_used_prefixes(batch))
+    except (ValueError, OSError) as exc:
+        raise StoreError(f"cannot serialise as {format}: {exc}") from exc
+    return out or b""
+
+
+def _used_prefixes(triples: Iterable[ox.Triple | ox.Quad]) -> dict[str, str]:
+    """The intero prefixes whose namespace some IRI in ``triples`` starts with."""
+    iris: set[str] = set()
+    for t in triples:
+        for term in (t.subject, t.predicate, t.object):
+            if isinstance(term, ox.NamedNode):
+                iris.add(term.value)
+            elif isinstance(term, ox.Literal):
+                iris.add(term.datatype.value)
+    return {p: ns for p, ns in PREFIXES.items() if any(i.startswith(ns) for i in iris)}
+
+
+def serialize_quads(quads: Iterable[Quad], format: RdfFormat = "nquads") -> bytes:
+    """``quads`` as N-Quads or TriG.
+
+    Raises
+    ------
+    StoreError
+        On an invalid term or a triple-only format.
+    """
+    batch = [OxigraphStore._quad(q) for q in quads]
+    try:
+        out = ox.serialize(batch, format=_FORMATS[format], prefixes=_used_prefixes(batch))
+    except (ValueError, OSError) as exc:
+        raise StoreError(f"cannot serialise as {format}: {exc}") from exc
+    return out or b""
 
 
 class OxigraphStore:
@@ -80,7 +322,7 @@ class OxigraphStore:
     Parameters
     ----------
     path
-        Directory of the store; created when missing. Only one process may write it.
+        Directory of the store; created when missing. Only one process may open it at a time.
 
     Raises
     ------
@@ -91,10 +333,12 @@ class OxigraphStore:
     def __init__(self, path: str | Path | None = None) -> None:
         self._path = Path(path) if path is not None else None
         try:
-            self._store = ox.Store(str(self._path)) if self._path is not None else ox.Store()
+            self._store: ox.Store | None = (
+                ox.Store(str(self._path)) if self._path is not None else ox.Store()
+            )
         except OSError as exc:
             raise StoreUnavailableError(
-                f"cannot open the store ({exc}); is another intero process writing it?",
+                f"cannot open the store ({exc}); is another intero process using it?",
                 location=str(self._path),
             ) from exc
         self._session = uuid.uuid4().hex
@@ -103,6 +347,15 @@ class OxigraphStore:
     @property
     def location(self) -> str:
         return str(self._path) if self._path is not None else "memory:"
+
+    @property
+    def _db(self) -> ox.Store:
+        if self._store is None:
+            raise StoreError(f"{self.location}: the store is closed")
+        return self._store
+
+    def __repr__(self) -> str:
+        return f"OxigraphStore({self.location!r})"
 
     # -- writes ---------------------------------------------------------------------------------
 
@@ -118,71 +371,164 @@ class OxigraphStore:
         base_iri: str | None = None,
         source: str | None = None,
     ) -> int:
-        is_path = isinstance(data, Path)
-        name = source or (str(data) if is_path else "<data>")
-        fmt = guess_format(data if is_path else None, format) if format or is_path else "turtle"
-        if fmt in _QUAD_FORMATS and graph is not None:
-            logger.info("loading %s into %s: quads without a graph go there", name, graph)
-        before = len(self._store)
+        """Parse ``data`` and add it in one transaction; returns the number of new quads.
+
+        ``graph`` receives the triples (for N-Quads/TriG: the default-graph quads; quads of named
+        graphs stay in theirs).
+
+        Raises
+        ------
+        RdfParseError
+            The data is malformed (store unchanged).
+        InputError
+            The format cannot be determined.
+        StoreError
+            The write failed (store unchanged).
+        """
+        fmt, name = _resolve(data, format, source)
+        db = self._db
+        before = len(db)
         kwargs: dict[str, object] = {"format": _FORMATS[fmt], "base_iri": base_iri}
         if graph is not None:
             kwargs["to_graph"] = ox.NamedNode(graph)
         try:
             # Store.load is one transaction: a parse error anywhere leaves the store as it was.
-            if is_path:
-                self._store.load(path=str(data), **kwargs)  # type: ignore[arg-type]
+            if isinstance(data, Path):
+                db.load(path=str(data), **kwargs)  # type: ignore[arg-type]
             else:
-                self._store.load(data, **kwargs)  # type: ignore[arg-type]
+                db.load(data, **kwargs)  # type: ignore[arg-type]
         except SyntaxError as exc:
-            line, col = _syntax_position(exc)
-            raise RdfParseError(
-                getattr(exc, "msg", None) or str(exc), source=name, line=line, column=col
-            ) from exc
+            raise _parse_error(exc, name) from exc
         except ValueError as exc:
             raise RdfParseError(str(exc), source=name) from exc
         except OSError as exc:
+            if isinstance(data, Path) and not data.exists():
+                raise RdfParseError("no such file", source=name) from exc
             raise StoreError(f"{name}: {exc}") from exc
         self._changed()
-        added = len(self._store) - before
+        added = len(db) - before
         logger.debug("loaded %d new quads from %s", added, name)
         return added
 
+    def load_many(
+        self,
+        items: Sequence[tuple[bytes | str | Path, RdfFormat | None, str | None]],
+        *,
+        graph: str | None = None,
+        base_iri: str | None = None,
+    ) -> list[int]:
+        """Load several sources (``(data, format, source name)``) in ONE transaction.
+
+        Everything is parsed first; nothing is written unless all parse. Returns the number of
+        new quads per source (a quad already added by an earlier source counts for that one).
+
+        Raises
+        ------
+        RdfParseError
+            Naming the first malformed source (store unchanged).
+        StoreError
+            The write failed (store unchanged).
+        """
+        if len(items) == 1:
+            data, fmt, source = items[0]
+            return [self.load(data, format=fmt, graph=graph, base_iri=base_iri, source=source)]
+        db = self._db
+        parsed: list[list[ox.Quad]] = []
+        for data, fmt_given, source in items:
+            fmt, name = _resolve(data, fmt_given, source)
+            parsed.append(_parse_ox(data, fmt, graph=graph, base_iri=base_iri, name=name))
+        seen: set[ox.Quad] = set()
+        counts: list[int] = []
+        for quads in parsed:
+            new = 0
+            for q in quads:
+                if q not in seen:
+                    seen.add(q)
+                    if q not in db:
+                        new += 1
+            counts.append(new)
+        try:
+            db.extend(q for quads in parsed for q in quads)  # one transaction
+        except OSError as exc:
+            raise StoreError(f"{self.location}: load failed: {exc}") from exc
+        self._changed()
+        return counts
+
     def insert(self, quads: Iterable[Quad]) -> int:
-        batch = [self._quad(q) for q in quads]
-        new = sum(1 for q in batch if q not in self._store)
-        self._store.extend(batch)  # one transaction
+        """Add ``quads`` in one transaction; returns how many were not there yet.
+
+        Raises
+        ------
+        StoreError
+            On an invalid term or a failed write (store unchanged).
+        """
+        db = self._db
+        batch = list(dict.fromkeys(self._quad(q) for q in quads))
+        new = sum(1 for q in batch if q not in db)
         if batch:
+            try:
+                db.extend(batch)
+            except OSError as exc:
+                raise StoreError(f"{self.location}: insert failed: {exc}") from exc
             self._changed()
         return new
 
     def remove(self, quads: Iterable[Quad]) -> int:
-        batch = [self._quad(q) for q in quads]
-        present = [q for q in batch if q in self._store]
-        if present:
-            # Express removal as one update so it is a single transaction.
+        """Remove ``quads``; returns how many were there.
+
+        Raises
+        ------
+        StoreError
+            On an invalid term or a failed write.
+        """
+        db = self._db
+        batch = list(dict.fromkeys(self._quad(q) for q in quads))
+        present = [q for q in batch if q in db]
+        ground = [q for q in present if not _has_bnode(q)]
+        if ground:
+            # One DELETE DATA = one transaction.
             body = " ".join(
-                f"GRAPH {_n(q.graph_name)} {{ {q.triple} }}"
-                if not isinstance(q.graph_name, ox.DefaultGraph)
-                else f"{q.triple}"
-                for q in present
+                f"GRAPH {q.graph_name} {{ {q.triple} }}"
+                if isinstance(q.graph_name, ox.NamedNode)
+                else f"{q.triple} ."
+                for q in ground
             )
-            self._store.update(f"DELETE DATA {{ {body} }}")
+            try:
+                db.update(f"DELETE DATA {{ {body} }}")
+            except (SyntaxError, OSError) as exc:
+                raise StoreError(f"{self.location}: remove failed: {exc}") from exc
+        for q in present:
+            if _has_bnode(q):
+                db.remove(q)
+        if present:
             self._changed()
         return len(present)
 
     @staticmethod
     def _quad(q: Quad) -> ox.Quad:
         try:
-            subject = to_ox(q.subject)
-            obj = to_ox(q.object)
-            return ox.Quad(subject, ox.NamedNode(q.predicate), obj, _graph_node(q.graph))  # type: ignore[arg-type]
+            return ox.Quad(
+                to_ox(q.subject),  # type: ignore[arg-type]
+                ox.NamedNode(q.predicate),
+                to_ox(q.object),
+                _graph_node(q.graph),
+            )
         except ValueError as exc:
             raise StoreError(f"invalid term in {q!r}: {exc}") from exc
 
     def update(self, update: str, bindings: Mapping[str, Term] | None = None) -> None:
+        """Run a SPARQL 1.1 update in one transaction.
+
+        Raises
+        ------
+        QuerySyntaxError
+            With the parser's message and position (store unchanged).
+        StoreError
+            On a bad binding or a failed write.
+        """
         text = self._bind(update, bindings)
         try:
-            self._store.update(text)
+            self._db.update(text)
         except SyntaxError as exc:
             line, col = _syntax_position(exc)
             raise QuerySyntaxError(str(exc), source="<update>", line=line, column=col) from exc
@@ -191,10 +537,20 @@ class OxigraphStore:
         self._changed()
 
     def clear(self, *, graph: str | None = None) -> None:
-        if graph is None:
-            self._store.clear()
-        else:
-            self._store.remove_graph(ox.NamedNode(graph))
+        """Remove everything, or the named ``graph``.
+
+        Raises
+        ------
+        StoreError
+            When the write fails.
+        """
+        try:
+            if graph is None:
+                self._db.clear()
+            else:
+                self._db.remove_graph(ox.NamedNode(graph))
+        except (OSError, ValueError) as exc:
+            raise StoreError(f"{self.location}: clear failed: {exc}") from exc
         self._changed()
 
     # -- reads ----------------------------------------------------------------------------------
@@ -209,17 +565,15 @@ class OxigraphStore:
     def _query(self, query: str, bindings: Mapping[str, Term] | None) -> object:
         text = self._bind(query, bindings)
         try:
-            return self._store.query(text, use_default_graph_as_union=True)
+            return self._db.query(text, use_default_graph_as_union=True)
         except SyntaxError as exc:
             line, col = _syntax_position(exc)
             raise QuerySyntaxError(str(exc), source="<query>", line=line, column=col) from exc
         except (OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"query failed: {exc}") from exc
 
-    def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult:
-        result = self._query(query, bindings)
-        if not isinstance(result, ox.QuerySolutions):
-            raise StoreError("not a SELECT query")
+    @staticmethod
+    def _solutions(result: ox.QuerySolutions) -> SelectResult:
         variables = [v.value for v in result.variables]
         rows: list[dict[str, Term]] = []
         try:
@@ -230,98 +584,131 @@ class OxigraphStore:
                     if value is not None:
                         row[var] = from_ox(value)
                 rows.append(row)
-        except (OSError, RuntimeError, ValueError) as exc:
+        except (OSError, RuntimeError, ValueError, SyntaxError) as exc:
             raise StoreError(f"query failed: {exc}") from exc
         return SelectResult(variables, rows)
 
-    def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool:
+    @staticmethod
+    def _triples(result: ox.QueryTriples) -> list[Triple]:
+        try:
+            return [
+                Triple(from_ox(t.subject), from_ox(t.predicate), from_ox(t.object))  # type: ignore[arg-type]
+                for t in result
+            ]
+        except (OSError, RuntimeError, ValueError, SyntaxError) as exc:
+            raise StoreError(f"query failed: {exc}") from exc
+
+    def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult:
+        """Run a SELECT query over the union of all graphs.
+
+        Raises
+        ------
+        QuerySyntaxError
+            With the parser's message and position.
+        StoreError
+            When it is not a SELECT query or evaluation fails.
+        """
         result = self._query(query, bindings)
-        if not isinstance(result, bool):
+        if not isinstance(result, ox.QuerySolutions):
+            raise StoreError("not a SELECT query")
+        return self._solutions(result)
+
+    def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool:
+        """Run an ASK query (raises like :meth:`select`)."""
+        result = self._query(query, bindings)
+        if not isinstance(result, ox.QueryBoolean):
             raise StoreError("not an ASK query")
-        return result
+        return bool(result)
 
     def construct(self, query: str, bindings: Mapping[str, Term] | None = None) -> list[Triple]:
+        """Run a CONSTRUCT or DESCRIBE query (raises like :meth:`select`)."""
         result = self._query(query, bindings)
         if not isinstance(result, ox.QueryTriples):
             raise StoreError("not a CONSTRUCT or DESCRIBE query")
-        try:
-            return [
-                Triple(from_ox(t.subject), from_ox(t.predicate), from_ox(t.object))  # type: ignore[arg-type]
-                for t in result
-            ]
-        except (OSError, RuntimeError, ValueError) as exc:
-            raise StoreError(f"query failed: {exc}") from exc
+        return self._triples(result)
 
-    def raw_query(self, query: str, bindings: Mapping[str, Term] | None = None) -> object:
+    def raw_query(
+        self, query: str, bindings: Mapping[str, Term] | None = None
+    ) -> SelectResult | bool | list[Triple]:
         """Run any query form; returns ``SelectResult``, ``bool`` or ``list[Triple]``."""
         result = self._query(query, bindings)
-        if isinstance(result, bool):
-            return result
+        if isinstance(result, ox.QueryBoolean):
+            return bool(result)
         if isinstance(result, ox.QueryTriples):
-            return [
-                Triple(from_ox(t.subject), from_ox(t.predicate), from_ox(t.object))  # type: ignore[arg-type]
-                for t in result
-            ]
-        assert isinstance(result, ox.QuerySolutions)
-        variables = [v.value for v in result.variables]
-        rows = [{v: from_ox(s[v]) for v in variables if s[v] is not None} for s in result]
-        return SelectResult(variables, rows)
+            return self._triples(result)
+        if isinstance(result, ox.QuerySolutions):
+            return self._solutions(result)
+        raise StoreError(f"unexpected query result {type(result).__name__}")
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
+        """Serialise ``graph`` (or everything: quads for N-Quads/TriG, the union otherwise).
+
+        Raises
+        ------
+        StoreError
+            When serialisation fails (RDF/XML cannot hold every dataset).
+        """
         fmt = _FORMATS[format]
+        db = self._db
         try:
             if graph is not None:
-                out = self._store.dump(
-                    format=fmt, from_graph=ox.NamedNode(graph), prefixes=dict(PREFIXES)
-                )
+                out = db.dump(format=fmt, from_graph=ox.NamedNode(graph), prefixes=dict(PREFIXES))
             elif format in _QUAD_FORMATS:
-                out = self._store.dump(format=fmt, prefixes=dict(PREFIXES))
+                out = db.dump(format=fmt, prefixes=dict(PREFIXES))
             else:
                 # A triple format for the whole dataset: the union of all graphs.
-                triples = self._iter_union_triples()
-                out = ox.serialize(triples, format=fmt, prefixes=dict(PREFIXES))
-        except (OSError, ValueError) as exc:
+                out = ox.serialize(self._iter_union_triples(), format=fmt, prefixes=dict(PREFIXES))
+        except (OSError, ValueError, SyntaxError) as exc:
             raise StoreError(f"export failed: {exc}") from exc
-        assert out is not None
-        return out
+        return out or b""
 
     def _iter_union_triples(self) -> Iterator[ox.Triple]:
         seen: set[ox.Triple] = set()
-        for quad in self._store.quads_for_pattern(None, None, None, None):
+        for quad in self._db.quads_for_pattern(None, None, None, None):
             triple = quad.triple
             if triple not in seen:
                 seen.add(triple)
                 yield triple
 
     def count(self, *, graph: str | None = None) -> int:
+        """Quads in ``graph`` (``None``: in the whole dataset)."""
+        db = self._db
         if graph is None:
-            return len(self._store)
-        return sum(1 for _ in self._store.quads_for_pattern(None, None, None, ox.NamedNode(graph)))
+            return len(db)
+        return sum(1 for _ in db.quads_for_pattern(None, None, None, ox.NamedNode(graph)))
 
     def graphs(self) -> list[str]:
+        """The named graphs holding at least one quad, sorted."""
+        db = self._db
         return sorted(
             g.value
-            for g in self._store.named_graphs()
+            for g in db.named_graphs()
             if isinstance(g, ox.NamedNode)
-            and next(iter(self._store.quads_for_pattern(None, None, None, g)), None) is not None
+            and next(iter(db.quads_for_pattern(None, None, None, g)), None) is not None
         )
 
     def state_token(self) -> str | None:
+        """Changes with every write through this object (other processes cannot write)."""
         return f"{self._session}:{self._writes}"
 
     def flush(self) -> None:
         """Force the on-disk files to be written (Oxigraph commits each write already)."""
-        if self._path is not None:
+        if self._path is not None and self._store is not None:
             self._store.flush()
 
     def close(self) -> None:
-        if self._path is not None:
-            self._store.flush()
-        # pyoxigraph closes the database when the object is collected.
-        del self._store
+        """Flush and release the store (and its directory lock); idempotent."""
+        if self._store is None:
+            return
+        try:
+            if self._path is not None:
+                self._store.flush()
+        except OSError as exc:
+            raise StoreError(f"{self.location}: flush failed: {exc}") from exc
+        finally:
+            # pyoxigraph releases the database (and its lock) when the object is collected.
+            self._store = None
 
 
-def _n(node: object) -> str:
-    if isinstance(node, ox.NamedNode):
-        return f"<{node.value}>"
-    raise StoreError(f"unsupported graph name {node!r}")
+def _has_bnode(q: ox.Quad) -> bool:
+    return isinstance(q.subject, ox.BlankNode) or isinstance(q.object, ox.BlankNode)

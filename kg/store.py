@@ -62,8 +62,9 @@ def guess_format(path: str | Path | None, given: str | None = None) -> RdfFormat
     """
     if given:
         name = given.lower()
-        if name in RDF_FORMATS:
-            return name  # type: ignore[return-value]
+        for known in RDF_FORMATS:
+            if name == known:
+                return known
         if name in _FORMAT_ALIASES:
             return _FORMAT_ALIASES[name]
         raise InputError(

@@ -16,6 +16,7 @@ import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TextIO
 
 from ontology.errors import InteroError, ValidationError
 from service.commands import COMMAND_MODULES
@@ -63,12 +64,12 @@ def _settings(args: argparse.Namespace) -> Settings:
     return dataclasses.replace(s, **changes)  # type: ignore[arg-type]
 
 
-def _report(exc: InteroError, err: object) -> None:
-    stream = err if hasattr(err, "write") else sys.stderr
-    print(f"intero: error: {exc}", file=stream)  # type: ignore[arg-type]
+def _report(exc: InteroError, stream: TextIO) -> None:
+    print(f"intero: error: {exc}", file=stream)
     if isinstance(exc, ValidationError):
         for v in exc.violations[:50]:
-            print(f"  - {v.focus_node} {v.path or ''}: {v.message}", file=stream)  # type: ignore[arg-type]
+            where = f"{v.source}: " if v.source else ""
+            print(f"  - {where}{v.focus_node} {v.path or ''}: {v.message}", file=stream)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -6,4 +6,10 @@ __all__ = ["COMMAND_MODULES"]
 
 # Each module defines ``register(subparsers: argparse._SubParsersAction) -> None`` and sets
 # ``func=(args, ctx) -> int`` on the parsers it adds. Order = order in ``intero --help``.
-COMMAND_MODULES: tuple[str, ...] = ("service.commands.store_cmds",)
+COMMAND_MODULES: tuple[str, ...] = (
+    "service.commands.store_cmds",
+    "service.commands.motion",
+    "service.commands.plan",
+    "service.commands.masks",
+    "service.commands.ingest",
+)

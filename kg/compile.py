@@ -1,0 +1,732 @@
+"""Compile what the store knows about a map into numpy layers the planner searches on.
+
+Inputs, read by the SPARQL queries in ``kg/queries/`` (one UNION covers site data and facts):
+
+- **direct assertions** on zones, regions and obstacles (site data): ``intero:hasTerrain``,
+  ``intero:hasHazard``, ``intero:speedLimit``, ``intero:safetyMargin``, ``intero:preferred``,
+  ``intero:preferenceFactor``, ``intero:keepOut``, and the type ``intero:KeepOutZone``;
+- **facts** reified as ``rdf:Statement`` with the same predicates (see docs/DESIGN.md). A fact
+  counts when it is *current*: polarity true (or absent), begun (no ``time:hasBeginning`` or one
+  not after now) and not ended (no ``time:hasEnd`` or one after now). A current *negated* fact
+  (polarity false) withdraws the same statement when it was asserted earlier (site data counts as
+  earliest).
+
+The numbers come from the data: a terrain or hazard type's ``intero:costMultiplier``,
+``intero:speedLimit``, ``intero:avoid`` and ``intero:safetyMargin`` (from the store; from the
+ontology file when the store holds no ontology).
+
+Layers (``[rows, cols]``):
+
+- ``blocked``: the map's own occupancy and its obstacles (the *base*), keep-out zones, things whose
+  terrain or hazard has ``avoid true``, and every thing with a ``safetyMargin`` inflated by it
+  (metres -> cells through a Euclidean distance transform). An avoided hazard's area is inflated by
+  the hazard type's own safety margin.
+- ``cost``: per-cell multiplier = base cost x max(1, terrain and hazard multipliers on the cell)
+  x min(preference factors of preferred lanes on it). The worst condition on a cell sets its cost;
+  a hazard's cost reaches as far as its safety margin.
+- ``speed_limit`` (m/s, inf = none): the least limit of the cell's terrains, hazards and direct
+  ``speedLimit`` assertions.
+
+Every contribution is an :class:`Effect` that remembers its source (a fact IRI, or for site data the
+thing asserting it) and its cells: that is the provenance explanations use.
+
+Compiled layers are cached per store and map, keyed by ``store.state_token()`` (None: no caching)
+and by the next instant at which a fact begins or ends. When the token changes, only the windows
+covered by effects that appeared or disappeared are recomputed.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DEFAULT_PREFERENCE_FACTOR",
+    "CompiledLayers",
+    "Condition",
+    "Effect",
+    "SourceDetails",
+    "category_of_predicate",
+    "compile_layers",
+    "compile_site",
+    "condition_types",
+    "source_details",
+]
+
+import datetime as dt
+import hashlib
+import logging
+import math
+import threading
+import weakref
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from kg.gridmap import GridMap, map_header
+from kg.regions import Box, MapRegions, load_regions
+from kg.store import Store
+from kg.terms import IRI, Literal, Term
+from ontology.namespaces import INTERO, RDF
+
+logger = logging.getLogger(__name__)
+
+BoolGrid = npt.NDArray[np.bool_]
+FloatGrid = npt.NDArray[np.float64]
+
+#: Cost factor of a preferred lane that carries no ``intero:preferenceFactor`` of its own.
+DEFAULT_PREFERENCE_FACTOR = 0.8
+
+_P_TERRAIN = INTERO.hasTerrain
+_P_HAZARD = INTERO.hasHazard
+_P_SPEED = INTERO.speedLimit
+_P_MARGIN = INTERO.safetyMargin
+_P_PREFERRED = INTERO.preferred
+_P_FACTOR = INTERO.preferenceFactor
+_P_KEEPOUT = INTERO.keepOut
+
+
+@cache
+def _query(name: str) -> str:
+    return (Path(__file__).parent / "queries" / name).read_text(encoding="utf-8")
+
+
+# -- terrain and hazard types ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A terrain or hazard type with the numbers the ontology gives it."""
+
+    iri: str
+    kind: str  # "terrain" | "hazard"
+    label: str
+    multiplier: float = 1.0
+    speed_limit: float = math.inf
+    avoid: bool = False
+    safety_margin: float = 0.0
+
+
+def _num(term: Term | None, default: float) -> float:
+    if isinstance(term, Literal):
+        try:
+            return float(term.value)
+        except ValueError:
+            return default
+    return default
+
+
+def _bool(term: Term | None) -> bool:
+    return isinstance(term, Literal) and term.value.strip() in ("true", "1")
+
+
+def _read_conditions(store: Store) -> dict[str, Condition]:
+    out: dict[str, Condition] = {}
+    for row in store.select(_query("condition_types.rq")).rows:
+        iri = str(row["type"])
+        kind = "terrain" if str(row["kind"]) == INTERO.TerrainType else "hazard"
+        label = row.get("label")
+        out[iri] = Condition(
+            iri=iri,
+            kind=kind,
+            label=label.value if isinstance(label, Literal) else iri.rsplit("#", 1)[-1],
+            multiplier=_num(row.get("multiplier"), 1.0),
+            speed_limit=_num(row.get("speed"), math.inf),
+            avoid=_bool(row.get("avoid")),
+            safety_margin=_num(row.get("margin"), 0.0),
+        )
+    return out
+
+
+@cache
+def _ontology_conditions() -> Mapping[str, Condition]:
+    from kg._oxigraph import OxigraphStore
+    from ontology.loader import ontology_turtle
+
+    private = OxigraphStore()
+    private.load(ontology_turtle(), format="turtle")
+    return _read_conditions(private)
+
+
+def condition_types(store: Store) -> dict[str, Condition]:
+    """Terrain and hazard types: the store's, completed from the ontology file.
+
+    Raises
+    ------
+    StoreError
+        When the store fails.
+    """
+    found = dict(_ontology_conditions())
+    found.update(_read_conditions(store))
+    return found
+
+
+# -- assertions and their validity -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Assertion:
+    source: str  # fact IRI, or the thing for site data
+    is_fact: bool
+    thing: str
+    predicate: str
+    obj: str
+    obj_term: Term
+    begin: dt.datetime | None
+
+
+def _when(term: Term | None) -> dt.datetime | None:
+    if not isinstance(term, Literal):
+        return None
+    try:
+        value = dt.datetime.fromisoformat(term.value.replace("Z", "+00:00"))
+    except ValueError:
+        logger.warning("ignoring a malformed time %r", term.value)
+        return None
+    return value if value.tzinfo is not None else value.replace(tzinfo=dt.UTC)
+
+
+def _current_assertions(
+    store: Store, now: dt.datetime
+) -> tuple[list[_Assertion], dt.datetime | None]:
+    """Assertions in force at ``now`` and the next instant at which that set may change."""
+    rows = store.select(_query("knowledge_assertions.rq")).rows
+    positives: list[_Assertion] = []
+    negatives: dict[tuple[str, str, str], list[dt.datetime | None]] = {}
+    next_change: dt.datetime | None = None
+
+    def later(t: dt.datetime) -> None:
+        nonlocal next_change
+        if next_change is None or t < next_change:
+            next_change = t
+
+    for row in rows:
+        thing, pred, obj_term = row["thing"], str(row["p"]), row["o"]
+        if not isinstance(thing, IRI):
+            continue  # blank-node subjects cannot be tied to a map
+        obj = obj_term.value if isinstance(obj_term, Literal) else str(obj_term)
+        fact = row.get("fact")
+        if fact is None:
+            positives.append(_Assertion(str(thing), False, str(thing), pred, obj, obj_term, None))
+            continue
+        begin, end = _when(row.get("begin")), _when(row.get("end"))
+        if begin is not None and begin > now:
+            later(begin)
+            continue
+        if end is not None and end <= now:
+            continue
+        if end is not None:
+            later(end)
+        polarity = row.get("polarity")
+        if polarity is not None and not _bool(polarity):
+            negatives.setdefault((str(thing), pred, obj), []).append(begin)
+            continue
+        positives.append(_Assertion(str(fact), True, str(thing), pred, obj, obj_term, begin))
+
+    def withdrawn(a: _Assertion) -> bool:
+        for nb in negatives.get((a.thing, a.predicate, a.obj), ()):
+            if a.begin is None or nb is None or nb >= a.begin:
+                return True
+        return False
+
+    kept = [a for a in positives if not withdrawn(a)]
+    # The same statement can come through several graphs: keep one per source.
+    unique = list({(a.source, a.thing, a.predicate, a.obj): a for a in kept}.values())
+    return unique, next_change
+
+
+# -- effects ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Effect:
+    """One contribution to a layer, with its source and cells.
+
+    Attributes
+    ----------
+    source
+        The fact IRI, or (site data) the thing that asserts it.
+    is_fact
+        True for a reified fact, False for site data.
+    thing
+        The zone, region or obstacle it applies to.
+    predicate, obj
+        The statement (``obj``: IRI or lexical form).
+    layer
+        ``"blocked"``, ``"cost"``, ``"discount"`` or ``"speed"``.
+    value
+        Multiplier (cost), factor (discount), m/s (speed); 1 for blocked.
+    box
+        Bounding box ``(row0, row1, col0, col1)``, half-open.
+    mask
+        Cells of the box it covers.
+    """
+
+    source: str
+    is_fact: bool
+    thing: str
+    predicate: str
+    obj: str
+    layer: str
+    value: float
+    box: Box
+    mask: BoolGrid
+    key: str = field(default="")
+
+    def full_mask(self, shape: tuple[int, int]) -> BoolGrid:
+        """Its cells as a ``[rows, cols]`` mask."""
+        out = np.zeros(shape, dtype=np.bool_)
+        r0, r1, c0, c1 = self.box
+        out[r0:r1, c0:c1] = self.mask
+        return out
+
+    def touches(self, cells: npt.NDArray[np.int64]) -> int:
+        """How many of ``cells`` (``[n, 2]`` row, col) it covers."""
+        if len(cells) == 0:
+            return 0
+        r0, r1, c0, c1 = self.box
+        r, c = cells[:, 0], cells[:, 1]
+        inside = (r >= r0) & (r < r1) & (c >= c0) & (c < c1)
+        if not inside.any():
+            return 0
+        return int(np.count_nonzero(self.mask[r[inside] - r0, c[inside] - c0]))
+
+
+def _crop(mask: BoolGrid, box: Box) -> BoolGrid:
+    r0, r1, c0, c1 = box
+    return mask[r0:r1, c0:c1].copy()
+
+
+def _inflate(mask: BoolGrid, box: Box, margin_m: float, res: float) -> tuple[Box, BoolGrid]:
+    """Cells within ``margin_m`` metres (centre to centre) of ``mask``, by a local distance map."""
+    from scipy.ndimage import distance_transform_edt
+
+    rows, cols = mask.shape
+    k = math.floor(margin_m / res + 1e-9)
+    r0, r1, c0, c1 = box
+    big = (max(r0 - k, 0), min(r1 + k, rows), max(c0 - k, 0), min(c1 + k, cols))
+    local = mask[big[0] : big[1], big[2] : big[3]]
+    if k == 0:
+        return big, local.copy()
+    dist = distance_transform_edt(~local)
+    return big, np.asarray(dist * res <= margin_m + 1e-9)
+
+
+def _make_effect(
+    a: _Assertion, layer: str, value: float, box: Box, mask: BoolGrid, digest: str
+) -> Effect:
+    key = f"{a.source}|{a.thing}|{a.predicate}|{a.obj}|{layer}|{value!r}|{box}|{digest}"
+    return Effect(a.source, a.is_fact, a.thing, a.predicate, a.obj, layer, value, box, mask, key)
+
+
+def _effects(
+    assertions: Iterable[_Assertion],
+    regions: MapRegions,
+    conditions: Mapping[str, Condition],
+    keep_out_things: Iterable[str],
+    res: float,
+) -> list[Effect]:
+    shape = regions.shape
+    full = np.ones(shape, dtype=np.bool_)
+    full_box: Box = (0, shape[0], 0, shape[1])
+    digests: dict[str, str] = {}
+
+    def area(thing: str) -> tuple[Box, BoolGrid, str] | None:
+        if thing == regions.map_iri:
+            return full_box, full, "all"
+        m = regions.masks.get(thing)
+        if m is None:
+            return None
+        box = regions.boxes[thing]
+        if thing not in digests:
+            digests[thing] = hashlib.sha1(_crop(m, box).tobytes()).hexdigest()[:16]  # noqa: S324
+        return box, m, digests[thing]
+
+    assertions = list(assertions)
+    factors: dict[str, float] = {}
+    for a in assertions:
+        if a.predicate == _P_FACTOR:
+            v = _num(a.obj_term, math.nan)
+            if math.isfinite(v) and v > 0:
+                factors[a.thing] = min(factors.get(a.thing, v), v)
+    out: list[Effect] = []
+    for a in assertions:
+        where = area(a.thing)
+        if where is None:
+            continue
+        box, mask, digest = where
+        p = a.predicate
+        if p in (_P_TERRAIN, _P_HAZARD):
+            cond = conditions.get(a.obj)
+            if cond is None:
+                logger.warning("%s: unknown %s %s (no numbers for it)", a.source, p, a.obj)
+                continue
+            if cond.safety_margin > 0 and cond.kind == "hazard":
+                fbox, fmask = _inflate(mask, box, cond.safety_margin, res)
+                fdigest = f"{digest}+{cond.safety_margin!r}"
+            else:
+                fbox, fmask, fdigest = box, _crop(mask, box), digest
+            if cond.avoid:
+                out.append(_make_effect(a, "blocked", 1.0, fbox, fmask, fdigest))
+            if cond.multiplier != 1.0:
+                out.append(_make_effect(a, "cost", cond.multiplier, fbox, fmask, fdigest))
+            if math.isfinite(cond.speed_limit):
+                out.append(_make_effect(a, "speed", cond.speed_limit, fbox, fmask, fdigest))
+        elif p == _P_SPEED:
+            v = _num(a.obj_term, math.nan)
+            if math.isfinite(v) and v >= 0:
+                out.append(_make_effect(a, "speed", v, box, _crop(mask, box), digest))
+        elif p == _P_MARGIN:
+            v = _num(a.obj_term, math.nan)
+            if math.isfinite(v) and v >= 0:
+                fbox, fmask = _inflate(mask, box, v, res)
+                out.append(_make_effect(a, "blocked", 1.0, fbox, fmask, f"{digest}+{v!r}"))
+        elif p == _P_KEEPOUT:
+            if _bool(a.obj_term):
+                out.append(_make_effect(a, "blocked", 1.0, box, _crop(mask, box), digest))
+        elif p == _P_PREFERRED:
+            if _bool(a.obj_term):
+                f = factors.get(a.thing, DEFAULT_PREFERENCE_FACTOR)
+                out.append(_make_effect(a, "discount", f, box, _crop(mask, box), digest))
+        elif p == _P_FACTOR:
+            v = _num(a.obj_term, math.nan)
+            if math.isfinite(v) and v > 0:
+                out.append(_make_effect(a, "discount", v, box, _crop(mask, box), digest))
+    for thing in keep_out_things:
+        where = area(thing)
+        if where is None:
+            continue
+        box, mask, digest = where
+        a = _Assertion(
+            thing, False, thing, RDF.type, INTERO.KeepOutZone, IRI(INTERO.KeepOutZone), None
+        )
+        out.append(_make_effect(a, "blocked", 1.0, box, _crop(mask, box), digest))
+    return out
+
+
+# -- layers ----------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledLayers:
+    """The cost field of one map as the store describes it now.
+
+    Attributes
+    ----------
+    map_iri, shape, resolution, origin
+        The map.
+    base_blocked, base_cost
+        The knowledge-free map: its own occupancy plus obstacles, and its own cost multipliers.
+    blocked, cost, speed_limit
+        The compiled layers (see the module docs).
+    effects
+        Every contribution, with its source and cells.
+    state_token
+        The store state they were compiled from (None: not cacheable).
+    recompiled_cells
+        Cells recomputed by this compilation (all of them for a full compile).
+    """
+
+    map_iri: str
+    shape: tuple[int, int]
+    resolution: float
+    origin: tuple[float, float]
+    base_blocked: BoolGrid
+    base_cost: FloatGrid
+    blocked: BoolGrid
+    cost: FloatGrid
+    speed_limit: FloatGrid
+    effects: tuple[Effect, ...]
+    state_token: str | None
+    recompiled_cells: int
+    labels: Mapping[str, str] = field(default_factory=dict)
+
+    def base_map(self) -> GridMap:
+        """The knowledge-free map."""
+        return GridMap(
+            blocked=self.base_blocked,
+            resolution=self.resolution,
+            origin=self.origin,
+            iri=self.map_iri,
+            costs=self.base_cost,
+        )
+
+    def sources_at(self, row: int, col: int) -> list[str]:
+        """Sources (fact IRIs, things) whose effects cover cell ``(row, col)``."""
+        cell = np.array([[row, col]], dtype=np.int64)
+        return sorted({e.source for e in self.effects if e.touches(cell)})
+
+    def provenance(self) -> dict[str, BoolGrid]:
+        """Source -> the cells its effects touched."""
+        out: dict[str, BoolGrid] = {}
+        for e in self.effects:
+            m = out.setdefault(e.source, np.zeros(self.shape, dtype=np.bool_))
+            r0, r1, c0, c1 = e.box
+            m[r0:r1, c0:c1] |= e.mask
+        return out
+
+
+def _apply(
+    window: Box,
+    effects: Iterable[Effect],
+    base_blocked: BoolGrid,
+    base_cost: FloatGrid,
+    blocked: BoolGrid,
+    cost: FloatGrid,
+    speed: FloatGrid,
+) -> None:
+    """Recompute the layers inside ``window`` from the base and every effect reaching into it."""
+    w0, w1, v0, v1 = window
+    cond = np.ones((w1 - w0, v1 - v0), dtype=np.float64)
+    disc = np.ones_like(cond)
+    spd = np.full_like(cond, math.inf)
+    blk = base_blocked[w0:w1, v0:v1].copy()
+    for e in effects:
+        r0, r1, c0, c1 = e.box
+        a0, a1, b0, b1 = max(r0, w0), min(r1, w1), max(c0, v0), min(c1, v1)
+        if a0 >= a1 or b0 >= b1:
+            continue
+        m = e.mask[a0 - r0 : a1 - r0, b0 - c0 : b1 - c0]
+        sl = (slice(a0 - w0, a1 - w0), slice(b0 - v0, b1 - v0))
+        if e.layer == "blocked":
+            blk[sl] |= m
+        elif e.layer == "cost":
+            np.maximum(cond[sl], np.where(m, e.value, 1.0), out=cond[sl])
+        elif e.layer == "discount":
+            np.minimum(disc[sl], np.where(m, e.value, 1.0), out=disc[sl])
+        else:
+            np.minimum(spd[sl], np.where(m, e.value, math.inf), out=spd[sl])
+    blocked[w0:w1, v0:v1] = blk
+    cost[w0:w1, v0:v1] = base_cost[w0:w1, v0:v1] * cond * disc
+    speed[w0:w1, v0:v1] = spd
+
+
+@dataclass
+class _CacheEntry:
+    layers: CompiledLayers
+    valid_until: dt.datetime | None
+
+
+_CACHE: weakref.WeakKeyDictionary[Store, dict[str, _CacheEntry]] = weakref.WeakKeyDictionary()
+_CACHE_LOCK = threading.Lock()
+
+
+def _cached(store: Store, map_iri: str) -> _CacheEntry | None:
+    with _CACHE_LOCK:
+        try:
+            return _CACHE.get(store, {}).get(map_iri)
+        except TypeError:  # a store that cannot be weakly referenced is never cached
+            return None
+
+
+def _remember(store: Store, map_iri: str, entry: _CacheEntry) -> None:
+    with _CACHE_LOCK:
+        try:
+            _CACHE.setdefault(store, {})[map_iri] = entry
+        except TypeError:
+            return
+
+
+def compile_layers(
+    store: Store,
+    gm: GridMap,
+    *,
+    now: dt.datetime | None = None,
+    regions: MapRegions | None = None,
+    use_cache: bool = True,
+) -> CompiledLayers:
+    """Compile the store's knowledge about map ``gm`` (identified by ``gm.iri``) into layers.
+
+    Parameters
+    ----------
+    store
+        The knowledge store.
+    gm
+        The map: its occupancy and own costs are the base; regions on ``gm.iri`` tie facts to cells.
+    now
+        The instant facts are evaluated at (default: the current UTC time).
+    regions
+        Already rasterised regions of the map (loaded when None).
+    use_cache
+        Reuse / update the cached layers of this store and map.
+
+    Raises
+    ------
+    StoreError
+        When the store fails or holds malformed region data.
+    """
+    when = now or dt.datetime.now(dt.UTC)
+    if when.tzinfo is None:
+        when = when.replace(tzinfo=dt.UTC)
+    token = store.state_token() if use_cache else None
+    prior = _cached(store, gm.iri) if token is not None else None
+    if (
+        prior is not None
+        and prior.layers.state_token == token
+        and (prior.valid_until is None or when < prior.valid_until)
+        and prior.layers.shape == gm.shape
+    ):
+        return prior.layers
+    if regions is None:
+        regions = load_regions(store, gm.iri, shape=gm.shape, res=gm.resolution)
+    assertions, next_change = _current_assertions(store, when)
+    keep_out = [str(r["thing"]) for r in store.select(_query("keep_out_things.rq")).rows]
+    # Reading the terrain and hazard numbers may parse the ontology: only when something needs it.
+    needs_types = any(
+        a.predicate in (_P_TERRAIN, _P_HAZARD) and (a.thing in regions.masks or a.thing == gm.iri)
+        for a in assertions
+    )
+    conditions = condition_types(store) if needs_types else {}
+    effects = _effects(assertions, regions, conditions, keep_out, gm.resolution)
+    base_blocked = gm.blocked | regions.union(regions.obstacles())
+    base_cost = gm.multipliers()
+    rows, cols = gm.shape
+
+    if (
+        prior is not None
+        and prior.layers.shape == gm.shape
+        and np.array_equal(prior.layers.base_blocked, base_blocked)
+        and np.array_equal(prior.layers.base_cost, base_cost)
+    ):
+        old = {e.key: e for e in prior.layers.effects}
+        new = {e.key: e for e in effects}
+        changed = [old[k] for k in old.keys() - new.keys()] + [
+            new[k] for k in new.keys() - old.keys()
+        ]
+        blocked = prior.layers.blocked.copy()
+        cost = prior.layers.cost.copy()
+        speed = prior.layers.speed_limit.copy()
+        touched = np.zeros(gm.shape, dtype=np.bool_)
+        for e in changed:
+            _apply(e.box, effects, base_blocked, base_cost, blocked, cost, speed)
+            r0, r1, c0, c1 = e.box
+            touched[r0:r1, c0:c1] = True
+        recompiled = int(np.count_nonzero(touched))
+        logger.debug(
+            "recompiled %d cells of %s (%d effects changed)", recompiled, gm.iri, len(changed)
+        )
+    else:
+        blocked = np.empty(gm.shape, dtype=np.bool_)
+        cost = np.empty(gm.shape, dtype=np.float64)
+        speed = np.empty(gm.shape, dtype=np.float64)
+        _apply((0, rows, 0, cols), effects, base_blocked, base_cost, blocked, cost, speed)
+        recompiled = rows * cols
+    labels = dict(regions.labels)
+    labels.update({c.iri: c.label for c in conditions.values()})
+    layers = CompiledLayers(
+        map_iri=gm.iri,
+        shape=gm.shape,
+        resolution=gm.resolution,
+        origin=gm.origin,
+        base_blocked=base_blocked,
+        base_cost=base_cost,
+        blocked=blocked,
+        cost=cost,
+        speed_limit=speed,
+        effects=tuple(effects),
+        state_token=token,
+        recompiled_cells=recompiled,
+        labels=labels,
+    )
+    if token is not None:
+        _remember(store, gm.iri, _CacheEntry(layers, next_change))
+    return layers
+
+
+def compile_site(
+    store: Store, iri: str, *, now: dt.datetime | None = None, use_cache: bool = True
+) -> CompiledLayers:
+    """Compile the grid map of a site (or a map) held in the store.
+
+    Raises
+    ------
+    StoreError
+        When the store holds no usable ``intero:GridMap`` for ``iri``.
+    """
+    header = map_header(store, iri)
+    shape = (header.rows, header.cols)
+    regions = load_regions(store, header.iri, shape=shape, res=header.resolution)
+    gm = GridMap(
+        blocked=np.zeros(shape, dtype=np.bool_),
+        resolution=header.resolution,
+        origin=header.origin,
+        iri=header.iri,
+    )
+    return compile_layers(store, gm, now=now, regions=regions, use_cache=use_cache)
+
+
+# -- explanations ----------------------------------------------------------------------------------
+
+_CATEGORY_OF_PREDICATE = {
+    _P_TERRAIN: "terrain",
+    _P_HAZARD: "hazard",
+    _P_SPEED: "speed_limit",
+    _P_MARGIN: "safety_margin",
+    _P_PREFERRED: "path_preference",
+    _P_FACTOR: "path_preference",
+    _P_KEEPOUT: "keep_out",
+    RDF.type: "keep_out",
+}
+
+
+def _snake(name: str) -> str:
+    out = "".join(f"_{ch.lower()}" if ch.isupper() else ch for ch in name).lstrip("_")
+    return out.removesuffix("_fact")
+
+
+@dataclass(frozen=True)
+class SourceDetails:
+    """What an explanation says about a source: its label, category and the text behind it."""
+
+    iri: str
+    label: str | None
+    category: str | None
+    intervention: str | None
+    source_text: str | None
+    record_id: str | None
+
+
+def source_details(store: Store, iris: Iterable[str]) -> dict[str, SourceDetails]:
+    """Label, fact category (``terrain``, ``hazard``, ...) and rationale text of each source.
+
+    The category is the ``intero:categoryName`` of the fact's class (or the snake-case name of a
+    ``...Fact`` class when the ontology is not loaded); the text is the ``intero:rationaleText`` of
+    the intervention the fact ``prov:wasDerivedFrom``.
+
+    Raises
+    ------
+    StoreError
+        When the store fails.
+    """
+    out: dict[str, SourceDetails] = {}
+    for iri in dict.fromkeys(iris):
+        label = category = intervention = text = record = None
+        for row in store.select(_query("source_details.rq"), {"source": IRI(iri)}).rows:
+            lab = row.get("label")
+            if isinstance(lab, Literal) and (label is None or lab.lang in (None, "en")):
+                label = lab.value
+            cat = row.get("category")
+            if isinstance(cat, Literal):
+                category = cat.value
+            elif category is None:
+                cls = row.get("class")
+                local = str(cls).rsplit("#", 1)[-1] if isinstance(cls, IRI) else ""
+                if local.endswith("Fact") and local != "Fact":
+                    category = _snake(local)
+            inv = row.get("intervention")
+            if isinstance(inv, IRI):
+                intervention = str(inv)
+            txt = row.get("text")
+            if isinstance(txt, Literal):
+                text = txt.value
+            rec = row.get("recordId")
+            if isinstance(rec, Literal):
+                record = rec.value
+        out[iri] = SourceDetails(iri, label, category, intervention, text, record)
+    return out
+
+
+def category_of_predicate(predicate: str) -> str:
+    """The fact category a predicate belongs to (for site data, which has no Fact class)."""
+    return _CATEGORY_OF_PREDICATE.get(predicate, "other")

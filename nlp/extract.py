@@ -1,0 +1,1094 @@
+"""Rationale text to typed facts: the domain rules over spaCy's parse and the lexicon.
+
+For each sentence, and within it each clause (split at ``;``, ``,``, ``but`` and clause-level
+``and``):
+
+- lexicon mentions of terrain and hazard kinds give ``terrain`` / ``hazard`` / ``localization``
+  facts; negation ("no", "not", "no longer", "without", "free of") and clearing predicates
+  ("gone", "cleared", "filled", "has left") set the polarity; "dry now" negates wet ground;
+- speeds give ``speed_limit`` facts (m/s), distances with clearance cues ("keep", "stay",
+  "clearance", "away from") ``safety_margin`` facts (m); other distances size the condition;
+- preference verbs ("use", "take", "stick to"; "avoid", "stay off") with a zone give
+  ``path_preference``; rule phrases ("one way", "give way", "no entry", "closed") ``traffic_rule``;
+- sequence cues ("wait for", "until", "once", "before", "after", "as soon as", "first ... then",
+  "queue behind") give ``task_sequence`` facts with a :class:`~nlp.facts.Precondition` naming the
+  robots, tasks or objects involved;
+- zone and obstacle mentions (labels from the store) are the subjects of the facts in their
+  clause; without one, the record's own location is;
+- what none of this covers but names a known place or robot is kept as an ``other`` fact from
+  the OpenIE-style clause (:mod:`nlp.clauses`).
+
+The override direction (the human slowing the robot down or speeding it up) is evidence: it
+raises or lowers each fact's confidence.
+"""
+
+from __future__ import annotations
+
+__all__ = ["Context", "RationaleExtractor"]
+
+import logging
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+from nlp.clauses import extract_clauses
+from nlp.facts import Extraction, Fact, Precondition
+from nlp.lexicon import Lexicon
+from nlp.matching import DomainMatcher, Mention
+from nlp.quantities import Quantity, find_quantities
+from nlp.records import MAX_TEXT_CHARS, RationaleRecord
+from ontology.namespaces import INTERO, RDFS
+
+logger = logging.getLogger(__name__)
+
+ROBOT_BASE = "https://w3id.org/intero/robot/"
+
+# --- grammar cues (English function words and phrases, not domain vocabulary) -------------------
+_NEG_WORDS = frozenset({"no", "not", "n't", "never", "without", "none", "nothing", "nt", "non"})
+# Verbs a negation may govern and still negate the condition ("isn't muddy", "didn't see mud").
+_STATE_VERBS = frozenset(
+    {
+        "be",
+        "have",
+        "get",
+        "seem",
+        "look",
+        "remain",
+        "feel",
+        "find",
+        "see",
+        "notice",
+        "exist",
+        "spot",
+        "there",
+        "appear",
+        "stay",
+    }
+)
+_CLEARING = frozenset(
+    {
+        "gone",
+        "clear",
+        "cleared",
+        "clears",
+        "remove",
+        "removed",
+        "fix",
+        "fixed",
+        "filled",
+        "fill",
+        "repaired",
+        "repair",
+        "backfilled",
+        "covered",
+        "dried",
+        "swept",
+        "cleaned",
+        "finished",
+        "done",
+        "over",
+        "stopped",
+        "left",
+        "moved",
+        "tidied",
+        "away",
+        "resolved",
+        "ended",
+        "packed",
+        "drained",
+        "cured",
+        "hardened",
+        "scraped",
+        "sorted",
+        "patched",
+        "graded",
+        "levelled",
+        "leveled",
+        "flattened",
+    }
+)
+_DRY = frozenset({"dry", "dried", "drier"})
+_SLOW_CUES = re.compile(
+    r"\b(slow\w*|cautious\w*|careful\w*|crawl\w*|halt\w*|stop\w*|brake\w*|easy|gently|gentle)\b"
+)
+_FAST_CUES = re.compile(r"\b(fast\w*|quick\w*|speed(?:ing)? up|hurry\w*|rush\w*|faster|briskly)\b")
+_MARGIN_CUES = re.compile(
+    r"\b(keep\w*|stay\w*|clearance|clear of|margin|buffer|distance|away|back|berth|gap|at least|"
+    r"min(?:imum)?|offset|maintain|leave|give)\b"
+)
+_SPEED_WORD_LIMIT = re.compile(
+    r"\b(?:speed limit|limit|max(?:imum)?|top speed|speed|no more than|not more than|at most|"
+    r"under|below|slow(?:\s+down)? to|reduce(?:d)? to|keep it (?:under|below|at))"
+    r"\s*(?:is|of|to|at|:|=)?\s*(?P<num>\d+(?:[.,]\d+)?|[.,]\d+)"
+    r"(?!\s*(?:%|x|times|robots?|min|s\b|sec|seconds|m\b|cm|mm|ft|metre|meter))",
+    re.IGNORECASE,
+)
+_PREFER_VERBS = frozenset(
+    {"use", "take", "prefer", "stick", "follow", "route", "go", "travel", "drive", "head", "run"}
+)
+_PREFER_PHRASE = re.compile(
+    r"\b(use|take|prefer\w*|stick(?:ing)? to|follow|route|(?:better|best|quicker|safer|smoother)"
+    r"(?: to go)? (?:via|through|by)|go (?:via|through|by)|(?:is|are) (?:better|best|quicker|safer|"
+    r"smoother))\b"
+)
+_AVOID_PHRASE = re.compile(
+    r"\b(avoid\w*|bypass\w*|stay(?:ing)? off|keep(?:ing)? off|stay(?:ing)? away from|"
+    r"keep(?:ing)? away from|go(?:ing)? around|detour\w*|steer clear of|not through|never through|"
+    r"don'?t use|do not use|don'?t take|do not take|not via|don'?t go (?:via|through)|"
+    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+(?:on|in|through))\b"
+)
+_KEEP_OUT = re.compile(
+    r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
+    r"off[- ]limits|no[- ]go|out of bounds|restricted|barricaded|fenced off|cordoned off|"
+    r"taped off|shut|blocked off|not allowed (?:in|on|into))\b"
+)
+_REOPEN = re.compile(r"\b(re-?opened|open again|back open|open now|is open|reopen\w*)\b")
+_RULES = re.compile(
+    r"\b(one[- ]way|give way|giving way|yield\w*|right of way|priority|"
+    r"keep (?:to the )?(?:left|right)|"
+    r"drive on the (?:left|right)|stay (?:to the )?(?:left|right)|no overtaking|no passing|"
+    r"do not overtake|don'?t overtake|never overtake|stop (?:at|before)|full stop|"
+    r"sound (?:the |your )?horn|"
+    r"honk\w*|beep\w*|one (?:robot |amr |at )?at a time|one at a time|single file|no reversing|"
+    r"reverse (?:in|out)|no turning|no u-?turns?|no parking|don'?t park|do not park|no stopping|"
+    r"must stop|always stop|check (?:both|left and right))\b"
+)
+_SEQ_STRONG = re.compile(
+    r"\b(wait(?:ing|ed|s)? (?:for|till|until|on|til)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
+    r"in sync with|hold(?:ing)? (?:for|until|till|on)|let (?:\w+ ){1,2}(?:go|pass) first|"
+    r"go(?:es)? first|only (?:after|once|when)|not before|first\b.+\bthen)\b"
+)
+_SEQ_WEAK = re.compile(r"\b(before|after|until|till|untill|til|once|behind|when|then)\b")
+_PATHWAY_VERBS = re.compile(
+    r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|gets? out|move[sd]? out|cross\w*|"
+    r"go(?:es)? first|behind|out of|gone|past|drive[sn]? (?:by|past)|backs? out|reverse[sd]? out|"
+    r"vacate\w*|comes? (?:out|down|off)|off the)\b"
+)
+_OBJECT_VERBS = re.compile(
+    r"\b(unload\w*|offload\w*|deliver\w*|drop\w*|arriv\w*|brought|bring\w*|dump\w*|restock\w*|"
+    r"supply|supplied|stack(?:ed|ing)|lands?|landed|set down|put down)\b"
+)
+_FREE_WORDS = re.compile(
+    r"\b(free|empty|vacant|available|clear|cleared|unoccupied|quiet|nobody|no one|no-one)\b"
+)
+_DONE_WORDS = re.compile(r"\b(done|finish\w*|complet\w*|over|ends?|ended)\b")
+_TASK_NOUN = re.compile(
+    r"\b(hand-?overs?|handing over|loading|unloading|offloading|delivery|deliveries|pour(?:ing)?|"
+    r"lift(?:ing|s)?|inspection|install\w*|pick-?up|picking|placing|placement|drop-?off|"
+    r"transfer|cleaning|welding|survey\w*|shift change|break)\b"
+)
+_GENERIC_OBJECT = re.compile(
+    r"\b(materials?|pallets?|loads?|deliver(?:y|ies)|blocks?|bricks?|panels?|bundles?|tiles?|"
+    r"boards?|pipes?|beams?|bags?|crates?|boxes|box|parts|supplies|formwork|cement|timber|"
+    r"steel|glass|rebar bundles?|containers?|stock|goods|skips?)\b"
+)
+
+_CONDITION_CONF = 0.85
+_FUZZY_CONF = 0.65
+
+
+@dataclass(frozen=True, slots=True)
+class Context:
+    """What the record says about where and who, already grounded to IRIs where possible."""
+
+    subject: str | None = None
+    robot: str | None = None
+    robot_id: str | None = None
+    zone: str | None = None
+    slowing: bool | None = None
+    v_robot: float | None = None
+
+
+def robot_iri(robot_id: str, lexicon: Lexicon | None = None) -> str:
+    """The robot's IRI in the store, or ``<https://w3id.org/intero/robot/ID>`` when unknown."""
+    if lexicon is not None:
+        entry = lexicon.robot(robot_id)
+        if entry is not None:
+            return entry.iri
+    safe = re.sub(r"[^A-Za-z0-9._~-]", "_", robot_id.strip())
+    return f"{ROBOT_BASE}{safe}"
+
+
+@dataclass
+class _Clause:
+    start: int  # token indices within doc
+    end: int
+    mentions: list[Mention]
+
+    def text(self, doc: Any) -> str:
+        return str(doc[self.start : self.end].text)
+
+
+def _clause_bounds(sent: Any) -> list[tuple[int, int]]:
+    bounds: list[tuple[int, int]] = []
+    start = sent.start
+    for tok in sent:
+        cut = False
+        if tok.text in (";", ",", ":", "!", "?", "(", ")", "-", "–", "/") and tok.i > start:
+            # A slash inside a word pair ("loading/unloading") is not a clause break.
+            cut = tok.text != "/" or tok.whitespace_ != ""
+        elif (
+            tok.lower_ in ("but", "though", "although", "however", "whereas", "so")
+            and tok.i > start
+        ) or (
+            tok.lower_ in ("and", "&", "plus")
+            and tok.i > start
+            and tok.head.pos_ in ("VERB", "AUX", "ADJ")
+            and tok.i + 1 < sent.end
+            and tok.nbor(1).pos_ not in ("ADJ",)
+        ):
+            cut = True
+        if cut:
+            if tok.i > start:
+                bounds.append((start, tok.i))
+            start = tok.i + 1
+    if start < sent.end:
+        bounds.append((start, sent.end))
+    return bounds or [(sent.start, sent.end)]
+
+
+class RationaleExtractor:
+    """Extracts :class:`~nlp.facts.Fact` from rationale text.
+
+    Parameters
+    ----------
+    nlp
+        A spaCy ``Language`` with a dependency parser (see :func:`nlp.language.load_language`).
+    lexicon
+        Names of terrain and hazard kinds, zones, obstacles, robots, objects and tasks.
+    keep_other
+        Also keep ``other`` facts from OpenIE clauses that name a known place or robot.
+    """
+
+    def __init__(self, nlp: Any, lexicon: Lexicon, *, keep_other: bool = True) -> None:
+        self.nlp = nlp
+        self.lexicon = lexicon
+        self.keep_other = keep_other
+        self._matcher = DomainMatcher(nlp, lexicon)
+
+    # -- public --------------------------------------------------------------------------------
+
+    def context_for(self, record: RationaleRecord, *, subject: str | None = None) -> Context:
+        """The :class:`Context` of ``record`` (its zone, robot and override direction)."""
+        zone = None
+        if record.zone:
+            entry = self.lexicon.resolve_zone(record.zone)
+            zone = entry.iri if entry else (record.zone if "://" in record.zone else None)
+        slowing = None
+        if record.v_human is not None and record.v_human != 0:
+            slowing = record.v_human < 0
+        return Context(
+            subject=subject or zone,
+            robot=robot_iri(record.robot, self.lexicon) if record.robot else None,
+            robot_id=record.robot,
+            zone=zone,
+            slowing=slowing,
+            v_robot=record.v_robot,
+        )
+
+    def context_for_robot(self, robot_id: str | None) -> Context:
+        """A :class:`Context` naming only the robot the text is about."""
+        if not robot_id:
+            return Context()
+        return Context(robot=robot_iri(robot_id, self.lexicon), robot_id=robot_id)
+
+    def extract(self, text: str, context: Context | None = None) -> Extraction:
+        """The facts of one text (see the module docstring).
+
+        Raises
+        ------
+        nlp.errors.RationaleInputError
+            When ``text`` is empty or longer than :data:`~nlp.records.MAX_TEXT_CHARS`.
+        """
+        _check_text(text)
+        return self._extract_doc(self.nlp(text), context or Context())
+
+    def extract_many(
+        self, items: Iterable[tuple[str, Context | None]], *, batch_size: int = 64
+    ) -> list[Extraction]:
+        """Like :meth:`extract` for many texts, parsed in batches (faster)."""
+        pairs = list(items)
+        for text, _ in pairs:
+            _check_text(text)
+        docs = self.nlp.pipe((t for t, _ in pairs), batch_size=batch_size)
+        return [self._extract_doc(d, c or Context()) for d, (_, c) in zip(docs, pairs, strict=True)]
+
+    # -- the rules ------------------------------------------------------------------------------
+
+    def _extract_doc(self, doc: Any, ctx: Context) -> Extraction:
+        text = doc.text
+        mentions = self._matcher.mentions(doc)
+        facts: list[Fact] = []
+        quantities = find_quantities(text)
+        used_q: set[int] = set()
+        for sent in doc.sents:
+            sent_mentions = [m for m in mentions if sent.start <= m.start < sent.end]
+            clauses = [
+                _Clause(s, e, [m for m in sent_mentions if s <= m.start < e])
+                for s, e in _clause_bounds(sent)
+            ]
+            sent_places = [m for m in sent_mentions if m.kind in ("zone", "obstacle")]
+            for ci, clause in enumerate(clauses):
+                facts.extend(
+                    self._clause_facts(
+                        doc, clauses, ci, clause, sent_places, ctx, quantities, used_q
+                    )
+                )
+            facts.extend(self._sequence_facts(doc, sent, sent_mentions, ctx))
+            until = _until_time(sent.text)
+            if until is not None:
+                facts = [
+                    replace(f, until=until) if sent.start_char <= f.span[0] < sent.end_char else f
+                    for f in facts
+                ]
+        facts.extend(self._speed_words(doc, ctx, clauses_of(doc, mentions), quantities))
+        if not facts and self.keep_other:
+            facts.extend(self._other_facts(doc, mentions))
+        facts = _dedupe([self._evidence(f, ctx, text) for f in facts])
+        reason = None if facts else _no_fact_reason(doc, mentions)
+        return Extraction(text=text, facts=tuple(facts), reason=reason)
+
+    # subject resolution
+    def _place_for(
+        self,
+        clause: _Clause,
+        clauses: list[_Clause],
+        ci: int,
+        sent_places: list[Mention],
+        anchor: int,
+    ) -> Mention | None:
+        places = [m for m in clause.mentions if m.kind in ("zone", "obstacle")]
+        if places:
+            return min(places, key=lambda m: abs(m.start - anchor))
+        # A fragment like "ramp: mud" or "mud, north gate" names the place in a neighbour clause
+        # that has no condition of its own.
+        for j in (ci - 1, ci + 1):
+            if 0 <= j < len(clauses):
+                nb = clauses[j]
+                nb_places = [m for m in nb.mentions if m.kind in ("zone", "obstacle")]
+                nb_conditions = [m for m in nb.mentions if m.kind in ("terrain", "hazard")]
+                if nb_places and not nb_conditions:
+                    return nb_places[0]
+        if len({m.iri for m in sent_places}) == 1:
+            return sent_places[0]  # the one place the sentence names
+        # Otherwise the place named last before this clause in the sentence ("potholes by the
+        # south gate, 0.2 m/s max").
+        for j in range(ci - 1, -1, -1):
+            prev = [m for m in clauses[j].mentions if m.kind in ("zone", "obstacle")]
+            if prev:
+                return prev[-1]
+        return None
+
+    def _subject(self, place: Mention | None, ctx: Context) -> tuple[str | None, str | None, bool]:
+        if place is not None and place.iri:
+            return place.iri, place.text, True
+        return ctx.subject, None, False
+
+    def _clause_facts(
+        self,
+        doc: Any,
+        clauses: list[_Clause],
+        ci: int,
+        clause: _Clause,
+        sent_places: list[Mention],
+        ctx: Context,
+        quantities: list[Quantity],
+        used_q: set[int],
+    ) -> list[Fact]:
+        out: list[Fact] = []
+        ctext = clause.text(doc).lower()
+        c_start_char = doc[clause.start].idx
+        c_end_char = doc[clause.end - 1].idx + len(doc[clause.end - 1])
+        seq_clause = bool(_SEQ_STRONG.search(ctext))
+        conditions = [m for m in clause.mentions if m.kind in ("terrain", "hazard")]
+        # conditions
+        for m in conditions:
+            place = self._place_for(clause, clauses, ci, sent_places, m.start)
+            subject, zlabel, from_text = self._subject(place, ctx)
+            polarity = not self._negated(doc, clause, m)
+            cat = "terrain" if m.kind == "terrain" else "hazard"
+            if m.iri == INTERO.LocalisationLoss:
+                cat = "localization"
+            predicate = INTERO.hasTerrain if m.kind == "terrain" else INTERO.hasHazard
+            span = (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1]))
+            out.append(
+                Fact(
+                    category=cat,
+                    subject=subject,
+                    predicate=predicate,
+                    object=m.iri,
+                    polarity=polarity,
+                    confidence=_FUZZY_CONF if m.fuzzy else _CONDITION_CONF,
+                    span=span,
+                    zone_label=zlabel,
+                    subject_from_text=from_text,
+                    evidence=m.text,
+                )
+            )
+        # "the ramp is dry now": wet ground is gone
+        if not any(m.kind == "terrain" for m in conditions):
+            for tok in doc[clause.start : clause.end]:
+                if tok.lower_ in _DRY and not any(
+                    m.start <= tok.i < m.end for m in clause.mentions
+                ):
+                    place = self._place_for(clause, clauses, ci, sent_places, tok.i)
+                    subject, zlabel, from_text = self._subject(place, ctx)
+                    out.append(
+                        Fact(
+                            category="terrain",
+                            subject=subject,
+                            predicate=INTERO.hasTerrain,
+                            object=None,
+                            polarity=False,
+                            confidence=0.7,
+                            span=(tok.idx, tok.idx + len(tok)),
+                            zone_label=zlabel,
+                            subject_from_text=from_text,
+                            evidence=tok.text,
+                        )
+                    )
+                    break
+        # quantities in this clause
+        for qi, q in enumerate(quantities):
+            if qi in used_q or not (c_start_char <= q.start < c_end_char):
+                continue
+            if q.kind == "speed":
+                # "from 1 m/s to 0.3 m/s": the limit is the second one
+                before = doc.text[max(0, q.start - 6) : q.start].lower()
+                if "from" in before and any(
+                    o.kind == "speed" and o.start > q.start and o.start - q.end < 12
+                    for o in quantities
+                ):
+                    used_q.add(qi)
+                    continue
+                used_q.add(qi)
+                place = self._place_for(clause, clauses, ci, sent_places, _tok_at(doc, q.start))
+                subject, zlabel, from_text = self._subject(place, ctx)
+                out.append(
+                    Fact(
+                        category="speed_limit",
+                        subject=subject,
+                        predicate=INTERO.speedLimit,
+                        object=None,
+                        value=q.si_value,
+                        unit="m/s",
+                        confidence=0.9,
+                        span=(q.start, q.end),
+                        zone_label=zlabel,
+                        subject_from_text=from_text,
+                        evidence=doc.text[q.start : q.end],
+                    )
+                )
+            else:
+                used_q.add(qi)
+                window = doc.text[
+                    max(c_start_char, q.start - 40) : min(c_end_char, q.end + 25)
+                ].lower()
+                is_margin = bool(_MARGIN_CUES.search(window)) or bool(
+                    re.search(r"\bwithin\b", window) and re.search(r"\b(not|n't|never|no)\b", ctext)
+                )
+                dimension = re.search(
+                    r"\b(deep|wide|long|high|tall|across|diameter|depth|width)\b",
+                    doc.text[q.end : min(c_end_char, q.end + 12)].lower(),
+                )
+                if is_margin and not dimension:
+                    places = [m for m in clause.mentions if m.kind in ("zone", "obstacle")]
+                    place = (
+                        min(places, key=lambda m: abs(doc[m.start].idx - q.end))
+                        if places
+                        else self._place_for(
+                            clause, clauses, ci, sent_places, _tok_at(doc, q.start)
+                        )
+                    )
+                    subject, zlabel, from_text = self._subject(place, ctx)
+                    out.append(
+                        Fact(
+                            category="safety_margin",
+                            subject=subject,
+                            predicate=INTERO.safetyMargin,
+                            object=None,
+                            value=q.si_value,
+                            unit="m",
+                            confidence=0.85,
+                            span=(q.start, q.end),
+                            zone_label=zlabel,
+                            subject_from_text=from_text,
+                            evidence=doc.text[q.start : q.end],
+                        )
+                    )
+                else:
+                    # a size of the condition in the same clause ("30 cm deep pothole")
+                    for k in range(len(out) - 1, -1, -1):
+                        f = out[k]
+                        if f.category in ("terrain", "hazard") and f.value is None and f.object:
+                            out[k] = replace(f, value=q.si_value, unit="m")
+                            break
+        # path preference
+        places = [m for m in clause.mentions if m.kind in ("zone", "obstacle")]
+        if places and not seq_clause:
+            avoid = _AVOID_PHRASE.search(ctext)
+            prefer = _PREFER_PHRASE.search(ctext)
+            negated_verb = self._negated_verb(doc, clause)
+            if avoid or prefer:
+                cue = avoid or prefer
+                assert cue is not None
+                target = _first_after(doc, places, clause, cue.end())
+                value = avoid is None and not negated_verb
+                if prefer and avoid is None and not self._prefer_verb_ok(doc, clause, target):
+                    target = None
+                if target is not None and not _KEEP_OUT.search(ctext):
+                    subject, zlabel, from_text = self._subject(target, ctx)
+                    out.append(
+                        Fact(
+                            category="path_preference",
+                            subject=subject,
+                            predicate=INTERO.preferred,
+                            object=None,
+                            value=value,
+                            confidence=0.75,
+                            span=(c_start_char, c_end_char),
+                            zone_label=zlabel,
+                            subject_from_text=from_text,
+                            evidence=ctext,
+                        )
+                    )
+        # traffic rules
+        keep_out = _KEEP_OUT.search(ctext)
+        reopen = _REOPEN.search(ctext)
+        rule = _RULES.search(ctext)
+        if keep_out or reopen or rule:
+            place = (
+                places[0]
+                if places
+                else self._place_for(clause, clauses, ci, sent_places, clause.start)
+            )
+            subject, zlabel, from_text = self._subject(place, ctx)
+            if keep_out or reopen:
+                polarity = not (reopen or self._negation_before_phrase(ctext, keep_out))
+                out.append(
+                    Fact(
+                        category="traffic_rule",
+                        subject=subject,
+                        predicate=INTERO.keepOut,
+                        object=None,
+                        value=True,
+                        polarity=polarity,
+                        confidence=0.8,
+                        span=(c_start_char, c_end_char),
+                        zone_label=zlabel,
+                        subject_from_text=from_text,
+                        evidence=(keep_out or reopen).group(0),  # type: ignore[union-attr]
+                    )
+                )
+            if rule and not (rule.group(0).startswith("priority") and seq_clause):
+                out.append(
+                    Fact(
+                        category="traffic_rule",
+                        subject=subject,
+                        predicate=INTERO.trafficRule,
+                        object=None,
+                        value=None,
+                        confidence=0.75,
+                        span=(c_start_char, c_end_char),
+                        zone_label=zlabel,
+                        subject_from_text=from_text,
+                        evidence=rule.group(0),
+                    )
+                )
+        return out
+
+    _NUMBER_THEN_MAX = re.compile(
+        r"(?<![\w.])(?P<num>\d+(?:[.,]\d+)?|[.,]\d+)\s*(?:max|maximum|tops|limit)\b", re.IGNORECASE
+    )
+
+    def _speed_words(
+        self,
+        doc: Any,
+        ctx: Context,
+        clauses: list[tuple[int, int, list[Mention]]],
+        quantities: list[Quantity],
+    ) -> list[Fact]:
+        """Speed limits written without a unit ("limit 0.3", "max 5"): m/s up to 3, else km/h."""
+        out: list[Fact] = []
+        found = [*_SPEED_WORD_LIMIT.finditer(doc.text), *self._NUMBER_THEN_MAX.finditer(doc.text)]
+        for m in found:
+            start, end = m.start("num"), m.end("num")
+            if any(q.start <= start < q.end for q in quantities):
+                continue
+            value = float(m.group("num").replace(",", "."))
+            if value <= 0:
+                continue
+            si = value if value <= 3 else value / 3.6
+            place = None
+            last_place: Mention | None = None
+            for cs, ce, ms in clauses:
+                places = [x for x in ms if x.kind in ("zone", "obstacle")]
+                if cs <= start < ce:
+                    place = places[0] if places else last_place
+                    break
+                if places:
+                    last_place = places[-1]
+            subject, zlabel, from_text = self._subject(place, ctx)
+            out.append(
+                Fact(
+                    category="speed_limit",
+                    subject=subject,
+                    predicate=INTERO.speedLimit,
+                    object=None,
+                    value=round(si, 12),
+                    unit="m/s",
+                    confidence=0.6,
+                    span=(m.start(), end),
+                    zone_label=zlabel,
+                    subject_from_text=from_text,
+                    evidence=m.group(0),
+                )
+            )
+        return out
+
+    # task sequence
+    def _sequence_facts(
+        self, doc: Any, sent: Any, mentions: list[Mention], ctx: Context
+    ) -> list[Fact]:
+        stext = sent.text.lower()
+        strong = _SEQ_STRONG.search(stext)
+        weak = None
+        if not strong:
+            for w in _SEQ_WEAK.finditer(stext):
+                if self._weak_cue_ok(doc, sent, w, mentions):
+                    weak = w
+                    break
+        cue = strong or weak
+        if cue is None:
+            return []
+        cue_char = sent.start_char + cue.start()
+        # what the cue governs: up to the next clause break
+        after = re.split(r"[,;:]| but | so | then ", stext[cue.start() :] + " ", maxsplit=1)[0]
+        robots = [m for m in mentions if m.kind == "robot"]
+        own = (ctx.robot_id or "").lower()
+        others = [r for r in robots if (r.robot_id or r.text).lower() != own]
+        waiting = None
+        # "v1 must wait for v2": the first robot named before the cue is the one that waits
+        before_cue = [r for r in others if doc[r.start].idx < cue_char]
+        after_cue = [r for r in others if doc[r.start].idx >= cue_char]
+        if before_cue and after_cue:
+            waiting = before_cue[0]
+            others = after_cue
+        zones = [m for m in mentions if m.kind == "zone"]
+        gates = zones[-1].iri if zones else ctx.zone
+        applies = self._robot_iri(waiting) if waiting else ctx.robot
+        objects = [m for m in mentions if m.kind == "object"]
+        tasks = [m for m in mentions if m.kind == "task"]
+        kind: str
+        pre: Precondition
+        done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
+        if others and done and not _PATHWAY_VERBS.search(after):
+            task_iri = tasks[0].iri if tasks else None
+            tn = _TASK_NOUN.search(stext)
+            kind = "TaskCompleted"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_task=task_iri,
+                task_label=tasks[0].text if tasks else (tn.group(0) if tn else None),
+                cleared_by=self._robot_iri(others[0]),
+                cue=cue.group(0),
+            )
+        elif others and (_PATHWAY_VERBS.search(after) or re.search(r"\bqueue", stext)):
+            kind = "PathwayClearedBy"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                cleared_by=self._robot_iri(others[0]),
+                cue=cue.group(0),
+            )
+        elif objects or (_OBJECT_VERBS.search(stext) and _GENERIC_OBJECT.search(stext)):
+            kind = "ObjectAvailableAt"
+            if objects:
+                obj_iri: str | None = objects[0].iri
+                obj_label: str | None = objects[0].text
+            else:
+                g = _GENERIC_OBJECT.search(stext)
+                obj_iri, obj_label = None, g.group(0) if g else None
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_object=obj_iri,
+                object_label=obj_label,
+                at_zone=gates,
+                cue=cue.group(0),
+            )
+        elif _FREE_WORDS.search(after) and not _TASK_NOUN.search(after) and not others:
+            kind = "WorkspaceFree"
+            pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
+        elif others and not _DONE_WORDS.search(after) and not _TASK_NOUN.search(after):
+            kind = "PathwayClearedBy"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                cleared_by=self._robot_iri(others[0]),
+                cue=cue.group(0),
+            )
+        else:
+            kind = "TaskCompleted"
+            task_iri = tasks[0].iri if tasks else None
+            tn = _TASK_NOUN.search(stext)
+            label = (
+                tasks[0].text if tasks else (tn.group(0) if tn else _after_cue_phrase(stext, cue))
+            )
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_task=task_iri,
+                task_label=label,
+                cleared_by=self._robot_iri(others[0]) if others else None,
+                cue=cue.group(0),
+            )
+        subject = applies or ctx.subject
+        return [
+            Fact(
+                category="task_sequence",
+                subject=subject,
+                predicate=INTERO.hasPrecondition,
+                object=INTERO[kind],
+                confidence=0.8 if strong else 0.65,
+                span=(sent.start_char, sent.end_char),
+                zone_label=zones[-1].text if zones else None,
+                subject_from_text=waiting is not None,
+                precondition=pre,
+                evidence=cue.group(0),
+            )
+        ]
+
+    def _weak_cue_ok(
+        self, doc: Any, sent: Any, cue: re.Match[str], mentions: list[Mention]
+    ) -> bool:
+        """A "before"/"after"/"until"/"once"/"behind"/"when" that orders work, not places."""
+        word = cue.group(0)
+        char = sent.start_char + cue.end()
+        rest = [t for t in sent if t.idx >= char][:6]
+        if not rest:
+            return word == "then"
+        nxt = rest[0]
+        ments_after = [
+            m for m in mentions if doc[m.start].idx >= char and doc[m.start].idx - char < 40
+        ]
+        robot_after = any(m.kind == "robot" for m in ments_after)
+        obj_after = any(m.kind in ("object", "task") for m in ments_after)
+        rest_text = " ".join(t.lower_ for t in rest)
+        if word == "behind":
+            return robot_after and not any(
+                m.kind in ("zone", "obstacle") and m.start == nxt.i for m in mentions
+            )
+        if word == "then":
+            return bool(re.search(r"\bfirst\b", sent.text.lower()[: cue.start()]))
+        if word == "when":
+            return (robot_after or obj_after) and bool(
+                _DONE_WORDS.search(rest_text)
+                or _PATHWAY_VERBS.search(rest_text)
+                or _FREE_WORDS.search(rest_text)
+            )
+        if word in ("until", "till", "untill", "til") and (
+            nxt.lower_ in ("it", "they", "this", "that") or _until_time(f"until {rest_text}")
+        ):
+            return False  # "until it dries out", "until eleven": how long the condition lasts
+        if robot_after or obj_after or _TASK_NOUN.search(rest_text):
+            return True
+        if _DONE_WORDS.search(rest_text):
+            return True
+        if nxt.tag_ == "VBG" or nxt.pos_ in ("VERB", "PRON"):
+            return not any(m.kind in ("terrain", "hazard") and m.start == nxt.i for m in mentions)
+        if word in ("until", "till", "untill", "til", "once") and (
+            _FREE_WORDS.search(rest_text)
+            or _DONE_WORDS.search(rest_text)
+            or _OBJECT_VERBS.search(rest_text)
+        ):
+            return True
+        return bool(
+            _GENERIC_OBJECT.match(" ".join(t.lower_ for t in rest[1:3]))
+            and _OBJECT_VERBS.search(sent.text.lower())
+        )
+
+    def _robot_iri(self, m: Mention) -> str:
+        if m.iri:
+            return m.iri
+        return robot_iri(m.robot_id or m.text, self.lexicon)
+
+    # negation
+    def _negated(self, doc: Any, clause: _Clause, m: Mention) -> bool:
+        ent = doc[m.start : m.end]
+        root = ent.root
+        ent_idx = set(range(m.start, m.end))
+        toks = doc[clause.start : clause.end]
+        for tok in toks:
+            if tok.i in ent_idx:
+                continue
+            low = tok.lower_
+            if tok.i < m.start:
+                if low in _NEG_WORDS or tok.dep_ == "neg":
+                    if (
+                        low == "no"
+                        and tok.i + 1 < len(doc)
+                        and doc[tok.i + 1].lower_ in ("need", "problem", "issue", "rush", "hurry")
+                    ):
+                        continue
+                    head = tok.head
+                    # "do not drive on wet concrete": the driving is forbidden, not the concrete
+                    if (
+                        tok.dep_ == "neg"
+                        and head.pos_ == "VERB"
+                        and head.lemma_.lower() not in _STATE_VERBS
+                        and not (root.head == head and root.dep_ in ("nsubj", "nsubjpass"))
+                    ):
+                        continue
+                    return True
+                if (
+                    low == "free"
+                    and tok.i + 1 < len(doc)
+                    and doc[tok.i + 1].lower_ in ("of", "from")
+                ):
+                    return True
+                if (
+                    low in ("cleared", "removed", "filled", "fixed", "repaired", "swept", "cleaned")
+                    and root.head == tok
+                    and root.dep_ in ("dobj", "nsubjpass")
+                ):
+                    return True
+            else:
+                if low in ("free",) and tok.i == m.end:
+                    return True  # "gravel free", "ice-free"
+                if low in _CLEARING and not _clearing_exempt(doc, tok, clause):
+                    return True
+                if low in ("longer",) and tok.i > 0 and doc[tok.i - 1].lower_ == "no":
+                    return True
+        return False
+
+    def _negated_verb(self, doc: Any, clause: _Clause) -> bool:
+        return any(
+            t.dep_ == "neg" or t.lower_ in ("never", "dont") for t in doc[clause.start : clause.end]
+        )
+
+    def _negation_before_phrase(self, ctext: str, match: re.Match[str] | None) -> bool:
+        if match is None:
+            return False
+        before = ctext[: match.start()]
+        return bool(re.search(r"\b(no longer|not|n't|isn't|never)\s*(?:\w+\s+)?$", before))
+
+    def _prefer_verb_ok(self, doc: Any, clause: _Clause, target: Mention | None) -> bool:
+        if target is None:
+            return False
+        ctext = clause.text(doc).lower()
+        # "use/take/stick to/via/through X" or "X is better/quicker"
+        return bool(
+            re.search(r"\b(use|take|prefer\w*|stick(?:ing)? to|via|through|follow|route)\b", ctext)
+            or re.search(r"\b(better|best|quicker|faster|smoother|safer)\b", ctext)
+        )
+
+    # other
+    def _other_facts(self, doc: Any, mentions: list[Mention]) -> list[Fact]:
+        out: list[Fact] = []
+        grounded = [m for m in mentions if m.kind in ("zone", "obstacle", "robot") and m.iri]
+        if not grounded:
+            return out
+        for c in extract_clauses(doc):
+            hit = [m for m in grounded if c.start <= doc[m.start].idx < c.end]
+            if not hit or not c.object:
+                continue
+            subject = hit[0].iri
+            out.append(
+                Fact(
+                    category="other",
+                    subject=subject,
+                    predicate=RDFS.comment,
+                    object=None,
+                    value=None,
+                    polarity=not c.negated,
+                    confidence=0.3,
+                    span=(c.start, c.end),
+                    zone_label=hit[0].text,
+                    subject_from_text=True,
+                    evidence=f"{c.subject} | {c.relation} | {c.object}",
+                )
+            )
+            break
+        return out
+
+    # evidence from the override direction
+    def _evidence(self, f: Fact, ctx: Context, text: str) -> Fact:
+        conf = f.confidence
+        if f.subject is None:
+            conf -= 0.1
+        elif f.subject_from_text:
+            conf += 0.05
+        low = text.lower()
+        slowing = ctx.slowing
+        if slowing is None:
+            if _SLOW_CUES.search(low):
+                slowing = True
+            elif _FAST_CUES.search(low):
+                slowing = False
+        restrictive = (
+            f.category
+            in (
+                "terrain",
+                "hazard",
+                "localization",
+                "speed_limit",
+                "safety_margin",
+                "task_sequence",
+            )
+            and f.polarity
+        ) or (f.category == "traffic_rule" and f.polarity)
+        if slowing is not None:
+            if restrictive == slowing:
+                conf += 0.05
+            elif f.category not in ("hazard",):
+                # speeding past a hazard shortens exposure ("fast passing near falling debris")
+                conf -= 0.05
+        if f.category == "speed_limit" and ctx.v_robot is not None and isinstance(f.value, float):
+            conf += 0.05 if f.value < ctx.v_robot else -0.05
+        return replace(f, confidence=round(min(0.99, max(0.05, conf)), 3))
+
+
+def clauses_of(doc: Any, mentions: list[Mention]) -> list[tuple[int, int, list[Mention]]]:
+    out: list[tuple[int, int, list[Mention]]] = []
+    for sent in doc.sents:
+        for s, e in _clause_bounds(sent):
+            cs, ce = doc[s].idx, doc[e - 1].idx + len(doc[e - 1])
+            out.append((cs, ce, [m for m in mentions if s <= m.start < e]))
+    return out
+
+
+def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
+    low = tok.lower_
+    nxt = doc[tok.i + 1].lower_ if tok.i + 1 < len(doc) else ""
+    prev = doc[tok.i - 1].lower_ if tok.i > 0 else ""
+    if low == "clear" and (nxt in ("of", "from") or prev in ("keep", "stay", "steer")):
+        return True
+    if low in ("left",) and prev in ("keep", "turn", "stay", "on", "the", "to", "bear"):
+        return True
+    if low in ("away",) and prev in ("stay", "keep", "far", "metres", "meters", "m"):
+        return True
+    if low == "over" and nxt in ("the", "it", "them", "there"):
+        return True
+    if low in ("over", "done", "finished", "stopped") and tok.i > clause.start:
+        # "... until the pour is done": the condition itself is not what is done
+        return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))
+    return False
+
+
+def _first_after(
+    doc: Any, places: list[Mention], clause: _Clause, char_in_clause: int
+) -> Mention | None:
+    base = doc[clause.start].idx
+    after = [m for m in places if doc[m.start].idx - base >= char_in_clause - 1]
+    return after[0] if after else places[0]
+
+
+def _after_cue_phrase(stext: str, cue: re.Match[str]) -> str | None:
+    tail = stext[cue.end() :].strip(" ,.;")
+    words = tail.split()[:4]
+    return " ".join(words) if words else None
+
+
+def _tok_at(doc: Any, char: int) -> int:
+    for t in doc:
+        if t.idx <= char < t.idx + len(t) + 1:
+            return int(t.i)
+    return 0
+
+
+_HOUR_WORDS = {
+    w: i + 1
+    for i, w in enumerate(
+        [
+            "one",
+            "two",
+            "three",
+            "four",
+            "five",
+            "six",
+            "seven",
+            "eight",
+            "nine",
+            "ten",
+            "eleven",
+            "twelve",
+        ]
+    )
+}
+_UNTIL = re.compile(
+    r"\b(?:until|till|til|untill|up to)\s+(?:about\s+|around\s+)?"
+    r"(?P<h>noon|midday|\d{1,2}|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve)"
+    r"(?:[:.h](?P<m>\d{2}))?\s*(?P<ampm>am|pm|a\.m\.|p\.m\.)?(?:\s*o'?clock)?(?!\w|[:./]\d)",
+    re.IGNORECASE,
+)
+
+
+def _until_time(text: str) -> tuple[int, int] | None:
+    """``(hour, minute)`` of "until eleven", "till 5pm", "until 14:30", "until noon"."""
+    m = _UNTIL.search(text)
+    if m is None:
+        return None
+    h_text = m.group("h").lower()
+    if h_text in ("noon", "midday"):
+        return (12, 0)
+    hour = _HOUR_WORDS.get(h_text) or int(h_text)
+    minute = int(m.group("m") or 0)
+    ampm = (m.group("ampm") or "").lower().replace(".", "")
+    if ampm == "pm" and hour < 12:
+        hour += 12
+    elif ampm == "am" and hour == 12:
+        hour = 0
+    elif not ampm and 1 <= hour <= 6:
+        hour += 12  # "until 5": working hours, so five in the afternoon
+    if not (0 <= hour <= 23 and 0 <= minute <= 59):
+        return None
+    return (hour, minute)
+
+
+def _dedupe(facts: Sequence[Fact]) -> list[Fact]:
+    seen: dict[tuple[Any, ...], int] = {}
+    out: list[Fact] = []
+    for f in facts:
+        key = (f.category, f.subject, f.predicate, f.object, f.value, f.polarity)
+        if key in seen:
+            k = seen[key]
+            if f.confidence > out[k].confidence:
+                out[k] = f
+            continue
+        seen[key] = len(out)
+        out.append(f)
+    return out
+
+
+def _check_text(text: str) -> None:
+    from nlp.errors import RationaleInputError
+
+    if not isinstance(text, str) or not text.strip():
+        raise RationaleInputError("text is empty", source="text")
+    if len(text) > MAX_TEXT_CHARS:
+        raise RationaleInputError(
+            f"text has {len(text)} characters; the limit is {MAX_TEXT_CHARS}", source="text"
+        )
+
+
+def _no_fact_reason(doc: Any, mentions: list[Mention]) -> str:
+    words = [t for t in doc if t.is_alpha]
+    if not words:
+        return "no words in the text"
+    stops = sum(1 for t in words if t.is_stop)
+    if not mentions and len(words) >= 2 and stops == 0:
+        return "the text does not look like English: no known English or domain words"
+    if not mentions and stops / len(words) < 0.1 and len(words) >= 4:
+        return "the text does not look like English"
+    return (
+        "no terrain, hazard, speed, clearance, preference, sequence, localisation or traffic cue "
+        "found"
+    )

@@ -1,0 +1,167 @@
+"""What extraction returns: typed facts with value, polarity, confidence and span."""
+
+from __future__ import annotations
+
+__all__ = [
+    "CATEGORIES",
+    "CATEGORY_CLASS",
+    "PRECONDITION_KINDS",
+    "Extraction",
+    "Fact",
+    "Precondition",
+]
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from ontology.namespaces import INTERO
+
+CATEGORIES: tuple[str, ...] = (
+    "terrain",
+    "hazard",
+    "speed_limit",
+    "safety_margin",
+    "path_preference",
+    "task_sequence",
+    "localization",
+    "traffic_rule",
+    "other",
+)
+
+CATEGORY_CLASS: dict[str, str] = {
+    "terrain": INTERO.TerrainFact,
+    "hazard": INTERO.HazardFact,
+    "speed_limit": INTERO.SpeedLimitFact,
+    "safety_margin": INTERO.SafetyMarginFact,
+    "path_preference": INTERO.PathPreferenceFact,
+    "task_sequence": INTERO.TaskSequenceFact,
+    "localization": INTERO.LocalizationFact,
+    "traffic_rule": INTERO.TrafficRuleFact,
+    "other": INTERO.OtherFact,
+}
+
+PRECONDITION_KINDS: tuple[str, ...] = (
+    "PathwayClearedBy",
+    "ObjectAvailableAt",
+    "TaskCompleted",
+    "WorkspaceFree",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Precondition:
+    """A task-sequence precondition: what must hold before ``applies_to`` may enter ``gates``.
+
+    ``kind`` is one of :data:`PRECONDITION_KINDS`. IRIs are given when grounded in the store;
+    ``*_label`` keep the words of the text (also when they are not grounded).
+    """
+
+    kind: str
+    gates: str | None = None
+    applies_to: str | None = None
+    cleared_by: str | None = None
+    requires_object: str | None = None
+    object_label: str | None = None
+    at_zone: str | None = None
+    requires_task: str | None = None
+    task_label: str | None = None
+    cue: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "gates": self.gates,
+            "applies_to": self.applies_to,
+            "cleared_by": self.cleared_by,
+            "requires_object": self.requires_object,
+            "object_label": self.object_label,
+            "at_zone": self.at_zone,
+            "requires_task": self.requires_task,
+            "task_label": self.task_label,
+            "cue": self.cue,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Fact:
+    """One fact taken from a rationale text.
+
+    Parameters
+    ----------
+    category
+        One of :data:`CATEGORIES`.
+    subject
+        IRI of what the fact is about (zone, region, obstacle, robot), ``None`` when the text
+        and the record say nothing about where.
+    predicate
+        IRI of the direct-assertion property (``intero:hasTerrain``, ``intero:speedLimit``, ...).
+    object
+        IRI of the ontology term (terrain type, hazard type, precondition kind), or ``None``.
+    value, unit
+        A normalised quantity (``unit`` is ``"m/s"`` or ``"m"``; booleans for preferences).
+    polarity
+        ``False`` when the text negates the fact ("no longer muddy").
+    confidence
+        In [0, 1].
+    span
+        ``(start, end)`` character offsets of the evidence in the text.
+    zone_label
+        The words naming the subject in the text, when the text names one.
+    """
+
+    category: str
+    subject: str | None
+    predicate: str
+    object: str | None
+    value: float | bool | None = None
+    unit: str | None = None
+    polarity: bool = True
+    confidence: float = 0.5
+    span: tuple[int, int] = (0, 0)
+    zone_label: str | None = None
+    subject_from_text: bool = False
+    precondition: Precondition | None = None
+    evidence: str = ""
+    until: tuple[int, int] | None = None
+    """``(hour, minute)`` of the day the text says the fact ends ("until eleven"), if it says."""
+
+    def __post_init__(self) -> None:
+        if self.category not in CATEGORY_CLASS:
+            raise ValueError(f"unknown category {self.category!r}")
+        if not 0.0 <= self.confidence <= 1.0:
+            raise ValueError(f"confidence out of [0, 1]: {self.confidence!r}")
+
+    @property
+    def object_name(self) -> str | None:
+        """The local name of ``object`` (``Mud`` for ``intero:Mud``)."""
+        if self.object is None:
+            return None
+        return self.object.rsplit("#", 1)[-1].rsplit("/", 1)[-1]
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON form of the CLI (``category subject predicate object value unit ...``)."""
+        out: dict[str, Any] = {
+            "category": self.category,
+            "subject": self.subject,
+            "predicate": self.predicate,
+            "object": self.object,
+            "value": self.value,
+            "unit": self.unit,
+            "polarity": self.polarity,
+            "confidence": round(self.confidence, 3),
+            "span": [self.span[0], self.span[1]],
+        }
+        if self.precondition is not None:
+            out["precondition"] = self.precondition.to_json()
+        if self.until is not None:
+            out["valid_until"] = f"{self.until[0]:02d}:{self.until[1]:02d}"
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class Extraction:
+    """The facts of one text, and why there are none when there are none."""
+
+    text: str
+    facts: tuple[Fact, ...] = field(default_factory=tuple)
+    reason: str | None = None

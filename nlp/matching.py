@@ -1,0 +1,220 @@
+"""Marking domain entities in a parsed text: lexicon phrases (exact and fuzzy) and robot ids.
+
+Entities are set as ``doc.ents`` with the lexicon kind as label (``TERRAIN``, ``HAZARD``,
+``ZONE``, ``OBSTACLE``, ``ROBOT``, ``OBJECT``, ``TASK``) and the IRI as ``ent_id_``.
+"""
+
+from __future__ import annotations
+
+__all__ = ["DomainMatcher", "Mention"]
+
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from nlp.lexicon import LexEntry, Lexicon
+
+# Robot ids people type: "v1", "amr-2", "AGV3", "r2", "robot 4", "bot B".
+_ROBOT_ID = re.compile(r"^(?:v|r|amr|agv|ugv|amrs?|bot|rb|mr|robot)[-_]?\d{1,3}$", re.IGNORECASE)
+_ROBOT_WORD = frozenset({"robot", "amr", "agv", "ugv", "bot", "vehicle", "unit"})
+_ROBOT_TAG = re.compile(r"^(?:\d{1,3}|[A-Z])$")
+# Kinds that name places or agents win over condition words of the same length ("the ramp" is the
+# zone called ramp when the site has one).
+_PRIORITY = {
+    "zone": 0,
+    "obstacle": 1,
+    "robot": 2,
+    "object": 3,
+    "task": 4,
+    "terrain": 5,
+    "hazard": 5,
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Mention:
+    """A lexicon entity (or a robot id) found in a text, by token range."""
+
+    start: int
+    end: int
+    kind: str
+    iri: str | None
+    text: str
+    fuzzy: bool = False
+    robot_id: str | None = None
+
+    @property
+    def label(self) -> str:
+        return self.kind.upper()
+
+
+def _fuzzy_op(word: str) -> str | None:
+    # Fuzzy matching only for long words: short ones collide with ordinary English words.
+    n = len(word)
+    if n >= 10:
+        return "FUZZY2"
+    if n >= 7:
+        return "FUZZY1"
+    return None
+
+
+def _known_words(nlp: Any) -> frozenset[str]:
+    """English words the model's lemmatizer knows (WordNet index): never fuzzy-matched."""
+    try:
+        tables = nlp.get_pipe("lemmatizer").lookups
+        index = tables.get_table("lemma_index")
+    except (KeyError, ValueError):
+        return frozenset()
+    return frozenset(w for key in index for w in index[key])
+
+
+_BAG_WINDOW = 5
+_BAG_STOP = frozenset({"the", "a", "an", "of", "on", "in", "to", "up", "down", "is", "are"})
+
+
+class DomainMatcher:
+    """Every lexicon phrase, matched on lower-cased text (exact), on long unknown words (fuzzy,
+    for typos) and as a bag of lemmas within a few words (for "crane is lifting", "loss of GPS"),
+    plus robot ids."""
+
+    def __init__(self, nlp: Any, lexicon: Lexicon) -> None:
+        from spacy.matcher import Matcher, PhraseMatcher
+
+        self.lexicon = lexicon
+        self._known = _known_words(nlp)
+        # Multi-word condition phrases as bags of lemmas: {frozenset(lemmas): entry}
+        self._bags: list[tuple[frozenset[str], LexEntry]] = []
+        conditions = [e for e in lexicon.entries if e.kind in ("terrain", "hazard")]
+        multi = [(e, p) for e in conditions for p in e.phrases if " " in p]
+        if multi:
+            for (e, _), d in zip(multi, nlp.pipe(p for _, p in multi), strict=True):
+                bag = frozenset(
+                    t.lemma_.lower() for t in d if t.lower_ not in _BAG_STOP and not t.is_punct
+                )
+                if len(bag) >= 2:
+                    self._bags.append((bag, e))
+        self._bag_words = frozenset(w for b, _ in self._bags for w in b)
+        self._phrases = PhraseMatcher(nlp.vocab, attr="LOWER")
+        self._fuzzy = Matcher(nlp.vocab)
+        self._keys: dict[int, LexEntry] = {}
+        for entry in lexicon.entries:
+            key = f"{entry.kind}|{entry.iri}"
+            docs = [nlp.make_doc(p) for p in entry.phrases]
+            self._phrases.add(key, docs)
+            fuzzy_patterns = []
+            for d in docs:
+                words = [t.lower_ for t in d]
+                ops = [_fuzzy_op(w) for w in words]
+                if not any(ops) or entry.kind in ("robot",):
+                    continue
+                fuzzy_patterns.append(
+                    [
+                        {"LOWER": {op: w}} if op else {"LOWER": w}
+                        for w, op in zip(words, ops, strict=True)
+                    ]
+                )
+            if fuzzy_patterns:
+                self._fuzzy.add(key, fuzzy_patterns)
+            self._keys[nlp.vocab.strings[key]] = entry
+
+    def mentions(self, doc: Any) -> list[Mention]:
+        """Non-overlapping mentions, longest first, exact before fuzzy, places before conditions."""
+        found: list[tuple[int, int, int, int, Mention]] = []
+        for match_id, start, end in self._phrases(doc):
+            e = self._keys[match_id]
+            m = Mention(start, end, e.kind, e.iri, doc[start:end].text, robot_id=e.robot_id)
+            found.append((-(end - start), 0, _PRIORITY[e.kind], start, m))
+        for match_id, start, end in self._fuzzy(doc):
+            e = self._keys[match_id]
+            if all(
+                t.lower_ in self._known or t.lemma_.lower() in self._known for t in doc[start:end]
+            ):
+                continue  # a real English word ("slowing"), not a typo of "sloping"
+            m = Mention(
+                start, end, e.kind, e.iri, doc[start:end].text, fuzzy=True, robot_id=e.robot_id
+            )
+            found.append((-(end - start), 1, _PRIORITY[e.kind], start, m))
+        for tok in doc:
+            if _ROBOT_ID.match(tok.text):
+                rid = re.sub(r"[-_\s]", "", tok.lower_)
+                m = Mention(tok.i, tok.i + 1, "robot", None, tok.text, robot_id=rid)
+                found.append((-1, 2, _PRIORITY["robot"], tok.i, m))
+            elif (
+                tok.lower_ in _ROBOT_WORD
+                and tok.i + 1 < len(doc)
+                and _ROBOT_TAG.match(doc[tok.i + 1].text)
+            ):
+                rid = f"{tok.lower_}{doc[tok.i + 1].text.lower()}"
+                m = Mention(
+                    tok.i, tok.i + 2, "robot", None, doc[tok.i : tok.i + 2].text, robot_id=rid
+                )
+                found.append((-2, 2, _PRIORITY["robot"], tok.i, m))
+        found.sort(key=lambda f: f[:4])
+        # Task labels are whole phrases ("clear the east pathway"): they may contain a place.
+        tasks = [m for *_, m in found if m.kind == "task"]
+        found = [f for f in found if f[-1].kind != "task"]
+        taken: set[int] = set()
+        chosen: list[Mention] = []
+        for *_, m in found:
+            if any(i in taken for i in range(m.start, m.end)):
+                continue
+            taken.update(range(m.start, m.end))
+            chosen.append(m)
+        for t in tasks:
+            span = set(range(t.start, t.end))
+            if not any(
+                span & set(range(c.start, c.end))
+                for c in chosen
+                if c.kind not in ("zone", "obstacle")
+            ):
+                chosen.append(t)
+        # Bags may share words with places ("crane is lifting": the crane is the obstacle too)
+        # and replace a shorter condition they contain ("gravel is loose": loose gravel).
+        for *_, b in sorted(self._bag_matches(doc), key=lambda f: f[:4]):
+            span = set(range(b.start, b.end))
+            overlap = [
+                c
+                for c in chosen
+                if c.kind in ("terrain", "hazard") and span & set(range(c.start, c.end))
+            ]
+            if any(c.iri == b.iri for c in overlap) or any(
+                c.kind in ("zone", "obstacle") and c.start <= b.start and b.end <= c.end
+                for c in chosen
+            ):
+                continue  # already said, or part of a place's name ("the loose gravel patch")
+            if all(
+                c.start >= b.start and c.end <= b.end and c.end - c.start < b.end - b.start
+                for c in overlap
+            ):
+                chosen = [c for c in chosen if c not in overlap]
+                chosen.append(b)
+        chosen.sort(key=lambda m: m.start)
+        return chosen
+
+    def _bag_matches(self, doc: Any) -> list[tuple[int, int, int, int, Mention]]:
+        """Condition phrases whose content lemmas all occur within a few words of each other."""
+        out: list[tuple[int, int, int, int, Mention]] = []
+        if not self._bags:
+            return out
+        lemmas = [t.lemma_.lower() for t in doc]
+        for sent in doc.sents:
+            positions: dict[str, list[int]] = {}
+            for t in sent:
+                for w in {lemmas[t.i], t.lower_}:
+                    if w in self._bag_words:
+                        positions.setdefault(w, []).append(t.i)
+            if len(positions) < 2:
+                continue
+            for bag, e in self._bags:
+                if not bag <= positions.keys():
+                    continue
+                for anchor in positions[min(bag, key=lambda w: len(positions[w]))]:
+                    picks = [min(positions[w], key=lambda i: abs(i - anchor)) for w in bag]
+                    lo, hi = min(picks), max(picks)
+                    if hi - lo < _BAG_WINDOW and not any(
+                        doc[i].text in ",;." for i in range(lo, hi)
+                    ):
+                        m = Mention(lo, hi + 1, e.kind, e.iri, doc[lo : hi + 1].text)
+                        out.append((-(hi + 1 - lo), 1, _PRIORITY[e.kind], lo, m))
+                        break
+        return out

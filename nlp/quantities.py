@@ -1,0 +1,191 @@
+"""Quantities in rationale text, normalised to SI: speeds to m/s, lengths to metres.
+
+Handles decimal points and commas ("0.3", "1,5"), leading-dot decimals (".5"), number words
+("two metres", "half a metre"), glued units ("5kmh", "2m"), ranges ("2-3 km/h": the first number)
+and the usual spellings of each unit ("m/s", "mps", "km/h", "kph", "mph", "metres", "cm", "ft").
+"""
+
+from __future__ import annotations
+
+__all__ = ["Quantity", "find_quantities", "to_si"]
+
+import re
+from dataclasses import dataclass
+
+# Factor to SI and the kind of each unit spelling (lower case, spaces collapsed).
+_UNITS: dict[str, tuple[float, str]] = {}
+
+
+def _add(kind: str, factor: float, *names: str) -> None:
+    for n in names:
+        _UNITS[n] = (factor, kind)
+
+
+_add(
+    "speed",
+    1.0,
+    "m/s",
+    "m/sec",
+    "m / s",
+    "mps",
+    "m s-1",
+    "ms-1",
+    "meters per second",
+    "metres per second",
+    "meter per second",
+    "metre per second",
+    "meters a second",
+    "metres a second",
+    "metre a second",
+    "meter a second",
+    "meters/second",
+    "metres/second",
+    "m per s",
+    "m per sec",
+)
+_add(
+    "speed",
+    1000.0 / 3600.0,
+    "km/h",
+    "km/hr",
+    "km / h",
+    "kmh",
+    "kph",
+    "kmph",
+    "km per hour",
+    "km an hour",
+    "kilometers per hour",
+    "kilometres per hour",
+    "kilometers an hour",
+    "kilometres an hour",
+    "k",
+    "kmh.",
+)
+_add("speed", 1609.344 / 3600.0, "mph", "miles per hour", "miles an hour", "mi/h")
+_add("speed", 0.01, "cm/s", "cm/sec", "cm per second", "centimetres per second")
+_add("speed", 0.001, "mm/s")
+_add(
+    "length",
+    1.0,
+    "m",
+    "meter",
+    "meters",
+    "metre",
+    "metres",
+    "mtr",
+    "mtrs",
+    "mt",
+    "mts",
+    "metres'",
+)
+_add("length", 0.01, "cm", "cms", "centimeter", "centimeters", "centimetre", "centimetres")
+_add("length", 0.001, "mm", "millimeter", "millimeters", "millimetre", "millimetres")
+_add("length", 1000.0, "km", "kilometer", "kilometers", "kilometre", "kilometres")
+_add("length", 0.3048, "ft", "feet", "foot")
+_add("length", 0.0254, "inch", "inches", "in")
+
+# "k" as km/h only right after a number ("5k"), never "in" as inch unless preceded by a number
+# and followed by a non-letter; both are handled by requiring a number before the unit.
+_WORD_NUMBERS = {
+    "half a": 0.5,
+    "half": 0.5,
+    "a": 1.0,
+    "one": 1.0,
+    "two": 2.0,
+    "three": 3.0,
+    "four": 4.0,
+    "five": 5.0,
+    "six": 6.0,
+    "seven": 7.0,
+    "eight": 8.0,
+    "nine": 9.0,
+    "ten": 10.0,
+    "fifteen": 15.0,
+    "twenty": 20.0,
+    "thirty": 30.0,
+    "fifty": 50.0,
+}
+
+_unit_alt = "|".join(
+    re.escape(u).replace(r"\ ", r"\s+") for u in sorted(_UNITS, key=len, reverse=True)
+)
+_num = r"(?:\d+(?:[.,]\d+)?|[.,]\d+)"
+_word = "|".join(
+    sorted((re.escape(w).replace(r"\ ", r"\s+") for w in _WORD_NUMBERS), key=len, reverse=True)
+)
+_QUANTITY = re.compile(
+    rf"(?<![\w.])(?P<num>{_num})(?:\s*(?:-|–|to)\s*(?P<num2>{_num}))?\s*(?P<unit>{_unit_alt})(?![\w/])"
+    rf"|(?<![\w])(?P<word>{_word})\s+(?P<wunit>{_unit_alt})(?![\w/])",
+    re.IGNORECASE,
+)
+# Units that are too ambiguous to follow a number word ("a m", "one in").
+_WORD_UNIT_STOP = frozenset({"m", "k", "in", "mt", "ft", "cm", "mm", "km", "mps", "kmh", "kph"})
+
+
+@dataclass(frozen=True, slots=True)
+class Quantity:
+    """A number with a unit found in text, normalised to SI.
+
+    ``kind`` is ``"speed"`` (``si_value`` in m/s) or ``"length"`` (metres).
+    """
+
+    si_value: float
+    kind: str
+    value: float
+    unit_text: str
+    start: int
+    end: int
+
+    @property
+    def si_unit(self) -> str:
+        return "m/s" if self.kind == "speed" else "m"
+
+
+def _number(text: str) -> float:
+    return float(text.replace(",", "."))
+
+
+def to_si(value: float, unit: str) -> tuple[float, str]:
+    """``(value in SI, kind)`` for a unit spelling.
+
+    Raises
+    ------
+    KeyError
+        For an unknown unit.
+
+    Examples
+    --------
+    >>> to_si(2.0, "km/h")[0]
+    0.5555555555555556
+    >>> to_si(30, "cm")
+    (0.3, 'length')
+    """
+    factor, kind = _UNITS[re.sub(r"\s+", " ", unit.lower())]
+    return (round(value * factor, 12), kind)
+
+
+def find_quantities(text: str) -> list[Quantity]:
+    """Every quantity with a known unit in ``text``, in order of appearance.
+
+    Examples
+    --------
+    >>> [(q.si_value, q.kind) for q in find_quantities("max 5 km/h, keep 1.5 metres")]
+    [(1.388888888889, 'speed'), (1.5, 'length')]
+    """
+    found: list[Quantity] = []
+    for m in _QUANTITY.finditer(text):
+        if m.group("num") is not None:
+            value = _number(m.group("num"))
+            unit = m.group("unit")
+            if unit.lower() in ("in", "k") and not re.match(r"\d", m.group(0)):
+                continue
+            if unit.lower() == "in" and re.match(r"\s+in\s+\w", text[m.end("num") :]):
+                continue  # "2 in the corridor" is not two inches
+        else:
+            unit = m.group("wunit")
+            if unit.lower() in _WORD_UNIT_STOP:
+                continue
+            value = _WORD_NUMBERS[re.sub(r"\s+", " ", m.group("word").lower())]
+        si, kind = to_si(value, unit)
+        found.append(Quantity(round(si, 12), kind, value, unit, m.start(), m.end()))
+    return found

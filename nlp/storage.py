@@ -1,0 +1,375 @@
+"""Facts into the store with PROV-O provenance and OWL-Time validity (see docs/DESIGN.md).
+
+- The intervention is an ``intero:Intervention`` (a ``prov:Activity``) with its author, robot,
+  time, place, record id and the original text as a plain literal.
+- Each fact is an ``rdf:Statement`` typed with its category class, ``prov:wasDerivedFrom`` the
+  intervention, with confidence, span and an open ``time:Interval`` starting at the intervention.
+- Everything goes into the named graph of its source (``GRAPH_SOURCE + slug``).
+- IRIs are derived from the record id: re-ingesting a record first removes what it added before,
+  so the store holds one copy of each record.
+- A fact that contradicts a current one (same subject and predicate, opposite polarity, or a new
+  value for a speed limit, margin or preference) closes the earlier interval at the new fact's
+  beginning (``time:hasEnd``, ``prov:wasInvalidatedBy``); nothing is deleted. An earlier record
+  ingested late is closed by the later facts already in the store.
+
+Only :class:`kg.terms` values reach the store (``store.insert`` and bound ``.rq`` queries), so
+the text of a record can never change the store other than as a literal.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "INTERVENTION_BASE",
+    "PERSON_BASE",
+    "StoredRecord",
+    "current_facts",
+    "record_iri",
+    "record_quads",
+    "region_quads",
+    "source_graph",
+    "store_extraction",
+]
+
+import datetime as dt
+import logging
+import re
+import unicodedata
+import urllib.parse
+from collections.abc import Iterable
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from kg import IRI, Literal, Quad, SelectResult, Store, literal
+from nlp.facts import CATEGORY_CLASS, Extraction, Fact
+from nlp.records import RationaleRecord
+from ontology.namespaces import GRAPH_MAPS, GRAPH_SOURCE, INTERO, PROV, RDF, RDFS, TIME, UNIT, XSD
+
+logger = logging.getLogger(__name__)
+
+INTERVENTION_BASE = "https://w3id.org/intero/intervention/"
+PERSON_BASE = "https://w3id.org/intero/person/"
+_UNITS = {"m/s": UNIT["M-PER-SEC"], "m": UNIT.M}
+# Predicates whose new value replaces the old one whatever the values are.
+_VALUED = frozenset({INTERO.speedLimit, INTERO.safetyMargin, INTERO.preferred})
+
+
+@cache
+def _query(name: str) -> str:
+    return (Path(__file__).parent / "queries" / name).read_text(encoding="utf-8")
+
+
+def slug(text: str) -> str:
+    """A lower-case ASCII slug (letters, digits, ``-``), never empty."""
+    ascii_text = unicodedata.normalize("NFKD", text).encode("ascii", "ignore").decode()
+    out = re.sub(r"[^a-z0-9]+", "-", ascii_text.lower()).strip("-")
+    return out[:80] or "x"
+
+
+def record_iri(record_id: str) -> IRI:
+    """``https://w3id.org/intero/intervention/<percent-encoded id>``: one per record id."""
+    return IRI(INTERVENTION_BASE + urllib.parse.quote(record_id, safe="-._~"))
+
+
+def source_graph(source: str) -> IRI:
+    """The named graph of a rationale source: ``https://w3id.org/intero/graph/source/<slug>``."""
+    return IRI(GRAPH_SOURCE + slug(source))
+
+
+def _stamp(moment: dt.datetime) -> Literal:
+    return Literal(moment.astimezone(dt.UTC).isoformat().replace("+00:00", "Z"), XSD.dateTimeStamp)
+
+
+def region_quads(
+    map_iri: str, cell: tuple[int, int], radius_m: float | None
+) -> tuple[IRI, list[Quad]]:
+    """A cell region of a map (one cell, or a disc when ``radius_m`` is given) in the maps graph."""
+    r, c = cell
+    g = IRI(GRAPH_MAPS)
+    if radius_m:
+        node = IRI(f"{map_iri}/region/disc-{r}-{c}-{radius_m:g}m")
+        extent = [
+            Quad(node, IRI(INTERO.centerRow), literal(r), g),
+            Quad(node, IRI(INTERO.centerCol), literal(c), g),
+            Quad(node, IRI(INTERO.radius), literal(float(radius_m)), g),
+        ]
+    else:
+        node = IRI(f"{map_iri}/region/cell-{r}-{c}")
+        extent = [
+            Quad(node, IRI(INTERO.rowMin), literal(r), g),
+            Quad(node, IRI(INTERO.rowMax), literal(r), g),
+            Quad(node, IRI(INTERO.colMin), literal(c), g),
+            Quad(node, IRI(INTERO.colMax), literal(c), g),
+        ]
+    return node, [
+        Quad(node, IRI(RDF.type), IRI(INTERO.CellRegion), g),
+        Quad(node, IRI(INTERO.onMap), IRI(map_iri), g),
+        *extent,
+    ]
+
+
+def _object_term(f: Fact) -> IRI | Literal | None:
+    if f.object is not None:
+        return IRI(f.object)
+    if isinstance(f.value, bool):
+        return literal(f.value)
+    if isinstance(f.value, float):
+        return literal(f.value)
+    if f.category in ("traffic_rule", "other") and f.evidence:
+        return Literal(f.evidence)
+    return None
+
+
+def record_quads(
+    record: RationaleRecord,
+    extraction: Extraction,
+    *,
+    graph: IRI,
+    moment: dt.datetime,
+    location: str | None = None,
+    robot: str | None = None,
+) -> tuple[IRI, list[tuple[IRI, Fact]], list[Quad]]:
+    """The quads of one record: intervention, facts, intervals, preconditions."""
+    rec = record_iri(record.record_id())
+    g = graph
+    q: list[Quad] = [
+        Quad(rec, IRI(RDF.type), IRI(INTERO.Intervention), g),
+        Quad(rec, IRI(RDF.type), IRI(PROV.Activity), g),
+        Quad(rec, IRI(INTERO.recordId), Literal(record.record_id()), g),
+        Quad(rec, IRI(INTERO.rationaleText), Literal(record.text), g),
+        Quad(rec, IRI(PROV.startedAtTime), literal(moment.astimezone(dt.UTC)), g),
+    ]
+    if record.author:
+        person = IRI(PERSON_BASE + slug(record.author))
+        q += [
+            Quad(rec, IRI(PROV.wasAssociatedWith), person, g),
+            Quad(person, IRI(RDF.type), IRI(PROV.Person), g),
+            Quad(person, IRI(RDFS.label), Literal(record.author), g),
+        ]
+    if robot:
+        q.append(Quad(rec, IRI(INTERO.robot), IRI(robot), g))
+    if location:
+        q.append(Quad(rec, IRI(PROV.atLocation), IRI(location), g))
+    if record.v_robot is not None:
+        q.append(Quad(rec, IRI(INTERO.robotVelocity), literal(record.v_robot), g))
+    if record.v_human is not None:
+        q.append(Quad(rec, IRI(INTERO.humanIncrement), literal(record.v_human), g))
+    facts: list[tuple[IRI, Fact]] = []
+    for i, f in enumerate(extraction.facts):
+        node = IRI(f"{rec}/fact/{i}")
+        facts.append((node, f))
+        interval, begin = IRI(f"{node}/validity"), IRI(f"{node}/begin")
+        q += [
+            Quad(node, IRI(RDF.type), IRI(RDF.Statement), g),
+            Quad(node, IRI(RDF.type), IRI(INTERO.Fact), g),
+            Quad(node, IRI(RDF.type), IRI(CATEGORY_CLASS[f.category]), g),
+            Quad(node, IRI(RDF.predicate), IRI(f.predicate), g),
+            Quad(node, IRI(INTERO.polarity), literal(f.polarity), g),
+            Quad(node, IRI(INTERO.confidence), literal(float(f.confidence)), g),
+            Quad(node, IRI(INTERO.spanStart), literal(f.span[0]), g),
+            Quad(node, IRI(INTERO.spanEnd), literal(f.span[1]), g),
+            Quad(node, IRI(PROV.wasDerivedFrom), rec, g),
+            Quad(node, IRI(INTERO.validDuring), interval, g),
+            Quad(interval, IRI(RDF.type), IRI(TIME.Interval), g),
+            Quad(interval, IRI(TIME.hasBeginning), begin, g),
+            Quad(begin, IRI(RDF.type), IRI(TIME.Instant), g),
+            Quad(begin, IRI(TIME.inXSDDateTimeStamp), _stamp(moment), g),
+        ]
+        if f.subject:
+            q.append(Quad(node, IRI(RDF.subject), IRI(f.subject), g))
+        if f.precondition is not None:
+            q += _precondition_quads(node, f, g)
+        else:
+            obj = _object_term(f)
+            if obj is not None:
+                q.append(Quad(node, IRI(RDF.object), obj, g))
+        if isinstance(f.value, float) and not isinstance(f.value, bool):
+            q.append(Quad(node, IRI(INTERO.value), literal(f.value), g))
+            if f.unit in _UNITS:
+                q.append(Quad(node, IRI(INTERO.unit), IRI(_UNITS[f.unit]), g))
+    return rec, facts, q
+
+
+def _precondition_quads(node: IRI, f: Fact, g: IRI) -> list[Quad]:
+    p = f.precondition
+    assert p is not None
+    pre = IRI(f"{node}/precondition")
+    q = [
+        Quad(node, IRI(RDF.object), pre, g),
+        Quad(pre, IRI(RDF.type), IRI(INTERO.Precondition), g),
+        Quad(pre, IRI(RDF.type), IRI(INTERO[p.kind]), g),
+    ]
+    for prop, value in (
+        (INTERO.gates, p.gates),
+        (INTERO.appliesTo, p.applies_to),
+        (INTERO.clearedBy, p.cleared_by),
+        (INTERO.atZone, p.at_zone if p.kind == "ObjectAvailableAt" else None),
+    ):
+        if value:
+            q.append(Quad(pre, IRI(prop), IRI(value), g))
+    if p.kind == "ObjectAvailableAt":
+        obj = IRI(p.requires_object) if p.requires_object else IRI(f"{node}/object")
+        q.append(Quad(pre, IRI(INTERO.requiresObject), obj, g))
+        if not p.requires_object:
+            q += [
+                Quad(obj, IRI(RDF.type), IRI(INTERO.SiteObject), g),
+                Quad(obj, IRI(RDFS.label), Literal(p.object_label or "object"), g),
+            ]
+    if p.kind == "TaskCompleted":
+        task = IRI(p.requires_task) if p.requires_task else IRI(f"{node}/task")
+        q.append(Quad(pre, IRI(INTERO.requiresTask), task, g))
+        if not p.requires_task:
+            q += [
+                Quad(task, IRI(RDF.type), IRI(INTERO.Task), g),
+                Quad(task, IRI(RDFS.label), Literal(p.task_label or "task"), g),
+            ]
+            if p.cleared_by:
+                q.append(Quad(task, IRI(INTERO.assignedTo), IRI(p.cleared_by), g))
+    return q
+
+
+def _contradicts(new: Fact, new_object: Any, old_polarity: bool, old_object: Any) -> bool:
+    if new.category in ("task_sequence", "other"):
+        return False
+    if new.predicate in _VALUED:
+        return True  # a new limit, margin or preference replaces the old one
+    if new.object is None and new.category == "terrain" and not new.polarity:
+        return old_polarity  # "dry now": the ground conditions stated before are over
+    return old_object == new_object and old_polarity != new.polarity
+
+
+@dataclass(frozen=True, slots=True)
+class StoredRecord:
+    """What :func:`store_extraction` wrote: the intervention, its facts, and the facts it closed."""
+
+    record: IRI
+    graph: IRI
+    facts: tuple[tuple[IRI, Fact], ...]
+    closed: tuple[IRI, ...]
+    triples: int
+
+
+def _to_dt(term: Any) -> dt.datetime | None:
+    if isinstance(term, Literal):
+        try:
+            return dt.datetime.fromisoformat(term.value.replace("Z", "+00:00"))
+        except ValueError:
+            return None
+    return None
+
+
+def store_extraction(
+    store: Store,
+    record: RationaleRecord,
+    extraction: Extraction,
+    *,
+    source: str,
+    location: str | None = None,
+    robot: str | None = None,
+    extra_quads: Iterable[Quad] = (),
+    now: dt.datetime | None = None,
+) -> StoredRecord:
+    """Write one record and its facts; replace an earlier version of the same record id.
+
+    Parameters
+    ----------
+    source
+        The rationale source (file name, ``cli``, an author): its named graph holds the record.
+    location, robot
+        IRIs of where the intervention happened and of the robot.
+    extra_quads
+        Quads to add in the same transaction (the record's cell region).
+    now
+        The intervention time when the record has none (default: the current time).
+
+    Raises
+    ------
+    kg.StoreError
+        When the store refuses the update or the insert.
+    """
+    moment = record.time or now or dt.datetime.now(dt.UTC)
+    graph = source_graph(source)
+    rec, facts, quads = record_quads(
+        record, extraction, graph=graph, moment=moment, location=location, robot=robot
+    )
+    store.update(
+        _query("delete_record.rq"),
+        {"record": Literal(str(rec)), "prefix": Literal(f"{rec}/")},
+    )
+    quads = [*extra_quads, *quads]
+    closed: list[IRI] = []
+    stamp = _stamp(moment)
+    earlier_in_record: list[tuple[IRI, Fact, Any]] = []
+    ends: dict[IRI, list[dt.datetime]] = {}
+    for node, f in facts:
+        if f.until is not None:
+            ends.setdefault(node, []).append(_until_moment(moment, f.until))
+        if f.category in ("task_sequence", "other") or not f.subject:
+            continue
+        new_obj = _object_term(f)
+        rows = store.select(
+            _query("facts_about.rq"), {"subject": IRI(f.subject), "predicate": IRI(f.predicate)}
+        ).rows
+        for row in rows:
+            polarity = row["polarity"]
+            old_pol = isinstance(polarity, Literal) and polarity.value in ("true", "1")
+            if not _contradicts(f, new_obj, old_pol, row.get("object")):
+                continue
+            begin = _to_dt(row["begin"])
+            if begin is None:
+                continue
+            if begin <= moment and row.get("end") is None:
+                iv, g_old, old_fact = IRI(str(row["iv"])), IRI(str(row["g"])), IRI(str(row["fact"]))
+                end = IRI(f"{rec}/closes/{len(closed)}")
+                quads += [
+                    Quad(iv, IRI(TIME.hasEnd), end, g_old),
+                    Quad(end, IRI(RDF.type), IRI(TIME.Instant), g_old),
+                    Quad(end, IRI(TIME.inXSDDateTimeStamp), stamp, g_old),
+                    Quad(old_fact, IRI(PROV.wasInvalidatedBy), rec, g_old),
+                ]
+                closed.append(old_fact)
+            elif begin > moment:
+                # an earlier record ingested late: the later fact already stored ends this one
+                ends.setdefault(node, []).append(begin)
+        for other_node, other, other_obj in earlier_in_record:
+            if (other.subject, other.predicate) == (f.subject, f.predicate) and _contradicts(
+                f, new_obj, other.polarity, other_obj
+            ):
+                ends.setdefault(other_node, []).append(moment)
+                closed.append(other_node)
+        earlier_in_record.append((node, f, new_obj))
+    for node, times in ends.items():
+        quads += _end_quads(node, min(times), graph)
+    added = store.insert(quads)
+    logger.info(
+        "stored record %s: %d facts, %d closed, %d triples", rec, len(facts), len(closed), added
+    )
+    return StoredRecord(rec, graph, tuple(facts), tuple(closed), added)
+
+
+def _until_moment(moment: dt.datetime, until: tuple[int, int]) -> dt.datetime:
+    """The first moment after ``moment`` at ``until`` o'clock (in ``moment``'s time zone)."""
+    end = moment.replace(hour=until[0], minute=until[1], second=0, microsecond=0)
+    return end if end > moment else end + dt.timedelta(days=1)
+
+
+def _end_quads(node: IRI, end_time: dt.datetime, graph: IRI) -> list[Quad]:
+    end = IRI(f"{node}/end")
+    return [
+        Quad(IRI(f"{node}/validity"), IRI(TIME.hasEnd), end, graph),
+        Quad(end, IRI(RDF.type), IRI(TIME.Instant), graph),
+        Quad(end, IRI(TIME.inXSDDateTimeStamp), _stamp(end_time), graph),
+    ]
+
+
+def current_facts(store: Store, *, now: dt.datetime | None = None) -> SelectResult:
+    """Facts valid at ``now`` (polarity true, interval begun and not ended) with provenance.
+
+    Raises
+    ------
+    kg.StoreError
+        When the query fails.
+    """
+    moment = now or dt.datetime.now(dt.UTC)
+    return store.select(_query("current_facts.rq"), {"now": literal(moment.astimezone(dt.UTC))})

@@ -1,0 +1,658 @@
+"""Velocity profiles along a timed path, and their time parametrisation at a sampling rate.
+
+The paper tracks robots "using the integral of velocity curves [...] at a pre-defined sampling
+rate along the designated path". Here the velocity curve of a robot is built from three limits,
+
+    speed = min(robot limit, per-cell speed limit, replayed profile where one exists),
+
+with trapezoidal acceleration and deceleration (``|dv/dt| <= a_max``), a stop at every wait
+cell, and the position is the integral of that velocity along the path (rectangle rule on the
+sampling grid: the speed ``v[k]`` is held over ``[t[k], t[k] + dt)``, so
+``s[k + 1] = s[k] + v[k] * dt`` exactly).
+
+The robot drives through the centres of the path's cells (a polyline); its heading turns linearly
+over the half-cells around a vertex. A turn sharper than ``reversal_angle_deg`` is a reversal (the
+paper's first Jetbot "must reverse to clear the pathway"): the robot stops there and drives on
+backwards. Differential-drive commands follow from the heading: ``omega = d(theta)/dt`` and the
+wheel speeds ``(v -/+ omega * b / 2) / r`` for wheel base ``b`` and wheel radius ``r``.
+
+Replay plugs in through :class:`SpeedSource`: any callable ``(robot, cell, s_m) -> m/s | None``.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DEFAULT_RESOLUTION_M",
+    "CellFrame",
+    "Command",
+    "CommandHook",
+    "PathGeometry",
+    "ProfileParams",
+    "RobotParams",
+    "SpeedSource",
+    "Trajectory",
+    "stop_speed",
+    "time_parametrise",
+]
+
+import itertools
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from ontology.errors import InputError
+from planner.errors import PlanningError
+from planner.motion.plan import Cell, TimedPath, Wait
+
+logger = logging.getLogger(__name__)
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+DEFAULT_RESOLUTION_M = 0.5
+"""Cell size assumed when neither a map nor a resolution is given (metres per cell)."""
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class RobotParams:
+    """A differential-drive robot's kinematic limits (SI units).
+
+    The defaults are used for a robot the store says nothing about.
+
+    Raises
+    ------
+    InputError
+        When a value is not a positive finite number.
+    """
+
+    id: str
+    max_speed: float = 1.0
+    max_acceleration: float = 0.5
+    footprint_radius: float = 0.4
+    wheel_base: float = 0.5
+    wheel_radius: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in (
+            "max_speed",
+            "max_acceleration",
+            "footprint_radius",
+            "wheel_base",
+            "wheel_radius",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"must be a positive number, got {value!r}", source=name)
+
+
+class _MapLike(Protocol):
+    @property
+    def rows(self) -> int: ...
+    @property
+    def cols(self) -> int: ...
+    @property
+    def resolution(self) -> float: ...
+    @property
+    def origin(self) -> tuple[float, float]: ...
+
+
+@dataclass(frozen=True, slots=True)
+class CellFrame:
+    """The metric frame of a grid (REP-103): cell size, origin and number of rows.
+
+    ``origin`` is the pose of the lower-left corner of cell ``(rows - 1, 0)``.
+    """
+
+    rows: int
+    cols: int
+    resolution: float = DEFAULT_RESOLUTION_M
+    origin: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.rows <= 0 or self.cols <= 0:
+            raise InputError("a grid needs at least one row and one column", source="grid")
+        if not (math.isfinite(self.resolution) and self.resolution > 0):
+            raise InputError(
+                f"resolution must be positive, got {self.resolution!r}", source="resolution"
+            )
+
+    @classmethod
+    def enclosing(
+        cls, cells: Sequence[Cell], resolution: float = DEFAULT_RESOLUTION_M
+    ) -> CellFrame:
+        """The smallest frame (origin 0, 0) holding every cell: used when no map is given."""
+        rows = max(c.row for c in cells) + 1
+        cols = max(c.col for c in cells) + 1
+        return cls(rows=rows, cols=cols, resolution=resolution)
+
+    @classmethod
+    def of_map(cls, grid_map: _MapLike) -> CellFrame:
+        """The frame of a grid map (anything with rows, cols, resolution and origin)."""
+        return cls(
+            rows=int(grid_map.rows),
+            cols=int(grid_map.cols),
+            resolution=float(grid_map.resolution),
+            origin=(float(grid_map.origin[0]), float(grid_map.origin[1])),
+        )
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.rows, self.cols)
+
+    def centers(self, cells: npt.ArrayLike) -> FloatArray:
+        """``(n, 2)`` metric centres ``(x, y)`` of ``(n, 2)`` cells ``(row, col)``."""
+        rc = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
+        x = self.origin[0] + (rc[:, 1] + 0.5) * self.resolution
+        y = self.origin[1] + (self.rows - 1 - rc[:, 0] + 0.5) * self.resolution
+        return np.stack([x, y], axis=1)
+
+    def cells_of(self, xy: npt.ArrayLike) -> IntArray:
+        """Cells ``(row, col)`` holding metric points ``(..., 2)`` (may be out of bounds)."""
+        p = np.asarray(xy, dtype=np.float64)
+        col = np.floor((p[..., 0] - self.origin[0]) / self.resolution)
+        row = self.rows - 1 - np.floor((p[..., 1] - self.origin[1]) / self.resolution)
+        return np.stack([row, col], axis=-1).astype(np.int64)
+
+
+@dataclass(frozen=True, slots=True)
+class ProfileParams:
+    """How profiles are sampled.
+
+    Parameters
+    ----------
+    rate_hz
+        Sampling rate (the paper's "pre-defined sampling rate"); default 10 Hz.
+    reversal_angle_deg
+        A heading change larger than this at a vertex makes the robot stop and drive on backwards.
+    brake_margin_steps
+        Braking for a lower speed limit ahead starts this many sampling steps (at the current speed
+        limit) early, so the sampled robot is at the lower limit when it enters the slower cell.
+    max_duration_s
+        A robot still driving after this long is reported as a planning error (a safeguard
+        against a human input that holds the robot forever).
+    """
+
+    rate_hz: float = 10.0
+    reversal_angle_deg: float = 135.0
+    brake_margin_steps: float = 2.0
+    max_duration_s: float = 24 * 3600.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise InputError(f"rate must be positive, got {self.rate_hz!r}", source="rate_hz")
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+class SpeedSource(Protocol):
+    """A speed the robot should drive at a place, e.g. a replayed human-refined profile.
+
+    Called once per path vertex with the robot id, the cell and the arc length (m) of the cell's
+    centre along the path; returns a speed in m/s or ``None`` where it has nothing to say.
+    """
+
+    def __call__(self, robot: str, cell: Cell, s_m: float) -> float | None: ...
+
+
+class Command(NamedTuple):
+    """What a shared controller makes of the robot's own velocity at one step."""
+
+    velocity: float  # m/s, before the acceleration clip
+    increment: float  # the human's increment in m/s (after the input gain), 0 without input
+    intensity: float  # the human input's intensity in [0, 1]
+
+
+class CommandHook(Protocol):
+    """``(t, v_robot) -> Command``: blends a robot's autonomous velocity with other inputs."""
+
+    def __call__(self, t: float, v_robot: float) -> Command: ...
+
+
+def _wrap(angle: FloatArray) -> FloatArray:
+    return np.asarray((angle + np.pi) % (2 * np.pi) - np.pi, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class PathGeometry:
+    """A path as a polyline through cell centres, with arc lengths, headings and rests.
+
+    ``vertices`` is the path with repeated cells merged; ``entry_vertex[j]`` is the vertex of the
+    plan's ``j``-th path entry; ``rest`` holds the vertices where the robot comes to a standstill
+    (start, end, waits, reversals).
+    """
+
+    vertices: tuple[Cell, ...]
+    xy: FloatArray
+    s: FloatArray
+    edge_heading: FloatArray
+    edge_direction: FloatArray
+    entry_vertex: tuple[int, ...]
+    reversals: frozenset[int]
+
+    @classmethod
+    def from_path(
+        cls, path: TimedPath, frame: CellFrame, *, reversal_angle_deg: float = 135.0
+    ) -> PathGeometry:
+        vertices: list[Cell] = []
+        entry_vertex: list[int] = []
+        for cell in path.cells:
+            if not vertices or vertices[-1] != cell:
+                vertices.append(cell)
+            entry_vertex.append(len(vertices) - 1)
+        xy = frame.centers(vertices)
+        steps = np.diff(xy, axis=0)
+        lengths = np.hypot(steps[:, 0], steps[:, 1]) if len(steps) else np.zeros(0)
+        s = np.concatenate([[0.0], np.cumsum(lengths)])
+        phi = np.arctan2(steps[:, 1], steps[:, 0]) if len(steps) else np.zeros(0)
+        direction = np.ones(len(phi))
+        reversals: set[int] = set()
+        limit = math.radians(reversal_angle_deg)
+        for i in range(1, len(phi)):
+            turn = float(_wrap(np.asarray(phi[i] - phi[i - 1])))
+            direction[i] = direction[i - 1]
+            if abs(turn) > limit:
+                direction[i] = -direction[i - 1]
+                reversals.add(i)
+        heading = _wrap(phi + np.where(direction < 0, np.pi, 0.0))
+        return cls(
+            vertices=tuple(vertices),
+            xy=xy,
+            s=s,
+            edge_heading=heading,
+            edge_direction=direction,
+            entry_vertex=tuple(entry_vertex),
+            reversals=frozenset(reversals),
+        )
+
+    @property
+    def length(self) -> float:
+        return float(self.s[-1])
+
+    def position(self, s: FloatArray) -> FloatArray:
+        """``(n, 2)`` metric positions at arc lengths ``s``."""
+        if len(self.vertices) == 1:
+            return np.repeat(self.xy[:1], len(s), axis=0)
+        return np.stack(
+            [np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])], 1
+        )
+
+    def edge_of(self, s: FloatArray) -> IntArray:
+        n_edges = len(self.edge_heading)
+        idx = np.searchsorted(self.s, s, side="right") - 1
+        return np.clip(idx, 0, max(n_edges - 1, 0)).astype(np.int64)
+
+    def heading(self, s: FloatArray) -> FloatArray:
+        """Body heading (rad, REP-103: 0 = east, counter-clockwise) at arc lengths ``s``.
+
+        The heading turns linearly over ``[s_i - w, s_i + w]`` around vertex ``i``, with ``w`` half
+        the shorter of its two edges.
+        """
+        if len(self.edge_heading) == 0:
+            return np.zeros(len(s))
+        theta = self.edge_heading[self.edge_of(s)].copy()
+        edge_len = np.diff(self.s)
+        for i in range(1, len(self.vertices) - 1):
+            w = 0.5 * min(edge_len[i - 1], edge_len[i])
+            inside = np.abs(s - self.s[i]) < w
+            if not inside.any() or w <= 0:
+                continue
+            before, after = self.edge_heading[i - 1], self.edge_heading[i]
+            turn = float(_wrap(np.asarray(after - before)))
+            frac = (s[inside] - (self.s[i] - w)) / (2 * w)
+            theta[inside] = before + turn * frac
+        return _wrap(theta)
+
+    def direction(self, s: FloatArray) -> FloatArray:
+        """+1 where the robot drives forwards, -1 where it reverses."""
+        if len(self.edge_direction) == 0:
+            return np.ones(len(s))
+        return self.edge_direction[self.edge_of(s)]
+
+
+def stop_speed(distance: float, accel: float, dt: float) -> float:
+    """The highest speed from which a sampled robot can stop within ``distance``.
+
+    The robot holds each speed for one step and slows by at most ``accel * dt`` per step, so from
+    ``v`` it covers ``D(v) = dt * sum_j max(v - j * accel * dt, 0)`` before standing still. This is
+    the inverse of ``D``: with ``n`` the largest integer such that ``accel dt^2 n (n+1) / 2 <= d``,
+
+        ``v = (d / dt + accel * dt * n * (n + 1) / 2) / (n + 1)``.
+
+    Following it step by step slows by exactly ``accel * dt`` and ends exactly at the stop.
+    """
+    if distance <= 0:
+        return 0.0
+    unit = accel * dt * dt
+    n = math.floor((math.sqrt(1.0 + 8.0 * distance / unit) - 1.0) / 2.0)
+    while n > 0 and unit * n * (n + 1) / 2 > distance:  # guard float rounding
+        n -= 1
+    while unit * (n + 1) * (n + 2) / 2 <= distance:
+        n += 1
+    return (distance / dt + accel * dt * n * (n + 1) / 2) / (n + 1)
+
+
+@dataclass(frozen=True)
+class _Stretch:
+    """A part of the path driven without stopping, from vertex ``first`` to vertex ``last``."""
+
+    first: int
+    last: int
+    s0: float
+    length: float
+    grid: FloatArray  # local arc length
+    hard: FloatArray  # limit envelope (robot + cell limits, braking for lower limits ahead)
+    target: FloatArray  # the same with the replayed speed included
+
+
+def _envelope(
+    grid: FloatArray, bounds: FloatArray, caps: FloatArray, accel: float, margin: float
+) -> FloatArray:
+    """Speed envelope on ``grid`` for piecewise-constant ``caps`` (cap ``i`` up to ``bounds[i]``).
+
+    ``v(s)^2 = min over s' >= s of cap(s' - margin)^2 + 2 a (s' - s)``: braking for every lower cap
+    ahead, starting ``margin`` metres early.
+    """
+    idx = np.minimum(np.searchsorted(bounds, grid, side="right"), len(caps) - 1)
+    cap = caps[idx]
+    if margin > 0 and len(grid) > 1:
+        ds = grid[1] - grid[0]
+        shifts = math.ceil(margin / ds)
+        ahead = cap.copy()
+        for j in range(1, min(shifts, len(grid) - 1) + 1):
+            ahead[:-j] = np.minimum(ahead[:-j], cap[j:])
+        cap = ahead
+    c = cap * cap + 2.0 * accel * grid
+    best = np.minimum.accumulate(c[::-1])[::-1]
+    return np.sqrt(np.maximum(best - 2.0 * accel * grid, 0.0))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One robot's sampled motion along its path.
+
+    Every array has one entry per sample ``t[k] = k * dt``; ``v[k]`` (speed along the path, m/s) is
+    held over ``[t[k], t[k] + dt)`` and ``s[k]`` is the arc length reached at ``t[k]``.
+    ``v_planned`` is the robot's own (autonomous) speed at its position, ``increment`` the human's
+    increment in m/s and ``intensity`` its normalised intensity in ``[0, 1]``.
+    ``v_body`` is signed (negative when reversing); ``omega`` in rad/s; wheel speeds in rad/s.
+    """
+
+    robot: RobotParams
+    geometry: PathGeometry
+    dt: float
+    start_time: float
+    arrival_time: float
+    t: FloatArray
+    s: FloatArray
+    v: FloatArray
+    v_planned: FloatArray
+    increment: FloatArray
+    intensity: FloatArray
+    x: FloatArray = field(init=False)
+    y: FloatArray = field(init=False)
+    heading: FloatArray = field(init=False)
+    v_body: FloatArray = field(init=False)
+    omega: FloatArray = field(init=False)
+    wheel_left: FloatArray = field(init=False)
+    wheel_right: FloatArray = field(init=False)
+
+    def __post_init__(self) -> None:
+        g = self.geometry
+        xy = g.position(self.s)
+        theta = g.heading(self.s)
+        # The direction of the stretch being driven: look just ahead of the sample's position.
+        direction = g.direction(np.minimum(self.s + _EPS, g.length))
+        v_body = direction * self.v
+        omega = np.zeros(len(theta))
+        if len(theta) > 1:
+            omega[:-1] = _wrap(np.diff(theta)) / self.dt
+        half_base = 0.5 * self.robot.wheel_base
+        set_ = object.__setattr__
+        set_(self, "x", xy[:, 0])
+        set_(self, "y", xy[:, 1])
+        set_(self, "heading", theta)
+        set_(self, "v_body", v_body)
+        set_(self, "omega", omega)
+        set_(self, "wheel_left", (v_body - omega * half_base) / self.robot.wheel_radius)
+        set_(self, "wheel_right", (v_body + omega * half_base) / self.robot.wheel_radius)
+
+    @property
+    def length(self) -> float:
+        return self.geometry.length
+
+    @property
+    def duration(self) -> float:
+        return self.arrival_time - self.start_time
+
+    def at_times(self, t: FloatArray) -> FloatArray:
+        """``(n, 2)`` positions at times ``t``: the start before the start, the goal after arrival.
+
+        Between samples the position is interpolated linearly (exact for the held speeds).
+        """
+        s = np.interp(t, self.t, self.s)
+        return self.geometry.position(s)
+
+
+def _waits_by_vertex(path: TimedPath, geometry: PathGeometry) -> dict[int, list[Wait]]:
+    waits: dict[int, list[Wait]] = {}
+    # Waits written as a repeated cell: the robot is planned to stand from first to last entry.
+    first: dict[int, int] = {}
+    for j, vtx in enumerate(geometry.entry_vertex):
+        first.setdefault(vtx, j)
+        if j > first[vtx]:
+            j0 = first[vtx]
+            span = Wait(path.cells[j], path.times[j0], path.times[j], "repeated cell in the path")
+            waits[vtx] = [span]
+    for w in path.waits:
+        candidates = [j for j, c in enumerate(path.cells) if c == w.at]
+        j = min(candidates, key=lambda k: abs(path.times[k] - w.start))
+        waits.setdefault(geometry.entry_vertex[j], []).append(w)
+    return waits
+
+
+def time_parametrise(
+    path: TimedPath,
+    robot: RobotParams,
+    frame: CellFrame,
+    *,
+    params: ProfileParams | None = None,
+    speed_limits: FloatArray | None = None,
+    speed_source: SpeedSource | None = None,
+    command: CommandHook | None = None,
+    speed_scale: float = 1.0,
+) -> Trajectory:
+    """Sample a robot's motion along ``path``: speeds, arc lengths, poses and wheel speeds.
+
+    Parameters
+    ----------
+    path
+        The timed path; the robot leaves at ``path.start_time``.
+    robot
+        Speed and acceleration limits, wheel base and radius.
+    frame
+        The grid's metric frame (cell centres in metres).
+    params
+        Sampling rate and reversal/braking settings.
+    speed_limits
+        Optional ``frame.shape`` array of per-cell speed limits in m/s (NaN or inf: none).
+    speed_source
+        Optional replayed speed per cell (see :class:`SpeedSource`); it lowers the robot's own
+        target speed but not the hard limits a shared command is clipped to.
+    command
+        Optional shared-control hook applied to the autonomous speed at every driving step.
+    speed_scale
+        Multiplies every speed limit: a Monte Carlo draw of the robot's speed uncertainty.
+
+    Waits: at a wait cell the robot stops and leaves at ``max(to, arrival + (to - from))`` -- never
+    before the planned release and never after a shorter wait than planned (if it arrives late).
+
+    Raises
+    ------
+    PlanningError
+        When a cell on the path has a speed limit <= 0 or the robot does not arrive within
+        ``params.max_duration_s``.
+    InputError
+        When ``speed_limits`` does not have the frame's shape or a path cell is outside it.
+    """
+    p = params or ProfileParams()
+    dt = p.dt
+    accel = robot.max_acceleration
+    geometry = PathGeometry.from_path(path, frame, reversal_angle_deg=p.reversal_angle_deg)
+    for cell in geometry.vertices:
+        if not (cell.row < frame.rows and cell.col < frame.cols):
+            raise InputError(
+                f"cell {list(cell)} of robot {path.robot!r} is outside the {frame.rows}x"
+                f"{frame.cols} grid",
+                source="path",
+            )
+    if speed_limits is not None and speed_limits.shape != frame.shape:
+        raise InputError(
+            f"speed limits have shape {speed_limits.shape}, the grid {frame.shape}",
+            source="speed_limits",
+        )
+    n = len(geometry.vertices)
+    hard_caps = np.full(n, robot.max_speed, dtype=np.float64)
+    target_caps = hard_caps.copy()
+    for i, cell in enumerate(geometry.vertices):
+        if speed_limits is not None:
+            lim = float(speed_limits[cell.row, cell.col])
+            if math.isfinite(lim):
+                if lim <= 0:
+                    raise PlanningError(
+                        f"robot {path.robot!r}: cell {list(cell)} on its path has speed limit "
+                        f"{lim} m/s"
+                    )
+                hard_caps[i] = min(hard_caps[i], lim)
+        target_caps[i] = hard_caps[i]
+        if speed_source is not None:
+            replay = speed_source(path.robot, cell, float(geometry.s[i]))
+            if replay is not None and math.isfinite(replay) and replay > 0:
+                target_caps[i] = min(target_caps[i], float(replay))
+    hard_caps *= speed_scale
+    target_caps *= speed_scale
+
+    waits = _waits_by_vertex(path, geometry)
+    rests = sorted({0, n - 1} | set(waits) | set(geometry.reversals))
+    stretches = _stretches(geometry, rests, hard_caps, target_caps, accel, p, robot, speed_scale)
+
+    t_list: list[float] = []
+    s_list: list[float] = []
+    v_list: list[float] = []
+    vp_list: list[float] = []
+    inc_list: list[float] = []
+    int_list: list[float] = []
+
+    def sample(t: float, s: float, v: float, vp: float, inc: float, inten: float) -> None:
+        t_list.append(t)
+        s_list.append(s)
+        v_list.append(v)
+        vp_list.append(vp)
+        inc_list.append(inc)
+        int_list.append(inten)
+
+    def hold(k: int, s: float, until: float, *, at_least_one: bool) -> int:
+        while k * dt < until - _EPS or at_least_one:
+            at_least_one = False
+            t = k * dt
+            c = command(t, 0.0) if command is not None else Command(0.0, 0.0, 0.0)
+            sample(t, s, 0.0, 0.0, c.increment, c.intensity)
+            k += 1
+        return k
+
+    max_steps = math.ceil(p.max_duration_s / dt)
+    k = hold(0, 0.0, path.start_time, at_least_one=False)
+    start_time = k * dt
+    for st in stretches:
+        # The rest before this stretch: a wait (if any) at its first vertex.
+        if st.first != 0 or st.first in waits:
+            arrival = k * dt
+            release = arrival
+            for w in waits.get(st.first, []):
+                release = max(release, w.end, arrival + w.duration)
+            k = hold(k, st.s0, release, at_least_one=st.first != 0)
+        s = 0.0
+        v_prev = 0.0
+        while True:
+            if k > max_steps:
+                raise PlanningError(
+                    f"robot {path.robot!r} has not arrived after {p.max_duration_s:.0f} s"
+                )
+            t = k * dt
+            d = st.length - s
+            v_stop = stop_speed(d, accel, dt)
+            hard = float(np.interp(s, st.grid, st.hard))
+            own = min(
+                float(np.interp(s, st.grid, st.target)),
+                stop_speed(s, accel, dt) + accel * dt,
+                v_stop,
+            )
+            c = command(t, own) if command is not None else Command(own, 0.0, 0.0)
+            # The acceleration limit wins over the (continuous) braking curve for a lower speed
+            # limit ahead, which the brake margin absorbs; the stop itself is never overrun.
+            lo = max(0.0, v_prev - accel * dt)
+            hi = min(hard, v_prev + accel * dt)
+            v = min(max(min(c.velocity, hi), lo), v_stop)
+            sample(t, st.s0 + s, v, own, c.increment, c.intensity)
+            k += 1
+            v_prev = v
+            s_next = s + v * dt
+            if s_next >= st.length - _EPS:
+                break
+            s = s_next
+    arrival_time = k * dt
+    # A last sample at the goal, standing.
+    final = command(arrival_time, 0.0) if command is not None else Command(0.0, 0.0, 0.0)
+    sample(arrival_time, geometry.length, 0.0, 0.0, final.increment, final.intensity)
+    if not stretches:  # a one-cell path
+        arrival_time = start_time
+    return Trajectory(
+        robot=robot,
+        geometry=geometry,
+        dt=dt,
+        start_time=start_time,
+        arrival_time=arrival_time,
+        t=np.asarray(t_list, dtype=np.float64),
+        s=np.asarray(s_list, dtype=np.float64),
+        v=np.asarray(v_list, dtype=np.float64),
+        v_planned=np.asarray(vp_list, dtype=np.float64),
+        increment=np.asarray(inc_list, dtype=np.float64),
+        intensity=np.asarray(int_list, dtype=np.float64),
+    )
+
+
+def _stretches(
+    geometry: PathGeometry,
+    rests: list[int],
+    hard_caps: FloatArray,
+    target_caps: FloatArray,
+    accel: float,
+    p: ProfileParams,
+    robot: RobotParams,
+    speed_scale: float,
+) -> list[_Stretch]:
+    out: list[_Stretch] = []
+    s_v = geometry.s
+    margin = p.brake_margin_steps * robot.max_speed * speed_scale * p.dt
+    for a, b in itertools.pairwise(rests):
+        s0, s1 = float(s_v[a]), float(s_v[b])
+        length = s1 - s0
+        if length <= 0:
+            continue
+        edge_min = float(np.min(np.diff(s_v[a : b + 1])))
+        ds = max(min(edge_min / 10.0, 0.02), length / 20000.0)
+        grid = np.linspace(0.0, length, max(math.ceil(length / ds) + 1, 2))
+        # Vertex i's cap holds up to the midpoint of its next edge.
+        bounds = 0.5 * (s_v[a : b + 1][:-1] + s_v[a : b + 1][1:]) - s0
+        hard = _envelope(grid, bounds, hard_caps[a : b + 1], accel, margin)
+        target = np.minimum(_envelope(grid, bounds, target_caps[a : b + 1], accel, margin), hard)
+        out.append(_Stretch(a, b, s0, length, grid, hard, target))
+    return out

@@ -1,0 +1,177 @@
+"""``intero ingest``: supervisors' rationale to facts in the store (or printed, with --dry-run).
+
+    intero ingest --text TEXT [--map FILE | --site IRI] [--cell R,C] [--radius M]
+                  [--zone NAME|IRI] [--robot ID] [--author NAME] [--time ISO8601] [--id ID]
+                  [--format json|turtle] [--dry-run]
+    intero ingest --file FILE.jsonl [same flags as defaults for every record]
+
+JSON output: ``{"record": IRI, "facts": [...]}`` (one line per record for ``--file``); a record
+without facts also carries ``"reason"``.
+"""
+
+from __future__ import annotations
+
+__all__ = ["register"]
+
+import argparse
+import datetime as dt
+import json
+from pathlib import Path
+from typing import Any
+
+from kg import serialize_triples
+from kg.terms import Triple
+from nlp.errors import RationaleInputError
+from nlp.extract import RationaleExtractor
+from nlp.grounding import ground_record
+from nlp.language import load_language
+from nlp.lexicon import load_lexicon
+from nlp.records import RationaleRecord, parse_record, parse_time, read_records
+from nlp.storage import record_iri, record_quads, source_graph, store_extraction
+from service.context import CliContext
+
+
+def _cell(text: str) -> list[int]:
+    try:
+        r, c = (int(p) for p in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected R,C (two integers), got {text!r}") from exc
+    return [r, c]
+
+
+def _pose(text: str) -> list[float]:
+    try:
+        x, y = (float(p) for p in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected X,Y (two numbers), got {text!r}") from exc
+    return [x, y]
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``ingest`` to the ``intero`` parser."""
+    p = subparsers.add_parser(
+        "ingest", help="extract facts from supervisors' rationale and store them with provenance"
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--text", help="the rationale text of one record")
+    src.add_argument("--file", type=Path, help="JSON or JSON Lines records (flags are defaults)")
+    where = p.add_argument_group("where (all optional)")
+    where.add_argument("--map", metavar="FILE", help="grid map file the cell refers to")
+    where.add_argument("--map-iri", metavar="IRI", help="IRI to register the map under")
+    where.add_argument("--site", metavar="IRI", help="site whose zones names refer to")
+    where.add_argument("--cell", type=_cell, metavar="R,C", help="cell [row, col] of the map")
+    where.add_argument("--radius", type=float, metavar="METRES", help="radius around the cell")
+    where.add_argument("--pose", type=_pose, metavar="X,Y", help="metric pose on the map")
+    where.add_argument("--zone", metavar="NAME|IRI", help="zone name or IRI")
+    p.add_argument("--robot", metavar="ID", help="robot id")
+    p.add_argument("--author", metavar="NAME", help="who wrote the rationale")
+    p.add_argument("--time", metavar="ISO8601", help="when (default: now)")
+    p.add_argument("--id", metavar="ID", help="record id (re-ingesting an id replaces it)")
+    p.add_argument("--v-robot", type=float, metavar="M/S", help="the robot's own velocity")
+    p.add_argument("--v-human", type=float, metavar="M/S", help="the human's increment")
+    p.add_argument("--source", metavar="NAME", help="source name of the named graph")
+    p.add_argument("--format", choices=("json", "turtle"), default="json")
+    p.add_argument("--dry-run", action="store_true", help="extract and print, store nothing")
+    p.set_defaults(func=_ingest)
+
+
+def _defaults(args: argparse.Namespace) -> dict[str, Any]:
+    raw: dict[str, Any] = {
+        "map": args.map,
+        "map_iri": args.map_iri,
+        "site": args.site,
+        "cell": args.cell,
+        "radius_m": args.radius,
+        "pose": args.pose,
+        "zone": args.zone,
+        "robot": args.robot,
+        "author": args.author,
+        "v_robot": args.v_robot,
+        "v_human": args.v_human,
+    }
+    given = {k: v for k, v in raw.items() if v is not None}
+    parsed = parse_record({"text": "x", **given}, source="options")
+    out = {k: getattr(parsed, k) for k in given}
+    if args.time:
+        out["time"] = parse_time(args.time, field="--time")
+    return out
+
+
+def _records(args: argparse.Namespace) -> list[RationaleRecord]:
+    defaults = _defaults(args)
+    if args.file is not None:
+        records = [r.with_defaults(defaults) for r in read_records(args.file)]
+        if args.id:
+            raise RationaleInputError("--id applies to --text only", source="--id")
+        return records
+    obj: dict[str, Any] = {"text": args.text}
+    if args.id:
+        obj["id"] = args.id
+    return [parse_record(obj, source="--text").with_defaults(defaults)]
+
+
+def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
+    records = _records(args)  # all records are validated before anything is stored
+    store = ctx.store()
+    s = ctx.settings
+    nlp = load_language(s.spacy_models, backend=s.nlp_backend, stanza_dir=s.stanza_dir)
+    lexicons: dict[str | None, Any] = {}
+    extractors: dict[str | None, RationaleExtractor] = {}
+    maps: dict[str, Any] = {}
+    now = dt.datetime.now(dt.UTC)
+    source = args.source or (args.file.stem if args.file is not None else "cli")
+    prepared = []
+    for rec in records:
+        if rec.site not in extractors:
+            lexicons[rec.site] = load_lexicon(store, site=rec.site)
+            extractors[rec.site] = RationaleExtractor(nlp, lexicons[rec.site])
+        ex = extractors[rec.site]
+        grounding = ground_record(rec, lexicons[rec.site], store=None, maps=maps)
+        ctx_ = ex.context_for(rec, subject=grounding.location)
+        prepared.append((rec, grounding, ex.extract(rec.text, ctx_)))
+    for rec, grounding, extraction in prepared:
+        if args.dry_run:
+            rec_iri = record_iri(rec.record_id())
+            _, _, quads = record_quads(
+                rec,
+                extraction,
+                graph=source_graph(source),
+                moment=rec.time or now,
+                location=grounding.location,
+                robot=grounding.robot,
+            )
+        else:
+            ground_record(rec, lexicons[rec.site], store=store, maps=maps)  # registers the map
+            stored = store_extraction(
+                store,
+                rec,
+                extraction,
+                source=source,
+                location=grounding.location,
+                robot=grounding.robot,
+                extra_quads=grounding.quads,
+                now=now,
+            )
+            rec_iri = stored.record
+            quads = []
+        if args.format == "turtle":
+            if not quads:
+                _, _, quads = record_quads(
+                    rec,
+                    extraction,
+                    graph=source_graph(source),
+                    moment=rec.time or now,
+                    location=grounding.location,
+                    robot=grounding.robot,
+                )
+            triples = [Triple(q.subject, q.predicate, q.object) for q in [*grounding.quads, *quads]]
+            ctx.out.write(serialize_triples(triples, "turtle").decode("utf-8"))
+            continue
+        out: dict[str, Any] = {
+            "record": str(rec_iri),
+            "facts": [f.to_json() for f in extraction.facts],
+        }
+        if extraction.reason:
+            out["reason"] = extraction.reason
+        ctx.out.write(json.dumps(out, ensure_ascii=False) + "\n")
+    return 0

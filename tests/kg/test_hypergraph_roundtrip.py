@@ -1,0 +1,139 @@
+"""The task-space hypergraph: RDF -> hypergraph -> RDF without loss, HIF JSON, compiled tables."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from kg import IRI, BNode, Literal, OxigraphStore, Triple
+from kg.gridmap import load_site_map
+from kg.hypergraph import (
+    build_hypergraph,
+    compile_task_space,
+    from_hif,
+    hypergraph_triples,
+    load_hypergraph,
+    to_hif,
+)
+from kg.regions import load_regions
+from ontology.namespaces import INTERO, RDF, RDFS, XSD
+
+REPO = Path(__file__).resolve().parents[2]
+S = "https://example.org/site/riverside#"
+QUERY = (REPO / "kg" / "queries" / "task_space.rq").read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def site_store() -> OxigraphStore:
+    store = OxigraphStore()
+    for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
+        store.load(f)
+    return store
+
+
+def test_site_round_trips_through_the_hypergraph_and_hif(site_store: OxigraphStore) -> None:
+    triples = set(site_store.construct(QUERY))
+    assert len(triples) > 100
+    hg = load_hypergraph(site_store)
+    assert hypergraph_triples(hg) == triples
+    text = json.dumps(to_hif(hg))
+    again = from_hif(json.loads(text))
+    assert hypergraph_triples(again) == triples
+    # and back into a fresh store: the same graph
+    other = OxigraphStore()
+    from kg import Quad
+
+    other.insert(Quad(t.subject, t.predicate, t.object) for t in hypergraph_triples(again))
+    assert set(other.construct(QUERY)) == triples
+
+
+def test_hyperedges_and_their_members(site_store: OxigraphStore) -> None:
+    hg = load_hypergraph(site_store)
+    hif = to_hif(hg)
+    assert hif["network-type"] == "undirected"
+    edges = {e["edge"]: e["attrs"] for e in hif["edges"]}
+    assert edges[S + "workspace"]["kind"] == "workspace"
+    assert edges[S + "eastPathway"]["kind"] == "pathway"
+    assert edges[S + "deliverTiles"]["kind"] == "task"
+    assert edges[S + "eastPathwayClearedByAmr1"]["kind"] == "precondition"
+    # state: the tiles start in the drop zone; nothing is completed, nothing holds yet
+    assert S + "tilePallet" in edges[S + "dropZone"]["state:objects"]
+    assert edges[S + "deliverTiles"]["state:completed"] is False
+    members = {(i["edge"], i["node"]): i["attrs"] for i in hif["incidences"]}
+    roles = members[(S + "eastPathwayClearedByAmr1", S + "amr1")]["roles"]
+    assert roles == [INTERO.clearedBy]
+    assert INTERO.gates in members[(S + "eastPathwayClearedByAmr1", S + "eastPathway")]["roles"]
+    # robots using a zone are derived members, not written back to RDF
+    derived = members[(S + "workspace", S + "amr2")]
+    assert derived["derived_roles"] == ["state:usedBy"] and derived["roles"] == []
+
+
+def test_compiled_gate_tables(site_store: OxigraphStore) -> None:
+    gm = load_site_map(site_store, S + "riverside")
+    regions = load_regions(site_store, gm.iri, shape=gm.shape, res=gm.resolution)
+    space = compile_task_space(load_hypergraph(site_store), regions)
+    gates = {p.iri for p in space.gates_of(S + "workspace")}
+    assert gates == {S + "workspaceFreeForDelivery", S + "tilesAvailableAtWorkspace"}
+    assert [p.iri for p in space.gates_of(S + "eastPathway")] == [S + "eastPathwayClearedByAmr1"]
+    assert space.gate_table.shape == (len(space.zone_order), len(space.precondition_order))
+    assert int(space.gate_table.sum()) == 4
+    # east pathway: rows 19..50 x cols 96..101 = 32 x 6 cells
+    assert int(space.zone_mask(S + "eastPathway").sum()) == 32 * 6
+    k = space.zone_order.index(S + "eastPathway") + 1
+    assert space.zone_ids[30, 98] == k and space.zone_ids[30, 94] != k
+    task = space.tasks[S + "handoverTiles"]
+    assert task.kind == "HandoverTask" and task.recipient == (S + "amr2",)
+    assert set(task.depends_on) == {S + "deliverTiles", S + "approachWorkspace"}
+    assert space.robots[S + "panda1"].is_arm and space.robots[S + "amr1"].start == (10, 90)
+    assert space.objects[S + "tilePallet"].located_in == (S + "dropZone",)
+
+
+_iris = st.sampled_from([f"https://example.org/t#{n}" for n in "abcdefg"])
+_terms = st.one_of(
+    _iris.map(IRI),
+    st.sampled_from(["b1", "b2"]).map(BNode),
+    st.text(max_size=8).map(lambda v: Literal(v)),
+    st.integers(-5, 5).map(lambda v: Literal(str(v), XSD.integer)),
+    st.text(alphabet="xyz", max_size=4).map(lambda v: Literal(v, lang="en")),
+)
+_classes = st.sampled_from(
+    [
+        INTERO.Workspace,
+        INTERO.Pathway,
+        INTERO.TransportTask,
+        INTERO.PathwayClearedBy,
+        INTERO.Robot,
+        INTERO.Material,
+    ]
+)
+_preds = st.sampled_from(
+    [INTERO.gates, INTERO.appliesTo, INTERO.locatedIn, RDFS.label, INTERO.dependsOn]
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.tuples(_iris, _classes), min_size=1, max_size=6),
+    st.lists(st.tuples(_iris, _preds, _terms), max_size=15),
+)
+def test_any_task_space_round_trips(
+    types: list[tuple[str, str]], facts: list[tuple[str, str, object]]
+) -> None:
+    triples = {Triple(IRI(s), IRI(RDF.type), IRI(c)) for s, c in types}
+    triples |= {Triple(IRI(s), IRI(p), o) for s, p, o in facts}  # type: ignore[arg-type]
+    hg = build_hypergraph(triples)
+    assert hypergraph_triples(hg) == triples
+    assert hypergraph_triples(from_hif(json.loads(json.dumps(to_hif(hg))))) == triples
+
+
+def test_empty_task_space() -> None:
+    hg = build_hypergraph([])
+    assert hypergraph_triples(hg) == set()
+    space = compile_task_space(hg)
+    assert space.tasks == {} and space.gate_table.shape == (0, 0)
+    assert np.asarray(space.zone_mask("x")).size == 0

@@ -1,0 +1,74 @@
+"""Property tests: prioritized plans on random small grids always pass the independent validator,
+for point agents (MAPF) and for site robots with footprints and speeds."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from planner.errors import PlanningError
+from planner.mapf import MapfUnsolvedError, solve_mapf
+from planner.tasks import PlanOptions, RobotSpec, plan_site_robots
+from planner.validate_plan import plan_conflicts
+
+
+@st.composite
+def instances(draw: st.DrawFn, max_agents: int = 6) -> tuple[np.ndarray, list, list, int]:
+    rows = draw(st.integers(4, 9))
+    cols = draw(st.integers(4, 9))
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    free = rng.random((rows, cols)) > draw(st.sampled_from([0.0, 0.1, 0.2]))
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    n = draw(st.integers(1, max_agents))
+    if len(cells) < 2 * n:
+        n = len(cells) // 2
+    order = rng.permutation(len(cells))
+    starts = [cells[i] for i in order[:n]]
+    goals = [cells[i] for i in rng.permutation(order)[:n]]
+    if len(set(goals)) < n:
+        goals = [cells[i] for i in order[n : 2 * n]]
+    conn = draw(st.sampled_from([4, 8]))
+    return free, starts, goals, conn
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(instances())
+def test_prioritized_plans_pass_the_validator(inst: tuple[np.ndarray, list, list, int]) -> None:
+    free, starts, goals, conn = inst
+    if not starts:
+        return
+    try:
+        result = solve_mapf(free, starts, goals, connectivity=conn, time_limit=0.5)
+    except MapfUnsolvedError:
+        return  # unreachable goals or no order found: nothing to validate
+    assert plan_conflicts(free, result.paths, connectivity=conn) == []
+    for p, s, g in zip(result.paths, starts, goals, strict=True):
+        assert p[0] == s and p[-1] == g
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(instances(max_agents=3), st.floats(0.0, 0.45), st.sampled_from([0.5, 1.0]))
+def test_site_robots_with_footprints_pass_the_validator(
+    inst: tuple[np.ndarray, list, list, int], radius_m: float, speed: float
+) -> None:
+    free, starts, goals, conn = inst
+    if not starts:
+        return
+    robots = [
+        RobotSpec(f"r{i}", s, goal=g, speed=speed if i % 2 else 1.0, radius_m=radius_m)
+        for i, (s, g) in enumerate(zip(starts, goals, strict=True))
+    ]
+    try:
+        plan = plan_site_robots(
+            free, robots, resolution=0.5, options=PlanOptions(connectivity=conn, time_limit=2.0)
+        )
+    except PlanningError:
+        return
+    paths = [r.ticks for r in plan.robots]
+    radii = [r.radius_cells for r in plan.robots]
+    assert plan_conflicts(free, paths, radii=radii, connectivity=conn) == []
+    for r, s, g in zip(plan.robots, starts, goals, strict=True):
+        assert r.cells[0] == s and r.cells[-1] == g
+        assert r.times_s == sorted(r.times_s)

@@ -1,0 +1,308 @@
+"""The store commands end to end: in process (service.cli.main) and as the installed `intero`."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from kg import OxigraphStore
+from kg._virtuoso import VirtuosoServer
+from service.cli import main
+
+E = "http://example.org/"
+G = "http://example.org/graph/site"
+INTERO = Path(sys.executable).parent / "intero"
+
+SITE = f"""@prefix e: <{E}> .
+@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+e:zoneA rdfs:label "Zone A" ; e:speed 0.5 ; e:muddy true .
+e:zoneB rdfs:label "Zone, \\"B\\"" ; e:speed 1.5 .
+e:zoneC rdfs:label "Zone C"@en .
+"""
+MORE = f'<{E}zoneD> <http://www.w3.org/2000/01/rdf-schema#label> "Zone D" .\n'
+BAD = f'@prefix e: <{E}> .\ne:a e:p "fine" .\ne:b e:p e:c e:d .\n'  # error on line 3
+VIOLATING = """@prefix intero: <https://w3id.org/intero/ns#> .
+@prefix e: <http://example.org/> .
+e:z a intero:Zone .
+"""
+
+
+@pytest.fixture
+def files(tmp_path: Path) -> dict[str, Path]:
+    out = {}
+    for name, text in {
+        "site.ttl": SITE,
+        "more.nt": MORE,
+        "bad.ttl": BAD,
+        "violating.ttl": VIOLATING,
+    }.items():
+        path = tmp_path / name
+        path.write_text(text, encoding="utf-8")
+        out[name] = path
+    (tmp_path / "speed.rq").write_text(
+        f"PREFIX e: <{E}>\nSELECT ?z ?speed WHERE {{ ?z e:speed ?speed }} ORDER BY ?z\n",
+        encoding="utf-8",
+    )
+    (tmp_path / "slow.ru").write_text(
+        f"PREFIX e: <{E}>\nINSERT {{ ?z e:slow true }} WHERE {{ ?z e:speed ?s FILTER(?s < 1) }}\n",
+        encoding="utf-8",
+    )
+    out["speed.rq"] = tmp_path / "speed.rq"
+    out["slow.ru"] = tmp_path / "slow.ru"
+    return out
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def store_args(tmp_path: Path) -> list[str]:
+    return ["--store", str(tmp_path / "store")]
+
+
+# -- in process, on a disk store ------------------------------------------------------------------
+
+
+def test_load_query_formats(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = store_args(tmp_path)
+    code, out, _ = run(capsys, *s, "load", str(files["site.ttl"]), str(files["more.nt"]))
+    assert code == 0
+    assert f"{files['site.ttl']}: 6 triples added" in out
+    assert f"{files['more.nt']}: 1 triples added" in out
+    assert "total: 7 triples added" in out
+
+    code, out, _ = run(capsys, *s, "query", f"@{files['speed.rq']}")
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0].split() == ["z", "speed"]
+    assert lines[2].split() == [f"<{E}zoneA>", "0.5"]
+    assert lines[-1] == "(2 rows)"
+
+    code, out, _ = run(capsys, *s, "query", f"@{files['speed.rq']}", "--format", "json")
+    doc = json.loads(out)
+    assert doc == {
+        "head": {"vars": ["z", "speed"]},
+        "results": {
+            "bindings": [
+                {
+                    "z": {"type": "uri", "value": f"{E}zoneA"},
+                    "speed": {"type": "literal", "datatype": f"{XSD}decimal", "value": "0.5"},
+                },
+                {
+                    "z": {"type": "uri", "value": f"{E}zoneB"},
+                    "speed": {"type": "literal", "datatype": f"{XSD}decimal", "value": "1.5"},
+                },
+            ]
+        },
+    }
+
+    labels = f"SELECT ?z ?l WHERE {{ ?z <{RDFS}label> ?l }} ORDER BY ?z"
+    code, out, _ = run(capsys, *s, "query", labels, "--format", "csv")
+    assert out.startswith("z,l\r\n")
+    rows = list(csv.reader(io.StringIO(out)))
+    assert rows[2] == [f"{E}zoneB", 'Zone, "B"']  # quoting per RFC 4180
+    assert rows[3] == [f"{E}zoneC", "Zone C"]  # CSV drops the language tag
+
+    code, out, _ = run(capsys, *s, "query", labels, "--format", "tsv")
+    tsv = out.splitlines()
+    assert tsv[0] == "?z\t?l"
+    assert tsv[2] == f'<{E}zoneB>\t"Zone, \\"B\\""'
+    assert tsv[3] == f'<{E}zoneC>\t"Zone C"@en'
+
+    code, out, _ = run(capsys, *s, "query", f"ASK {{ <{E}zoneA> <{E}muddy> true }}")
+    assert (code, out) == (0, "true\n")
+    code, out, _ = run(capsys, *s, "query", "ASK { ?s ?p 42 }", "--format", "json")
+    assert json.loads(out) == {"head": {}, "boolean": False}
+
+    code, out, _ = run(
+        capsys, *s, "query", f"CONSTRUCT {{ ?z a <{E}Zone> }} WHERE {{ ?z <{E}speed> ?v }}"
+    )
+    assert code == 0
+    check = OxigraphStore()
+    assert check.load(out, format="turtle") == 2
+
+
+def test_update_export_graphs_count_clear(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = store_args(tmp_path)
+    assert run(capsys, *s, "load", str(files["site.ttl"]))[0] == 0
+    assert run(capsys, *s, "load", str(files["more.nt"]), "--graph", G)[0] == 0
+    assert run(capsys, *s, "graphs")[1] == f"{G}\n"
+    assert run(capsys, *s, "count")[1] == "7\n"
+    assert run(capsys, *s, "count", "--graph", G)[1] == "1\n"
+
+    assert run(capsys, *s, "update", f"@{files['slow.ru']}")[0] == 0  # zoneA is slow
+    assert run(capsys, *s, "count")[1] == "8\n"
+
+    out_file = tmp_path / "dump.nq"
+    code, _, err = run(capsys, *s, "export", "--out", str(out_file))
+    assert code == 0 and str(out_file) in err
+    copy = OxigraphStore()
+    assert copy.load(out_file) == 8 and copy.graphs() == [G]
+    code, out, _ = run(capsys, *s, "export", "--graph", G, "--format", "nt")
+    assert len(out.strip().splitlines()) == 1
+    code, out, _ = run(capsys, *s, "export", "--format", "jsonld")
+    assert isinstance(json.loads(out), list)
+
+    code, _, err = run(capsys, *s, "clear")
+    assert code == 2 and "--yes" in err
+    assert run(capsys, *s, "count")[1] == "8\n"
+    assert run(capsys, *s, "clear", "--graph", G, "--yes")[0] == 0
+    assert run(capsys, *s, "count")[1] == "7\n"
+    assert run(capsys, *s, "clear", "--yes")[0] == 0
+    assert run(capsys, *s, "count")[1] == "0\n"
+
+
+def test_bad_file_exit_2_names_file_and_line_and_changes_nothing(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = store_args(tmp_path)
+    run(capsys, *s, "load", str(files["site.ttl"]))
+    before = run(capsys, *s, "export", "--format", "nquads")[1]
+    code, out, err = run(capsys, *s, "load", str(files["more.nt"]), str(files["bad.ttl"]))
+    assert code == 2
+    assert f"{files['bad.ttl']}:3:" in err
+    assert "triples added" not in out
+    assert run(capsys, *s, "export", "--format", "nquads")[1] == before
+    assert run(capsys, *s, "count")[1] == "6\n"
+
+
+def test_validate(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, out, _ = run(capsys, "validate", str(files["site.ttl"]))
+    assert (code, out.strip()) == (0, "conforms")
+    code, out, err = run(capsys, "validate", str(files["violating.ttl"]))
+    assert code == 1
+    lines = [ln for ln in out.splitlines() if ln.strip()]
+    assert lines and all(ln.startswith(str(files["violating.ttl"])) for ln in lines)
+    assert any(f"<{E}z>" in ln and "rdfs:label" in ln for ln in lines)
+    assert "violation" in err
+    code, _, err = run(capsys, "validate", str(files["bad.ttl"]))
+    assert code == 2 and f"{files['bad.ttl']}:3:" in err
+    # load --validate loads nothing when a file violates
+    s = store_args(tmp_path)
+    code, out, err = run(
+        capsys, *s, "load", "--validate", str(files["site.ttl"]), str(files["violating.ttl"])
+    )
+    assert code == 1 and "SHACL violation" in err and "triples added" not in out
+    assert run(capsys, *s, "count")[1] == "0\n"
+    assert run(capsys, *s, "load", "--validate", str(files["site.ttl"]))[0] == 0
+    assert run(capsys, *s, "count")[1] == "6\n"
+
+
+def test_query_syntax_error_exit_2_with_position(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, _, err = run(capsys, *store_args(tmp_path), "query", "SELECT ?s\nWHERE { ?s ?p }")
+    assert code == 2
+    assert "<query>:2:" in err
+    code, _, err = run(capsys, *store_args(tmp_path), "update", "INSERT DATA { <http://a> }")
+    assert code == 2 and "<update>:1:" in err
+    code, _, err = run(capsys, *store_args(tmp_path), "query", "@/nonexistent/q.rq")
+    assert code == 2 and "/nonexistent/q.rq" in err
+
+
+# -- as a subprocess: exit codes, stderr, no traceback --------------------------------------------
+
+
+def intero(*argv: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    assert INTERO.exists(), f"{INTERO} missing: run `make install`"
+    return subprocess.run(
+        [str(INTERO), *argv], capture_output=True, text=True, timeout=120, env=env, check=False
+    )
+
+
+def test_subprocess_exit_codes_and_no_traceback(
+    tmp_path: Path, files: dict[str, Path], closed_port_url: str
+) -> None:
+    store = str(tmp_path / "store")
+    ok = intero("--store", store, "load", str(files["site.ttl"]))
+    assert ok.returncode == 0, ok.stderr
+    assert "6 triples added" in ok.stdout
+
+    bad = intero("--store", store, "load", str(files["bad.ttl"]))
+    assert bad.returncode == 2
+    assert f"{files['bad.ttl']}:3:" in bad.stderr
+    assert intero("--store", store, "count").stdout == "6\n"
+
+    syntax = intero("--store", store, "query", "SELECT * WHERE {")
+    assert syntax.returncode == 2 and "<query>:1:" in syntax.stderr
+
+    down = intero("--endpoint", closed_port_url, "--timeout", "3", "count")
+    assert down.returncode == 3
+    assert closed_port_url in down.stderr
+
+    down_load = intero("--endpoint", closed_port_url, "load", str(files["site.ttl"]))
+    assert down_load.returncode == 3 and closed_port_url in down_load.stderr
+
+    missing = intero("--store", store, "load", str(tmp_path / "nope.ttl"))
+    assert missing.returncode == 2 and "nope.ttl" in missing.stderr
+
+    unknown = intero("--store", store, "load", "--format", "yaml", str(files["site.ttl"]))
+    assert unknown.returncode == 2 and "yaml" in unknown.stderr
+
+    for done in (ok, bad, syntax, down, down_load, missing, unknown):
+        assert "Traceback" not in done.stderr
+
+
+def test_locked_store_exit_3(tmp_path: Path) -> None:
+    holder = OxigraphStore(tmp_path / "store")
+    try:
+        locked = intero("--store", str(tmp_path / "store"), "count")
+    finally:
+        holder.close()
+    assert locked.returncode == 3
+    assert str(tmp_path / "store") in locked.stderr
+    assert "Traceback" not in locked.stderr
+
+
+# -- against Virtuoso -----------------------------------------------------------------------------
+
+
+@pytest.mark.endpoint
+def test_cli_against_virtuoso(
+    virtuoso: VirtuosoServer,
+    files: dict[str, Path],
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    ep = ["--endpoint", virtuoso.sparql_url]
+    assert run(capsys, *ep, "clear", "--yes")[0] == 0
+    code, out, _ = run(capsys, *ep, "load", str(files["site.ttl"]), "--graph", G)
+    assert code == 0 and "6 triples added" in out
+    code, out, err = run(capsys, *ep, "load", str(files["more.nt"]), str(files["bad.ttl"]))
+    assert code == 2 and f"{files['bad.ttl']}:3:" in err
+    assert run(capsys, *ep, "count")[1] == "6\n"
+    assert run(capsys, *ep, "graphs")[1] == f"{G}\n"
+    code, out, _ = run(capsys, *ep, "query", f"@{files['speed.rq']}", "--format", "json")
+    doc = json.loads(out)
+    assert doc["head"]["vars"] == ["z", "speed"]
+    assert [b["speed"]["value"] for b in doc["results"]["bindings"]] == ["0.5", "1.5"]
+    code, _, err = run(capsys, *ep, "query", "SELECT * WHERE {")
+    assert code == 2 and "<query>:" in err and "syntax error" in err
+    assert run(capsys, *ep, "update", f"@{files['slow.ru']}")[0] == 0
+    # the update's WHERE sees the default graph only: the site is in G, so nothing matched
+    assert run(capsys, *ep, "count")[1] == "6\n"
+    assert run(capsys, *ep, "load", str(files["site.ttl"]))[0] == 0
+    assert run(capsys, *ep, "update", f"@{files['slow.ru']}")[0] == 0
+    assert run(capsys, *ep, "count")[1] == "13\n"
+    assert run(capsys, *ep, "clear", "--yes")[0] == 0
+    assert run(capsys, *ep, "count")[1] == "0\n"
+
+    sub = intero("--endpoint", virtuoso.sparql_url, "load", str(files["bad.ttl"]))
+    assert sub.returncode == 2 and "Traceback" not in sub.stderr
+
+
+XSD = "http://www.w3.org/2001/XMLSchema#"
+RDFS = "http://www.w3.org/2000/01/rdf-schema#"
