@@ -341,38 +341,42 @@ def synthetic_site(n: int = 256, seed: int = 7) -> str:
             f"intero:rowMax {r0 + h} ; intero:colMin {c0} ; intero:colMax {c0 + w} ."
         )
 
+    def thing(name: str, kind: str, props: str, region: str) -> None:
+        lines.append(f"s:{name} a intero:{kind} ;{props} intero:hasRegion s:{name}r .")
+        lines.append(region)
+
     for i in range(60):
         t = terrains[i % len(terrains)]
-        lines += [f"s:z{i} a intero:Zone ; intero:hasTerrain intero:{t} ; intero:hasRegion s:zr{i} .",
-                  rect(f"zr{i}")]  # fmt: skip
+        thing(f"z{i}", "Zone", f" intero:hasTerrain intero:{t} ;", rect(f"z{i}r"))
     for i in range(12):
-        lines += [f"s:h{i} a intero:Zone ; intero:hasHazard intero:{hazards[i % 4]} ; "
-                  f"intero:hasRegion s:hr{i} .", rect(f"hr{i}")]  # fmt: skip
+        thing(f"h{i}", "Zone", f" intero:hasHazard intero:{hazards[i % 4]} ;", rect(f"h{i}r"))
     for i in range(30):
         margin = " intero:safetyMargin 1.0e0 ;" if i % 3 == 0 else ""
         if i % 2:
             r, c = (int(v) for v in rng.integers(5, n - 5, 2))
-            region = (f"s:or{i} a intero:CellRegion ; intero:onMap s:map ; intero:centerRow {r} ; "
-                      f"intero:centerCol {c} ; intero:radius 1.5e0 .")  # fmt: skip
+            region = (
+                f"s:o{i}r a intero:CellRegion ; intero:onMap s:map ; intero:centerRow {r} ; "
+                f"intero:centerCol {c} ; intero:radius 1.5e0 ."
+            )
         else:
-            region = rect(f"or{i}")
-        lines += [f"s:o{i} a intero:MaterialStack ;{margin} intero:hasRegion s:or{i} .", region]
+            region = rect(f"o{i}r")
+        thing(f"o{i}", "MaterialStack", margin, region)
     for i in range(6):
-        lines += [f"s:k{i} a intero:KeepOutZone ; intero:keepOut true ; intero:hasRegion s:kr{i} .",
-                  rect(f"kr{i}")]  # fmt: skip
+        thing(f"k{i}", "KeepOutZone", " intero:keepOut true ;", rect(f"k{i}r"))
+    lane = " intero:preferred true ; intero:preferenceFactor 0.8e0 ; intero:speedLimit 0.8e0 ;"
     for i in range(4):
-        lines += [f"s:l{i} a intero:Pathway ; intero:preferred true ; intero:preferenceFactor 0.8e0 ;"
-                  f" intero:speedLimit 0.8e0 ; intero:hasRegion s:lr{i} .", rect(f"lr{i}")]  # fmt: skip
+        thing(f"l{i}", "Pathway", lane, rect(f"l{i}r"))
+    stamp = "^^xsd:dateTimeStamp"
     for i in range(40):
         zone = f"s:z{int(rng.integers(0, 60))}"
-        end = (' ; time:hasEnd [ time:inXSDDateTimeStamp "2020-01-01T00:00:00Z"^^xsd:dateTimeStamp ]'
-               if i % 4 == 0 else "")  # fmt: skip
+        end = f' ; time:hasEnd [ time:inXSDDateTimeStamp "2020-01-01T00:00:00Z"{stamp} ]'
+        end = end if i % 4 == 0 else ""
         obj = f"intero:{terrains[i % len(terrains)]}" if i % 2 else "0.3e0"
         pred = "intero:hasTerrain" if i % 2 else "intero:speedLimit"
         lines.append(
             f"s:f{i} a rdf:Statement, intero:Fact ; rdf:subject {zone} ; rdf:predicate {pred} ; "
             f"rdf:object {obj} ; intero:polarity true ; intero:validDuring [ time:hasBeginning "
-            f'[ time:inXSDDateTimeStamp "2019-01-01T00:00:00Z"^^xsd:dateTimeStamp ]{end} ] .'
+            f'[ time:inXSDDateTimeStamp "2019-01-01T00:00:00Z"{stamp} ]{end} ] .'
         )
     return "\n".join(lines) + "\n"
 

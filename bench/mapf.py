@@ -13,7 +13,10 @@ Each instance is solved with a 1 s limit (``--time-limit``), 8-connected moves o
 (no corner cutting; ``--connectivity 4`` for the classic 4-connected benchmark). Every solution is
 checked by ``planner.validate_plan`` (vertex, swap, diagonal-crossing conflicts, blocked cells,
 moves). The peer is independent A* (each agent's shortest path alone): its conflict count shows
-what the coordination removes. Times are medians of ``--repeats`` runs per instance.
+what the coordination removes. For small teams (``--cbs-max``) CBS gives the optimal sum of costs
+on the same instances, so the last column is prioritized planning's suboptimality. Times are
+medians of ``--repeats`` runs per instance. No published MAPF solver is installable here from
+PyPI for comparison (``cbs-mapf`` solves the anonymous variant), so none is run.
 
 Run: ``.venv/bin/python bench/mapf.py [--connectivity 8] [--agents 2,5,10,20,30,40,50]``.
 """
@@ -87,7 +90,10 @@ def run_row(
     time_limit: float,
     connectivity: int,
     repeats: int,
+    cbs_max: int = 0,
 ) -> dict[str, object]:
+    cbs_solved = 0
+    cbs_ratio: list[float] = []
     solved = 0
     invalid = 0
     makespans: list[int] = []
@@ -123,6 +129,21 @@ def run_row(
         if seconds > time_limit:
             continue
         solved += 1
+        if n <= cbs_max:
+            try:
+                opt = solve_mapf(
+                    free,
+                    starts,
+                    goals,
+                    connectivity=connectivity,
+                    time_limit=time_limit,
+                    method="cbs",
+                )
+            except MapfUnsolvedError:
+                opt = None
+            if opt is not None and not plan_conflicts(free, opt.paths, connectivity=connectivity):
+                cbs_solved += 1
+                cbs_ratio.append(result.sum_of_costs / max(1, opt.sum_of_costs))
         makespans.append(result.makespan)
         costs.append(result.sum_of_costs)
         times.append(seconds)
@@ -140,6 +161,9 @@ def run_row(
         "t_max": max(times) if times else float("nan"),
         "ind_conf": statistics.mean(base_conflicts) if base_conflicts else float("nan"),
         "ind_ok": base_clean,
+        "cbs": f"{cbs_solved}/{k} x{statistics.mean(cbs_ratio):.3f}"
+        if cbs_ratio
+        else ("-" if n > cbs_max else f"0/{k}"),
     }
 
 
@@ -151,6 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-instances", type=int, default=25)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--maps", default="random,warehouse")
+    ap.add_argument(
+        "--cbs-max", type=int, default=10, help="also run CBS (optimal SoC) up to this many agents"
+    )
     args = ap.parse_args(argv)
     warm_up()
     print(
@@ -177,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
                         time_limit=args.time_limit,
                         connectivity=args.connectivity,
                         repeats=args.repeats,
+                        cbs_max=args.cbs_max,
                     )
                 )
     if "warehouse" in args.maps:
@@ -191,12 +219,13 @@ def main(argv: list[str] | None = None) -> int:
                     time_limit=args.time_limit,
                     connectivity=args.connectivity,
                     repeats=args.repeats,
+                    cbs_max=args.cbs_max,
                 )
             )
     header = (
         f"{'map':<16} {'N':>3} {'inst':>4} {'solved':>6} {'rate':>6} {'bad':>3} "
         f"{'makespan':>8} {'SoC':>8} {'t_med s':>8} {'t_max s':>8} | "
-        f"{'indep. A* conflicts':>19} {'conflict-free':>13}"
+        f"{'indep. A* conflicts':>19} {'conflict-free':>13} | {'CBS solved, PP SoC/CBS SoC':>26}"
     )
     print(header)
     print("-" * len(header))
@@ -205,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['map']:<16} {r['agents']:>3} {r['instances']:>4} {r['solved']:>6} "
             f"{r['rate']:>6.0%} {r['invalid']:>3} {r['makespan']:>8.1f} {r['soc']:>8.1f} "
             f"{r['t_med']:>8.4f} {r['t_max']:>8.4f} | {r['ind_conf']:>19.1f} "
-            f"{r['ind_ok']:>6}/{r['instances']:<6}"
+            f"{r['ind_ok']:>6}/{r['instances']:<6} | {r['cbs']:>26}"
         )
     print(f"total {time.perf_counter() - t0:.1f} s")
     return 0

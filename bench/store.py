@@ -17,6 +17,7 @@ Usage: ``.venv/bin/python bench/store.py [--triples 150000] [--no-virtuoso]``
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import shutil
 import statistics
@@ -208,7 +209,10 @@ def main() -> int:
     data = site_ntriples(args.triples)
     n = data.count(b"\n")
     print(f"data: {n} triples of generated site data ({len(data) / 1e6:.1f} MB N-Triples, seed 7)")
-    print(f"python {platform.python_version()}, {platform.machine()}, {platform.system()}")
+    print(
+        f"python {platform.python_version()}, {platform.machine()}, {platform.system()}, "
+        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}"
+    )
 
     server: VirtuosoServer | None = None
     backends: list[Backend] = [OxigraphBackend(False), OxigraphBackend(True), RdflibBackend()]

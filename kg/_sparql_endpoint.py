@@ -10,27 +10,31 @@ Queries see the endpoint's default graph, which must be the union of its graphs 
 behaviour; for Fuseki set ``tdb:unionDefaultGraph``). Because such a default graph cannot be
 written, the store keeps "default graph" triples in the named graph ``default_graph``
 (:data:`DEFAULT_GRAPH` unless given): ``load``/``insert`` without a graph write there, and on
-Virtuoso user updates get ``DEFINE input:default-graph-uri <default_graph>`` so an ``INSERT DATA``
-without ``GRAPH`` (and the ``WHERE`` of an update) use it, as Oxigraph's default graph.
+Virtuoso user updates get ``DEFINE input:default-graph-uri <default_graph>`` (plus one
+``input:named-graph-uri`` per named graph) so an ``INSERT DATA`` without ``GRAPH`` and the
+``WHERE`` of an update use it, and ``GRAPH`` patterns the named graphs, as in Oxigraph.
 ``graphs()`` lists neither that graph nor the server's system graphs (Virtuoso ships
 ``virtrdf#``, ``ldp#``, its service description and DAV graphs, ~2.5k triples);
 ``count``/``export``/``clear`` without a graph cover the default graph and the named graphs only.
 Queries do see the system graphs (they are in Virtuoso's union); intero's queries name their
 own terms, so they are not affected.
 
-Atomicity
+Atomicity (measured on Virtuoso 7.2, see tests/kg/test_endpoint_crash.py and the contract suite)
 ---------
-- ``update`` and ``insert``/``remove``: one HTTP request, which Virtuoso runs as one transaction.
-- ``load``/``load_many``: the data is parsed locally (nothing is sent when it is malformed), then
-  staged into fresh graphs ``urn:x-intero:staging:<uuid>:<n>`` through the Graph Store Protocol
-  (Virtuoso: ``/sparql-graph-crud``, one request per staging graph) or ``INSERT DATA`` batches,
-  then committed by ONE update request (``ADD staging TO target; DROP staging``), so the target
-  graphs receive all of it or none. If staging fails, the staging graphs are dropped (best
-  effort) and the targets are untouched. Not atomic: staged triples are visible to queries over
-  the union while a load runs (they sit in their own graph); a staging graph left by a client
-  killed mid-load stays until ``clear()``; counts of added triples are computed by queries and
-  can be off when other clients write at the same time.
-- ``clear()`` of everything: one update request.
+- ``load``/``load_many``: parsed locally first (a malformed source sends nothing), then staged
+  into fresh graphs ``urn:x-intero:staging:<uuid>:<n>`` (Graph Store Protocol POST, on Virtuoso
+  ``/sparql-graph-crud[-auth]``, one request per graph; elsewhere ``INSERT DATA`` batches), then
+  committed by ONE update operation (``ADD``, or one ``INSERT ... WHERE`` over all staging
+  graphs). A single operation is all or nothing on Virtuoso, also when the server is killed
+  during it (tested), so the target graphs get all of the sources or none. If staging or the
+  commit fails, the staging graphs are dropped (best effort).
+  NOT atomic: staged triples are visible to union queries while a load runs (in their own
+  graph, never listed by ``graphs()``); a staging graph left by a crash stays until ``clear()``;
+  the counts of added triples come from queries and are off when others write concurrently.
+- ``insert``/``remove``: one operation, all or nothing.
+- ``update`` with several operations (``op1 ; op2``): NOT atomic on Virtuoso, which keeps the
+  operations that ran before a failing one (tested; Oxigraph undoes them). One operation is.
+- ``clear()`` of everything: one request of ``CLEAR SILENT GRAPH`` operations (they do not fail).
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ _MOVINGAI_PASSABLE = frozenset(".GS")
 _MOVINGAI_BLOCKED = frozenset("@OTW")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GridMap:
     """An occupancy grid with its metric frame.
 
@@ -280,16 +280,17 @@ def _image_occupancy(p: Path, params: _RosParams, *, source: str) -> tuple[BoolG
         with Image.open(p) as img:
             img.load()
             has_alpha = img.mode in ("LA", "RGBA", "PA") or "transparency" in img.info
-            rgba = img.convert("RGBA") if has_alpha else None
-            gray = img.convert("L") if img.mode not in ("L", "I", "I;16") else img
-            values = np.asarray(gray, dtype=np.float64)
-            alpha = (
-                np.asarray(rgba, dtype=np.uint8)[..., 3]
-                if rgba is not None
-                else np.full(values.shape, 255, np.uint8)
-            )
+            alpha = np.asarray(img.convert("RGBA"), dtype=np.uint8)[..., 3] if has_alpha else None
+            if img.mode.startswith("I"):  # 16-bit grey: scale to 0..255 as map_server does
+                values = np.asarray(img, dtype=np.float64) * (255.0 / 65535.0)
+            elif img.mode in ("L", "LA"):
+                values = np.asarray(img.convert("L"), dtype=np.float64)
+            else:  # colour: the mean of the channels, as map_server does
+                values = np.asarray(img.convert("RGB"), dtype=np.float64).mean(axis=2)
     except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
         raise MapFormatError(f"cannot read the map image: {exc}", source=source) from exc
+    if alpha is None:
+        alpha = np.full(values.shape[:2], 255, np.uint8)
     if values.ndim != 2 or values.size == 0:
         raise MapFormatError("the map image is empty or not 2-D", source=source)
     if params.mode == "raw":

@@ -39,6 +39,7 @@ __all__ = [
     "to_hif",
 ]
 
+import datetime as dt
 import logging
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -111,8 +112,8 @@ def _enc(term: Term) -> JsonTerm:
 
 def _dec(value: Any) -> Term:
     if isinstance(value, list):
-        lex, dt, lang = [*value, None, None][:3]
-        return Literal(str(lex), dt, lang)
+        lex, dtype, lang = [*value, None, None][:3]
+        return Literal(str(lex), dtype, lang)
     text = str(value)
     if text.startswith("_:"):
         return BNode(text[2:])
@@ -144,17 +145,70 @@ def _kind(types: Iterable[str]) -> str | None:
     return found
 
 
-def load_hypergraph(store: Store, *, name: str | None = None) -> Any:
+def load_hypergraph(
+    store: Store, *, name: str | None = None, now: dt.datetime | None = None
+) -> Any:
     """The task-space hypergraph of everything in ``store`` (all graphs, as a union).
+
+    Task-sequence facts extracted from rationale count like site data while they are current
+    (polarity true, begun, not ended at ``now``, default the current UTC time): a current fact's
+    statement (e.g. ``?task intero:hasPrecondition ?pre``) is added; a precondition that only
+    facts name and none of them is current any more is left out, with every triple about it.
 
     Raises
     ------
     StoreError
         When the store cannot answer the query.
     """
-    triples = store.construct(_query("task_space.rq"))
-    logger.debug("task space: %d triples", len(triples))
+    triples = set(store.construct(_query("task_space.rq")))
+    added, withdrawn = _task_facts(store, now or dt.datetime.now(dt.UTC))
+    triples |= added
+    # only preconditions are withdrawn (a stale "dependsOn" fact must not drop the task it names)
+    withdrawn = {
+        str(t.subject)
+        for t in triples
+        if str(t.subject) in withdrawn
+        and t.predicate == RDF.type
+        and str(t.object) in _PRECONDITION_CLASSES
+    }
+    if withdrawn:
+        triples = {
+            t for t in triples if str(t.subject) not in withdrawn and str(t.object) not in withdrawn
+        }
+    logger.debug("task space: %d triples (%d from facts)", len(triples), len(added))
     return build_hypergraph(triples, name=name)
+
+
+def _when(term: Term | None) -> dt.datetime | None:
+    if not isinstance(term, Literal):
+        return None
+    try:
+        moment = dt.datetime.fromisoformat(term.value.replace("Z", "+00:00"))
+    except ValueError:
+        return None
+    return moment if moment.tzinfo else moment.replace(tzinfo=dt.UTC)
+
+
+def _task_facts(store: Store, now: dt.datetime) -> tuple[set[Triple], set[str]]:
+    """Statements of current task-sequence facts, and preconditions no current fact names."""
+    result = store.select(_query("task_facts.rq"))
+    added: set[Triple] = set()
+    current_objects: set[str] = set()
+    stale_objects: set[str] = set()
+    for row in result.rows:
+        pol = row.get("polarity")
+        positive = not (isinstance(pol, Literal) and pol.value in ("false", "0"))
+        begin, end = _when(row.get("begin")), _when(row.get("end"))
+        current = positive and (begin is None or begin <= now) and (end is None or end > now)
+        obj = row["o"]
+        if current:
+            current_objects.add(str(obj))
+            subj, pred = row.get("s"), row["p"]
+            if isinstance(subj, IRI | BNode) and isinstance(pred, IRI):
+                added.add(Triple(subj, pred, obj))
+        else:
+            stale_objects.add(str(obj))
+    return added, stale_objects - current_objects
 
 
 def build_hypergraph(triples: Iterable[Triple], *, name: str | None = None) -> Any:
@@ -333,8 +387,8 @@ def _triples_of(
         s = _subject(uid)
         for t in props.get("types") or []:
             out.add(Triple(s, IRI(RDF.type), _dec(t)))
-        for p, lex, dt, lang in props.get("literals") or []:
-            out.add(Triple(s, IRI(p), Literal(lex, dt, lang)))
+        for p, lex, dtype, lang in props.get("literals") or []:
+            out.add(Triple(s, IRI(p), Literal(lex, dtype, lang)))
         for p, o in props.get("links") or []:
             out.add(Triple(s, IRI(p), _dec(o)))
     for e, n, props in incs:
@@ -497,9 +551,9 @@ def _values(pred: str, links: dict[str, list[str]]) -> tuple[str, ...]:
 
 
 def _literal(props: dict[str, Any], pred: str) -> Literal | None:
-    for p, lex, dt, lang in props.get("literals") or []:
+    for p, lex, dtype, lang in props.get("literals") or []:
         if p == pred:
-            return Literal(lex, dt, lang)
+            return Literal(lex, dtype, lang)
     return None
 
 

@@ -6,14 +6,13 @@ on-disk cache. They see only numpy arrays and numbers and never call back into P
 
 Layout: a grid padded by one blocked cell on every side, flattened row-major; ``width`` is the
 padded width, so the neighbours of flat index ``u`` are ``u +/- 1``, ``u +/- width``, ... and no
-bounds check is needed. Everything the search reads or writes about cell ``v`` sits in one
-24-byte record (one cache line, where separate arrays would cost three), seen through two views
-of the same buffer::
+bounds check is needed. Read-only inputs: ``free`` (uint8, 1 = passable: small enough to stay in
+cache for the blocked and corner tests) and ``mult`` (float64 cost multipliers). What the search
+writes about cell ``v`` sits in one 16-byte record, seen through two views of one buffer::
 
-    rec_f[3v]      g (cost so far)           float64
-    rec_f[3v + 1]  cost multiplier, 0 = blocked (the border too)
-    rec_i[6v + 4]  stamp: >= 2 qid: g and parent valid; == 2 qid + 1: expanded   int32
-    rec_i[6v + 5]  parent (flat index)
+    rec_f[2v]      g (cost so far)                                             float64
+    rec_i[4v + 2]  stamp: >= 2 qid: g and parent valid; == 2 qid + 1: expanded   int32
+    rec_i[4v + 3]  parent (flat index)                                         int32
 
 Stamps make the work arrays reusable across queries without clearing them.
 """
@@ -28,6 +27,7 @@ import numpy.typing as npt
 FloatArr = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 I32Arr = npt.NDArray[np.int32]
+U8Arr = npt.NDArray[np.uint8]
 
 #: The heuristic is scaled by ``1 + TIE_EPSILON``: among nodes of equal f the one nearer the goal
 #: is expanded first (fewer expansions on uniform maps). The returned cost is then within a
@@ -36,6 +36,8 @@ TIE_EPSILON = 1e-12
 
 
 def search(
+    free: U8Arr,  # padded, 1 = passable
+    mult: FloatArr,  # padded cost multipliers
     rec_f: FloatArr,
     rec_i: I32Arr,
     width: int,  # padded width
@@ -63,15 +65,16 @@ def search(
     open_mark = np.int32(2 * qid)
     done_mark = np.int32(2 * qid + 1)
 
-    # Binary min-heap of (key, node) pairs interleaved in one float64 array.
+    # A 4-ary min-heap of (key, node) pairs interleaved in one float64 array: half the depth of
+    # a binary heap, and the four children of an entry are adjacent in memory.
     cap = 1 << 14
     hp = np.empty(2 * cap, np.float64)
     size = 1
     hp[0] = 0.0
     hp[1] = float(start)
-    rec_f[3 * start] = 0.0
-    rec_i[6 * start + 4] = open_mark
-    rec_i[6 * start + 5] = -1
+    rec_f[2 * start] = 0.0
+    rec_i[4 * start + 2] = open_mark
+    rec_i[4 * start + 3] = -1
     expanded = 0
     while size > 0:
         # -- pop: move the hole down to a leaf, then sift the last entry up (Floyd) --
@@ -80,18 +83,24 @@ def search(
         if size > 0:
             i = 0
             while True:
-                c = 2 * i + 1
+                c = 4 * i + 1
                 if c >= size:
                     break
-                if c + 1 < size and hp[2 * c + 2] < hp[2 * c]:
-                    c += 1
-                hp[2 * i] = hp[2 * c]
-                hp[2 * i + 1] = hp[2 * c + 1]
-                i = c
+                best = c
+                bk = hp[2 * c]
+                last = min(c + 4, size)
+                for r in range(c + 1, last):
+                    kr = hp[2 * r]
+                    if kr < bk:
+                        best = r
+                        bk = kr
+                hp[2 * i] = bk
+                hp[2 * i + 1] = hp[2 * best + 1]
+                i = best
             key = hp[2 * size]
             node = hp[2 * size + 1]
             while i > 0:
-                p = (i - 1) >> 1
+                p = (i - 1) >> 2
                 pk = hp[2 * p]
                 if pk <= key:
                     break
@@ -100,14 +109,14 @@ def search(
                 i = p
             hp[2 * i] = key
             hp[2 * i + 1] = node
-        if rec_i[6 * u + 4] == done_mark:
+        if rec_i[4 * u + 2] == done_mark:
             continue  # a stale entry: u was expanded with a smaller key
-        rec_i[6 * u + 4] = done_mark
+        rec_i[4 * u + 2] = done_mark
         expanded += 1
-        gu = rec_f[3 * u]
+        gu = rec_f[2 * u]
         if u == goal:
             return gu, expanded
-        mu = wa * rec_f[3 * u + 1]
+        mu = wa * mult[u]
         ur = u // width
         uc = u - ur * width
         if size + 8 > cap:
@@ -117,26 +126,23 @@ def search(
             hp = h2
         for k in range(n_off):
             v = u + offs[k]
-            mv = rec_f[3 * v + 1]
-            if mv == 0.0:
+            if free[v] == 0:
                 continue
-            sv = rec_i[6 * v + 4]
+            sv = rec_i[4 * v + 2]
             if sv == done_mark:
                 continue
             if (
                 k >= 4
                 and not corner_cut
-                and (
-                    rec_f[3 * (u + drs[k] * width) + 1] == 0.0 or rec_f[3 * (u + dcs[k]) + 1] == 0.0
-                )
+                and (free[u + drs[k] * width] == 0 or free[u + dcs[k]] == 0)
             ):
                 continue
-            ng = gu + steps[k] * (mu + wb * mv)
-            if sv == open_mark and ng >= rec_f[3 * v]:
+            ng = gu + steps[k] * (mu + wb * mult[v])
+            if sv == open_mark and ng >= rec_f[2 * v]:
                 continue
-            rec_f[3 * v] = ng
-            rec_i[6 * v + 4] = open_mark
-            rec_i[6 * v + 5] = u
+            rec_f[2 * v] = ng
+            rec_i[4 * v + 2] = open_mark
+            rec_i[4 * v + 3] = u
             if hs > 0.0:
                 dy = abs(ur + drs[k] - gr)
                 dx = abs(uc + dcs[k] - gc)
@@ -148,7 +154,7 @@ def search(
             i = size
             size += 1
             while i > 0:
-                p = (i - 1) >> 1
+                p = (i - 1) >> 2
                 pk = hp[2 * p]
                 if pk <= key:
                     break
@@ -165,12 +171,12 @@ def trace(rec_i: I32Arr, start: int, goal: int) -> IntArray:
     n = 1
     v = goal
     while v != start:
-        v = rec_i[6 * v + 5]
+        v = rec_i[4 * v + 3]
         n += 1
     out = np.empty(n, np.int64)
     v = goal
     for i in range(n - 1, -1, -1):
         out[i] = v
         if i > 0:
-            v = rec_i[6 * v + 5]
+            v = rec_i[4 * v + 3]
     return out

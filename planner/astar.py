@@ -119,7 +119,7 @@ def use_backend(choice: str) -> None:
 # -- the Python face -------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PathResult:
     """A found path.
 
@@ -218,15 +218,16 @@ class GridSearch:
         self.costs = mult
         self.min_multiplier = float(mult[passable].min()) if passable.any() else 1.0
         self._width = cols + 2
-        # Blocked cells and the border carry multiplier 0: the search tests that, not a mask.
-        padded = np.zeros((rows + 2, cols + 2), dtype=np.float64)
-        padded[1:-1, 1:-1] = np.where(passable, mult, 0.0)
-        # One 24-byte record per cell (see planner/_kernels.py), seen as float64 and int32.
-        n = padded.size
-        self._buffer = np.zeros(24 * n, dtype=np.uint8)
+        free = np.zeros((rows + 2, cols + 2), dtype=np.uint8)
+        free[1:-1, 1:-1] = passable
+        padded = np.ones((rows + 2, cols + 2), dtype=np.float64)
+        padded[1:-1, 1:-1] = np.where(passable, mult, 1.0)
+        self._free = free.ravel()
+        self._mult = padded.ravel()
+        # One 16-byte work record per cell (see planner/_kernels.py), seen as float64 and int32.
+        self._buffer = np.zeros(16 * padded.size, dtype=np.uint8)
         self._rec_f = self._buffer.view(np.float64)
         self._rec_i = self._buffer.view(np.int32)
-        self._rec_f[1::3] = padded.ravel()
         self._qid = 0
         self._lock = threading.Lock()
         self._wa, self._wb = (0.5, 0.5) if edge_cost == "mean" else (0.0, 1.0)
@@ -243,7 +244,7 @@ class GridSearch:
     def _next_qid(self) -> int:
         self._qid += 1
         if self._qid >= 2**30 - 1:  # 2 * qid + 1 must fit in int32
-            self._rec_i[4::6] = 0
+            self._rec_i[2::4] = 0
             self._qid = 1
         return self._qid
 
@@ -263,6 +264,8 @@ class GridSearch:
         t0 = time.perf_counter()
         search, _, _ = kernels()
         cost, expanded = search(
+            self._free,
+            self._mult,
             self._rec_f,
             self._rec_i,
             self._width,
@@ -324,7 +327,7 @@ class GridSearch:
         s = self._flat(source)
         with self._lock:
             self._run(s, -1, 0.0, reverse)
-            field = np.where(self._rec_i[4::6] >= 2 * self._qid, self._rec_f[0::3], _INF)
+            field = np.where(self._rec_i[2::4] >= 2 * self._qid, self._rec_f[0::2], _INF)
         return field.reshape(self.shape[0] + 2, self._width)[1:-1, 1:-1].copy()
 
     def cost_to_go(self, goal: tuple[int, int]) -> FloatGrid:

@@ -79,7 +79,7 @@ class ExplanationItem:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class KnowledgePlan:
     """A plan, the knowledge-free plan it is compared with, and why they differ."""
 

@@ -42,7 +42,8 @@ from planner.spacetime import (
 )
 
 if TYPE_CHECKING:
-    from planner.tasks import RobotPlanSet, RobotSpec
+    from kg.hypergraph import TaskSpace
+    from planner.tasks import PlanOptions, RobotPlanSet, RobotSpec
 
 logger = logging.getLogger(__name__)
 
@@ -293,18 +294,32 @@ def independent_paths(
 def plan_robots(
     passable: npt.NDArray[np.bool_],
     robots: Sequence[RobotSpec],
-    **kwargs: Any,
+    *,
+    resolution: float = 1.0,
+    task_space: TaskSpace | None = None,
+    speed_limit: npt.NDArray[np.float64] | None = None,
+    options: PlanOptions | None = None,
 ) -> RobotPlanSet:
-    """Plan site robots (speeds, footprints, task chains, gates); see
-    :func:`planner.tasks.plan_site_robots` for the options.
+    """Plan site robots (speeds, footprints, task chains, gated zones): see
+    :func:`planner.tasks.plan_site_robots`; :func:`planner.tasks.load_site_problem` compiles a
+    site of the store into these arguments.
 
     Raises
     ------
     UnsatisfiedPreconditionError
-        When a precondition can never hold.
+        When a precondition can never hold (names it and the robots involved).
     MapfUnsolvedError
-        When the robots cannot be planned conflict-free within the limits.
+        When the robots cannot be planned conflict-free within the limits (names them).
+    PlanningError
+        For an unusable start, goal or task.
     """
     from planner.tasks import plan_site_robots
 
-    return plan_site_robots(passable, robots, **kwargs)
+    return plan_site_robots(
+        passable,
+        robots,
+        resolution=resolution,
+        task_space=task_space,
+        speed_limit=speed_limit,
+        options=options,
+    )

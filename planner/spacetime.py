@@ -191,7 +191,7 @@ def _cell_free(
     if t >= horizon:
         return False
     o = occ[t, cell]
-    if o >= 0 and o != self_id:
+    if o != 0 and o != self_id:
         return False
     g = gate_group[cell]
     if g >= 0:
@@ -219,7 +219,7 @@ def _transition_free(
     t0 = t1 - 1
     if u != v:
         a = occ[t0, v]
-        if a >= 0 and a != self_id and occ[t1, u] == a:
+        if a != 0 and a != self_id and occ[t1, u] == a:
             return False  # swap
         ur = u // cols
         uc = u % cols
@@ -229,10 +229,10 @@ def _transition_free(
             x = ur * cols + vc
             y = vr * cols + uc
             a = occ[t0, x]
-            if a >= 0 and a != self_id and occ[t1, y] == a:
+            if a != 0 and a != self_id and occ[t1, y] == a:
                 return False  # diagonal crossing
             a = occ[t0, y]
-            if a >= 0 and a != self_id and occ[t1, x] == a:
+            if a != 0 and a != self_id and occ[t1, x] == a:
                 return False
     for k in range(wide_pos.shape[0]):
         if _near_mid(u, v, wide_pos[k, t0], wide_pos[k, t1], cols, wide_sep2[k]):
@@ -242,7 +242,6 @@ def _transition_free(
 
 @nb.njit(cache=True)
 def _search(
-    rows: int,
     cols: int,
     ticks: IntArray,
     h: IntArray,
@@ -264,12 +263,11 @@ def _search(
     ban_t: IntArray,
     ban_u: IntArray,
     ban_v: IntArray,
+    best: npt.NDArray[np.int16],
 ) -> tuple[IntArray, IntArray, int]:
     horizon = occ.shape[0]
-    n = rows * cols
     # lexicographic cost (arrival tick, number of moves): of two equally fast plans the one that
-    # waits in place instead of wandering wins
-    best = np.full((horizon, n), 32767, dtype=np.int16)
+    # waits in place instead of wandering wins. best[t, cell] = fewest moves + 1 (0: not reached)
     cap = 1024
     node_cell = np.empty(cap, dtype=np.int32)
     node_t = np.empty(cap, dtype=np.int32)
@@ -280,7 +278,7 @@ def _search(
     node_parent[0] = -1
     node_moves[0] = 0
     count = 1
-    best[t_start, start] = 0
+    best[t_start, start] = 1
     f0 = max(t_start + h[start], min_arrival)
     heap = [(np.int64(f0), np.int64(0), np.int64(-t_start), np.int64(0))]
     expansions = 0
@@ -289,7 +287,7 @@ def _search(
         _f, moves, negt, idx = heapq.heappop(heap)
         cell = int(node_cell[idx])
         t = int(-negt)
-        if moves > best[t, cell]:
+        if moves + 1 > best[t, cell]:
             continue  # a cheaper way to this state was found after this entry was pushed
         if cell == goal and t >= min_arrival:
             ok = True
@@ -324,7 +322,10 @@ def _search(
                 nxt = int((r + dr[k]) * cols + (c + dc[k]))
                 m1 = moves + 1
             t1 = t + dur
-            if t1 >= horizon or m1 >= best[t1, nxt] or m1 >= 32767:
+            if t1 >= horizon or m1 >= 32766:
+                continue
+            b1 = best[t1, nxt]
+            if b1 != 0 and m1 + 1 >= b1:
                 continue
             if h[nxt] >= UNREACHABLE:
                 continue
@@ -351,7 +352,7 @@ def _search(
                     break
             if banned:
                 continue
-            best[t1, nxt] = m1
+            best[t1, nxt] = m1 + 1
             if count == cap:
                 cap *= 2
                 nc = np.empty(cap, dtype=np.int32)
@@ -440,8 +441,9 @@ class TimedPath:
 class ReservationTable:
     """What the robots planned so far occupy, tick by tick.
 
-    Point robots (radius 0) are held in ``occ[t, cell]``; robots with a footprint are held both in
-    ``occ`` and as a position row, checked against the separation the pair needs.
+    Point robots (radius 0) are held in ``occ[t, cell]`` (agent + 1; 0 = free); robots with a
+    footprint are held both in ``occ`` and as a position row, checked against the separation the
+    pair needs.
     """
 
     n_cells: int
@@ -452,7 +454,8 @@ class ReservationTable:
     rows_of: dict[int, IntArray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.occ = np.full((self.horizon, self.n_cells), -1, dtype=np.int32)
+        # calloc'd: pages nobody reserves are never written
+        self.occ = np.zeros((self.horizon, self.n_cells), dtype=np.int32)
         self.last_occ = np.full(self.n_cells, -1, dtype=np.int32)
 
     def reserve(
@@ -463,11 +466,11 @@ class ReservationTable:
         pos = path.positions(self.horizon)
         end = t0 + len(pos)
         ts = np.arange(t0, end)
-        self.occ[ts, pos] = agent
+        self.occ[ts, pos] = agent + 1
         np.maximum.at(self.last_occ, pos, ts.astype(np.int32))
         last_cell = int(path.cells[-1])
         if park and end < self.horizon:
-            self.occ[end:, last_cell] = agent
+            self.occ[end:, last_cell] = agent + 1
             self.last_occ[last_cell] = self.horizon - 1
         if radius > 0:
             row = self.rows_of.get(agent)
@@ -537,7 +540,6 @@ def search_leg(
         if goal_free_from >= table.horizon:
             return None
     cells, times, expansions = _search(
-        rows,
         cols,
         grid.ticks,
         h,
@@ -546,7 +548,7 @@ def search_leg(
         wide_sep2,
         gate_group,
         gate_open,
-        agent,
+        agent + 1,
         s,
         t_start,
         g,
@@ -557,6 +559,7 @@ def search_leg(
         _DR,
         _DC,
         *_bans(banned_moves),
+        np.zeros((table.horizon, rows * cols), dtype=np.int16),  # calloc'd, touched lazily
     )
     logger.debug("agent %d: %d expansions, %d states", agent, expansions, len(cells))
     if len(cells) == 0:
@@ -595,13 +598,17 @@ def _free_forever_from(
 ) -> int:
     """The first tick from which ``goal`` stays free of others and open for good."""
     col = table.occ[:, goal]
-    busy = (col >= 0) & (col != agent)
+    busy = (col != 0) & (col != agent + 1)
     last = int(np.nonzero(busy)[0].max()) if busy.any() else -1
     if wide_pos.shape[0]:
         gr, gc = divmod(goal, cols)
         pr, pc = np.divmod(wide_pos, cols)
         d2 = (pr - gr) ** 2 + (pc - gc) ** 2
         near = (d2 < wide_sep2[:, None] - 1e-9).any(axis=0)
+        # and the midpoints of their moves (doubled coordinates), between ticks t - 1 and t
+        mr, mc = pr[:, 1:] + pr[:, :-1], pc[:, 1:] + pc[:, :-1]
+        m2 = (mr - 2 * gr) ** 2 + (mc - 2 * gc) ** 2
+        near[1:] |= (m2 < 4 * wide_sep2[:, None] - 1e-9).any(axis=0)
         if near.any():
             last = max(last, int(np.nonzero(near)[0].max()))
     grp = int(gate_group[goal])

@@ -35,6 +35,7 @@ __all__ = [
     "plan_site_robots",
 ]
 
+import datetime as dt
 import itertools
 import logging
 import math
@@ -102,6 +103,21 @@ class Wait:
     robot: str | None = None
     task: str | None = None
 
+    def to_json(self) -> dict[str, Any]:
+        """``at``/``from``/``to``/``reason``, and the machine-readable cause where known:
+        ``precondition`` (IRI), ``robot`` (id), ``task`` (IRI)."""
+        out: dict[str, Any] = {
+            "at": list(self.at),
+            "from": round(self.start_s, 3),
+            "to": round(self.end_s, 3),
+            "reason": self.reason,
+        }
+        for key in ("precondition", "robot", "task"):
+            value = getattr(self, key)
+            if value is not None:
+                out[key] = value
+        return out
+
 
 @dataclass
 class RobotPlan:
@@ -119,15 +135,7 @@ class RobotPlan:
             "id": self.id,
             "path": [list(c) for c in self.cells],
             "times": [round(t, 3) for t in self.times_s],
-            "waits": [
-                {
-                    "at": list(w.at),
-                    "from": round(w.start_s, 3),
-                    "to": round(w.end_s, 3),
-                    "reason": w.reason,
-                }
-                for w in self.waits
-            ],
+            "waits": [w.to_json() for w in self.waits],
             "arrival": round(self.arrival_s, 3),
         }
 
@@ -171,8 +179,9 @@ class SiteProblem:
     map_iri: str
 
 
-def load_site_problem(store: Store, site: str, *, now: Any = None) -> SiteProblem:
-    """Compile the site's map layers (blocked cells, speed limits) and its task space.
+def load_site_problem(store: Store, site: str, *, now: dt.datetime | None = None) -> SiteProblem:
+    """Compile the site's map layers (blocked cells, speed limits) and its task space, with the
+    facts current at ``now`` (default: the current UTC time).
 
     Raises
     ------
@@ -185,7 +194,7 @@ def load_site_problem(store: Store, site: str, *, now: Any = None) -> SiteProble
 
     layers = compile_site(store, site, now=now)
     regions = load_regions(store, layers.map_iri, shape=layers.shape, res=layers.resolution)
-    space = compile_task_space(load_hypergraph(store), regions)
+    space = compile_task_space(load_hypergraph(store, now=now), regions)
     return SiteProblem(
         passable=~layers.blocked,
         resolution=layers.resolution,
@@ -240,7 +249,7 @@ class _Context:
         self.positions: dict[str, npt.NDArray[np.int32]] = {}  # robot id -> cell per tick
         self.task_end: dict[str, int] = {}  # task IRI -> tick it completed
         self.task_window: dict[str, tuple[int, int, str]] = {}  # task -> (enter, leave, robot)
-        self.zone_presence: dict[tuple[str, str], npt.NDArray[np.bool_]] = {}
+        self.robot_end: dict[str, int] = {}  # robot id -> tick its plan ends
 
 
 def _robot_iri(spec: RobotSpec, space: TaskSpace | None) -> str | None:
@@ -313,7 +322,6 @@ def _precondition_prerequisites(p: PreconditionInfo | None, space: TaskSpace) ->
 
 
 def _toposort_tasks(tasks: list[TaskInfo], before: set[tuple[str, str]]) -> list[TaskInfo]:
-    names = {t.iri for t in tasks}
     # order within the robot: direct edges, and edges through other robots' (arms') tasks
     closure: dict[str, set[str]] = {}
     for a, b in before:
@@ -346,7 +354,6 @@ def _toposort_tasks(tasks: list[TaskInfo], before: set[tuple[str, str]]) -> list
             )
         order.append(ready[0])
         remaining.remove(ready[0])
-    del names
     return order
 
 
@@ -424,6 +431,9 @@ def plan_site_robots(
                 SpaceTimeGrid(passable, ticks),
             )
         )
+    _check_separation(specs, "start", [r.spec.start for r in specs])
+    if all(r.spec.goal is not None for r in specs):
+        _check_separation(specs, "goal", [r.spec.goal for r in specs if r.spec.goal is not None])
     arms = _static_arms(task_space, passable, resolution, {r.iri for r in specs})
     final_goals: list[Cell] = []
     for r in specs:
@@ -458,6 +468,22 @@ def _check_cell(passable: BoolGrid, cell: Cell, what: str) -> None:
         raise PlanningError(f"{what} {list(cell)} is off the {passable.shape} map")
     if not passable[r, c]:
         raise PlanningError(f"{what} {list(cell)} is a blocked cell")
+
+
+def _check_separation(robots: list[_Robot], what: str, cells: list[Cell]) -> None:
+    from planner.mapf import MapfUnsolvedError
+
+    for i, j in itertools.combinations(range(len(robots)), 2):
+        sep = robots[i].radius_cells + robots[j].radius_cells
+        d = math.dist(cells[i], cells[j])
+        if d < max(sep, 1e-9) - 1e-9 or cells[i] == cells[j]:
+            a, b = robots[i].spec.id, robots[j].spec.id
+            raise MapfUnsolvedError(
+                f"robots {a} and {b}: their {what} cells {list(cells[i])} and {list(cells[j])} "
+                f"are {d:.2f} cells apart, their footprints need {sep:.2f}",
+                robots=[a, b],
+                blocking=[a, b],
+            )
 
 
 def _static_arms(
@@ -633,6 +659,9 @@ def _robot_precedence(robots: list[_Robot], space: TaskSpace | None) -> set[tupl
         found: set[int] = set()
         for d in space.tasks[task].depends_on:
             found |= task_owners(d, seen)
+        info = space.tasks[task]
+        if not found and not (info.from_zone or info.to_zone):
+            found = {by_iri[r] for r in info.assigned_to if r in by_iri}
         return found
 
     for r in robots:
@@ -732,6 +761,7 @@ def _plan_order(
         full[: len(positions)] = positions
         full[len(positions) :] = positions[-1]
         ctx.positions[robot.spec.id] = full
+        ctx.robot_end[robot.spec.id] = len(positions) - 1
         path = TimedPath(positions, np.arange(len(positions), dtype=np.int32))
         table.reserve(robot.index, path, radius=robot.radius_cells)
         task_times.update(plan.task_windows)
@@ -772,7 +802,14 @@ def _task_end(
         return None
     if any(space.robots.get(r) is not None and space.robots[r].is_arm for r in t.assigned_to):
         return _arm_task_end(t, ctx, tick_s, opts)
-    return None
+    # a task nobody's chain carries out (e.g. "until amr1 is done" from a supervisor's text):
+    # done when its robot's whole plan is
+    ends = [
+        ctx.robot_end[space.robots[r].robot_id]
+        for r in t.assigned_to
+        if r in space.robots and space.robots[r].robot_id in ctx.robot_end
+    ]
+    return max(ends) if ends else None
 
 
 def _gate_for(
@@ -981,8 +1018,14 @@ def _plan_robot(
             hold_mask[here] = False
             opened = np.zeros(horizon, dtype=np.uint8)
             opened[hold_until:] = 1
+            label = space.label(hold_task) if space is not None and hold_task else ""
             gates.append(
-                _Gate(hold_mask, opened, f"task {hold_task} not completed", task=hold_task)
+                _Gate(
+                    hold_mask,
+                    opened,
+                    f"task {hold_task} ({label}) not completed",
+                    task=hold_task,
+                )
             )
         group, open_table = _compile_gates(gates, n, horizon)
         min_arrival = 0
@@ -998,11 +1041,14 @@ def _plan_robot(
             if not leg.last:
                 dwell = max(dwell, math.ceil(opts.handover_s / tick_s))
         t_leg_start = t
-        enter_tick: int | None = None
-        targets = [*leg.via, leg.goal]
+        # a hold (dependencies not done) is a first sub-leg that must stay put until it ends
+        targets = ([here] if hold_until > t else []) + [*leg.via, leg.goal]
+        leg_states: list[tuple[int, int]] = [(grid.cell(here), t)]
         for k, target in enumerate(targets):
             is_goal = k == len(targets) - 1
             earliest = min_arrival if is_goal else 0
+            if k == 0 and hold_until > t:
+                earliest = hold_until
             grp = int(group[grid.cell(target)])
             if grp >= 0:
                 # the target cannot be reached before its gate opens: a sharper bound for A*
@@ -1024,15 +1070,23 @@ def _plan_robot(
             )
             if path is None:
                 raise _explain_failure(
-                    robot, leg, here, target, t, gates, table, ids_by_agent, MapfUnsolvedError
+                    robot,
+                    leg,
+                    here,
+                    target,
+                    t,
+                    gates,
+                    table,
+                    ids_by_agent,
+                    MapfUnsolvedError,
+                    tick_s,
                 )
             seg = list(zip(path.cells.tolist(), path.times.tolist(), strict=True))
-            waits.extend(_waits(seg, robot, gates, ctx, tick_s, grid))
-            if enter_tick is None and len(seg) > 1:
-                enter_tick = seg[0][1]
-            states.extend(seg[1:])
+            leg_states.extend(seg[1:])
             here = grid.rc(seg[-1][0])
             t = seg[-1][1]
+        waits.extend(_waits(leg_states, robot, gates, ctx, tick_s, grid))
+        states.extend(leg_states[1:])
         arrival = t
         if leg.task is not None:
             ctx.task_window[leg.task.iri] = (t_leg_start, arrival, robot.spec.id)
@@ -1149,18 +1203,29 @@ def _wait_reason(
 ) -> Wait:
     at = grid.rc(cell)
     span = t1 - t0
+    causes: list[_Gate] = []
     for g in gates:
+        if g.task is not None and g.open[min(t0 + 1, len(g.open) - 1)] == 0:
+            causes.append(g)  # held in place until a task it depends on is done
+            continue
         flat = g.mask.ravel()
         entered = next((t for c, t in rest if flat[c]), None)
-        if g.task is not None and g.open[min(t0 + 1, len(g.open) - 1)] == 0:
-            return Wait(at, t0 * tick_s, t1 * tick_s, g.reason, task=g.task)
         if entered is None:
             continue
+        # had the robot not waited it would have entered the gated zone while it was closed
         earlier = max(0, entered - span)
         if g.open[min(earlier, len(g.open) - 1)] == 0:
-            return Wait(
-                at, t0 * tick_s, t1 * tick_s, g.reason, precondition=g.precondition, robot=g.robot
-            )
+            causes.append(g)
+    if causes:
+        return Wait(
+            at,
+            t0 * tick_s,
+            t1 * tick_s,
+            "; ".join(dict.fromkeys(g.reason for g in causes)),
+            precondition=next((g.precondition for g in causes if g.precondition), None),
+            robot=next((g.robot for g in causes if g.robot), None),
+            task=next((g.task for g in causes if g.task), None),
+        )
     # otherwise: the robot nearest to where this one goes next during the wait
     nxt = rest[0][0] if rest else cell
     best: tuple[float, str] | None = None
@@ -1215,6 +1280,7 @@ def _explain_failure(
     table: ReservationTable,
     ids_by_agent: dict[int, str],
     unsolved: type[PlanningError],
+    tick_s: float,
 ) -> PlanningError:
     """The clearest error for a leg that has no plan: a gate that never opens, or the robots."""
     flat_target = target[0] * robot.grid.shape[1] + target[1]
@@ -1236,7 +1302,7 @@ def _explain_failure(
         if cur == flat_target or h[cur] >= UNREACHABLE:
             break
         users = table.occ[:, cur]
-        blocking |= {ids_by_agent.get(int(a), str(a)) for a in np.unique(users[users >= 0])}
+        blocking |= {ids_by_agent.get(int(a) - 1, str(a)) for a in np.unique(users[users > 0])}
         r, c = divmod(cur, cols)
         best = None
         for k in range(8):
@@ -1262,7 +1328,7 @@ def _explain_failure(
     assert unsolved is MapfUnsolvedError
     return MapfUnsolvedError(
         f"robot {robot.spec.id} ({what}) finds no conflict-free way from {list(here)} at "
-        f"{t * 1.0:g} ticks to {list(target)}; in the way: {', '.join(sorted(blocking)) or 'none'}",
+        f"{t * tick_s:g} s to {list(target)}; in the way: {', '.join(sorted(blocking)) or 'none'}",
         robots=[robot.spec.id],
         blocking=sorted(blocking),
     )

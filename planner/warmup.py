@@ -45,7 +45,9 @@ def build_aot(output_dir: Path | None = None) -> bool:
     cc.target_cpu = "host"
     cc.verbose = False
     f8, i8, i4, b1 = types.float64, types.int64, types.int32, types.boolean
-    search_sig = types.Tuple((f8, i8))(f8[::1], i4[::1], i8, i8, i8, b1, f8, f8, f8, b1, f8, i8)
+    search_sig = types.Tuple((f8, i8))(
+        types.uint8[::1], f8[::1], f8[::1], i4[::1], i8, i8, i8, b1, f8, f8, f8, b1, f8, i8
+    )
     cc.export("search", search_sig)(_kernels.search)
     cc.export("trace", i8[::1](i4[::1], i8, i8))(_kernels.trace)
     try:

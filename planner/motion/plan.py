@@ -3,9 +3,13 @@
 The plan document (``intero plan`` output)::
 
     {"robots": [{"id": "amr1", "path": [[r, c], ...], "times": [s, ...],
-                 "waits": [{"at": [r, c], "from": s, "to": s, "reason": "..."}],
+                 "waits": [{"at": [r, c], "from": s, "to": s, "reason": "...",
+                            "robot": "amr2", "precondition": IRI, "task": IRI}],
                  "arrival": s}],
      "makespan": s, "sum_of_costs": s}
+
+``robot``, ``precondition`` and ``task`` of a wait are optional: the cause of the wait (see
+:class:`Wait`).
 
 Cells are ``[row, col]`` (0-based, row 0 at the top), times are seconds from the start of the plan.
 A wait is either listed in ``waits`` or written as the same cell repeated in ``path``; both mean the
@@ -35,12 +39,22 @@ class Cell(NamedTuple):
 
 @dataclass(frozen=True, slots=True)
 class Wait:
-    """The robot stands at ``at`` from ``start`` to ``end`` (s since the plan's start)."""
+    """The robot stands at ``at`` from ``start`` to ``end`` (s since the plan's start).
+
+    The optional fields say in machine-readable form why (the multi-robot planner's
+    ``planner.tasks.Wait`` carries the same three): ``robot`` the id of the robot it waits for,
+    ``precondition`` the IRI of the precondition it waits to hold, ``task`` the IRI of the task it
+    waits for (another robot's) or carries out (its own dwell). The simulation releases such a
+    wait when its cause holds (:mod:`planner.motion.release`).
+    """
 
     at: Cell
     start: float
     end: float
     reason: str = ""
+    robot: str | None = None
+    precondition: str | None = None
+    task: str | None = None
 
     @property
     def duration(self) -> float:
@@ -89,6 +103,17 @@ def _cell(value: Any, source: str | None, field: str) -> Cell:
     if value[0] < 0 or value[1] < 0:
         raise _fail(f"cell indices must be >= 0, got {list(value)}", source, field)
     return Cell(int(value[0]), int(value[1]))
+
+
+_CAUSE_FIELDS = ("robot", "precondition", "task")
+
+
+def _opt_id(value: Any, source: str | None, field: str) -> str | None:
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value.strip():
+        raise _fail(f"expected a non-empty string or null, got {value!r}", source, field)
+    return value.strip()
 
 
 def _robot(obj: Any, index: int, source: str | None) -> TimedPath:
@@ -141,7 +166,8 @@ def _robot(obj: Any, index: int, source: str | None) -> TimedPath:
         if at not in cells:
             raise _fail(f"wait cell {list(at)} is not on the robot's path", source, f"{wf}.at")
         reason = w.get("reason") or ""
-        waits.append(Wait(at, start, end, str(reason)))
+        cause = {key: _opt_id(w.get(key), source, f"{wf}.{key}") for key in _CAUSE_FIELDS}
+        waits.append(Wait(at, start, end, str(reason), **cause))
     arrival = obj.get("arrival")
     return TimedPath(
         robot=rid,

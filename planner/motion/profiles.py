@@ -26,11 +26,14 @@ __all__ = [
     "CellFrame",
     "Command",
     "CommandHook",
+    "MotionSampler",
     "PathGeometry",
     "ProfileParams",
+    "ReleaseHook",
     "RobotParams",
     "SpeedSource",
     "Trajectory",
+    "planned_release",
     "stop_speed",
     "time_parametrise",
 ]
@@ -38,7 +41,7 @@ __all__ = [
 import itertools
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
@@ -444,19 +447,252 @@ class Trajectory:
 
 def _waits_by_vertex(path: TimedPath, geometry: PathGeometry) -> dict[int, list[Wait]]:
     waits: dict[int, list[Wait]] = {}
-    # Waits written as a repeated cell: the robot is planned to stand from first to last entry.
-    first: dict[int, int] = {}
-    for j, vtx in enumerate(geometry.entry_vertex):
-        first.setdefault(vtx, j)
-        if j > first[vtx]:
-            j0 = first[vtx]
-            span = Wait(path.cells[j], path.times[j0], path.times[j], "repeated cell in the path")
-            waits[vtx] = [span]
     for w in path.waits:
         candidates = [j for j, c in enumerate(path.cells) if c == w.at]
         j = min(candidates, key=lambda k: abs(path.times[k] - w.start))
         waits.setdefault(geometry.entry_vertex[j], []).append(w)
+    # A wait written only as a repeated cell: the robot is planned to stand from its first to its
+    # last entry. Where the plan lists the wait too, the listed one (with its cause) rules.
+    listed = set(waits)
+    first: dict[int, int] = {}
+    for j, vtx in enumerate(geometry.entry_vertex):
+        first.setdefault(vtx, j)
+        if j > first[vtx] and vtx not in listed:
+            j0 = first[vtx]
+            span = Wait(path.cells[j], path.times[j0], path.times[j], "repeated cell in the path")
+            waits[vtx] = [span]
     return waits
+
+
+def planned_release(waits: Sequence[Wait], arrival: float) -> float:
+    """When a robot that stood still at ``arrival`` leaves its waits, by the plan's times alone.
+
+    ``max(to, arrival + (to - from))`` over the waits: never before the planned release and never
+    after a shorter wait than planned (when it arrives late).
+    """
+    release = arrival
+    for w in waits:
+        release = max(release, w.end, arrival + w.duration)
+    return release
+
+
+class ReleaseHook(Protocol):
+    """``(waits, arrival, t) -> bool``: may a robot standing at ``waits`` since ``arrival`` leave at
+    ``t``? Asked at every sampling step while it stands (see :class:`MotionSampler`)."""
+
+    def __call__(self, waits: Sequence[Wait], arrival: float, t: float) -> bool: ...
+
+
+def _by_plan(waits: Sequence[Wait], arrival: float, t: float) -> bool:
+    return t >= planned_release(waits, arrival) - _EPS
+
+
+class MotionSampler:
+    """One robot's sampled motion along its path, one sample per :meth:`step`.
+
+    :func:`time_parametrise` runs it to the end; a multi-robot simulation steps several samplers
+    in lockstep (sample ``k`` of every robot is at ``t = k * dt``) so that a robot's ``release``
+    hook can look at where the others are (:mod:`planner.motion.release`). Arguments as
+    :func:`time_parametrise`.
+
+    Raises
+    ------
+    PlanningError, InputError
+        As :func:`time_parametrise` (the planning errors from :meth:`step`).
+    """
+
+    def __init__(
+        self,
+        path: TimedPath,
+        robot: RobotParams,
+        frame: CellFrame,
+        *,
+        params: ProfileParams | None = None,
+        speed_limits: FloatArray | None = None,
+        speed_source: SpeedSource | None = None,
+        command: CommandHook | None = None,
+        speed_scale: float = 1.0,
+        release: ReleaseHook | None = None,
+    ) -> None:
+        p = params or ProfileParams()
+        self.path = path
+        self.robot = robot
+        self.params = p
+        self.dt = p.dt
+        self.geometry = geometry = PathGeometry.from_path(
+            path, frame, reversal_angle_deg=p.reversal_angle_deg
+        )
+        for cell in geometry.vertices:
+            if not (cell.row < frame.rows and cell.col < frame.cols):
+                raise InputError(
+                    f"cell {list(cell)} of robot {path.robot!r} is outside the {frame.rows}x"
+                    f"{frame.cols} grid",
+                    source="path",
+                )
+        if speed_limits is not None and speed_limits.shape != frame.shape:
+            raise InputError(
+                f"speed limits have shape {speed_limits.shape}, the grid {frame.shape}",
+                source="speed_limits",
+            )
+        n = len(geometry.vertices)
+        hard_caps = np.full(n, robot.max_speed, dtype=np.float64)
+        target_caps = hard_caps.copy()
+        for i, cell in enumerate(geometry.vertices):
+            if speed_limits is not None:
+                lim = float(speed_limits[cell.row, cell.col])
+                if math.isfinite(lim):
+                    if lim <= 0:
+                        raise PlanningError(
+                            f"robot {path.robot!r}: cell {list(cell)} on its path has speed limit "
+                            f"{lim} m/s"
+                        )
+                    hard_caps[i] = min(hard_caps[i], lim)
+            target_caps[i] = hard_caps[i]
+            if speed_source is not None:
+                replay = speed_source(path.robot, cell, float(geometry.s[i]))
+                if replay is not None and math.isfinite(replay) and replay > 0:
+                    target_caps[i] = min(target_caps[i], float(replay))
+        hard_caps *= speed_scale
+        target_caps *= speed_scale
+        self.waits = _waits_by_vertex(path, geometry)
+        rests = sorted({0, n - 1} | set(self.waits) | set(geometry.reversals))
+        self._stretches = _stretches(
+            geometry, rests, hard_caps, target_caps, robot.max_acceleration, p, robot, speed_scale
+        )
+        self._command = command
+        self._release = release or _by_plan
+        self.t: list[float] = []
+        self.s: list[float] = []
+        self._v: list[float] = []
+        self._vp: list[float] = []
+        self._inc: list[float] = []
+        self._int: list[float] = []
+        self.start_time = 0.0
+        self.arrival_time = 0.0
+        self.done = False
+        self.waiting = False  # standing at a wait the release hook holds it at
+        self._steps = self._run()
+
+    def step(self) -> bool:
+        """Take the next sample; ``False`` once the robot has arrived (nothing was sampled).
+
+        Raises
+        ------
+        PlanningError
+            When the robot has not arrived after ``params.max_duration_s``.
+        """
+        if self.done:
+            return False
+        try:
+            next(self._steps)
+        except StopIteration:
+            self.done = True
+            self.waiting = False
+            return False
+        return True
+
+    def s_at(self, k: int) -> float:
+        """Arc length (m) at sample ``k`` (the last one once ``k`` is past the arrival)."""
+        if not self.s:
+            return 0.0
+        return self.s[min(k, len(self.s) - 1)]
+
+    def trajectory(self) -> Trajectory:
+        """The samples so far as a :class:`Trajectory` (run :meth:`step` to the end first)."""
+        return Trajectory(
+            robot=self.robot,
+            geometry=self.geometry,
+            dt=self.dt,
+            start_time=self.start_time,
+            arrival_time=self.arrival_time,
+            t=np.asarray(self.t, dtype=np.float64),
+            s=np.asarray(self.s, dtype=np.float64),
+            v=np.asarray(self._v, dtype=np.float64),
+            v_planned=np.asarray(self._vp, dtype=np.float64),
+            increment=np.asarray(self._inc, dtype=np.float64),
+            intensity=np.asarray(self._int, dtype=np.float64),
+        )
+
+    def _sample(self, t: float, s: float, v: float, vp: float, c: Command) -> None:
+        self.t.append(t)
+        self.s.append(s)
+        self._v.append(v)
+        self._vp.append(vp)
+        self._inc.append(c.increment)
+        self._int.append(c.intensity)
+
+    def _stand(self, t: float, s: float) -> None:
+        command = self._command
+        c = command(t, 0.0) if command is not None else Command(0.0, 0.0, 0.0)
+        self._sample(t, s, 0.0, 0.0, c)
+
+    def _run(self) -> Iterator[None]:
+        p, dt = self.params, self.dt
+        accel = self.robot.max_acceleration
+        command = self._command
+        max_steps = math.ceil(p.max_duration_s / dt)
+        path = self.path
+
+        def overdue() -> PlanningError:
+            return PlanningError(
+                f"robot {path.robot!r} has not arrived after {p.max_duration_s:.0f} s"
+            )
+
+        k = 0
+        while k * dt < path.start_time - _EPS:
+            self._stand(k * dt, 0.0)
+            k += 1
+            yield
+        self.start_time = k * dt
+        for st in self._stretches:
+            # The rest before this stretch: a wait (if any) at its first vertex; a robot that
+            # stopped on its way stands for at least one sample.
+            if st.first != 0 or st.first in self.waits:
+                arrival = k * dt
+                waits = self.waits.get(st.first, [])
+                must_stand = st.first != 0
+                while must_stand or not self._release(waits, arrival, k * dt):
+                    if k > max_steps:
+                        raise overdue()
+                    self.waiting = not must_stand
+                    must_stand = False
+                    self._stand(k * dt, st.s0)
+                    k += 1
+                    yield
+                self.waiting = False
+            s = 0.0
+            v_prev = 0.0
+            while True:
+                if k > max_steps:
+                    raise overdue()
+                t = k * dt
+                d = st.length - s
+                v_stop = stop_speed(d, accel, dt)
+                hard = float(np.interp(s, st.grid, st.hard))
+                own = min(
+                    float(np.interp(s, st.grid, st.target)),
+                    stop_speed(s, accel, dt) + accel * dt,
+                    v_stop,
+                )
+                c = command(t, own) if command is not None else Command(own, 0.0, 0.0)
+                # The acceleration limit wins over the (continuous) braking curve for a lower
+                # speed limit ahead, which the brake margin absorbs; the stop itself is never
+                # overrun.
+                lo = max(0.0, v_prev - accel * dt)
+                hi = min(hard, v_prev + accel * dt)
+                v = min(max(min(c.velocity, hi), lo), v_stop)
+                self._sample(t, st.s0 + s, v, own, c)
+                k += 1
+                yield
+                v_prev = v
+                s_next = s + v * dt
+                if s_next >= st.length - _EPS:
+                    break
+                s = s_next
+        self.arrival_time = k * dt if self._stretches else self.start_time
+        # A last sample at the goal, standing.
+        self._stand(k * dt, self.geometry.length)
+        yield
 
 
 def time_parametrise(
@@ -469,6 +705,7 @@ def time_parametrise(
     speed_source: SpeedSource | None = None,
     command: CommandHook | None = None,
     speed_scale: float = 1.0,
+    release: ReleaseHook | None = None,
 ) -> Trajectory:
     """Sample a robot's motion along ``path``: speeds, arc lengths, poses and wheel speeds.
 
@@ -491,9 +728,12 @@ def time_parametrise(
         Optional shared-control hook applied to the autonomous speed at every driving step.
     speed_scale
         Multiplies every speed limit: a Monte Carlo draw of the robot's speed uncertainty.
+    release
+        When the robot may leave a wait (default: :func:`planned_release`, the plan's times).
 
-    Waits: at a wait cell the robot stops and leaves at ``max(to, arrival + (to - from))`` -- never
-    before the planned release and never after a shorter wait than planned (if it arrives late).
+    Waits: at a wait cell the robot stops and, by default, leaves at ``max(to, arrival + (to -
+    from))`` -- never before the planned release and never after a shorter wait than planned (if
+    it arrives late). A wait listed in the plan replaces the same wait written as a repeated cell.
 
     Raises
     ------
@@ -503,130 +743,20 @@ def time_parametrise(
     InputError
         When ``speed_limits`` does not have the frame's shape or a path cell is outside it.
     """
-    p = params or ProfileParams()
-    dt = p.dt
-    accel = robot.max_acceleration
-    geometry = PathGeometry.from_path(path, frame, reversal_angle_deg=p.reversal_angle_deg)
-    for cell in geometry.vertices:
-        if not (cell.row < frame.rows and cell.col < frame.cols):
-            raise InputError(
-                f"cell {list(cell)} of robot {path.robot!r} is outside the {frame.rows}x"
-                f"{frame.cols} grid",
-                source="path",
-            )
-    if speed_limits is not None and speed_limits.shape != frame.shape:
-        raise InputError(
-            f"speed limits have shape {speed_limits.shape}, the grid {frame.shape}",
-            source="speed_limits",
-        )
-    n = len(geometry.vertices)
-    hard_caps = np.full(n, robot.max_speed, dtype=np.float64)
-    target_caps = hard_caps.copy()
-    for i, cell in enumerate(geometry.vertices):
-        if speed_limits is not None:
-            lim = float(speed_limits[cell.row, cell.col])
-            if math.isfinite(lim):
-                if lim <= 0:
-                    raise PlanningError(
-                        f"robot {path.robot!r}: cell {list(cell)} on its path has speed limit "
-                        f"{lim} m/s"
-                    )
-                hard_caps[i] = min(hard_caps[i], lim)
-        target_caps[i] = hard_caps[i]
-        if speed_source is not None:
-            replay = speed_source(path.robot, cell, float(geometry.s[i]))
-            if replay is not None and math.isfinite(replay) and replay > 0:
-                target_caps[i] = min(target_caps[i], float(replay))
-    hard_caps *= speed_scale
-    target_caps *= speed_scale
-
-    waits = _waits_by_vertex(path, geometry)
-    rests = sorted({0, n - 1} | set(waits) | set(geometry.reversals))
-    stretches = _stretches(geometry, rests, hard_caps, target_caps, accel, p, robot, speed_scale)
-
-    t_list: list[float] = []
-    s_list: list[float] = []
-    v_list: list[float] = []
-    vp_list: list[float] = []
-    inc_list: list[float] = []
-    int_list: list[float] = []
-
-    def sample(t: float, s: float, v: float, vp: float, inc: float, inten: float) -> None:
-        t_list.append(t)
-        s_list.append(s)
-        v_list.append(v)
-        vp_list.append(vp)
-        inc_list.append(inc)
-        int_list.append(inten)
-
-    def hold(k: int, s: float, until: float, *, at_least_one: bool) -> int:
-        while k * dt < until - _EPS or at_least_one:
-            at_least_one = False
-            t = k * dt
-            c = command(t, 0.0) if command is not None else Command(0.0, 0.0, 0.0)
-            sample(t, s, 0.0, 0.0, c.increment, c.intensity)
-            k += 1
-        return k
-
-    max_steps = math.ceil(p.max_duration_s / dt)
-    k = hold(0, 0.0, path.start_time, at_least_one=False)
-    start_time = k * dt
-    for st in stretches:
-        # The rest before this stretch: a wait (if any) at its first vertex.
-        if st.first != 0 or st.first in waits:
-            arrival = k * dt
-            release = arrival
-            for w in waits.get(st.first, []):
-                release = max(release, w.end, arrival + w.duration)
-            k = hold(k, st.s0, release, at_least_one=st.first != 0)
-        s = 0.0
-        v_prev = 0.0
-        while True:
-            if k > max_steps:
-                raise PlanningError(
-                    f"robot {path.robot!r} has not arrived after {p.max_duration_s:.0f} s"
-                )
-            t = k * dt
-            d = st.length - s
-            v_stop = stop_speed(d, accel, dt)
-            hard = float(np.interp(s, st.grid, st.hard))
-            own = min(
-                float(np.interp(s, st.grid, st.target)),
-                stop_speed(s, accel, dt) + accel * dt,
-                v_stop,
-            )
-            c = command(t, own) if command is not None else Command(own, 0.0, 0.0)
-            # The acceleration limit wins over the (continuous) braking curve for a lower speed
-            # limit ahead, which the brake margin absorbs; the stop itself is never overrun.
-            lo = max(0.0, v_prev - accel * dt)
-            hi = min(hard, v_prev + accel * dt)
-            v = min(max(min(c.velocity, hi), lo), v_stop)
-            sample(t, st.s0 + s, v, own, c.increment, c.intensity)
-            k += 1
-            v_prev = v
-            s_next = s + v * dt
-            if s_next >= st.length - _EPS:
-                break
-            s = s_next
-    arrival_time = k * dt
-    # A last sample at the goal, standing.
-    final = command(arrival_time, 0.0) if command is not None else Command(0.0, 0.0, 0.0)
-    sample(arrival_time, geometry.length, 0.0, 0.0, final.increment, final.intensity)
-    if not stretches:  # a one-cell path
-        arrival_time = start_time
-    return Trajectory(
-        robot=robot,
-        geometry=geometry,
-        dt=dt,
-        start_time=start_time,
-        arrival_time=arrival_time,
-        t=np.asarray(t_list, dtype=np.float64),
-        s=np.asarray(s_list, dtype=np.float64),
-        v=np.asarray(v_list, dtype=np.float64),
-        v_planned=np.asarray(vp_list, dtype=np.float64),
-        increment=np.asarray(inc_list, dtype=np.float64),
-        intensity=np.asarray(int_list, dtype=np.float64),
+    sampler = MotionSampler(
+        path,
+        robot,
+        frame,
+        params=params,
+        speed_limits=speed_limits,
+        speed_source=speed_source,
+        command=command,
+        speed_scale=speed_scale,
+        release=release,
     )
+    while sampler.step():
+        pass
+    return sampler.trajectory()
 
 
 def _stretches(

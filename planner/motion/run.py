@@ -21,7 +21,7 @@ import uuid
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -47,12 +47,14 @@ from planner.motion.dissonance import (
 from planner.motion.plan import TimedPath, parse_plan
 from planner.motion.profiles import (
     CellFrame,
+    MotionSampler,
     ProfileParams,
+    ReleaseHook,
     RobotParams,
     SpeedSource,
     Trajectory,
-    time_parametrise,
 )
+from planner.motion.release import Condition, WaitRelease, resolve_waits, run_lockstep
 from planner.motion.shared_control import (
     HumanInput,
     SharedController,
@@ -70,6 +72,9 @@ from planner.motion.tracking import (
     proximity_alerts,
     track,
 )
+
+if TYPE_CHECKING:
+    from kg.hypergraph import TaskSpace
 
 logger = logging.getLogger(__name__)
 
@@ -125,6 +130,8 @@ class ControlRun:
     ``trajectories`` are the executed runs (human inputs blended in), ``nominal`` the same plan
     without human input. ``dissonance[robot]`` is aligned with ``trajectories[robot].t``.
     ``dissonance_map`` holds the peak dissonance per cell, ``occupancy`` seconds per cell.
+    ``releases`` says when each robot left each wait of its plan in the executed run, and why
+    then (:mod:`planner.motion.release`).
     """
 
     paths: tuple[TimedPath, ...]
@@ -145,6 +152,7 @@ class ControlRun:
     blocked: npt.NDArray[np.bool_] | None = None
     map_iri: str | None = None
     monte_carlo: MonteCarloResult | None = None
+    releases: tuple[WaitRelease, ...] = ()
 
     # -- summary --------------------------------------------------------------------------------
 
@@ -180,6 +188,11 @@ class ControlRun:
                         float(tr.v[moving].mean()) if moving.any() else 0.0
                     ),
                     "max_omega_radps": _r(float(np.abs(tr.omega).max()) if len(tr.t) else 0.0),
+                    "waits": [
+                        {k: _r(v) for k, v in w.to_dict().items() if k != "robot"}
+                        for w in self.releases
+                        if w.robot == p.robot
+                    ],
                 }
             )
         return {
@@ -349,6 +362,7 @@ class ControlRun:
         doc = {
             "format": "intero-control-run/1",
             "plan": {"robots": [_path_json(p) for p in self.paths]},
+            "releases": [w.to_dict() for w in self.releases],
             "robots": {rid: dataclasses.asdict(r) for rid, r in self.robots.items()},
             "frame": dataclasses.asdict(self.frame),
             "params": self.params.to_dict(),
@@ -405,6 +419,7 @@ class ControlRun:
             executed = {p.robot: rebuild("exec", p) for p in paths}
             nominal = {p.robot: rebuild("nominal", p) for p in paths}
             blocked = npz["blocked"] if "blocked" in npz.files else None
+            releases = tuple(WaitRelease.from_dict(w) for w in doc.get("releases", []))
             mc = None
             if "mc/meta" in npz.files:
                 samples, sigma, seed, rate = (float(x) for x in npz["mc/meta"])
@@ -433,6 +448,7 @@ class ControlRun:
             blocked=blocked,
             map_iri=doc.get("map_iri"),
             mc=mc,
+            releases=releases,
         )
 
 
@@ -460,7 +476,9 @@ def _path_json(p: TimedPath) -> dict[str, Any]:
         "path": [list(c) for c in p.cells],
         "times": list(p.times),
         "waits": [
-            {"at": list(w.at), "from": w.start, "to": w.end, "reason": w.reason} for w in p.waits
+            {"at": list(w.at), "from": w.start, "to": w.end, "reason": w.reason}
+            | {k: getattr(w, k) for k in ("robot", "precondition", "task") if getattr(w, k)}
+            for w in p.waits
         ],
         "arrival": p.arrival,
     }
@@ -529,8 +547,14 @@ def simulate_control(
     map_iri: str | None = None,
     speed_limits: FloatArray | None = None,
     speed_source: SpeedSource | None = None,
+    task_space: TaskSpace | None = None,
+    wait_conditions: Mapping[tuple[str, int], Sequence[Condition]] | None = None,
 ) -> ControlRun:
     """Run the plan kinematically with the supervisor's inputs and analyse it.
+
+    The robots are simulated together: a wait caused by another robot or a precondition ends
+    when its cause holds in the simulation, never before its planned end; other waits keep the
+    plan's timing (:mod:`planner.motion.release`). The same holds in every Monte Carlo draw.
 
     Parameters
     ----------
@@ -554,6 +578,11 @@ def simulate_control(
         Optional per-cell speed limits (m/s, NaN/inf: none) of ``frame.shape``.
     speed_source
         Optional replayed speeds (see :class:`planner.motion.profiles.SpeedSource`).
+    task_space
+        The site's task space (``kg.hypergraph.TaskSpace``): what the waits' preconditions and
+        tasks are, and the regions they gate.
+    wait_conditions
+        Release conditions given explicitly for waits ``(robot id, index in its plan waits)``.
 
     Raises
     ------
@@ -561,7 +590,8 @@ def simulate_control(
         For a malformed plan or human input, a human input naming a robot not in the plan, or
         grids whose shape does not match the frame.
     PlanningError
-        When a robot cannot drive its path (a zero speed limit on it, or no arrival in time).
+        When a robot cannot drive its path (a zero speed limit on it, or no arrival in time), a
+        wait's cause can never hold, or the robots' waits hold each other for good.
     """
     p = params or ControlParams()
     paths = _as_paths(plan)
@@ -581,30 +611,39 @@ def simulate_control(
     if blocked is not None and blocked.shape != frame.shape:
         raise InputError(f"map shape {blocked.shape} != grid {frame.shape}", source="map")
     kin = {rid: (robots or {}).get(rid) or RobotParams(rid) for rid in ids}
+    rules = resolve_waits(paths, task_space=task_space, overrides=wait_conditions)
+    by_id = {tp.robot: tp for tp in paths}
+    grid = frame
 
-    def run(tp: TimedPath, *, with_human: bool, scale: float = 1.0) -> Trajectory:
-        robot = kin[tp.robot]
-        mine = [h for h in inputs if h.robot == tp.robot] if with_human else []
-        ctl = SharedController(mine, p.control, v_max=robot.max_speed) if mine else None
-        return time_parametrise(
-            tp,
-            robot,
-            frame,
-            params=p.profile,
-            speed_limits=speed_limits,
-            speed_source=speed_source,
-            command=ctl,
-            speed_scale=scale,
-        )
+    def run(
+        *, with_human: bool, scales: Mapping[str, float] | None = None
+    ) -> tuple[dict[str, Trajectory], tuple[WaitRelease, ...]]:
+        def make(rid: str, hook: ReleaseHook) -> MotionSampler:
+            robot = kin[rid]
+            mine = [h for h in inputs if h.robot == rid] if with_human else []
+            ctl = SharedController(mine, p.control, v_max=robot.max_speed) if mine else None
+            return MotionSampler(
+                by_id[rid],
+                robot,
+                grid,
+                params=p.profile,
+                speed_limits=speed_limits,
+                speed_source=speed_source,
+                command=ctl,
+                speed_scale=1.0 if scales is None else scales[rid],
+                release=hook,
+            )
 
-    executed = {tp.robot: run(tp, with_human=True) for tp in paths}
-    nominal = {tp.robot: run(tp, with_human=False) for tp in paths} if inputs else executed
+        return run_lockstep(ids, make, rules, grid, dt=p.profile.dt)
+
+    executed, releases = run(with_human=True)
+    nominal = run(with_human=False)[0] if inputs else executed
     mc = None
     if p.monte_carlo_samples > 0 and len(paths) > 1:
 
         def draw(scales: Mapping[str, float]) -> Tracks:
-            trs = [run(tp, with_human=True, scale=scales[tp.robot]) for tp in paths]
-            return track(trs, frame)
+            trs = run(with_human=True, scales=scales)[0]
+            return track([trs[rid] for rid in ids], grid)
 
         mc = monte_carlo(
             draw,
@@ -616,8 +655,28 @@ def simulate_control(
             threshold_m=p.threshold_m,
             hysteresis_m=p.hysteresis_m,
         )
+    delayed = [w for w in releases if w.delay > 0.05]
+    for w in delayed:
+        logger.info(
+            "robot %s left its wait at %s %.1f s after the planned %.1f s: %s",
+            w.robot,
+            list(w.at),
+            w.delay,
+            w.planned_end,
+            w.cause,
+        )
     return _analyse(
-        paths, kin, frame, p, inputs, executed, nominal, blocked=blocked, map_iri=map_iri, mc=mc
+        paths,
+        kin,
+        frame,
+        p,
+        inputs,
+        executed,
+        nominal,
+        blocked=blocked,
+        map_iri=map_iri,
+        mc=mc,
+        releases=releases,
     )
 
 
@@ -633,6 +692,7 @@ def _analyse(
     blocked: npt.NDArray[np.bool_] | None,
     map_iri: str | None,
     mc: MonteCarloResult | None,
+    releases: tuple[WaitRelease, ...] = (),
 ) -> ControlRun:
     trajs = [executed[tp.robot] for tp in paths]
     tracks = track(trajs, frame)
@@ -697,6 +757,7 @@ def _analyse(
         blocked=blocked,
         map_iri=map_iri,
         monte_carlo=mc,
+        releases=releases,
     )
 
 
@@ -710,21 +771,27 @@ def simulate_on_site(
     speed_source: SpeedSource | None = None,
 ) -> ControlRun:
     """:func:`simulate_control` on a site held in the store: its grid map (frame, obstacles),
-    its current per-cell speed limits (``kg.compile``) and its robots' kinematics.
+    its current per-cell speed limits (``kg.compile``), its robots' kinematics and its task space
+    (the preconditions and tasks the plan's waits are for).
 
     Raises
     ------
     StoreError
-        When the store holds no usable grid map for ``site``.
+        When the store holds no usable grid map for ``site``, or malformed task data.
     InputError, PlanningError
         As :func:`simulate_control`.
     """
     from kg.compile import compile_site
     from kg.gridmap import load_site_map
+    from kg.hypergraph import compile_task_space, load_hypergraph
+    from kg.regions import load_regions
     from planner.motion.robots import robot_params
 
     paths = _as_paths(plan)
     gm = load_site_map(store, site)
+    layers = compile_site(store, site)
+    regions = load_regions(store, layers.map_iri, shape=layers.shape, res=layers.resolution)
+    space = compile_task_space(load_hypergraph(store), regions)
     return simulate_control(
         paths,
         human_inputs=human_inputs,
@@ -733,6 +800,7 @@ def simulate_on_site(
         frame=CellFrame.of_map(gm),
         blocked=gm.blocked,
         map_iri=gm.iri,
-        speed_limits=np.asarray(compile_site(store, site).speed_limit, dtype=np.float64),
+        speed_limits=np.asarray(layers.speed_limit, dtype=np.float64),
         speed_source=speed_source,
+        task_space=space,
     )

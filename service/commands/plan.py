@@ -46,7 +46,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p = subparsers.add_parser(
         "plan",
         help="plan a path on a map or site, using what the store knows",
-        description=__doc__.split("\n\n")[1] if __doc__ else None,
+        description="Plan a path with A* on a map file or a site held in the store. Cells are "
+        "row,column; costs are metres-equivalent (step length x cell multipliers). With "
+        "--knowledge (default) the store's facts about the map shape the cost layers and the "
+        "result explains which facts changed the route.",
     )
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--map", type=Path, metavar="FILE", help=".map, .yaml, .npy, .pgm, .png")

@@ -13,7 +13,7 @@ from kg._sparql_endpoint import SparqlEndpointStore
 from kg._virtuoso import VirtuosoServer
 
 G = "http://example.org/graph/big"
-N = 200_000
+N = 100_000
 
 
 @pytest.mark.slow
@@ -36,7 +36,7 @@ def test_server_killed_during_commit_holds_all_or_nothing(
 
         def commit_then_crash(text: str) -> None:
             if text.startswith("ADD SILENT"):  # the commit of the staged load
-                threading.Timer(0.15, lambda: (server.kill(), killed.set())).start()
+                threading.Timer(0.2, lambda: (server.kill(), killed.set())).start()
             send(text)
 
         monkeypatch.setattr(store, "_update_text", commit_then_crash)

@@ -187,3 +187,22 @@ def test_real_movingai_maps() -> None:
     arena = load_map(DATA / "arena.map")
     assert arena.shape == (49, 49)
     assert arena.blocked[0].all() and not arena.blocked[1:-1, 1:-1].all()
+
+
+def test_ros_colour_16bit_and_transparency(tmp_path: Path) -> None:
+    # colour: map_server takes the mean of the channels; (255, 0, 255) -> 170 -> p = 0.33: unknown
+    rgb = np.zeros((1, 3, 3), np.uint8)
+    rgb[0, 0], rgb[0, 2] = (254, 254, 254), (255, 0, 255)
+    Image.fromarray(rgb, "RGB").save(tmp_path / "c.png")
+    (tmp_path / "c.yaml").write_text("image: c.png\nresolution: 0.1\n")
+    assert load_map(tmp_path / "c.yaml").blocked.tolist() == [[False, True, True]]
+    # 16-bit grey is scaled to 0..255
+    Image.fromarray(np.array([[65535, 0]], np.uint16)).save(tmp_path / "w.png")
+    (tmp_path / "w.yaml").write_text("image: w.png\nresolution: 0.1\n")
+    assert load_map(tmp_path / "w.yaml").blocked.tolist() == [[False, True]]
+    # a transparent pixel is unknown, hence blocked, even in scale mode
+    la = np.zeros((1, 2, 2), np.uint8)
+    la[0, 0], la[0, 1] = (254, 255), (254, 0)
+    Image.fromarray(la, "LA").save(tmp_path / "a.png")
+    (tmp_path / "a.yaml").write_text("image: a.png\nresolution: 0.1\nmode: scale\n")
+    assert load_map(tmp_path / "a.yaml").blocked.tolist() == [[False, True]]

@@ -39,6 +39,10 @@ def site_store() -> OxigraphStore:
 def test_site_round_trips_through_the_hypergraph_and_hif(site_store: OxigraphStore) -> None:
     triples = set(site_store.construct(QUERY))
     assert len(triples) > 100
+    # a current task-sequence fact from a supervisor's rationale counts like site data
+    fact8 = Triple(IRI(S + "approachWorkspace"), IRI(INTERO.dependsOn), IRI(S + "clearEastPathway"))
+    assert fact8 not in triples
+    triples.add(fact8)
     hg = load_hypergraph(site_store)
     assert hypergraph_triples(hg) == triples
     text = json.dumps(to_hif(hg))
@@ -50,6 +54,12 @@ def test_site_round_trips_through_the_hypergraph_and_hif(site_store: OxigraphSto
 
     other.insert(Quad(t.subject, t.predicate, t.object) for t in hypergraph_triples(again))
     assert set(other.construct(QUERY)) == triples
+    # the fact is in force only while current: at a moment before it began it is not there
+    import datetime as dt
+
+    before = load_hypergraph(site_store, now=dt.datetime(2026, 3, 3, 10, 0, tzinfo=dt.UTC))
+    assert fact8 not in hypergraph_triples(before)
+    assert hypergraph_triples(before) == triples - {fact8}  # and nothing else is lost
 
 
 def test_hyperedges_and_their_members(site_store: OxigraphStore) -> None:

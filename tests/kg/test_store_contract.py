@@ -298,6 +298,27 @@ def test_update_insert_delete(any_store: Store) -> None:
     assert any_store.count() == 0
 
 
+def test_failed_update_changes_nothing(any_store: Store, request: pytest.FixtureRequest) -> None:
+    from kg import StoreError
+
+    if isinstance(any_store, SparqlEndpointStore):
+        request.applymarker(
+            pytest.mark.xfail(
+                strict=True,
+                reason="Virtuoso 7.2 keeps the operations of a request that ran before a "
+                "failing one (documented in kg._sparql_endpoint)",
+            )
+        )
+    any_store.load(TRIPLE_TEXTS["turtle"], graph=G)
+    before = snapshot(any_store)
+    with pytest.raises(StoreError):
+        any_store.update(
+            "INSERT DATA { GRAPH $g { $a $p 'new' } } ; DROP GRAPH $missing",
+            {"g": IRI(G), "a": iri("a"), "p": iri("p"), "missing": iri("no-such-graph")},
+        )
+    assert snapshot(any_store) == before
+
+
 def test_insert_and_remove_quads(any_store: Store) -> None:
     quads = [
         Quad(iri("a"), iri("p"), Literal("x")),

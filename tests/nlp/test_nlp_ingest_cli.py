@@ -219,3 +219,50 @@ def test_missing_model_exit_code(
     monkeypatch.setenv("INTERO_SPACY_MODEL", "no_such_model_abc")
     code, _, err = run(["--store", str(store_dir), "ingest", "--text", "mud"], capsys)
     assert code == 1 and "no_such_model_abc" in err
+
+
+def test_pose_on_a_map_gives_its_cell(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    if not ARENA.exists():
+        pytest.skip(f"shared data folder {ARENA.parent} is absent")
+    gm = load_map(ARENA)
+    # REP-103: x = col + 0.5, y = rows - 1 - row + 0.5 on a 1 m grid with origin (0, 0)
+    x, y = 4.5, gm.rows - 1 - 3 + 0.5
+    code, out, _ = run(
+        [
+            "--store",
+            str(tmp_path / "s"),
+            "ingest",
+            "--text",
+            "potholes",
+            "--map",
+            str(ARENA),
+            "--pose",
+            f"{x},{y}",
+            "--dry-run",
+        ],
+        capsys,
+    )
+    assert code == 0
+    assert json.loads(out)["facts"][0]["subject"] == f"{gm.iri}/region/cell-3-4"
+
+
+def test_site_option_leaves_out_other_sites_zones(
+    store_dir: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, out, _ = run(
+        [
+            "--store",
+            str(store_dir),
+            "ingest",
+            "--text",
+            "mud on the ramp",
+            "--dry-run",
+            "--site",
+            "https://example.org/site/elsewhere",
+        ],
+        capsys,
+    )
+    assert code == 0
+    got = json.loads(out)["facts"]
+    assert any(f["object"].endswith("#Mud") for f in got)
+    assert all(f["subject"] is None for f in got)  # the ramp zone belongs to Riverside

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kg import IRI, OxigraphStore, Quad
+from kg import IRI, Literal, OxigraphStore, Quad
 from ontology.namespaces import INTERO, RDF
 from planner.errors import UnsatisfiedPreconditionError
 from planner.tasks import RobotPlanSet, load_site_problem, plan_site_robots
@@ -75,9 +75,9 @@ def test_second_robot_enters_the_pathway_only_after_the_first_has_left(
     wait = next(w for w in plan.plan("amr2").waits if w.precondition)
     assert wait.precondition == S + "eastPathwayClearedByAmr1"
     assert wait.start_s < max(first) * plan.tick_s
-    # amr2 sets off in time to enter the pathway the tick after amr1 has left it
-    assert wait.end_s <= max(first) * plan.tick_s
-    assert min(second) == max(first) + 1
+    # the supervisor's rationale in interventions.ttl adds "approachWorkspace dependsOn
+    # clearEastPathway" (site:fact8): the same wait has both reasons
+    assert S + "clearEastPathway" in wait.reason and wait.task == S + "clearEastPathway"
 
 
 def test_no_two_robots_come_closer_than_their_radii(
@@ -108,10 +108,25 @@ def test_waits_carry_reasons_and_the_chain_is_ordered(plan: RobotPlanSet) -> Non
     assert S + "handoverTiles" in reasons and "panda1" in reasons
 
 
+def _drop(store: OxigraphStore, *iris: str) -> None:
+    for iri in iris:
+        store.update("DELETE WHERE { $x ?p ?o } ;\nDELETE WHERE { ?s ?p $x }", {"x": IRI(iri)})
+
+
+# the same wait, as the supervisor said it (a task-sequence fact of interventions.ttl)
+FACT8 = S + "fact8"
+
+
 def test_removing_the_precondition_changes_the_schedule(plan: RobotPlanSet) -> None:
     store = _store()
     pc = IRI(S + "eastPathwayClearedByAmr1")
-    store.update("DELETE WHERE { $pc ?p ?o } ;\nDELETE WHERE { ?s ?p $pc }", {"pc": pc})
+    _drop(store, pc)
+    # the supervisor's fact alone still keeps amr2 out until amr1's clearing task is done
+    still = _plan(store)
+    mask = load_site_problem(store, SITE).task_space.zone_mask(S + "eastPathway")
+    assert min(_ticks_in(still, "amr2", mask)) > max(_ticks_in(still, "amr1", mask))
+    assert any(w.task == S + "clearEastPathway" for w in still.plan("amr2").waits)
+    _drop(store, FACT8)
     relaxed = _plan(store)
     pathway = load_site_problem(store, SITE).task_space.zone_mask(S + "eastPathway")
     before = min(_ticks_in(plan, "amr2", pathway))
@@ -183,8 +198,85 @@ def test_cli_prints_the_issue_json_shape(store: OxigraphStore) -> None:
         assert r["times"] == sorted(r["times"]) and r["times"][0] == 0.0
         assert r["arrival"] == r["times"][-1]
         for w in r["waits"]:
-            assert set(w) == {"at", "from", "to", "reason"}
+            # the issue's keys, plus the machine-readable cause simulate-control releases on
+            assert {"at", "from", "to", "reason"} <= set(w)
+            assert set(w) <= {"at", "from", "to", "reason", "precondition", "robot", "task"}
     assert data["makespan"] == max(r["arrival"] for r in data["robots"])
     assert data["sum_of_costs"] == pytest.approx(sum(r["arrival"] for r in data["robots"]))
     amr2 = next(r for r in data["robots"] if r["id"] == "amr2")
     assert any(S + "eastPathwayClearedByAmr1" in w["reason"] for w in amr2["waits"])
+    assert any(w.get("precondition") == S + "eastPathwayClearedByAmr1" for w in amr2["waits"])
+    # the plan is the input of the twin's simulate-control
+    from planner.motion.plan import parse_plan
+
+    paths = {p.robot: p for p in parse_plan(data)}
+    assert set(paths) == {"amr1", "amr2"}
+    assert any(w.precondition == S + "eastPathwayClearedByAmr1" for w in paths["amr2"].waits)
+
+
+def _fact_quads(end: str | None) -> tuple[IRI, list[Quad]]:
+    """A task-sequence fact as the rationale pipeline stores it (DESIGN.md shape): "amr2 waits
+    until amr1 has cleared the east pathway"."""
+    from kg import BNode, literal
+    from ontology.namespaces import GRAPH_SOURCE, PROV, TIME, XSD
+
+    g = IRI(GRAPH_SOURCE["test"])
+    fact = IRI("https://example.org/test/fact/1")
+    pre = IRI(f"{fact}/precondition")
+    interval, begin = BNode("i1"), BNode("b1")
+    quads = [
+        Quad(fact, IRI(RDF.type), IRI(RDF.Statement), g),
+        Quad(fact, IRI(RDF.type), IRI(INTERO.Fact), g),
+        Quad(fact, IRI(RDF.type), IRI(INTERO.TaskSequenceFact), g),
+        Quad(fact, IRI(RDF.subject), IRI(S + "amr2"), g),
+        Quad(fact, IRI(RDF.predicate), IRI(INTERO.hasPrecondition), g),
+        Quad(fact, IRI(RDF.object), pre, g),
+        Quad(fact, IRI(INTERO.polarity), literal(True), g),
+        Quad(fact, IRI(PROV.wasDerivedFrom), IRI("https://example.org/test/record/1"), g),
+        Quad(fact, IRI(INTERO.validDuring), interval, g),
+        Quad(interval, IRI(RDF.type), IRI(TIME.Interval), g),
+        Quad(interval, IRI(TIME.hasBeginning), begin, g),
+        Quad(
+            begin,
+            IRI(TIME.inXSDDateTimeStamp),
+            Literal("2026-01-01T08:00:00Z", XSD.dateTimeStamp),
+            g,
+        ),
+        Quad(pre, IRI(RDF.type), IRI(INTERO.Precondition), g),
+        Quad(pre, IRI(RDF.type), IRI(INTERO.PathwayClearedBy), g),
+        Quad(pre, IRI(INTERO.gates), IRI(S + "eastPathway"), g),
+        Quad(pre, IRI(INTERO.appliesTo), IRI(S + "amr2"), g),
+        Quad(pre, IRI(INTERO.clearedBy), IRI(S + "amr1"), g),
+    ]
+    if end is not None:
+        stop = BNode("e1")
+        quads += [
+            Quad(interval, IRI(TIME.hasEnd), stop, g),
+            Quad(stop, IRI(TIME.inXSDDateTimeStamp), Literal(end, XSD.dateTimeStamp), g),
+        ]
+    return pre, quads
+
+
+@pytest.mark.parametrize("ended", [False, True])
+def test_a_precondition_from_rationale_gates_the_plan_while_current(ended: bool) -> None:
+    store = _store()
+    _drop(store, S + "eastPathwayClearedByAmr1", FACT8)
+    pre, quads = _fact_quads("2026-01-01T09:00:00Z" if ended else None)
+    store.insert(quads)
+    plan = _plan(store)
+    pathway = load_site_problem(store, SITE).task_space.zone_mask(S + "eastPathway")
+    first, second = _ticks_in(plan, "amr1", pathway), _ticks_in(plan, "amr2", pathway)
+    cited = [w for w in plan.plan("amr2").waits if w.precondition == str(pre)]
+    if ended:
+        assert not cited and min(second) < max(first)
+    else:
+        assert cited and min(second) > max(first)
+
+
+def test_tasks_that_wait_for_each_other_are_an_error() -> None:
+    store = _store()
+    store.insert(
+        [Quad(IRI(S + "deliverTiles"), IRI(INTERO.dependsOn), IRI(S + "clearEastPathway"))]
+    )
+    with pytest.raises(UnsatisfiedPreconditionError, match="wait for each other"):
+        _plan(store)

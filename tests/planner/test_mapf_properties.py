@@ -72,3 +72,54 @@ def test_site_robots_with_footprints_pass_the_validator(
     for r, s, g in zip(plan.robots, starts, goals, strict=True):
         assert r.cells[0] == s and r.cells[-1] == g
         assert r.times_s == sorted(r.times_s)
+
+
+def test_robots_starting_too_close_for_their_footprints_are_named() -> None:
+    free = np.ones((4, 4), dtype=bool)
+    robots = [
+        RobotSpec("a", (0, 0), goal=(3, 3), radius_m=0.3),
+        RobotSpec("b", (0, 1), goal=(3, 0), radius_m=0.3),
+    ]
+    # 0.3 m + 0.3 m at 0.5 m cells: 1.2 cells needed, 1 cell apart
+    try:
+        plan_site_robots(free, robots, resolution=0.5)
+    except MapfUnsolvedError as exc:
+        assert exc.robots == ["a", "b"] and "start" in str(exc)
+    else:
+        raise AssertionError("expected MapfUnsolvedError")
+    robots[1] = RobotSpec("b", (1, 1), goal=(3, 0), radius_m=0.3)  # diagonal: 1.41 cells
+    plan = plan_site_robots(free, robots, resolution=0.5)
+    radii = [r.radius_cells for r in plan.robots]
+    assert plan_conflicts(free, [r.ticks for r in plan.robots], radii=radii) == []
+
+
+def test_a_wait_for_another_robot_names_it() -> None:
+    # a plus-shaped crossing: b must let a pass the centre cell first
+    free = np.zeros((5, 5), dtype=bool)
+    free[2, :] = True
+    free[:, 2] = True
+    # 0.3 m footprints on 0.5 m cells need 1.2 cells between centres: no following closely
+    robots = [
+        RobotSpec("a", (2, 0), goal=(2, 4), radius_m=0.3),
+        RobotSpec("b", (0, 2), goal=(4, 2), radius_m=0.3),
+    ]
+    plan = plan_site_robots(free, robots, resolution=0.5, options=PlanOptions(connectivity=4))
+    radii = [r.radius_cells for r in plan.robots]
+    assert plan_conflicts(free, [r.ticks for r in plan.robots], radii=radii, connectivity=4) == []
+    waits = plan.plan("b").waits
+    assert waits and all(w.robot == "a" and w.reason.startswith("robot a") for w in waits)
+    assert plan.plan("a").waits == []
+
+
+def test_parking_next_to_a_diagonal_move_counts_the_midpoint() -> None:
+    # found by the property test: r2 parked at (2, 1) while r1 (planned before) later moves
+    # (1, 1) -> (2, 2), whose midpoint is 0.71 cells from r2 with 1.0 cell needed
+    free = np.ones((5, 4), dtype=bool)
+    starts, goals = [(0, 1), (0, 0), (4, 1)], [(4, 1), (3, 2), (2, 1)]
+    robots = [
+        RobotSpec(f"r{i}", s, goal=g, speed=0.5 if i % 2 else 1.0, radius_m=0.25)
+        for i, (s, g) in enumerate(zip(starts, goals, strict=True))
+    ]
+    plan = plan_site_robots(free, robots, resolution=0.5)
+    radii = [r.radius_cells for r in plan.robots]
+    assert plan_conflicts(free, [r.ticks for r in plan.robots], radii=radii) == []

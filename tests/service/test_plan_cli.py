@@ -117,3 +117,34 @@ def test_site_plan_and_nav2_masks(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert np.array_equal(speed[limited], expected.astype(np.uint8))
     assert "type: 2" in (out_dir / "speed_filter_info.yaml").read_text()
     assert "mode: raw" in (out_dir / "speed_mask.yaml").read_text()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not SITE_TTL.is_file(), reason="examples/site/site.ttl is not there yet")
+def test_rationale_text_changes_the_route_and_its_negation_restores_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    store = str(tmp_path / "store")
+    assert _run(capsys, "--store", store, "load", str(SITE_TTL))[0] == 0
+    plan = ("--store", store, "plan", "--site", SITE, "--start", "5,20", "--goal", "50,20")
+
+    def route() -> dict[str, object]:
+        code, out, _ = _run(capsys, *plan)
+        assert code == 0
+        return json.loads(out)  # type: ignore[no-any-return]
+
+    before = route()
+    text = "The corridor is muddy after the rain."
+    ingest = ("--store", store, "ingest", "--site", SITE, "--text")
+    code, out, _ = _run(capsys, *ingest, text, "--time", "2026-03-03T08:00:00Z")
+    assert code == 0 and json.loads(out)["facts"]
+    muddy = route()
+    assert muddy["path"] != before["path"]
+    cited = [e for e in muddy["explanation"] if e["source_text"] == text]  # type: ignore[attr-defined]
+    assert cited and cited[0]["kind"] == "fact" and cited[0]["category"] == "terrain"
+    assert cited[0]["role"] == "changed_route"
+    dried = "The corridor is no longer muddy, it has dried out."
+    assert _run(capsys, *ingest, dried, "--time", "2026-03-03T10:00:00Z")[0] == 0
+    after = route()
+    assert after["path"] == before["path"]
+    assert not [e for e in after["explanation"] if e["source_text"] == text]  # type: ignore[attr-defined]
