@@ -10,7 +10,7 @@ text is built). The shape, with ``<run>`` = ``https://w3id.org/intero/run/<run_i
           intero:robotVelocity 0.8 ; intero:rationaleText "..." ; intero:recordId "..." ;
           prov:wasAssociatedWith <run/author/0> ; prov:atLocation <run/intervention/0/region> .
     <run/dissonance/0> a intero:DissonanceEvent ; intero:robot <robot> ;
-          prov:wasGeneratedBy <run> ; prov:wasInformedBy <run/intervention/0> ;
+          prov:wasGeneratedBy <run> ; prov:wasInfluencedBy <run/intervention/0> ;
           prov:atLocation <run/dissonance/0/region> ;
           time:hasBeginning [a time:Instant ; time:inXSDDateTimeStamp "..."^^xsd:dateTimeStamp] ;
           time:hasEnd [...] ; intero:peakDissonance 0.4 ; intero:meanDissonance 0.3 ;
@@ -365,7 +365,8 @@ def control_event_quads(
                 raise InputError(
                     f"dissonance event {n} names unknown intervention {ev.intervention!r}"
                 )
-            w.add(node, PROV.wasInformedBy, IRI(written.interventions[ev.intervention]))
+            # An event is an entity: PROV-O's entity-to-activity link is wasInfluencedBy.
+            w.add(node, PROV.wasInfluencedBy, IRI(written.interventions[ev.intervention]))
         w.interval(node, ev.start, ev.end)
         w.add(node, INTERO.peakDissonance, _number(ev.peak, "peakDissonance"))
         w.add(node, INTERO.meanDissonance, _number(ev.mean, "meanDissonance"))

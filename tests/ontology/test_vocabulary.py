@@ -787,7 +787,7 @@ site:rule a rdf:Statement, intero:Fact, intero:TrafficRuleFact ;
     rdf:subject site:lane ; rdf:predicate intero:trafficRule ; rdf:object "one way" ;
     intero:polarity true ; intero:confidence 0.75e0 ; prov:wasDerivedFrom site:said .
 site:d a intero:DissonanceEvent ; intero:robot site:ghost ;
-    prov:wasInformedBy site:input, site:input2 ; time:hasBeginning site:t2 ;
+    prov:wasInfluencedBy site:input, site:input2 ; time:hasBeginning site:t2 ;
     intero:peakDissonance 0.4e0 .
 site:t2 a time:Instant ; time:inXSDDateTimeStamp "2026-01-05T08:00:01Z"^^xsd:dateTimeStamp .
 """
