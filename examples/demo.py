@@ -11,13 +11,23 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
+import re
 import shlex
 import shutil
 import sys
 from pathlib import Path
 
+from ontology.namespaces import GRAPH_ONTOLOGY
 from service.cli import main as intero
 
+SITE = "https://example.org/site/riverside#riverside"
+MUD_TEXT = "East pathway is muddy after the rain, keep it under 0.3 m/s"
+ORDER_TEXT = "amr2 wait until amr1 has cleared the east pathway before entering the workspace"
+GRAVEL_TEXT = (
+    "Loose gravel between the ramp and the laydown yard, the tile pallet is sliding on the deck"
+    " - take it slow here."
+)
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
@@ -26,122 +36,90 @@ Step = tuple[str, list[str], Path | None]  # title, intero arguments, file to sa
 
 
 def _steps(out: Path) -> list[Step]:
-    store = ["--store", str(out / "store")]
-    site = sorted(str(p.relative_to(ROOT)) for p in (HERE / "site").glob("*.ttl"))
+    site_files = " ".join(sorted(str(p.relative_to(ROOT)) for p in (HERE / "site").glob("*.ttl")))
     queries = sorted((HERE / "queries").glob("*.rq"))
-    steps: list[Step] = [
-        ("Validate the example site against the SHACL shapes", ["validate", *site], None),
-        (
-            "Load the ontology",
-            [
-                *store,
-                "load",
-                "ontology/intero.ttl",
-                "--graph",
-                "https://w3id.org/intero/graph/ontology",
-            ],
-            None,
-        ),
-        ("Load the example site", [*store, "load", *site, "--validate"], None),
+    s = f"--store {out / 'store'}"
+    plan = out / "handover_plan.json"
+    lines: list[tuple[str, str, Path | None]] = [
+        ("Validate the example site against the SHACL shapes", f"validate {site_files}", None),
+        ("Load the ontology", f"{s} load ontology/intero.ttl --graph {GRAPH_ONTOLOGY}", None),
+        ("Load the example site", f"{s} load {site_files} --validate", None),
     ]
-    steps += [
-        (
-            f"Ask: {q.stem.replace('_', ' ')}",
-            [*store, "query", f"@{q.relative_to(ROOT)}", "--format", "table"],
-            None,
-        )
+    lines += [
+        (f"Ask: {q.stem.replace('_', ' ')}", f"{s} query @{q.relative_to(ROOT)}", None)
         for q in queries
+        if q.stem != "dissonance_events"
     ]
-    steps += [
+    lines += [
         (
             "A supervisor slows amr1 and says why",
-            [
-                *store,
-                "ingest",
-                "--text",
-                "East pathway is muddy after the rain, keep it under 0.3 m/s",
-                "--site",
-                "https://example.org/site/riverside#riverside",
-                "--robot",
-                "amr1",
-                "--author",
-                "Dana (site supervisor)",
-                "--id",
-                "demo-1",
-            ],
+            f"{s} ingest --text {shlex.quote(MUD_TEXT)} --site {SITE} --robot amr1"
+            " --author 'Dana (site supervisor)' --id demo-1",
             None,
         ),
         (
             "Another one sets the order of work",
-            [
-                *store,
-                "ingest",
-                "--text",
-                "amr2 wait until amr1 has cleared the east pathway before entering the workspace",
-                "--site",
-                "https://example.org/site/riverside#riverside",
-                "--robot",
-                "amr2",
-                "--author",
-                "Dana (site supervisor)",
-                "--id",
-                "demo-2",
-            ],
+            f"{s} ingest --text {shlex.quote(ORDER_TEXT)} --site {SITE} --robot amr2"
+            " --author 'Dana (site supervisor)' --id demo-2",
             None,
         ),
         (
-            "Plan amr1's delivery with the knowledge (explanation cites the facts)",
-            [
-                *store,
-                "plan",
-                "--site",
-                "https://example.org/site/riverside#riverside",
-                "--start",
-                "70,10",
-                "--goal",
-                "20,100",
-                "--format",
-                "json",
-            ],
+            "Plan a route across the site with that knowledge: the explanation cites the facts",
+            f"{s} plan --site {SITE} --start 70,10 --goal 20,100 --format json",
             out / "plan.json",
         ),
         (
-            "Plan the two-robot delivery and handover",
-            [
-                *store,
-                "plan",
-                "--site",
-                "https://example.org/site/riverside#riverside",
-                "--robots",
-                "examples/handover/robots.json",
-                "--format",
-                "json",
-            ],
-            out / "handover_plan.json",
+            "Plan the two-robot delivery and handover (waits carry their reasons)",
+            f"{s} plan --site {SITE} --robots examples/handover/robots.json --format json",
+            plan,
         ),
         (
-            "Run shared control on that plan with a supervisor's input",
-            [
-                *store,
-                "simulate-control",
-                "--plan",
-                str(out / "handover_plan.json"),
-                "--human",
-                "examples/motion/human.json",
-                "--site",
-                "https://example.org/site/riverside#riverside",
-                "--out",
-                str(out / "control"),
-            ],
+            "Shared control on that plan, with a supervisor slowing amr2 on the gravel",
+            f"{s} simulate-control --plan {plan} --human examples/motion/human_inputs.json"
+            f" --site {SITE} --out {out / 'control'}",
             None,
         ),
         (
-            "The dissonance events are in the store",
-            [*store, "query", "@examples/queries/dissonance_events.rq", "--format", "table"],
+            "The dissonance events are in the store, with the supervisor's words",
+            f"{s} query @examples/queries/dissonance_events.rq",
             None,
+        ),
+        (
+            "The rationale behind that dissonance becomes knowledge where it happened",
+            f"{s} ingest --text {shlex.quote(GRAVEL_TEXT)} --site {SITE} --cell 62,61"
+            " --radius 3 --robot amr2 --author 'Tom Okafor (ground-works supervisor)' --id demo-3",
+            None,
+        ),
+        (
+            "The next plan through that place takes it into account",
+            f"{s} plan --site {SITE} --start 57,90 --goal 66,40 --format json",
+            out / "transport_plan.json",
         ),
     ]
-    return steps
+    return [(title, shlex.split(cmd), save) for title, cmd, save in lines]
+
+
+def _compact(value: object) -> object:
+    """Long lists of cells or times shortened, so a plan reads on one screen."""
+    if isinstance(value, dict):
+        return {k: _compact(v) for k, v in value.items()}
+    if isinstance(value, list):
+        if len(value) > 6 and all(not isinstance(v, dict) for v in value):
+            return [*value[:2], f"... {len(value) - 3} more ...", value[-1]]
+        return [_compact(v) for v in value]
+    if isinstance(value, float):
+        return round(value, 3)
+    return value
+
+
+def _show(text: str) -> str:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError:
+        return text
+    text = json.dumps(_compact(doc), indent=1, ensure_ascii=False)
+    # Keep short lists of numbers (cells, spans) on one line.
+    return re.sub(r"\[\s+([-\d.e]+),\s+([-\d.e]+)\s+\]", r"[\1, \2]", text)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -162,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
         if save is not None:
             save.write_text(text, encoding="utf-8")
             print(f"(output saved in {save})")
-        lines = text.splitlines()
+        lines = _show(text).splitlines()
         print(
             "\n".join(lines[:40])
             + (f"\n... ({len(lines) - 40} more lines)" if len(lines) > 40 else "")

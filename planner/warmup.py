@@ -6,7 +6,8 @@ build). It
 1. compiles ``planner/_kernels.py`` with ``numba.pycc`` for this machine's CPU into
    ``planner/_astar_aot*.so`` and records the source hash in ``planner/_astar_aot.hash`` (a later
    edit of the kernels makes the build stale, and :mod:`planner.astar` falls back to the JIT);
-2. runs the JIT kernels once so numba's on-disk cache holds them too (the fallback path).
+2. runs the JIT kernels once so numba's on-disk cache holds them too (the fallback path), and
+   the multi-robot space-time kernels likewise.
 
 Without a C compiler step 1 fails with a warning and the JIT path is used.
 """
@@ -73,9 +74,17 @@ def main(argv: list[str] | None = None) -> int:
     jit_seconds = astar.warm_up()
     astar.use_backend("auto")
     backend = astar.kernels()[2]
+    t2 = time.perf_counter()
+    # The multi-robot kernels are JIT-only; filling numba's on-disk cache keeps them out of the
+    # first plan's time limit.
+    from planner import spacetime
+
+    spacetime.warm_up()
+    t3 = time.perf_counter()
     sys.stdout.write(
         f"planner kernels: ahead-of-time build {'done' if built else 'skipped'} "
-        f"({t1 - t0:.1f} s), JIT cache warm ({jit_seconds:.1f} s), active backend: {backend}\n"
+        f"({t1 - t0:.1f} s), JIT cache warm ({jit_seconds:.1f} s), active backend: {backend}; "
+        f"space-time kernels cached ({t3 - t2:.1f} s)\n"
     )
     return 0
 
