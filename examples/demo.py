@@ -24,10 +24,6 @@ from service.cli import main as intero
 SITE = "https://example.org/site/riverside#riverside"
 MUD_TEXT = "East pathway is muddy after the rain, keep it under 0.3 m/s"
 ORDER_TEXT = "amr2 wait until amr1 has cleared the east pathway before entering the workspace"
-GRAVEL_TEXT = (
-    "Loose gravel between the ramp and the laydown yard, the tile pallet is sliding on the deck"
-    " - take it slow here."
-)
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
@@ -74,8 +70,8 @@ def _steps(out: Path) -> list[Step]:
             plan,
         ),
         (
-            "Shared control on that plan, with a supervisor slowing amr2 on the gravel",
-            f"{s} simulate-control --plan {plan} --human examples/motion/human_inputs.json"
+            "Shared control on that plan, with a supervisor slowing amr2 on rough ground",
+            f"{s} simulate-control --plan {plan} --human examples/handover/human_inputs.json"
             f" --site {SITE} --out {out / 'control'}",
             None,
         ),
@@ -86,8 +82,7 @@ def _steps(out: Path) -> list[Step]:
         ),
         (
             "The rationale behind that dissonance becomes knowledge where it happened",
-            f"{s} ingest --text {shlex.quote(GRAVEL_TEXT)} --site {SITE} --cell 62,61"
-            " --radius 3 --robot amr2 --author 'Tom Okafor (ground-works supervisor)' --id demo-3",
+            f"{s} ingest --pending --site {SITE}",
             None,
         ),
         (
