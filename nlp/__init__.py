@@ -6,7 +6,8 @@
 
 Records (:mod:`nlp.records`), the lexicon from the store's labels (:mod:`nlp.lexicon`), quantities
 (:mod:`nlp.quantities`), extraction rules over spaCy's parse (:mod:`nlp.extract`), storage with
-PROV-O and OWL-Time (:mod:`nlp.storage`), scoring (:mod:`nlp.evaluate`) and the OpenIE baselines
+PROV-O and OWL-Time (:mod:`nlp.storage`), facts from the interventions already stored
+(:mod:`nlp.pending`), scoring (:mod:`nlp.evaluate`) and the OpenIE baselines
 (:mod:`nlp.baseline`).
 """
 
@@ -17,8 +18,15 @@ from nlp.extract import Context, RationaleExtractor, robot_iri
 from nlp.facts import CATEGORIES, Extraction, Fact, Precondition
 from nlp.language import DEFAULT_SPACY_MODELS, load_language
 from nlp.lexicon import Lexicon, load_lexicon
+from nlp.pending import PendingIntervention, PendingResult, ingest_pending, pending_interventions
 from nlp.records import MAX_TEXT_CHARS, RationaleRecord, parse_record, read_records
-from nlp.storage import current_facts, record_iri, source_graph, store_extraction
+from nlp.storage import (
+    current_facts,
+    record_iri,
+    source_graph,
+    store_derived_facts,
+    store_extraction,
+)
 
 __all__ = [
     "CATEGORIES",
@@ -30,17 +38,22 @@ __all__ = [
     "Fact",
     "Lexicon",
     "ModelUnavailableError",
+    "PendingIntervention",
+    "PendingResult",
     "Precondition",
     "RationaleExtractor",
     "RationaleInputError",
     "RationaleRecord",
     "current_facts",
+    "ingest_pending",
     "load_language",
     "load_lexicon",
     "parse_record",
+    "pending_interventions",
     "read_records",
     "record_iri",
     "robot_iri",
     "source_graph",
+    "store_derived_facts",
     "store_extraction",
 ]

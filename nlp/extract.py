@@ -380,7 +380,13 @@ class RationaleExtractor:
                 return prev[-1]
         return None
 
-    def _subject(self, place: Mention | None, ctx: Context) -> tuple[str | None, str | None, bool]:
+    def _subject(
+        self, doc: Any, place: Mention | None, ctx: Context
+    ) -> tuple[str | None, str | None, bool]:
+        # "gravel between the ramp and the yard" (or "north of the ramp") is about the ground there,
+        # not the ramp: the record's own place (where the robot was) grounds it better, if known.
+        if place is not None and ctx.subject is not None and _between_bound(doc, place):
+            return ctx.subject, None, False
         if place is not None and place.iri:
             return place.iri, place.text, True
         return ctx.subject, None, False
@@ -405,7 +411,7 @@ class RationaleExtractor:
         # conditions
         for m in conditions:
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
-            subject, zlabel, from_text = self._subject(place, ctx)
+            subject, zlabel, from_text = self._subject(doc, place, ctx)
             polarity = not self._negated(doc, clause, m)
             cat = "terrain" if m.kind == "terrain" else "hazard"
             if m.iri == INTERO.LocalisationLoss:
@@ -433,7 +439,7 @@ class RationaleExtractor:
                     m.start <= tok.i < m.end for m in clause.mentions
                 ):
                     place = self._place_for(clause, clauses, ci, sent_places, tok.i)
-                    subject, zlabel, from_text = self._subject(place, ctx)
+                    subject, zlabel, from_text = self._subject(doc, place, ctx)
                     out.append(
                         Fact(
                             category="terrain",
@@ -464,7 +470,7 @@ class RationaleExtractor:
                     continue
                 used_q.add(qi)
                 place = self._place_for(clause, clauses, ci, sent_places, _tok_at(doc, q.start))
-                subject, zlabel, from_text = self._subject(place, ctx)
+                subject, zlabel, from_text = self._subject(doc, place, ctx)
                 out.append(
                     Fact(
                         category="speed_limit",
@@ -501,7 +507,7 @@ class RationaleExtractor:
                             clause, clauses, ci, sent_places, _tok_at(doc, q.start)
                         )
                     )
-                    subject, zlabel, from_text = self._subject(place, ctx)
+                    subject, zlabel, from_text = self._subject(doc, place, ctx)
                     out.append(
                         Fact(
                             category="safety_margin",
@@ -538,7 +544,7 @@ class RationaleExtractor:
                 if prefer and avoid is None and not self._prefer_verb_ok(doc, clause, target):
                     target = None
                 if target is not None and not _KEEP_OUT.search(ctext):
-                    subject, zlabel, from_text = self._subject(target, ctx)
+                    subject, zlabel, from_text = self._subject(doc, target, ctx)
                     out.append(
                         Fact(
                             category="path_preference",
@@ -563,7 +569,7 @@ class RationaleExtractor:
                 if places
                 else self._place_for(clause, clauses, ci, sent_places, clause.start)
             )
-            subject, zlabel, from_text = self._subject(place, ctx)
+            subject, zlabel, from_text = self._subject(doc, place, ctx)
             if keep_out or reopen:
                 polarity = not (reopen or self._negation_before_phrase(ctext, keep_out))
                 out.append(
@@ -629,7 +635,7 @@ class RationaleExtractor:
                     break
                 if places:
                     last_place = places[-1]
-            subject, zlabel, from_text = self._subject(place, ctx)
+            subject, zlabel, from_text = self._subject(doc, place, ctx)
             out.append(
                 Fact(
                     category="speed_limit",
@@ -981,6 +987,54 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         # "... until the pour is done": the condition itself is not what is done
         return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))
     return False
+
+
+_BETWEEN_GLUE = frozenset({"the", "a", "an", "both"})
+# "north of the ramp", "beyond the gate": the place is a landmark for somewhere else.
+_DIRECTIONS = frozenset(
+    {
+        "north",
+        "south",
+        "east",
+        "west",
+        "northeast",
+        "northwest",
+        "southeast",
+        "southwest",
+        "left",
+        "right",
+    }
+)
+_BEYOND = frozenset({"beyond", "past", "behind", "opposite"})
+
+
+def _between_bound(doc: Any, place: Mention) -> bool:
+    """Whether ``place`` only locates somewhere else: one end of "between A and B", the landmark
+    of "north of A" or "beyond A".
+
+    By the parse (the place, or the first conjunct it is joined to, is the object of "between",
+    "beyond", ..., or of an "of" hanging on a direction word), or, when the parse of a fragment
+    misses it, by the words right before the place but for articles.
+    """
+    tok = doc[place.start : place.end].root
+    while tok.dep_ == "conj" and tok.head is not tok:
+        tok = tok.head
+    if tok.dep_ == "pobj":
+        prep = tok.head
+        if prep.lower_ == "between" or prep.lower_ in _BEYOND:
+            return True
+        if prep.lower_ == "of" and prep.head is not prep and prep.head.lower_ in _DIRECTIONS:
+            return True
+    i = place.start - 1
+    sent_start = doc[place.start].sent.start
+    while i >= sent_start and doc[i].lower_ in _BETWEEN_GLUE:
+        i -= 1
+    if i < sent_start:
+        return False
+    word = doc[i].lower_
+    if word == "between" or word in _BEYOND:
+        return True
+    return bool(word == "of" and i - 1 >= sent_start and doc[i - 1].lower_ in _DIRECTIONS)
 
 
 def _first_after(

@@ -1,16 +1,22 @@
-"""Where a record happened and who it is about, as IRIs: zone, map cell region, robot, map."""
+"""Where a record happened and who it is about, as IRIs: zone, map cell region, robot, map.
+
+A cell (or a pose) refers to a map: the record's map file (``--map FILE``, registered in the store
+under an IRI derived from its content or ``--map-iri``), a map IRI alone (``--map-iri``), or the
+grid map of the record's site (``--site IRI``: ``?site intero:hasGridMap ?map`` in the store).
+"""
 
 from __future__ import annotations
 
 __all__ = ["Grounding", "ground_record"]
 
 import logging
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from kg import Quad, Store
-from kg.errors import MapFormatError
-from kg.gridmap import GridMap, load_map, register_map
+from kg.errors import MapFormatError, StoreError, StoreUnavailableError
+from kg.gridmap import GridMap, MapHeader, load_map, map_header, register_map
 from nlp.errors import RationaleInputError
 from nlp.extract import robot_iri
 from nlp.lexicon import Lexicon
@@ -32,10 +38,31 @@ class Grounding:
     quads: tuple[Quad, ...] = field(default_factory=tuple)
 
 
-def _map(record: RationaleRecord, cache: dict[str, GridMap]) -> GridMap | None:
+@dataclass(frozen=True, slots=True)
+class _Frame:
+    """What grounding needs of a map: its IRI, size and metric frame (REP-103)."""
+
+    iri: str
+    rows: int
+    cols: int
+    resolution: float
+    origin: tuple[float, float]
+    what: str  # how error messages name the map
+
+    def in_bounds(self, row: int, col: int) -> bool:
+        return 0 <= row < self.rows and 0 <= col < self.cols
+
+    def cell_of(self, x: float, y: float) -> tuple[int, int]:
+        # docs/DESIGN.md, "Grids and poses"
+        col = math.floor((x - self.origin[0]) / self.resolution)
+        row = self.rows - 1 - math.floor((y - self.origin[1]) / self.resolution)
+        return row, col
+
+
+def _file_map(record: RationaleRecord, cache: dict[str, GridMap | MapHeader]) -> GridMap | None:
     if not record.map or "://" in record.map:
         return None
-    key = f"{record.map}|{record.map_iri}"
+    key = f"file|{record.map}|{record.map_iri}"
     if key not in cache:
         try:
             cache[key] = load_map(Path(record.map), iri=record.map_iri)
@@ -43,7 +70,82 @@ def _map(record: RationaleRecord, cache: dict[str, GridMap]) -> GridMap | None:
             raise
         except OSError as exc:
             raise RationaleInputError(f"cannot read map {record.map}: {exc}", source="map") from exc
-    return cache[key]
+    found = cache[key]
+    assert isinstance(found, GridMap)
+    return found
+
+
+def _site_map(store: Store | None, site: str, cache: dict[str, GridMap | MapHeader]) -> MapHeader:
+    key = f"site|{site}"
+    if key not in cache:
+        if store is None:
+            raise RationaleInputError(
+                f"a cell on site {site} needs the store that holds the site's grid map",
+                source="site",
+            )
+        try:
+            cache[key] = map_header(store, site)
+        except StoreUnavailableError:
+            raise
+        except StoreError as exc:
+            # map_header names the site and what is missing (no map, several maps, malformed)
+            raise RationaleInputError(
+                f"a cell needs a grid map of the site (intero:hasGridMap): {exc}",
+                source="site",
+            ) from exc
+    found = cache[key]
+    assert isinstance(found, MapHeader)
+    return found
+
+
+def _known_map(
+    store: Store | None, iri: str, cache: dict[str, GridMap | MapHeader]
+) -> MapHeader | None:
+    if store is None:
+        return None
+    key = f"map|{iri}"
+    if key not in cache:
+        try:
+            header = map_header(store, iri)
+        except StoreUnavailableError:
+            raise
+        except StoreError:
+            return None
+        if header.iri != iri:
+            return None  # a site's IRI given as a map: not the map itself
+        cache[key] = header
+    found = cache[key]
+    assert isinstance(found, MapHeader)
+    return found
+
+
+def _frame(
+    record: RationaleRecord,
+    store: Store | None,
+    cache: dict[str, GridMap | MapHeader],
+) -> tuple[_Frame | None, GridMap | None]:
+    """The map the record's cell or pose refers to (and the file map to register, if any)."""
+    gm = _file_map(record, cache)
+    if gm is not None:
+        what = f"map {record.map}"
+        return _Frame(gm.iri, gm.rows, gm.cols, gm.resolution, gm.origin, what), gm
+    if record.cell is None and record.pose is None:
+        return None, None
+    explicit = record.map_iri or record.map  # a map IRI given as such, or as --map IRI
+    if explicit:
+        # A map the store describes is checked; one it does not (yet) know is taken on trust.
+        header = _known_map(store, explicit, cache)
+        if header is None:
+            return None, None
+        what = f"the grid map {header.iri}"
+        return _Frame(
+            header.iri, header.rows, header.cols, header.resolution, header.origin, what
+        ), None
+    if record.site:
+        h = _site_map(store, record.site, cache)
+        what = f"the grid map {h.iri} of site {record.site}"
+        return _Frame(h.iri, h.rows, h.cols, h.resolution, h.origin, what), None
+    return None, None
 
 
 def ground_record(
@@ -51,19 +153,30 @@ def ground_record(
     lexicon: Lexicon,
     *,
     store: Store | None = None,
-    maps: dict[str, GridMap] | None = None,
+    maps: dict[str, GridMap | MapHeader] | None = None,
+    register: bool = True,
 ) -> Grounding:
     """Resolve the record's zone, cell (or pose) and robot against the lexicon and its map.
 
-    A map file is registered in ``store`` (idempotently) so that later plans on the same file see
-    the facts; with ``store=None`` (a dry run) nothing is written.
+    The map of a cell or pose is the record's map file, else its map IRI, else the grid map of
+    its site in ``store`` (``?site intero:hasGridMap ?map``). With ``register`` a map file is
+    registered in ``store`` (idempotently) so that later plans on the same file see the facts;
+    ``register=False`` (a dry run) or ``store=None`` writes nothing.
+
+    Parameters
+    ----------
+    maps
+        A cache of loaded map files and site map headers, shared between records.
 
     Raises
     ------
     RationaleInputError
-        For an unknown zone name, a cell or pose without a map, or a cell outside the map.
+        For an unknown zone name, a cell or pose without a map, a site without a usable grid
+        map (or a site cell without ``store``), or a cell or pose outside the map.
     kg.MapFormatError
         When the map file is malformed.
+    kg.StoreError
+        When the store cannot be queried for the site's map.
     """
     maps = {} if maps is None else maps
     zone = None
@@ -79,16 +192,19 @@ def ground_record(
                 f"unknown zone {record.zone!r} (known: {', '.join(known) or 'none in the store'})",
                 source="zone",
             )
-    gm = _map(record, maps)
-    map_iri = gm.iri if gm is not None else (record.map_iri or (record.map if record.map else None))
+    frame, gm = _frame(record, store, maps)
+    map_iri = frame.iri if frame is not None else (record.map_iri or record.map or None)
     cell = record.cell
     if cell is None and record.pose is not None:
-        if gm is None:
-            raise RationaleInputError("a pose needs a map file to find its cell", source="pose")
-        cell = gm.cell_of(*record.pose)
-        if not gm.in_bounds(*cell):
+        if frame is None:
             raise RationaleInputError(
-                f"pose {record.pose} is outside the map ({gm.rows} x {gm.cols} cells)",
+                "a pose needs a map file or a site with a grid map to find its cell", source="pose"
+            )
+        cell = frame.cell_of(*record.pose)
+        if not frame.in_bounds(*cell):
+            raise RationaleInputError(
+                f"pose {list(record.pose)} (cell {list(cell)}) is outside {frame.what} "
+                f"({frame.rows} x {frame.cols} cells)",
                 source="pose",
             )
     quads: list[Quad] = []
@@ -96,13 +212,14 @@ def ground_record(
     if cell is not None:
         if map_iri is None:
             raise RationaleInputError(
-                "a cell needs a map (--map FILE or --map-iri IRI)", source="map"
+                "a cell needs a map (--map FILE, --map-iri IRI or --site IRI)", source="map"
             )
-        if gm is not None and not gm.in_bounds(*cell):
+        if frame is not None and not frame.in_bounds(*cell):
             raise RationaleInputError(
-                f"cell {list(cell)} is outside the map ({gm.rows} x {gm.cols} cells)", source="cell"
+                f"cell {list(cell)} is outside {frame.what} ({frame.rows} x {frame.cols} cells)",
+                source="cell",
             )
-        if gm is not None and store is not None:
+        if gm is not None and store is not None and register:
             register_map(store, gm)
         region, rq = region_quads(map_iri, cell, record.radius_m)
         quads.extend(rq)

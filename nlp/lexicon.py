@@ -131,10 +131,21 @@ def _ontology_store() -> OxigraphStore:
 
 
 def _hierarchy(stores: Iterable[Store]) -> dict[str, set[str]]:
-    kinds: dict[str, set[str]] = defaultdict(set)
+    """Class -> the lexicon kinds of the top classes it is (reflexively) a subclass of."""
+    subclasses: dict[str, set[str]] = defaultdict(set)
     for s in stores:
         for row in s.select(_query("class_hierarchy.rq")).rows:
-            kinds[str(row["cls"])].add(_TOP_KIND[str(row["top"])])
+            subclasses[str(row["super"])].add(str(row["cls"]))
+    kinds: dict[str, set[str]] = defaultdict(set)
+    for top, kind in _TOP_KIND.items():
+        seen, todo = {str(top)}, [str(top)]
+        while todo:  # a walk down from each top class; `seen` guards against subclass cycles
+            for sub in subclasses.get(todo.pop(), ()):
+                if sub not in seen:
+                    seen.add(sub)
+                    todo.append(sub)
+        for cls in seen:
+            kinds[cls].add(kind)
     return kinds
 
 

@@ -23,10 +23,12 @@ __all__ = [
     "PERSON_BASE",
     "StoredRecord",
     "current_facts",
+    "fact_quads",
     "record_iri",
     "record_quads",
     "region_quads",
     "source_graph",
+    "store_derived_facts",
     "store_extraction",
 ]
 
@@ -35,7 +37,7 @@ import logging
 import re
 import unicodedata
 import urllib.parse
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -155,6 +157,19 @@ def record_quads(
         q.append(Quad(rec, IRI(INTERO.robotVelocity), literal(record.v_robot), g))
     if record.v_human is not None:
         q.append(Quad(rec, IRI(INTERO.humanIncrement), literal(record.v_human), g))
+    facts, fq = fact_quads(rec, extraction, graph=g, moment=moment)
+    return rec, facts, q + fq
+
+
+def fact_quads(
+    intervention: IRI, extraction: Extraction, *, graph: IRI, moment: dt.datetime
+) -> tuple[list[tuple[IRI, Fact]], list[Quad]]:
+    """The quads of the facts of one extraction, ``prov:wasDerivedFrom`` ``intervention``.
+
+    Facts are ``<intervention>/fact/<i>``, valid from ``moment`` (an open ``time:Interval``).
+    """
+    rec, g = intervention, graph
+    q: list[Quad] = []
     facts: list[tuple[IRI, Fact]] = []
     for i, f in enumerate(extraction.facts):
         node = IRI(f"{rec}/fact/{i}")
@@ -188,7 +203,7 @@ def record_quads(
             q.append(Quad(node, IRI(INTERO.value), literal(f.value), g))
             if f.unit in _UNITS:
                 q.append(Quad(node, IRI(INTERO.unit), IRI(_UNITS[f.unit]), g))
-    return rec, facts, q
+    return facts, q
 
 
 def _precondition_quads(node: IRI, f: Fact, g: IRI) -> list[Quad]:
@@ -297,7 +312,25 @@ def store_extraction(
         _query("delete_record.rq"),
         {"record": Literal(str(rec)), "prefix": Literal(f"{rec}/")},
     )
-    quads = [*extra_quads, *quads]
+    closing, closed = _closing_quads(store, rec, facts, moment=moment, graph=graph)
+    quads = [*extra_quads, *quads, *closing]
+    added = store.insert(quads)
+    logger.info(
+        "stored record %s: %d facts, %d closed, %d triples", rec, len(facts), len(closed), added
+    )
+    return StoredRecord(rec, graph, tuple(facts), tuple(closed), added)
+
+
+def _closing_quads(
+    store: Store,
+    rec: IRI,
+    facts: Sequence[tuple[IRI, Fact]],
+    *,
+    moment: dt.datetime,
+    graph: IRI,
+) -> tuple[list[Quad], list[IRI]]:
+    """Ends for the earlier facts the new ones contradict, and for the new ones already over."""
+    quads: list[Quad] = []
     closed: list[IRI] = []
     stamp = _stamp(moment)
     earlier_in_record: list[tuple[IRI, Fact, Any]] = []
@@ -341,9 +374,63 @@ def store_extraction(
         earlier_in_record.append((node, f, new_obj))
     for node, times in ends.items():
         quads += _end_quads(node, min(times), graph)
+    return quads, closed
+
+
+def store_derived_facts(
+    store: Store,
+    intervention: str,
+    extraction: Extraction,
+    *,
+    source: str,
+    moment: dt.datetime,
+    now: dt.datetime | None = None,
+) -> StoredRecord:
+    """Write the facts of ``extraction`` as derived from an intervention already in the store.
+
+    Unlike :func:`store_extraction`, the intervention is not (re)described: its own triples stay
+    as they are, wherever they are. Besides the facts (``<intervention>/fact/<i>``, valid from
+    ``moment``, closing the earlier facts they contradict), one ``prov:Entity``
+    ``<intervention>/extraction`` ``prov:wasDerivedFrom`` the intervention records that it was
+    read (``prov:generatedAtTime`` ``now``; ``rdfs:comment`` the reason when there is no fact),
+    so that an intervention without facts is not read again. All in one insert.
+
+    Parameters
+    ----------
+    intervention
+        IRI of the ``intero:Intervention``.
+    source
+        The rationale source: its named graph (:func:`source_graph`) receives the facts.
+    moment
+        When the facts begin to hold (the intervention's time).
+    now
+        When the extraction happened (default: the current time).
+
+    Raises
+    ------
+    kg.StoreError
+        When the store refuses the query or the insert.
+    """
+    rec = IRI(intervention)
+    graph = source_graph(source)
+    facts, quads = fact_quads(rec, extraction, graph=graph, moment=moment)
+    closing, closed = _closing_quads(store, rec, facts, moment=moment, graph=graph)
+    marker = IRI(f"{rec}/extraction")
+    quads += [
+        *closing,
+        Quad(marker, IRI(RDF.type), IRI(PROV.Entity), graph),
+        Quad(marker, IRI(PROV.wasDerivedFrom), rec, graph),
+        Quad(marker, IRI(PROV.generatedAtTime), literal(now or dt.datetime.now(dt.UTC)), graph),
+    ]
+    if extraction.reason:
+        quads.append(Quad(marker, IRI(RDFS.comment), Literal(extraction.reason), graph))
     added = store.insert(quads)
     logger.info(
-        "stored record %s: %d facts, %d closed, %d triples", rec, len(facts), len(closed), added
+        "stored %d facts of intervention %s (%d closed, %d triples)",
+        len(facts),
+        rec,
+        len(closed),
+        added,
     )
     return StoredRecord(rec, graph, tuple(facts), tuple(closed), added)
 

@@ -4,9 +4,16 @@
                   [--zone NAME|IRI] [--robot ID] [--author NAME] [--time ISO8601] [--id ID]
                   [--format json|turtle] [--dry-run]
     intero ingest --file FILE.jsonl [same flags as defaults for every record]
+    intero ingest --pending [--site IRI] [--source NAME] [--dry-run]
 
-JSON output: ``{"record": IRI, "facts": [...]}`` (one line per record for ``--file``); a record
-without facts also carries ``"reason"``.
+A cell (``--cell``/``--pose``) is on the ``--map`` file, else on ``--map-iri``, else on the grid
+map of ``--site`` in the store. ``--pending`` reads the interventions already in the store that
+carry rationale text and have no facts derived from them yet (``intero simulate-control`` writes
+them), each in its own context (robot, author, time, place), and stores their facts as derived
+from those interventions.
+
+JSON output: ``{"record": IRI, "facts": [...]}`` (one line per record for ``--file``, per
+intervention for ``--pending``); a record without facts also carries ``"reason"``.
 """
 
 from __future__ import annotations
@@ -26,8 +33,10 @@ from nlp.extract import RationaleExtractor
 from nlp.grounding import ground_record
 from nlp.language import load_language
 from nlp.lexicon import load_lexicon
+from nlp.pending import DEFAULT_SOURCE, ingest_pending
 from nlp.records import RationaleRecord, parse_record, parse_time, read_records
 from nlp.storage import record_iri, record_quads, source_graph, store_extraction
+from ontology.errors import InputError
 from service.context import CliContext
 
 
@@ -55,10 +64,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--text", help="the rationale text of one record")
     src.add_argument("--file", type=Path, help="JSON or JSON Lines records (flags are defaults)")
+    src.add_argument(
+        "--pending",
+        action="store_true",
+        help="the stored interventions with rationale text and no facts yet (--site: of one site)",
+    )
     where = p.add_argument_group("where (all optional)")
     where.add_argument("--map", metavar="FILE", help="grid map file the cell refers to")
     where.add_argument("--map-iri", metavar="IRI", help="IRI to register the map under")
-    where.add_argument("--site", metavar="IRI", help="site whose zones names refer to")
+    where.add_argument(
+        "--site", metavar="IRI", help="site: its zones' names, its grid map for --cell/--pose"
+    )
     where.add_argument("--cell", type=_cell, metavar="R,C", help="cell [row, col] of the map")
     where.add_argument("--radius", type=float, metavar="METRES", help="radius around the cell")
     where.add_argument("--pose", type=_pose, metavar="X,Y", help="metric pose on the map")
@@ -110,7 +126,50 @@ def _records(args: argparse.Namespace) -> list[RationaleRecord]:
     return [parse_record(obj, source="--text").with_defaults(defaults)]
 
 
+# Flags that describe a record: meaningless with --pending, whose interventions carry their own.
+_RECORD_FLAGS = (
+    "map",
+    "map_iri",
+    "cell",
+    "radius",
+    "pose",
+    "zone",
+    "robot",
+    "author",
+    "time",
+    "id",
+    "v_robot",
+    "v_human",
+)
+
+
+def _ingest_pending(args: argparse.Namespace, ctx: CliContext) -> int:
+    given = [f"--{k.replace('_', '-')}" for k in _RECORD_FLAGS if getattr(args, k) is not None]
+    if given:
+        raise InputError(
+            f"{', '.join(given)}: --pending reads each intervention's own context", source=given[0]
+        )
+    if args.format != "json":
+        raise InputError("--pending writes JSON lines only", source="--format")
+    store = ctx.store()
+    s = ctx.settings
+    nlp = load_language(s.spacy_models, backend=s.nlp_backend, stanza_dir=s.stanza_dir)
+    extractor = RationaleExtractor(nlp, load_lexicon(store, site=args.site))
+    results = ingest_pending(
+        store,
+        extractor,
+        site=args.site,
+        source=args.source or DEFAULT_SOURCE,
+        dry_run=args.dry_run,
+    )
+    for result in results:
+        ctx.out.write(json.dumps(result.to_json(), ensure_ascii=False) + "\n")
+    return 0
+
+
 def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
+    if args.pending:
+        return _ingest_pending(args, ctx)
     records = _records(args)  # all records are validated before anything is stored
     store = ctx.store()
     s = ctx.settings
@@ -126,7 +185,7 @@ def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
             lexicons[rec.site] = load_lexicon(store, site=rec.site)
             extractors[rec.site] = RationaleExtractor(nlp, lexicons[rec.site])
         ex = extractors[rec.site]
-        grounding = ground_record(rec, lexicons[rec.site], store=None, maps=maps)
+        grounding = ground_record(rec, lexicons[rec.site], store=store, maps=maps, register=False)
         ctx_ = ex.context_for(rec, subject=grounding.location)
         prepared.append((rec, grounding, ex.extract(rec.text, ctx_)))
     for rec, grounding, extraction in prepared:

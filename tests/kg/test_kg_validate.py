@@ -100,3 +100,23 @@ def test_ensure_ontology_loads_once_and_reloads_when_changed() -> None:
     assert store.count(graph=GRAPH_ONTOLOGY) == total
     assert not store.ask("ASK { <http://example.org/stale> ?p ?o }")
     assert ONTOLOGY_PATH.exists()
+
+
+def test_data_exported_from_oxigraph_still_conforms(tmp_path: Path) -> None:
+    # Oxigraph stores xsd:dateTimeStamp as xsd:dateTime: the shapes must accept what it exports.
+    store = OxigraphStore()
+    for path in sorted(EXAMPLES.glob("*.ttl")):
+        store.load(path)
+    exported = store.export(format="turtle")
+    assert b"dateTimeStamp" not in exported  # the normalisation this test is about
+    assert failing(validate_data(exported, "turtle", source="export.ttl")) == []
+
+
+def test_time_without_zone_is_still_a_violation() -> None:
+    data = (
+        "@prefix time: <http://www.w3.org/2006/time#> .\n"
+        "@prefix xsd: <http://www.w3.org/2001/XMLSchema#> .\n"
+        '<http://example.org/i> a time:Instant ; time:inXSDDateTimeStamp "2026-01-01T08:00:00"^^xsd:dateTime .\n'
+    )
+    bad = failing(validate_data(data, "turtle", source="t.ttl"))
+    assert [v.focus_node for v in bad] == ["http://example.org/i"]
