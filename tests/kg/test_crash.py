@@ -41,6 +41,30 @@ def big_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
+def _spawn(store_dir: Path, big_file: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(store_dir), str(big_file)],
+        cwd=REPO,
+        env=dict(os.environ, OMP_NUM_THREADS="1"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+@pytest.fixture(scope="module")
+def load_seconds(big_file: Path, tmp_path_factory: pytest.TempPathFactory) -> float:
+    """How long a full load of ``big_file`` takes here, from "loading" to "done"."""
+    store_dir = tmp_path_factory.mktemp("calibrate") / "store"
+    _store_with_base(store_dir)
+    proc = _spawn(store_dir, big_file)
+    assert _read_line(proc, 60) == "loading"
+    t0 = time.perf_counter()
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0 and out.startswith("done"), err
+    return time.perf_counter() - t0
+
+
 def _store_with_base(path: Path) -> None:
     store = OxigraphStore(path)
     store.load(
@@ -60,21 +84,16 @@ def _read_line(proc: subprocess.Popen[str], timeout: float) -> str:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("delay", [0.05, 0.8, 1.6])
+@pytest.mark.parametrize("fraction", [0.05, 0.3, 0.6])
 def test_sigkill_mid_load_leaves_all_or_nothing(
-    big_file: Path, tmp_path: Path, delay: float
+    big_file: Path, load_seconds: float, tmp_path: Path, fraction: float
 ) -> None:
+    # Kill at a fraction of a full load's duration on this machine, so the kill lands inside the
+    # load however fast or loaded the machine is.
+    delay = fraction * load_seconds
     store_dir = tmp_path / "store"
     _store_with_base(store_dir)
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(store_dir), str(big_file)],
-        cwd=REPO,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = _spawn(store_dir, big_file)
     try:
         assert _read_line(proc, 60) == "loading"
         time.sleep(delay)
@@ -91,7 +110,10 @@ def test_sigkill_mid_load_leaves_all_or_nothing(
     store = OxigraphStore(store_dir)  # opens (no lock left behind, no corruption)
     try:
         count = store.count()
-        print(f"delay {delay}s: {count - BASE_TRIPLES} of {N_TRIPLES} triples after the kill")
+        print(
+            f"kill after {delay:.2f} s of a {load_seconds:.2f} s load: "
+            f"{count - BASE_TRIPLES} of {N_TRIPLES} triples"
+        )
         assert count in (BASE_TRIPLES, BASE_TRIPLES + N_TRIPLES), count
         assert store.ask("ASK { <http://example.org/base> ?p 3 }")
         if count > BASE_TRIPLES:

@@ -4,6 +4,7 @@ the target graph holds all of that load or none of it (the endpoint store's atom
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -24,28 +25,39 @@ def test_server_killed_during_commit_holds_all_or_nothing(
     server = VirtuosoServer(tmp_path / "virtuoso")
     server.start()
     try:
-        store = SparqlEndpointStore(server.sparql_url, timeout=120.0)
         base = "<http://example.org/base> <http://example.org/p> 1, 2, 3 ."
-        assert store.load(base, format="turtle", graph=G) == 3
         big = "".join(
             f'<http://example.org/s{i}> <http://example.org/p> "v{i}" .\n' for i in range(N)
         )
+        # The commit's duration depends on the machine's load: kill sooner until one lands in it.
+        for delay in (0.2, 0.05, 0.0):
+            store = SparqlEndpointStore(server.sparql_url, timeout=120.0)
+            store.clear(graph=G)
+            assert store.load(base, format="turtle", graph=G) == 3
+            killed = threading.Event()
+            send = store._update_text
 
-        killed = threading.Event()
-        send = store._update_text
+            def commit_then_crash(
+                text: str,
+                delay: float = delay,
+                killed: threading.Event = killed,
+                send: Callable[[str], None] = send,
+            ) -> None:
+                if text.startswith("ADD SILENT"):  # the commit of the staged load
+                    threading.Timer(delay, lambda: (server.kill(), killed.set())).start()
+                send(text)
 
-        def commit_then_crash(text: str) -> None:
-            if text.startswith("ADD SILENT"):  # the commit of the staged load
-                threading.Timer(0.2, lambda: (server.kill(), killed.set())).start()
-            send(text)
-
-        monkeypatch.setattr(store, "_update_text", commit_then_crash)
-        try:
-            store.load(big, format="ntriples", graph=G)
-        except StoreUnavailableError:
-            pass
+            monkeypatch.setattr(store, "_update_text", commit_then_crash)
+            try:
+                store.load(big, format="ntriples", graph=G)
+            except StoreUnavailableError:
+                break
+            # The commit won the race: let the kill land, restart, and try a quicker kill.
+            assert killed.wait(5)
+            store.close()
+            server.start()
         else:
-            pytest.fail("the commit finished before the kill: use more triples")
+            pytest.fail("every commit finished before the kill: use more triples")
         assert killed.wait(5)
         store.close()
 

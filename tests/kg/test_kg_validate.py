@@ -116,7 +116,8 @@ def test_time_without_zone_is_still_a_violation() -> None:
     data = (
         "@prefix time: <http://www.w3.org/2006/time#> .\n"
         "@prefix xsd: <http://www.w3.org/2001/XMLSchema#> .\n"
-        '<http://example.org/i> a time:Instant ; time:inXSDDateTimeStamp "2026-01-01T08:00:00"^^xsd:dateTime .\n'
+        "<http://example.org/i> a time:Instant ;\n"
+        '  time:inXSDDateTimeStamp "2026-01-01T08:00:00"^^xsd:dateTime .\n'
     )
     bad = failing(validate_data(data, "turtle", source="t.ttl"))
     assert [v.focus_node for v in bad] == ["http://example.org/i"]
