@@ -38,6 +38,7 @@ from nlp.records import RationaleRecord, parse_record, parse_time, read_records
 from nlp.storage import record_iri, record_quads, source_graph, store_extraction
 from ontology.errors import InputError
 from service.context import CliContext
+from service.progress import progress
 
 
 def _cell(text: str) -> list[int]:
@@ -180,7 +181,7 @@ def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
     now = dt.datetime.now(dt.UTC)
     source = args.source or (args.file.stem if args.file is not None else "cli")
     prepared = []
-    for rec in records:
+    for rec in progress(records, total=len(records), desc="rationale", stream=ctx.err):
         if rec.site not in extractors:
             lexicons[rec.site] = load_lexicon(store, site=rec.site)
             extractors[rec.site] = RationaleExtractor(nlp, lexicons[rec.site])

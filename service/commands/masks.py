@@ -21,7 +21,6 @@ from __future__ import annotations
 __all__ = ["SPEED_MULTIPLIER", "register", "speed_mask_values", "write_masks"]
 
 import argparse
-import json
 import logging
 from pathlib import Path
 
@@ -30,6 +29,7 @@ import numpy.typing as npt
 
 from kg.compile import CompiledLayers
 from ontology.errors import InputError
+from service import jsonout
 from service.context import CliContext
 
 logger = logging.getLogger(__name__)
@@ -134,5 +134,5 @@ def _export_masks(args: argparse.Namespace, ctx: CliContext) -> int:
         "min_speed_limit": float(layers.speed_limit[limited].min()) if limited.any() else None,
         "speed_multiplier": SPEED_MULTIPLIER,
     }
-    ctx.out.write(json.dumps(summary, indent=2) + "\n")
+    ctx.out.write(jsonout.dumps(summary) + "\n")
     return 0

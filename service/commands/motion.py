@@ -21,11 +21,11 @@ from __future__ import annotations
 __all__ = ["register"]
 
 import argparse
-import json
 import logging
 from pathlib import Path
 
 from ontology.errors import InputError
+from service import jsonout
 from service.context import CliContext
 
 logger = logging.getLogger(__name__)
@@ -157,8 +157,9 @@ def _simulate(args: argparse.Namespace, ctx: CliContext) -> int:
             "alerts": stored.alerts,
             "interventions": list(stored.interventions.values()),
         }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
-    print(json.dumps(summary, indent=2), file=ctx.out)
+    text = jsonout.dumps(summary)
+    (out / "summary.json").write_text(text + "\n", encoding="utf-8")
+    print(text, file=ctx.out)
     return 0
 
 

@@ -35,8 +35,10 @@ from ontology.errors import InputError, InteroError
 from planner.astar import GridSearch
 from planner.errors import NoPathError
 from planner.knowledge import plan_path
+from service import jsonout
 from service.context import CliContext
 from service.errors import EXIT_NO_PLAN
+from service.progress import progress
 
 logger = logging.getLogger(__name__)
 
@@ -73,6 +75,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     multi.add_argument("--robots", type=Path, metavar="FILE.json", help="robots and their goals")
     multi.add_argument("--agents", type=int, metavar="N", help="first N agents of --scen")
     multi.add_argument("--time-limit", type=float, metavar="S", help="planning time limit (s)")
+    multi.add_argument(
+        "--method",
+        choices=("pp", "cbs"),
+        help="pp: prioritized space-time A* (default); cbs: conflict-based search, optimal sum of"
+        " costs for small teams of point agents (with --agents)",
+    )
     p.set_defaults(func=run)
 
 
@@ -120,7 +128,7 @@ def load_layers(args: argparse.Namespace, ctx: CliContext) -> tuple[GridMap, Com
 
 
 def _write(ctx: CliContext, doc: Any, fmt: str) -> None:
-    text = json.dumps(doc, indent=2 if fmt == "json" else None, allow_nan=False)
+    text = jsonout.dumps(doc) if fmt == "json" else json.dumps(doc, allow_nan=False)
     ctx.out.write(text + "\n")
 
 
@@ -178,7 +186,8 @@ def _run_scen(
     fmt = args.format or "jsonl"
     docs: list[dict[str, Any]] = []
     failed = 0
-    for index, entry in enumerate(entries):
+    rows = progress(enumerate(entries), total=len(entries), desc="scenarios", stream=ctx.err)
+    for index, entry in rows:
         if (entry.height, entry.width) != gm.shape:
             raise InputError(
                 f"scenario is for a {entry.width}x{entry.height} map, the map is "

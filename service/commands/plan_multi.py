@@ -22,6 +22,7 @@ from typing import Any
 
 from ontology.errors import InputError
 from planner.tasks import RobotSpec
+from service import jsonout
 from service.context import CliContext
 
 logger = logging.getLogger(__name__)
@@ -183,6 +184,11 @@ def _robot(item: dict[str, Any], where: str) -> RobotSpec:
 def _run_robots(args: argparse.Namespace, ctx: CliContext) -> int:
     from planner.tasks import PlanOptions, load_site_problem, plan_site_robots
 
+    if getattr(args, "method", None) == "cbs":
+        raise InputError(
+            "CBS plans point agents only; site robots have footprints and tasks: use --method pp",
+            source="--method",
+        )
     specs = read_robots(args.robots)
     limit = getattr(args, "time_limit", None)
     options = PlanOptions(
@@ -212,7 +218,8 @@ def _run_robots(args: argparse.Namespace, ctx: CliContext) -> int:
         result = plan_site_robots(~gm.blocked, specs, resolution=gm.resolution, options=options)
     else:
         raise InputError("--robots needs --site IRI or --map FILE", source="--site")
-    ctx.out.write(json.dumps(result.to_json(), indent=None if args.format == "jsonl" else 2) + "\n")
+    doc = result.to_json()
+    ctx.out.write((json.dumps(doc) if args.format == "jsonl" else jsonout.dumps(doc)) + "\n")
     for r in result.robots:
         for w in r.waits:
             logger.info(

@@ -53,3 +53,34 @@ def test_unsolvable_mapf_exits_4(tmp_path: Path, capsys: pytest.CaptureFixture[s
     ]  # fmt: skip
     assert main(args) == EXIT_NO_PLAN
     assert "no conflict-free plan" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not DATA.exists(), reason="MovingAI data folder ../shared/data/movingai absent")
+def test_cbs_from_the_cli_is_conflict_free_and_no_worse(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from kg.gridmap import load_map
+    from planner.validate_plan import plan_conflicts
+
+    base = [
+        "--store", str(tmp_path / "store"), "plan",
+        "--map", str(DATA / "random-32-32-20.map"),
+        "--scen", str(DATA / "random-32-32-20-random-1.scen"),
+        "--agents", "6", "--format", "json",
+    ]  # fmt: skip
+    soc = {}
+    for method in ("pp", "cbs"):
+        assert main([*base, "--method", method]) == 0
+        data = json.loads(capsys.readouterr().out)
+        paths = [[tuple(c) for c in a["path"]] for a in data["agents"]]
+        passable = ~load_map(DATA / "random-32-32-20.map").blocked
+        assert plan_conflicts(passable, paths, radii=None, connectivity=8) == []
+        soc[method] = data["sum_of_costs"]
+    assert soc["cbs"] <= soc["pp"]  # CBS is optimal in the sum of costs
+
+
+def test_cbs_refuses_site_robots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    robots = str(REPO / "examples" / "handover" / "robots.json")
+    args = ["--store", str(tmp_path / "s"), "plan", "--site", SITE, "--robots", robots]
+    assert main([*args, "--method", "cbs"]) == 2
+    assert "--method" in capsys.readouterr().err
