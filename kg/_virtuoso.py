@@ -106,7 +106,7 @@ DynamicLocal = 0
 DefaultHost  = 127.0.0.1:{http_port}
 
 [SPARQL]
-ResultSetMaxRows           = 10000000
+ResultSetMaxRows           = {max_rows}
 MaxQueryCostEstimationTime = 0
 MaxQueryExecutionTime      = 0
 DeferInferenceRulesInit    = 1
@@ -161,6 +161,9 @@ class VirtuosoServer:
         Seconds to wait for the HTTP listener.
     buffers
         Virtuoso ``NumberOfBuffers`` (8 KiB pages kept in memory).
+    result_set_max_rows
+        Virtuoso ``[SPARQL] ResultSetMaxRows``: the most rows (or triples) one query answer holds;
+        larger answers are cut to it. Default 10M; a stock Debian ``virtuoso.ini`` has 10000.
 
     Raises
     ------
@@ -174,11 +177,13 @@ class VirtuosoServer:
         *,
         startup_timeout: float = 90.0,
         buffers: int = 170000,
+        result_set_max_rows: int = 10_000_000,
     ) -> None:
         self._given = Path(folder) if folder is not None else None
         self._folder: Path | None = None
         self._startup_timeout = startup_timeout
         self._buffers = buffers
+        self._max_rows = result_set_max_rows
         self._proc: subprocess.Popen[bytes] | None = None
         self.sql_port = 0
         self.http_port = 0
@@ -233,6 +238,7 @@ class VirtuosoServer:
                 http_port=self.http_port,
                 buffers=self._buffers,
                 dirty=self._buffers * 3 // 4,
+                max_rows=self._max_rows,
             ),
             encoding="utf-8",
         )

@@ -21,6 +21,7 @@ from __future__ import annotations
 __all__ = ["register"]
 
 import argparse
+import datetime as dt
 import logging
 from pathlib import Path
 
@@ -29,6 +30,17 @@ from service import jsonout
 from service.context import CliContext
 
 logger = logging.getLogger(__name__)
+
+
+def _timestamp(text: str) -> dt.datetime:
+    """An ISO 8601 time with a time zone (argparse type)."""
+    try:
+        value = dt.datetime.fromisoformat(text.replace("Z", "+00:00"))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"not an ISO 8601 time: {text!r}") from exc
+    if value.tzinfo is None:
+        raise argparse.ArgumentTypeError(f"give a time zone (e.g. ...Z): {text!r}")
+    return value
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -72,6 +84,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--speed-sigma", type=float, default=0.1, help="speed uncertainty (0.1)")
     p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (0)")
     p.add_argument("--run-id", metavar="ID", help="run id for the stored events (default: new)")
+    p.add_argument(
+        "--start-time",
+        type=_timestamp,
+        metavar="ISO8601",
+        help="wall-clock time of the plan's t = 0, for the stored events (default: now)",
+    )
     p.add_argument("--no-store", action="store_true", help="do not write events to the store")
     p.add_argument("--no-plots", action="store_true", help="do not render the PNG plots")
     p.set_defaults(func=_simulate)
@@ -149,7 +167,10 @@ def _simulate(args: argparse.Namespace, ctx: CliContext) -> int:
         summary["plots"] = {name: str(path) for name, path in written.items()}
     if not args.no_store:
         stored = run.write_events(
-            ctx.store(), run_id=args.run_id, label=f"control run of {args.plan}"
+            ctx.store(),
+            run_id=args.run_id,
+            label=f"control run of {args.plan}",
+            started_at=args.start_time,
         )
         summary["store"] = {
             "run": stored.run,

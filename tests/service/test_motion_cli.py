@@ -85,3 +85,33 @@ def test_simulate_control_bad_input_exit_codes(tmp_path: Path) -> None:
     summary = json.loads((tmp_path / "o" / "summary.json").read_text(encoding="utf-8"))
     assert summary["resolution_m"] == 0.5 and summary["min_distance_m"] is None
     assert "store" not in summary
+
+
+def test_start_time_anchors_the_stored_events(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import datetime as dt
+
+    store = str(tmp_path / "store")
+    assert main(["--store", store, "load", *map(str, sorted(SITE.glob("*.ttl")))]) == 0
+    capsys.readouterr()
+    args = [
+        "--store", store, "simulate-control",
+        "--plan", str(EXAMPLE / "handover_plan.json"),
+        "--human", str(EXAMPLE / "human_inputs.json"),
+        "--site", RIVERSIDE, "--out", str(tmp_path / "run"), "--no-plots",
+        "--run-id", "anchored", "--start-time", "2026-03-03T07:00:00Z",
+    ]  # fmt: skip
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    (event,) = [e for e in summary["dissonance_events"] if e["robot"] == "amr2"]
+    s = OxigraphStore(tmp_path / "store")
+    try:
+        stored = dissonance_events(s, run="https://w3id.org/intero/run/anchored")
+    finally:
+        s.close()
+    t0 = dt.datetime(2026, 3, 3, 7, 0, tzinfo=dt.UTC)
+    assert [round((e.start - t0).total_seconds(), 3) for e in stored] == [event["start"]]
+    with pytest.raises(SystemExit) as bad:  # argparse: no date, no zone
+        main([*args[:-2], "--start-time", "07:00"])
+    assert bad.value.code == 2
