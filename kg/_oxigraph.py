@@ -7,10 +7,10 @@ serialisation the other backends need (:func:`parse_rdf`, :func:`serialize_tripl
 column, before any backend sees it.
 
 Atomicity: :meth:`OxigraphStore.load`, :meth:`~OxigraphStore.load_many`,
-:meth:`~OxigraphStore.insert` and :meth:`~OxigraphStore.update` are single Oxigraph transactions
-(all or nothing, also across a crash of the process). :meth:`~OxigraphStore.remove` is one
-transaction unless the quads hold blank nodes (SPARQL's ``DELETE DATA`` cannot name them; those
-are removed one by one).
+:meth:`~OxigraphStore.insert`, :meth:`~OxigraphStore.update` and :meth:`~OxigraphStore.replace`
+are single Oxigraph transactions (all or nothing, also across a crash of the process).
+:meth:`~OxigraphStore.remove` is one transaction unless the quads hold
+blank nodes (SPARQL's ``DELETE DATA`` cannot name them; those are removed one by one).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from __future__ import annotations
 __all__ = [
     "OxigraphStore",
     "UploadGraph",
+    "data_block",
     "from_ox",
     "parse_for_upload",
     "parse_rdf",
@@ -37,7 +38,7 @@ import pyoxigraph as ox
 
 from kg.errors import QuerySyntaxError, RdfParseError, StoreError, StoreUnavailableError
 from kg.store import RdfFormat, SelectResult, guess_format
-from kg.terms import IRI, BNode, Literal, Quad, Term, Triple, bind
+from kg.terms import IRI, BNode, Literal, Quad, Term, Triple, bind, n3
 from ontology.namespaces import PREFIXES
 
 logger = logging.getLogger(__name__)
@@ -77,6 +78,25 @@ def from_ox(term: object) -> Term:
     if isinstance(term, ox.Literal):
         return Literal(term.value, term.datatype.value, term.language)
     raise StoreError(f"unsupported RDF term {term!r}")
+
+
+def data_block(quads: Iterable[Quad]) -> str:
+    """The body of ``INSERT DATA``/``DELETE DATA``, every term serialised by :func:`kg.terms.n3`.
+
+    Raises
+    ------
+    ValueError
+        For a term :func:`kg.terms.n3` refuses (an unsafe IRI, language tag or blank-node id).
+    """
+    by_graph: dict[str | None, list[str]] = {}
+    for q in quads:
+        line = f"{n3(q.subject)} {n3(q.predicate)} {n3(q.object)} ."
+        by_graph.setdefault(q.graph, []).append(line)
+    parts = []
+    for graph, lines in by_graph.items():
+        body = "\n".join(lines)
+        parts.append(body if graph is None else f"GRAPH {n3(IRI(graph))} {{\n{body}\n}}")
+    return "\n".join(parts)
 
 
 def _graph_node(graph: str | None) -> ox.NamedNode | ox.DefaultGraph:
@@ -503,6 +523,51 @@ class OxigraphStore:
         if present:
             self._changed()
         return len(present)
+
+    def replace(self, remove: Iterable[Quad], add: Iterable[Quad]) -> tuple[int, int]:
+        """Remove ``remove``, then add ``add``, in ONE transaction; returns ``(removed, added)``.
+
+        One SPARQL update ``DELETE DATA {...} ; INSERT DATA {...}`` built only from
+        :func:`kg.terms.n3`: if any part fails, nothing changes. ``removed`` counts the quads of
+        ``remove`` that were there; ``added`` those of ``add`` not there afterwards otherwise (a
+        quad in both stays and counts in both). Blank nodes in ``add`` become fresh blank nodes
+        (one per label and call), as in SPARQL's ``INSERT DATA``.
+
+        Raises
+        ------
+        StoreError
+            On an invalid term, a blank node in ``remove`` (``DELETE DATA`` cannot name one) or a
+            failed write; the store is unchanged.
+        """
+        db = self._db
+        gone = list(dict.fromkeys(remove))
+        new = list(dict.fromkeys(add))
+        bnodes = [q for q in gone if isinstance(q.subject, BNode) or isinstance(q.object, BNode)]
+        if bnodes:
+            raise StoreError(
+                f"replace() cannot remove quads holding blank nodes (e.g. {bnodes[0]!r}); "
+                "remove them with an update whose WHERE finds them"
+            )
+        gone_ox = [self._quad(q) for q in gone]
+        new_ox = [self._quad(q) for q in new]
+        try:
+            operations = []
+            if gone:
+                operations.append(f"DELETE DATA {{\n{data_block(gone)}\n}}")
+            if new:
+                operations.append(f"INSERT DATA {{\n{data_block(new)}\n}}")
+        except ValueError as exc:
+            raise StoreError(f"invalid term: {exc}") from exc
+        if not operations:
+            return 0, 0
+        present = {q for q in gone_ox if q in db}
+        added = sum(1 for q in new_ox if _has_bnode(q) or q in present or q not in db)
+        try:
+            db.update(" ;\n".join(operations))  # one update = one transaction
+        except (SyntaxError, OSError, RuntimeError, ValueError) as exc:
+            raise StoreError(f"{self.location}: replace failed: {exc}") from exc
+        self._changed()
+        return len(present), added
 
     @staticmethod
     def _quad(q: Quad) -> ox.Quad:

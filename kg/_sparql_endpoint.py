@@ -32,9 +32,44 @@ Atomicity (measured on Virtuoso 7.2, see tests/kg/test_endpoint_crash.py and the
   graph, never listed by ``graphs()``); a staging graph left by a crash stays until ``clear()``;
   the counts of added triples come from queries and are off when others write concurrently.
 - ``insert``/``remove``: one operation, all or nothing.
+- ``replace(remove, add)``: ONE operation ``DELETE { ground quads } INSERT { quads } WHERE { }``
+  (``DELETE DATA`` / an ``INSERT`` template alone when one side is empty). Virtuoso runs one
+  operation as one transaction: when the server rejects it (tested: an ill-typed
+  ``xsd:integer`` in ``add``) nothing of it is applied, so ``remove`` stays. Terms are checked
+  locally first (an unsafe IRI sends nothing). Blank nodes in ``remove`` are refused (they
+  cannot be named across requests); in ``add`` they become fresh nodes. The returned counts
+  come from queries around the operation (off under concurrent writers). Two Virtuoso 7.2
+  defects are worked around (both measured):
+
+  * its ``DELETE``/``INSERT`` drops a quad that is in both templates (SPARQL keeps it), so such
+    quads are left out of the ``DELETE``;
+  * it does not delete a language-tagged literal with non-ASCII text (``"Ünï"@en``) in a request
+    naming more than one graph (``DELETE DATA`` too, so ``remove`` as well): after such a
+    request ``remove``/``replace`` look for what should be gone and delete it again, one graph
+    per request. Only then is the deletion a second step; if that step fails, the old quads
+    stay next to the new ones (nothing is lost, the error is raised).
 - ``update`` with several operations (``op1 ; op2``): NOT atomic on Virtuoso, which keeps the
   operations that ran before a failing one (tested; Oxigraph undoes them). One operation is.
 - ``clear()`` of everything: one request of ``CLEAR SILENT GRAPH`` operations (they do not fail).
+
+Answers cut by the server (measured on Virtuoso 7.2, tests/kg/test_endpoint_paging.py)
+--------------------------------------------------------------------------------------
+Virtuoso cuts every answer at ``[SPARQL] ResultSetMaxRows`` rows (10000 in a stock Debian
+``virtuoso.ini``) without an error: a SELECT then carries the header ``X-SPARQL-MaxRows``, a
+CONSTRUCT (and a Graph Store GET) nothing at all. Hence:
+
+- ``export`` and the store's own whole-graph reads (``graphs``) never trust one answer: they page
+  a SELECT sorted in a subquery (``SELECT * { { SELECT ... ORDER BY ?s ?p ?o } } OFFSET LIMIT``;
+  a plain ``ORDER BY ... OFFSET`` past ``MaxSortedTopRows``, 10000, fails with SR353), shrink the
+  page to the server's cap when an answer is cut, and compare what they read with ``count``
+  (a ``COUNT(*)``, one row): a difference raises ``StoreError`` instead of exporting less.
+- A user's ``select`` whose answer reaches the cap (the header says so), or a ``construct`` with
+  at least as many triples as the cap (read once with ``bif:cfg_item_value`` on Virtuoso), is
+  reported: ``on_truncated="error"`` (the default) raises ``StoreError`` naming the cap, so no
+  caller plans on a silently partial answer; ``"warn"`` logs a warning and returns the cut
+  answer. An answer of exactly the cap's size is reported too (the server cannot tell them
+  apart). Page such queries with ``ORDER BY`` + ``LIMIT``/``OFFSET``, or raise the server's
+  limit.
 """
 
 from __future__ import annotations
@@ -48,13 +83,14 @@ import uuid
 from collections.abc import Iterable, Mapping, Sequence
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import httpx
 
 from kg._forms import query_form
 from kg._oxigraph import (
     UploadGraph,
+    data_block,
     parse_for_upload,
     parse_rdf,
     serialize_quads,
@@ -62,7 +98,8 @@ from kg._oxigraph import (
 )
 from kg.errors import QuerySyntaxError, StoreError, StoreUnavailableError
 from kg.store import RdfFormat, SelectResult
-from kg.terms import IRI, BNode, Literal, Quad, Term, Triple, bind, n3
+from kg.terms import IRI, BNode, Quad, Term, Triple, bind, n3
+from kg.terms import Literal as RdfLiteral
 from ontology.namespaces import RDF, XSD
 
 logger = logging.getLogger(__name__)
@@ -71,6 +108,7 @@ DEFAULT_GRAPH = "https://w3id.org/intero/graph/default"
 _STAGING = "urn:x-intero:staging:"
 _QUERIES = Path(__file__).resolve().parent / "queries"
 _RESULTS_JSON = "application/sparql-results+json"
+_MAX_ROWS_HEADER = "x-sparql-maxrows"  # Virtuoso: the answer reached ResultSetMaxRows
 _NTRIPLES = "application/n-triples"
 # Graphs Virtuoso creates for itself.
 _SYSTEM_GRAPHS = frozenset(
@@ -103,22 +141,9 @@ def _term(obj: Mapping[str, Any]) -> Term:
     if kind in ("literal", "typed-literal"):
         lang = obj.get("xml:lang")
         if lang:
-            return Literal(value, RDF.langString, str(lang).lower())
-        return Literal(value, str(obj.get("datatype") or XSD.string))
+            return RdfLiteral(value, RDF.langString, str(lang).lower())
+        return RdfLiteral(value, str(obj.get("datatype") or XSD.string))
     raise StoreError(f"unsupported term in the results: {obj!r}")
-
-
-def _data_block(quads: Iterable[Quad]) -> str:
-    """The body of ``INSERT DATA``/``DELETE DATA``, every term serialised by :func:`n3`."""
-    by_graph: dict[str | None, list[str]] = {}
-    for q in quads:
-        line = f"{n3(q.subject)} {n3(q.predicate)} {n3(q.object)} ."
-        by_graph.setdefault(q.graph, []).append(line)
-    parts = []
-    for graph, lines in by_graph.items():
-        body = "\n".join(lines)
-        parts.append(body if graph is None else f"GRAPH {n3(IRI(graph))} {{\n{body}\n}}")
-    return "\n".join(parts)
 
 
 def _has_bnode(q: Quad) -> bool:
@@ -170,11 +195,18 @@ class SparqlEndpointStore:
         More graph IRIs to treat as the server's own (never listed, counted, exported, cleared).
     use_graph_store
         ``False``: never use the Graph Store Protocol; stage loads with ``INSERT DATA`` batches.
+    page_size
+        Rows per request when the store reads a whole graph (``export``, ``graphs``); shrunk to
+        the server's cap when an answer comes back cut.
+    on_truncated
+        What a user's ``select``/``construct`` whose answer the server cut does: ``"error"``
+        raises ``StoreError``, ``"warn"`` logs a warning and returns the cut answer.
 
     Raises
     ------
     StoreError
-        For an unknown ``auth`` scheme. The endpoint is contacted on first use only.
+        For an unknown ``auth`` scheme, a ``page_size`` below 1 or an unknown ``on_truncated``.
+        The endpoint is contacted on first use only.
     """
 
     def __init__(
@@ -191,11 +223,22 @@ class SparqlEndpointStore:
         batch_size: int = 5000,
         system_graphs: Iterable[str] = (),
         use_graph_store: bool = True,
+        page_size: int = 10_000,
+        on_truncated: Literal["error", "warn"] = "error",
     ) -> None:
         self.query_url = query_url
         self.update_url = update_url or query_url
         self.default_graph = default_graph
         self.batch_size = batch_size
+        if page_size < 1:
+            raise StoreError(f"page_size must be positive, not {page_size}")
+        if on_truncated not in ("error", "warn"):
+            raise StoreError(f"on_truncated must be 'error' or 'warn', not {on_truncated!r}")
+        self.page_size = page_size
+        self.on_truncated = on_truncated
+        # The server's ResultSetMaxRows once known (from a cut answer, or asked on Virtuoso).
+        self._max_rows: int | None = None
+        self._max_rows_asked = False
         self._graph_store_url = graph_store_url
         self._use_graph_store = use_graph_store
         self._system = _SYSTEM_GRAPHS | frozenset(system_graphs)
@@ -325,6 +368,83 @@ class SparqlEndpointStore:
             raise StoreError(f"{self.query_url}: unexpected results {doc!r:.200}")
         return doc
 
+    def _select_response(self, text: str) -> tuple[dict[str, Any], int | None]:
+        """The JSON results of ``text`` and the cap the server says the answer reached."""
+        response = self._query(text, _RESULTS_JSON)
+        cap: int | None = None
+        header = response.headers.get(_MAX_ROWS_HEADER)
+        if header is not None:
+            try:
+                cap = int(header)
+            except ValueError:
+                logger.warning(
+                    "%s: unreadable %s header %r", self.query_url, _MAX_ROWS_HEADER, header
+                )
+            else:
+                self._max_rows = cap
+        return self._json(response), cap
+
+    def _cut(self, what: str, size: int, cap: int) -> None:
+        """Report an answer the server cut at its limit (see the module notes)."""
+        message = (
+            f"{self.query_url}: the server cut the {what} answer at its limit of {cap} rows "
+            f"(Virtuoso [SPARQL] ResultSetMaxRows); got {size}. Page the query (ORDER BY with "
+            "LIMIT/OFFSET) or raise the server's limit"
+        )
+        if self.on_truncated == "error":
+            raise StoreError(message)
+        logger.warning("%s", message)
+
+    def _server_max_rows(self) -> int | None:
+        """The server's answer limit: learnt from a cut answer, or asked once on Virtuoso."""
+        if self._max_rows is None and not self._max_rows_asked and self.is_virtuoso:
+            self._max_rows_asked = True
+            try:
+                doc, _ = self._select_response(_rq("endpoint_max_rows.rq"))
+                value = self._select_doc(doc).rows[0].get("m")
+                if value is not None and self._max_rows is None:
+                    self._max_rows = int(str(value))
+            except (StoreError, IndexError, ValueError) as exc:
+                # Only a safety net for CONSTRUCT; SELECT answers carry the header anyway.
+                logger.debug("could not read ResultSetMaxRows from %s: %s", self.query_url, exc)
+        return self._max_rows
+
+    def _check_triples(self, triples: list[Triple]) -> list[Triple]:
+        cap = self._server_max_rows() if triples else None
+        if cap is not None and len(triples) >= cap:
+            self._cut("CONSTRUCT/DESCRIBE", len(triples), cap)
+        return triples
+
+    def _select_checked(self, doc: Mapping[str, Any], cap: int | None) -> SelectResult:
+        result = self._select_doc(doc)
+        if cap is not None and len(result) >= cap:
+            self._cut("SELECT", len(result), cap)
+        return result
+
+    def _select_all(self, inner: str, *, expected: int | None = None) -> list[dict[str, Term]]:
+        """Every row of ``inner`` (a SELECT with a total ``ORDER BY``), read page by page.
+
+        The sort sits in a subquery: Virtuoso refuses ``ORDER BY ... OFFSET`` past its
+        ``MaxSortedTopRows`` otherwise. A page the server cut (fewer rows than asked, with the
+        cap header) shrinks the page size to the cap and the reading goes on. Stops at a short
+        page that was not cut, or at ``expected`` rows.
+        """
+        rows: list[dict[str, Term]] = []
+        size = min(self.page_size, self._max_rows or self.page_size)
+        while True:
+            text = f"SELECT * WHERE {{ {{\n{inner}\n}} }} OFFSET {len(rows)} LIMIT {size}"
+            doc, cap = self._select_response(text)
+            page = self._select_doc(doc).rows
+            rows.extend(page)
+            if expected is not None and len(rows) >= expected:
+                return rows
+            if cap is not None and len(page) >= cap and cap < size:
+                logger.debug("%s cuts answers at %d rows: paging by %d", self.query_url, cap, cap)
+                size = cap
+                continue
+            if len(page) < size:
+                return rows
+
     def _select_doc(self, doc: Mapping[str, Any]) -> SelectResult:
         try:
             variables = [str(v) for v in doc["head"]["vars"]]
@@ -352,16 +472,17 @@ class SparqlEndpointStore:
         StoreUnavailableError
             The endpoint is unreachable, times out, refuses (401/403) or fails (5xx).
         StoreError
-            The answer is not a SELECT result.
+            The answer is not a SELECT result, or the server cut it at its row limit (with
+            ``on_truncated="error"``, see the module notes).
         """
-        doc = self._json(self._query(self._bind(query, bindings), _RESULTS_JSON))
+        doc, cap = self._select_response(self._bind(query, bindings))
         if "boolean" in doc:
             raise StoreError("not a SELECT query")
-        return self._select_doc(doc)
+        return self._select_checked(doc, cap)
 
     def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool:
         """Run an ASK query (raises like :meth:`select`)."""
-        doc = self._json(self._query(self._bind(query, bindings), _RESULTS_JSON))
+        doc, _ = self._select_response(self._bind(query, bindings))
         if not isinstance(doc.get("boolean"), bool):
             raise StoreError("not an ASK query")
         return bool(doc["boolean"])
@@ -375,7 +496,7 @@ class SparqlEndpointStore:
         text = self._bind(query, bindings)
         if query_form(text) == "describe" and self.is_virtuoso:
             text = f'DEFINE sql:describe-mode "CBD" {text}'
-        return self._triples(self._query(text, _NTRIPLES))
+        return self._check_triples(self._triples(self._query(text, _NTRIPLES)))
 
     def raw_query(
         self, query: str, bindings: Mapping[str, Term] | None = None
@@ -384,10 +505,10 @@ class SparqlEndpointStore:
         form = query_form(query)
         if form in ("construct", "describe"):
             return self.construct(query, bindings)
-        doc = self._json(self._query(self._bind(query, bindings), _RESULTS_JSON))
+        doc, cap = self._select_response(self._bind(query, bindings))
         if isinstance(doc.get("boolean"), bool):
             return bool(doc["boolean"])
-        return self._select_doc(doc)
+        return self._select_checked(doc, cap)
 
     # -- writes ---------------------------------------------------------------------------------
 
@@ -439,7 +560,7 @@ class SparqlEndpointStore:
         )
 
     def _insert_request(self, quads: Sequence[Quad]) -> None:
-        body = _data_block(quads)
+        body = data_block(quads)
         if any(_has_bnode(q) for q in quads):
             # INSERT DATA may not hold blank nodes on Virtuoso; a template with an empty WHERE may.
             self._update_text(f"INSERT {{\n{body}\n}} WHERE {{ }}")
@@ -479,8 +600,86 @@ class SparqlEndpointStore:
             return 0
         targets = sorted({str(q.graph) for q in batch})
         before = sum(self.count(graph=g) for g in targets)
-        self._update_text(f"DELETE DATA {{\n{_data_block(batch)}\n}}")
+        self._update_text(f"DELETE DATA {{\n{data_block(batch)}\n}}")
+        self._finish_deletion(batch, len(targets))
         return before - sum(self.count(graph=g) for g in targets)
+
+    def replace(self, remove: Iterable[Quad], add: Iterable[Quad]) -> tuple[int, int]:
+        """Remove ``remove``, then add ``add``, in ONE update operation; ``(removed, added)``.
+
+        ``DELETE { ... } INSERT { ... } WHERE { }`` with ground data: one operation is one
+        transaction on Virtuoso, so a request the server rejects leaves ``remove`` in place and
+        adds nothing (see the module notes). A quad in both stays and counts in both.
+
+        Raises
+        ------
+        StoreError
+            On an unsafe term or a blank node in ``remove`` (nothing is sent), or when the
+            server rejects the update (nothing of it is applied).
+        StoreUnavailableError
+            The endpoint is unreachable or refuses.
+        """
+        gone = self._checked(self._stored(remove))
+        new = self._checked(self._stored(add))
+        bnodes = [q for q in gone if _has_bnode(q)]
+        if bnodes:
+            raise StoreError(
+                f"replace() cannot remove quads holding blank nodes (e.g. {bnodes[0]!r}); "
+                "remove them with an update whose WHERE finds them"
+            )
+        if not gone and not new:
+            return 0, 0
+        # Virtuoso's DELETE/INSERT drops a quad that is in both templates (measured), where
+        # SPARQL removes then adds it: such a quad is simply not deleted.
+        in_both = set(gone) & set(new)
+        to_delete = [q for q in gone if q not in in_both]
+        targets = sorted({str(q.graph) for q in (*gone, *new)})
+        present = len(self._present(gone)) if gone else 0
+        before = sum(self.count(graph=g) for g in targets)
+        if to_delete and new:
+            self._update_text(
+                f"DELETE {{\n{data_block(to_delete)}\n}}\n"
+                f"INSERT {{\n{data_block(new)}\n}}\nWHERE {{ }}"
+            )
+        elif to_delete:
+            self._update_text(f"DELETE DATA {{\n{data_block(to_delete)}\n}}")
+        else:
+            self._insert_request(new)
+        self._finish_deletion(to_delete, len(targets))
+        after = sum(self.count(graph=g) for g in targets)
+        return present, after - before + present
+
+    def _present(self, quads: Sequence[Quad], chunk: int = 200) -> list[Quad]:
+        """Those of the ground ``quads`` (graphs as stored) that the endpoint holds."""
+        found: list[Quad] = []
+        for start in range(0, len(quads), chunk):
+            part = quads[start : start + chunk]
+            branches = " UNION ".join(
+                f"{{ GRAPH {n3(IRI(str(q.graph)))} {{ {n3(q.subject)} {n3(q.predicate)} "
+                f"{n3(q.object)} }} BIND({i} AS ?i) }}"
+                for i, q in enumerate(part)
+            )
+            doc, _ = self._select_response(f"SELECT ?i WHERE {{ {branches} }}")
+            indices = {int(str(row["i"])) for row in self._select_doc(doc).rows if "i" in row}
+            found.extend(part[i] for i in sorted(indices))
+        return found
+
+    def _finish_deletion(self, deleted: Sequence[Quad], graphs: int) -> None:
+        """Delete again, one graph per request, what a multi-graph request left behind.
+
+        Virtuoso 7.2 does not delete a language-tagged literal with non-ASCII text when the
+        request names more than one graph (measured: ``"Ünï"@en``; ``DELETE DATA`` and
+        ``DELETE``/``INSERT`` alike), while a one-graph request does.
+        """
+        if graphs < 2 or not deleted:
+            return
+        left = self._present(deleted)
+        by_graph: dict[str, list[Quad]] = {}
+        for q in left:
+            by_graph.setdefault(str(q.graph), []).append(q)
+        for graph, quads in by_graph.items():
+            logger.debug("deleting %d quads of %s again, alone", len(quads), graph)
+            self._update_text(f"DELETE DATA {{\n{data_block(quads)}\n}}")
 
     @staticmethod
     def _checked(quads: list[Quad]) -> list[Quad]:
@@ -604,9 +803,11 @@ class SparqlEndpointStore:
 
     def _all_graphs(self) -> list[str]:
         """Every non-system graph holding triples: named graphs, the default one, staging ones."""
-        result = self.select(_rq("endpoint_graphs.rq"))
+        rows = self._select_all(_rq("endpoint_graphs.rq"))
         return sorted(
-            str(g) for g in result.column("g") if isinstance(g, IRI) and not self._is_system(g)
+            str(g)
+            for g in (row.get("g") for row in rows)
+            if isinstance(g, IRI) and not self._is_system(g)
         )
 
     def graphs(self) -> list[str]:
@@ -628,7 +829,31 @@ class SparqlEndpointStore:
         return [g for g in self._all_graphs() if not g.startswith(_STAGING)]
 
     def _graph_triples(self, graph: str) -> list[Triple]:
-        return self.construct(_rq("endpoint_construct_graph.rq"), {"graph": IRI(graph)})
+        """All triples of ``graph``, paged, checked against its ``count`` (see the module notes).
+
+        Raises
+        ------
+        StoreError
+            When what was read is not what the graph holds (it changed meanwhile, or an answer
+            was cut): never a silently partial export.
+        """
+        expected = self.count(graph=graph)
+        if expected == 0:
+            return []
+        inner = self._bind(_rq("endpoint_graph_rows.rq"), {"graph": IRI(graph)})
+        rows = self._select_all(inner, expected=expected)
+        try:
+            triples = list(
+                dict.fromkeys(Triple(r["s"], r["p"], r["o"]) for r in rows)  # type: ignore[arg-type]
+            )
+        except KeyError as exc:
+            raise StoreError(f"{self.query_url}: a row of <{graph}> lacks {exc}") from exc
+        if len(triples) != expected:
+            raise StoreError(
+                f"{self.query_url}: read {len(triples)} distinct triples of <{graph}>, which holds "
+                f"{expected}: it changed during the export, or the server cut an answer"
+            )
+        return triples
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
         """Serialise ``graph`` or everything (quads for N-Quads/TriG, the union otherwise).

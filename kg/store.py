@@ -172,6 +172,15 @@ class Store(Protocol):
         """Remove quads; returns how many were there."""
         ...
 
+    def replace(self, remove: Iterable[Quad], add: Iterable[Quad]) -> tuple[int, int]:
+        """Remove ``remove``, then add ``add``, as ONE write; returns ``(removed, added)``.
+
+        All or nothing: when it raises, ``remove`` is still there and nothing of ``add`` is.
+        A quad in both stays. Blank nodes in ``add`` become fresh nodes; a blank node in
+        ``remove`` is refused (``StoreError``, nothing changed): it cannot be named.
+        """
+        ...
+
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes: ...
 
     def count(self, *, graph: str | None = None) -> int:

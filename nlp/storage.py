@@ -5,8 +5,9 @@
 - Each fact is an ``rdf:Statement`` typed with its category class, ``prov:wasDerivedFrom`` the
   intervention, with confidence, span and an open ``time:Interval`` starting at the intervention.
 - Everything goes into the named graph of its source (``GRAPH_SOURCE + slug``).
-- IRIs are derived from the record id: re-ingesting a record first removes what it added before,
-  so the store holds one copy of each record.
+- IRIs are derived from the record id: re-ingesting a record replaces what it added before in
+  ONE write (:meth:`kg.Store.replace`), so the store holds one copy of each record, and a failed
+  re-ingestion leaves the earlier version as it was.
 - A fact that contradicts a current one (same subject and predicate, opposite polarity, or a new
   value for a speed limit, margin or preference) closes the earlier interval at the new fact's
   beginning (``time:hasEnd``, ``prov:wasInvalidatedBy``); nothing is deleted. An earlier record
@@ -43,7 +44,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from kg import IRI, Literal, Quad, SelectResult, Store, literal
+from kg import IRI, BNode, Literal, Quad, SelectResult, Store, literal
 from nlp.facts import CATEGORY_CLASS, Extraction, Fact
 from nlp.records import RationaleRecord
 from ontology.namespaces import GRAPH_MAPS, GRAPH_SOURCE, INTERO, PROV, RDF, RDFS, TIME, UNIT, XSD
@@ -298,27 +299,56 @@ def store_extraction(
     now
         The intervention time when the record has none (default: the current time).
 
+    The earlier version of the record (everything :func:`_stored_record_quads` finds) is removed
+    and the new one added by one :meth:`kg.Store.replace`: when it fails, the earlier version is
+    still there, whole. The contradiction check looks at the store as it will be, without the
+    earlier version.
+
     Raises
     ------
     kg.StoreError
-        When the store refuses the update or the insert.
+        When the store refuses a query or the write (the store is then unchanged).
     """
     moment = record.time or now or dt.datetime.now(dt.UTC)
     graph = source_graph(source)
     rec, facts, quads = record_quads(
         record, extraction, graph=graph, moment=moment, location=location, robot=robot
     )
-    store.update(
-        _query("delete_record.rq"),
-        {"record": Literal(str(rec)), "prefix": Literal(f"{rec}/")},
-    )
-    closing, closed = _closing_quads(store, rec, facts, moment=moment, graph=graph)
-    quads = [*extra_quads, *quads, *closing]
-    added = store.insert(quads)
+    earlier = _stored_record_quads(store, rec)
+    closing, closed = _closing_quads(store, rec, facts, moment=moment, graph=graph, replacing=True)
+    removed, added = store.replace(earlier, [*extra_quads, *quads, *closing])
     logger.info(
-        "stored record %s: %d facts, %d closed, %d triples", rec, len(facts), len(closed), added
+        "stored record %s: %d facts, %d closed, %d triples (%d of an earlier version replaced)",
+        rec,
+        len(facts),
+        len(closed),
+        added,
+        removed,
     )
     return StoredRecord(rec, graph, tuple(facts), tuple(closed), added)
+
+
+def _stored_record_quads(store: Store, rec: IRI) -> list[Quad]:
+    """The quads an earlier ingestion of ``rec`` wrote: about ``rec`` or ``<rec>/...``, any graph.
+
+    Quads holding a blank node (never written by intero) cannot be named in a removal: they
+    are left in place, with a warning.
+    """
+    rows = store.select(
+        _query("record_quads.rq"), {"record": Literal(str(rec)), "prefix": Literal(f"{rec}/")}
+    ).rows
+    quads: list[Quad] = []
+    kept = 0
+    for row in rows:
+        s, p, o, g = row.get("s"), row.get("p"), row.get("o"), row.get("g")
+        if isinstance(s, BNode) or isinstance(o, BNode):
+            kept += 1
+            continue
+        if isinstance(s, IRI) and isinstance(p, IRI) and o is not None and isinstance(g, IRI):
+            quads.append(Quad(s, p, o, g))
+    if kept:
+        logger.warning("record %s: %d quads with blank nodes about it are left in place", rec, kept)
+    return quads
 
 
 def _closing_quads(
@@ -328,8 +358,18 @@ def _closing_quads(
     *,
     moment: dt.datetime,
     graph: IRI,
+    replacing: bool = False,
 ) -> tuple[list[Quad], list[IRI]]:
-    """Ends for the earlier facts the new ones contradict, and for the new ones already over."""
+    """Ends for the earlier facts the new ones contradict, and for the new ones already over.
+
+    ``replacing``: ``rec``'s own earlier version is about to be removed, so its facts and the
+    ends it put on other facts' intervals are ignored (as if it were gone already).
+    """
+    own = f"{rec}/" if replacing else None
+
+    def is_own(term: Any) -> bool:
+        return own is not None and isinstance(term, IRI) and str(term).startswith(own)
+
     quads: list[Quad] = []
     closed: list[IRI] = []
     stamp = _stamp(moment)
@@ -344,7 +384,12 @@ def _closing_quads(
         rows = store.select(
             _query("facts_about.rq"), {"subject": IRI(f.subject), "predicate": IRI(f.predicate)}
         ).rows
+        ended = {
+            str(r["fact"]) for r in rows if r.get("end") is not None and not is_own(r.get("e"))
+        }
         for row in rows:
+            if is_own(row["fact"]) or str(row["fact"]) in closed:
+                continue
             polarity = row["polarity"]
             old_pol = isinstance(polarity, Literal) and polarity.value in ("true", "1")
             if not _contradicts(f, new_obj, old_pol, row.get("object")):
@@ -352,7 +397,7 @@ def _closing_quads(
             begin = _to_dt(row["begin"])
             if begin is None:
                 continue
-            if begin <= moment and row.get("end") is None:
+            if begin <= moment and str(row["fact"]) not in ended:
                 iv, g_old, old_fact = IRI(str(row["iv"])), IRI(str(row["g"])), IRI(str(row["fact"]))
                 end = IRI(f"{rec}/closes/{len(closed)}")
                 quads += [

@@ -502,3 +502,134 @@ def test_state_token(any_store: Store) -> None:
         return
     any_store.load(TRIPLE_TEXTS["turtle"])
     assert any_store.state_token() != token
+
+
+# -- replace: remove and add as one write --------------------------------------------------------
+
+
+def test_replace_removes_then_adds_in_one_write(any_store: Store) -> None:
+    old, keep, dflt = (
+        Quad(iri("a"), iri("p"), Literal("old"), IRI(G)),
+        Quad(iri("a"), iri("p"), Literal("keep"), IRI(G)),
+        Quad(iri("a"), iri("q"), Literal("d")),
+    )
+    assert any_store.insert([old, keep, dflt]) == 3
+    new = Quad(iri("a"), iri("p"), Literal("new", lang="en"), IRI(G))
+    fresh = Quad(iri("a"), iri("r"), Literal("7", XSD.integer), IRI(G2))
+    absent = Quad(iri("a"), iri("p"), Literal("absent"), IRI(G))
+    # removed: the two that were there; added: the two that were not (keep was already there)
+    assert any_store.replace([old, dflt, absent], [new, keep, fresh]) == (2, 2)
+    assert any_store.graphs() == [G, G2]
+    expected = OxigraphStore()
+    expected.insert([keep, new, fresh])
+    assert snapshot(any_store) == snapshot(expected)
+    # a quad in both stays (removal first, then the addition), and counts in both
+    assert any_store.replace([new], [new]) == (1, 1)
+    assert snapshot(any_store) == snapshot(expected)
+    assert any_store.replace([], []) == (0, 0)
+    # blank nodes in `add` are fresh nodes, shared within the call
+    addr, city = iri("addr"), iri("city")
+    got = any_store.replace(
+        [fresh],
+        [Quad(iri("a"), addr, BNode("x"), IRI(G)), Quad(BNode("x"), city, Literal("Bonn"), IRI(G))],
+    )
+    assert got == (1, 2)
+    assert any_store.ask(
+        "ASK { GRAPH $g { $a $addr ?x . ?x $city 'Bonn' } }",
+        {"g": IRI(G), "a": iri("a"), "addr": addr, "city": city},
+    )
+    assert any_store.count() == 4 and any_store.graphs() == [G]
+
+
+def test_replace_refuses_blank_nodes_to_remove(any_store: Store) -> None:
+    from kg import StoreError
+
+    any_store.load(f'@prefix e: <{E}> . e:a e:addr [ e:city "Bonn" ] .', graph=G)
+    before = snapshot(any_store)
+    (row,) = any_store.select("SELECT ?x WHERE { $a ?p ?x }", {"a": iri("a")}).rows
+    node = row["x"]
+    assert isinstance(node, BNode)
+    with pytest.raises(StoreError, match="blank node"):
+        any_store.replace(
+            [Quad(iri("a"), iri("addr"), node, IRI(G))],
+            [Quad(iri("a"), iri("p"), Literal("new"), IRI(G))],
+        )
+    assert snapshot(any_store) == before
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        Quad(IRI("http://x> } ; DROP ALL ; <y"), iri("p"), Literal("v"), IRI(G)),
+        Quad(iri("a"), iri("p"), Literal("v", lang="en } ; DROP ALL"), IRI(G)),
+        Quad(iri("a"), iri("p"), Literal("v"), IRI("not an iri")),
+    ],
+    ids=["subject", "language", "graph"],
+)
+def test_replace_with_a_failing_add_leaves_the_removed_quads(any_store: Store, bad: Quad) -> None:
+    from kg import StoreError
+
+    any_store.load(TRIPLE_TEXTS["turtle"], graph=G)
+    any_store.load(TRIPLE_TEXTS["ntriples"], format="ntriples")
+    before = snapshot(any_store)
+    gone = [Quad(*t, IRI(G)) for t in sorted(EXPECTED)]
+    with pytest.raises(StoreError):
+        any_store.replace(gone, [Quad(iri("z"), iri("p"), Literal("added")), bad])
+    assert snapshot(any_store) == before
+
+
+@pytest.mark.endpoint
+def test_replace_the_server_rejects_leaves_the_removed_quads(
+    virtuoso_store: SparqlEndpointStore,
+) -> None:
+    # The terms pass the local checks; Virtuoso refuses the ill-typed integer, and since DELETE
+    # and INSERT are one operation, the deletion does not happen either.
+    from kg import StoreError
+
+    virtuoso_store.load(TRIPLE_TEXTS["turtle"], graph=G)
+    before = snapshot(virtuoso_store)
+    gone = [Quad(*t, IRI(G)) for t in sorted(EXPECTED)]
+    ill_typed = Quad(iri("a"), iri("age"), Literal("forty-two", XSD.integer), IRI(G))
+    with pytest.raises(StoreError):
+        virtuoso_store.replace(
+            gone, [Quad(iri("z"), iri("p"), Literal("added"), IRI(G)), ill_typed]
+        )
+    assert snapshot(virtuoso_store) == before
+
+
+@pytest.mark.parametrize("text", HOSTILE)
+def test_replace_stores_hostile_literals_verbatim(any_store: Store, text: str) -> None:
+    any_store.load(TRIPLE_TEXTS["turtle"], graph=G)
+    first = Quad(iri("h"), iri("says"), Literal(text), IRI(G2))
+    assert any_store.insert([first]) == 1
+    second = [
+        Quad(iri("h"), iri("quotes"), Literal(text, lang="en"), IRI(G2)),
+        Quad(iri("h"), iri("says"), Literal(text + "!")),
+    ]
+    assert any_store.replace([first], second) == (1, 2)
+    rows = any_store.select("SELECT ?p ?v WHERE { $h ?p ?v } ORDER BY ?p", {"h": iri("h")}).rows
+    assert rows == [
+        {"p": iri("quotes"), "v": Literal(text, RDF.langString, "en")},
+        {"p": iri("says"), "v": Literal(text + "!", XSD.string)},
+    ]
+    assert any_store.count() == 5 and any_store.graphs() == [G, G2]
+    assert all_triples(any_store, iri("a")) == EXPECTED
+    # and back: the hostile quads can be named for removal as well
+    assert any_store.replace(second, [first]) == (2, 1)
+    assert any_store.count() == 4
+
+
+def test_remove_across_graphs_of_non_ascii_language_literals(any_store: Store) -> None:
+    # Virtuoso 7.2 skips such literals in a request naming several graphs (worked around)
+    quads = [
+        Quad(iri("a"), iri("p"), Literal(text, lang="de"), IRI(graph))
+        for text in ("Ünï", "é 日本語 ✓", "plain")
+        for graph in (G, G2)
+    ]
+    assert any_store.insert(quads) == 6
+    assert any_store.remove(quads[:4]) == 4
+    assert any_store.count() == 2
+    assert any_store.replace(quads[4:], quads[:2]) == (2, 2)
+    assert sorted(any_store.export(format="nquads").decode().splitlines()) == sorted(
+        f'<{E}a> <{E}p> "Ünï"@de <{g}> .' for g in (G, G2)
+    )

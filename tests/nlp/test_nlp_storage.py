@@ -197,3 +197,67 @@ def test_dry_run_quads_have_no_blank_nodes_and_deterministic_iris() -> None:
     b = record_quads(rec, extraction, graph=source_graph("x"), moment=T0)[2]
     assert a == b
     assert all(isinstance(q.subject, IRI) for q in a)
+
+
+def _dump(store: Store) -> tuple[int, list[str]]:
+    return store.count(), sorted(store.export(format="nquads").decode().splitlines())
+
+
+def test_reingesting_a_contradiction_closes_the_earlier_fact_once(any_store: Store) -> None:
+    ingest(any_store, "k1", "The ramp is muddy", T0)
+    ingest(any_store, "k2", "ramp is no longer muddy", T0 + dt.timedelta(hours=2))
+    after_first = _dump(any_store)
+    # the same record again: its earlier closing of k1 is replaced, not doubled, not lost
+    ingest(any_store, "k2", "ramp is no longer muddy", T0 + dt.timedelta(hours=2))
+    assert _dump(any_store) == after_first
+    ends = any_store.select(
+        """PREFIX time: <http://www.w3.org/2006/time#>
+        PREFIX prov: <http://www.w3.org/ns/prov#>
+        SELECT ?e WHERE { ?f prov:wasDerivedFrom $rec ; prov:wasInvalidatedBy ?by ;
+                             <https://w3id.org/intero/ns#validDuring> ?iv . ?iv time:hasEnd ?e }""",
+        {"rec": record_iri("k1")},
+    ).rows
+    assert len(ends) == 1
+    assert current(any_store) == set()
+
+
+def test_a_failed_reingestion_leaves_the_earlier_record(any_store: Store) -> None:
+    from kg import StoreError
+
+    ingest(any_store, "f1", "mud on the ramp", T0, author="Maria Keller")
+    before = _dump(any_store)
+    ex = _extractor()
+    rec = RationaleRecord(text="gravel on the ramp", id="f1", time=T0, author="Maria Keller")
+    extraction = ex.extract(rec.text, ex.context_for(rec))
+    assert extraction.facts  # a real new version, whose write fails on a malformed robot IRI
+    with pytest.raises(StoreError):
+        store_extraction(any_store, rec, extraction, source="test", robot="urn:robot amr 1")
+    assert _dump(any_store) == before
+    assert current(any_store) == {("terrain", SITE + "ramp", INTERO.Mud)}
+
+
+@pytest.mark.endpoint
+def test_a_reingestion_the_server_rejects_leaves_the_earlier_record(
+    virtuoso_store: Store,
+) -> None:
+    # Every term passes the local checks; Virtuoso refuses the ill-typed integer in the same
+    # single operation that would remove the earlier version.
+    from kg import StoreError
+    from kg.terms import Quad
+    from ontology.namespaces import XSD
+
+    ingest(virtuoso_store, "f2", "mud on the ramp", T0)
+    before = _dump(virtuoso_store)
+    ex = _extractor()
+    rec = RationaleRecord(text="gravel on the ramp", id="f2", time=T0)
+    extraction = ex.extract(rec.text, ex.context_for(rec))
+    bad = Quad(
+        IRI("https://example.org/x"),
+        IRI("https://example.org/n"),
+        Literal("not a number", XSD.integer),
+        source_graph("test"),
+    )
+    with pytest.raises(StoreError):
+        store_extraction(virtuoso_store, rec, extraction, source="test", extra_quads=[bad])
+    assert _dump(virtuoso_store) == before
+    assert current(virtuoso_store) == {("terrain", SITE + "ramp", INTERO.Mud)}

@@ -15,6 +15,20 @@ def test_no_bar_when_not_a_terminal() -> None:
     assert err.getvalue() == ""
 
 
+def _drain(leader: int) -> str:
+    """Everything written to the terminal so far (the writer has closed its end)."""
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # EIO: the other end is closed and all is read
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    return b"".join(chunks).decode("utf-8", "replace")
+
+
 def test_bar_on_a_terminal() -> None:
     leader, follower = pty.openpty()
     try:
@@ -23,7 +37,7 @@ def test_bar_on_a_terminal() -> None:
                 range(30)
             )
             tty.flush()
-            shown = os.read(leader, 4096).decode("utf-8", "replace")
+        shown = _drain(leader)
         assert "scenarios" in shown and "30/30" in shown
     finally:
         os.close(leader)
