@@ -16,7 +16,7 @@ from pathlib import Path
 
 from kg import Quad, Store
 from kg.errors import MapFormatError, StoreError, StoreUnavailableError
-from kg.gridmap import GridMap, MapHeader, load_map, map_header, register_map
+from kg.gridmap import GridMap, MapHeader, load_map, map_header
 from nlp.errors import RationaleInputError
 from nlp.extract import robot_iri
 from nlp.lexicon import Lexicon
@@ -36,6 +36,8 @@ class Grounding:
     map_iri: str | None = None
     cell: tuple[int, int] | None = None
     quads: tuple[Quad, ...] = field(default_factory=tuple)
+    grid_map: GridMap | None = None
+    """A map file the cell is on: the caller registers it when it stores the record."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,14 +156,13 @@ def ground_record(
     *,
     store: Store | None = None,
     maps: dict[str, GridMap | MapHeader] | None = None,
-    register: bool = True,
 ) -> Grounding:
     """Resolve the record's zone, cell (or pose) and robot against the lexicon and its map.
 
     The map of a cell or pose is the record's map file, else its map IRI, else the grid map of
-    its site in ``store`` (``?site intero:hasGridMap ?map``). With ``register`` a map file is
-    registered in ``store`` (idempotently) so that later plans on the same file see the facts;
-    ``register=False`` (a dry run) or ``store=None`` writes nothing.
+    its site in ``store`` (``?site intero:hasGridMap ?map``). Nothing is written: a map file the
+    cell is on comes back as ``grid_map``, for :func:`kg.gridmap.register_map` when the record is
+    stored, so that later plans on the same file see the facts.
 
     Parameters
     ----------
@@ -219,10 +220,9 @@ def ground_record(
                 f"cell {list(cell)} is outside {frame.what} ({frame.rows} x {frame.cols} cells)",
                 source="cell",
             )
-        if gm is not None and store is not None and register:
-            register_map(store, gm)
         region, rq = region_quads(map_iri, cell, record.radius_m)
         quads.extend(rq)
         location = region if zone is None else zone
     robot = robot_iri(record.robot, lexicon) if record.robot else None
-    return Grounding(location, zone, robot, map_iri, cell, tuple(quads))
+    grid_map = gm if cell is not None else None
+    return Grounding(location, zone, robot, map_iri, cell, tuple(quads), grid_map)

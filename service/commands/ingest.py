@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from kg import serialize_triples
+from kg.gridmap import register_map
 from kg.terms import Triple
 from nlp.errors import RationaleInputError
 from nlp.extract import RationaleExtractor
@@ -186,7 +187,7 @@ def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
             lexicons[rec.site] = load_lexicon(store, site=rec.site)
             extractors[rec.site] = RationaleExtractor(nlp, lexicons[rec.site])
         ex = extractors[rec.site]
-        grounding = ground_record(rec, lexicons[rec.site], store=store, maps=maps, register=False)
+        grounding = ground_record(rec, lexicons[rec.site], store=store, maps=maps)
         ctx_ = ex.context_for(rec, subject=grounding.location)
         prepared.append((rec, grounding, ex.extract(rec.text, ctx_)))
     for rec, grounding, extraction in prepared:
@@ -201,7 +202,8 @@ def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
                 robot=grounding.robot,
             )
         else:
-            ground_record(rec, lexicons[rec.site], store=store, maps=maps)  # registers the map
+            if grounding.grid_map is not None:
+                register_map(store, grounding.grid_map)  # later plans on this file see the facts
             stored = store_extraction(
                 store,
                 rec,
