@@ -14,11 +14,10 @@ __all__ = ["StanfordOpenIEBaseline", "SvoBaseline"]
 from typing import Any
 
 from nlp.clauses import extract_clauses
-from nlp.facts import Fact
+from nlp.facts import Fact, condition_claim, quantity_claim
 from nlp.lexicon import Lexicon
 from nlp.matching import DomainMatcher
 from nlp.quantities import find_quantities
-from ontology.namespaces import INTERO
 
 
 class SvoBaseline:
@@ -45,14 +44,12 @@ class SvoBaseline:
             for m in inside:
                 if m.kind not in ("terrain", "hazard"):
                     continue
-                cat = "terrain" if m.kind == "terrain" else "hazard"
-                if m.iri == INTERO.LocalisationLoss:
-                    cat = "localization"
+                cat, predicate = condition_claim(m.kind, m.iri)
                 out.append(
                     Fact(
                         category=cat,
                         subject=subject,
-                        predicate=INTERO.hasTerrain if cat == "terrain" else INTERO.hasHazard,
+                        predicate=predicate,
                         object=m.iri,
                         polarity=not c.negated,
                         confidence=0.5,
@@ -62,15 +59,15 @@ class SvoBaseline:
                 )
             for q in quantities:
                 if c.start <= q.start < c.end:
-                    speed = q.kind == "speed"
+                    category, predicate, unit = quantity_claim(q.kind)
                     out.append(
                         Fact(
-                            category="speed_limit" if speed else "safety_margin",
+                            category=category,
                             subject=subject,
-                            predicate=INTERO.speedLimit if speed else INTERO.safetyMargin,
+                            predicate=predicate,
                             object=None,
                             value=q.si_value,
-                            unit=q.si_unit,
+                            unit=unit,
                             confidence=0.5,
                             span=(q.start, q.end),
                             subject_from_text=subject is not None,
@@ -119,31 +116,31 @@ class StanfordOpenIEBaseline:
             mentions = self._matcher.mentions(doc)
             places = [m for m in mentions if m.kind in ("zone", "obstacle")]
             subject = places[0].iri if places else None
-            facts = [
-                Fact(
-                    category="localization"
-                    if m.iri == INTERO.LocalisationLoss
-                    else ("terrain" if m.kind == "terrain" else "hazard"),
-                    subject=subject,
-                    predicate=INTERO.hasTerrain if m.kind == "terrain" else INTERO.hasHazard,
-                    object=m.iri,
-                    polarity=not negated,
-                    confidence=0.5,
-                    subject_from_text=subject is not None,
-                )
-                for m in mentions
-                if m.kind in ("terrain", "hazard")
-            ]
+            facts = []
+            for m in mentions:
+                if m.kind in ("terrain", "hazard"):
+                    cat, predicate = condition_claim(m.kind, m.iri)
+                    facts.append(
+                        Fact(
+                            category=cat,
+                            subject=subject,
+                            predicate=predicate,
+                            object=m.iri,
+                            polarity=not negated,
+                            confidence=0.5,
+                            subject_from_text=subject is not None,
+                        )
+                    )
             for q in find_quantities(doc.text):
-                speed = q.kind == "speed"
+                category, predicate, unit = quantity_claim(q.kind)
                 facts.append(
                     Fact(
-                        category="speed_limit" if speed else "safety_margin",
+                        category=category,
                         subject=subject,
-                        predicate=INTERO.speedLimit if speed else INTERO.safetyMargin,
+                        predicate=predicate,
                         object=None,
                         value=q.si_value,
-                        unit=q.si_unit,
+                        unit=unit,
                         confidence=0.5,
                         subject_from_text=subject is not None,
                     )

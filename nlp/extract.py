@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from nlp.clauses import extract_clauses
-from nlp.facts import Extraction, Fact, Precondition
+from nlp.facts import Extraction, Fact, Precondition, condition_claim, quantity_claim
 from nlp.lexicon import Lexicon
 from nlp.matching import DomainMatcher, Mention
 from nlp.quantities import Quantity, find_quantities
@@ -413,10 +413,7 @@ class RationaleExtractor:
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             polarity = not self._negated(doc, clause, m)
-            cat = "terrain" if m.kind == "terrain" else "hazard"
-            if m.iri == INTERO.LocalisationLoss:
-                cat = "localization"
-            predicate = INTERO.hasTerrain if m.kind == "terrain" else INTERO.hasHazard
+            cat, predicate = condition_claim(m.kind, m.iri)
             span = (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1]))
             out.append(
                 Fact(
@@ -470,22 +467,7 @@ class RationaleExtractor:
                     continue
                 used_q.add(qi)
                 place = self._place_for(clause, clauses, ci, sent_places, _tok_at(doc, q.start))
-                subject, zlabel, from_text = self._subject(doc, place, ctx)
-                out.append(
-                    Fact(
-                        category="speed_limit",
-                        subject=subject,
-                        predicate=INTERO.speedLimit,
-                        object=None,
-                        value=q.si_value,
-                        unit="m/s",
-                        confidence=0.9,
-                        span=(q.start, q.end),
-                        zone_label=zlabel,
-                        subject_from_text=from_text,
-                        evidence=doc.text[q.start : q.end],
-                    )
-                )
+                out.append(_quantity_fact(doc, q, self._subject(doc, place, ctx), 0.9))
             else:
                 used_q.add(qi)
                 window = doc.text[
@@ -507,22 +489,7 @@ class RationaleExtractor:
                             clause, clauses, ci, sent_places, _tok_at(doc, q.start)
                         )
                     )
-                    subject, zlabel, from_text = self._subject(doc, place, ctx)
-                    out.append(
-                        Fact(
-                            category="safety_margin",
-                            subject=subject,
-                            predicate=INTERO.safetyMargin,
-                            object=None,
-                            value=q.si_value,
-                            unit="m",
-                            confidence=0.85,
-                            span=(q.start, q.end),
-                            zone_label=zlabel,
-                            subject_from_text=from_text,
-                            evidence=doc.text[q.start : q.end],
-                        )
-                    )
+                    out.append(_quantity_fact(doc, q, self._subject(doc, place, ctx), 0.85))
                 else:
                     # a size of the condition in the same clause ("30 cm deep pothole")
                     for k in range(len(out) - 1, -1, -1):
@@ -987,6 +954,27 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         # "... until the pour is done": the condition itself is not what is done
         return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))
     return False
+
+
+def _quantity_fact(
+    doc: Any, q: Quantity, where: tuple[str | None, str | None, bool], confidence: float
+) -> Fact:
+    """The speed limit or safety margin a quantity states, about ``where`` (see ``_subject``)."""
+    category, predicate, unit = quantity_claim(q.kind)
+    subject, zone_label, from_text = where
+    return Fact(
+        category=category,
+        subject=subject,
+        predicate=predicate,
+        object=None,
+        value=q.si_value,
+        unit=unit,
+        confidence=confidence,
+        span=(q.start, q.end),
+        zone_label=zone_label,
+        subject_from_text=from_text,
+        evidence=doc.text[q.start : q.end],
+    )
 
 
 _BETWEEN_GLUE = frozenset({"the", "a", "an", "both"})

@@ -9,6 +9,8 @@ __all__ = [
     "Extraction",
     "Fact",
     "Precondition",
+    "condition_claim",
+    "quantity_claim",
 ]
 
 from dataclasses import dataclass, field
@@ -156,6 +158,25 @@ class Fact:
         if self.until is not None:
             out["valid_until"] = f"{self.until[0]:02d}:{self.until[1]:02d}"
         return out
+
+
+def condition_claim(kind: str, term: str | None) -> tuple[str, str]:
+    """``(category, predicate)`` of a terrain or hazard term found in a text.
+
+    Localisation loss is a hazard in the ontology but its own category in the reports.
+    """
+    if term == INTERO.LocalisationLoss:
+        return "localization", INTERO.hasHazard
+    if kind == "terrain":
+        return "terrain", INTERO.hasTerrain
+    return "hazard", INTERO.hasHazard
+
+
+def quantity_claim(kind: str) -> tuple[str, str, str]:
+    """``(category, predicate, unit)`` of a quantity: a speed limits speed, a length keeps clear."""
+    if kind == "speed":
+        return "speed_limit", INTERO.speedLimit, "m/s"
+    return "safety_margin", INTERO.safetyMargin, "m"
 
 
 @dataclass(frozen=True, slots=True)
