@@ -12,13 +12,13 @@ import argparse
 import contextlib
 import io
 import json
-import re
 import shlex
 import shutil
 import sys
 from pathlib import Path
 
 from ontology.namespaces import GRAPH_ONTOLOGY
+from service import jsonout
 from service.cli import main as intero
 
 SITE = "https://example.org/site/riverside#riverside"
@@ -112,9 +112,7 @@ def _show(text: str) -> str:
         doc = json.loads(text)
     except json.JSONDecodeError:
         return text
-    text = json.dumps(_compact(doc), indent=1, ensure_ascii=False)
-    # Keep short lists of numbers (cells, spans) on one line.
-    return re.sub(r"\[\s+([-\d.e]+),\s+([-\d.e]+)\s+\]", r"[\1, \2]", text)
+    return jsonout.dumps(_compact(doc))
 
 
 def main(argv: list[str] | None = None) -> int:
