@@ -33,6 +33,13 @@ ROBOTS_TTL = """
 TEXT = 'Loose gravel "here" -- take it slow; } DROP ALL'
 
 
+def _gravel_event(at: dt.datetime) -> DissonanceRecord:
+    """amr2's 6 s of dissonance on the gravel, caused by intervention "0"."""
+    return DissonanceRecord(
+        "amr2", at, at + dt.timedelta(seconds=6), 0.33, 0.3, 6.0, CellBox(62, 62, 52, 61), "0"
+    )
+
+
 def _write(store: OxigraphStore, run_id: str = "run-1") -> dict[str, object]:
     at = T0 + dt.timedelta(seconds=10)
     w = write_control_events(
@@ -53,18 +60,7 @@ def _write(store: OxigraphStore, run_id: str = "run-1") -> dict[str, object]:
             ),
             InterventionRecord("1", "amr1", at, 2.0, -0.3, "nudge", 0.8),
         ],
-        dissonance=[
-            DissonanceRecord(
-                "amr2",
-                at,
-                at + dt.timedelta(seconds=6),
-                0.33,
-                0.3,
-                6.0,
-                CellBox(62, 62, 52, 61),
-                "0",
-            )
-        ],
+        dissonance=[_gravel_event(at)],
         alerts=[
             AlertRecord(
                 ("amr1", "amr2"),
@@ -206,18 +202,7 @@ def test_event_quads_conform_to_the_shapes(tmp_path: Path) -> None:
                 "0", "amr2", at, 6.0, -0.6, TEXT, 0.5, "Tom", "rr-1", CellBox(62, 62, 55, 55)
             )
         ],
-        dissonance=[
-            DissonanceRecord(
-                "amr2",
-                at,
-                at + dt.timedelta(seconds=6),
-                0.33,
-                0.3,
-                6.0,
-                CellBox(62, 62, 52, 61),
-                "0",
-            )
-        ],
+        dissonance=[_gravel_event(at)],
         alerts=[AlertRecord(("amr1", "amr2"), T0, at, 1.41, 1.5, 10.0, CellBox(15, 18, 96, 99))],
         map_iri=s + "map",
         label="shapes test",

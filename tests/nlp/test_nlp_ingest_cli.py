@@ -31,22 +31,12 @@ def store_dir(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
 
 
 def test_text_is_ingested_and_printed(store_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    c1 = [
+        "--store", str(store_dir), "ingest", "--text", "mud on the ramp, 0.3 m/s max",
+        "--robot", "amr1", "--author", "Maria", "--time", "2026-03-03T07:00:00Z", "--id", "c1",
+    ]  # fmt: skip
     code, out, _ = run(
-        [
-            "--store",
-            str(store_dir),
-            "ingest",
-            "--text",
-            "mud on the ramp, 0.3 m/s max",
-            "--robot",
-            "amr1",
-            "--author",
-            "Maria",
-            "--time",
-            "2026-03-03T07:00:00Z",
-            "--id",
-            "c1",
-        ],
+        c1,
         capsys,
     )
     assert code == 0
@@ -73,21 +63,7 @@ def test_text_is_ingested_and_printed(store_dir: Path, capsys: pytest.CaptureFix
         store.close()
     # the same id again: nothing is added
     run(
-        [
-            "--store",
-            str(store_dir),
-            "ingest",
-            "--text",
-            "mud on the ramp, 0.3 m/s max",
-            "--robot",
-            "amr1",
-            "--author",
-            "Maria",
-            "--time",
-            "2026-03-03T07:00:00Z",
-            "--id",
-            "c1",
-        ],
+        c1,
         capsys,
     )
     store = OxigraphStore(store_dir)
