@@ -37,7 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from kg.gridmap import load_map  # noqa: E402
-from planner.mapf import MapfUnsolvedError, independent_paths, solve_mapf  # noqa: E402
+from planner.errors import MapfUnsolvedError  # noqa: E402
+from planner.mapf import independent_paths, solve_mapf  # noqa: E402
 from planner.scenario import read_scenario  # noqa: E402
 from planner.spacetime import warm_up  # noqa: E402
 from planner.validate_plan import plan_conflicts  # noqa: E402

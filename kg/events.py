@@ -33,6 +33,7 @@ __all__ = [
     "EVENT_BASE",
     "AlertRecord",
     "CellBox",
+    "CollisionRecord",
     "DissonanceRecord",
     "InterventionRecord",
     "StoredAlert",
@@ -140,6 +141,19 @@ class AlertRecord:
 
 
 @dataclass(frozen=True)
+class CollisionRecord:
+    """A collision to write: ``robots`` (one robot on a blocked cell, two robots overlapping,
+    or a robot and ``arm:ID`` / ``obstacle`` in contact), the stretch of time, the overlap."""
+
+    robots: tuple[str, ...]
+    kind: str
+    start: dt.datetime
+    end: dt.datetime
+    overlap_m: float
+    region: CellBox | None = None
+
+
+@dataclass(frozen=True)
 class WrittenEvents:
     """IRIs written by :func:`write_control_events`."""
 
@@ -147,6 +161,7 @@ class WrittenEvents:
     interventions: dict[str, str] = field(default_factory=dict)
     dissonance: list[str] = field(default_factory=list)
     alerts: list[str] = field(default_factory=list)
+    collisions: list[str] = field(default_factory=list)
     triples: int = 0
 
 
@@ -229,6 +244,7 @@ def write_control_events(
     interventions: Sequence[InterventionRecord] = (),
     dissonance: Sequence[DissonanceRecord] = (),
     alerts: Sequence[AlertRecord] = (),
+    collisions: Sequence[CollisionRecord] = (),
     map_iri: str | None = None,
     label: str | None = None,
     graph: str = GRAPH_EVENTS,
@@ -247,6 +263,7 @@ def write_control_events(
     """
     ids = {i.robot for i in interventions} | {d.robot for d in dissonance}
     ids |= {r for a in alerts for r in a.robots}
+    ids |= {r for c in collisions for r in c.robots}
     quads, written = control_event_quads(
         run_id=run_id,
         started_at=started_at,
@@ -254,6 +271,7 @@ def write_control_events(
         interventions=interventions,
         dissonance=dissonance,
         alerts=alerts,
+        collisions=collisions,
         map_iri=map_iri,
         label=label,
         graph=graph,
@@ -272,6 +290,7 @@ def write_control_events(
         interventions=written.interventions,
         dissonance=written.dissonance,
         alerts=written.alerts,
+        collisions=written.collisions,
         triples=added,
     )
 
@@ -284,6 +303,7 @@ def control_event_quads(
     interventions: Sequence[InterventionRecord] = (),
     dissonance: Sequence[DissonanceRecord] = (),
     alerts: Sequence[AlertRecord] = (),
+    collisions: Sequence[CollisionRecord] = (),
     map_iri: str | None = None,
     label: str | None = None,
     graph: str = GRAPH_EVENTS,
@@ -317,6 +337,7 @@ def control_event_quads(
     w = _Writer(graph, map_iri)
     ids = {i.robot for i in interventions} | {d.robot for d in dissonance}
     ids |= {r for a in alerts for r in a.robots}
+    ids |= {r for c in collisions for r in c.robots if ":" not in r and r != "obstacle"}
     robots = dict(robots)
     for rid in sorted(ids - set(robots)):
         node = f"{ROBOT_BASE}{urllib.parse.quote(rid, safe='')}"
@@ -384,6 +405,20 @@ def control_event_quads(
         w.add(node, INTERO.distanceThreshold, _number(al.threshold_m, "distanceThreshold"))
         w.add(node, INTERO.duration, _number(al.duration_s, "duration"))
         w.region(node, al.region)
+    for n, co in enumerate(collisions):
+        node = f"{run}/collision/{n}"
+        written.collisions.append(node)
+        w.add(node, RDF.type, IRI(INTERO.Collision))
+        for rid in co.robots:
+            if rid in robots:
+                w.add(node, INTERO.robot, IRI(robots[rid]))
+            else:  # an arm or an obstacle the backend touched
+                w.add(node, INTERO.collidedWith, literal(rid))
+        w.add(node, INTERO.collisionKind, literal(co.kind))
+        w.add(node, PROV.wasGeneratedBy, IRI(run))
+        w.interval(node, co.start, co.end)
+        w.add(node, INTERO.overlap, _number(co.overlap_m, "overlap"))
+        w.region(node, co.region)
     return w.quads, written
 
 

@@ -34,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kg.errors import MapFormatError, StoreError
+from kg.grid import GridFrame
 from kg.store import Store
 from kg.terms import IRI, Quad, literal
 from ontology.namespaces import GRAPH_MAPS, INTERO, MAP_BASE, RDF
@@ -102,20 +103,29 @@ class GridMap:
         """Whether ``(row, col)`` is a cell of this map."""
         return 0 <= row < self.rows and 0 <= col < self.cols
 
+    @property
+    def frame(self) -> GridFrame:
+        """The map's metric frame (the one cell <-> pose conversion)."""
+        return GridFrame(
+            rows=self.rows,
+            cols=self.cols,
+            resolution=float(self.resolution),
+            origin=(float(self.origin[0]), float(self.origin[1])),
+        )
+
+    @property
+    def content_hash(self) -> str:
+        """sha256 hex of the occupancy grid (``intero:contentHash``)."""
+        return content_hash(self.blocked, self.resolution)
+
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """The cell ``(row, col)`` holding the REP-103 pose ``(x, y)`` (may be out of bounds)."""
-        ox, oy = self.origin
-        col = math.floor((x - ox) / self.resolution)
-        row = self.rows - 1 - math.floor((y - oy) / self.resolution)
-        return (row, col)
+        return tuple(self.frame.cell_of(x, y))  # type: ignore[return-value]
 
     def pose_of(self, row: int, col: int) -> tuple[float, float]:
         """The REP-103 pose ``(x, y)`` of the centre of cell ``(row, col)``."""
-        ox, oy = self.origin
-        return (
-            ox + (col + 0.5) * self.resolution,
-            oy + (self.rows - 1 - row + 0.5) * self.resolution,
-        )
+        p = self.frame.center((row, col))
+        return (p.x, p.y)
 
     def multipliers(self) -> FloatGrid:
         """The file's own per-cell cost multipliers (ones where it has none)."""

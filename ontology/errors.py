@@ -10,6 +10,7 @@ from __future__ import annotations
 __all__ = ["InputError", "InteroError", "OntologyError", "ValidationError", "Violation"]
 
 from dataclasses import dataclass
+from typing import Any
 
 
 class InteroError(Exception):
@@ -42,6 +43,24 @@ class InputError(InteroError):
         self.line = line
         self.column = column
         super().__init__(self.__str__())
+
+    @classmethod
+    def from_validation(cls, exc: Any, source: str | None = None) -> InputError:
+        """The first error of a ``pydantic.ValidationError`` as an :class:`InputError` naming its
+        field path (``robots[1].goal: ...``) in ``source`` (a file name, when known)."""
+        errors = exc.errors()
+        err = errors[0]
+        path = ""
+        for part in err["loc"]:
+            path += f"[{part}]" if isinstance(part, int) else (f".{part}" if path else str(part))
+        message = str(err["msg"]).removeprefix("Value error, ")
+        if err.get("type") == "missing":
+            message = "missing"
+        elif "input" in err and err["type"] not in ("value_error", "assertion_error"):
+            message += f", got {err['input']!r}"
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        where = f"{source}: {path}" if source and path else (source or path or None)
+        return cls(f"{message}{more}", source=where)
 
     def location(self) -> str:
         """``file:line:column`` as far as known, or an empty string."""

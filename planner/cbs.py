@@ -19,6 +19,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from planner.errors import MapfUnsolvedError
 from planner.spacetime import (
     IntArray,
     ReservationTable,
@@ -128,7 +129,6 @@ def solve_cbs(
     MapfUnsolvedError
         When the time is up or the tree runs out (names the agents of the last conflict).
     """
-    from planner.mapf import MapfUnsolvedError
 
     n = len(starts)
     cols = grid.shape[1]

@@ -14,53 +14,39 @@ from __future__ import annotations
 
 __all__ = [
     "MapfResult",
-    "MapfUnsolvedError",
     "independent_paths",
-    "plan_robots",
     "solve_mapf",
 ]
 
+import itertools
 import logging
 import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from planner.errors import PlanningError
+from kg.grid import Cell as GridCell
+from kg.grid import GridFrame
+from kg.trajectory import RobotParams
+from planner.errors import MapfUnsolvedError, PlanInputError
+from planner.plan import MapRef, Plan, TimedPath
 from planner.spacetime import (
     UNREACHABLE,
     ReservationTable,
     SpaceTimeGrid,
-    TimedPath,
+    TickPath,
     move_ticks,
     search_leg,
     warm_up,
 )
 
-if TYPE_CHECKING:
-    from kg.hypergraph import TaskSpace
-    from planner.tasks import PlanOptions, RobotPlanSet, RobotSpec
-
 logger = logging.getLogger(__name__)
 
 Cell = tuple[int, int]
-
-
-class MapfUnsolvedError(PlanningError):
-    """No conflict-free plan within the limits; ``robots`` names the agents that could not be
-    planned (in the last order tried) and ``blocking`` the agents whose reservations stopped them.
-    """
-
-    def __init__(
-        self, message: str, *, robots: list[str] | None = None, blocking: list[str] | None = None
-    ) -> None:
-        self.robots = robots or []
-        self.blocking = blocking or []
-        super().__init__(message)
 
 
 @dataclass
@@ -82,6 +68,40 @@ class MapfResult:
     @property
     def sum_of_costs(self) -> int:
         return int(sum(self.arrivals))
+
+    def to_plan(self, *, frame: GridFrame, map_ref: MapRef, tick_s: float = 1.0) -> Plan:
+        """The plan document: agent ``i`` is robot ``"i"``, a point (footprint 0) moving one cell
+        per ``tick_s`` (its top speed one cell length per tick; a high acceleration stands for the
+        unit-time model's instant starts)."""
+        robots = []
+        for i, cells in enumerate(self.paths):
+            rid = str(i)
+            params = RobotParams(
+                id=rid,
+                max_speed=math.sqrt(2) * frame.resolution / tick_s,
+                max_acceleration=10.0 * frame.resolution / tick_s**2,
+                footprint_radius=0.0,
+            )
+            path = tuple(GridCell(int(r), int(c)) for r, c in cells)
+            steps = [math.dist(a, b) for a, b in itertools.pairwise(path)]
+            robots.append(
+                TimedPath(
+                    robot=rid,
+                    params=params,
+                    cells=path,
+                    times=tuple(k * tick_s for k in range(len(path))),
+                    arrival=self.arrivals[i] * tick_s,
+                    length_m=round(frame.resolution * sum(steps), 4),
+                )
+            )
+        return Plan(
+            map=map_ref,
+            frame=frame,
+            robots=tuple(robots),
+            makespan=self.makespan * tick_s,
+            sum_of_costs=self.sum_of_costs * tick_s,
+            search={"seconds": round(self.seconds, 6), "attempts": self.attempts},
+        )
 
     def to_json(self, starts: Sequence[Cell], goals: Sequence[Cell]) -> dict[str, Any]:
         """The ``intero plan --scen`` JSON shape."""
@@ -111,14 +131,11 @@ def _check_instance(
         seen: dict[Cell, int] = {}
         for i, (r, c) in enumerate(cells):
             if not (0 <= r < rows and 0 <= c < cols):
-                raise MapfUnsolvedError(f"agent {i}: {name} {(r, c)} is off the map")
+                raise PlanInputError(f"agent {i}: {name} {[r, c]} is off the {rows}x{cols} map")
             if not passable[r, c]:
-                raise MapfUnsolvedError(f"agent {i}: {name} {(r, c)} is blocked", robots=[str(i)])
+                raise PlanInputError(f"agent {i}: {name} {[r, c]} is a blocked cell")
             if (r, c) in seen:
-                raise MapfUnsolvedError(
-                    f"agents {seen[(r, c)]} and {i} share the {name} {(r, c)}",
-                    robots=[str(seen[(r, c)]), str(i)],
-                )
+                raise PlanInputError(f"agents {seen[(r, c)]} and {i} share the {name} {[r, c]}")
             seen[(r, c)] = i
 
 
@@ -196,7 +213,7 @@ def solve_mapf(
         attempts += 1
         tried.add(tuple(order))
         table = ReservationTable(grid.passable.size, horizon)
-        planned: dict[int, TimedPath] = {}
+        planned: dict[int, TickPath] = {}
         failed = -1
         for agent in order:
             if time.perf_counter() > deadline:
@@ -247,7 +264,7 @@ def solve_mapf(
     )
 
 
-def _unit_path(grid: SpaceTimeGrid, path: TimedPath) -> list[Cell]:
+def _unit_path(grid: SpaceTimeGrid, path: TickPath) -> list[Cell]:
     # last arrival: the tick after which the agent never leaves its goal
     positions = path.positions(int(path.times[-1]) + 1)
     return [grid.rc(int(c)) for c in positions]
@@ -289,37 +306,3 @@ def independent_paths(
         assert path is not None  # reachable and nothing reserved
         out.append(_unit_path(grid, path))
     return out
-
-
-def plan_robots(
-    passable: npt.NDArray[np.bool_],
-    robots: Sequence[RobotSpec],
-    *,
-    resolution: float = 1.0,
-    task_space: TaskSpace | None = None,
-    speed_limit: npt.NDArray[np.float64] | None = None,
-    options: PlanOptions | None = None,
-) -> RobotPlanSet:
-    """Plan site robots (speeds, footprints, task chains, gated zones): see
-    :func:`planner.tasks.plan_site_robots`; :func:`planner.tasks.load_site_problem` compiles a
-    site of the store into these arguments.
-
-    Raises
-    ------
-    UnsatisfiedPreconditionError
-        When a precondition can never hold (names it and the robots involved).
-    MapfUnsolvedError
-        When the robots cannot be planned conflict-free within the limits (names them).
-    PlanningError
-        For an unusable start, goal or task.
-    """
-    from planner.tasks import plan_site_robots
-
-    return plan_site_robots(
-        passable,
-        robots,
-        resolution=resolution,
-        task_space=task_space,
-        speed_limit=speed_limit,
-        options=options,
-    )

@@ -26,7 +26,7 @@ __all__ = [
     "UNREACHABLE",
     "ReservationTable",
     "SpaceTimeGrid",
-    "TimedPath",
+    "TickPath",
     "move_ticks",
     "search_leg",
     "warm_up",
@@ -418,7 +418,7 @@ class SpaceTimeGrid:
 
 
 @dataclass
-class TimedPath:
+class TickPath:
     """Positions of one robot: ``cells[i]`` reached at tick ``times[i]`` (strictly increasing)."""
 
     cells: IntArray
@@ -459,7 +459,7 @@ class ReservationTable:
         self.last_occ = np.full(self.n_cells, -1, dtype=np.int32)
 
     def reserve(
-        self, agent: int, path: TimedPath, *, radius: float = 0.0, park: bool = True
+        self, agent: int, path: TickPath, *, radius: float = 0.0, park: bool = True
     ) -> None:
         """Hold ``path`` for ``agent``; with ``park`` the robot stays at its last cell for good."""
         t0 = int(path.times[0])
@@ -513,7 +513,7 @@ def search_leg(
     heuristic: IntArray | None = None,
     max_expansions: int = 2_000_000,
     banned_moves: list[tuple[int, int, int]] | None = None,
-) -> TimedPath | None:
+) -> TickPath | None:
     """One leg of one robot through the reserved space-time, or ``None`` when there is none.
 
     ``dwell`` is the number of ticks the robot must be able to stay at ``goal`` after arriving,
@@ -564,7 +564,7 @@ def search_leg(
     logger.debug("agent %d: %d expansions, %d states", agent, expansions, len(cells))
     if len(cells) == 0:
         return None
-    return TimedPath(cells, times)
+    return TickPath(cells, times)
 
 
 def _bans(moves: list[tuple[int, int, int]] | None) -> tuple[IntArray, IntArray, IntArray]:

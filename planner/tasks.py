@@ -30,7 +30,6 @@ __all__ = [
     "RobotPlanSet",
     "RobotSpec",
     "SiteProblem",
-    "Wait",
     "load_site_problem",
     "plan_site_robots",
 ]
@@ -40,22 +39,30 @@ import itertools
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from kg.grid import Cell as GridCell
+from kg.grid import GridFrame
 from kg.hypergraph import PreconditionInfo, TaskInfo, TaskSpace
 from kg.store import Store
-from planner.errors import PlanningError, UnsatisfiedPreconditionError
+from kg.trajectory import RobotParams
+from planner.errors import (
+    MapfUnsolvedError,
+    PlanInputError,
+    PlanningError,
+    UnsatisfiedPreconditionError,
+)
+from planner.plan import KnowledgeState, MapRef, Plan, TimedPath, Wait
 from planner.spacetime import (
     FOREVER,
     UNREACHABLE,
     ReservationTable,
     SpaceTimeGrid,
-    TimedPath,
+    TickPath,
     move_ticks,
     search_leg,
     warm_up,
@@ -93,32 +100,6 @@ class PlanOptions:
     max_orders: int = 24
 
 
-@dataclass(frozen=True)
-class Wait:
-    at: Cell
-    start_s: float
-    end_s: float
-    reason: str
-    precondition: str | None = None
-    robot: str | None = None
-    task: str | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        """``at``/``from``/``to``/``reason``, and the machine-readable cause where known:
-        ``precondition`` (IRI), ``robot`` (id), ``task`` (IRI)."""
-        out: dict[str, Any] = {
-            "at": list(self.at),
-            "from": round(self.start_s, 3),
-            "to": round(self.end_s, 3),
-            "reason": self.reason,
-        }
-        for key in ("precondition", "robot", "task"):
-            value = getattr(self, key)
-            if value is not None:
-                out[key] = value
-        return out
-
-
 @dataclass
 class RobotPlan:
     id: str
@@ -130,14 +111,23 @@ class RobotPlan:
     radius_cells: float
     task_windows: dict[str, tuple[float, float]] = field(default_factory=dict)
 
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "id": self.id,
-            "path": [list(c) for c in self.cells],
-            "times": [round(t, 3) for t in self.times_s],
-            "waits": [w.to_json() for w in self.waits],
-            "arrival": round(self.arrival_s, 3),
-        }
+    def length_m(self, resolution: float) -> float:
+        """The length of the path through the cell centres (m)."""
+        return resolution * sum(
+            math.dist(a, b) for a, b in itertools.pairwise(self.cells) if a != b
+        )
+
+    def timed_path(self, params: RobotParams, resolution: float) -> TimedPath:
+        """This robot's part of the plan document."""
+        return TimedPath(
+            robot=self.id,
+            params=params,
+            cells=tuple(GridCell(*c) for c in self.cells),
+            times=tuple(round(t, 3) for t in self.times_s),
+            waits=tuple(self.waits),
+            arrival=round(self.arrival_s, 3),
+            length_m=round(self.length_m(resolution), 4),
+        )
 
 
 @dataclass
@@ -160,12 +150,23 @@ class RobotPlanSet:
     def plan(self, robot_id: str) -> RobotPlan:
         return next(r for r in self.robots if r.id == robot_id)
 
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "robots": [r.to_json() for r in self.robots],
-            "makespan": round(self.makespan, 3),
-            "sum_of_costs": round(self.sum_of_costs, 3),
-        }
+    def to_plan(
+        self,
+        *,
+        frame: GridFrame,
+        map_ref: MapRef,
+        params: Mapping[str, RobotParams],
+        knowledge: KnowledgeState | None = None,
+    ) -> Plan:
+        """The plan document; ``params`` gives every robot's kinematic limits."""
+        return Plan(
+            map=map_ref,
+            frame=frame,
+            knowledge=knowledge or KnowledgeState(),
+            robots=tuple(r.timed_path(params[r.id], frame.resolution) for r in self.robots),
+            makespan=round(self.makespan, 3),
+            sum_of_costs=round(self.sum_of_costs, 3),
+        )
 
 
 @dataclass(frozen=True)
@@ -264,14 +265,14 @@ def _robot_iri(spec: RobotSpec, space: TaskSpace | None) -> str | None:
 def _task_chain(task_iri: str, robot_iri: str | None, space: TaskSpace) -> list[TaskInfo]:
     """The tasks of the same robot linked to ``task_iri``, in dependency order."""
     if task_iri not in space.tasks:
-        raise PlanningError(f"task {task_iri} is not in the store")
+        raise PlanInputError(f"task {task_iri} is not in the store")
     first = space.tasks[task_iri]
     owner = robot_iri or next(iter(first.assigned_to), None)
     if owner is None:
-        raise PlanningError(f"task {task_iri} is assigned to no robot")
+        raise PlanInputError(f"task {task_iri} is assigned to no robot")
     mine = {t.iri: t for t in space.tasks.values() if owner in t.assigned_to}
     if task_iri not in mine:
-        raise PlanningError(f"task {task_iri} is not assigned to robot {owner}")
+        raise PlanInputError(f"task {task_iri} is not assigned to robot {owner}")
     before = _task_order_edges(space)
     # the connected part (over all tasks, so links through an arm's task count) holding task_iri
     adj: dict[str, set[str]] = {t: set() for t in space.tasks}
@@ -394,17 +395,15 @@ def plan_site_robots(
         When a start, goal or task is unusable, or no conflict-free plan is found within the
         limits (:class:`planner.mapf.MapfUnsolvedError` naming the robots).
     """
-    from planner.mapf import MapfUnsolvedError
-
     warm_up()
     t_begin = time.perf_counter()
     opts = options or PlanOptions()
     passable = np.asarray(passable, dtype=bool)
     if not robots:
-        raise PlanningError("no robots to plan")
+        raise PlanInputError("no robots to plan")
     ids = [r.id for r in robots]
     if len(set(ids)) != len(ids):
-        raise PlanningError(f"robot ids repeat: {ids}")
+        raise PlanInputError(f"robot ids repeat: {ids}")
     vmax = max(r.speed for r in robots)
     tick_s = resolution / (vmax * opts.ticks_per_cell)
     specs: list[_Robot] = []
@@ -413,7 +412,7 @@ def plan_site_robots(
         if spec.goal is not None:
             _check_cell(passable, spec.goal, f"robot {spec.id}: goal")
         if spec.goal is None and spec.task is None:
-            raise PlanningError(f"robot {spec.id}: neither a goal nor a task")
+            raise PlanInputError(f"robot {spec.id}: neither a goal nor a task")
         ticks = move_ticks(
             passable,
             connectivity=opts.connectivity,
@@ -465,24 +464,23 @@ def plan_site_robots(
 def _check_cell(passable: BoolGrid, cell: Cell, what: str) -> None:
     r, c = cell
     if not (0 <= r < passable.shape[0] and 0 <= c < passable.shape[1]):
-        raise PlanningError(f"{what} {list(cell)} is off the {passable.shape} map")
+        raise PlanInputError(
+            f"{what} {list(cell)} is off the {passable.shape[0]}x{passable.shape[1]} map"
+        )
     if not passable[r, c]:
-        raise PlanningError(f"{what} {list(cell)} is a blocked cell")
+        raise PlanInputError(f"{what} {list(cell)} is a blocked cell")
 
 
 def _check_separation(robots: list[_Robot], what: str, cells: list[Cell]) -> None:
-    from planner.mapf import MapfUnsolvedError
-
     for i, j in itertools.combinations(range(len(robots)), 2):
         sep = robots[i].radius_cells + robots[j].radius_cells
         d = math.dist(cells[i], cells[j])
         if d < max(sep, 1e-9) - 1e-9 or cells[i] == cells[j]:
             a, b = robots[i].spec.id, robots[j].spec.id
-            raise MapfUnsolvedError(
+            need = f"their footprints need {sep:.2f}" if sep > 1e-9 else "they cannot share a cell"
+            raise PlanInputError(
                 f"robots {a} and {b}: their {what} cells {list(cells[i])} and {list(cells[j])} "
-                f"are {d:.2f} cells apart, their footprints need {sep:.2f}",
-                robots=[a, b],
-                blocking=[a, b],
+                f"are {d:.2f} cells apart, {need}"
             )
 
 
@@ -567,7 +565,7 @@ def _build_itinerary(
         final_goals.append(spec.goal)
         return
     if space is None:
-        raise PlanningError(f"robot {spec.id}: a task needs the store's task space (--site)")
+        raise PlanInputError(f"robot {spec.id}: a task needs the store's task space (--site)")
     chain = _task_chain(spec.task, robot.iri, space)
     robot.tasks = chain
     legs: list[_Leg] = []
@@ -737,14 +735,12 @@ def _plan_order(
     opts: PlanOptions,
     deadline: float,
 ) -> RobotPlanSet:
-    from planner.mapf import MapfUnsolvedError
-
     passable = robots[0].grid.passable
     rows, cols = passable.shape
     table = ReservationTable(rows * cols, horizon)
     ctx = _Context(horizon)
     for k, (aid, cell, rad) in enumerate(arms):
-        path = TimedPath(np.array([cell[0] * cols + cell[1]], np.int32), np.array([0], np.int32))
+        path = TickPath(np.array([cell[0] * cols + cell[1]], np.int32), np.array([0], np.int32))
         table.reserve(len(robots) + k, path, radius=max(rad, 1e-6))
         ctx.positions[aid] = np.full(horizon, cell[0] * cols + cell[1], dtype=np.int32)
     ids_by_agent = {r.index: r.spec.id for r in robots}
@@ -762,7 +758,7 @@ def _plan_order(
         full[len(positions) :] = positions[-1]
         ctx.positions[robot.spec.id] = full
         ctx.robot_end[robot.spec.id] = len(positions) - 1
-        path = TimedPath(positions, np.arange(len(positions), dtype=np.int32))
+        path = TickPath(positions, np.arange(len(positions), dtype=np.int32))
         table.reserve(robot.index, path, radius=robot.radius_cells)
         task_times.update(plan.task_windows)
     for task, end in ctx.task_end.items():
@@ -982,8 +978,6 @@ def _plan_robot(
     opts: PlanOptions,
     ids_by_agent: dict[int, str],
 ) -> RobotPlan:
-    from planner.mapf import MapfUnsolvedError
-
     grid = robot.grid
     rows, cols = grid.shape
     n = rows * cols
@@ -1093,7 +1087,13 @@ def _plan_robot(
         if dwell > 0 and not leg.last:
             reason, task_ref = _dwell_reason(leg, space)
             waits.append(
-                Wait(here, arrival * tick_s, (arrival + dwell) * tick_s, reason, task=task_ref)
+                Wait(
+                    at=here,
+                    start=arrival * tick_s,
+                    end=(arrival + dwell) * tick_s,
+                    reason=reason,
+                    task=task_ref,
+                )
             )
             t = arrival + dwell
             states.append((grid.cell(here), t))
@@ -1218,10 +1218,10 @@ def _wait_reason(
             causes.append(g)
     if causes:
         return Wait(
-            at,
-            t0 * tick_s,
-            t1 * tick_s,
-            "; ".join(dict.fromkeys(g.reason for g in causes)),
+            at=at,
+            start=t0 * tick_s,
+            end=t1 * tick_s,
+            reason="; ".join(dict.fromkeys(g.reason for g in causes)),
             precondition=next((g.precondition for g in causes if g.precondition), None),
             robot=next((g.robot for g in causes if g.robot), None),
             task=next((g.task for g in causes if g.task), None),
@@ -1247,24 +1247,21 @@ def _wait_reason(
         if best is None or d < best[0]:
             best = (d, rid)
     if best is not None and best[0] <= 4.0 + 2 * robot.radius_cells:
-        return Wait(at, t0 * tick_s, t1 * tick_s, f"robot {best[1]}: giving way", robot=best[1])
-    return Wait(at, t0 * tick_s, t1 * tick_s, "no earlier conflict-free move")
+        return Wait(
+            at=at,
+            start=t0 * tick_s,
+            end=t1 * tick_s,
+            reason=f"robot {best[1]}: giving way",
+            robot=best[1],
+        )
+    return Wait(at=at, start=t0 * tick_s, end=t1 * tick_s, reason="no earlier conflict-free move")
 
 
 def _merge_waits(waits: list[Wait]) -> list[Wait]:
     out: list[Wait] = []
-    for w in sorted(waits, key=lambda w: w.start_s):
-        if out and out[-1].at == w.at and out[-1].reason == w.reason and out[-1].end_s >= w.start_s:
-            prev = out[-1]
-            out[-1] = Wait(
-                prev.at,
-                prev.start_s,
-                max(prev.end_s, w.end_s),
-                prev.reason,
-                prev.precondition,
-                prev.robot,
-                prev.task,
-            )
+    for w in sorted(waits, key=lambda w: w.start):
+        if out and out[-1].at == w.at and out[-1].reason == w.reason and out[-1].end >= w.start:
+            out[-1] = out[-1].model_copy(update={"end": max(out[-1].end, w.end)})
         else:
             out.append(w)
     return out
@@ -1323,8 +1320,6 @@ def _explain_failure(
         if g.mask.ravel()[flat_target] and g.precondition is not None:
             blocking.add(f"precondition {g.precondition}")
     what = f"task {leg.task.iri}" if leg.task is not None else "its goal"
-    from planner.mapf import MapfUnsolvedError
-
     assert unsolved is MapfUnsolvedError
     return MapfUnsolvedError(
         f"robot {robot.spec.id} ({what}) finds no conflict-free way from {list(here)} at "

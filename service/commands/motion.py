@@ -1,17 +1,17 @@
-"""Motion commands: ``simulate-control`` (kinematic shared-control run) and ``plot``.
+"""Motion commands: ``simulate-control`` (a plan document executed with shared control) and
+``plot``.
 
 ``intero simulate-control --plan PLAN.json [--human INPUT.json] [--threshold-m D] [--out DIR]
-[--map FILE | --site IRI] [--resolution M]`` samples every robot of the plan along its path,
-blends the supervisor's inputs in, tracks distances and raises proximity alerts, measures the
-robots' cognitive dissonance, writes ``DIR/summary.json``, the PNG plots and the run
-(``run.json`` + ``run.npz``) to ``DIR``, and stores the dissonance events, alerts and interventions
-in the store's events graph.
+[--map FILE | --site IRI] [--backend kinematic|pybullet]`` executes every robot of the plan
+document (``intero plan`` output) on the plan's own map, at the plan's own robot limits, with
+the supervisor's inputs blended in; tracks distances and raises proximity alerts; reports
+collisions; measures the robots' cognitive dissonance; writes ``DIR/summary.json``, the PNG plots
+and the run (``run.json`` + ``run.npz``) to ``DIR``; and stores the interventions, dissonance
+events, alerts and collisions in the store's events graph.
 
-The plan JSON carries no map resolution: it comes from ``--map FILE`` (the file's cell size, or
-``--resolution`` for formats without one, such as MovingAI ``.map``), from ``--site IRI`` (the
-site's grid map in the store, with its per-cell speed limits), or from ``--resolution`` alone;
-with none of them the cells are taken as 0.5 m (``DEFAULT_RESOLUTION_M``). Robot kinematics come
-from the store with ``--site`` (``intero:maxSpeed`` ...), else the defaults of ``RobotParams``.
+The map is the plan's ``map.source`` (a site in the store or a map file); ``--site`` / ``--map``
+say where it is when it moved. A plan whose map cannot be found, or whose map's content hash
+differs from the plan's, is refused (exit 2, naming the field).
 
 ``intero plot DIR`` re-renders the plots of a saved run.
 """
@@ -26,8 +26,13 @@ import logging
 from pathlib import Path
 
 from ontology.errors import InputError
+from planner.plan import Plan
 from service import jsonout
 from service.context import CliContext
+from service.schemas import load_model, parse_model
+from service.schemas.simulate import SimulateRequest
+from service.usecases.simulate import simulate
+from sim.shared_control import HumanInputs
 
 logger = logging.getLogger(__name__)
 
@@ -63,10 +68,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--out", type=Path, default=Path("control-run"), metavar="DIR", help="output directory"
     )
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--map", type=Path, metavar="FILE", help="grid map file")
-    where.add_argument("--site", metavar="IRI", help="site (or grid map) IRI in the store")
+    where.add_argument("--map", type=Path, metavar="FILE", help="grid map file (default: plan's)")
+    where.add_argument("--site", metavar="IRI", help="site IRI in the store (default: plan's)")
     p.add_argument(
-        "--resolution", type=float, metavar="M", help="cell size in m (default: map's, else 0.5)"
+        "--backend",
+        choices=("kinematic", "pybullet"),
+        default="kinematic",
+        help="where the robots move (default: kinematic)",
     )
     p.add_argument("--rate", type=float, default=10.0, metavar="HZ", help="sampling rate (10)")
     p.add_argument("--robot-weight", type=float, default=0.5, help="pooling weight w_r (0.5)")
@@ -104,89 +112,41 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _simulate(args: argparse.Namespace, ctx: CliContext) -> int:
-    from planner.motion import (
-        CellFrame,
-        ControlParams,
-        ControlRun,
-        DissonanceParams,
-        ProfileParams,
-        SharedControlParams,
-        read_human_inputs,
-        read_plan,
-        simulate_control,
-        simulate_on_site,
-    )
-
-    paths = read_plan(args.plan)
-    ids = [p.robot for p in paths]
-    inputs = read_human_inputs(args.human, robots=ids) if args.human else []
-    params = ControlParams(
-        profile=ProfileParams(rate_hz=args.rate),
-        control=SharedControlParams(
-            robot_weight=args.robot_weight, human_weight=args.human_weight, gain=args.gain
-        ),
-        dissonance=DissonanceParams(
-            threshold=args.dissonance_threshold, min_duration_s=args.min_event_s
-        ),
-        threshold_m=args.threshold_m,
-        hysteresis_m=args.hysteresis_m,
-        monte_carlo_samples=args.monte_carlo,
-        speed_sigma=args.speed_sigma,
-        seed=args.seed,
-    )
-    run: ControlRun | None = None
-    frame = None
-    blocked = None
-    map_iri = None
-    if args.map is not None:
-        from kg.gridmap import load_map
-
-        gm = load_map(args.map, resolution=args.resolution)
-        frame, blocked, map_iri = CellFrame.of_map(gm), gm.blocked, gm.iri
-    elif args.site is not None:
-        if args.resolution is not None:
-            raise InputError(
-                "the site's map has its own cell size; drop --resolution", source="--resolution"
-            )
-        run = simulate_on_site(ctx.store(), args.site, paths, human_inputs=inputs, params=params)
-    elif args.resolution is not None:
-        cells = [c for p in paths for c in p.cells]
-        frame = CellFrame.enclosing(cells, args.resolution)
-
-    if run is None:
-        run = simulate_control(
-            paths, human_inputs=inputs, params=params, frame=frame, blocked=blocked, map_iri=map_iri
-        )
-    out: Path = args.out
-    run.save(out)
-    summary = run.summary()
-    if not args.no_plots:
-        from planner.motion.plots import render_run
-
-        written = render_run(run, out)
-        summary["plots"] = {name: str(path) for name, path in written.items()}
-    if not args.no_store:
-        stored = run.write_events(
-            ctx.store(),
-            run_id=args.run_id,
-            label=f"control run of {args.plan}",
-            started_at=args.start_time,
-        )
-        summary["store"] = {
-            "run": stored.run,
-            "dissonance_events": stored.dissonance,
-            "alerts": stored.alerts,
-            "interventions": list(stored.interventions.values()),
-        }
-    text = jsonout.dumps(summary)
-    (out / "summary.json").write_text(text + "\n", encoding="utf-8")
+    plan = load_model(Plan, args.plan)
+    human = load_model(HumanInputs, args.human) if args.human else HumanInputs()
+    fields = {
+        "plan": plan,
+        "human": human,
+        "site": args.site,
+        "map": str(args.map) if args.map is not None else None,
+        "backend": args.backend,
+        "rate_hz": args.rate,
+        "robot_weight": args.robot_weight,
+        "human_weight": args.human_weight,
+        "gain": args.gain,
+        "threshold_m": args.threshold_m,
+        "hysteresis_m": args.hysteresis_m,
+        "dissonance_threshold": args.dissonance_threshold,
+        "min_event_s": args.min_event_s,
+        "monte_carlo": args.monte_carlo,
+        "speed_sigma": args.speed_sigma,
+        "seed": args.seed,
+        "store_events": not args.no_store,
+        "run_id": args.run_id,
+        "start_time": args.start_time,
+        "label": f"control run of {args.plan}",
+    }
+    req = parse_model(SimulateRequest, fields, source="simulate-control")
+    _run, summary = simulate(ctx.store, req, out=args.out, plots=not args.no_plots)
+    text = jsonout.dumps(summary.model_dump(mode="json", exclude_none=False))
+    (args.out / "summary.json").write_text(text + "\n", encoding="utf-8")
     print(text, file=ctx.out)
     return 0
 
 
 def _plot(args: argparse.Namespace, ctx: CliContext) -> int:
-    from planner.motion import ControlRun
-    from planner.motion.plots import PLOTS, render_run
+    from sim.plots import PLOTS, render_run
+    from sim.run import ControlRun
 
     run = ControlRun.load(args.run)
     if args.only:

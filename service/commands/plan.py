@@ -20,7 +20,7 @@ facts); a malformed map or scenario exits 2 naming the file and line.
 
 from __future__ import annotations
 
-__all__ = ["load_layers", "parse_cell", "register", "run"]
+__all__ = ["load_layers", "parse_cell", "raise_if", "register", "run"]
 
 import argparse
 import json
@@ -31,14 +31,17 @@ from typing import Any
 
 from kg.compile import CompiledLayers, compile_layers, compile_site
 from kg.gridmap import GridMap, load_map, load_site_map
-from ontology.errors import InputError, InteroError
+from ontology.errors import InputError
 from planner.astar import GridSearch
 from planner.errors import NoPathError
-from planner.knowledge import plan_path
 from service import jsonout
 from service.context import CliContext
 from service.errors import EXIT_NO_PLAN
 from service.progress import progress
+from service.schemas import load_model, parse_model
+from service.schemas.plan import PlanRequest
+from service.schemas.robots import RobotsFile
+from service.usecases.plan import plan, plan_mapf
 
 logger = logging.getLogger(__name__)
 
@@ -71,6 +74,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--resolution", type=float, metavar="M", help="cell size in metres (default: the map's)"
     )
     p.add_argument("--format", choices=("json", "jsonl"), help="default: json, jsonl with --scen")
+    p.add_argument("--robot", metavar="ID", help="the robot's id (its limits from the store)")
+    p.add_argument("--speed", type=float, metavar="M/S", help="the robot's top speed")
+    p.add_argument("--radius", type=float, metavar="M", help="the robot's footprint radius")
     multi = p.add_argument_group("multi-robot planning")
     multi.add_argument("--robots", type=Path, metavar="FILE.json", help="robots and their goals")
     multi.add_argument("--agents", type=int, metavar="N", help="first N agents of --scen")
@@ -132,45 +138,80 @@ def _write(ctx: CliContext, doc: Any, fmt: str) -> None:
     ctx.out.write(text + "\n")
 
 
+def _request(args: argparse.Namespace) -> PlanRequest:
+    fields: dict[str, Any] = {
+        "site": args.site,
+        "map": str(args.map) if args.map is not None else None,
+        "resolution": args.resolution,
+        "use_knowledge": args.knowledge,
+        "connectivity": args.connectivity,
+        "weight": args.weight,
+        "method": args.method or "pp",
+        "time_limit": args.time_limit,
+        "speed": args.speed,
+        "radius_m": args.radius,
+    }
+    if args.robot is not None:
+        fields["robot"] = args.robot
+    if args.robots is not None:
+        fields["robots"] = [r.model_dump() for r in load_model(RobotsFile, args.robots).robots]
+        where = str(args.robots)
+    else:
+        fields["start"] = parse_cell(args.start, "--start")
+        fields["goal"] = parse_cell(args.goal, "--goal")
+        where = None
+    return parse_model(PlanRequest, fields, source=where)
+
+
 def run(args: argparse.Namespace, ctx: CliContext) -> int:
     """Run ``intero plan``; returns the exit code.
 
     Raises
     ------
-    NoPathError
-        When the goal cannot be reached (exit code 4).
+    NoPathError, MapfUnsolvedError
+        When the goal cannot be reached or no conflict-free plan exists (exit code 4).
     InputError, MapFormatError
         For bad options or files (exit code 2).
     """
-    if args.robots is not None or args.agents is not None:
-        try:
-            from service.commands import plan_multi
-        except ImportError as exc:
-            raise InteroError("multi-robot planning is not installed") from exc
-        code: int = plan_multi.run(args, ctx)
-        return code
-    if args.scen is not None and (args.start or args.goal):
-        raise InputError("give either --scen or --start/--goal", source="--scen")
-    if not (args.weight >= 1.0):
-        raise InputError(f"must be >= 1, got {args.weight}", source="--weight")
-    gm, layers = load_layers(args, ctx)
-    store = ctx.store() if layers is not None else None
+    fmt = args.format or ("jsonl" if args.scen is not None and args.agents is None else "json")
+    if args.agents is not None or (args.scen is not None and args.robots is not None):
+        raise_if(args.map is None, "--scen --agents needs --map FILE.map", "--map")
+        raise_if(args.scen is None, "--agents needs --scen FILE.scen", "--scen")
+        raise_if(args.robots is not None, "give --robots or --scen --agents", "--robots")
+        doc = plan_mapf(
+            str(args.map),
+            str(args.scen),
+            args.agents,
+            connectivity=args.connectivity,
+            method=args.method or "pp",
+            time_limit=args.time_limit,
+        )
+        _write(ctx, doc.to_json(), fmt)
+        return 0
     if args.scen is not None:
+        raise_if(bool(args.start or args.goal), "give either --scen or --start/--goal", "--scen")
+        raise_if(not (args.weight >= 1.0), f"must be >= 1, got {args.weight}", "--weight")
+        gm, layers = load_layers(args, ctx)
         return _run_scen(args, ctx, gm, layers)
-    start, goal = parse_cell(args.start, "--start"), parse_cell(args.goal, "--goal")
-    plan = plan_path(
-        gm,
-        start,
-        goal,
-        layers=layers,
-        store=store,
-        connectivity=args.connectivity,
-        weight=args.weight,
-    )
-    doc = plan.to_json()
-    doc.update({"map": gm.iri, "start": list(start), "goal": list(goal), "knowledge": bool(layers)})
-    _write(ctx, doc, args.format or "json")
+    if args.method == "cbs" and args.robots is None:
+        raise InputError(
+            "--method cbs plans MAPF instances: use it with --scen --agents", source="--method"
+        )
+    request = _request(args)
+    doc = plan(ctx.store, request)
+    for r in doc.robots:
+        for w in r.waits:
+            logger.info(
+                "%s waits at %s %.2f-%.2f s: %s", r.robot, list(w.at), w.start, w.end, w.reason
+            )
+    _write(ctx, doc.to_json(), fmt)
     return 0
+
+
+def raise_if(condition: bool, message: str, option: str) -> None:
+    """An :class:`InputError` about ``option`` when ``condition`` holds."""
+    if condition:
+        raise InputError(message, source=option)
 
 
 def _run_scen(

@@ -13,7 +13,8 @@ import pytest
 
 from kg.gridmap import load_map
 from ontology.errors import InputError
-from planner.mapf import MapfUnsolvedError, independent_paths, solve_mapf
+from planner.errors import MapfUnsolvedError
+from planner.mapf import independent_paths, solve_mapf
 from planner.scenario import read_scenario
 from planner.validate_plan import plan_conflicts
 from service.commands.plan_multi import run

@@ -8,7 +8,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planner.errors import PlanningError
-from planner.mapf import MapfUnsolvedError, solve_mapf
+from planner.errors import MapfUnsolvedError
+from planner.mapf import solve_mapf
 from planner.tasks import PlanOptions, RobotSpec, plan_site_robots
 from planner.validate_plan import plan_conflicts
 

@@ -9,7 +9,7 @@ from planner.spacetime import (
     FOREVER,
     ReservationTable,
     SpaceTimeGrid,
-    TimedPath,
+    TickPath,
     move_ticks,
     search_leg,
 )
@@ -78,7 +78,7 @@ def test_reservations_force_a_wait_and_parking_blocks_the_goal() -> None:
 def test_dwell_needs_the_goal_free_for_the_whole_stay() -> None:
     grid = corridor(4)
     table = ReservationTable(4, 30)
-    other = TimedPath(np.array([3, 2, 3], dtype=np.int32), np.array([0, 6, 7], dtype=np.int32))
+    other = TickPath(np.array([3, 2, 3], dtype=np.int32), np.array([0, 6, 7], dtype=np.int32))
     table.reserve(5, other, park=True)  # visits cell 2 at tick 6 only
     quick = search_leg(grid, table, agent=0, start=(0, 0), goal=(0, 2), dwell=0)
     assert quick is not None and int(quick.times[-1]) == 2

@@ -4,7 +4,7 @@ In the paper, "using the integral of velocity curves (often approximated with sa
 approaches, e.g., Monte Carlo) at a pre-defined sampling rate along the designated path, the
 distances of the AMRs can be tracked in real time, with proximity thresholds set to trigger
 automated alerts". Here positions come from the sampled profiles
-(:class:`planner.motion.profiles.Trajectory`) on one common time grid; a robot stands at its start
+(:class:`planner.velocity.Motion`) on one common time grid; a robot stands at its start
 before it leaves and at its goal after it arrives. Distances are between robot centres (m).
 
 An alert for a pair opens when their distance falls below ``threshold_m`` and closes when it rises
@@ -31,13 +31,12 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import numpy.typing as npt
 
+from kg.arrays import FloatArray, IntArray
+from kg.grid import GridFrame
 from ontology.errors import InputError
-from planner.motion.profiles import CellFrame, Trajectory
+from planner.velocity import Motion
 
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
 Pair = tuple[str, str]
 
 
@@ -55,9 +54,7 @@ class Tracks:
         return self.robots.index(robot)
 
 
-def track(
-    trajectories: Sequence[Trajectory], frame: CellFrame, *, end: float | None = None
-) -> Tracks:
+def track(trajectories: Sequence[Motion], frame: GridFrame, *, end: float | None = None) -> Tracks:
     """All robots on one time grid ``0, dt, ..., end`` (default: the last arrival).
 
     Raises

@@ -39,10 +39,9 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from kg.arrays import FloatArray
 from ontology.errors import InputError
-from planner.motion.shared_control import SharedControlParams, blend
-
-FloatArray = npt.NDArray[np.float64]
+from sim.shared_control import SharedControlParams, blend
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,18 +20,16 @@ before the wait's planned end (the plan's ``to``):
 
 A *dwell* (a wait whose task is the robot's own: a service at the goal, a hand-over) lasts its
 planned duration from the robot's arrival and completes its task when it ends. A wait with no
-machine-readable cause keeps the plan's timing (:func:`planner.motion.profiles.planned_release`).
+machine-readable cause keeps the plan's timing (:func:`planner.velocity.planned_release`).
 The same rules hold in every Monte Carlo draw.
 
 Causes come from the wait's ``robot`` / ``precondition`` / ``task`` fields
-(:class:`planner.motion.plan.Wait`); precondition kinds, gated regions and task owners from the
+(:class:`planner.plan.Wait`) only; precondition kinds, gated regions and task owners from the
 site's task space (:class:`kg.hypergraph.TaskSpace`) when one is given. Without a task space a
-precondition wait falls back to its ``robot`` field (plan progress); while the planner's JSON
-carries only ``reason`` texts, an IRI the task space knows is also read from a reason of the form
-``"precondition IRI (label)..."`` or ``"task IRI (label)..."``, and a robot of the plan from
-``"robot ID: giving way"``.
+precondition wait falls back to its ``robot`` field (plan progress).
 
-Robots are stepped in lockstep (:class:`planner.motion.profiles.MotionSampler`); causes are checked
+Robots are stepped in lockstep (:class:`planner.velocity.MotionSampler`) with an execution
+backend (:mod:`sim.backend`) moving them; causes are checked
 on the state one sampling step earlier (``1 / rate_hz``), like a controller acting on its last
 reading, so the outcome does not depend on the order in which robots are stepped.
 """
@@ -40,6 +38,7 @@ from __future__ import annotations
 
 __all__ = [
     "Condition",
+    "LockstepResult",
     "Region",
     "RegionCleared",
     "RegionFree",
@@ -53,7 +52,6 @@ __all__ = [
 
 import logging
 import math
-import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -61,19 +59,19 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from kg.grid import Cell, GridFrame, Pose
 from planner.errors import PlanningError
-from planner.motion.plan import Cell, TimedPath, Wait
-from planner.motion.profiles import CellFrame, MotionSampler, ReleaseHook, Trajectory
+from planner.plan import Plan, TimedPath, Wait
+from planner.velocity import Motion, MotionSampler, ReleaseHook
+from sim.backend import Backend, ContactEvent, RobotCommand
 
 if TYPE_CHECKING:
     from kg.hypergraph import TaskSpace
+    from sim.site import SiteModel
 
 logger = logging.getLogger(__name__)
 
 _EPS = 1e-9
-_REASON_PRECONDITION = re.compile(r"^precondition (\S+) \(")
-_REASON_TASK = re.compile(r"^task (\S+) \(")
-_REASON_GIVING_WAY = re.compile(r"^robot (\S+): giving way")
 
 
 @dataclass(frozen=True)
@@ -208,20 +206,8 @@ class _Cause:
     task: str | None
 
 
-def _cause_of(w: Wait, ids: set[str], space: TaskSpace | None) -> _Cause:
-    robot, precondition, task = w.robot, w.precondition, w.task
-    if space is not None and precondition is None and task is None:
-        m = _REASON_PRECONDITION.match(w.reason)
-        if m and m.group(1) in space.preconditions:
-            precondition = m.group(1)
-        m = _REASON_TASK.match(w.reason)
-        if m and m.group(1) in space.tasks:
-            task = m.group(1)
-    if robot is None:
-        m = _REASON_GIVING_WAY.match(w.reason)
-        if m and m.group(1) in ids:
-            robot = m.group(1)
-    return _Cause(robot, precondition, task)
+def _cause_of(w: Wait) -> _Cause:
+    return _Cause(w.robot, w.precondition, w.task)
 
 
 def _entry_at(path: TimedPath, t: float) -> int:
@@ -307,11 +293,8 @@ def resolve_waits(
     PlanningError
         When a cause can never hold: a robot that must clear a region ends its path inside it.
     """
-    ids = {p.robot for p in paths}
     by_id = {p.robot: p for p in paths}
-    causes = {
-        (p.robot, i): _cause_of(w, ids, task_space) for p in paths for i, w in enumerate(p.waits)
-    }
+    causes = {(p.robot, i): _cause_of(w) for p in paths for i, w in enumerate(p.waits)}
     completing = _completing_waits(paths, causes, task_space)
     out: dict[str, dict[Wait, WaitRule]] = {}
     for p in paths:
@@ -458,13 +441,16 @@ class _Coordinator:
     def __init__(
         self,
         rules: Mapping[str, Mapping[Wait, WaitRule]],
-        frame: CellFrame,
+        frame: GridFrame,
         dt: float,
+        backend: Backend,
     ) -> None:
         self.rules = rules
         self.frame = frame
         self.dt = dt
+        self.backend = backend
         self.samplers: dict[str, MotionSampler] = {}
+        self.poses: dict[str, list[Pose]] = {}
         self.completed: dict[str, float] = {}
         self.releases: list[WaitRelease] = []
         self.blocked: dict[str, str] = {}
@@ -475,6 +461,12 @@ class _Coordinator:
             return self._may_leave(robot, waits, arrival, t)
 
         return may_leave
+
+    def _backend_says(self, tasks: Sequence[str]) -> bool | None:
+        """Whether the backend has seen all ``tasks`` done (None: it models none of them)."""
+        seen = [self.backend.task_done(task) for task in tasks]
+        known = [x for x in seen if x is not None]
+        return None if not known else all(known)
 
     def _may_leave(self, robot: str, waits: Sequence[Wait], arrival: float, t: float) -> bool:
         rules = self.rules.get(robot, {})
@@ -488,7 +480,14 @@ class _Coordinator:
                     if not self._holds(c, robot, k):
                         self.blocked[robot] = rule.cause or w.reason
                         return False
-            elif t < max(w.end, arrival + w.duration) - _EPS:
+                continue
+            # A dwell whose task the backend carries out (an arm's hand-over in the twin) ends
+            # when the backend has seen it done; other waits keep the plan's timing.
+            done = self._backend_says(rule.completes) if rule is not None else None
+            if done is False:
+                self.blocked[robot] = rule.cause if rule is not None else w.reason
+                return False
+            if done is None and t < max(w.end, arrival + w.duration) - _EPS:
                 return False
         for w in waits:
             rule = rules.get(w)
@@ -497,7 +496,7 @@ class _Coordinator:
             self.releases.append(
                 WaitRelease(
                     robot=robot,
-                    at=w.at,
+                    at=w.cell,
                     planned_end=w.end,
                     arrival=arrival,
                     released=t,
@@ -508,10 +507,9 @@ class _Coordinator:
         return True
 
     def _cell(self, robot: str, k: int) -> Cell:
-        sampler = self.samplers[robot]
-        xy = sampler.geometry.position(np.array([sampler.s_at(k)]))
-        rc = self.frame.cells_of(xy)[0]
-        return Cell(int(rc[0]), int(rc[1]))
+        poses = self.poses[robot]
+        pose = poses[min(k, len(poses) - 1)]
+        return self.frame.cell_of(pose.x, pose.y)
 
     def _last_inside_s(self, robot: str, region: Region) -> float | None:
         key = (robot, region)
@@ -527,7 +525,8 @@ class _Coordinator:
             if sampler is None:
                 return True
             g = sampler.geometry
-            return sampler.s_at(k) >= float(g.s[g.entry_vertex[c.entry]]) - _EPS
+            target = float(g.s[g.entry_vertex[c.entry]])
+            return sampler.s_at(k) >= target - _EPS - sampler.tolerance_m
         if isinstance(c, RegionCleared):
             for r in c.robots:
                 if r not in self.samplers:
@@ -540,32 +539,55 @@ class _Coordinator:
             return True
         if isinstance(c, RegionFree):
             return all(self._cell(r, k) not in c.region for r in self.samplers if r != me)
+        done = self._backend_says(c.tasks)
+        if done is not None:
+            return done
         done_by = k * self.dt + _EPS
         return all(self.completed.get(task, math.inf) <= done_by for task in c.tasks)
 
 
+@dataclass(frozen=True)
+class LockstepResult:
+    """What :func:`run_lockstep` observed: each robot's motion (with the backend's measured poses
+    where it is not ideal), the releases of the waits, and the backend's contacts."""
+
+    motions: dict[str, Motion]
+    releases: tuple[WaitRelease, ...]
+    contacts: tuple[ContactEvent, ...]
+
+
 def run_lockstep(
-    ids: Sequence[str],
+    plan: Plan,
     make: Callable[[str, ReleaseHook], MotionSampler],
     rules: Mapping[str, Mapping[Wait, WaitRule]],
-    frame: CellFrame,
+    backend: Backend,
     *,
+    site: SiteModel | None = None,
     dt: float,
-) -> tuple[dict[str, Trajectory], tuple[WaitRelease, ...]]:
-    """Step the robots' samplers together, releasing their waits by ``rules``.
+) -> LockstepResult:
+    """Step the robots' samplers and the backend together, releasing waits by ``rules``.
 
     ``make(robot, hook)`` builds the robot's sampler (sampling step ``dt``) with ``hook`` as its
-    release hook.
+    release hook. At every step each sampler decides its robot's speed from the robot's last
+    measured progress, the backend moves the robots, and the samplers observe where they are.
 
     Raises
     ------
     PlanningError
         When the robots' waits hold each other (every robot still on its way stands at a wait
         whose cause cannot change any more), or a robot does not arrive in time.
+    SimulationError
+        When the backend cannot run the plan.
     """
-    coordinator = _Coordinator(rules, frame, dt)
+    ids = plan.ids
+    coordinator = _Coordinator(rules, plan.frame, dt, backend)
     samplers = {rid: make(rid, coordinator.hook(rid)) for rid in ids}
     coordinator.samplers = samplers
+    states = backend.reset(plan, site)
+    for rid in ids:
+        samplers[rid].tolerance_m = backend.tolerance_m
+        coordinator.poses[rid] = [states[rid].pose]
+    contacts: list[ContactEvent] = []
     stalled = 0
     while True:
         coordinator.blocked = {}
@@ -574,6 +596,13 @@ def run_lockstep(
         active = [rid for rid in ids if not samplers[rid].done]
         if not active:
             break
+        commands = {rid: RobotCommand(samplers[rid].command) for rid in ids}
+        states = backend.step(commands, dt)
+        contacts.extend(backend.contacts())
+        for rid in ids:
+            coordinator.poses[rid].append(states[rid].pose)
+            if not samplers[rid].done:
+                samplers[rid].observe(states[rid].s)
         if all(rid in coordinator.blocked and samplers[rid].waiting for rid in active):
             stalled += 1
             if stalled >= 2:  # everyone stood still over two steps: nothing can change
@@ -582,4 +611,10 @@ def run_lockstep(
         else:
             stalled = 0
     releases = sorted(coordinator.releases, key=lambda r: (r.released, r.robot))
-    return {rid: samplers[rid].trajectory() for rid in ids}, tuple(releases)
+    motions = {}
+    for rid in ids:
+        measured = None
+        if not backend.ideal:
+            measured = np.array([[p.x, p.y, p.yaw] for p in coordinator.poses[rid]])
+        motions[rid] = samplers[rid].motion(measured)
+    return LockstepResult(motions, tuple(releases), tuple(contacts))

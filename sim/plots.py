@@ -29,8 +29,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from planner.motion.dissonance import dissonance_field
-from planner.motion.run import ControlRun
+from sim.monitor.dissonance import dissonance_field
+from sim.run import ControlRun
 
 logger = logging.getLogger(__name__)
 

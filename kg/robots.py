@@ -5,14 +5,16 @@ from __future__ import annotations
 __all__ = ["robot_params"]
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import cache
 from pathlib import Path
 
+from pydantic import ValidationError
+
 from kg.store import Store
 from kg.terms import Literal
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
-from planner.motion.profiles import RobotParams
 
 logger = logging.getLogger(__name__)
 
@@ -30,8 +32,14 @@ def _query() -> str:
     return (Path(__file__).parent / "queries" / "robots.rq").read_text(encoding="utf-8")
 
 
-def robot_params(store: Store | None, ids: Sequence[str]) -> dict[str, RobotParams]:
-    """Parameters of the robots ``ids``: what the store says, :class:`RobotParams` defaults else.
+def robot_params(
+    store: Store | None,
+    ids: Sequence[str],
+    *,
+    overrides: Mapping[str, Mapping[str, float]] | None = None,
+) -> dict[str, RobotParams]:
+    """Parameters of the robots ``ids``: what ``overrides`` give (field name -> value, e.g. a
+    request's speed), else what the store says, else the :class:`RobotParams` defaults.
 
     Raises
     ------
@@ -65,8 +73,13 @@ def robot_params(store: Store | None, ids: Sequence[str]) -> dict[str, RobotPara
     for rid in ids:
         if rid not in found:
             logger.info("robot %s: not in the store, default kinematics", rid)
+        values = found.get(rid, {}) | dict((overrides or {}).get(rid, {}))
         try:
-            out[rid] = RobotParams(rid, **found.get(rid, {}))
-        except InputError as exc:
-            raise InputError(f"robot {rid!r}: {exc.message}", source=exc.source) from exc
+            out[rid] = RobotParams(rid, **values)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            field = ".".join(str(p) for p in err["loc"])
+            raise InputError(
+                f"robot {rid!r}: {field} {err['msg']}", source=f"robot {rid}: {field}"
+            ) from exc
     return out

@@ -1,16 +1,23 @@
-"""The kinematic (non-physics) control run: profiles, shared control, tracking, dissonance.
+"""A control run: a plan document executed on a backend, with shared control and the monitors.
 
-:func:`simulate_control` is the Python API behind ``intero simulate-control`` (and later the
-digital twin): it samples every robot's motion along its timed path with the supervisor's inputs
-blended in, tracks all robots on one time grid, raises proximity alerts, measures the robots'
-cognitive dissonance and its events, and returns a :class:`ControlRun`. A run can be saved to a
+:func:`simulate_control` is the Python API behind ``intero simulate-control`` and the twin: it
+executes every robot of a :class:`planner.plan.Plan` on a backend (:mod:`sim.backend`; the
+kinematic one by default) with the supervisor's inputs blended in, tracks all robots on one time
+grid, raises proximity alerts, reports collisions, measures the robots' cognitive dissonance and
+its events, and returns a :class:`ControlRun`. A run can be saved to a
 directory (``run.json`` + ``run.npz``) and loaded back to re-render its plots, and its events can be
 written to the store (:meth:`ControlRun.write_events`).
 """
 
 from __future__ import annotations
 
-__all__ = ["ControlParams", "ControlRun", "simulate_control", "simulate_on_site"]
+__all__ = [
+    "ControlParams",
+    "ControlRun",
+    "check_plan_map",
+    "simulate_control",
+    "simulate_on_site",
+]
 
 import dataclasses
 import datetime as dt
@@ -26,17 +33,45 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from kg.arrays import BoolGrid, FloatArray
 from kg.events import (
     AlertRecord,
     CellBox,
+    CollisionRecord,
     DissonanceRecord,
     InterventionRecord,
     WrittenEvents,
     write_control_events,
 )
+from kg.geometry import PathGeometry
+from kg.grid import GridFrame
 from kg.store import Store
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
-from planner.motion.dissonance import (
+from planner.plan import Plan, TimedPath
+from planner.velocity import (
+    Motion,
+    MotionSampler,
+    ProfileParams,
+    ReleaseHook,
+    SpeedSource,
+)
+from sim.backend import Backend, ContactEvent
+from sim.executive import (
+    Condition,
+    LockstepResult,
+    WaitRelease,
+    resolve_waits,
+    run_lockstep,
+)
+from sim.kinematic import KinematicBackend
+from sim.monitor.collisions import (
+    Collision,
+    collisions_between_robots,
+    collisions_with_cells,
+    from_contacts,
+)
+from sim.monitor.dissonance import (
     DissonanceEvent,
     DissonanceParams,
     DissonanceStats,
@@ -44,24 +79,7 @@ from planner.motion.dissonance import (
     dissonance_events,
     dissonance_stats,
 )
-from planner.motion.plan import TimedPath, parse_plan
-from planner.motion.profiles import (
-    CellFrame,
-    MotionSampler,
-    ProfileParams,
-    ReleaseHook,
-    RobotParams,
-    SpeedSource,
-    Trajectory,
-)
-from planner.motion.release import Condition, WaitRelease, resolve_waits, run_lockstep
-from planner.motion.shared_control import (
-    HumanInput,
-    SharedController,
-    SharedControlParams,
-    parse_human_inputs,
-)
-from planner.motion.tracking import (
+from sim.monitor.tracking import (
     MonteCarloResult,
     Pair,
     ProximityAlert,
@@ -72,13 +90,19 @@ from planner.motion.tracking import (
     proximity_alerts,
     track,
 )
+from sim.shared_control import (
+    HumanInput,
+    HumanInputs,
+    SharedController,
+    SharedControlParams,
+)
+from sim.site import SiteModel, load_site_model
 
 if TYPE_CHECKING:
-    from kg.hypergraph import TaskSpace
+    pass
 
 logger = logging.getLogger(__name__)
 
-FloatArray = npt.NDArray[np.float64]
 _TRAJ_FIELDS = ("t", "s", "v", "v_planned", "increment", "intensity")
 
 
@@ -131,16 +155,14 @@ class ControlRun:
     without human input. ``dissonance[robot]`` is aligned with ``trajectories[robot].t``.
     ``dissonance_map`` holds the peak dissonance per cell, ``occupancy`` seconds per cell.
     ``releases`` says when each robot left each wait of its plan in the executed run, and why
-    then (:mod:`planner.motion.release`).
+    then (:mod:`sim.executive`).
     """
 
-    paths: tuple[TimedPath, ...]
-    robots: Mapping[str, RobotParams]
-    frame: CellFrame
+    plan: Plan
     params: ControlParams
     human_inputs: tuple[HumanInput, ...]
-    trajectories: Mapping[str, Trajectory]
-    nominal: Mapping[str, Trajectory]
+    trajectories: Mapping[str, Motion]
+    nominal: Mapping[str, Motion]
     tracks: Tracks
     distances: Mapping[Pair, FloatArray]
     alerts: tuple[ProximityAlert, ...]
@@ -150,9 +172,26 @@ class ControlRun:
     occupancy: FloatArray
     dissonance_map: FloatArray
     blocked: npt.NDArray[np.bool_] | None = None
-    map_iri: str | None = None
     monte_carlo: MonteCarloResult | None = None
     releases: tuple[WaitRelease, ...] = ()
+    collisions: tuple[Collision, ...] = ()
+    backend: str = "kinematic"
+
+    @property
+    def paths(self) -> tuple[TimedPath, ...]:
+        return self.plan.robots
+
+    @property
+    def robots(self) -> dict[str, RobotParams]:
+        return {p.robot: p.params for p in self.plan.robots}
+
+    @property
+    def frame(self) -> GridFrame:
+        return self.plan.frame
+
+    @property
+    def map_iri(self) -> str | None:
+        return self.plan.map.iri
 
     # -- summary --------------------------------------------------------------------------------
 
@@ -164,6 +203,14 @@ class ControlRun:
             if best is None or float(d[k]) < best[0]:
                 best = (float(d[k]), pair, float(self.tracks.t[k]))
         return best
+
+    def min_clearance(self) -> float | None:
+        """Smallest gap between two robots' footprints (m; negative: they overlapped)."""
+        radii = {p.robot: p.params.footprint_radius for p in self.plan.robots}
+        gaps = [
+            float(d.min()) - radii[a] - radii[b] for (a, b), d in self.distances.items() if len(d)
+        ]
+        return min(gaps) if gaps else None
 
     def summary(self) -> dict[str, Any]:
         """The run as a JSON-ready dict (the content of ``summary.json``)."""
@@ -181,6 +228,8 @@ class ControlRun:
                     "start_s": _r(tr.start_time),
                     "arrival_s": _r(tr.arrival_time),
                     "planned_arrival_s": _r(p.planned_arrival),
+                    "planned_length_m": _r(p.length_m) if p.length_m is not None else None,
+                    "footprint_radius_m": p.params.footprint_radius,
                     "nominal_arrival_s": _r(nominal.arrival_time),
                     "delay_by_human_s": _r(tr.arrival_time - nominal.arrival_time),
                     "max_speed_mps": _r(float(tr.v.max()) if len(tr.v) else 0.0),
@@ -218,7 +267,11 @@ class ControlRun:
                 for e in self.events
             ],
             "robots": robots,
+            "collisions": [c.to_dict() for c in self.collisions],
+            "min_clearance_m": _r(self.min_clearance()),
+            "backend": self.backend,
             "makespan_s": _r(max(tr.arrival_time for tr in self.trajectories.values())),
+            "planned_makespan_s": _r(self.plan.makespan),
             "rate_hz": self.params.profile.rate_hz,
             "resolution_m": self.frame.resolution,
             "grid": [self.frame.rows, self.frame.cols],
@@ -233,8 +286,11 @@ class ControlRun:
 
     def event_records(
         self, started_at: dt.datetime
-    ) -> tuple[list[InterventionRecord], list[DissonanceRecord], list[AlertRecord]]:
-        """The run's interventions, dissonance events and alerts as :mod:`kg.events` records."""
+    ) -> tuple[
+        list[InterventionRecord], list[DissonanceRecord], list[AlertRecord], list[CollisionRecord]
+    ]:
+        """The run's interventions, dissonance events, alerts and collisions as :mod:`kg.events`
+        records."""
 
         def at(seconds: float) -> dt.datetime:
             return started_at + dt.timedelta(seconds=seconds)
@@ -285,7 +341,31 @@ class ControlRun:
             )
             for a in self.alerts
         ]
-        return interventions, dissonant, alerts
+        collisions = [
+            CollisionRecord(
+                robots=c.robots,
+                kind=c.kind,
+                start=at(c.start),
+                end=at(c.end),
+                overlap_m=c.overlap_m,
+                region=self._collision_region(c),
+            )
+            for c in self.collisions
+        ]
+        return interventions, dissonant, alerts, collisions
+
+    def _collision_region(self, c: Collision) -> CellBox | None:
+        if c.cell is not None:
+            return CellBox.around([(c.cell.row, c.cell.col)])
+        cells = []
+        for rid in c.robots:
+            tr = self.trajectories.get(rid)
+            if tr is None or not len(tr.t):
+                continue
+            k = min(max(int(np.searchsorted(tr.t, c.start)), 0), len(tr.t) - 1)
+            rc = self.frame.cells_of(np.array([tr.x[k], tr.y[k]]))
+            cells.append((int(rc[0]), int(rc[1])))
+        return CellBox.around(cells) if cells else None
 
     def _informing_input(self, event: DissonanceEvent) -> str | None:
         """The key of the text-carrying input behind an event: active at its peak, else the one
@@ -321,7 +401,7 @@ class ControlRun:
             For a malformed ``run_id``.
         """
         start = started_at or dt.datetime.now(dt.UTC)
-        interventions, dissonant, alerts = self.event_records(start)
+        interventions, dissonant, alerts, collisions = self.event_records(start)
         return write_control_events(
             store,
             run_id=run_id or uuid.uuid4().hex,
@@ -329,6 +409,7 @@ class ControlRun:
             interventions=interventions,
             dissonance=dissonant,
             alerts=alerts,
+            collisions=collisions,
             map_iri=self.map_iri,
             label=label,
         )
@@ -359,15 +440,20 @@ class ControlRun:
             for (a, b), band in mc.distance_p95.items():
                 arrays[f"mc/p95/{a}|{b}"] = band
         np.savez_compressed(out / "run.npz", **arrays)  # type: ignore[arg-type]
+        for kind, trajs in (("exec", self.trajectories),):
+            for rid, tr in trajs.items():
+                if tr.measured is not None:
+                    arrays[f"{kind}/{rid}/measured"] = tr.measured
         doc = {
-            "format": "intero-control-run/1",
-            "plan": {"robots": [_path_json(p) for p in self.paths]},
+            "format": "intero-control-run/2",
+            "plan": self.plan.to_json(),
             "releases": [w.to_dict() for w in self.releases],
-            "robots": {rid: dataclasses.asdict(r) for rid, r in self.robots.items()},
-            "frame": dataclasses.asdict(self.frame),
             "params": self.params.to_dict(),
-            "inputs": {"inputs": [_input_json(h) for h in self.human_inputs]},
-            "map_iri": self.map_iri,
+            "inputs": HumanInputs(inputs=self.human_inputs).model_dump(
+                mode="json", exclude_none=True
+            ),
+            "collisions": [c.to_dict() for c in self.collisions],
+            "backend": self.backend,
         }
         path = out / "run.json"
         path.write_text(json.dumps(doc, indent=2), encoding="utf-8")
@@ -388,36 +474,30 @@ class ControlRun:
             npz = np.load(d / "run.npz")
         except (OSError, ValueError) as exc:
             raise InputError(f"no readable control run here ({exc})", source=str(d)) from exc
-        if not isinstance(doc, dict) or doc.get("format") != "intero-control-run/1":
+        if not isinstance(doc, dict) or doc.get("format") != "intero-control-run/2":
             raise InputError("not an intero control run", source=str(d / "run.json"))
         try:
-            paths = parse_plan(doc["plan"], source=str(d / "run.json"))
-            robots = {rid: RobotParams(**r) for rid, r in doc["robots"].items()}
-            fr = doc["frame"]
-            frame = CellFrame(
-                rows=int(fr["rows"]),
-                cols=int(fr["cols"]),
-                resolution=float(fr["resolution"]),
-                origin=(float(fr["origin"][0]), float(fr["origin"][1])),
-            )
+            plan = Plan.from_json(doc["plan"], source=str(d / "run.json"))
+            frame = plan.frame
             params = ControlParams.from_dict(doc["params"])
-            inputs = parse_human_inputs(doc["inputs"], source=str(d / "run.json"))
+            inputs = HumanInputs.model_validate(doc["inputs"]).inputs
 
-            def rebuild(kind: str, path: TimedPath) -> Trajectory:
+            def rebuild(kind: str, path: TimedPath) -> Motion:
                 key = f"{kind}/{path.robot}"
                 t0, t1 = (float(x) for x in npz[f"{key}/times"])
+                measured = npz[f"{key}/measured"] if f"{key}/measured" in npz.files else None
                 return _trajectory_from(
                     path,
-                    robots[path.robot],
                     frame,
                     params.profile,
                     start=t0,
                     arrival=t1,
                     arrays={name: npz[f"{key}/{name}"] for name in _TRAJ_FIELDS},
+                    measured=measured,
                 )
 
-            executed = {p.robot: rebuild("exec", p) for p in paths}
-            nominal = {p.robot: rebuild("nominal", p) for p in paths}
+            executed = {p.robot: rebuild("exec", p) for p in plan.robots}
+            nominal = {p.robot: rebuild("nominal", p) for p in plan.robots}
             blocked = npz["blocked"] if "blocked" in npz.files else None
             releases = tuple(WaitRelease.from_dict(w) for w in doc.get("releases", []))
             mc = None
@@ -435,20 +515,18 @@ class ControlRun:
                     distance_p05=_bands(npz, "mc/p05/"),
                     distance_p95=_bands(npz, "mc/p95/"),
                 )
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, InputError) as exc:
             raise InputError(f"malformed control run ({exc})", source=str(d)) from exc
         return _analyse(
-            paths,
-            robots,
-            frame,
+            plan,
             params,
             inputs,
             executed,
             nominal,
             blocked=blocked,
-            map_iri=doc.get("map_iri"),
             mc=mc,
             releases=releases,
+            backend=str(doc.get("backend", "kinematic")),
         )
 
 
@@ -470,48 +548,22 @@ def _r(value: Any) -> Any:
     return value
 
 
-def _path_json(p: TimedPath) -> dict[str, Any]:
-    return {
-        "id": p.robot,
-        "path": [list(c) for c in p.cells],
-        "times": list(p.times),
-        "waits": [
-            {"at": list(w.at), "from": w.start, "to": w.end, "reason": w.reason}
-            | {k: getattr(w, k) for k in ("robot", "precondition", "task") if getattr(w, k)}
-            for w in p.waits
-        ],
-        "arrival": p.arrival,
-    }
-
-
-def _input_json(h: HumanInput) -> dict[str, Any]:
-    d: dict[str, Any] = {
-        "robot": h.robot,
-        "t": h.t,
-        "duration": h.duration,
-        "increment": h.increment,
-    }
-    for key in ("text", "author", "id"):
-        if getattr(h, key) is not None:
-            d[key] = getattr(h, key)
-    return d
-
-
 def _trajectory_from(
     path: TimedPath,
-    robot: RobotParams,
-    frame: CellFrame,
+    frame: GridFrame,
     profile: ProfileParams,
     *,
     start: float,
     arrival: float,
     arrays: Mapping[str, FloatArray],
-) -> Trajectory:
-    from planner.motion.profiles import PathGeometry
-
-    geometry = PathGeometry.from_path(path, frame, reversal_angle_deg=profile.reversal_angle_deg)
-    return Trajectory(
-        robot=robot,
+    measured: FloatArray | None = None,
+) -> Motion:
+    geometry = PathGeometry.from_cells(
+        path.cells, frame, reversal_angle_deg=profile.reversal_angle_deg
+    )
+    return Motion(
+        robot=path.params,
+        measured=measured,
         geometry=geometry,
         dt=profile.dt,
         start_time=start,
@@ -520,112 +572,88 @@ def _trajectory_from(
     )
 
 
-def _as_paths(plan: Any) -> list[TimedPath]:
-    if isinstance(plan, Mapping):
-        return parse_plan(plan, source="plan")
-    if isinstance(plan, Sequence) and all(isinstance(p, TimedPath) for p in plan):
-        return list(plan)
-    to_json = getattr(plan, "to_json", None) or getattr(plan, "to_dict", None)
-    if callable(to_json):
-        return parse_plan(to_json(), source="plan")
-    raise InputError(
-        f"cannot read a plan from a {type(plan).__name__}: give the plan JSON (a mapping) or a "
-        "list of TimedPath",
-        source="plan",
-    )
-
-
 def simulate_control(
-    plan: Any,
+    plan: Plan,
     *,
-    human_inputs: Sequence[HumanInput] | Mapping[str, Any] = (),
+    human_inputs: Sequence[HumanInput] = (),
     params: ControlParams | None = None,
-    robots: Mapping[str, RobotParams] | None = None,
-    frame: CellFrame | None = None,
-    resolution: float | None = None,
-    blocked: npt.NDArray[np.bool_] | None = None,
-    map_iri: str | None = None,
-    speed_limits: FloatArray | None = None,
+    site: SiteModel | None = None,
+    blocked: BoolGrid | None = None,
+    backend: Backend | None = None,
     speed_source: SpeedSource | None = None,
-    task_space: TaskSpace | None = None,
     wait_conditions: Mapping[tuple[str, int], Sequence[Condition]] | None = None,
 ) -> ControlRun:
-    """Run the plan kinematically with the supervisor's inputs and analyse it.
+    """Execute the plan document on a backend with the supervisor's inputs, and analyse it.
 
-    The robots are simulated together: a wait caused by another robot or a precondition ends
-    when its cause holds in the simulation, never before its planned end; other waits keep the
-    plan's timing (:mod:`planner.motion.release`). The same holds in every Monte Carlo draw.
+    The robots run together: a wait caused by another robot or a precondition ends when its
+    cause holds in the run, never before its planned end; other waits keep the plan's timing
+    (:mod:`sim.executive`). The same holds in every Monte Carlo draw (which always run on the
+    kinematic backend). Everything about the robots and the map comes from the plan; the site,
+    when given, adds its speed limits, task space and occupancy.
 
     Parameters
     ----------
     plan
-        The plan JSON document (a mapping, as ``intero plan`` writes it), a list of
-        :class:`TimedPath`, or an object with ``to_json()``/``to_dict()`` giving the document.
+        The plan document (:class:`planner.plan.Plan`).
     human_inputs
-        :class:`HumanInput` items or the human-input document ``{"inputs": [...]}``.
+        The supervisor's inputs (:class:`sim.shared_control.HumanInput`).
     params
         Sampling, pooling, dissonance, alert and Monte Carlo parameters.
-    robots
-        Kinematics per robot id (default :class:`RobotParams` for robots not given).
-    frame
-        The grid's metric frame; default: the smallest grid holding the plan's cells at
-        ``resolution`` (default 0.5 m per cell) with origin (0, 0).
+    site
+        The site the plan is on (:func:`sim.site.load_site_model`): blocked cells, speed limits,
+        task space. Its frame must be the plan's.
     blocked
-        Optional occupancy grid (for the plots); its shape must match ``frame``.
-    map_iri
-        The map's IRI (links the stored events' regions to it).
-    speed_limits
-        Optional per-cell speed limits (m/s, NaN/inf: none) of ``frame.shape``.
+        The occupancy grid when no site is given (a map file's), for collisions and plots.
+    backend
+        Where the robots move (default: a new :class:`sim.kinematic.KinematicBackend`); it is
+        closed at the end.
     speed_source
-        Optional replayed speeds (see :class:`planner.motion.profiles.SpeedSource`).
-    task_space
-        The site's task space (``kg.hypergraph.TaskSpace``): what the waits' preconditions and
-        tasks are, and the regions they gate.
+        Optional replayed speeds (see :class:`planner.velocity.SpeedSource`).
     wait_conditions
         Release conditions given explicitly for waits ``(robot id, index in its plan waits)``.
 
     Raises
     ------
     InputError
-        For a malformed plan or human input, a human input naming a robot not in the plan, or
-        grids whose shape does not match the frame.
+        For a human input naming a robot not in the plan, or a site whose frame is not the
+        plan's.
     PlanningError
         When a robot cannot drive its path (a zero speed limit on it, or no arrival in time), a
         wait's cause can never hold, or the robots' waits hold each other for good.
+    SimulationError
+        When the backend cannot run the plan.
     """
     p = params or ControlParams()
-    paths = _as_paths(plan)
-    ids = [tp.robot for tp in paths]
-    if isinstance(human_inputs, Mapping):
-        inputs = parse_human_inputs(human_inputs, source="human inputs", robots=ids)
-    else:
-        inputs = list(human_inputs)
-        unknown = sorted({h.robot for h in inputs} - set(ids))
-        if unknown:
-            raise InputError(f"human inputs for robots not in the plan: {unknown}", source="human")
-    if frame is None:
-        from planner.motion.profiles import DEFAULT_RESOLUTION_M
-
-        cells = [c for tp in paths for c in tp.cells]
-        frame = CellFrame.enclosing(cells, resolution or DEFAULT_RESOLUTION_M)
+    ids = plan.ids
+    inputs = list(human_inputs)
+    unknown = sorted({h.robot for h in inputs} - set(ids))
+    if unknown:
+        raise InputError(f"human inputs for robots not in the plan: {unknown}", source="human")
+    frame = plan.frame
+    if site is not None:
+        if site.frame != frame:
+            raise InputError(
+                f"the plan's frame {frame} is not the site map's {site.frame}", source="frame"
+            )
+        blocked = site.blocked
     if blocked is not None and blocked.shape != frame.shape:
         raise InputError(f"map shape {blocked.shape} != grid {frame.shape}", source="map")
-    kin = {rid: (robots or {}).get(rid) or RobotParams(rid) for rid in ids}
-    rules = resolve_waits(paths, task_space=task_space, overrides=wait_conditions)
-    by_id = {tp.robot: tp for tp in paths}
-    grid = frame
+    speed_limits = site.speed_limit if site is not None else None
+    task_space = site.task_space if site is not None else None
+    rules = resolve_waits(plan.robots, task_space=task_space, overrides=wait_conditions)
+    by_id = {tp.robot: tp for tp in plan.robots}
 
     def run(
-        *, with_human: bool, scales: Mapping[str, float] | None = None
-    ) -> tuple[dict[str, Trajectory], tuple[WaitRelease, ...]]:
+        where: Backend, *, with_human: bool, scales: Mapping[str, float] | None = None
+    ) -> LockstepResult:
         def make(rid: str, hook: ReleaseHook) -> MotionSampler:
-            robot = kin[rid]
+            robot = by_id[rid].params
             mine = [h for h in inputs if h.robot == rid] if with_human else []
             ctl = SharedController(mine, p.control, v_max=robot.max_speed) if mine else None
             return MotionSampler(
                 by_id[rid],
                 robot,
-                grid,
+                frame,
                 params=p.profile,
                 speed_limits=speed_limits,
                 speed_source=speed_source,
@@ -634,16 +662,28 @@ def simulate_control(
                 release=hook,
             )
 
-        return run_lockstep(ids, make, rules, grid, dt=p.profile.dt)
+        try:
+            return run_lockstep(plan, make, rules, where, site=site, dt=p.profile.dt)
+        finally:
+            where.close()
 
-    executed, releases = run(with_human=True)
-    nominal = run(with_human=False)[0] if inputs else executed
+    executed_backend = backend or KinematicBackend(reversal_angle_deg=p.profile.reversal_angle_deg)
+    result = run(executed_backend, with_human=True)
+    nominal = (
+        run(KinematicBackend(reversal_angle_deg=p.profile.reversal_angle_deg), with_human=False)
+        if inputs or not executed_backend.ideal
+        else result
+    )
     mc = None
-    if p.monte_carlo_samples > 0 and len(paths) > 1:
+    if p.monte_carlo_samples > 0 and len(ids) > 1:
 
         def draw(scales: Mapping[str, float]) -> Tracks:
-            trs = run(with_human=True, scales=scales)[0]
-            return track([trs[rid] for rid in ids], grid)
+            trs = run(
+                KinematicBackend(reversal_angle_deg=p.profile.reversal_angle_deg),
+                with_human=True,
+                scales=scales,
+            ).motions
+            return track([trs[rid] for rid in ids], frame)
 
         mc = monte_carlo(
             draw,
@@ -655,48 +695,67 @@ def simulate_control(
             threshold_m=p.threshold_m,
             hysteresis_m=p.hysteresis_m,
         )
-    delayed = [w for w in releases if w.delay > 0.05]
-    for w in delayed:
-        logger.info(
-            "robot %s left its wait at %s %.1f s after the planned %.1f s: %s",
-            w.robot,
-            list(w.at),
-            w.delay,
-            w.planned_end,
-            w.cause,
-        )
+    for w in result.releases:
+        if w.delay > 0.05:
+            logger.info(
+                "robot %s left its wait at %s %.1f s after the planned %.1f s: %s",
+                w.robot,
+                list(w.at),
+                w.delay,
+                w.planned_end,
+                w.cause,
+            )
     return _analyse(
-        paths,
-        kin,
-        frame,
+        plan,
         p,
         inputs,
-        executed,
-        nominal,
+        result.motions,
+        nominal.motions,
         blocked=blocked,
-        map_iri=map_iri,
         mc=mc,
-        releases=releases,
+        releases=result.releases,
+        contacts=result.contacts,
+        backend=executed_backend.name,
     )
 
 
 def _analyse(
-    paths: Sequence[TimedPath],
-    robots: Mapping[str, RobotParams],
-    frame: CellFrame,
+    plan: Plan,
     p: ControlParams,
     inputs: Sequence[HumanInput],
-    executed: Mapping[str, Trajectory],
-    nominal: Mapping[str, Trajectory],
+    executed: Mapping[str, Motion],
+    nominal: Mapping[str, Motion],
     *,
-    blocked: npt.NDArray[np.bool_] | None,
-    map_iri: str | None,
+    blocked: BoolGrid | None,
     mc: MonteCarloResult | None,
     releases: tuple[WaitRelease, ...] = (),
+    contacts: Sequence[ContactEvent] = (),
+    backend: str = "kinematic",
 ) -> ControlRun:
-    trajs = [executed[tp.robot] for tp in paths]
+    frame = plan.frame
+    trajs = [executed[tp.robot] for tp in plan.robots]
     tracks = track(trajs, frame)
     distances = pairwise_distances(tracks)
+    radii = {tp.robot: tp.params.footprint_radius for tp in plan.robots}
+    collisions = collisions_between_robots(tracks.t, distances, radii)
+    if blocked is not None:
+        for r, tr in enumerate(trajs):
+            collisions.extend(
+                collisions_with_cells(
+                    tr.robot.id, tracks.t, tracks.xy[r], radii[tr.robot.id], frame, blocked
+                )
+            )
+    collisions.extend(from_contacts(contacts))
+    collisions.sort(key=lambda c: (c.start, c.robots))
+    for c in collisions:
+        logger.warning(
+            "collision (%s) of %s from %.2f s to %.2f s, overlap %.3f m",
+            c.kind,
+            " and ".join(c.robots),
+            c.start,
+            c.end,
+            c.overlap_m,
+        )
     alerts = proximity_alerts(
         tracks, distances, threshold_m=p.threshold_m, hysteresis_m=p.hysteresis_m
     )
@@ -739,9 +798,7 @@ def _analyse(
         len(events),
     )
     return ControlRun(
-        paths=tuple(paths),
-        robots=dict(robots),
-        frame=frame,
+        plan=plan,
         params=p,
         human_inputs=tuple(inputs),
         trajectories=dict(executed),
@@ -755,52 +812,63 @@ def _analyse(
         occupancy=occupancy_seconds(tracks, frame.shape),
         dissonance_map=dmap,
         blocked=blocked,
-        map_iri=map_iri,
         monte_carlo=mc,
         releases=releases,
+        collisions=tuple(collisions),
+        backend=backend,
     )
 
 
 def simulate_on_site(
     store: Store,
     site: str,
-    plan: Any,
+    plan: Plan,
     *,
-    human_inputs: Sequence[HumanInput] | Mapping[str, Any] = (),
+    human_inputs: Sequence[HumanInput] = (),
     params: ControlParams | None = None,
+    backend: Backend | None = None,
     speed_source: SpeedSource | None = None,
 ) -> ControlRun:
-    """:func:`simulate_control` on a site held in the store: its grid map (frame, obstacles),
-    its current per-cell speed limits (``kg.compile``), its robots' kinematics and its task space
-    (the preconditions and tasks the plan's waits are for).
+    """:func:`simulate_control` on a site held in the store (its map, current speed limits and
+    task space, :func:`sim.site.load_site_model`).
 
     Raises
     ------
+    InputError
+        When the plan is not on the site's map (its content hash or frame differ).
     StoreError
         When the store holds no usable grid map for ``site``, or malformed task data.
-    InputError, PlanningError
+    PlanningError, SimulationError
         As :func:`simulate_control`.
     """
-    from kg.compile import compile_site
-    from kg.gridmap import load_site_map
-    from kg.hypergraph import compile_task_space, load_hypergraph
-    from kg.regions import load_regions
-    from planner.motion.robots import robot_params
-
-    paths = _as_paths(plan)
-    gm = load_site_map(store, site)
-    layers = compile_site(store, site)
-    regions = load_regions(store, layers.map_iri, shape=layers.shape, res=layers.resolution)
-    space = compile_task_space(load_hypergraph(store), regions)
+    model = load_site_model(store, site)
+    check_plan_map(plan, model.content_hash, model.frame, where=f"site {site}")
     return simulate_control(
-        paths,
+        plan,
         human_inputs=human_inputs,
         params=params,
-        robots=robot_params(store, [p.robot for p in paths]),
-        frame=CellFrame.of_map(gm),
-        blocked=gm.blocked,
-        map_iri=gm.iri,
-        speed_limits=np.asarray(layers.speed_limit, dtype=np.float64),
+        site=model,
+        backend=backend,
         speed_source=speed_source,
-        task_space=space,
     )
+
+
+def check_plan_map(plan: Plan, content_hash: str | None, frame: GridFrame, *, where: str) -> None:
+    """Refuse a plan made on another map than the one it is executed on.
+
+    Raises
+    ------
+    InputError
+        Naming the field (``map.content_hash`` or ``frame``) that differs.
+    """
+    if plan.map.content_hash and content_hash and plan.map.content_hash != content_hash:
+        raise InputError(
+            f"the plan was made on map {plan.map.content_hash[:12]}..., {where} has map "
+            f"{content_hash[:12]}...: plan again on this map",
+            source="plan: map.content_hash",
+        )
+    if plan.frame != frame:
+        raise InputError(
+            f"the plan's frame {plan.frame} is not the frame of {where} ({frame})",
+            source="plan: frame",
+        )

@@ -18,7 +18,7 @@ m/s) and a human input ``u`` (an increment, in input units)::
 keyboard or gamepad step would use its own scale, the paper's "input scaling values [...] to map
 keyboard inputs to linear and angular velocities"); ``w_r``, ``w_h`` the pooling weights (equal
 weights: the plain average); ``u_sat`` the increment at which the intensity saturates (default: the
-robot's top speed). The sampler (:func:`planner.motion.profiles.time_parametrise`) further clips the
+robot's top speed). The sampler (:func:`planner.velocity.time_parametrise`) further clips the
 executed velocity to the robot's acceleration limit, the per-cell speed limits and what it needs to
 stop at the next wait. Without human input ``v_exec = v_r`` and ``I = 0``.
 
@@ -35,32 +35,33 @@ from __future__ import annotations
 
 __all__ = [
     "HumanInput",
+    "HumanInputs",
     "SharedControlParams",
     "SharedController",
     "blend",
     "input_intensity",
-    "parse_human_inputs",
-    "read_human_inputs",
 ]
 
-import json
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import numpy as np
-import numpy.typing as npt
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 
+from kg.arrays import FloatArray
 from ontology.errors import InputError
-from planner.motion.profiles import Command
+from planner.velocity import Command
 
-FloatArray = npt.NDArray[np.float64]
 _Num = TypeVar("_Num", float, FloatArray)
 
-_INPUT_FIELDS = frozenset({"robot", "t", "duration", "increment", "text", "author", "id"})
 MAX_TEXT_CHARS = 10_000
+
+
+def _id_text(value: Any) -> Any:
+    # robot ids written as numbers in hand-made files
+    return str(value) if isinstance(value, int) and not isinstance(value, bool) else value
 
 
 @dataclass(frozen=True, slots=True)
@@ -139,17 +140,25 @@ def input_intensity(increment: _Num, params: SharedControlParams, *, v_max: floa
     return float(out)
 
 
-@dataclass(frozen=True, slots=True)
-class HumanInput:
+def _blank_to_none(value: str | None) -> str | None:
+    return value if value is not None and value.strip() else None
+
+
+_Text = Annotated[str | None, Field(max_length=MAX_TEXT_CHARS), AfterValidator(_blank_to_none)]
+
+
+class HumanInput(BaseModel):
     """One supervisor input on one robot: an increment held from ``t`` for ``duration`` seconds."""
 
-    robot: str
-    t: float
-    duration: float
-    increment: float
-    text: str | None = None
-    author: str | None = None
-    id: str | None = None
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    robot: Annotated[str, Field(min_length=1), BeforeValidator(_id_text)]
+    t: Annotated[float, Field(ge=0, allow_inf_nan=False)]
+    duration: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    increment: Annotated[float, Field(allow_inf_nan=False)]
+    text: _Text = None
+    author: _Text = None
+    id: _Text = None
 
     @property
     def end(self) -> float:
@@ -157,6 +166,30 @@ class HumanInput:
 
     def active(self, t: float) -> bool:
         return self.t <= t < self.end
+
+
+class HumanInputs(BaseModel):
+    """The human input document ``{"inputs": [...]}`` (see the module docstring)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    inputs: tuple[HumanInput, ...] = ()
+
+    def check_robots(self, robots: Sequence[str], *, source: str | None = None) -> None:
+        """Every input names a robot of ``robots``.
+
+        Raises
+        ------
+        InputError
+            Naming the first input (``inputs[2].robot``) whose robot is not one of them.
+        """
+        for i, h in enumerate(self.inputs):
+            if h.robot not in robots:
+                where = f"inputs[{i}].robot"
+                raise InputError(
+                    f"robot {h.robot!r} is not in the plan (robots: {', '.join(robots)})",
+                    source=f"{source}: {where}" if source else where,
+                )
 
 
 class SharedController:
@@ -189,106 +222,3 @@ class SharedController:
             self.params.gain * u,
             input_intensity(u, self.params, v_max=self.v_max),
         )
-
-
-def _fail(message: str, source: str | None, field: str) -> InputError:
-    return InputError(message, source=f"{source}: {field}" if source else field)
-
-
-def _number(obj: Mapping[str, Any], key: str, source: str | None, field: str) -> float:
-    value = obj.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _fail(f"expected a finite number, got {value!r}", source, f"{field}.{key}")
-    return float(value)
-
-
-def _opt_text(obj: Mapping[str, Any], key: str, source: str | None, field: str) -> str | None:
-    value = obj.get(key)
-    if value is None:
-        return None
-    if not isinstance(value, str):
-        raise _fail("expected a string", source, f"{field}.{key}")
-    if len(value) > MAX_TEXT_CHARS:
-        raise _fail(f"longer than {MAX_TEXT_CHARS} characters", source, f"{field}.{key}")
-    return value if value.strip() else None
-
-
-def parse_human_inputs(
-    doc: Any, *, source: str | None = None, robots: Sequence[str] | None = None
-) -> list[HumanInput]:
-    """The human inputs of a document ``{"inputs": [...]}`` (see the module docstring).
-
-    Parameters
-    ----------
-    doc
-        Parsed JSON.
-    source
-        File name for messages.
-    robots
-        When given, every input must name one of these robots.
-
-    Raises
-    ------
-    InputError
-        For a missing or malformed field, an unknown key, a negative time or duration, or an
-        unknown robot; the message names the file and the field.
-    """
-    if not isinstance(doc, Mapping) or not isinstance(doc.get("inputs"), Sequence):
-        raise _fail("expected an object with an 'inputs' list", source, "inputs")
-    out: list[HumanInput] = []
-    for i, obj in enumerate(doc["inputs"]):
-        field = f"inputs[{i}]"
-        if not isinstance(obj, Mapping):
-            raise _fail("expected an object", source, field)
-        unknown = sorted(set(obj) - _INPUT_FIELDS)
-        if unknown:
-            raise _fail(f"unknown key(s) {unknown} (known: {sorted(_INPUT_FIELDS)})", source, field)
-        robot = obj.get("robot")
-        if isinstance(robot, int) and not isinstance(robot, bool):
-            robot = str(robot)
-        if not isinstance(robot, str) or not robot.strip():
-            raise _fail("missing robot id", source, f"{field}.robot")
-        if robots is not None and robot not in robots:
-            raise _fail(
-                f"robot {robot!r} is not in the plan (robots: {', '.join(robots)})",
-                source,
-                f"{field}.robot",
-            )
-        t = _number(obj, "t", source, field)
-        duration = _number(obj, "duration", source, field)
-        if t < 0:
-            raise _fail("t must be >= 0", source, f"{field}.t")
-        if duration <= 0:
-            raise _fail("duration must be > 0", source, f"{field}.duration")
-        out.append(
-            HumanInput(
-                robot=robot,
-                t=t,
-                duration=duration,
-                increment=_number(obj, "increment", source, field),
-                text=_opt_text(obj, "text", source, field),
-                author=_opt_text(obj, "author", source, field),
-                id=_opt_text(obj, "id", source, field),
-            )
-        )
-    return out
-
-
-def read_human_inputs(path: str | Path, *, robots: Sequence[str] | None = None) -> list[HumanInput]:
-    """Read a human-input JSON file.
-
-    Raises
-    ------
-    InputError
-        When the file is not JSON (line and column given) or not a human-input document.
-    OSError
-        When the file cannot be read.
-    """
-    p = Path(path)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"not valid JSON: {exc.msg}", source=str(p), line=exc.lineno, column=exc.colno
-        ) from exc
-    return parse_human_inputs(doc, source=str(p), robots=robots)

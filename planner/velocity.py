@@ -22,17 +22,13 @@ Replay plugs in through :class:`SpeedSource`: any callable ``(robot, cell, s_m) 
 from __future__ import annotations
 
 __all__ = [
-    "DEFAULT_RESOLUTION_M",
-    "CellFrame",
     "Command",
     "CommandHook",
+    "Motion",
     "MotionSampler",
-    "PathGeometry",
     "ProfileParams",
     "ReleaseHook",
-    "RobotParams",
     "SpeedSource",
-    "Trajectory",
     "planned_release",
     "stop_speed",
     "time_parametrise",
@@ -46,122 +42,18 @@ from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
 import numpy as np
-import numpy.typing as npt
 
+from kg.arrays import FloatArray
+from kg.geometry import PathGeometry, wrap_angle
+from kg.grid import Cell, GridFrame
+from kg.trajectory import RobotParams, Trajectory
 from ontology.errors import InputError
 from planner.errors import PlanningError
-from planner.motion.plan import Cell, TimedPath, Wait
+from planner.plan import TimedPath, Wait
 
 logger = logging.getLogger(__name__)
 
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
-
-DEFAULT_RESOLUTION_M = 0.5
-"""Cell size assumed when neither a map nor a resolution is given (metres per cell)."""
-
 _EPS = 1e-9
-
-
-@dataclass(frozen=True, slots=True)
-class RobotParams:
-    """A differential-drive robot's kinematic limits (SI units).
-
-    The defaults are used for a robot the store says nothing about.
-
-    Raises
-    ------
-    InputError
-        When a value is not a positive finite number.
-    """
-
-    id: str
-    max_speed: float = 1.0
-    max_acceleration: float = 0.5
-    footprint_radius: float = 0.4
-    wheel_base: float = 0.5
-    wheel_radius: float = 0.1
-
-    def __post_init__(self) -> None:
-        for name in (
-            "max_speed",
-            "max_acceleration",
-            "footprint_radius",
-            "wheel_base",
-            "wheel_radius",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise InputError(f"must be a positive number, got {value!r}", source=name)
-
-
-class _MapLike(Protocol):
-    @property
-    def rows(self) -> int: ...
-    @property
-    def cols(self) -> int: ...
-    @property
-    def resolution(self) -> float: ...
-    @property
-    def origin(self) -> tuple[float, float]: ...
-
-
-@dataclass(frozen=True, slots=True)
-class CellFrame:
-    """The metric frame of a grid (REP-103): cell size, origin and number of rows.
-
-    ``origin`` is the pose of the lower-left corner of cell ``(rows - 1, 0)``.
-    """
-
-    rows: int
-    cols: int
-    resolution: float = DEFAULT_RESOLUTION_M
-    origin: tuple[float, float] = (0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        if self.rows <= 0 or self.cols <= 0:
-            raise InputError("a grid needs at least one row and one column", source="grid")
-        if not (math.isfinite(self.resolution) and self.resolution > 0):
-            raise InputError(
-                f"resolution must be positive, got {self.resolution!r}", source="resolution"
-            )
-
-    @classmethod
-    def enclosing(
-        cls, cells: Sequence[Cell], resolution: float = DEFAULT_RESOLUTION_M
-    ) -> CellFrame:
-        """The smallest frame (origin 0, 0) holding every cell: used when no map is given."""
-        rows = max(c.row for c in cells) + 1
-        cols = max(c.col for c in cells) + 1
-        return cls(rows=rows, cols=cols, resolution=resolution)
-
-    @classmethod
-    def of_map(cls, grid_map: _MapLike) -> CellFrame:
-        """The frame of a grid map (anything with rows, cols, resolution and origin)."""
-        return cls(
-            rows=int(grid_map.rows),
-            cols=int(grid_map.cols),
-            resolution=float(grid_map.resolution),
-            origin=(float(grid_map.origin[0]), float(grid_map.origin[1])),
-        )
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return (self.rows, self.cols)
-
-    def centers(self, cells: npt.ArrayLike) -> FloatArray:
-        """``(n, 2)`` metric centres ``(x, y)`` of ``(n, 2)`` cells ``(row, col)``."""
-        rc = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
-        x = self.origin[0] + (rc[:, 1] + 0.5) * self.resolution
-        y = self.origin[1] + (self.rows - 1 - rc[:, 0] + 0.5) * self.resolution
-        return np.stack([x, y], axis=1)
-
-    def cells_of(self, xy: npt.ArrayLike) -> IntArray:
-        """Cells ``(row, col)`` holding metric points ``(..., 2)`` (may be out of bounds)."""
-        p = np.asarray(xy, dtype=np.float64)
-        col = np.floor((p[..., 0] - self.origin[0]) / self.resolution)
-        row = self.rows - 1 - np.floor((p[..., 1] - self.origin[1]) / self.resolution)
-        return np.stack([row, col], axis=-1).astype(np.int64)
 
 
 @dataclass(frozen=True, slots=True)
@@ -218,107 +110,6 @@ class CommandHook(Protocol):
     """``(t, v_robot) -> Command``: blends a robot's autonomous velocity with other inputs."""
 
     def __call__(self, t: float, v_robot: float) -> Command: ...
-
-
-def _wrap(angle: FloatArray) -> FloatArray:
-    return np.asarray((angle + np.pi) % (2 * np.pi) - np.pi, dtype=np.float64)
-
-
-@dataclass(frozen=True)
-class PathGeometry:
-    """A path as a polyline through cell centres, with arc lengths, headings and rests.
-
-    ``vertices`` is the path with repeated cells merged; ``entry_vertex[j]`` is the vertex of the
-    plan's ``j``-th path entry; ``rest`` holds the vertices where the robot comes to a standstill
-    (start, end, waits, reversals).
-    """
-
-    vertices: tuple[Cell, ...]
-    xy: FloatArray
-    s: FloatArray
-    edge_heading: FloatArray
-    edge_direction: FloatArray
-    entry_vertex: tuple[int, ...]
-    reversals: frozenset[int]
-
-    @classmethod
-    def from_path(
-        cls, path: TimedPath, frame: CellFrame, *, reversal_angle_deg: float = 135.0
-    ) -> PathGeometry:
-        vertices: list[Cell] = []
-        entry_vertex: list[int] = []
-        for cell in path.cells:
-            if not vertices or vertices[-1] != cell:
-                vertices.append(cell)
-            entry_vertex.append(len(vertices) - 1)
-        xy = frame.centers(vertices)
-        steps = np.diff(xy, axis=0)
-        lengths = np.hypot(steps[:, 0], steps[:, 1]) if len(steps) else np.zeros(0)
-        s = np.concatenate([[0.0], np.cumsum(lengths)])
-        phi = np.arctan2(steps[:, 1], steps[:, 0]) if len(steps) else np.zeros(0)
-        direction = np.ones(len(phi))
-        reversals: set[int] = set()
-        limit = math.radians(reversal_angle_deg)
-        for i in range(1, len(phi)):
-            turn = float(_wrap(np.asarray(phi[i] - phi[i - 1])))
-            direction[i] = direction[i - 1]
-            if abs(turn) > limit:
-                direction[i] = -direction[i - 1]
-                reversals.add(i)
-        heading = _wrap(phi + np.where(direction < 0, np.pi, 0.0))
-        return cls(
-            vertices=tuple(vertices),
-            xy=xy,
-            s=s,
-            edge_heading=heading,
-            edge_direction=direction,
-            entry_vertex=tuple(entry_vertex),
-            reversals=frozenset(reversals),
-        )
-
-    @property
-    def length(self) -> float:
-        return float(self.s[-1])
-
-    def position(self, s: FloatArray) -> FloatArray:
-        """``(n, 2)`` metric positions at arc lengths ``s``."""
-        if len(self.vertices) == 1:
-            return np.repeat(self.xy[:1], len(s), axis=0)
-        return np.stack(
-            [np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])], 1
-        )
-
-    def edge_of(self, s: FloatArray) -> IntArray:
-        n_edges = len(self.edge_heading)
-        idx = np.searchsorted(self.s, s, side="right") - 1
-        return np.clip(idx, 0, max(n_edges - 1, 0)).astype(np.int64)
-
-    def heading(self, s: FloatArray) -> FloatArray:
-        """Body heading (rad, REP-103: 0 = east, counter-clockwise) at arc lengths ``s``.
-
-        The heading turns linearly over ``[s_i - w, s_i + w]`` around vertex ``i``, with ``w`` half
-        the shorter of its two edges.
-        """
-        if len(self.edge_heading) == 0:
-            return np.zeros(len(s))
-        theta = self.edge_heading[self.edge_of(s)].copy()
-        edge_len = np.diff(self.s)
-        for i in range(1, len(self.vertices) - 1):
-            w = 0.5 * min(edge_len[i - 1], edge_len[i])
-            inside = np.abs(s - self.s[i]) < w
-            if not inside.any() or w <= 0:
-                continue
-            before, after = self.edge_heading[i - 1], self.edge_heading[i]
-            turn = float(_wrap(np.asarray(after - before)))
-            frac = (s[inside] - (self.s[i] - w)) / (2 * w)
-            theta[inside] = before + turn * frac
-        return _wrap(theta)
-
-    def direction(self, s: FloatArray) -> FloatArray:
-        """+1 where the robot drives forwards, -1 where it reverses."""
-        if len(self.edge_direction) == 0:
-            return np.ones(len(s))
-        return self.edge_direction[self.edge_of(s)]
 
 
 def stop_speed(distance: float, accel: float, dt: float) -> float:
@@ -379,13 +170,15 @@ def _envelope(
 
 
 @dataclass(frozen=True)
-class Trajectory:
-    """One robot's sampled motion along its path.
+class Motion:
+    """One robot's sampled motion along its path (planned, or as executed by a backend).
 
     Every array has one entry per sample ``t[k] = k * dt``; ``v[k]`` (speed along the path, m/s) is
     held over ``[t[k], t[k] + dt)`` and ``s[k]`` is the arc length reached at ``t[k]``.
     ``v_planned`` is the robot's own (autonomous) speed at its position, ``increment`` the human's
     increment in m/s and ``intensity`` its normalised intensity in ``[0, 1]``.
+    ``measured`` holds the poses ``(x, y, yaw)`` a physics backend measured, one row per sample;
+    without it the pose is the path's at ``s`` (ideal tracking).
     ``v_body`` is signed (negative when reversing); ``omega`` in rad/s; wheel speeds in rad/s.
     """
 
@@ -400,6 +193,7 @@ class Trajectory:
     v_planned: FloatArray
     increment: FloatArray
     intensity: FloatArray
+    measured: FloatArray | None = None
     x: FloatArray = field(init=False)
     y: FloatArray = field(init=False)
     heading: FloatArray = field(init=False)
@@ -410,19 +204,23 @@ class Trajectory:
 
     def __post_init__(self) -> None:
         g = self.geometry
-        xy = g.position(self.s)
-        theta = g.heading(self.s)
+        if self.measured is not None:
+            xy = self.measured[:, :2]
+            theta = self.measured[:, 2]
+        else:
+            xy = g.position(self.s)
+            theta = g.heading(self.s)
         # The direction of the stretch being driven: look just ahead of the sample's position.
         direction = g.direction(np.minimum(self.s + _EPS, g.length))
         v_body = direction * self.v
         omega = np.zeros(len(theta))
         if len(theta) > 1:
-            omega[:-1] = _wrap(np.diff(theta)) / self.dt
+            omega[:-1] = wrap_angle(np.diff(theta)) / self.dt
         half_base = 0.5 * self.robot.wheel_base
         set_ = object.__setattr__
-        set_(self, "x", xy[:, 0])
-        set_(self, "y", xy[:, 1])
-        set_(self, "heading", theta)
+        set_(self, "x", np.asarray(xy[:, 0], dtype=np.float64))
+        set_(self, "y", np.asarray(xy[:, 1], dtype=np.float64))
+        set_(self, "heading", np.asarray(theta, dtype=np.float64))
         set_(self, "v_body", v_body)
         set_(self, "omega", omega)
         set_(self, "wheel_left", (v_body - omega * half_base) / self.robot.wheel_radius)
@@ -441,8 +239,22 @@ class Trajectory:
 
         Between samples the position is interpolated linearly (exact for the held speeds).
         """
+        if self.measured is not None:
+            return np.stack([np.interp(t, self.t, self.x), np.interp(t, self.t, self.y)], axis=1)
         s = np.interp(t, self.t, self.s)
         return self.geometry.position(s)
+
+    def trajectory(self) -> Trajectory:
+        """The samples as the shared :class:`kg.trajectory.Trajectory` (poses, v, omega)."""
+        return Trajectory(
+            robot=self.robot.id,
+            t=self.t,
+            x=self.x,
+            y=self.y,
+            yaw=self.heading,
+            v=self.v_body,
+            w=self.omega,
+        )
 
 
 def _waits_by_vertex(path: TimedPath, geometry: PathGeometry) -> dict[int, list[Wait]]:
@@ -459,7 +271,12 @@ def _waits_by_vertex(path: TimedPath, geometry: PathGeometry) -> dict[int, list[
         first.setdefault(vtx, j)
         if j > first[vtx] and vtx not in listed:
             j0 = first[vtx]
-            span = Wait(path.cells[j], path.times[j0], path.times[j], "repeated cell in the path")
+            span = Wait(
+                at=path.cells[j],
+                start=path.times[j0],
+                end=path.times[j],
+                reason="repeated cell in the path",
+            )
             waits[vtx] = [span]
     return waits
 
@@ -492,7 +309,7 @@ class MotionSampler:
 
     :func:`time_parametrise` runs it to the end; a multi-robot simulation steps several samplers
     in lockstep (sample ``k`` of every robot is at ``t = k * dt``) so that a robot's ``release``
-    hook can look at where the others are (:mod:`planner.motion.release`). Arguments as
+    hook can look at where the others are (:mod:`sim.executive`). Arguments as
     :func:`time_parametrise`.
 
     Raises
@@ -505,7 +322,7 @@ class MotionSampler:
         self,
         path: TimedPath,
         robot: RobotParams,
-        frame: CellFrame,
+        frame: GridFrame,
         *,
         params: ProfileParams | None = None,
         speed_limits: FloatArray | None = None,
@@ -519,8 +336,8 @@ class MotionSampler:
         self.robot = robot
         self.params = p
         self.dt = p.dt
-        self.geometry = geometry = PathGeometry.from_path(
-            path, frame, reversal_angle_deg=p.reversal_angle_deg
+        self.geometry = geometry = PathGeometry.from_cells(
+            path.cells, frame, reversal_angle_deg=p.reversal_angle_deg
         )
         for cell in geometry.vertices:
             if not (cell.row < frame.rows and cell.col < frame.cols):
@@ -571,7 +388,20 @@ class MotionSampler:
         self.arrival_time = 0.0
         self.done = False
         self.waiting = False  # standing at a wait the release hook holds it at
+        self.tolerance_m = 0.0  # how close to a stop counts as there (a physics backend's)
+        self._observed: float | None = None
         self._steps = self._run()
+
+    @property
+    def command(self) -> float:
+        """The speed (m/s, along the path) of the latest sample: what the robot drives next."""
+        return self._v[-1] if self._v and not self.done else 0.0
+
+    def observe(self, s: float) -> None:
+        """Where an executing backend measured the robot after the latest step (arc length along
+        the path, m). Without observations the sampler integrates its own speeds (ideal
+        tracking: ``s[k + 1] = s[k] + v[k] * dt``)."""
+        self._observed = s
 
     def step(self) -> bool:
         """Take the next sample; ``False`` once the robot has arrived (nothing was sampled).
@@ -597,9 +427,10 @@ class MotionSampler:
             return 0.0
         return self.s[min(k, len(self.s) - 1)]
 
-    def trajectory(self) -> Trajectory:
-        """The samples so far as a :class:`Trajectory` (run :meth:`step` to the end first)."""
-        return Trajectory(
+    def motion(self, measured: FloatArray | None = None) -> Motion:
+        """The samples so far as a :class:`Motion` (run :meth:`step` to the end first), with the
+        poses a backend measured (one row ``(x, y, yaw)`` per sample) where it did."""
+        return Motion(
             robot=self.robot,
             geometry=self.geometry,
             dt=self.dt,
@@ -611,6 +442,7 @@ class MotionSampler:
             v_planned=np.asarray(self._vp, dtype=np.float64),
             increment=np.asarray(self._inc, dtype=np.float64),
             intensity=np.asarray(self._int, dtype=np.float64),
+            measured=None if measured is None else measured[: len(self.t)],
         )
 
     def _sample(self, t: float, s: float, v: float, vp: float, c: Command) -> None:
@@ -685,8 +517,12 @@ class MotionSampler:
                 k += 1
                 yield
                 v_prev = v
-                s_next = s + v * dt
-                if s_next >= st.length - _EPS:
+                if self._observed is not None:
+                    s_next = self._observed - st.s0
+                    self._observed = None
+                else:
+                    s_next = s + v * dt
+                if s_next >= st.length - _EPS - self.tolerance_m:
                     break
                 s = s_next
         self.arrival_time = k * dt if self._stretches else self.start_time
@@ -698,7 +534,7 @@ class MotionSampler:
 def time_parametrise(
     path: TimedPath,
     robot: RobotParams,
-    frame: CellFrame,
+    frame: GridFrame,
     *,
     params: ProfileParams | None = None,
     speed_limits: FloatArray | None = None,
@@ -706,7 +542,7 @@ def time_parametrise(
     command: CommandHook | None = None,
     speed_scale: float = 1.0,
     release: ReleaseHook | None = None,
-) -> Trajectory:
+) -> Motion:
     """Sample a robot's motion along ``path``: speeds, arc lengths, poses and wheel speeds.
 
     Parameters
@@ -756,7 +592,7 @@ def time_parametrise(
     )
     while sampler.step():
         pass
-    return sampler.trajectory()
+    return sampler.motion()
 
 
 def _stretches(

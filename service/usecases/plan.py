@@ -1,0 +1,241 @@
+"""Planning: one robot (knowledge-aware A*, timed by its velocity profile) or several (site
+robots with tasks and preconditions), always answered with the plan document."""
+
+from __future__ import annotations
+
+__all__ = ["MAPF_TIME_LIMIT_S", "SITE_TIME_LIMIT_S", "plan", "plan_mapf"]
+
+import logging
+from collections.abc import Callable
+
+import numpy as np
+
+from kg.compile import CompiledLayers, compile_layers, compile_site
+from kg.grid import Cell
+from kg.gridmap import GridMap, load_map, load_site_map
+from kg.robots import robot_params
+from kg.store import Store
+from ontology.errors import InputError
+from planner.knowledge import plan_path
+from planner.plan import KnowledgeState, MapRef, Plan
+from planner.tasks import PlanOptions, RobotSpec, load_site_problem, plan_site_robots
+from planner.timing import timed_path
+from service.schemas.plan import PlanRequest
+
+logger = logging.getLogger(__name__)
+
+MAPF_TIME_LIMIT_S = 60.0
+SITE_TIME_LIMIT_S = 60.0
+
+StoreFactory = Callable[[], Store]
+
+
+def _map(req: PlanRequest, store: StoreFactory) -> GridMap:
+    if req.site is not None:
+        return load_site_map(store(), req.site)
+    assert req.map is not None
+    return load_map(req.map, resolution=req.resolution)
+
+
+def _map_ref(req: PlanRequest, gm: GridMap) -> MapRef:
+    return MapRef(iri=gm.iri, content_hash=gm.content_hash, source=req.site or req.map)
+
+
+def plan(store: StoreFactory, req: PlanRequest) -> Plan:
+    """The plan document for ``req``.
+
+    ``store`` opens the store on first use (a map file planned without knowledge needs none).
+
+    Raises
+    ------
+    InputError
+        For unusable cells, robots or files (exit 2 / HTTP 400).
+    NoPathError, MapfUnsolvedError, UnsatisfiedPreconditionError
+        When the problem is well formed but has no solution (exit 4 / HTTP 422).
+    StoreError
+        When the store fails or does not hold the site.
+    """
+    if req.robots is not None:
+        return _plan_robots(store, req)
+    return _plan_one(store, req)
+
+
+def _plan_one(store: StoreFactory, req: PlanRequest) -> Plan:
+    gm = _map(req, store)
+    assert req.start is not None and req.goal is not None
+    for name, cell in (("start", req.start), ("goal", req.goal)):
+        if not gm.in_bounds(*cell):
+            raise InputError(f"{list(cell)} is off the {gm.rows}x{gm.cols} map", source=f"--{name}")
+    layers: CompiledLayers | None = None
+    if req.use_knowledge:
+        layers = compile_site(store(), req.site) if req.site else compile_layers(store(), gm)
+    result = plan_path(
+        gm,
+        req.start,
+        req.goal,
+        layers=layers,
+        store=store() if layers is not None else None,
+        connectivity=req.connectivity,
+        weight=req.weight,
+    )
+    overrides = {req.robot: _overrides(req.speed, req.radius_m)}
+    params = robot_params(
+        store() if req.use_knowledge or req.site else None, [req.robot], overrides=overrides
+    )[req.robot]
+    speed_limit = None if layers is None else np.asarray(layers.speed_limit, dtype=np.float64)
+    robot = timed_path(
+        [Cell(r, c) for r, c in result.result.cells()], params, gm.frame, speed_limits=speed_limit
+    )
+    doc = result.to_json()
+    explanation = tuple(doc.pop("explanation"))
+    doc.pop("path")
+    return Plan(
+        map=_map_ref(req, gm),
+        frame=gm.frame,
+        knowledge=KnowledgeState(
+            used=layers is not None,
+            store_state=store().state_token() if layers is not None else None,
+            facts=tuple(dict.fromkeys(e["iri"] for e in explanation if e.get("iri"))),
+        ),
+        robots=(robot,),
+        makespan=robot.planned_arrival,
+        sum_of_costs=robot.planned_arrival,
+        explanation=explanation,
+        search=doc,
+    )
+
+
+def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
+    out: dict[str, float] = {}
+    if speed is not None:
+        out["max_speed"] = speed
+    if radius is not None:
+        out["footprint_radius"] = radius
+    return out
+
+
+def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
+    assert req.robots is not None
+    if req.method == "cbs":
+        raise InputError(
+            "CBS plans point agents only; site robots have footprints and tasks: use pp",
+            source="--method",
+        )
+    if req.map is not None and any(r.task for r in req.robots):
+        raise InputError("robots with tasks need a site (tasks live in the store)", source="--map")
+    gm = _map(req, store)
+    for i, r in enumerate(req.robots):
+        for name in ("start", "goal"):
+            cell = getattr(r, name)
+            if cell is not None and not gm.in_bounds(*cell):
+                raise InputError(
+                    f"{list(cell)} is off the {gm.rows}x{gm.cols} map",
+                    source=f"robots[{i}].{name}",
+                )
+    ids = [r.id for r in req.robots]
+    known = store() if req.site is not None or req.use_knowledge else None
+    params = robot_params(
+        known, ids, overrides={r.id: _overrides(r.speed, r.radius_m) for r in req.robots}
+    )
+    specs = [
+        RobotSpec(
+            id=r.id,
+            start=r.start,
+            goal=r.goal,
+            task=r.task,
+            speed=params[r.id].max_speed,
+            radius_m=params[r.id].footprint_radius,
+        )
+        for r in req.robots
+    ]
+    options = PlanOptions(
+        connectivity=req.connectivity,
+        time_limit=req.time_limit or SITE_TIME_LIMIT_S,
+    )
+    if req.site is not None:
+        problem = load_site_problem(store(), req.site)
+        result = plan_site_robots(
+            problem.passable,
+            specs,
+            resolution=problem.resolution,
+            task_space=problem.task_space,
+            speed_limit=problem.speed_limit,
+            options=options,
+        )
+        knowledge = KnowledgeState(used=True, store_state=store().state_token())
+    else:
+        result = plan_site_robots(~gm.blocked, specs, resolution=gm.resolution, options=options)
+        knowledge = KnowledgeState()
+    doc = result.to_plan(
+        frame=gm.frame, map_ref=_map_ref(req, gm), params=params, knowledge=knowledge
+    )
+    cited = [w.precondition for r in doc.robots for w in r.waits if w.precondition]
+    if cited:
+        doc = doc.model_copy(
+            update={
+                "knowledge": knowledge.model_copy(update={"facts": tuple(dict.fromkeys(cited))})
+            }
+        )
+    return doc.model_copy(
+        update={"search": {"seconds": round(result.seconds, 6), "order": result.order}}
+    )
+
+
+def plan_mapf(
+    map_file: str,
+    scen_file: str,
+    agents: int | None,
+    *,
+    connectivity: int = 8,
+    method: str = "pp",
+    time_limit: float | None = None,
+) -> Plan:
+    """A MovingAI MAPF instance: the first ``agents`` lines of the scenario, as a plan document
+    (agent ``i`` is robot ``"i"``).
+
+    Raises
+    ------
+    InputError
+        For a bad map or scenario file, or an agent count outside the scenario.
+    MapfUnsolvedError
+        When no conflict-free plan is found within the limit.
+    """
+    from planner.mapf import solve_mapf
+    from planner.scenario import read_scenario
+
+    gm = load_map(map_file)
+    entries = read_scenario(scen_file)
+    n = len(entries) if agents is None else agents
+    if n < 1 or n > len(entries):
+        raise InputError(
+            f"--agents must be between 1 and {len(entries)} (lines in the scenario), not {n}",
+            source="--agents",
+        )
+    chosen = entries[:n]
+    for e in chosen:
+        if (e.height, e.width) != gm.shape:
+            raise InputError(
+                f"the scenario is for a {e.width}x{e.height} map, --map is {gm.cols}x{gm.rows}",
+                source=scen_file,
+                line=e.line,
+            )
+    result = solve_mapf(
+        ~gm.blocked,
+        [e.start for e in chosen],
+        [e.goal for e in chosen],
+        connectivity=connectivity,
+        time_limit=MAPF_TIME_LIMIT_S if time_limit is None else time_limit,
+        method=method,
+    )
+    logger.info(
+        "%d agents: makespan %d, sum of costs %d, %.3f s",
+        n,
+        result.makespan,
+        result.sum_of_costs,
+        result.seconds,
+    )
+    doc = result.to_plan(
+        frame=gm.frame, map_ref=MapRef(iri=gm.iri, content_hash=gm.content_hash, source=map_file)
+    )
+    search = dict(doc.search or {}) | {"method": method, "scenario": scen_file}
+    return doc.model_copy(update={"search": search})
