@@ -5,11 +5,9 @@ Inputs, read by the SPARQL queries in ``kg/queries/`` (one UNION covers site dat
 - **direct assertions** on zones, regions and obstacles (site data): ``intero:hasTerrain``,
   ``intero:hasHazard``, ``intero:speedLimit``, ``intero:safetyMargin``, ``intero:preferred``,
   ``intero:preferenceFactor``, ``intero:keepOut``, and the type ``intero:KeepOutZone``;
-- **facts** reified as ``rdf:Statement`` with the same predicates (see docs/DESIGN.md). A fact
-  counts when it is *current*: polarity true (or absent), begun (no ``time:hasBeginning`` or one
-  not after now) and not ended (no ``time:hasEnd`` or one after now). A current *negated* fact
-  (polarity false) withdraws the same statement when it was asserted earlier (site data counts as
-  earliest).
+- **facts** reified as ``rdf:Statement`` with the same predicates (see docs/DESIGN.md), while
+  they are *current* by the one rule of :mod:`kg.knowledge` (which also withdraws a statement a
+  current negated fact denies).
 
 The numbers come from the data: a terrain or hazard type's ``intero:costMultiplier``,
 ``intero:speedLimit``, ``intero:avoid`` and ``intero:safetyMargin`` (from the store; from the
@@ -65,6 +63,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kg.gridmap import GridMap, map_header
+from kg.knowledge import categories, current_assertions
 from kg.regions import Box, MapRegions, load_regions
 from kg.store import Store
 from kg.terms import IRI, Literal, Term
@@ -176,64 +175,26 @@ class _Assertion:
     begin: dt.datetime | None
 
 
-def _when(term: Term | None) -> dt.datetime | None:
-    if not isinstance(term, Literal):
-        return None
-    try:
-        value = dt.datetime.fromisoformat(term.value.replace("Z", "+00:00"))
-    except ValueError:
-        logger.warning("ignoring a malformed time %r", term.value)
-        return None
-    return value if value.tzinfo is not None else value.replace(tzinfo=dt.UTC)
+_COMPILED = frozenset(
+    {_P_TERRAIN, _P_HAZARD, _P_SPEED, _P_MARGIN, _P_PREFERRED, _P_FACTOR, _P_KEEPOUT}
+)
 
 
 def _current_assertions(
     store: Store, now: dt.datetime
 ) -> tuple[list[_Assertion], dt.datetime | None]:
-    """Assertions in force at ``now`` and the next instant at which that set may change."""
-    rows = store.select(_query("knowledge_assertions.rq")).rows
-    positives: list[_Assertion] = []
-    negatives: dict[tuple[str, str, str], list[dt.datetime | None]] = {}
-    next_change: dt.datetime | None = None
-
-    def later(t: dt.datetime) -> None:
-        nonlocal next_change
-        if next_change is None or t < next_change:
-            next_change = t
-
-    for row in rows:
-        thing, pred, obj_term = row["thing"], str(row["p"]), row["o"]
-        if not isinstance(thing, IRI):
-            continue  # blank-node subjects cannot be tied to a map
-        obj = obj_term.value if isinstance(obj_term, Literal) else str(obj_term)
-        fact = row.get("fact")
-        if fact is None:
-            positives.append(_Assertion(str(thing), False, str(thing), pred, obj, obj_term, None))
+    """The assertions in force at ``now`` that shape a layer (the rule is
+    :mod:`kg.knowledge`'s), and the next instant at which that set may change."""
+    known = current_assertions(store, now)
+    out: list[_Assertion] = []
+    for a in known.assertions:
+        if a.predicate not in _COMPILED or a.subject is None:
             continue
-        begin, end = _when(row.get("begin")), _when(row.get("end"))
-        if begin is not None and begin > now:
-            later(begin)
-            continue
-        if end is not None and end <= now:
-            continue
-        if end is not None:
-            later(end)
-        polarity = row.get("polarity")
-        if polarity is not None and not _bool(polarity):
-            negatives.setdefault((str(thing), pred, obj), []).append(begin)
-            continue
-        positives.append(_Assertion(str(fact), True, str(thing), pred, obj, obj_term, begin))
-
-    def withdrawn(a: _Assertion) -> bool:
-        for nb in negatives.get((a.thing, a.predicate, a.obj), ()):
-            if a.begin is None or nb is None or nb >= a.begin:
-                return True
-        return False
-
-    kept = [a for a in positives if not withdrawn(a)]
+        obj = a.obj.value if isinstance(a.obj, Literal) else str(a.obj)
+        out.append(_Assertion(a.source, a.is_fact, a.subject, a.predicate, obj, a.obj, a.begin))
     # The same statement can come through several graphs: keep one per source.
-    unique = list({(a.source, a.thing, a.predicate, a.obj): a for a in kept}.values())
-    return unique, next_change
+    unique = list({(a.source, a.thing, a.predicate, a.obj): a for a in out}.values())
+    return unique, known.next_change
 
 
 # -- effects ---------------------------------------------------------------------------------------
@@ -658,22 +619,6 @@ def compile_site(
 
 # -- explanations ----------------------------------------------------------------------------------
 
-_CATEGORY_OF_PREDICATE = {
-    _P_TERRAIN: "terrain",
-    _P_HAZARD: "hazard",
-    _P_SPEED: "speed_limit",
-    _P_MARGIN: "safety_margin",
-    _P_PREFERRED: "path_preference",
-    _P_FACTOR: "path_preference",
-    _P_KEEPOUT: "keep_out",
-    RDF.type: "keep_out",
-}
-
-
-def _snake(name: str) -> str:
-    out = "".join(f"_{ch.lower()}" if ch.isupper() else ch for ch in name).lstrip("_")
-    return out.removesuffix("_fact")
-
 
 @dataclass(frozen=True)
 class SourceDetails:
@@ -690,8 +635,8 @@ class SourceDetails:
 def source_details(store: Store, iris: Iterable[str]) -> dict[str, SourceDetails]:
     """Label, fact category (``terrain``, ``hazard``, ...) and rationale text of each source.
 
-    The category is the ``intero:categoryName`` of the fact's class (or the snake-case name of a
-    ``...Fact`` class when the ontology is not loaded); the text is the ``intero:rationaleText`` of
+    The category is the ``intero:categoryName`` of the fact's class (from the ontology file when
+    the store holds no ontology); the text is the ``intero:rationaleText`` of
     the intervention the fact ``prov:wasDerivedFrom``.
 
     Raises
@@ -700,6 +645,7 @@ def source_details(store: Store, iris: Iterable[str]) -> dict[str, SourceDetails
         When the store fails.
     """
     out: dict[str, SourceDetails] = {}
+    of_class: dict[str, str] | None = None
     for iri in dict.fromkeys(iris):
         label = category = intervention = text = record = None
         for row in store.select(_query("source_details.rq"), {"source": IRI(iri)}).rows:
@@ -710,10 +656,9 @@ def source_details(store: Store, iris: Iterable[str]) -> dict[str, SourceDetails
             if isinstance(cat, Literal):
                 category = cat.value
             elif category is None:
-                cls = row.get("class")
-                local = str(cls).rsplit("#", 1)[-1] if isinstance(cls, IRI) else ""
-                if local.endswith("Fact") and local != "Fact":
-                    category = _snake(local)
+                if of_class is None:
+                    of_class = categories(store).of_class
+                category = of_class.get(str(row.get("class")))
             inv = row.get("intervention")
             if isinstance(inv, IRI):
                 intervention = str(inv)
@@ -728,5 +673,10 @@ def source_details(store: Store, iris: Iterable[str]) -> dict[str, SourceDetails
 
 
 def category_of_predicate(predicate: str) -> str:
-    """The fact category a predicate belongs to (for site data, which has no Fact class)."""
-    return _CATEGORY_OF_PREDICATE.get(predicate, "other")
+    """The fact category of a direct assertion (site data has no Fact class): the
+    ``intero:categoryName`` of the property's ``intero:factClass`` in the ontology. Being a
+    ``intero:KeepOutZone`` (``rdf:type``) states ``intero:keepOut true``."""
+    of_property = categories(None).of_property
+    if predicate == RDF.type:
+        predicate = _P_KEEPOUT
+    return of_property.get(predicate, "other")

@@ -51,6 +51,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kg.errors import StoreError
+from kg.knowledge import all_assertions, current_assertions
 from kg.regions import MapRegions
 from kg.store import Store
 from kg.terms import IRI, BNode, Literal, Term, Triple
@@ -151,7 +152,7 @@ def load_hypergraph(
     """The task-space hypergraph of everything in ``store`` (all graphs, as a union).
 
     Task-sequence facts extracted from rationale count like site data while they are current
-    (polarity true, begun, not ended at ``now``, default the current UTC time): a current fact's
+    (:mod:`kg.knowledge`'s rule at ``now``, default the current UTC time): a current fact's
     statement (e.g. ``?task intero:hasPrecondition ?pre``) is added; a precondition that only
     facts name and none of them is current any more is left out, with every triple about it.
 
@@ -179,36 +180,19 @@ def load_hypergraph(
     return build_hypergraph(triples, name=name)
 
 
-def _when(term: Term | None) -> dt.datetime | None:
-    if not isinstance(term, Literal):
-        return None
-    try:
-        moment = dt.datetime.fromisoformat(term.value.replace("Z", "+00:00"))
-    except ValueError:
-        return None
-    return moment if moment.tzinfo else moment.replace(tzinfo=dt.UTC)
-
-
 def _task_facts(store: Store, now: dt.datetime) -> tuple[set[Triple], set[str]]:
-    """Statements of current task-sequence facts, and preconditions no current fact names."""
-    result = store.select(_query("task_facts.rq"))
+    """Statements of current task-sequence facts (by :mod:`kg.knowledge`'s rule), and the objects
+    (preconditions) that facts name but no current fact does."""
+    facts = [a for a in all_assertions(store) if a.is_fact and a.category == "task_sequence"]
+    current = current_assertions(store, now, assertions=facts).assertions
     added: set[Triple] = set()
     current_objects: set[str] = set()
-    stale_objects: set[str] = set()
-    for row in result.rows:
-        pol = row.get("polarity")
-        positive = not (isinstance(pol, Literal) and pol.value in ("false", "0"))
-        begin, end = _when(row.get("begin")), _when(row.get("end"))
-        current = positive and (begin is None or begin <= now) and (end is None or end > now)
-        obj = row["o"]
-        if current:
-            current_objects.add(str(obj))
-            subj, pred = row.get("s"), row["p"]
-            if isinstance(subj, IRI | BNode) and isinstance(pred, IRI):
-                added.add(Triple(subj, pred, obj))
-        else:
-            stale_objects.add(str(obj))
-    return added, stale_objects - current_objects
+    for a in current:
+        current_objects.add(str(a.obj))
+        if a.subject is not None:
+            added.add(Triple(IRI(a.subject), IRI(a.predicate), a.obj))
+    named = {str(a.obj) for a in facts}
+    return added, named - current_objects
 
 
 def build_hypergraph(triples: Iterable[Triple], *, name: str | None = None) -> Any:

@@ -16,31 +16,21 @@ __all__ = [
 from dataclasses import dataclass, field
 from typing import Any
 
+from kg.knowledge import categories
 from ontology.namespaces import INTERO
 
-CATEGORIES: tuple[str, ...] = (
-    "terrain",
-    "hazard",
-    "speed_limit",
-    "safety_margin",
-    "path_preference",
-    "task_sequence",
-    "localization",
-    "traffic_rule",
-    "other",
-)
 
-CATEGORY_CLASS: dict[str, str] = {
-    "terrain": INTERO.TerrainFact,
-    "hazard": INTERO.HazardFact,
-    "speed_limit": INTERO.SpeedLimitFact,
-    "safety_margin": INTERO.SafetyMarginFact,
-    "path_preference": INTERO.PathPreferenceFact,
-    "task_sequence": INTERO.TaskSequenceFact,
-    "localization": INTERO.LocalizationFact,
-    "traffic_rule": INTERO.TrafficRuleFact,
-    "other": INTERO.OtherFact,
-}
+def _category_classes() -> dict[str, str]:
+    # From the ontology's data (intero:categoryName on each Fact class), not a table of our own.
+    names = {name: cls for cls, name in categories(None).of_class.items()}
+    return {n: names[n] for n in sorted(names, key=lambda n: (n == "other", n))}
+
+
+CATEGORY_CLASS: dict[str, str] = _category_classes()
+"""Fact category name (``terrain``, ``speed_limit``, ...) -> its ``intero:*Fact`` class."""
+
+CATEGORIES: tuple[str, ...] = tuple(CATEGORY_CLASS)
+
 
 PRECONDITION_KINDS: tuple[str, ...] = (
     "PathwayClearedBy",

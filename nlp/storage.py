@@ -45,6 +45,7 @@ from pathlib import Path
 from typing import Any
 
 from kg import IRI, BNode, Literal, Quad, SelectResult, Store, literal
+from kg.knowledge import current_assertions
 from nlp.facts import CATEGORY_CLASS, Extraction, Fact
 from nlp.records import RationaleRecord
 from ontology.namespaces import GRAPH_MAPS, GRAPH_SOURCE, INTERO, PROV, RDF, RDFS, TIME, UNIT, XSD
@@ -496,12 +497,58 @@ def _end_quads(node: IRI, end_time: dt.datetime, graph: IRI) -> list[Quad]:
 
 
 def current_facts(store: Store, *, now: dt.datetime | None = None) -> SelectResult:
-    """Facts valid at ``now`` (polarity true, interval begun and not ended) with provenance.
+    """Facts extracted from rationale that hold at ``now`` (the one rule of
+    :mod:`kg.knowledge`), with their provenance, ordered by beginning.
+
+    Variables: ``fact category subject predicate object value confidence begin intervention
+    recordId text author graph``.
 
     Raises
     ------
     kg.StoreError
         When the query fails.
     """
-    moment = now or dt.datetime.now(dt.UTC)
-    return store.select(_query("current_facts.rq"), {"now": literal(moment.astimezone(dt.UTC))})
+    known = current_assertions(store, now)
+    facts = sorted(
+        (a for a in known.assertions if a.is_fact),
+        key=lambda a: (a.begin or dt.datetime.min.replace(tzinfo=dt.UTC), a.source),
+    )
+    rows: list[dict[str, Any]] = []
+    for a in facts:
+        row: dict[str, Any] = {
+            "fact": IRI(a.source),
+            "category": literal(a.category),
+            "predicate": IRI(a.predicate),
+            "object": a.obj,
+        }
+        optional: dict[str, Any] = {
+            "subject": IRI(a.subject) if a.subject else None,
+            "value": literal(a.value) if a.value is not None else None,
+            "confidence": literal(a.confidence) if a.confidence is not None else None,
+            "begin": literal(a.begin) if a.begin is not None else None,
+            "intervention": IRI(a.intervention) if a.intervention else None,
+            "recordId": literal(a.record_id) if a.record_id else None,
+            "text": literal(a.text) if a.text else None,
+            "author": literal(a.author) if a.author else None,
+            "graph": IRI(a.graph) if a.graph else None,
+        }
+        row.update({k: v for k, v in optional.items() if v is not None})
+        rows.append(row)
+    return SelectResult(variables=list(_CURRENT_VARS), rows=rows)
+
+
+_CURRENT_VARS = (
+    "fact",
+    "category",
+    "subject",
+    "predicate",
+    "object",
+    "value",
+    "confidence",
+    "begin",
+    "intervention",
+    "recordId",
+    "text",
+    "author",
+    "graph",
+)

@@ -56,6 +56,7 @@ from planner.errors import (
     PlanningError,
     UnsatisfiedPreconditionError,
 )
+from planner.footprint import inflate
 from planner.plan import KnowledgeState, MapRef, Plan, TimedPath, Wait
 from planner.spacetime import (
     FOREVER,
@@ -407,14 +408,26 @@ def plan_site_robots(
     vmax = max(r.speed for r in robots)
     tick_s = resolution / (vmax * opts.ticks_per_cell)
     specs: list[_Robot] = []
+    clear: dict[float, BoolGrid] = {}
     for i, spec in enumerate(robots):
         _check_cell(passable, spec.start, f"robot {spec.id}: start")
         if spec.goal is not None:
             _check_cell(passable, spec.goal, f"robot {spec.id}: goal")
         if spec.goal is None and spec.task is None:
             raise PlanInputError(f"robot {spec.id}: neither a goal nor a task")
+        # Where the robot's centre may be: no part of its footprint over a blocked cell. Its
+        # start stays usable (a robot parked tight must be able to leave).
+        if spec.radius_m not in clear:
+            clear[spec.radius_m] = ~inflate(~passable, spec.radius_m, resolution)
+        free = clear[spec.radius_m].copy()
+        free[spec.start] = True
+        if spec.goal is not None and not free[spec.goal]:
+            raise PlanInputError(
+                f"robot {spec.id}: goal {list(spec.goal)} is too close to a blocked cell for its "
+                f"footprint ({spec.radius_m:g} m)"
+            )
         ticks = move_ticks(
-            passable,
+            free,
             connectivity=opts.connectivity,
             speed=spec.speed,
             resolution=resolution,
@@ -427,7 +440,7 @@ def plan_site_robots(
                 _robot_iri(spec, task_space),
                 i,
                 spec.radius_m / resolution,
-                SpaceTimeGrid(passable, ticks),
+                SpaceTimeGrid(free, ticks),
             )
         )
     _check_separation(specs, "start", [r.spec.start for r in specs])
@@ -436,7 +449,7 @@ def plan_site_robots(
     arms = _static_arms(task_space, passable, resolution, {r.iri for r in specs})
     final_goals: list[Cell] = []
     for r in specs:
-        _build_itinerary(r, task_space, passable, arms, final_goals, opts)
+        _build_itinerary(r, task_space, r.grid.passable, arms, final_goals, opts)
     must_precede = _robot_precedence(specs, task_space)
     horizon = _horizon(specs, tick_s, opts)
     orders = _orders(specs, must_precede, opts.max_orders)

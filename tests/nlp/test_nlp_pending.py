@@ -29,7 +29,7 @@ ONTOLOGY = REPO / "ontology" / "intero.ttl"
 RIVERSIDE = "https://example.org/site/riverside#riverside"
 SITE_MAP = "https://example.org/site/riverside#map"
 NS = "https://example.org/site/riverside#"
-GRAVEL_CELL = (62, 61)  # where amr2 is when Tom slows it (examples/motion/human_inputs.json)
+GRAVEL_CELL = (57, 59)  # where amr2 is when Tom slows it (examples/motion/human_inputs.json)
 
 
 def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -58,8 +58,8 @@ def site_store(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
 
 
 def plan(store_dir: Path, capsys: pytest.CaptureFixture[str]) -> dict[str, Any]:
-    # Along row 62 from the loose-gravel patch onto the ramp: the straight route is the cheapest
-    # and crosses the intervention's cell (62, 61).
+    # Along row 57, north of the loose-gravel patch: the straight route is the cheapest and
+    # crosses the intervention's cell GRAVEL_CELL.
     code, out, err = run(
         [
             "--store",
@@ -68,9 +68,9 @@ def plan(store_dir: Path, capsys: pytest.CaptureFixture[str]) -> dict[str, Any]:
             "--site",
             RIVERSIDE,
             "--start",
-            "62,56",
+            "57,54",
             "--goal",
-            "62,66",
+            "57,64",
         ],
         capsys,
     )
@@ -176,7 +176,7 @@ def test_simulated_intervention_becomes_a_fact_the_next_plan_cites(
     st.close()
 
     after = plan(site_store, capsys)
-    assert list(GRAVEL_CELL) in after["path"]
+    assert list(GRAVEL_CELL) in after["robots"][0]["path"]
     cited = [e for e in after["explanation"] if e["iri"] == fact_iri]
     assert len(cited) == 1
     assert cited[0]["kind"] == "fact" and cited[0]["role"] == "changed_cost"

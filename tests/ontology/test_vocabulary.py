@@ -205,6 +205,7 @@ QUANTITY_UNITS = {
     "originX": UNIT.M,
     "originY": UNIT.M,
     "radius": UNIT.M,
+    "overlap": UNIT.M,
     "speedLimit": UNIT["M-PER-SEC"],
     "safetyMargin": UNIT.M,
     "maxSpeed": UNIT["M-PER-SEC"],
