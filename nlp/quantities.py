@@ -156,7 +156,7 @@ def to_si(value: float, unit: str) -> tuple[float, str]:
     Examples
     --------
     >>> to_si(2.0, "km/h")[0]
-    0.5555555555555556
+    0.555555555556
     >>> to_si(30, "cm")
     (0.3, 'length')
     """

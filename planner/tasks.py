@@ -25,31 +25,19 @@ given first, then others), each against the reservations of those before it.
 from __future__ import annotations
 
 __all__ = [
-    "PlanOptions",
-    "RobotPlan",
-    "RobotPlanSet",
-    "RobotSpec",
-    "SiteProblem",
-    "load_site_problem",
     "plan_site_robots",
 ]
 
-import datetime as dt
 import itertools
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
 
-from kg.grid import Cell as GridCell
-from kg.grid import GridFrame
-from kg.hypergraph import PreconditionInfo, TaskInfo, TaskSpace
-from kg.store import Store
-from kg.trajectory import RobotParams
+from kg.hypergraph import TaskSpace
 from planner.errors import (
     MapfUnsolvedError,
     PlanInputError,
@@ -57,7 +45,19 @@ from planner.errors import (
     UnsatisfiedPreconditionError,
 )
 from planner.footprint import inflate
-from planner.plan import KnowledgeState, MapRef, Plan, TimedPath, Wait
+from planner.gates import (
+    Gate,
+    Leg,
+    PlanContext,
+    RobotState,
+    compile_gates,
+    gate_for,
+    protection_gates,
+    robot_gates,
+    task_end,
+)
+from planner.plan import Wait
+from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec
 from planner.spacetime import (
     FOREVER,
     UNREACHABLE,
@@ -68,6 +68,16 @@ from planner.spacetime import (
     search_leg,
     warm_up,
 )
+from planner.task_chains import precondition_prerequisites, robot_iri_of, task_chain
+from planner.wait_reasons import (
+    arrival_time,
+    cells_per_tick,
+    collapse_states,
+    dwell_reason,
+    explain_failure,
+    merge_waits,
+    segment_waits,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -75,291 +85,6 @@ Cell = tuple[int, int]
 BoolGrid = npt.NDArray[np.bool_]
 
 _SERVICE_KINDS = frozenset({"DeliverTask", "PickTask", "PlaceTask"})
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """One robot of a request (``robots.json``): a goal cell or a task IRI."""
-
-    id: str
-    start: Cell
-    goal: Cell | None = None
-    task: str | None = None
-    speed: float = 1.0
-    radius_m: float = 0.0
-
-
-@dataclass(frozen=True)
-class PlanOptions:
-    """Tunable parameters of site planning."""
-
-    service_s: float = 2.0  # dwell at the goal of a deliver / pick / place task
-    handover_s: float = 10.0  # an arm's hand-over
-    connectivity: int = 8
-    time_limit: float = 30.0
-    ticks_per_cell: int = 2  # the fastest robot crosses a cell in this many ticks
-    max_orders: int = 24
-
-
-@dataclass
-class RobotPlan:
-    id: str
-    cells: list[Cell]
-    times_s: list[float]
-    waits: list[Wait]
-    arrival_s: float
-    ticks: list[Cell]  # the cell at every tick from 0 to arrival
-    radius_cells: float
-    task_windows: dict[str, tuple[float, float]] = field(default_factory=dict)
-
-    def length_m(self, resolution: float) -> float:
-        """The length of the path through the cell centres (m)."""
-        return resolution * sum(
-            math.dist(a, b) for a, b in itertools.pairwise(self.cells) if a != b
-        )
-
-    def timed_path(self, params: RobotParams, resolution: float) -> TimedPath:
-        """This robot's part of the plan document."""
-        return TimedPath(
-            robot=self.id,
-            params=params,
-            cells=tuple(GridCell(*c) for c in self.cells),
-            times=tuple(round(t, 3) for t in self.times_s),
-            waits=tuple(self.waits),
-            arrival=round(self.arrival_s, 3),
-            length_m=round(self.length_m(resolution), 4),
-        )
-
-
-@dataclass
-class RobotPlanSet:
-    robots: list[RobotPlan]
-    tick_s: float
-    order: list[str]
-    seconds: float
-    task_times: dict[str, tuple[float, float]] = field(default_factory=dict)
-    static: list[tuple[str, Cell, float]] = field(default_factory=list)  # arms: id, cell, radius
-
-    @property
-    def makespan(self) -> float:
-        return max((r.arrival_s for r in self.robots), default=0.0)
-
-    @property
-    def sum_of_costs(self) -> float:
-        return float(sum(r.arrival_s for r in self.robots))
-
-    def plan(self, robot_id: str) -> RobotPlan:
-        return next(r for r in self.robots if r.id == robot_id)
-
-    def to_plan(
-        self,
-        *,
-        frame: GridFrame,
-        map_ref: MapRef,
-        params: Mapping[str, RobotParams],
-        knowledge: KnowledgeState | None = None,
-    ) -> Plan:
-        """The plan document; ``params`` gives every robot's kinematic limits."""
-        return Plan(
-            map=map_ref,
-            frame=frame,
-            knowledge=knowledge or KnowledgeState(),
-            robots=tuple(r.timed_path(params[r.id], frame.resolution) for r in self.robots),
-            makespan=round(self.makespan, 3),
-            sum_of_costs=round(self.sum_of_costs, 3),
-        )
-
-
-@dataclass(frozen=True)
-class SiteProblem:
-    """What the store says a site is, compiled for planning."""
-
-    passable: BoolGrid
-    resolution: float
-    speed_limit: npt.NDArray[np.float64]
-    task_space: TaskSpace
-    map_iri: str
-
-
-def load_site_problem(store: Store, site: str, *, now: dt.datetime | None = None) -> SiteProblem:
-    """Compile the site's map layers (blocked cells, speed limits) and its task space, with the
-    facts current at ``now`` (default: the current UTC time).
-
-    Raises
-    ------
-    StoreError
-        When the store holds no usable grid map for ``site`` or malformed data.
-    """
-    from kg.compile import compile_site
-    from kg.hypergraph import compile_task_space, load_hypergraph
-    from kg.regions import load_regions
-
-    layers = compile_site(store, site, now=now)
-    regions = load_regions(store, layers.map_iri, shape=layers.shape, res=layers.resolution)
-    space = compile_task_space(load_hypergraph(store, now=now), regions)
-    return SiteProblem(
-        passable=~layers.blocked,
-        resolution=layers.resolution,
-        speed_limit=layers.speed_limit,
-        task_space=space,
-        map_iri=layers.map_iri,
-    )
-
-
-# -- itineraries -----------------------------------------------------------------------------------
-
-
-@dataclass
-class _Leg:
-    task: TaskInfo | None
-    goal: Cell
-    via: list[Cell] = field(default_factory=list)
-    dwell_s: float = 0.0
-    handover: TaskInfo | None = None  # an arm's task this robot receives from after arriving
-    gates: list[PreconditionInfo] = field(default_factory=list)
-    last: bool = False
-
-
-@dataclass
-class _Robot:
-    spec: RobotSpec
-    iri: str | None
-    index: int
-    radius_cells: float
-    grid: SpaceTimeGrid
-    legs: list[_Leg] = field(default_factory=list)
-    tasks: list[TaskInfo] = field(default_factory=list)
-
-
-@dataclass
-class _Gate:
-    """A gate of one leg: cells it closes, open per tick, and what it stands for."""
-
-    mask: BoolGrid
-    open: npt.NDArray[np.uint8]
-    reason: str
-    precondition: str | None = None
-    robot: str | None = None
-    task: str | None = None
-
-
-class _Context:
-    """What the planning of one priority order knows so far."""
-
-    def __init__(self, horizon: int) -> None:
-        self.horizon = horizon
-        self.positions: dict[str, npt.NDArray[np.int32]] = {}  # robot id -> cell per tick
-        self.task_end: dict[str, int] = {}  # task IRI -> tick it completed
-        self.task_window: dict[str, tuple[int, int, str]] = {}  # task -> (enter, leave, robot)
-        self.robot_end: dict[str, int] = {}  # robot id -> tick its plan ends
-
-
-def _robot_iri(spec: RobotSpec, space: TaskSpace | None) -> str | None:
-    if space is None:
-        return None
-    for iri, info in space.robots.items():
-        if spec.id in (info.robot_id, iri):
-            return iri
-    return None
-
-
-def _task_chain(task_iri: str, robot_iri: str | None, space: TaskSpace) -> list[TaskInfo]:
-    """The tasks of the same robot linked to ``task_iri``, in dependency order."""
-    if task_iri not in space.tasks:
-        raise PlanInputError(f"task {task_iri} is not in the store")
-    first = space.tasks[task_iri]
-    owner = robot_iri or next(iter(first.assigned_to), None)
-    if owner is None:
-        raise PlanInputError(f"task {task_iri} is assigned to no robot")
-    mine = {t.iri: t for t in space.tasks.values() if owner in t.assigned_to}
-    if task_iri not in mine:
-        raise PlanInputError(f"task {task_iri} is not assigned to robot {owner}")
-    before = _task_order_edges(space)
-    # the connected part (over all tasks, so links through an arm's task count) holding task_iri
-    adj: dict[str, set[str]] = {t: set() for t in space.tasks}
-    for a, b in before:
-        adj.setdefault(a, set()).add(b)
-        adj.setdefault(b, set()).add(a)
-    seen = {task_iri}
-    todo = [task_iri]
-    while todo:
-        x = todo.pop()
-        for y in adj.get(x, ()):
-            if y not in seen:
-                seen.add(y)
-                todo.append(y)
-    chain = [mine[t] for t in sorted(seen) if t in mine]
-    return _toposort_tasks(chain, before)
-
-
-def _task_order_edges(space: TaskSpace) -> set[tuple[str, str]]:
-    """``(a, b)``: task ``a`` must end before task ``b`` starts (or may enter its gate)."""
-    edges: set[tuple[str, str]] = set()
-    for t in space.tasks.values():
-        for d in t.depends_on:
-            edges.add((d, t.iri))
-        for p in t.preconditions:
-            for r in _precondition_prerequisites(space.preconditions.get(p), space):
-                edges.add((r, t.iri))
-    for pre in space.preconditions.values():
-        for target in pre.applies_to:
-            if target in space.tasks:
-                for r in _precondition_prerequisites(pre, space):
-                    edges.add((r, target))
-    return {(a, b) for a, b in edges if a != b and a in space.tasks and b in space.tasks}
-
-
-def _precondition_prerequisites(p: PreconditionInfo | None, space: TaskSpace) -> list[str]:
-    if p is None:
-        return []
-    if p.kind == "TaskCompleted":
-        return list(p.requires_task)
-    if p.kind == "ObjectAvailableAt":
-        return [
-            t.iri
-            for t in space.tasks.values()
-            if set(t.handles) & set(p.requires_object) and t.to_zone in p.at_zone
-        ]
-    return []
-
-
-def _toposort_tasks(tasks: list[TaskInfo], before: set[tuple[str, str]]) -> list[TaskInfo]:
-    # order within the robot: direct edges, and edges through other robots' (arms') tasks
-    closure: dict[str, set[str]] = {}
-    for a, b in before:
-        closure.setdefault(a, set()).add(b)
-    reach: dict[str, set[str]] = {}
-
-    def successors(x: str) -> set[str]:
-        if x in reach:
-            return reach[x]
-        reach[x] = set()
-        out: set[str] = set()
-        for y in closure.get(x, ()):
-            out.add(y)
-            out |= successors(y)
-        reach[x] = out
-        return out
-
-    order: list[TaskInfo] = []
-    remaining = sorted(tasks, key=lambda t: t.iri)
-    while remaining:
-        ready = [
-            t
-            for t in remaining
-            if not any(t.iri in successors(o.iri) for o in remaining if o is not t)
-        ]
-        if not ready:
-            raise UnsatisfiedPreconditionError(
-                "the tasks " + ", ".join(t.iri for t in remaining) + " wait for each other",
-                precondition=None,
-            )
-        order.append(ready[0])
-        remaining.remove(ready[0])
-    return order
-
-
-# -- the planner ----------------------------------------------------------------------------------
 
 
 def plan_site_robots(
@@ -407,7 +132,7 @@ def plan_site_robots(
         raise PlanInputError(f"robot ids repeat: {ids}")
     vmax = max(r.speed for r in robots)
     tick_s = resolution / (vmax * opts.ticks_per_cell)
-    specs: list[_Robot] = []
+    specs: list[RobotState] = []
     clear: dict[float, BoolGrid] = {}
     for i, spec in enumerate(robots):
         _check_cell(passable, spec.start, f"robot {spec.id}: start")
@@ -435,9 +160,9 @@ def plan_site_robots(
             speed_limit=speed_limit,
         )
         specs.append(
-            _Robot(
+            RobotState(
                 spec,
-                _robot_iri(spec, task_space),
+                robot_iri_of(spec, task_space),
                 i,
                 spec.radius_m / resolution,
                 SpaceTimeGrid(free, ticks),
@@ -452,7 +177,7 @@ def plan_site_robots(
         _build_itinerary(r, task_space, r.grid.passable, arms, final_goals, opts)
     must_precede = _robot_precedence(specs, task_space)
     horizon = _horizon(specs, tick_s, opts)
-    orders = _orders(specs, must_precede, opts.max_orders)
+    orders = _orders(specs, must_precede, opts.max_orders, opts.seed)
     deadline = t_begin + opts.time_limit
     last_error: PlanningError | None = None
     for attempt, order in enumerate(orders, 1):
@@ -484,7 +209,7 @@ def _check_cell(passable: BoolGrid, cell: Cell, what: str) -> None:
         raise PlanInputError(f"{what} {list(cell)} is a blocked cell")
 
 
-def _check_separation(robots: list[_Robot], what: str, cells: list[Cell]) -> None:
+def _check_separation(robots: list[RobotState], what: str, cells: list[Cell]) -> None:
     for i, j in itertools.combinations(range(len(robots)), 2):
         sep = robots[i].radius_cells + robots[j].radius_cells
         d = math.dist(cells[i], cells[j])
@@ -520,7 +245,7 @@ def _zone_cells(space: TaskSpace, zone: str, passable: BoolGrid) -> BoolGrid:
 
 
 def _zone_goal(
-    robot: _Robot,
+    robot: RobotState,
     zone: str,
     space: TaskSpace,
     passable: BoolGrid,
@@ -564,7 +289,7 @@ def _zone_goal(
 
 
 def _build_itinerary(
-    robot: _Robot,
+    robot: RobotState,
     space: TaskSpace | None,
     passable: BoolGrid,
     arms: list[tuple[str, Cell, float]],
@@ -574,14 +299,14 @@ def _build_itinerary(
     spec = robot.spec
     if spec.task is None:
         assert spec.goal is not None
-        robot.legs = [_Leg(None, spec.goal, last=True, gates=_robot_gates(robot, space))]
+        robot.legs = [Leg(None, spec.goal, last=True, gates=robot_gates(robot, space))]
         final_goals.append(spec.goal)
         return
     if space is None:
         raise PlanInputError(f"robot {spec.id}: a task needs the store's task space (--site)")
-    chain = _task_chain(spec.task, robot.iri, space)
+    chain = task_chain(spec.task, robot.iri, space)
     robot.tasks = chain
-    legs: list[_Leg] = []
+    legs: list[Leg] = []
     for k, task in enumerate(chain):
         last = k == len(chain) - 1
         if task.to_zone is None:
@@ -597,7 +322,7 @@ def _build_itinerary(
             None,
         )
         dwell = opts.service_s if task.kind in _SERVICE_KINDS and not last else 0.0
-        gates = _robot_gates(robot, space) + [
+        gates = robot_gates(robot, space) + [
             space.preconditions[p]
             for p in sorted(
                 set(task.preconditions)
@@ -605,25 +330,19 @@ def _build_itinerary(
             )
             if p in space.preconditions
         ]
-        legs.append(_Leg(task, goal, dwell_s=dwell, handover=handover, gates=gates, last=last))
+        legs.append(Leg(task, goal, dwell_s=dwell, handover=handover, gates=gates, last=last))
         if task.via_zones:
             legs[-1].via = _via_cells(robot, task.via_zones, space, passable, legs, goal)
     robot.legs = legs
     final_goals.append(legs[-1].goal)
 
 
-def _robot_gates(robot: _Robot, space: TaskSpace | None) -> list[PreconditionInfo]:
-    if space is None or robot.iri is None:
-        return []
-    return [p for p in space.preconditions.values() if robot.iri in p.applies_to]
-
-
 def _via_cells(
-    robot: _Robot,
+    robot: RobotState,
     via: Sequence[str],
     space: TaskSpace,
     passable: BoolGrid,
-    legs: list[_Leg],
+    legs: list[Leg],
     goal: Cell,
 ) -> list[Cell]:
     """Waypoints that make the route cross the via zone: the zone's cell nearest the leg's start
@@ -650,7 +369,7 @@ def _via_cells(
     return out
 
 
-def _robot_precedence(robots: list[_Robot], space: TaskSpace | None) -> set[tuple[int, int]]:
+def _robot_precedence(robots: list[RobotState], space: TaskSpace | None) -> set[tuple[int, int]]:
     """``(a, b)``: robot ``a`` must be planned before robot ``b``."""
     out: set[tuple[int, int]] = set()
     if space is None:
@@ -682,7 +401,7 @@ def _robot_precedence(robots: list[_Robot], space: TaskSpace | None) -> set[tupl
                     for c in p.cleared_by:
                         if c in by_iri:
                             out.add((by_iri[c], r.index))
-                for needed in _precondition_prerequisites(p, space):
+                for needed in precondition_prerequisites(p, space):
                     for o in task_owners(needed, set()):
                         out.add((o, r.index))
             if leg.task is not None:
@@ -692,15 +411,18 @@ def _robot_precedence(robots: list[_Robot], space: TaskSpace | None) -> set[tupl
     return {(a, b) for a, b in out if a != b}
 
 
-def _orders(robots: list[_Robot], precede: set[tuple[int, int]], limit: int) -> list[list[_Robot]]:
-    """Priority orders that respect ``precede``: the request's own order first."""
+def _orders(
+    robots: list[RobotState], precede: set[tuple[int, int]], limit: int, seed: int
+) -> list[list[RobotState]]:
+    """Priority orders that respect ``precede``: the request's own order first, then all others
+    (up to 7 robots) or ``limit * 4`` random ones drawn with ``seed``."""
     n = len(robots)
-    out: list[list[_Robot]] = []
+    out: list[list[RobotState]] = []
     perms: itertools.permutations[tuple[int, ...]] | list[tuple[int, ...]]
     if n <= 7:
         perms = itertools.permutations(range(n))
     else:
-        rng = np.random.default_rng(0)
+        rng = np.random.default_rng(seed)
         perms = [tuple(range(n))] + [
             tuple(int(x) for x in rng.permutation(n)) for _ in range(limit * 4)
         ]
@@ -721,7 +443,7 @@ def _orders(robots: list[_Robot], precede: set[tuple[int, int]], limit: int) -> 
     return out
 
 
-def _horizon(robots: list[_Robot], tick_s: float, opts: PlanOptions) -> int:
+def _horizon(robots: list[RobotState], tick_s: float, opts: PlanOptions) -> int:
     total = 0
     for r in robots:
         here = r.spec.start
@@ -739,8 +461,8 @@ def _horizon(robots: list[_Robot], tick_s: float, opts: PlanOptions) -> int:
 
 
 def _plan_order(
-    order: list[_Robot],
-    robots: list[_Robot],
+    order: list[RobotState],
+    robots: list[RobotState],
     arms: list[tuple[str, Cell, float]],
     space: TaskSpace | None,
     horizon: int,
@@ -751,7 +473,7 @@ def _plan_order(
     passable = robots[0].grid.passable
     rows, cols = passable.shape
     table = ReservationTable(rows * cols, horizon)
-    ctx = _Context(horizon)
+    ctx = PlanContext(horizon)
     for k, (aid, cell, rad) in enumerate(arms):
         path = TickPath(np.array([cell[0] * cols + cell[1]], np.int32), np.array([0], np.int32))
         table.reserve(len(robots) + k, path, radius=max(rad, 1e-6))
@@ -787,205 +509,11 @@ def _plan_order(
     )
 
 
-def _arm_task_end(task: TaskInfo, ctx: _Context, tick_s: float, opts: PlanOptions) -> int | None:
-    """When an arm's task ends, if all it depends on is known."""
-    if task.iri in ctx.task_end:
-        return ctx.task_end[task.iri]
-    starts = [0]
-    for d in task.depends_on:
-        if d not in ctx.task_end:
-            return None
-        starts.append(ctx.task_end[d])
-    end = max(starts) + math.ceil(opts.handover_s / tick_s)
-    ctx.task_end[task.iri] = end
-    return end
-
-
-def _task_end(
-    task_iri: str, ctx: _Context, space: TaskSpace, tick_s: float, opts: PlanOptions
-) -> int | None:
-    if task_iri in ctx.task_end:
-        return ctx.task_end[task_iri]
-    t = space.tasks.get(task_iri)
-    if t is None:
-        return None
-    if any(space.robots.get(r) is not None and space.robots[r].is_arm for r in t.assigned_to):
-        return _arm_task_end(t, ctx, tick_s, opts)
-    # a task nobody's chain carries out (e.g. "until amr1 is done" from a supervisor's text):
-    # done when its robot's whole plan is
-    ends = [
-        ctx.robot_end[space.robots[r].robot_id]
-        for r in t.assigned_to
-        if r in space.robots and space.robots[r].robot_id in ctx.robot_end
-    ]
-    return max(ends) if ends else None
-
-
-def _gate_for(
-    p: PreconditionInfo,
-    robot: _Robot,
-    ctx: _Context,
-    space: TaskSpace,
-    robots: list[_Robot],
-    tick_s: float,
-    opts: PlanOptions,
-) -> _Gate | None:
-    passable = robot.grid.passable
-    mask = np.zeros(passable.shape, dtype=bool)
-    for z in p.gates:
-        mask |= space.zone_mask(z)
-    if not mask.any():
-        logger.warning("precondition %s gates no cells on this map; ignored", p.iri)
-        return None
-    sr, sc = robot.spec.start
-    if mask[sr, sc]:
-        logger.warning(
-            "robot %s starts inside the zone gated by %s; gate ignored", robot.spec.id, p.iri
-        )
-        return None
-    horizon = ctx.horizon
-    what = f"precondition {p.iri} ({p.label})"
-    flat = mask.ravel()
-    if p.kind == "PathwayClearedBy":
-        last = -1
-        for c in p.cleared_by:
-            info = space.robots.get(c)
-            rid = info.robot_id if info else c
-            pos = ctx.positions.get(rid)
-            if pos is None:
-                start = info.start if info else None
-                if start is not None and mask[start]:
-                    raise UnsatisfiedPreconditionError(
-                        f"{what} can never hold: {rid} is in the pathway and is not planned",
-                        precondition=p.iri,
-                        robots=[rid, robot.spec.id],
-                    )
-                continue
-            inside = np.nonzero(flat[pos])[0]
-            if inside.size:
-                if inside.max() >= horizon - 1 or flat[pos[-1]]:
-                    raise UnsatisfiedPreconditionError(
-                        f"{what} can never hold: {rid} ends its plan inside the pathway",
-                        precondition=p.iri,
-                        robots=[rid, robot.spec.id],
-                    )
-                last = max(last, int(inside.max()))
-        opened = np.zeros(horizon, dtype=np.uint8)
-        opened[last + 1 :] = 1
-        return _Gate(mask, opened, what, precondition=p.iri)
-    if p.kind == "ObjectAvailableAt":
-        t_avail = 0
-        for o in p.requires_object:
-            obj = space.objects.get(o)
-            if obj is not None and set(obj.located_in) & set(p.at_zone):
-                continue
-            ends = [
-                _task_end(t, ctx, space, tick_s, opts)
-                for t in _precondition_prerequisites(p, space)
-            ]
-            known = [e for e in ends if e is not None]
-            if not known:
-                raise UnsatisfiedPreconditionError(
-                    f"{what} can never hold: no planned task brings {space.label(o)} to "
-                    f"{', '.join(space.label(z) for z in p.at_zone) or 'its zone'}",
-                    precondition=p.iri,
-                    robots=[robot.spec.id],
-                )
-            t_avail = max(t_avail, min(known))
-        opened = np.zeros(horizon, dtype=np.uint8)
-        opened[t_avail:] = 1
-        return _Gate(mask, opened, what, precondition=p.iri)
-    if p.kind == "TaskCompleted":
-        t_done = 0
-        for t in p.requires_task:
-            end = _task_end(t, ctx, space, tick_s, opts)
-            if end is None:
-                raise UnsatisfiedPreconditionError(
-                    f"{what} can never hold: task {t} is not planned before {robot.spec.id} "
-                    "needs it",
-                    precondition=p.iri,
-                    robots=[robot.spec.id],
-                )
-            t_done = max(t_done, end)
-        opened = np.zeros(horizon, dtype=np.uint8)
-        opened[t_done:] = 1
-        return _Gate(mask, opened, what, precondition=p.iri)
-    if p.kind == "WorkspaceFree":
-        busy = np.zeros(horizon, dtype=bool)
-        for other in robots:
-            pos = ctx.positions.get(other.spec.id)
-            if other is robot or pos is None:
-                continue
-            busy |= flat[pos]
-        return _Gate(mask, (~busy).astype(np.uint8), what, precondition=p.iri)
-    logger.warning("precondition %s of unknown kind %s ignored", p.iri, p.kind)
-    return None
-
-
-def _protections(
-    robot: _Robot, robots: list[_Robot], ctx: _Context, space: TaskSpace | None
-) -> list[_Gate]:
-    """WorkspaceFree of robots planned before: keep out while they are inside during the task."""
-    out: list[_Gate] = []
-    if space is None:
-        return out
-    for other in robots:
-        if other is robot or other.spec.id not in ctx.positions:
-            continue
-        for leg in other.legs:
-            for p in leg.gates:
-                if p.kind != "WorkspaceFree" or leg.task is None:
-                    continue
-                window = ctx.task_window.get(leg.task.iri)
-                if window is None:
-                    continue
-                mask = np.zeros(robot.grid.passable.shape, dtype=bool)
-                for z in p.gates:
-                    mask |= space.zone_mask(z)
-                pos = ctx.positions[other.spec.id]
-                inside = mask.ravel()[pos]
-                t0, t1, _ = window
-                closed = np.zeros(ctx.horizon, dtype=bool)
-                closed[t0 : t1 + 1] = inside[t0 : t1 + 1]
-                out.append(
-                    _Gate(
-                        mask,
-                        (~closed).astype(np.uint8),
-                        f"precondition {p.iri} ({p.label}): {other.spec.id} needs the zone",
-                        precondition=p.iri,
-                        robot=other.spec.id,
-                    )
-                )
-    return out
-
-
-def _compile_gates(
-    gates: list[_Gate], n_cells: int, horizon: int
-) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.uint8]]:
-    """Per-cell group ids and the open table of each group (the AND of its gates)."""
-    if not gates:
-        return np.full(n_cells, -1, dtype=np.int32), np.ones((1, 1), dtype=np.uint8)
-    bits = np.zeros(n_cells, dtype=np.int64)
-    for k, g in enumerate(gates):
-        bits[g.mask.ravel()] |= np.int64(1) << k
-    keys, inverse = np.unique(bits, return_inverse=True)
-    group = np.full(n_cells, -1, dtype=np.int32)
-    table = np.ones((len(keys), horizon), dtype=np.uint8)
-    for gi, key in enumerate(keys):
-        if key == 0:
-            continue
-        for k, g in enumerate(gates):
-            if key >> k & 1:
-                table[gi] &= g.open[:horizon]
-    group[bits != 0] = inverse[bits != 0].astype(np.int32)
-    return group, table
-
-
 def _plan_robot(
-    robot: _Robot,
-    robots: list[_Robot],
+    robot: RobotState,
+    robots: list[RobotState],
     table: ReservationTable,
-    ctx: _Context,
+    ctx: PlanContext,
     space: TaskSpace | None,
     tick_s: float,
     opts: PlanOptions,
@@ -1000,19 +528,19 @@ def _plan_robot(
     states: list[tuple[int, int]] = [(grid.cell(here), 0)]
     waits: list[Wait] = []
     windows: dict[str, tuple[float, float]] = {}
-    protections = _protections(robot, robots, ctx, space)
+    protections = protection_gates(robot, robots, ctx, space)
     for leg in robot.legs:
         gates = list(protections)
         if space is not None:
             for p in leg.gates:
-                g = _gate_for(p, robot, ctx, space, robots, tick_s, opts)
+                g = gate_for(p, robot, ctx, space, robots, tick_s, opts)
                 if g is not None:
                     gates.append(g)
         hold_until = t
         hold_task: str | None = None
         if leg.task is not None and space is not None:
             for d in leg.task.depends_on:
-                end = _task_end(d, ctx, space, tick_s, opts)
+                end = task_end(d, ctx, space, tick_s, opts)
                 if end is None and not any(d == x.iri for x in robot.tasks):
                     raise UnsatisfiedPreconditionError(
                         f"task {leg.task.iri} depends on {d}, which no planned robot carries out",
@@ -1027,19 +555,19 @@ def _plan_robot(
             opened[hold_until:] = 1
             label = space.label(hold_task) if space is not None and hold_task else ""
             gates.append(
-                _Gate(
+                Gate(
                     hold_mask,
                     opened,
                     f"task {hold_task} ({label}) not completed",
                     task=hold_task,
                 )
             )
-        group, open_table = _compile_gates(gates, n, horizon)
+        group, open_table = compile_gates(gates, n, horizon)
         min_arrival = 0
         dwell = FOREVER if leg.last else math.ceil(leg.dwell_s / tick_s)
         if leg.handover is not None and space is not None:
             others = [
-                _task_end(d, ctx, space, tick_s, opts)
+                task_end(d, ctx, space, tick_s, opts)
                 for d in leg.handover.depends_on
                 if leg.task is None or d != leg.task.iri
             ]
@@ -1076,7 +604,7 @@ def _plan_robot(
                 gate_open=open_table,
             )
             if path is None:
-                raise _explain_failure(
+                raise explain_failure(
                     robot,
                     leg,
                     here,
@@ -1092,13 +620,13 @@ def _plan_robot(
             leg_states.extend(seg[1:])
             here = grid.rc(seg[-1][0])
             t = seg[-1][1]
-        waits.extend(_waits(leg_states, robot, gates, ctx, tick_s, grid))
+        waits.extend(segment_waits(leg_states, robot, gates, ctx, tick_s, grid))
         states.extend(leg_states[1:])
         arrival = t
         if leg.task is not None:
             ctx.task_window[leg.task.iri] = (t_leg_start, arrival, robot.spec.id)
         if dwell > 0 and not leg.last:
-            reason, task_ref = _dwell_reason(leg, space)
+            reason, task_ref = dwell_reason(leg, space)
             waits.append(
                 Wait(
                     at=here,
@@ -1118,225 +646,15 @@ def _plan_robot(
                 windows[leg.handover.iri] = ((t - dwell) * tick_s, t * tick_s)
         if leg.task is not None:
             ctx.task_window[leg.task.iri] = (t_leg_start, t, robot.spec.id)
-    ticks = _per_tick(states, grid)
-    cells, times = _collapse(states, grid, tick_s)
+    ticks = cells_per_tick(states, grid)
+    cells, times = collapse_states(states, grid, tick_s)
     return RobotPlan(
         id=robot.spec.id,
         cells=cells,
         times_s=times,
-        waits=_merge_waits(waits),
-        arrival_s=_arrival(states, tick_s),
+        waits=merge_waits(waits),
+        arrival_s=arrival_time(states, tick_s),
         ticks=ticks,
         radius_cells=robot.radius_cells,
         task_windows=windows,
-    )
-
-
-def _dwell_reason(leg: _Leg, space: TaskSpace | None) -> tuple[str, str | None]:
-    if leg.handover is not None:
-        arm = ", ".join(
-            space.robots[r].robot_id if space and r in space.robots else r
-            for r in leg.handover.assigned_to
-        )
-        return (
-            f"task {leg.handover.iri} ({leg.handover.label}): hand-over by {arm}",
-            leg.handover.iri,
-        )
-    assert leg.task is not None
-    return f"task {leg.task.iri} ({leg.task.label}): service at the goal", leg.task.iri
-
-
-def _per_tick(states: list[tuple[int, int]], grid: SpaceTimeGrid) -> list[Cell]:
-    out: list[Cell] = []
-    for i, (cell, t) in enumerate(states):
-        nxt = states[i + 1][1] if i + 1 < len(states) else t + 1
-        out.extend([grid.rc(cell)] * (nxt - t))
-    return out
-
-
-def _collapse(
-    states: list[tuple[int, int]], grid: SpaceTimeGrid, tick_s: float
-) -> tuple[list[Cell], list[float]]:
-    cells: list[Cell] = []
-    times: list[float] = []
-    for cell, t in states:
-        rc = grid.rc(cell)
-        if cells and cells[-1] == rc:
-            continue
-        cells.append(rc)
-        times.append(t * tick_s)
-    return cells, times
-
-
-def _arrival(states: list[tuple[int, int]], tick_s: float) -> float:
-    last_cell = states[-1][0]
-    k = len(states) - 1
-    while k > 0 and states[k - 1][0] == last_cell:
-        k -= 1
-    return states[k][1] * tick_s
-
-
-def _waits(
-    seg: list[tuple[int, int]],
-    robot: _Robot,
-    gates: list[_Gate],
-    ctx: _Context,
-    tick_s: float,
-    grid: SpaceTimeGrid,
-) -> list[Wait]:
-    """The waits of one searched segment, each with its reason."""
-    out: list[Wait] = []
-    i = 0
-    while i < len(seg) - 1:
-        if seg[i + 1][0] != seg[i][0]:
-            i += 1
-            continue
-        j = i
-        while j < len(seg) - 1 and seg[j + 1][0] == seg[i][0]:
-            j += 1
-        cell, t0 = seg[i]
-        t1 = seg[j][1]
-        if j == len(seg) - 1:
-            break  # waiting at the goal of the segment: part of the arrival, not a wait
-        out.append(_wait_reason(cell, t0, t1, seg[j + 1 :], robot, gates, ctx, tick_s, grid))
-        i = j
-    return out
-
-
-def _wait_reason(
-    cell: int,
-    t0: int,
-    t1: int,
-    rest: list[tuple[int, int]],
-    robot: _Robot,
-    gates: list[_Gate],
-    ctx: _Context,
-    tick_s: float,
-    grid: SpaceTimeGrid,
-) -> Wait:
-    at = grid.rc(cell)
-    span = t1 - t0
-    causes: list[_Gate] = []
-    for g in gates:
-        if g.task is not None and g.open[min(t0 + 1, len(g.open) - 1)] == 0:
-            causes.append(g)  # held in place until a task it depends on is done
-            continue
-        flat = g.mask.ravel()
-        entered = next((t for c, t in rest if flat[c]), None)
-        if entered is None:
-            continue
-        # had the robot not waited it would have entered the gated zone while it was closed
-        earlier = max(0, entered - span)
-        if g.open[min(earlier, len(g.open) - 1)] == 0:
-            causes.append(g)
-    if causes:
-        return Wait(
-            at=at,
-            start=t0 * tick_s,
-            end=t1 * tick_s,
-            reason="; ".join(dict.fromkeys(g.reason for g in causes)),
-            precondition=next((g.precondition for g in causes if g.precondition), None),
-            robot=next((g.robot for g in causes if g.robot), None),
-            task=next((g.task for g in causes if g.task), None),
-        )
-    # otherwise: the robot nearest to where this one goes next during the wait
-    nxt = rest[0][0] if rest else cell
-    best: tuple[float, str] | None = None
-    nr, nc = grid.rc(nxt)
-    cr, cc = at
-    for rid, pos in ctx.positions.items():
-        if rid == robot.spec.id:
-            continue
-        window = pos[t0 : min(t1 + 2, len(pos))]
-        if window.size == 0:
-            continue
-        pr, pc = np.divmod(window, grid.shape[1])
-        d = float(
-            min(
-                np.min(np.hypot(pr - nr, pc - nc)),
-                np.min(np.hypot(pr - cr, pc - cc)),
-            )
-        )
-        if best is None or d < best[0]:
-            best = (d, rid)
-    if best is not None and best[0] <= 4.0 + 2 * robot.radius_cells:
-        return Wait(
-            at=at,
-            start=t0 * tick_s,
-            end=t1 * tick_s,
-            reason=f"robot {best[1]}: giving way",
-            robot=best[1],
-        )
-    return Wait(at=at, start=t0 * tick_s, end=t1 * tick_s, reason="no earlier conflict-free move")
-
-
-def _merge_waits(waits: list[Wait]) -> list[Wait]:
-    out: list[Wait] = []
-    for w in sorted(waits, key=lambda w: w.start):
-        if out and out[-1].at == w.at and out[-1].reason == w.reason and out[-1].end >= w.start:
-            out[-1] = out[-1].model_copy(update={"end": max(out[-1].end, w.end)})
-        else:
-            out.append(w)
-    return out
-
-
-def _explain_failure(
-    robot: _Robot,
-    leg: _Leg,
-    here: Cell,
-    target: Cell,
-    t: int,
-    gates: list[_Gate],
-    table: ReservationTable,
-    ids_by_agent: dict[int, str],
-    unsolved: type[PlanningError],
-    tick_s: float,
-) -> PlanningError:
-    """The clearest error for a leg that has no plan: a gate that never opens, or the robots."""
-    flat_target = target[0] * robot.grid.shape[1] + target[1]
-    for g in gates:
-        if g.mask.ravel()[flat_target] and not g.open[t:].any() and g.precondition is not None:
-            return UnsatisfiedPreconditionError(
-                f"robot {robot.spec.id} cannot reach {list(target)}: {g.reason} never holds "
-                "within the planning horizon",
-                precondition=g.precondition,
-                robots=[robot.spec.id] + ([g.robot] if g.robot else []),
-            )
-    # robots whose reservations lie on the static shortest route
-    grid = robot.grid
-    h = grid.distances_to(target)
-    blocking: set[str] = set()
-    cur = grid.cell(here)
-    cols = grid.shape[1]
-    for _ in range(grid.passable.size):
-        if cur == flat_target or h[cur] >= UNREACHABLE:
-            break
-        users = table.occ[:, cur]
-        blocking |= {ids_by_agent.get(int(a) - 1, str(a)) for a in np.unique(users[users > 0])}
-        r, c = divmod(cur, cols)
-        best = None
-        for k in range(8):
-            dur = grid.ticks[cur, k]
-            if dur <= 0:
-                continue
-            from planner.spacetime import DIRECTIONS
-
-            dr, dc = DIRECTIONS[k]
-            nxt = (r + dr) * cols + (c + dc)
-            if best is None or h[nxt] + dur < h[best[0]] + best[1]:
-                best = (nxt, int(dur))
-        if best is None:
-            break
-        cur = best[0]
-    blocking.discard(robot.spec.id)
-    for g in gates:
-        if g.mask.ravel()[flat_target] and g.precondition is not None:
-            blocking.add(f"precondition {g.precondition}")
-    what = f"task {leg.task.iri}" if leg.task is not None else "its goal"
-    assert unsolved is MapfUnsolvedError
-    return MapfUnsolvedError(
-        f"robot {robot.spec.id} ({what}) finds no conflict-free way from {list(here)} at "
-        f"{t * tick_s:g} s to {list(target)}; in the way: {', '.join(sorted(blocking)) or 'none'}",
-        robots=[robot.spec.id],
-        blocking=sorted(blocking),
     )

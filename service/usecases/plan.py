@@ -18,7 +18,8 @@ from kg.store import Store
 from ontology.errors import InputError
 from planner.knowledge import plan_path
 from planner.plan import KnowledgeState, MapRef, Plan
-from planner.tasks import PlanOptions, RobotSpec, load_site_problem, plan_site_robots
+from planner.site import PlanOptions, RobotSpec, load_site_problem
+from planner.tasks import plan_site_robots
 from planner.timing import timed_path
 from service.schemas.plan import PlanRequest
 

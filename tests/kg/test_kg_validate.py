@@ -57,8 +57,7 @@ def test_parse_error_has_file_line_column(tmp_path: Path) -> None:
 
 def test_files_validated_together(tmp_path: Path) -> None:
     site = sorted(EXAMPLES.glob("*.ttl"))
-    if not site:
-        pytest.skip(f"no example site in {EXAMPLES}")
+    assert site, f"no example site in {EXAMPLES}"
     assert failing(validate_files(site)) == []
     # a bad file among good ones: its violations, and only those, name it
     zone = tmp_path / "zone.ttl"

@@ -57,8 +57,6 @@ def _close_fact(end: str) -> list[Quad]:
 
 @pytest.fixture
 def site_store() -> OxigraphStore:
-    if not SITE_TTL.is_file():
-        pytest.skip("examples/site/site.ttl is not there yet")
     store = OxigraphStore()
     store.load(SITE_TTL)
     return store

@@ -4,13 +4,15 @@ for point agents (MAPF) and for site robots with footprints and speeds."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner.errors import PlanningError
-from planner.errors import MapfUnsolvedError
+from planner.errors import MapfUnsolvedError, PlanInputError, PlanningError
+from planner.footprint import inflate
 from planner.mapf import solve_mapf
-from planner.tasks import PlanOptions, RobotSpec, plan_site_robots
+from planner.site import PlanOptions, RobotSpec
+from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts
 
 
@@ -34,45 +36,64 @@ def instances(draw: st.DrawFn, max_agents: int = 6) -> tuple[np.ndarray, list, l
     return free, starts, goals, conn
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(instances())
-def test_prioritized_plans_pass_the_validator(inst: tuple[np.ndarray, list, list, int]) -> None:
-    free, starts, goals, conn = inst
-    if not starts:
-        return
-    try:
-        result = solve_mapf(free, starts, goals, connectivity=conn, time_limit=0.5)
-    except MapfUnsolvedError:
-        return  # unreachable goals or no order found: nothing to validate
-    assert plan_conflicts(free, result.paths, connectivity=conn) == []
-    for p, s, g in zip(result.paths, starts, goals, strict=True):
-        assert p[0] == s and p[-1] == g
+def test_prioritized_plans_pass_the_validator() -> None:
+    checked: list[int] = []
+
+    @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(instances())
+    def prop(inst: tuple[np.ndarray, list, list, int]) -> None:
+        free, starts, goals, conn = inst
+        if not starts:
+            return
+        try:
+            result = solve_mapf(free, starts, goals, connectivity=conn, time_limit=0.5)
+        except MapfUnsolvedError:
+            return  # unreachable goals or no order found: nothing to validate
+        assert plan_conflicts(free, result.paths, connectivity=conn) == []
+        for p, s, g in zip(result.paths, starts, goals, strict=True):
+            assert p[0] == s and p[-1] == g
+        checked.append(len(starts))
+
+    prop()
+    # most drawn instances must be solved and validated, or the property says little
+    assert len(checked) >= 30, f"only {len(checked)} of 60 examples reached the validator"
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(instances(max_agents=3), st.floats(0.0, 0.45), st.sampled_from([0.5, 1.0]))
-def test_site_robots_with_footprints_pass_the_validator(
-    inst: tuple[np.ndarray, list, list, int], radius_m: float, speed: float
-) -> None:
-    free, starts, goals, conn = inst
-    if not starts:
-        return
-    robots = [
-        RobotSpec(f"r{i}", s, goal=g, speed=speed if i % 2 else 1.0, radius_m=radius_m)
-        for i, (s, g) in enumerate(zip(starts, goals, strict=True))
-    ]
-    try:
-        plan = plan_site_robots(
-            free, robots, resolution=0.5, options=PlanOptions(connectivity=conn, time_limit=2.0)
-        )
-    except PlanningError:
-        return
-    paths = [r.ticks for r in plan.robots]
-    radii = [r.radius_cells for r in plan.robots]
-    assert plan_conflicts(free, paths, radii=radii, connectivity=conn) == []
-    for r, s, g in zip(plan.robots, starts, goals, strict=True):
-        assert r.cells[0] == s and r.cells[-1] == g
-        assert r.times_s == sorted(r.times_s)
+def test_site_robots_with_footprints_pass_the_validator() -> None:
+    checked: list[int] = []
+
+    @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(instances(max_agents=3), st.floats(0.0, 0.45), st.sampled_from([0.5, 1.0]))
+    def prop(inst: tuple[np.ndarray, list, list, int], radius_m: float, speed: float) -> None:
+        free, starts, goals, conn = inst
+        if not starts:
+            return
+        robots = [
+            RobotSpec(f"r{i}", s, goal=g, speed=speed if i % 2 else 1.0, radius_m=radius_m)
+            for i, (s, g) in enumerate(zip(starts, goals, strict=True))
+        ]
+        try:
+            plan = plan_site_robots(
+                free,
+                robots,
+                resolution=0.5,
+                options=PlanOptions(connectivity=conn, time_limit=2.0),
+            )
+        except PlanningError:
+            return
+        paths = [r.ticks for r in plan.robots]
+        radii = [r.radius_cells for r in plan.robots]
+        assert plan_conflicts(free, paths, radii=radii, connectivity=conn) == []
+        touches = inflate(~free, radius_m, 0.5)
+        for r, s, g in zip(plan.robots, starts, goals, strict=True):
+            assert r.cells[0] == s and r.cells[-1] == g
+            assert r.times_s == sorted(r.times_s)
+            # no footprint over a blocked cell, but where the robot was parked at the start
+            assert all(not touches[c] or tuple(c) == s for c in r.ticks)
+        checked.append(len(robots))
+
+    prop()
+    assert len(checked) >= 10, f"only {len(checked)} of 30 examples reached the validator"
 
 
 def test_robots_starting_too_close_for_their_footprints_are_named() -> None:
@@ -82,12 +103,8 @@ def test_robots_starting_too_close_for_their_footprints_are_named() -> None:
         RobotSpec("b", (0, 1), goal=(3, 0), radius_m=0.3),
     ]
     # 0.3 m + 0.3 m at 0.5 m cells: 1.2 cells needed, 1 cell apart
-    try:
+    with pytest.raises(PlanInputError, match=r"robots a and b: their start cells"):
         plan_site_robots(free, robots, resolution=0.5)
-    except MapfUnsolvedError as exc:
-        assert exc.robots == ["a", "b"] and "start" in str(exc)
-    else:
-        raise AssertionError("expected MapfUnsolvedError")
     robots[1] = RobotSpec("b", (1, 1), goal=(3, 0), radius_m=0.3)  # diagonal: 1.41 cells
     plan = plan_site_robots(free, robots, resolution=0.5)
     radii = [r.radius_cells for r in plan.robots]
@@ -99,12 +116,12 @@ def test_a_wait_for_another_robot_names_it() -> None:
     free = np.zeros((5, 5), dtype=bool)
     free[2, :] = True
     free[:, 2] = True
-    # 0.3 m footprints on 0.5 m cells need 1.2 cells between centres: no following closely
+    # 0.35 m footprints fit the one-cell corridors of 0.75 m (a 0.5 m corridor they would not)
     robots = [
-        RobotSpec("a", (2, 0), goal=(2, 4), radius_m=0.3),
-        RobotSpec("b", (0, 2), goal=(4, 2), radius_m=0.3),
+        RobotSpec("a", (2, 0), goal=(2, 4), radius_m=0.35),
+        RobotSpec("b", (0, 2), goal=(4, 2), radius_m=0.35),
     ]
-    plan = plan_site_robots(free, robots, resolution=0.5, options=PlanOptions(connectivity=4))
+    plan = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
     radii = [r.radius_cells for r in plan.robots]
     assert plan_conflicts(free, [r.ticks for r in plan.robots], radii=radii, connectivity=4) == []
     waits = plan.plan("b").waits
