@@ -18,11 +18,11 @@ __all__ = [
 import datetime as dt
 import hashlib
 import json
-import math
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, NonNegativeInt, ValidationError
 
 from nlp.errors import RationaleInputError
 
@@ -47,8 +47,28 @@ RECORD_FIELDS = (
 )
 
 
-@dataclass(frozen=True, slots=True)
-class RationaleRecord:
+def _stripped(value: Any) -> Any:
+    # ids written as numbers in hand-made files; surrounding blanks are not part of a name
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return str(value)
+    return value.strip() if isinstance(value, str) else value
+
+
+def _as_time(value: Any) -> Any:
+    if isinstance(value, str):
+        try:
+            moment = dt.datetime.fromisoformat(value.strip().replace("Z", "+00:00"))
+        except ValueError as exc:
+            raise ValueError(f"not an ISO 8601 time: {value!r}") from exc
+        return moment if moment.tzinfo else moment.replace(tzinfo=dt.UTC)
+    return value
+
+
+_Name = Annotated[str, BeforeValidator(_stripped), Field(min_length=1)]
+_Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class RationaleRecord(BaseModel):
     """One supervisor intervention with its rationale text.
 
     Parameters
@@ -69,20 +89,22 @@ class RationaleRecord:
         The robot's own velocity command and the human's increment (m/s).
     """
 
-    text: str
-    id: str | None = None
-    map: str | None = None
-    map_iri: str | None = None
-    site: str | None = None
-    cell: tuple[int, int] | None = None
-    radius_m: float | None = None
-    zone: str | None = None
-    pose: tuple[float, float] | None = None
-    robot: str | None = None
-    author: str | None = None
-    time: dt.datetime | None = None
-    v_robot: float | None = None
-    v_human: float | None = None
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    text: Annotated[str, Field(max_length=MAX_TEXT_CHARS)] = ""
+    id: _Name | None = None
+    map: _Name | None = None
+    map_iri: _Name | None = None
+    site: _Name | None = None
+    cell: tuple[NonNegativeInt, NonNegativeInt] | None = None
+    radius_m: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    zone: _Name | None = None
+    pose: tuple[_Finite, _Finite] | None = None
+    robot: _Name | None = None
+    author: _Name | None = None
+    time: Annotated[dt.datetime, BeforeValidator(_as_time)] | None = None
+    v_robot: _Finite | None = None
+    v_human: _Finite | None = None
 
     def record_id(self) -> str:
         """``id``, or a content hash of the record when it has none (stable across runs)."""
@@ -111,7 +133,7 @@ class RationaleRecord:
     def with_defaults(self, defaults: Mapping[str, Any]) -> RationaleRecord:
         """This record with unset fields taken from ``defaults`` (already-parsed values)."""
         changes = {k: v for k, v in defaults.items() if v is not None and getattr(self, k) is None}
-        return replace(self, **changes) if changes else self
+        return self.model_copy(update=changes) if changes else self
 
 
 def _err(message: str, field: str, line: int | None, source: str | None) -> RationaleInputError:
@@ -120,58 +142,6 @@ def _err(message: str, field: str, line: int | None, source: str | None) -> Rati
     err = RationaleInputError(f"field {field!r}: {message}", source=source, line=line)
     err.field = field  # type: ignore[attr-defined]
     return err
-
-
-def _text(value: Any, line: int | None, source: str | None) -> str:
-    if not isinstance(value, str):
-        raise _err("text must be a string", "text", line, source)
-    if not value.strip():
-        raise _err("text is empty", "text", line, source)
-    if len(value) > MAX_TEXT_CHARS:
-        raise _err(
-            f"text has {len(value)} characters; the limit is {MAX_TEXT_CHARS}", "text", line, source
-        )
-    return value
-
-
-def _opt_str(obj: Mapping[str, Any], key: str, line: int | None, source: str | None) -> str | None:
-    value = obj.get(key)
-    if value is None:
-        return None
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and key in ("id", "robot"):
-        return str(value)
-    if not isinstance(value, str) or not value.strip():
-        raise _err(f"{key} must be a non-empty string", key, line, source)
-    return value.strip()
-
-
-def _number(obj: Mapping[str, Any], key: str, line: int | None, source: str | None) -> float | None:
-    value = obj.get(key)
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _err(f"{key} must be a finite number", key, line, source)
-    return float(value)
-
-
-def _pair(
-    obj: Mapping[str, Any], key: str, line: int | None, source: str | None, *, integer: bool
-) -> Any:
-    value = obj.get(key)
-    if value is None:
-        return None
-    kind = "integers" if integer else "numbers"
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise _err(f"{key} must be a list of two {kind}", key, line, source)
-    out = []
-    for v in value:
-        ok = isinstance(v, int) if integer else isinstance(v, (int, float))
-        if isinstance(v, bool) or not ok or (not integer and not math.isfinite(v)):
-            raise _err(f"{key} must be a list of two {kind}", key, line, source)
-        out.append(int(v) if integer else float(v))
-    if integer and min(out) < 0:
-        raise _err(f"{key} must not be negative", key, line, source)
-    return tuple(out)
 
 
 def parse_time(value: str, *, field: str = "time", line: int | None = None) -> dt.datetime:
@@ -201,39 +171,32 @@ def parse_record(
     """
     if not isinstance(obj, Mapping):
         raise _err("a record must be a JSON object", "record", line, source)
-    unknown = sorted(set(obj) - set(RECORD_FIELDS))
-    if unknown:
-        raise _err(
-            f"unknown field(s) {unknown}; known: {list(RECORD_FIELDS)}", unknown[0], line, source
-        )
-    if "text" not in obj and require_text:
-        raise _err("text is missing", "text", line, source)
-    radius = _number(obj, "radius_m", line, source)
-    if radius is not None and radius < 0:
-        raise _err("radius_m must not be negative", "radius_m", line, source)
-    time_text = _opt_str(obj, "time", line, source)
-    moment = None
-    if time_text is not None:
-        try:
-            moment = parse_time(time_text, line=line)
-        except RationaleInputError as exc:
-            raise _err(f"not an ISO 8601 time: {time_text!r}", "time", line, source) from exc
-    return RationaleRecord(
-        text=_text(obj["text"], line, source) if "text" in obj else "",
-        id=_opt_str(obj, "id", line, source),
-        map=_opt_str(obj, "map", line, source),
-        map_iri=_opt_str(obj, "map_iri", line, source),
-        site=_opt_str(obj, "site", line, source),
-        cell=_pair(obj, "cell", line, source, integer=True),
-        radius_m=radius,
-        zone=_opt_str(obj, "zone", line, source),
-        pose=_pair(obj, "pose", line, source, integer=False),
-        robot=_opt_str(obj, "robot", line, source),
-        author=_opt_str(obj, "author", line, source),
-        time=moment,
-        v_robot=_number(obj, "v_robot", line, source),
-        v_human=_number(obj, "v_human", line, source),
-    )
+    if require_text:
+        if "text" not in obj:
+            raise _err("text is missing", "text", line, source)
+        text = obj["text"]
+        if not isinstance(text, str):
+            raise _err("text must be a string", "text", line, source)
+        if not text.strip():
+            raise _err("text is empty", "text", line, source)
+        if len(text) > MAX_TEXT_CHARS:
+            raise _err(
+                f"text has {len(text)} characters; the limit is {MAX_TEXT_CHARS}",
+                "text",
+                line,
+                source,
+            )
+    try:
+        return RationaleRecord.model_validate(obj)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(p) for p in err["loc"]) or "record"
+        if err["type"] == "extra_forbidden":
+            unknown = sorted(set(obj) - set(RECORD_FIELDS))
+            message = f"unknown field(s) {unknown}; known: {list(RECORD_FIELDS)}"
+            raise _err(message, unknown[0], line, source) from exc
+        message = str(err["msg"]).removeprefix("Value error, ")
+        raise _err(f"{field}: {message}", field.split(".")[0], line, source) from exc
 
 
 def records_from_text(content: str, *, source: str = "<input>") -> Iterator[RationaleRecord]:
