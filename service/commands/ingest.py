@@ -21,25 +21,19 @@ from __future__ import annotations
 __all__ = ["register"]
 
 import argparse
-import datetime as dt
 import json
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from kg import serialize_triples
-from kg.gridmap import register_map
 from kg.terms import Triple
 from nlp.errors import RationaleInputError
-from nlp.extract import RationaleExtractor
-from nlp.grounding import ground_record
-from nlp.language import load_language
-from nlp.lexicon import load_lexicon
-from nlp.pending import DEFAULT_SOURCE, ingest_pending
 from nlp.records import RationaleRecord, parse_record, parse_time, read_records
-from nlp.storage import record_iri, record_quads, source_graph, store_extraction
 from ontology.errors import InputError
 from service.context import CliContext
 from service.progress import progress
+from service.usecases.ingest import Ingestor
 
 
 def _cell(text: str) -> list[int]:
@@ -145,6 +139,13 @@ _RECORD_FLAGS = (
 )
 
 
+def _ingestor(ctx: CliContext) -> Ingestor:
+    s = ctx.settings
+    return Ingestor(
+        ctx.store, spacy_models=s.spacy_models, backend=s.nlp_backend, stanza_dir=s.stanza_dir
+    )
+
+
 def _ingest_pending(args: argparse.Namespace, ctx: CliContext) -> int:
     given = [f"--{k.replace('_', '-')}" for k in _RECORD_FLAGS if getattr(args, k) is not None]
     if given:
@@ -153,17 +154,7 @@ def _ingest_pending(args: argparse.Namespace, ctx: CliContext) -> int:
         )
     if args.format != "json":
         raise InputError("--pending writes JSON lines only", source="--format")
-    store = ctx.store()
-    s = ctx.settings
-    nlp = load_language(s.spacy_models, backend=s.nlp_backend, stanza_dir=s.stanza_dir)
-    extractor = RationaleExtractor(nlp, load_lexicon(store, site=args.site))
-    results = ingest_pending(
-        store,
-        extractor,
-        site=args.site,
-        source=args.source or DEFAULT_SOURCE,
-        dry_run=args.dry_run,
-    )
+    results = _ingestor(ctx).pending(site=args.site, source=args.source, dry_run=args.dry_run)
     for result in results:
         ctx.out.write(json.dumps(result.to_json(), ensure_ascii=False) + "\n")
     return 0
@@ -173,67 +164,18 @@ def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
     if args.pending:
         return _ingest_pending(args, ctx)
     records = _records(args)  # all records are validated before anything is stored
-    store = ctx.store()
-    s = ctx.settings
-    nlp = load_language(s.spacy_models, backend=s.nlp_backend, stanza_dir=s.stanza_dir)
-    lexicons: dict[str | None, Any] = {}
-    extractors: dict[str | None, RationaleExtractor] = {}
-    maps: dict[str, Any] = {}
-    now = dt.datetime.now(dt.UTC)
     source = args.source or (args.file.stem if args.file is not None else "cli")
-    prepared = []
-    for rec in progress(records, total=len(records), desc="rationale", stream=ctx.err):
-        if rec.site not in extractors:
-            lexicons[rec.site] = load_lexicon(store, site=rec.site)
-            extractors[rec.site] = RationaleExtractor(nlp, lexicons[rec.site])
-        ex = extractors[rec.site]
-        grounding = ground_record(rec, lexicons[rec.site], store=store, maps=maps)
-        ctx_ = ex.context_for(rec, subject=grounding.location)
-        prepared.append((rec, grounding, ex.extract(rec.text, ctx_)))
-    for rec, grounding, extraction in prepared:
-        if args.dry_run:
-            rec_iri = record_iri(rec.record_id())
-            _, _, quads = record_quads(
-                rec,
-                extraction,
-                graph=source_graph(source),
-                moment=rec.time or now,
-                location=grounding.location,
-                robot=grounding.robot,
-            )
-        else:
-            if grounding.grid_map is not None:
-                register_map(store, grounding.grid_map)  # later plans on this file see the facts
-            stored = store_extraction(
-                store,
-                rec,
-                extraction,
-                source=source,
-                location=grounding.location,
-                robot=grounding.robot,
-                extra_quads=grounding.quads,
-                now=now,
-            )
-            rec_iri = stored.record
-            quads = []
+
+    def bar(todo: list[RationaleRecord]) -> Iterable[RationaleRecord]:
+        return progress(todo, total=len(todo), desc="rationale", stream=ctx.err)
+
+    outcomes = _ingestor(ctx).ingest(records, source=source, dry_run=args.dry_run, progress=bar)
+    for outcome in outcomes:
         if args.format == "turtle":
-            if not quads:
-                _, _, quads = record_quads(
-                    rec,
-                    extraction,
-                    graph=source_graph(source),
-                    moment=rec.time or now,
-                    location=grounding.location,
-                    robot=grounding.robot,
-                )
-            triples = [Triple(q.subject, q.predicate, q.object) for q in [*grounding.quads, *quads]]
+            triples = [Triple(q.subject, q.predicate, q.object) for q in outcome.quads]
             ctx.out.write(serialize_triples(triples, "turtle").decode("utf-8"))
             continue
-        out: dict[str, Any] = {
-            "record": str(rec_iri),
-            "facts": [f.to_json() for f in extraction.facts],
-        }
-        if extraction.reason:
-            out["reason"] = extraction.reason
-        ctx.out.write(json.dumps(out, ensure_ascii=False) + "\n")
+        ctx.out.write(
+            json.dumps(outcome.result.model_dump(exclude_none=True), ensure_ascii=False) + "\n"
+        )
     return 0

@@ -1,0 +1,159 @@
+"""Ingestion: rationale records -> grounded facts in the store (or printed, for a dry run), and the
+pending interventions a run stored. The language model and the per-site lexicons are loaded once
+per :class:`Ingestor` and reused (the HTTP service keeps one)."""
+
+from __future__ import annotations
+
+__all__ = ["Ingestor", "Outcome"]
+
+import datetime as dt
+import threading
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from kg.gridmap import register_map
+from kg.store import Store
+from kg.terms import Quad
+from nlp.extract import RationaleExtractor
+from nlp.facts import Extraction
+from nlp.grounding import Grounding, ground_record
+from nlp.language import load_language
+from nlp.lexicon import Lexicon, load_lexicon
+from nlp.pending import DEFAULT_SOURCE, PendingResult, ingest_pending
+from nlp.records import RationaleRecord
+from nlp.storage import record_iri, record_quads, source_graph, store_extraction
+from service.schemas.rationale import IngestedRecord
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One ingested record: the response, and its quads (for ``--format turtle``)."""
+
+    result: IngestedRecord
+    quads: list[Quad]
+
+
+class Ingestor:
+    """Extracts and stores facts; the language model is loaded on first use.
+
+    Parameters
+    ----------
+    store
+        Opens the store on first use.
+    spacy_models, backend, stanza_dir
+        The NLP settings (:class:`service.settings.Settings`).
+    """
+
+    def __init__(
+        self,
+        store: Callable[[], Store],
+        *,
+        spacy_models: Sequence[str],
+        backend: str = "spacy",
+        stanza_dir: Path | None = None,
+    ) -> None:
+        self._store = store
+        self._models = tuple(spacy_models)
+        self._backend = backend
+        self._stanza_dir = stanza_dir
+        self._nlp: Any = None
+        self._lexicons: dict[str | None, tuple[str | None, Lexicon, RationaleExtractor]] = {}
+        self._lock = threading.Lock()  # one writer: the embedded store allows no other
+
+    def _language(self) -> Any:
+        if self._nlp is None:
+            self._nlp = load_language(
+                self._models, backend=self._backend, stanza_dir=self._stanza_dir
+            )
+        return self._nlp
+
+    def _extractor(self, site: str | None) -> tuple[Lexicon, RationaleExtractor]:
+        token = self._store().state_token()
+        cached = self._lexicons.get(site)
+        if cached is None or cached[0] != token:
+            lexicon = load_lexicon(self._store(), site=site)
+            cached = (token, lexicon, RationaleExtractor(self._language(), lexicon))
+            self._lexicons[site] = cached
+        return cached[1], cached[2]
+
+    def ingest(
+        self,
+        records: Iterable[RationaleRecord],
+        *,
+        source: str,
+        dry_run: bool = False,
+        now: dt.datetime | None = None,
+        progress: Callable[[list[RationaleRecord]], Iterable[RationaleRecord]] | None = None,
+    ) -> list[Outcome]:
+        """Ground and extract every record first (nothing is stored when one fails), then store
+        each (re-ingesting a record id replaces only that record).
+
+        Raises
+        ------
+        RationaleInputError, InputError
+            For a record that cannot be grounded (unknown site, zone or map; a cell off the map).
+        StoreError
+            When the store fails (a failed record leaves the store as it was).
+        """
+        store = self._store()
+        moment = now or dt.datetime.now(dt.UTC)
+        todo = list(records)
+        maps: dict[str, Any] = {}
+        prepared: list[tuple[RationaleRecord, Grounding, Extraction]] = []
+        with self._lock:
+            for rec in progress(todo) if progress is not None else todo:
+                lexicon, ex = self._extractor(rec.site)
+                grounding = ground_record(rec, lexicon, store=store, maps=maps)
+                context = ex.context_for(rec, subject=grounding.location)
+                prepared.append((rec, grounding, ex.extract(rec.text, context)))
+            out = []
+            for rec, grounding, extraction in prepared:
+                _, _, quads = record_quads(
+                    rec,
+                    extraction,
+                    graph=source_graph(source),
+                    moment=rec.time or moment,
+                    location=grounding.location,
+                    robot=grounding.robot,
+                )
+                iri = str(record_iri(rec.record_id()))
+                if not dry_run:
+                    if grounding.grid_map is not None:
+                        register_map(store, grounding.grid_map)  # later plans see the facts
+                    stored = store_extraction(
+                        store,
+                        rec,
+                        extraction,
+                        source=source,
+                        location=grounding.location,
+                        robot=grounding.robot,
+                        extra_quads=grounding.quads,
+                        now=moment,
+                    )
+                    iri = str(stored.record)
+                result = IngestedRecord(
+                    record=iri,
+                    facts=[f.to_json() for f in extraction.facts],
+                    reason=extraction.reason or None,
+                )
+                out.append(Outcome(result, [*grounding.quads, *quads]))
+        return out
+
+    def pending(
+        self, *, site: str | None = None, source: str | None = None, dry_run: bool = False
+    ) -> list[PendingResult]:
+        """Facts from the interventions already in the store that have none yet (each in its own
+        context: robot, author, time, place).
+
+        Raises
+        ------
+        StoreError
+            When the store fails.
+        """
+        with self._lock:
+            _lexicon, ex = self._extractor(site)
+            return ingest_pending(
+                self._store(), ex, site=site, source=source or DEFAULT_SOURCE, dry_run=dry_run
+            )
