@@ -87,7 +87,7 @@ def _steps(out: Path) -> list[Step]:
         ),
         (
             "The next plan through that place takes it into account",
-            f"{s} plan --site {SITE} --start 57,90 --goal 66,40 --format json",
+            f"{s} plan --site {SITE} --start 57,80 --goal 57,60 --format json",
             out / "transport_plan.json",
         ),
     ]
