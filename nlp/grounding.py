@@ -7,15 +7,17 @@ grid map of the record's site (``--site IRI``: ``?site intero:hasGridMap ?map`` 
 
 from __future__ import annotations
 
-__all__ = ["Grounding", "ground_record"]
+__all__ = ["Grounding", "check_site", "ground_record"]
 
 import logging
-import math
+import re
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 
-from kg import Quad, Store
+from kg import IRI, Quad, Store
 from kg.errors import MapFormatError, StoreError, StoreUnavailableError
+from kg.grid import GridFrame
 from kg.gridmap import GridMap, MapHeader, load_map, map_header
 from nlp.errors import RationaleInputError
 from nlp.extract import robot_iri
@@ -55,10 +57,34 @@ class _Frame:
         return 0 <= row < self.rows and 0 <= col < self.cols
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
-        # docs/DESIGN.md, "Grids and poses"
-        col = math.floor((x - self.origin[0]) / self.resolution)
-        row = self.rows - 1 - math.floor((y - self.origin[1]) / self.resolution)
-        return row, col
+        frame = GridFrame(
+            rows=self.rows, cols=self.cols, resolution=self.resolution, origin=self.origin
+        )
+        return tuple(frame.cell_of(x, y))  # type: ignore[return-value]
+
+
+_IRI = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:[^\s<>\"{}|\\^`]+$")
+
+
+@cache
+def _site_query() -> str:
+    return (Path(__file__).parent / "queries" / "site_known.rq").read_text(encoding="utf-8")
+
+
+def check_site(site: str, store: Store | None) -> None:
+    """Refuse a site that is not an IRI, or that the store knows nothing about.
+
+    Raises
+    ------
+    RationaleInputError
+        Naming the site (``source="site"``).
+    """
+    if not _IRI.match(site):
+        raise RationaleInputError(f"site {site!r} is not an IRI", source="site")
+    if store is not None and not store.ask(_site_query(), {"site": IRI(site)}):
+        raise RationaleInputError(
+            f"the store knows no site {site} (load the site's data first)", source="site"
+        )
 
 
 def _file_map(record: RationaleRecord, cache: dict[str, GridMap | MapHeader]) -> GridMap | None:
@@ -180,6 +206,8 @@ def ground_record(
         When the store cannot be queried for the site's map.
     """
     maps = {} if maps is None else maps
+    if record.site is not None:
+        check_site(record.site, store)
     zone = None
     if record.zone:
         entry = lexicon.resolve_zone(record.zone)

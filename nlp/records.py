@@ -10,15 +10,18 @@ __all__ = [
     "MAX_TEXT_CHARS",
     "RECORD_FIELDS",
     "RationaleRecord",
+    "RecordLine",
     "parse_record",
     "read_records",
     "records_from_text",
+    "scan_records",
 ]
 
 import datetime as dt
 import hashlib
 import json
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -240,6 +243,61 @@ def records_from_text(content: str, *, source: str = "<input>") -> Iterator[Rati
                 f"invalid JSON: {exc.msg}", source=source, line=number, column=exc.colno
             ) from exc
         yield parse_record(obj, line=number, source=source)
+
+
+@dataclass(frozen=True, slots=True)
+class RecordLine:
+    """One record of a file and where it is (``line`` is ``None`` for a whole-file JSON), or
+    the error that line gave."""
+
+    source: str
+    line: int | None
+    record: RationaleRecord | None = None
+    error: RationaleInputError | None = None
+
+
+def scan_records(path: str | Path) -> list[RecordLine]:
+    """Every record of a ``.json`` / ``.jsonl`` file, each line parsed on its own, so that every
+    bad line is reported (not only the first).
+
+    Raises
+    ------
+    RationaleInputError
+        When the file cannot be read or holds no record at all.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise RationaleInputError("is a directory, not a records file", source=str(p))
+    try:
+        content = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RationaleInputError(f"cannot read: {exc}", source=str(p)) from exc
+    stripped = content.strip()
+    if not stripped:
+        raise RationaleInputError("no records", source=str(p))
+    if stripped.startswith("[") or (
+        stripped.startswith("{")
+        and not all(ln.strip().startswith("{") for ln in content.splitlines() if ln.strip())
+    ):
+        try:
+            return [RecordLine(str(p), None, r) for r in records_from_text(content, source=str(p))]
+        except RationaleInputError as exc:
+            return [RecordLine(str(p), exc.line, error=exc)]
+    out: list[RecordLine] = []
+    for number, raw in enumerate(content.splitlines(), start=1):
+        if not raw.strip():
+            continue
+        try:
+            obj = json.loads(raw)
+            out.append(RecordLine(str(p), number, parse_record(obj, line=number, source=str(p))))
+        except json.JSONDecodeError as exc:
+            err = RationaleInputError(
+                f"invalid JSON: {exc.msg}", source=str(p), line=number, column=exc.colno
+            )
+            out.append(RecordLine(str(p), number, error=err))
+        except RationaleInputError as exc:
+            out.append(RecordLine(str(p), number, error=exc))
+    return out
 
 
 def read_records(path: str | Path) -> Iterator[RationaleRecord]:

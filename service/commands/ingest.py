@@ -29,7 +29,7 @@ from typing import Any
 from kg import serialize_triples
 from kg.terms import Triple
 from nlp.errors import RationaleInputError
-from nlp.records import RationaleRecord, parse_record, parse_time, read_records
+from nlp.records import RationaleRecord, parse_record, parse_time, scan_records
 from ontology.errors import InputError
 from service.context import CliContext
 from service.progress import progress
@@ -84,6 +84,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--source", metavar="NAME", help="source name of the named graph")
     p.add_argument("--format", choices=("json", "turtle"), default="json")
     p.add_argument("--dry-run", action="store_true", help="extract and print, store nothing")
+    p.add_argument(
+        "--skip-bad",
+        action="store_true",
+        help="with --file: store the good records, report the bad lines (default: all or nothing)",
+    )
     p.set_defaults(func=_ingest)
 
 
@@ -109,17 +114,25 @@ def _defaults(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
-def _records(args: argparse.Namespace) -> list[RationaleRecord]:
+def _records(
+    args: argparse.Namespace,
+) -> tuple[list[RationaleRecord], list[tuple[str | None, int | None]], list[InputError]]:
+    """The records, where each is (file, line), and the bad lines (only with --skip-bad)."""
     defaults = _defaults(args)
     if args.file is not None:
-        records = [r.with_defaults(defaults) for r in read_records(args.file)]
         if args.id:
             raise RationaleInputError("--id applies to --text only", source="--id")
-        return records
+        lines = scan_records(args.file)
+        bad: list[InputError] = [ln.error for ln in lines if ln.error is not None]
+        good = [ln for ln in lines if ln.record is not None]
+        records = [ln.record.with_defaults(defaults) for ln in good if ln.record is not None]
+        return records, [(ln.source, ln.line) for ln in good], bad
+    if args.skip_bad:
+        raise InputError("--skip-bad goes with --file", source="--skip-bad")
     obj: dict[str, Any] = {"text": args.text}
     if args.id:
         obj["id"] = args.id
-    return [parse_record(obj, source="--text").with_defaults(defaults)]
+    return [parse_record(obj, source="--text").with_defaults(defaults)], [(None, None)], []
 
 
 # Flags that describe a record: meaningless with --pending, whose interventions carry their own.
@@ -163,13 +176,23 @@ def _ingest_pending(args: argparse.Namespace, ctx: CliContext) -> int:
 def _ingest(args: argparse.Namespace, ctx: CliContext) -> int:
     if args.pending:
         return _ingest_pending(args, ctx)
-    records = _records(args)  # all records are validated before anything is stored
+    records, where, bad = _records(args)  # all records are validated before anything is stored
     source = args.source or (args.file.stem if args.file is not None else "cli")
 
     def bar(todo: list[RationaleRecord]) -> Iterable[RationaleRecord]:
         return progress(todo, total=len(todo), desc="rationale", stream=ctx.err)
 
-    outcomes = _ingestor(ctx).ingest(records, source=source, dry_run=args.dry_run, progress=bar)
+    outcomes, skipped = _ingestor(ctx).ingest(
+        records,
+        source=source,
+        dry_run=args.dry_run,
+        progress=bar,
+        where=where,
+        skip_bad=args.skip_bad,
+        bad=bad,
+    )
+    for err in skipped:
+        ctx.err.write(f"intero: skipped: {err}\n")
     for outcome in outcomes:
         if args.format == "turtle":
             triples = [Triple(q.subject, q.predicate, q.object) for q in outcome.quads]

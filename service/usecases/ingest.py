@@ -18,12 +18,13 @@ from kg.store import Store
 from kg.terms import Quad
 from nlp.extract import RationaleExtractor
 from nlp.facts import Extraction
-from nlp.grounding import Grounding, ground_record
+from nlp.grounding import Grounding, check_site, ground_record
 from nlp.language import load_language
 from nlp.lexicon import Lexicon, load_lexicon
 from nlp.pending import DEFAULT_SOURCE, PendingResult, ingest_pending
 from nlp.records import RationaleRecord
 from nlp.storage import record_iri, record_quads, source_graph, store_extraction
+from ontology.errors import InputError
 from service.schemas.rationale import IngestedRecord
 
 
@@ -59,7 +60,7 @@ class Ingestor:
         self._backend = backend
         self._stanza_dir = stanza_dir
         self._nlp: Any = None
-        self._lexicons: dict[str | None, tuple[str | None, Lexicon, RationaleExtractor]] = {}
+        self._lexicons: dict[str | None, tuple[str | None, Lexicon, RationaleExtractor | None]] = {}
         self._lock = threading.Lock()  # one writer: the embedded store allows no other
 
     def _language(self) -> Any:
@@ -69,14 +70,21 @@ class Ingestor:
             )
         return self._nlp
 
-    def _extractor(self, site: str | None) -> tuple[Lexicon, RationaleExtractor]:
+    def _lexicon(self, site: str | None) -> Lexicon:
         token = self._store().state_token()
         cached = self._lexicons.get(site)
         if cached is None or cached[0] != token:
-            lexicon = load_lexicon(self._store(), site=site)
-            cached = (token, lexicon, RationaleExtractor(self._language(), lexicon))
+            cached = (token, load_lexicon(self._store(), site=site), None)
             self._lexicons[site] = cached
-        return cached[1], cached[2]
+        return cached[1]
+
+    def _extractor(self, site: str | None) -> RationaleExtractor:
+        lexicon = self._lexicon(site)
+        token, _, ex = self._lexicons[site]
+        if ex is None:
+            ex = RationaleExtractor(self._language(), lexicon)
+            self._lexicons[site] = (token, lexicon, ex)
+        return ex
 
     def ingest(
         self,
@@ -86,26 +94,60 @@ class Ingestor:
         dry_run: bool = False,
         now: dt.datetime | None = None,
         progress: Callable[[list[RationaleRecord]], Iterable[RationaleRecord]] | None = None,
-    ) -> list[Outcome]:
-        """Ground and extract every record first (nothing is stored when one fails), then store
-        each (re-ingesting a record id replaces only that record).
+        where: Sequence[tuple[str | None, int | None]] | None = None,
+        skip_bad: bool = False,
+        bad: Sequence[InputError] = (),
+    ) -> tuple[list[Outcome], list[InputError]]:
+        """Ground every record first (nothing is stored when one fails, unless ``skip_bad``),
+        then extract and store each (re-ingesting a record id replaces only that record).
+
+        ``where`` gives each record's file and line for error messages; ``bad`` are errors of
+        records that could not even be read (reported with the others). Returns the outcomes and,
+        with ``skip_bad``, the errors of the records left out.
 
         Raises
         ------
-        RationaleInputError, InputError
-            For a record that cannot be grounded (unknown site, zone or map; a cell off the map).
+        InputError
+            For a record that cannot be grounded (unknown site, zone or map; a cell off the map),
+            naming its file, line and field; with several, the first, saying how many.
         StoreError
             When the store fails (a failed record leaves the store as it was).
         """
         store = self._store()
         moment = now or dt.datetime.now(dt.UTC)
         todo = list(records)
+        places = list(where) if where is not None else [(None, None)] * len(todo)
         maps: dict[str, Any] = {}
-        prepared: list[tuple[RationaleRecord, Grounding, Extraction]] = []
+        grounded: list[tuple[RationaleRecord, Grounding]] = []
+        errors: list[InputError] = list(bad)
         with self._lock:
-            for rec in progress(todo) if progress is not None else todo:
-                lexicon, ex = self._extractor(rec.site)
-                grounding = ground_record(rec, lexicon, store=store, maps=maps)
+            # Grounding is cheap and catches most bad input: it runs before the language loads.
+            for rec, (file, line) in zip(todo, places, strict=True):
+                try:
+                    lexicon = self._lexicon(rec.site)
+                    grounded.append((rec, ground_record(rec, lexicon, store=store, maps=maps)))
+                except InputError as exc:
+                    if file is None:
+                        errors.append(exc)
+                        continue
+                    field = f"field {exc.source!r}: " if exc.source else ""
+                    errors.append(InputError(f"{field}{exc.message}", source=file, line=line))
+            errors.sort(key=lambda e: (e.source or "", e.line or 0))
+            if errors and not skip_bad:
+                if len(errors) == 1:
+                    raise errors[0]
+                lines = "\n".join(f"  {e}" for e in errors)
+                raise InputError(
+                    f"{len(errors)} bad records, nothing stored (--skip-bad stores the good "
+                    f"ones):\n{lines}",
+                    source=errors[0].source,
+                ) from None
+            prepared: list[tuple[RationaleRecord, Grounding, Extraction]] = []
+            ordered = [rec for rec, _ in grounded]
+            by_id = {id(rec): g for rec, g in grounded}
+            for rec in progress(ordered) if progress is not None else ordered:
+                ex = self._extractor(rec.site)
+                grounding = by_id[id(rec)]
                 context = ex.context_for(rec, subject=grounding.location)
                 prepared.append((rec, grounding, ex.extract(rec.text, context)))
             out = []
@@ -139,7 +181,7 @@ class Ingestor:
                     reason=extraction.reason or None,
                 )
                 out.append(Outcome(result, [*grounding.quads, *quads]))
-        return out
+        return out, errors
 
     def pending(
         self, *, site: str | None = None, source: str | None = None, dry_run: bool = False
@@ -153,7 +195,9 @@ class Ingestor:
             When the store fails.
         """
         with self._lock:
-            _lexicon, ex = self._extractor(site)
+            if site is not None:
+                check_site(site, self._store())
+            ex = self._extractor(site)
             return ingest_pending(
                 self._store(), ex, site=site, source=source or DEFAULT_SOURCE, dry_run=dry_run
             )
