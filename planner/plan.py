@@ -170,6 +170,19 @@ class Plan(_Frozen):
     explanation: tuple[dict[str, Any], ...] = ()
     search: dict[str, Any] | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _versioned(cls, data: Any) -> Any:
+        # A document read from JSON must say its version; code building a Plan from TimedPath
+        # objects gets the current one by default.
+        if isinstance(data, dict) and not ({"schema", "schema_"} & data.keys()):
+            robots = data.get("robots")
+            if not isinstance(robots, (list, tuple)) or not all(
+                isinstance(r, TimedPath) for r in robots
+            ):
+                raise ValueError(f"schema: missing (a plan document starts with {PLAN_SCHEMA!r})")
+        return data
+
     @model_validator(mode="after")
     def _robots(self) -> Plan:
         seen: set[str] = set()

@@ -11,6 +11,7 @@ from kg import IRI, Literal, OxigraphStore, n3
 from kg.events import (
     AlertRecord,
     CellBox,
+    CollisionRecord,
     DissonanceRecord,
     InterventionRecord,
     control_event_quads,
@@ -22,7 +23,9 @@ from kg.events import (
 from kg.validate import validate_files
 from ontology.errors import InputError
 from ontology.namespaces import GRAPH_EVENTS, XSD, sparql_prefixes
-from planner.motion import HumanInput, simulate_control
+from sim.run import simulate_control
+from sim.shared_control import HumanInput
+from tests.sim.plandoc import plan_of
 
 PREFIXES = sparql_prefixes()
 T0 = dt.datetime(2026, 3, 3, 7, 40, tzinfo=dt.UTC)
@@ -156,17 +159,20 @@ def test_bad_records_leave_the_store_unchanged() -> None:
 
 
 def test_control_run_events_reach_the_store() -> None:
-    plan = {
-        "robots": [
-            {"id": "a", "path": [[5, c] for c in range(11)]},
-            {"id": "b", "path": [[r, 5] for r in range(11)]},
-        ]
-    }
+    plan = plan_of(
+        {
+            "robots": [
+                {"id": "a", "path": [[5, c] for c in range(11)], "times": list(range(11))},
+                {"id": "b", "path": [[r, 5] for r in range(11)], "times": list(range(11))},
+            ]
+        }
+    )
     run = simulate_control(
         plan,
         human_inputs=[
-            HumanInput("b", 1.0, 3.0, -0.6, text="mud on the crossing"),
-            HumanInput("a", 1.0, 1.0, -0.1),  # no text: no intero:Intervention
+            HumanInput(robot="b", t=1.0, duration=3.0, increment=-0.6, text="mud on the crossing"),
+            # no text: no intero:Intervention
+            HumanInput(robot="a", t=1.0, duration=1.0, increment=-0.1),
         ],
     )
     store = OxigraphStore()
@@ -185,12 +191,18 @@ def test_control_run_events_reach_the_store() -> None:
         f"{PREFIXES} ASK {{ ?e a intero:DissonanceEvent ; prov:wasGeneratedBy $r }}",
         {"r": IRI(w.run)},
     )
+    # every collision of the run is a stored event too (0.4 m footprints crossing at (5, 5))
+    assert len(w.collisions) == len(run.collisions) >= 1
+    for c in w.collisions:
+        assert store.ask(
+            f"{PREFIXES} ASK {{ $c a intero:Collision ; prov:wasGeneratedBy $r }}",
+            {"c": IRI(c), "r": IRI(w.run)},
+        )
 
 
 def test_event_quads_conform_to_the_shapes(tmp_path: Path) -> None:
     site = sorted((Path(__file__).resolve().parents[2] / "examples" / "site").glob("*.ttl"))
-    if not site:
-        pytest.skip("examples/site is missing")
+    assert site, "examples/site is missing"
     s = "https://example.org/site/riverside#"
     at = T0 + dt.timedelta(seconds=10)
     quads, written = control_event_quads(
@@ -204,6 +216,10 @@ def test_event_quads_conform_to_the_shapes(tmp_path: Path) -> None:
         ],
         dissonance=[_gravel_event(at)],
         alerts=[AlertRecord(("amr1", "amr2"), T0, at, 1.41, 1.5, 10.0, CellBox(15, 18, 96, 99))],
+        collisions=[
+            CollisionRecord(("amr1", "amr2"), "robots", T0, at, 0.12, CellBox(15, 16, 97, 98)),
+            CollisionRecord(("amr2",), "cell", at, at, 0.05, CellBox(20, 20, 99, 99)),
+        ],
         map_iri=s + "map",
         label="shapes test",
     )

@@ -39,7 +39,7 @@ def test_mapf_instance_from_the_cli(tmp_path: Path, capsys: pytest.CaptureFixtur
     ]  # fmt: skip
     assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
-    assert len(data["agents"]) == 20 and data["seconds"] < 1.0
+    assert len(data["robots"]) == 20 and data["search"]["seconds"] < 1.0
 
 
 def test_unsolvable_mapf_exits_4(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -72,7 +72,7 @@ def test_cbs_from_the_cli_is_conflict_free_and_no_worse(
     for method in ("pp", "cbs"):
         assert main([*base, "--method", method]) == 0
         data = json.loads(capsys.readouterr().out)
-        paths = [[tuple(c) for c in a["path"]] for a in data["agents"]]
+        paths = [[tuple(c) for c in r["path"]] for r in data["robots"]]
         passable = ~load_map(DATA / "random-32-32-20.map").blocked
         assert plan_conflicts(passable, paths, radii=None, connectivity=8) == []
         soc[method] = data["sum_of_costs"]

@@ -14,11 +14,15 @@ import pytest
 from kg import IRI, Literal, OxigraphStore, Quad
 from ontology.namespaces import INTERO, RDF
 from planner.errors import UnsatisfiedPreconditionError
-from planner.tasks import RobotPlanSet, load_site_problem, plan_site_robots
+from planner.plan import Plan
+from planner.site import RobotPlanSet, RobotSpec, load_site_problem
+from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts
-from service.commands.plan_multi import read_robots, run
+from service.commands.plan import run
 from service.context import CliContext
 from service.errors import EXIT_NO_PLAN, exit_code
+from service.schemas import load_model
+from service.schemas.robots import RobotsFile
 from service.settings import Settings
 
 REPO = Path(__file__).resolve().parents[2]
@@ -36,6 +40,21 @@ def _store() -> OxigraphStore:
     if extra.exists():
         store.load(extra)
     return store
+
+
+def read_robots(path: Path) -> list[RobotSpec]:
+    """The robots file as the planner's specs (speed and radius as the file gives them)."""
+    return [
+        RobotSpec(
+            id=r.id,
+            start=r.start,
+            goal=r.goal,
+            task=r.task,
+            speed=r.speed if r.speed is not None else 1.0,
+            radius_m=r.radius_m if r.radius_m is not None else 0.0,
+        )
+        for r in load_model(RobotsFile, path).robots
+    ]
 
 
 def _plan(store: OxigraphStore) -> RobotPlanSet:
@@ -74,7 +93,7 @@ def test_second_robot_enters_the_pathway_only_after_the_first_has_left(
     # and amr1 really was in the pathway when amr2 arrived in front of it: the wait mattered
     wait = next(w for w in plan.plan("amr2").waits if w.precondition)
     assert wait.precondition == S + "eastPathwayClearedByAmr1"
-    assert wait.start_s < max(first) * plan.tick_s
+    assert wait.start < max(first) * plan.tick_s
     # the supervisor's rationale in interventions.ttl adds "approachWorkspace dependsOn
     # clearEastPathway" (site:fact8): the same wait has both reasons
     assert S + "clearEastPathway" in wait.reason and wait.task == S + "clearEastPathway"
@@ -95,7 +114,7 @@ def test_no_two_robots_come_closer_than_their_radii(
 def test_waits_carry_reasons_and_the_chain_is_ordered(plan: RobotPlanSet) -> None:
     for r in plan.robots:
         for w in r.waits:
-            assert w.reason and w.end_s > w.start_s
+            assert w.reason and w.end > w.start
     tt = plan.task_times
     deliver, clear = tt[S + "deliverTiles"], tt[S + "clearEastPathway"]
     handover, transport = tt[S + "handoverTiles"], tt[S + "transportTiles"]
@@ -176,24 +195,38 @@ def test_a_pathway_never_cleared_is_named() -> None:
     assert set(info.value.robots) == {"amr1", "amr2"}
 
 
-def test_cli_prints_the_issue_json_shape(store: OxigraphStore) -> None:
+def test_cli_prints_the_plan_document(store: OxigraphStore) -> None:
     out = io.StringIO()
     ctx = CliContext(Settings(), out=out, _store=store)
     args = argparse.Namespace(
         site=SITE,
-        robots=str(ROBOTS),
+        robots=ROBOTS,
         map=None,
+        start=None,
+        goal=None,
         scen=None,
         agents=None,
         time_limit=None,
-        connectivity=None,
+        connectivity=8,
+        weight=1.0,
+        resolution=None,
+        knowledge=True,
+        robot=None,
+        speed=None,
+        radius=None,
+        method=None,
         format="json",
     )
     assert run(args, ctx) == 0
     data = json.loads(out.getvalue())
-    assert set(data) == {"robots", "makespan", "sum_of_costs"}
+    assert data["schema"] == "intero-plan/1"
+    assert {"map", "frame", "knowledge", "robots", "makespan", "sum_of_costs"} <= set(data)
+    assert data["frame"]["resolution"] == 0.5 and data["map"]["content_hash"]
+    assert data["knowledge"]["used"] is True
+    assert S + "eastPathwayClearedByAmr1" in data["knowledge"]["facts"]
     for r in data["robots"]:
-        assert set(r) == {"id", "path", "times", "waits", "arrival"}
+        assert {"id", "params", "path", "times", "waits", "arrival"} <= set(r)
+        assert r["params"]["id"] == r["id"] and r["params"]["footprint_radius"] == 0.35
         assert len(r["path"]) == len(r["times"])
         assert r["times"] == sorted(r["times"]) and r["times"][0] == 0.0
         assert r["arrival"] == r["times"][-1]
@@ -207,9 +240,7 @@ def test_cli_prints_the_issue_json_shape(store: OxigraphStore) -> None:
     assert any(S + "eastPathwayClearedByAmr1" in w["reason"] for w in amr2["waits"])
     assert any(w.get("precondition") == S + "eastPathwayClearedByAmr1" for w in amr2["waits"])
     # the plan is the input of the twin's simulate-control
-    from planner.motion.plan import parse_plan
-
-    paths = {p.robot: p for p in parse_plan(data)}
+    paths = {p.robot: p for p in Plan.from_json(data).robots}
     assert set(paths) == {"amr1", "amr2"}
     assert any(w.precondition == S + "eastPathwayClearedByAmr1" for w in paths["amr2"].waits)
 

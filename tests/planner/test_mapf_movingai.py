@@ -3,8 +3,6 @@ entry point, checked by the independent validator."""
 
 from __future__ import annotations
 
-import argparse
-import io
 import json
 from pathlib import Path
 
@@ -13,14 +11,13 @@ import pytest
 
 from kg.gridmap import load_map
 from ontology.errors import InputError
-from planner.errors import MapfUnsolvedError
+from planner.errors import MapfUnsolvedError, PlanInputError
 from planner.mapf import independent_paths, solve_mapf
+from planner.plan import Plan
 from planner.scenario import read_scenario
 from planner.validate_plan import plan_conflicts
-from service.commands.plan_multi import run
-from service.context import CliContext
+from service.cli import main
 from service.errors import EXIT_INPUT, EXIT_NO_PLAN, exit_code
-from service.settings import Settings
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "movingai"
 MAP = DATA / "random-32-32-20.map"
@@ -56,48 +53,40 @@ def test_independent_paths_do_collide_so_the_check_matters() -> None:
     assert plan_conflicts(~gm.blocked, paths) != []
 
 
+def _plan_argv(tmp_path: Path, agents: int, time_limit: float) -> list[str]:
+    return [
+        "--store", str(tmp_path / "store"), "plan", "--map", str(MAP), "--scen", str(SCEN),
+        "--agents", str(agents), "--time-limit", str(time_limit), "--format", "json",
+    ]  # fmt: skip
+
+
 @needs_data
-def test_cli_json_shape_and_path_semantics() -> None:
-    out = io.StringIO()
-    args = argparse.Namespace(
-        map=str(MAP),
-        scen=str(SCEN),
-        agents=5,
-        time_limit=2.0,
-        format="json",
-        robots=None,
-        site=None,
-        connectivity=None,
-    )
-    assert run(args, CliContext(Settings(), out=out)) == 0
-    data = json.loads(out.getvalue())
-    assert set(data) == {"agents", "makespan", "sum_of_costs", "seconds"}
+def test_cli_json_shape_and_path_semantics(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(_plan_argv(tmp_path, 5, 2.0)) == 0
+    data = json.loads(capsys.readouterr().out)
+    # the plan document: agent i is robot "i", one cell per 1 s tick, a point footprint
+    assert data["schema"] == "intero-plan/1"
+    assert {"map", "frame", "robots", "makespan", "sum_of_costs", "search"} <= set(data)
+    assert data["frame"] == {"rows": 32, "cols": 32, "resolution": 1.0, "origin": [0.0, 0.0]}
+    assert data["search"]["method"] == "pp" and data["search"]["seconds"] >= 0
     entries = read_scenario(SCEN)[:5]
-    assert [a["index"] for a in data["agents"]] == list(range(5))
-    for a, e in zip(data["agents"], entries, strict=True):
-        assert set(a) == {"index", "start", "goal", "path"}
-        assert a["start"] == list(e.start) and a["goal"] == list(e.goal)
-        assert a["path"][0] == a["start"] and a["path"][-1] == a["goal"]
-    assert data["makespan"] == max(len(a["path"]) - 1 for a in data["agents"])
-    paths = [[tuple(c) for c in a["path"]] for a in data["agents"]]
+    assert [r["id"] for r in data["robots"]] == [str(i) for i in range(5)]
+    for r, e in zip(data["robots"], entries, strict=True):
+        assert r["params"]["footprint_radius"] == 0.0
+        assert r["path"][0] == list(e.start) and r["path"][-1] == list(e.goal)
+        assert r["times"] == [float(k) for k in range(len(r["path"]))]
+    assert data["makespan"] == max(len(r["path"]) - 1 for r in data["robots"])
+    paths = [[tuple(c) for c in r["path"]] for r in data["robots"]]
     assert plan_conflicts(~load_map(MAP).blocked, paths) == []
+    assert len(Plan.from_json(data).robots) == 5
 
 
 @needs_data
-def test_cli_rejects_too_many_agents() -> None:
-    args = argparse.Namespace(
-        map=str(MAP),
-        scen=str(SCEN),
-        agents=100000,
-        time_limit=1.0,
-        format="json",
-        robots=None,
-        site=None,
-        connectivity=None,
-    )
-    with pytest.raises(InputError) as info:
-        run(args, CliContext(Settings(), out=io.StringIO()))
-    assert exit_code(info.value) == EXIT_INPUT
+def test_cli_rejects_too_many_agents(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(_plan_argv(tmp_path, 100000, 1.0)) == EXIT_INPUT
+    assert "--agents" in capsys.readouterr().err
 
 
 def test_unsolvable_instance_raises_with_exit_code_4() -> None:
@@ -107,8 +96,10 @@ def test_unsolvable_instance_raises_with_exit_code_4() -> None:
         solve_mapf(free, [(0, 0), (0, 3)], [(0, 3), (0, 0)], time_limit=0.5)
     assert exit_code(info.value) == EXIT_NO_PLAN
     assert info.value.robots
-    with pytest.raises(MapfUnsolvedError, match="share the start"):
+    # two agents on one start cell: a malformed problem the user fixes (exit 2), not unsolvable
+    with pytest.raises(PlanInputError, match="share the start") as bad:
         solve_mapf(free, [(0, 0), (0, 0)], [(0, 2), (0, 3)])
+    assert exit_code(bad.value) == EXIT_INPUT
 
 
 def test_a_side_pocket_lets_agents_pass() -> None:

@@ -40,17 +40,23 @@ def test_plan_on_a_map_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     )  # fmt: skip
     assert code == 0
     doc = json.loads(out)
-    assert doc["path"][0] == [1, 0] and doc["path"][-1] == [1, 3]
+    # the plan document with one robot; the search's own figures under "search"
+    assert doc["schema"] == "intero-plan/1" and doc["frame"]["resolution"] == 1.0
+    (robot,) = doc["robots"]
+    assert robot["path"][0] == [1, 0] and robot["path"][-1] == [1, 3]
     # no corner cutting past the wall ends: five orthogonal steps over the top row
-    assert doc["cost"] == pytest.approx(5.0)
-    assert doc["length_m"] == pytest.approx(doc["cost"])
-    assert doc["explanation"] == [] and doc["expanded"] > 0
+    assert doc["search"]["cost"] == pytest.approx(5.0)
+    assert robot["length_m"] == pytest.approx(doc["search"]["cost"])
+    assert robot["arrival"] == doc["makespan"] and robot["times"][-1] <= robot["arrival"]
+    assert doc["explanation"] == [] and doc["search"]["expanded"] > 0
     code, out, _ = _run(
         capsys, "--store", store, "plan", "--map", str(_map(tmp_path)), "--start", "1,0",
         "--goal", "1,3", "--resolution", "0.5", "--no-knowledge", "--connectivity", "4",
     )  # fmt: skip
     assert code == 0
-    assert json.loads(out)["cost"] == pytest.approx(0.5 * 5)
+    half = json.loads(out)
+    assert half["search"]["cost"] == pytest.approx(0.5 * 5)
+    assert half["frame"]["resolution"] == 0.5 and half["knowledge"]["used"] is False
 
 
 def test_unreachable_and_malformed(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -70,6 +76,28 @@ def test_unreachable_and_malformed(tmp_path: Path, capsys: pytest.CaptureFixture
         capsys, "--store", store, "plan", "--map", m, "--start", "x", "--goal", "0,1"
     )
     assert code == 2 and "--start" in err
+    # a start off the map is the user's to fix: exit 2 naming it (was exit 4, "no path")
+    code, _, err = _run(
+        capsys, "--store", store, "plan", "--map", m, "--start", "9,9", "--goal", "0,1",
+        "--no-knowledge",
+    )  # fmt: skip
+    assert code == 2 and "--start" in err and "off the 3x4 map" in err
+    robots = tmp_path / "robots.json"
+    robots.write_text(
+        json.dumps({"robots": [{"id": "a", "start": [0, 0], "goal": [0, 7]}]}), encoding="utf-8"
+    )
+    code, _, err = _run(
+        capsys, "--store", store, "plan", "--map", m, "--robots", str(robots), "--no-knowledge"
+    )
+    assert code == 2 and "robots[0].goal" in err
+    robots.write_text(
+        json.dumps({"robots": [{"id": "a", "start": [0, 0], "goal": [0, 3]}] * 2}),
+        encoding="utf-8",
+    )
+    code, _, err = _run(
+        capsys, "--store", store, "plan", "--map", m, "--robots", str(robots), "--no-knowledge"
+    )
+    assert code == 2 and "robot id 'a' appears twice" in err
 
 
 @pytest.mark.skipif(not DATA.is_dir(), reason="needs ../shared/data/movingai")
@@ -85,7 +113,6 @@ def test_plan_scen_lines(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert all(abs(x["cost"] - x["optimal"]) < 1e-6 for x in lines)
 
 
-@pytest.mark.skipif(not SITE_TTL.is_file(), reason="examples/site/site.ttl is not there yet")
 def test_site_plan_and_nav2_masks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     store_dir = tmp_path / "store"
     assert _run(capsys, "--store", str(store_dir), "load", str(SITE_TTL))[0] == 0
@@ -95,7 +122,9 @@ def test_site_plan_and_nav2_masks(tmp_path: Path, capsys: pytest.CaptureFixture[
     )  # fmt: skip
     assert code == 0
     doc = json.loads(out)
-    assert doc["knowledge"] is True and doc["explanation"]
+    assert doc["knowledge"]["used"] is True and doc["explanation"]
+    # the facts the route cites are the plan's knowledge
+    assert {e["iri"] for e in doc["explanation"]} <= set(doc["knowledge"]["facts"])
     assert {"iri", "label", "category", "source_text"} <= set(doc["explanation"][0])
     out_dir = tmp_path / "masks"
     code, out, _ = _run(
@@ -120,7 +149,6 @@ def test_site_plan_and_nav2_masks(tmp_path: Path, capsys: pytest.CaptureFixture[
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not SITE_TTL.is_file(), reason="examples/site/site.ttl is not there yet")
 def test_rationale_text_changes_the_route_and_its_negation_restores_it(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -131,7 +159,9 @@ def test_rationale_text_changes_the_route_and_its_negation_restores_it(
     def route() -> dict[str, object]:
         code, out, _ = _run(capsys, *plan)
         assert code == 0
-        return json.loads(out)  # type: ignore[no-any-return]
+        doc = json.loads(out)
+        doc["path"] = doc["robots"][0]["path"]
+        return doc  # type: ignore[no-any-return]
 
     before = route()
     text = "The corridor is muddy after the rain."

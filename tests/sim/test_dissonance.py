@@ -10,22 +10,33 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ontology.errors import InputError
-from planner.motion import ControlParams, HumanInput, simulate_control
-from planner.motion.dissonance import (
+from sim.monitor.dissonance import (
     DissonanceParams,
     dissonance,
     dissonance_events,
     dissonance_field,
     dissonance_stats,
 )
-from planner.motion.shared_control import SharedControlParams
+from sim.run import ControlParams, simulate_control
+from sim.shared_control import HumanInput, SharedControlParams
+from tests.sim.plandoc import plan_of
 
-PLAN = {
-    "robots": [
-        {"id": "a", "path": [[0, c] for c in range(60)], "times": [float(c) for c in range(60)]},
-        {"id": "b", "path": [[4, c] for c in range(60)], "times": [float(c) for c in range(60)]},
-    ]
-}
+PLAN = plan_of(
+    {
+        "robots": [
+            {
+                "id": "a",
+                "path": [[0, c] for c in range(60)],
+                "times": [float(c) for c in range(60)],
+            },
+            {
+                "id": "b",
+                "path": [[4, c] for c in range(60)],
+                "times": [float(c) for c in range(60)],
+            },
+        ]
+    }
+)
 
 
 def test_hand_computed_values() -> None:
@@ -63,7 +74,9 @@ def test_grows_with_the_human_input() -> None:
     peaks, means = [], []
     for inc in (-0.1, -0.2, -0.4, -0.6, -0.8):
         run = simulate_control(
-            PLAN, human_inputs=[HumanInput("a", 5.0, 6.0, inc, text="mud")], params=ControlParams()
+            PLAN,
+            human_inputs=[HumanInput(robot="a", t=5.0, duration=6.0, increment=inc, text="mud")],
+            params=ControlParams(),
         )
         peaks.append(run.stats.peak)
         means.append(run.stats.mean)

@@ -10,20 +10,26 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from kg.grid import Cell, GridFrame
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
-from planner.motion.plan import Cell, TimedPath
-from planner.motion.profiles import CellFrame, RobotParams, time_parametrise
-from planner.motion.shared_control import (
+from planner.velocity import time_parametrise
+from service.schemas import load_model, parse_model
+from sim.shared_control import (
     HumanInput,
+    HumanInputs,
     SharedController,
     SharedControlParams,
     blend,
     input_intensity,
-    parse_human_inputs,
-    read_human_inputs,
 )
+from tests.sim.plandoc import timed
 
 EQUAL = SharedControlParams()
+
+
+def HI(robot: str, t: float, duration: float, increment: float) -> HumanInput:
+    return HumanInput(robot=robot, t=t, duration=duration, increment=increment)
 
 
 @pytest.mark.parametrize(
@@ -86,9 +92,7 @@ def test_blend_is_a_clipped_convex_combination(
 
 
 def test_controller_adds_overlapping_inputs_inside_their_windows() -> None:
-    ctl = SharedController(
-        [HumanInput("r", 1.0, 2.0, -0.2), HumanInput("r", 2.0, 2.0, -0.2)], EQUAL, v_max=1.0
-    )
+    ctl = SharedController([HI("r", 1.0, 2.0, -0.2), HI("r", 2.0, 2.0, -0.2)], EQUAL, v_max=1.0)
     assert ctl(0.5, 0.8) == (0.8, 0.0, 0.0)
     assert ctl(1.5, 0.8).velocity == pytest.approx(0.7)
     c = ctl(2.5, 0.8)
@@ -101,9 +105,9 @@ def test_controller_adds_overlapping_inputs_inside_their_windows() -> None:
 def test_executed_profile_follows_the_law_where_the_acceleration_limit_allows() -> None:
     robot = RobotParams("r", max_speed=1.0, max_acceleration=0.5)
     cells = tuple(Cell(0, c) for c in range(40))
-    path = TimedPath("r", cells, tuple(float(i) for i in range(40)))
-    frame = CellFrame(1, 40, 0.5)
-    ctl = SharedController([HumanInput("r", 4.0, 6.0, -0.6)], EQUAL, v_max=1.0)
+    path = timed("r", cells, params=robot)
+    frame = GridFrame(rows=1, cols=40, resolution=0.5)
+    ctl = SharedController([HI("r", 4.0, 6.0, -0.6)], EQUAL, v_max=1.0)
     tr = time_parametrise(path, robot, frame, command=ctl)
     nominal = time_parametrise(path, robot, frame)
     assert tr.arrival_time > nominal.arrival_time
@@ -119,26 +123,36 @@ def test_executed_profile_follows_the_law_where_the_acceleration_limit_allows() 
 
 def test_parse_human_inputs(tmp_path: Path) -> None:
     doc = {"inputs": [{"robot": "amr2", "t": 1, "duration": 2, "increment": -0.4, "text": "mud"}]}
-    (h,) = parse_human_inputs(doc, robots=["amr1", "amr2"])
-    assert h == HumanInput("amr2", 1.0, 2.0, -0.4, text="mud")
+    parsed = parse_model(HumanInputs, doc)
+    parsed.check_robots(["amr1", "amr2"])
+    (h,) = parsed.inputs
+    assert h == HumanInput(robot="amr2", t=1.0, duration=2.0, increment=-0.4, text="mud")
     bad = [
-        ({"inputs": [{"robot": "amr2", "t": 1, "duration": 2, "incr": -0.4}]}, "unknown key"),
-        ({"inputs": [{"robot": "amr9", "t": 1, "duration": 2, "increment": 1}]}, "not in the plan"),
+        ({"inputs": [{"robot": "amr2", "t": 1, "duration": 2, "incr": -0.4}]}, r"inputs\[0\]"),
         ({"inputs": [{"robot": "amr2", "t": 1, "duration": 0, "increment": 1}]}, "duration"),
-        ({"inputs": [{"robot": "amr2", "t": -1, "duration": 1, "increment": 1}]}, "t must"),
+        (
+            {"inputs": [{"robot": "amr2", "t": -1, "duration": 1, "increment": 1}]},
+            r"inputs\[0\]\.t",
+        ),
         ({"inputs": [{"robot": "amr2", "t": 1, "duration": 1, "increment": "x"}]}, "increment"),
-        ({"nope": []}, "inputs"),
+        ({"nope": []}, "nope"),
     ]
     for obj, match in bad:
         with pytest.raises(InputError, match=match):
-            parse_human_inputs(obj, source="h.json", robots=["amr1", "amr2"])
+            parse_model(HumanInputs, obj, source="h.json")
+    unknown = parse_model(
+        HumanInputs, {"inputs": [{"robot": "amr9", "t": 1, "duration": 2, "increment": 1}]}
+    )
+    with pytest.raises(InputError, match=r"not in the plan") as where:
+        unknown.check_robots(["amr1", "amr2"], source="h.json")
+    assert "inputs[0].robot" in str(where.value)
     f = tmp_path / "h.json"
     f.write_text('{"inputs": [\n  {"robot": "amr2",}\n]}', encoding="utf-8")
     with pytest.raises(InputError) as info:
-        read_human_inputs(f)
+        load_model(HumanInputs, f)
     assert info.value.line == 2 and str(f) in str(info.value)
     f.write_text(json.dumps(doc), encoding="utf-8")
-    assert read_human_inputs(f)[0].text == "mud"
+    assert load_model(HumanInputs, f).inputs[0].text == "mud"
 
 
 def test_params_are_validated() -> None:

@@ -9,10 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from kg.grid import Cell, GridFrame
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
-from planner.motion.plan import Cell, TimedPath
-from planner.motion.profiles import CellFrame, RobotParams, time_parametrise
-from planner.motion.tracking import (
+from planner.velocity import time_parametrise
+from sim.monitor.tracking import (
     Tracks,
     monte_carlo,
     occupancy_seconds,
@@ -20,13 +21,14 @@ from planner.motion.tracking import (
     proximity_alerts,
     track,
 )
+from tests.sim.plandoc import timed
 
-FRAME = CellFrame(11, 11, 0.5)
+FRAME = GridFrame(rows=11, cols=11, resolution=0.5)
 
 
 def crossing(speed_b: float = 1.0) -> list:
-    a = TimedPath("a", tuple(Cell(5, c) for c in range(11)), tuple(float(i) for i in range(11)))
-    b = TimedPath("b", tuple(Cell(r, 5) for r in range(11)), tuple(float(i) for i in range(11)))
+    a = timed("a", [Cell(5, c) for c in range(11)])
+    b = timed("b", [Cell(r, 5) for r in range(11)])
     return [
         time_parametrise(a, RobotParams("a"), FRAME),
         time_parametrise(b, RobotParams("b", max_speed=speed_b), FRAME),
@@ -84,8 +86,8 @@ def test_alert_still_open_at_the_end_closes_with_the_run() -> None:
 
 
 def test_robots_stand_at_start_and_goal_outside_their_run() -> None:
-    late = TimedPath("b", tuple(Cell(0, c) for c in range(3)), (5.0, 6.0, 7.0))
-    early = TimedPath("a", (Cell(2, 0), Cell(2, 1)), (0.0, 1.0))
+    late = timed("b", [Cell(0, c) for c in range(3)], (5.0, 6.0, 7.0))
+    early = timed("a", [Cell(2, 0), Cell(2, 1)], (0.0, 1.0))
     trs = [
         time_parametrise(early, RobotParams("a"), FRAME),
         time_parametrise(late, RobotParams("b"), FRAME),
@@ -106,8 +108,8 @@ def test_occupancy_counts_every_robot_second() -> None:
 
 
 def test_monte_carlo_is_seeded_and_spreads() -> None:
-    a = TimedPath("a", tuple(Cell(5, c) for c in range(11)), tuple(float(i) for i in range(11)))
-    b = TimedPath("b", tuple(Cell(r, 5) for r in range(11)), tuple(float(i) for i in range(11)))
+    a = timed("a", [Cell(5, c) for c in range(11)])
+    b = timed("b", [Cell(r, 5) for r in range(11)])
 
     def draw(scales: dict[str, float]) -> Tracks:
         trs = [

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -12,22 +13,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from kg import OxigraphStore, Store
+from kg.grid import GridFrame
 from kg.hypergraph import compile_task_space, load_hypergraph
 from kg.regions import load_regions
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
 from planner.errors import PlanningError
-from planner.motion import (
-    CellFrame,
-    ControlParams,
-    ControlRun,
-    RobotParams,
-    parse_plan,
-    read_human_inputs,
-    read_plan,
-    simulate_control,
-    simulate_on_site,
-)
-from planner.motion.release import (
+from planner.plan import Plan, Wait
+from sim.executive import (
     Region,
     RegionCleared,
     RegionFree,
@@ -35,6 +28,9 @@ from planner.motion.release import (
     TasksDone,
     resolve_waits,
 )
+from sim.run import ControlParams, ControlRun, simulate_control, simulate_on_site
+from sim.shared_control import HumanInputs
+from tests.sim.plandoc import handover_plan, inputs_of, plan_json, plan_of
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "examples" / "motion"
@@ -47,7 +43,7 @@ SITE_NS = "https://example.org/site/riverside#"
 # Accelerations of 100 m/s^2 make every speed change happen within one 0.1 s step, so the motion
 # is piecewise constant and the times can be computed by hand.
 CORRIDOR = Region.box((0, 0), (5, 14), "corridor")
-FRAME = CellFrame(3, 21, 0.5)
+FRAME = GridFrame(rows=3, cols=21, resolution=0.5)
 FAST = {
     "a": RobotParams("a", max_speed=1.0, max_acceleration=100.0, footprint_radius=0.2),
     "b": RobotParams("b", max_speed=1.0, max_acceleration=100.0, footprint_radius=0.2),
@@ -75,6 +71,20 @@ def corridor_plan(wait: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def run(
+    doc: dict[str, Any],
+    inputs: dict[str, Any] | None = None,
+    *,
+    robots: dict[str, RobotParams] | None = FAST,
+    frame: GridFrame | None = FRAME,
+    **kwargs: Any,
+) -> ControlRun:
+    """The corridor document executed with ``robots`` on ``frame``."""
+    plan = plan_of(doc, robots=robots, frame=frame)
+    human = inputs_of(inputs) if inputs is not None else ()
+    return simulate_control(plan, human_inputs=human, **kwargs)
+
+
 def release_of(run: ControlRun, robot: str) -> float:
     (w,) = [w for w in run.releases if w.robot == robot]
     return w.released
@@ -93,10 +103,8 @@ def test_corridor_release_waits_until_the_slowed_robot_has_left() -> None:
     # At 0.7 m/s, s[k] = 0.07 k: k = 104 (s = 7.28, t = 10.4) -> b leaves at 10.5 s.
     plan = corridor_plan({"to": 7.5, "reason": "corridor cleared by a"})
     cond = {("b", 0): [RegionCleared(("a",), CORRIDOR, "corridor cleared by a")]}
-    nominal = simulate_control(plan, robots=FAST, frame=FRAME, wait_conditions=cond)
-    slowed = simulate_control(
-        plan, human_inputs=SLOW_A, robots=FAST, frame=FRAME, wait_conditions=cond
-    )
+    nominal = run(plan, wait_conditions=cond)
+    slowed = run(plan, SLOW_A, wait_conditions=cond)
     assert release_of(nominal, "b") == pytest.approx(7.5)
     assert release_of(slowed, "b") == pytest.approx(10.5)
     assert first_move(slowed, "b") == pytest.approx(10.5)
@@ -104,7 +112,7 @@ def test_corridor_release_waits_until_the_slowed_robot_has_left() -> None:
     assert w.event_driven and w.planned_end == 7.5 and w.delay == pytest.approx(3.0)
     # the same human input with the plan's timing alone: b leaves at 7.5 s into the corridor
     # while a is still in it (a at s = 5.25 m, column 11)
-    timed = simulate_control(plan, human_inputs=SLOW_A, robots=FAST, frame=FRAME)
+    timed = run(plan, SLOW_A)
     assert release_of(timed, "b") == pytest.approx(7.5)
     a = timed.trajectories["a"]
     assert a.s[np.flatnonzero(np.isclose(a.t, 7.5))[0]] == pytest.approx(5.25)
@@ -119,10 +127,10 @@ def test_corridor_release_by_plan_progress_from_the_wait_robot_field() -> None:
     # at b's planned end 7.4 s: entry 14 (planned 7.0 s), s = 7.0 m. At 1.0 m/s that is k = 70
     # (seen at 7.1 s < 7.4 s: as planned); at 0.7 m/s k = 100 (t = 10.0 s) -> 10.1 s.
     plan = corridor_plan({"to": 7.4, "reason": "giving way", "robot": "a"})
-    (rule,) = resolve_waits(parse_plan(plan))["b"].values()
+    (rule,) = resolve_waits(plan_of(plan, robots=FAST, frame=FRAME).robots)["b"].values()
     assert rule.conditions == (RobotProgress("a", 14, rule.conditions[0].label),)
-    nominal = simulate_control(plan, robots=FAST, frame=FRAME)
-    slowed = simulate_control(plan, human_inputs=SLOW_A, robots=FAST, frame=FRAME)
+    nominal = run(plan)
+    slowed = run(plan, SLOW_A)
     assert release_of(nominal, "b") == pytest.approx(7.4)
     assert release_of(slowed, "b") == pytest.approx(10.1)
     # b never closes on a: it starts 0.5 m behind a's path entry and a keeps ahead of it
@@ -143,14 +151,14 @@ def test_release_never_before_planned_end_nor_before_the_cause_holds(
     plan = corridor_plan({"to": planned_end, "robot": "a"})
     robots = dict(FAST) | {"a": RobotParams("a", max_speed=speed_a, max_acceleration=0.8)}
     inputs = {"inputs": [{"robot": "a", "t": 0.0, "duration": duration, "increment": increment}]}
-    run = simulate_control(plan, human_inputs=inputs, robots=robots, frame=FRAME)
-    released = release_of(run, "b")
+    result = run(plan, inputs, robots=robots)
+    released = release_of(result, "b")
     assert released >= planned_end - 1e-9
-    assert first_move(run, "b") == pytest.approx(released)
-    (rule,) = resolve_waits(parse_plan(plan))["b"].values()
+    assert first_move(result, "b") == pytest.approx(released)
+    (rule,) = resolve_waits(plan_of(plan, robots=FAST, frame=FRAME).robots)["b"].values()
     (progress,) = rule.conditions
     assert isinstance(progress, RobotProgress)
-    a = run.trajectories["a"]
+    a = result.trajectories["a"]
     target = a.geometry.s[a.geometry.entry_vertex[progress.entry]]
     k = round(released / a.dt) - 1  # what b saw: a's state one step before it left
     assert a.s[min(k, len(a.s) - 1)] >= target - 1e-9
@@ -165,14 +173,14 @@ def test_robot_waiting_for_another_robots_task_leaves_when_that_dwell_ends() -> 
     # to the stop: it stands from 2.8 s, dwells its 2 s to 4.8 s; b sees T done at 4.9 s.
     doc = corridor_plan({"to": 4.0, "reason": "task T", "task": "T", "robot": "a"})
     doc["robots"][0]["waits"] = [{"at": [0, 4], "from": 2.0, "to": 4.0, "task": "T"}]
-    rules = resolve_waits(parse_plan(doc))
+    rules = resolve_waits(plan_of(doc, robots=FAST, frame=FRAME).robots)
     (dwell,) = rules["a"].values()
     (held,) = rules["b"].values()
     assert dwell.completes == ("T",) and not dwell.event_driven
     assert held.conditions == (TasksDone(("T",), "task T completed"),)
     slow = {"inputs": [{"robot": "a", "t": 0.0, "duration": 2.5, "increment": -0.6}]}
-    nominal = simulate_control(doc, robots=FAST, frame=FRAME)
-    slowed = simulate_control(doc, human_inputs=slow, robots=FAST, frame=FRAME)
+    nominal = run(doc)
+    slowed = run(doc, slow)
     assert release_of(nominal, "a") == pytest.approx(4.0)
     assert release_of(nominal, "b") == pytest.approx(4.1)
     assert release_of(slowed, "a") == pytest.approx(4.8)
@@ -184,11 +192,11 @@ def test_region_free_waits_while_another_robot_is_inside() -> None:
     # 3.0 s, it is inside (s = 2.9 m at 2.9 s), so b waits until a is out at 7.3 s -> 7.4 s.
     plan = corridor_plan({"to": 3.0})
     cond = {("b", 0): [RegionFree(CORRIDOR, "corridor free")]}
-    run = simulate_control(plan, robots=FAST, frame=FRAME, wait_conditions=cond)
-    assert release_of(run, "b") == pytest.approx(7.4)
+    held = run(plan, wait_conditions=cond)
+    assert release_of(held, "b") == pytest.approx(7.4)
     early = corridor_plan({"to": 1.0})  # a has not reached the corridor yet: b goes as planned
-    run = simulate_control(early, robots=FAST, frame=FRAME, wait_conditions=cond)
-    assert release_of(run, "b") == pytest.approx(1.0)
+    free = run(early, wait_conditions=cond)
+    assert release_of(free, "b") == pytest.approx(1.0)
 
 
 def test_waits_that_hold_each_other_are_a_planning_error() -> None:
@@ -210,7 +218,7 @@ def test_waits_that_hold_each_other_are_a_planning_error() -> None:
         ]
     }
     with pytest.raises(PlanningError, match="hold each other"):
-        simulate_control(doc)
+        run(doc, robots=None, frame=None)
 
 
 def test_a_region_its_clearing_robot_ends_in_can_never_hold() -> None:
@@ -219,23 +227,25 @@ def test_a_region_its_clearing_robot_ends_in_can_never_hold() -> None:
     plan["robots"][0]["times"] = [0.5 * c for c in range(10)]
     cond = {("b", 0): [RegionCleared(("a",), CORRIDOR, "corridor cleared by a")]}
     with pytest.raises(PlanningError, match="can never hold"):
-        simulate_control(plan, frame=FRAME, wait_conditions=cond)
+        run(plan, robots=None, wait_conditions=cond)
 
 
 def test_wait_cause_fields_are_parsed_and_checked() -> None:
-    (_, b) = parse_plan(corridor_plan({"to": 7.5, "robot": "a", "precondition": "urn:p"}))
+    doc = corridor_plan({"to": 7.5, "robot": "a", "precondition": "urn:p"})
+    (_, b) = Plan.from_json(plan_json(doc, robots=FAST, frame=FRAME)).robots
     assert (b.waits[0].robot, b.waits[0].precondition, b.waits[0].task) == ("a", "urn:p", None)
+    bad = plan_json(corridor_plan({"to": 7.5, "task": 3}), robots=FAST, frame=FRAME)
     with pytest.raises(InputError, match=r"robots\[1\]\.waits\[0\]\.task"):
-        parse_plan(corridor_plan({"to": 7.5, "task": 3}), source="plan.json")
+        Plan.from_json(bad, source="plan.json")
 
 
 def test_releases_survive_save_and_load(tmp_path: Path) -> None:
     plan = corridor_plan({"to": 7.4, "robot": "a"})
-    run = simulate_control(plan, human_inputs=SLOW_A, robots=FAST, frame=FRAME)
-    run.save(tmp_path)
+    saved = run(plan, SLOW_A)
+    saved.save(tmp_path)
     back = ControlRun.load(tmp_path)
-    assert back.releases == run.releases
-    assert back.summary() == run.summary()
+    assert back.releases == saved.releases
+    assert back.summary() == saved.summary()
 
 
 # -- the Riverside handover -------------------------------------------------------------------
@@ -243,8 +253,7 @@ def test_releases_survive_save_and_load(tmp_path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def site_store() -> Iterator[Store]:
-    if not SITE.is_dir():
-        pytest.skip("examples/site is missing")
+    assert SITE.is_dir(), "examples/site is missing"
     store = OxigraphStore(None)
     for f in sorted(SITE.glob("*.ttl")):
         store.load(f)
@@ -253,10 +262,12 @@ def site_store() -> Iterator[Store]:
 
 
 def handover(store: Store, params: ControlParams, inputs: Any = None) -> ControlRun:
-    paths = read_plan(EXAMPLE / "handover_plan.json")
+    plan = handover_plan(store, RIVERSIDE, EXAMPLE / "handover_plan.json")
     if inputs is None:
-        inputs = read_human_inputs(EXAMPLE / "human_inputs.json", robots=[p.robot for p in paths])
-    return simulate_on_site(store, RIVERSIDE, paths, human_inputs=inputs, params=params)
+        inputs = json.loads((EXAMPLE / "human_inputs.json").read_text(encoding="utf-8"))
+    human = HumanInputs.model_validate(inputs)
+    human.check_robots(plan.ids)
+    return simulate_on_site(store, RIVERSIDE, plan, human_inputs=human.inputs, params=params)
 
 
 def test_handover_monte_carlo_keeps_the_robots_apart(site_store: Store) -> None:
@@ -287,22 +298,28 @@ def test_handover_amr2_waits_for_a_slowed_amr1(site_store: Store) -> None:
     assert run.distances[("amr1", "amr2")].min() > clearance
 
 
-def test_reason_text_of_the_planner_names_the_precondition(site_store: Store) -> None:
-    doc = read_plan(EXAMPLE / "handover_plan.json")
-    # the planner's JSON today: the IRI only in the reason text
-    text = f"precondition {SITE_NS}eastPathwayClearedByAmr1 (east pathway cleared by amr1)"
-    amr2 = doc[1]
-    bare = [w.__class__(w.at, w.start, w.end, text) for w in amr2.waits[:1]]
-    paths = [doc[0], amr2.__class__(amr2.robot, amr2.cells, amr2.times, tuple(bare))]
+def test_only_the_wait_fields_name_a_cause_never_the_reason_text(site_store: Store) -> None:
+    plan = handover_plan(site_store, RIVERSIDE, EXAMPLE / "handover_plan.json")
+    amr2 = plan.robot("amr2")
     from kg.compile import compile_site
 
     layers = compile_site(site_store, RIVERSIDE)
     regions = load_regions(site_store, layers.map_iri, shape=layers.shape, res=layers.resolution)
     space = compile_task_space(load_hypergraph(site_store), regions)
-    (rule,) = resolve_waits(paths, task_space=space)["amr2"].values()
+    # the precondition field, read through the task space: amr1 must clear the east pathway
+    gate = next(w for w in amr2.waits if w.precondition is not None)
+    assert gate.precondition == f"{SITE_NS}eastPathwayClearedByAmr1"
+    rule = resolve_waits(plan.robots, task_space=space)["amr2"][gate]
     cleared = rule.conditions[0]
     assert isinstance(cleared, RegionCleared) and cleared.robots == ("amr1",)
     assert (19, 98) in cleared.region and (18, 98) not in cleared.region
-    # without the task space the same text is no machine-readable cause
+    # the IRI only in the reason text is no machine-readable cause, with or without the task
+    # space (the regex fallback on reasons is gone)
+    text = f"precondition {SITE_NS}eastPathwayClearedByAmr1 (east pathway cleared by amr1)"
+    bare = Wait(at=gate.at, start=gate.start, end=gate.end, reason=text)
+    stripped = amr2.model_copy(update={"waits": (bare,)})
+    paths = [plan.robot("amr1"), stripped]
+    (with_space,) = resolve_waits(paths, task_space=space)["amr2"].values()
+    assert not with_space.event_driven
     (plain,) = resolve_waits(paths)["amr2"].values()
     assert not plain.event_driven

@@ -8,29 +8,38 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from pydantic import ValidationError
 
+from kg.grid import Cell, GridFrame
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
 from planner.errors import PlanningError
-from planner.motion.plan import Cell, TimedPath, Wait, parse_plan
-from planner.motion.profiles import (
-    CellFrame,
-    ProfileParams,
-    RobotParams,
-    stop_speed,
-    time_parametrise,
-)
+from planner.plan import TimedPath, Wait
+from planner.velocity import ProfileParams, stop_speed, time_parametrise
 
 RES = 0.5
 
 
+def timed(cells: list[Cell] | tuple[Cell, ...], waits: tuple[Wait, ...] = ()) -> TimedPath:
+    """``cells`` one second apart, robot ``r`` with default limits."""
+    return TimedPath(
+        robot="r",
+        params=RobotParams("r"),
+        cells=tuple(cells),
+        times=tuple(float(i) for i in range(len(cells))),
+        waits=waits,
+    )
+
+
 def straight(n: int, *, row: int = 0) -> TimedPath:
-    cells = tuple(Cell(row, c) for c in range(n))
-    return TimedPath("r", cells, tuple(float(i) for i in range(n)))
+    return timed([Cell(row, c) for c in range(n)])
 
 
-def frame_for(path: TimedPath, rows: int | None = None, cols: int | None = None) -> CellFrame:
-    f = CellFrame.enclosing(path.cells, RES)
-    return CellFrame(rows or f.rows, cols or f.cols, RES)
+def frame_for(path: TimedPath) -> GridFrame:
+    """The smallest frame holding the path's cells (RES cells)."""
+    rows = max(c.row for c in path.cells) + 1
+    cols = max(c.col for c in path.cells) + 1
+    return GridFrame(rows=rows, cols=cols, resolution=RES)
 
 
 def test_straight_trapezoid_matches_hand_computed_duration() -> None:
@@ -53,7 +62,7 @@ def test_integral_of_velocity_is_the_path_length() -> None:
     robot = RobotParams("r", max_speed=0.8, max_acceleration=0.6)
     cells = [Cell(0, c) for c in range(6)] + [Cell(r, 5) for r in range(1, 6)]
     cells += [Cell(5 + i, 5 + i) for i in range(1, 4)]
-    path = TimedPath("r", tuple(cells), tuple(float(i) for i in range(len(cells))))
+    path = timed(cells)
     tr = time_parametrise(path, robot, frame_for(path))
     expected = 10 * RES + 3 * RES * math.sqrt(2)
     # The rectangle rule the sampler integrates with is exact ...
@@ -121,16 +130,13 @@ def test_replayed_speed_lowers_the_target() -> None:
 
 def test_robot_stops_at_wait_cells_and_leaves_at_the_planned_release() -> None:
     doc = {
-        "robots": [
-            {
-                "id": "r",
-                "path": [[0, c] for c in range(8)],
-                "times": [float(c) for c in range(8)],
-                "waits": [{"at": [0, 4], "from": 4.0, "to": 9.0, "reason": "gate"}],
-            }
-        ]
+        "id": "r",
+        "params": {"id": "r"},
+        "path": [[0, c] for c in range(8)],
+        "times": [float(c) for c in range(8)],
+        "waits": [{"at": [0, 4], "from": 4.0, "to": 9.0, "reason": "gate"}],
     }
-    (path,) = parse_plan(doc)
+    path = TimedPath.model_validate(doc)
     tr = time_parametrise(path, RobotParams("r"), frame_for(path))
     s_wait = 4 * RES
     at_wait = np.isclose(tr.s, s_wait)
@@ -150,11 +156,12 @@ def test_robot_stops_at_wait_cells_and_leaves_at_the_planned_release() -> None:
 
 def test_repeated_cell_is_a_wait() -> None:
     doc = {
-        "robots": [
-            {"id": "r", "path": [[0, 0], [0, 1], [0, 1], [0, 1], [0, 2]], "times": [0, 1, 3, 6, 7]}
-        ]
+        "id": "r",
+        "params": {"id": "r"},
+        "path": [[0, 0], [0, 1], [0, 1], [0, 1], [0, 2]],
+        "times": [0, 1, 3, 6, 7],
     }
-    (path,) = parse_plan(doc)
+    path = TimedPath.model_validate(doc)
     tr = time_parametrise(path, RobotParams("r"), frame_for(path))
     at = np.isclose(tr.s, RES)
     assert tr.t[at].max() >= 6.0 - 1e-9
@@ -163,7 +170,7 @@ def test_repeated_cell_is_a_wait() -> None:
 
 def test_reversal_drives_backwards() -> None:
     cells = [Cell(0, c) for c in range(5)] + [Cell(0, c) for c in range(3, -1, -1)]
-    path = TimedPath("r", tuple(cells), tuple(float(i) for i in range(len(cells))))
+    path = timed(cells)
     tr = time_parametrise(path, RobotParams("r"), frame_for(path))
     back = tr.s > 4 * RES + 1e-6
     assert back.any()
@@ -178,7 +185,7 @@ def test_reversal_drives_backwards() -> None:
 def test_differential_drive_wheel_speeds() -> None:
     robot = RobotParams("r", wheel_base=0.5, wheel_radius=0.1)
     cells = [Cell(5, c) for c in range(6)] + [Cell(r, 5) for r in range(4, -1, -1)]
-    path = TimedPath("r", tuple(cells), tuple(float(i) for i in range(len(cells))))
+    path = timed(cells)
     tr = time_parametrise(path, robot, frame_for(path))
     # forward: v = r (wl + wr) / 2, omega = r (wr - wl) / b
     np.testing.assert_allclose(0.1 * (tr.wheel_left + tr.wheel_right) / 2, tr.v_body, atol=1e-9)
@@ -195,12 +202,12 @@ def test_differential_drive_wheel_speeds() -> None:
 def test_bad_inputs_are_reported() -> None:
     path = straight(5)
     with pytest.raises(InputError, match="outside"):
-        time_parametrise(path, RobotParams("r"), CellFrame(1, 3, RES))
+        time_parametrise(path, RobotParams("r"), GridFrame(rows=1, cols=3, resolution=RES))
     with pytest.raises(InputError, match="shape"):
         time_parametrise(
             path, RobotParams("r"), frame_for(path), speed_limits=np.ones((2, 2), dtype=float)
         )
-    with pytest.raises(InputError, match="positive"):
+    with pytest.raises(ValidationError, match="max_speed"):
         RobotParams("r", max_speed=0.0)
     with pytest.raises(InputError):
         ProfileParams(rate_hz=0)
@@ -221,7 +228,8 @@ def random_paths(draw: st.DrawFn) -> tuple[TimedPath, np.ndarray, RobotParams, f
     waits: tuple[Wait, ...] = ()
     if draw(st.booleans()):
         j = draw(st.integers(0, len(cells) - 1))
-        waits = (Wait(cells[j], times[j], times[j] + draw(st.floats(0.0, 5.0)), "w"),)
+        end = times[j] + draw(st.floats(0.0, 5.0))
+        waits = (Wait(at=cells[j], start=times[j], end=end, reason="w"),)
     limits = np.full((20, 20), np.inf)
     for _ in range(draw(st.integers(0, 6))):
         r, c = draw(st.integers(0, 19)), draw(st.integers(0, 19))
@@ -232,7 +240,8 @@ def random_paths(draw: st.DrawFn) -> tuple[TimedPath, np.ndarray, RobotParams, f
         max_acceleration=draw(st.floats(0.2, 3.0)),
     )
     rate = draw(st.sampled_from([5.0, 10.0, 20.0]))
-    return TimedPath("r", tuple(cells), times, waits), limits, robot, rate
+    path = TimedPath(robot="r", params=robot, cells=tuple(cells), times=times, waits=waits)
+    return path, limits, robot, rate
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -240,7 +249,11 @@ def random_paths(draw: st.DrawFn) -> tuple[TimedPath, np.ndarray, RobotParams, f
 def test_profile_invariants(case: tuple[TimedPath, np.ndarray, RobotParams, float]) -> None:
     path, limits, robot, rate = case
     tr = time_parametrise(
-        path, robot, CellFrame(20, 20, RES), speed_limits=limits, params=ProfileParams(rate)
+        path,
+        robot,
+        GridFrame(rows=20, cols=20, resolution=RES),
+        speed_limits=limits,
+        params=ProfileParams(rate),
     )
     dt = tr.dt
     # the position is the integral of the velocity, ending at the path length
