@@ -225,6 +225,9 @@ def test_pose_on_a_map_gives_its_cell(tmp_path: Path, capsys: pytest.CaptureFixt
 def test_site_option_leaves_out_other_sites_zones(
     store_dir: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    harbour = REPO / "tests" / "data" / "harbour_site.ttl"
+    assert main(["--store", str(store_dir), "load", str(harbour)]) == 0
+    capsys.readouterr()
     code, out, _ = run(
         [
             "--store",
@@ -234,7 +237,7 @@ def test_site_option_leaves_out_other_sites_zones(
             "mud on the ramp",
             "--dry-run",
             "--site",
-            "https://example.org/site/elsewhere",
+            "https://example.org/site/harbour#harbour",
         ],
         capsys,
     )
