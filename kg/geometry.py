@@ -126,6 +126,31 @@ class PathGeometry:
             return np.ones(len(s))
         return self.edge_direction[self.edge_of(s)]
 
+    def pose_at(self, s: float) -> tuple[float, float, float, float]:
+        """``(x, y, heading, direction)`` at one arc length: the scalar form of
+        :meth:`position`, :meth:`heading` and :meth:`direction` (same numbers), for stepping."""
+        n = len(self.vertices)
+        if n == 1:
+            return float(self.xy[0, 0]), float(self.xy[0, 1]), 0.0, 1.0
+        x = float(np.interp(s, self.s, self.xy[:, 0]))
+        y = float(np.interp(s, self.s, self.xy[:, 1]))
+        n_edges = len(self.edge_heading)
+        i = min(max(int(np.searchsorted(self.s, s, side="right")) - 1, 0), n_edges - 1)
+        theta = float(self.edge_heading[i])
+        for j in (i, i + 1):
+            if not 1 <= j <= n - 2:
+                continue
+            w = 0.5 * min(self.s[j] - self.s[j - 1], self.s[j + 1] - self.s[j])
+            if w > 0 and abs(s - self.s[j]) < w:
+                before, after = self.edge_heading[j - 1], self.edge_heading[j]
+                turn = float(wrap_angle(np.asarray(after - before)))
+                theta = float(before) + turn * (s - (self.s[j] - w)) / (2 * w)
+                break
+        theta = float(wrap_angle(np.asarray(theta)))
+        ahead = min(s + 1e-9, self.length)
+        k = min(max(int(np.searchsorted(self.s, ahead, side="right")) - 1, 0), n_edges - 1)
+        return x, y, theta, float(self.edge_direction[k])
+
     def project(
         self, xy: tuple[float, float], *, s_min: float = 0.0, window_m: float = 2.0
     ) -> float:

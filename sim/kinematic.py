@@ -12,8 +12,6 @@ __all__ = ["KinematicBackend"]
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from kg.geometry import PathGeometry
 from kg.grid import Pose
 from sim.backend import ContactEvent, RobotCommand, RobotState
@@ -58,12 +56,8 @@ class KinematicBackend:
         return out
 
     def _state(self, rid: str, v: float) -> RobotState:
-        g = self._paths[rid]
-        s = np.array([self._s[rid]])
-        xy = g.position(s)[0]
-        yaw = float(g.heading(s)[0])
-        sign = float(g.direction(np.minimum(s + 1e-9, g.length))[0])
-        return RobotState(Pose(float(xy[0]), float(xy[1]), yaw), self._s[rid], sign * v, 0.0)
+        x, y, yaw, sign = self._paths[rid].pose_at(self._s[rid])
+        return RobotState(Pose(x, y, yaw), self._s[rid], sign * v, 0.0)
 
     def task_done(self, task: str) -> bool | None:  # noqa: ARG002 (the protocol's signature)
         return None  # no task is carried out here: the executive keeps the plan's timing
