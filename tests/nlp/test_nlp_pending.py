@@ -411,7 +411,7 @@ def test_cell_with_site_is_on_the_sites_grid_map(
     code, _, err = run(
         [*store, "ingest", "--site", nowhere, "--text", "mud", "--cell", "1,1"], capsys
     )
-    assert code == 2 and nowhere in err and "grid map" in err
+    assert code == 2 and nowhere in err and "the store knows no site" in err
     st = OxigraphStore(site_store)
     assert st.count() == count  # the refused records left the store as it was
     st.close()
