@@ -13,12 +13,26 @@ from kg._forms import QueryForm, query_form
 from kg._oxigraph import OxigraphStore, parse_rdf, serialize_quads, serialize_triples
 from kg.errors import (
     MapFormatError,
+    QueryLimitError,
     QuerySyntaxError,
+    QueryTimeoutError,
     RdfParseError,
+    ResultFormatError,
+    ResultLimitError,
     StoreError,
     StoreUnavailableError,
 )
-from kg.store import RDF_FORMATS, RdfFormat, SelectResult, Store, guess_format
+from kg.store import (
+    GRAPH_RESULT_FORMATS,
+    RDF_FORMATS,
+    SOLUTION_FORMATS,
+    QueryLimits,
+    QueryOutcome,
+    RdfFormat,
+    SelectResult,
+    Store,
+    guess_format,
+)
 from kg.terms import IRI, BNode, Literal, Quad, Term, Triple, literal, n3
 from ontology.loader import ONTOLOGY_PATH
 from ontology.namespaces import GRAPH_ONTOLOGY, OWL
@@ -27,17 +41,25 @@ if TYPE_CHECKING:
     from kg._sparql_endpoint import SparqlEndpointStore
 
 __all__ = [
+    "GRAPH_RESULT_FORMATS",
     "IRI",
     "RDF_FORMATS",
+    "SOLUTION_FORMATS",
     "BNode",
     "Literal",
     "MapFormatError",
     "OxigraphStore",
     "Quad",
     "QueryForm",
+    "QueryLimitError",
+    "QueryLimits",
+    "QueryOutcome",
     "QuerySyntaxError",
+    "QueryTimeoutError",
     "RdfFormat",
     "RdfParseError",
+    "ResultFormatError",
+    "ResultLimitError",
     "SelectResult",
     "SparqlEndpointStore",
     "Store",

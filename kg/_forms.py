@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-__all__ = ["QueryForm", "query_form"]
+__all__ = ["QueryForm", "query_form", "syntax_error"]
 
 import re
 from typing import Literal
+
+from kg.errors import QuerySyntaxError
 
 QueryForm = Literal["select", "ask", "construct", "describe"]
 
@@ -30,3 +32,56 @@ def query_form(query: str) -> QueryForm | None:
     if match is None:
         return None
     return match.group(1).lower()  # type: ignore[return-value]
+
+
+# Oxigraph's parser messages: "error at 3:17: expected one of ABS, AVG, [_], ['0'..='9'], ...".
+_OX_POSITION = re.compile(r"^error at (\d+):(\d+): (.*)$", re.DOTALL)
+_KEYWORD_OR_PUNCT = re.compile(r'[A-Za-z][A-Za-z0-9_]*|"[^"\\\w\s]{1,3}"')
+_PREFIXED_NAME = re.compile(r"([A-Za-z][\w.-]*)?:[\w.-]*$")
+_EXCERPT = 20
+
+
+def _expected(detail: str) -> str:
+    """The parser's expectations in a few words, or ``""`` when they are only noise.
+
+    Character ranges (``'\\u{00C0}'..='\\u{00D6}'``), ``[_]`` and long lists say nothing a user
+    can act on; keywords and punctuation do.
+    """
+    body = detail.removeprefix("expected one of ").removeprefix("expected ")
+    noise = "..=" in body or "\\u{" in body
+    items = [] if noise else [s.strip() for s in body.split(", ")]
+    keep = [s for s in items if _KEYWORD_OR_PUNCT.fullmatch(s)]
+    if not keep or len(keep) > 6:
+        return ""
+    return f"; expected {keep[0]}" if len(keep) == 1 else f"; expected one of {', '.join(keep)}"
+
+
+def syntax_error(message: str, text: str, *, source: str) -> QuerySyntaxError:
+    """A :class:`QuerySyntaxError` from an Oxigraph parser message: line, column, an excerpt.
+
+    The position goes into the error's ``line``/``column`` (not again into the message), the
+    excerpt shows the text from that point, and the expectation list is kept only when it is
+    short and readable.
+    """
+    match = _OX_POSITION.match(message.strip())
+    if match is None:
+        return QuerySyntaxError(message.strip(), source=source)
+    line, column, detail = int(match.group(1)), int(match.group(2)), match.group(3)
+    lines = text.splitlines() or [""]
+    row = lines[line - 1] if 0 < line <= len(lines) else ""
+    before, rest = row[: column - 1], row[column - 1 :]
+    if "Prefix not found" in detail:
+        name = _PREFIXED_NAME.search(before)
+        prefix = f"{name.group(1) or ''}:" if name else "a prefix"
+        what = f"undeclared prefix {prefix!r} (add PREFIX {prefix} <...>)"
+        return QuerySyntaxError(what, source=source, line=line, column=column)
+    # What comes before the point, whitespace collapsed, across lines.
+    upto = "\n".join([*lines[: line - 1], before])
+    head = " ".join(upto.split())[-_EXCERPT:]
+    tail = rest.rstrip()[:_EXCERPT]
+    if not "".join(lines[line - 1 :])[len(before) :].strip():
+        where = f"unexpected end of the text after '{head}'"
+    else:
+        ellipsis = "..." if len(rest.rstrip()) > _EXCERPT else ""
+        where = f"syntax error here: '{head} >>{tail}{ellipsis}'"
+    return QuerySyntaxError(where + _expected(detail), source=source, line=line, column=column)

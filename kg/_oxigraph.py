@@ -33,11 +33,15 @@ import uuid
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 import pyoxigraph as ox
 
-from kg.errors import QuerySyntaxError, RdfParseError, StoreError, StoreUnavailableError
-from kg.store import RdfFormat, SelectResult, guess_format
+from kg._bounded import QueryJob, run_bounded
+from kg._forms import query_form, syntax_error
+from kg._results import check_format
+from kg.errors import RdfParseError, StoreError, StoreUnavailableError
+from kg.store import QueryLimits, QueryOutcome, RdfFormat, SelectResult, guess_format
 from kg.terms import IRI, BNode, Literal, Quad, Term, Triple, bind, n3
 from ontology.namespaces import PREFIXES
 
@@ -595,8 +599,7 @@ class OxigraphStore:
         try:
             self._db.update(text)
         except SyntaxError as exc:
-            line, col = _syntax_position(exc)
-            raise QuerySyntaxError(str(exc), source="<update>", line=line, column=col) from exc
+            raise syntax_error(str(exc), text, source="<update>") from exc
         except (OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"update failed: {exc}") from exc
         self._changed()
@@ -632,8 +635,7 @@ class OxigraphStore:
         try:
             return self._db.query(text, use_default_graph_as_union=True)
         except SyntaxError as exc:
-            line, col = _syntax_position(exc)
-            raise QuerySyntaxError(str(exc), source="<query>", line=line, column=col) from exc
+            raise syntax_error(str(exc), text, source="<query>") from exc
         except (OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"query failed: {exc}") from exc
 
@@ -704,6 +706,48 @@ class OxigraphStore:
         if isinstance(result, ox.QuerySolutions):
             return self._solutions(result)
         raise StoreError(f"unexpected query result {type(result).__name__}")
+
+    def query_to(
+        self,
+        out: BinaryIO,
+        query: str,
+        *,
+        format: str,
+        bindings: Mapping[str, Term] | None = None,
+        limits: QueryLimits | None = None,
+        default_graphs: Sequence[str] | None = None,
+        named_graphs: Sequence[str] | None = None,
+    ) -> QueryOutcome:
+        """Stream ``query``'s answer to ``out`` within ``limits`` (see :meth:`kg.Store.query_to`).
+
+        The query runs in a child process killed at the deadline (:mod:`kg._bounded`).
+
+        Raises
+        ------
+        QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError, StoreError
+            As :meth:`kg.Store.query_to` says.
+        """
+        text = self._bind(query, bindings)
+        form = query_form(text)
+        if form is not None:
+            check_format("graph" if form in ("construct", "describe") else form, format)  # type: ignore[arg-type]
+        db = self._db
+        job = QueryJob(
+            path=str(self._path) if self._path is not None else None,
+            query=text,
+            format=format,
+            max_rows=(limits or QueryLimits()).max_rows,
+            default_graphs=tuple(default_graphs) if default_graphs is not None else None,
+            named_graphs=tuple(named_graphs) if named_graphs is not None else None,
+            prefixes=tuple(PREFIXES.items()),
+        )
+        return run_bounded(
+            out,
+            job,
+            limits=limits or QueryLimits(),
+            inherited=db if self._path is None else None,
+            location=self.location,
+        )
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
         """Serialise ``graph`` (or everything: quads for N-Quads/TriG, the union otherwise).

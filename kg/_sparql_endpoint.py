@@ -79,14 +79,17 @@ __all__ = ["DEFAULT_GRAPH", "SparqlEndpointStore"]
 import json
 import logging
 import re
+import time
 import uuid
 from collections.abc import Iterable, Mapping, Sequence
 from functools import cache
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, BinaryIO, Literal
+from urllib.parse import urlencode
 
 import httpx
 
+from kg._endpoint_stream import XmlResults, ntriples
 from kg._forms import query_form
 from kg._oxigraph import (
     UploadGraph,
@@ -96,11 +99,25 @@ from kg._oxigraph import (
     serialize_quads,
     serialize_triples,
 )
-from kg.errors import QuerySyntaxError, StoreError, StoreUnavailableError
-from kg.store import RdfFormat, SelectResult
+from kg._results import (
+    RowLimitReached,
+    Sink,
+    check_format,
+    write_boolean,
+    write_graph,
+    write_solutions,
+)
+from kg.errors import (
+    QuerySyntaxError,
+    QueryTimeoutError,
+    ResultLimitError,
+    StoreError,
+    StoreUnavailableError,
+)
+from kg.store import QueryLimits, QueryOutcome, RdfFormat, ResultKind, SelectResult
 from kg.terms import IRI, BNode, Quad, Term, Triple, bind, n3
 from kg.terms import Literal as RdfLiteral
-from ontology.namespaces import RDF, XSD
+from ontology.namespaces import PREFIXES, RDF, XSD
 
 logger = logging.getLogger(__name__)
 
@@ -108,8 +125,10 @@ DEFAULT_GRAPH = "https://w3id.org/intero/graph/default"
 _STAGING = "urn:x-intero:staging:"
 _QUERIES = Path(__file__).resolve().parent / "queries"
 _RESULTS_JSON = "application/sparql-results+json"
+_RESULTS_XML = "application/sparql-results+xml"
 _MAX_ROWS_HEADER = "x-sparql-maxrows"  # Virtuoso: the answer reached ResultSetMaxRows
 _NTRIPLES = "application/n-triples"
+_FORM = "application/x-www-form-urlencoded"
 # Graphs Virtuoso creates for itself.
 _SYSTEM_GRAPHS = frozenset(
     {
@@ -283,11 +302,16 @@ class SparqlEndpointStore:
             raise StoreUnavailableError(f"timed out ({exc})", location=url) from exc
         except httpx.TransportError as exc:
             raise StoreUnavailableError(f"unreachable ({exc})", location=url) from exc
+        self._check(response, url=url, what=what)
+        return response
+
+    def _check(self, response: httpx.Response, *, url: str, what: str) -> None:
+        """Map an error status to an intero error (the body must have been read)."""
         server = response.headers.get("server")
         if server and self._server is None:
             self._server = server
         if response.is_success:
-            return response
+            return
         status = response.status_code
         body = response.text.strip()
         if status in (401, 403):
@@ -509,6 +533,128 @@ class SparqlEndpointStore:
         if isinstance(doc.get("boolean"), bool):
             return bool(doc["boolean"])
         return self._select_checked(doc, cap)
+
+    def query_to(
+        self,
+        out: BinaryIO,
+        query: str,
+        *,
+        format: str,
+        bindings: Mapping[str, Term] | None = None,
+        limits: QueryLimits | None = None,
+        default_graphs: Sequence[str] | None = None,
+        named_graphs: Sequence[str] | None = None,
+    ) -> QueryOutcome:
+        """Stream ``query``'s answer to ``out`` within ``limits`` (see :meth:`kg.Store.query_to`).
+
+        The answer is asked for as SPARQL results XML or N-Triples, parsed as it arrives and
+        written in ``format``; the reading stops (and the connection closes) at the row limit or
+        the deadline. Each network read waits at most the time left (or the store's timeout,
+        if shorter); the deadline is also checked every few hundred rows.
+
+        Raises
+        ------
+        QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError
+            As :meth:`kg.Store.query_to` says.
+        StoreUnavailableError
+            The endpoint is unreachable or refuses.
+        StoreError
+            The answer is malformed, or the server cut it at its own limit (``on_truncated``).
+        """
+        limits = limits or QueryLimits()
+        start = time.monotonic()
+        deadline = None if limits.timeout_s is None else start + limits.timeout_s
+        text = self._bind(query, bindings)
+        form = query_form(text)
+        graph_answer = form in ("construct", "describe")
+        if form is not None:
+            check_format("graph" if graph_answer else form, format)  # type: ignore[arg-type]
+        if form == "describe" and self.is_virtuoso:
+            text = f'DEFINE sql:describe-mode "CBD" {text}'
+        data = [("query", text)]
+        data += [("default-graph-uri", g) for g in default_graphs or ()]
+        data += [("named-graph-uri", g) for g in named_graphs or ()]
+
+        def timed_out() -> QueryTimeoutError:
+            return QueryTimeoutError(
+                f"{self.query_url}: the query was stopped at its time limit of "
+                f"{limits.timeout_s:g} s",
+                limit_s=limits.timeout_s or 0.0,
+            )
+
+        def tick() -> None:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise timed_out()
+
+        base = self._client.timeout
+        read_timeout = base.read
+        if limits.timeout_s is not None:
+            read_timeout = min(read_timeout or limits.timeout_s, limits.timeout_s)
+        sink = Sink(out.write)
+        kind: ResultKind
+        try:
+            with self._client.stream(
+                "POST",
+                self.query_url,
+                content=urlencode(data).encode("ascii"),
+                headers={
+                    "Accept": _NTRIPLES if graph_answer else _RESULTS_XML,
+                    "Content-Type": _FORM,
+                },
+                timeout=httpx.Timeout(
+                    connect=base.connect, read=read_timeout, write=base.write, pool=base.pool
+                ),
+            ) as response:
+                if not response.is_success:
+                    response.read()
+                self._check(response, url=self.query_url, what="query")
+                chunks = response.iter_bytes()
+                if graph_answer:
+                    kind = "graph"
+                    rows = write_graph(
+                        sink,
+                        ntriples(chunks),
+                        format,
+                        max_rows=limits.max_rows,
+                        tick=tick,
+                        prefixes=dict(PREFIXES),
+                    )
+                    cap = self._server_max_rows() if rows else None
+                    if cap is not None and rows >= cap:
+                        self._cut("CONSTRUCT/DESCRIBE", rows, cap)
+                else:
+                    results = XmlResults(chunks, source=self.query_url)
+                    if results.boolean is not None:
+                        kind, rows = "ask", 1
+                        write_boolean(sink, results.boolean, format)
+                    else:
+                        kind = "select"
+                        rows = write_solutions(
+                            sink,
+                            results.variables,
+                            results.rows(),
+                            format,
+                            max_rows=limits.max_rows,
+                            tick=tick,
+                        )
+                        header = response.headers.get(_MAX_ROWS_HEADER)
+                        if header is not None and header.isdigit() and rows >= int(header):
+                            self._cut("SELECT", rows, int(header))
+        except RowLimitReached as exc:
+            raise ResultLimitError(
+                f"{self.query_url}: the answer has more than {limits.max_rows} rows, the row "
+                f"limit; the first {exc.rows} were written",
+                max_rows=exc.rows,
+            ) from None
+        except httpx.TimeoutException as exc:
+            if deadline is not None and time.monotonic() >= deadline - 0.05:
+                raise timed_out() from exc
+            raise StoreUnavailableError(f"timed out ({exc})", location=self.query_url) from exc
+        except httpx.TransportError as exc:
+            raise StoreUnavailableError(f"unreachable ({exc})", location=self.query_url) from exc
+        except SyntaxError as exc:
+            raise StoreError(f"{self.query_url}: malformed N-Triples answer: {exc}") from exc
+        return QueryOutcome(kind=kind, rows=rows, seconds=time.monotonic() - start)
 
     # -- writes ---------------------------------------------------------------------------------
 

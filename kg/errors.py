@@ -4,8 +4,12 @@ from __future__ import annotations
 
 __all__ = [
     "MapFormatError",
+    "QueryLimitError",
     "QuerySyntaxError",
+    "QueryTimeoutError",
     "RdfParseError",
+    "ResultFormatError",
+    "ResultLimitError",
     "StoreError",
     "StoreUnavailableError",
 ]
@@ -35,3 +39,27 @@ class QuerySyntaxError(StoreError, InputError):
 
 class MapFormatError(InputError):
     """A grid-map file is malformed; carries file and line."""
+
+
+class QueryLimitError(StoreError, InputError):
+    """A query hit one of its :class:`kg.store.QueryLimits`; the user can narrow it or raise it."""
+
+
+class QueryTimeoutError(QueryLimitError):
+    """A query ran longer than its time limit and was stopped; ``limit_s`` is that limit."""
+
+    def __init__(self, message: str, *, limit_s: float) -> None:
+        self.limit_s = limit_s
+        super().__init__(message)
+
+
+class ResultLimitError(QueryLimitError):
+    """An answer has more rows than its row limit; ``max_rows`` rows were written, no more."""
+
+    def __init__(self, message: str, *, max_rows: int) -> None:
+        self.max_rows = max_rows
+        super().__init__(message)
+
+
+class ResultFormatError(StoreError, InputError):
+    """The answer cannot be written in the format asked for (a SELECT answer as Turtle, ...)."""

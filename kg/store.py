@@ -4,18 +4,23 @@ from __future__ import annotations
 
 __all__ = [
     "FORMAT_EXTENSIONS",
+    "GRAPH_RESULT_FORMATS",
     "RDF_FORMATS",
+    "SOLUTION_FORMATS",
+    "QueryLimits",
+    "QueryOutcome",
     "RdfFormat",
+    "ResultKind",
     "SelectResult",
     "Store",
     "guess_format",
 ]
 
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Protocol, runtime_checkable
+from typing import Any, BinaryIO, Literal, Protocol, runtime_checkable
 
 from kg.terms import BNode, Quad, Term, Triple
 from kg.terms import Literal as RdfLiteral
@@ -50,6 +55,41 @@ _FORMAT_ALIASES: dict[str, RdfFormat] = {
     "rdf/xml": "rdfxml",
     "rdf-xml": "rdfxml",
 }
+
+
+# What ``Store.query_to`` writes: SPARQL results formats for SELECT/ASK, RDF for CONSTRUCT/DESCRIBE.
+SOLUTION_FORMATS: tuple[str, ...] = ("json", "xml", "csv", "tsv")
+GRAPH_RESULT_FORMATS: tuple[RdfFormat, ...] = RDF_FORMATS
+ResultKind = Literal["select", "ask", "graph"]
+
+
+@dataclass(frozen=True, slots=True)
+class QueryLimits:
+    """The bounds of one query: wall-clock seconds and answer rows (``None``: unbounded).
+
+    ``timeout_s`` counts from the call to the last byte written, evaluation included; the
+    embedded store enforces it by stopping the process that evaluates the query, so a query stuck
+    inside Oxigraph (a sort over a cross join) stops too. ``max_rows`` counts solutions of a
+    SELECT, triples of a CONSTRUCT/DESCRIBE (an ASK is one row).
+    """
+
+    timeout_s: float | None = 30.0
+    max_rows: int | None = 1_000_000
+
+    def __post_init__(self) -> None:
+        if self.timeout_s is not None and not self.timeout_s > 0:
+            raise InputError(f"a query timeout must be positive, not {self.timeout_s}")
+        if self.max_rows is not None and self.max_rows < 0:
+            raise InputError(f"a row limit cannot be negative ({self.max_rows})")
+
+
+@dataclass(frozen=True, slots=True)
+class QueryOutcome:
+    """What :meth:`Store.query_to` wrote: the answer's kind, its rows and the seconds it took."""
+
+    kind: ResultKind
+    rows: int
+    seconds: float
 
 
 def guess_format(path: str | Path | None, given: str | None = None) -> RdfFormat:
@@ -159,6 +199,44 @@ class Store(Protocol):
     def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult: ...
 
     def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool: ...
+
+    def query_to(
+        self,
+        out: BinaryIO,
+        query: str,
+        *,
+        format: str,
+        bindings: Mapping[str, Term] | None = None,
+        limits: QueryLimits | None = None,
+        default_graphs: Sequence[str] | None = None,
+        named_graphs: Sequence[str] | None = None,
+    ) -> QueryOutcome:
+        """Run ``query`` and stream its serialised answer to ``out``, within ``limits``.
+
+        ``format``: ``json``, ``xml``, ``csv`` or ``tsv`` (W3C SPARQL 1.1 results) for SELECT and
+        ASK; one of :data:`RDF_FORMATS` for CONSTRUCT and DESCRIBE. ``limits=None`` means
+        ``QueryLimits()`` (30 s, a million rows). ``default_graphs``/``named_graphs`` set the
+        query's dataset (IRIs); without them the default graph is the union of all graphs.
+        Memory stays flat however large the answer: rows are written as they come.
+
+        When a limit is hit, what was written stays written: up to ``max_rows`` rows in a
+        complete document (row limit), or a cut document (timeout). Callers that must not send
+        a partial answer write to a spool file first.
+
+        Raises
+        ------
+        QuerySyntaxError
+            The query is malformed (nothing written).
+        ResultFormatError
+            ``format`` does not fit the query's form (nothing written).
+        QueryTimeoutError
+            The query ran past ``limits.timeout_s`` and was stopped.
+        ResultLimitError
+            The answer has more than ``limits.max_rows`` rows.
+        StoreError, StoreUnavailableError
+            Evaluation failed or the store cannot be reached.
+        """
+        ...
 
     def construct(self, query: str, bindings: Mapping[str, Term] | None = None) -> list[Triple]: ...
 

@@ -22,7 +22,17 @@ ALLOWED: dict[str, set[str]] = {
     "service": set(PACKAGES),
 }
 # Only these modules may talk to a backend library directly.
-BACKEND_LIBS = {"pyoxigraph": {"kg/_oxigraph.py"}, "httpx": {"kg/_sparql_endpoint.py"}}
+# kg/_bounded.py (the query child process), kg/_results.py (answer writers) and
+# kg/_endpoint_stream.py (streaming readers) work on pyoxigraph terms for Oxigraph's store.
+BACKEND_LIBS = {
+    "pyoxigraph": {
+        "kg/_oxigraph.py",
+        "kg/_bounded.py",
+        "kg/_results.py",
+        "kg/_endpoint_stream.py",
+    },
+    "httpx": {"kg/_sparql_endpoint.py"},
+}
 
 
 def _type_checking_only(node: ast.If) -> bool:
