@@ -9,7 +9,7 @@ from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from kg._forms import QueryForm, query_form
+from kg._forms import QueryForm, query_form, wiping_operations
 from kg._oxigraph import OxigraphStore, parse_rdf, serialize_quads, serialize_triples
 from kg.errors import (
     MapFormatError,
@@ -20,9 +20,11 @@ from kg.errors import (
     ResultFormatError,
     ResultLimitError,
     StoreError,
+    StoreLocationError,
     StoreUnavailableError,
 )
 from kg.store import (
+    FORMAT_EXTENSIONS,
     GRAPH_RESULT_FORMATS,
     RDF_FORMATS,
     SOLUTION_FORMATS,
@@ -41,6 +43,7 @@ if TYPE_CHECKING:
     from kg._sparql_endpoint import SparqlEndpointStore
 
 __all__ = [
+    "FORMAT_EXTENSIONS",
     "GRAPH_RESULT_FORMATS",
     "IRI",
     "RDF_FORMATS",
@@ -64,6 +67,7 @@ __all__ = [
     "SparqlEndpointStore",
     "Store",
     "StoreError",
+    "StoreLocationError",
     "StoreUnavailableError",
     "Term",
     "Triple",
@@ -78,6 +82,7 @@ __all__ = [
     "run_query",
     "serialize_quads",
     "serialize_triples",
+    "wiping_operations",
 ]
 
 logger = logging.getLogger(__name__)
@@ -130,7 +135,7 @@ def open_store(
 
 def load_files(
     store: Store,
-    files: Sequence[Path],
+    files: Sequence[Path | tuple[str, bytes]],
     *,
     format: RdfFormat | str | None = None,
     graph: str | None = None,
@@ -138,8 +143,9 @@ def load_files(
 ) -> list[int]:
     """Load ``files`` all or nothing (as far as the backend allows); new triples per file.
 
-    Backends with ``load_many`` (both of intero's) parse every file before writing anything, so
-    a malformed file anywhere leaves the store unchanged.
+    An item is a path, or ``(name, content)`` for data read elsewhere (standard input): its
+    format must then be given. Backends with ``load_many`` (both of intero's) parse every file
+    before writing anything, so a malformed file anywhere leaves the store unchanged.
 
     Raises
     ------
@@ -150,14 +156,20 @@ def load_files(
     StoreError, StoreUnavailableError
         When the write fails.
     """
-    items = [(Path(f), guess_format(f, format), str(f)) for f in files]
+    items: list[tuple[bytes | str | Path, RdfFormat | None, str | None]] = []
+    for f in files:
+        if isinstance(f, tuple):
+            name, content = f
+            items.append((content, guess_format(None, format), name))
+        else:
+            items.append((Path(f), guess_format(f, format), str(f)))
     load_many = getattr(store, "load_many", None)
     if load_many is not None:
         counts: list[int] = load_many(items, graph=graph, base_iri=base_iri)
         return counts
     return [
-        store.load(path, format=fmt, graph=graph, base_iri=base_iri, source=name)
-        for path, fmt, name in items
+        store.load(data, format=fmt, graph=graph, base_iri=base_iri, source=name)
+        for data, fmt, name in items
     ]
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["QueryForm", "query_form", "syntax_error"]
+__all__ = ["QueryForm", "query_form", "syntax_error", "wiping_operations"]
 
 import re
 from typing import Literal
@@ -85,3 +85,19 @@ def syntax_error(message: str, text: str, *, source: str) -> QuerySyntaxError:
         ellipsis = "..." if len(rest.rstrip()) > _EXCERPT else ""
         where = f"syntax error here: '{head} >>{tail}{ellipsis}'"
     return QuerySyntaxError(where + _expected(detail), source=source, line=line, column=column)
+
+
+# DROP/CLEAR of every graph, the default graph or all named graphs (not of one named graph).
+_WIPE = re.compile(
+    r"(?<![\w:?$-])(DROP|CLEAR)\s+(?:SILENT\s+)?(ALL|DEFAULT|NAMED)(?![\w:-])", re.IGNORECASE
+)
+
+
+def wiping_operations(update: str) -> list[str]:
+    """The ``DROP``/``CLEAR`` ``ALL``/``DEFAULT``/``NAMED`` operations in ``update``.
+
+    Strings, IRIs and comments are skipped first, so ``INSERT DATA { <a> <b> "DROP ALL" }`` or a
+    ``# CLEAR ALL`` comment do not count.
+    """
+    text = _SKIP.sub(" ", update)
+    return [" ".join(m.group(1, 2)).upper() for m in _WIPE.finditer(text)]

@@ -40,7 +40,13 @@ import pyoxigraph as ox
 from kg._bounded import QueryJob, run_bounded
 from kg._forms import query_form, syntax_error
 from kg._results import check_format
-from kg.errors import RdfParseError, StoreError, StoreUnavailableError
+from kg.errors import (
+    RdfParseError,
+    ResultFormatError,
+    StoreError,
+    StoreLocationError,
+    StoreUnavailableError,
+)
 from kg.store import QueryLimits, QueryOutcome, RdfFormat, SelectResult, guess_format
 from kg.terms import IRI, BNode, Literal, Quad, Term, Triple, bind, n3
 from ontology.namespaces import PREFIXES
@@ -296,6 +302,20 @@ def _to_ox_triple(t: Triple) -> ox.Triple:
         raise StoreError(f"invalid term in {t!r}: {exc}") from exc
 
 
+# RDF/XML writes a predicate as an XML element name: namespace + a local part that is an NCName.
+_XML_LOCAL_NAME = re.compile(r"[^\W\d][\w.-]*$")
+
+
+def _check_rdfxml(predicates: Iterable[str]) -> None:
+    """Refuse predicates RDF/XML cannot write (Oxigraph would write a broken element)."""
+    for p in predicates:
+        if not _XML_LOCAL_NAME.search(p):
+            raise ResultFormatError(
+                f"RDF/XML cannot write the predicate <{p}> (it does not end in an XML name); "
+                "export as turtle, nt, trig or nquads"
+            )
+
+
 def serialize_triples(triples: Iterable[Triple], format: RdfFormat = "turtle") -> bytes:
     """``triples`` as RDF text (intero's prefixes declared where the format has prefixes).
 
@@ -305,6 +325,8 @@ def serialize_triples(triples: Iterable[Triple], format: RdfFormat = "turtle") -
         On an invalid term or a format that cannot hold triples.
     """
     batch = [_to_ox_triple(t) for t in triples]
+    if format == "rdfxml":
+        _check_rdfxml({t.predicate.value for t in batch})
     try:
         out = ox.serialize(batch, format=_FORMATS[format], prefixes=_used_prefixes(batch))
     except (ValueError, OSError) as exc:
@@ -350,21 +372,28 @@ class OxigraphStore:
 
     Raises
     ------
+    StoreLocationError
+        When ``path`` is empty, a file, or a folder holding other files than a store's.
     StoreUnavailableError
-        When the directory cannot be opened (for example, another process holds its lock).
+        When the directory cannot be opened: another process holds its lock (said so only
+        when that is the cause), no permission, a damaged store.
     """
 
     def __init__(self, path: str | Path | None = None) -> None:
+        if path is not None and not str(path).strip():
+            raise StoreLocationError(
+                "the store path is empty (that would put the store's files in the current "
+                "directory); give a directory"
+            )
         self._path = Path(path) if path is not None else None
+        if self._path is not None:
+            _check_store_dir(self._path)
         try:
             self._store: ox.Store | None = (
                 ox.Store(str(self._path)) if self._path is not None else ox.Store()
             )
         except OSError as exc:
-            raise StoreUnavailableError(
-                f"cannot open the store ({exc}); is another intero process using it?",
-                location=str(self._path),
-            ) from exc
+            raise StoreUnavailableError(_open_failure(exc), location=str(self._path)) from exc
         self._session = uuid.uuid4().hex
         self._writes = 0
 
@@ -759,6 +788,9 @@ class OxigraphStore:
         """
         fmt = _FORMATS[format]
         db = self._db
+        if format == "rdfxml":
+            g = None if graph is None else ox.NamedNode(graph)
+            _check_rdfxml({q.predicate.value for q in db.quads_for_pattern(None, None, None, g)})
         try:
             if graph is not None:
                 out = db.dump(format=fmt, from_graph=ox.NamedNode(graph), prefixes=dict(PREFIXES))
@@ -817,6 +849,47 @@ class OxigraphStore:
         finally:
             # pyoxigraph releases the database (and its lock) when the object is collected.
             self._store = None
+
+
+def _is_store_dir(path: Path) -> bool:
+    # What RocksDB (Oxigraph's storage) writes on creating a store.
+    return (path / "CURRENT").is_file() and any(path.glob("MANIFEST-*"))
+
+
+def _check_store_dir(path: Path) -> None:
+    """Refuse a location that is not a store and would get a store's files mixed into it."""
+    if not path.exists():
+        return
+    if not path.is_dir():
+        raise StoreLocationError(
+            "is a file, not a store directory; give a new or empty directory", source=str(path)
+        )
+    if _is_store_dir(path):
+        return
+    others = sorted(p.name for p in path.iterdir())
+    if others:
+        shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
+        raise StoreLocationError(
+            f"is not an intero store: the folder holds other files ({shown}); give a new or "
+            "empty directory, or the directory of an existing store",
+            source=str(path),
+        )
+
+
+def _open_failure(exc: OSError) -> str:
+    """Why a store could not be opened, with the lock hint only when the lock is the cause."""
+    text = str(exc)
+    low = text.lower()
+    if "lock hold by current process" in low:
+        return "cannot open the store: this process has it open already"
+    if "lock" in low and "unavailable" in low:
+        return (
+            "cannot open the store: another process holds its lock "
+            "(an intero command or service using this store?)"
+        )
+    if isinstance(exc, PermissionError) or "permission denied" in low:
+        return f"cannot open the store: permission denied ({text})"
+    return f"cannot open the store: {text}"
 
 
 def _has_bnode(q: ox.Quad) -> bool:

@@ -11,6 +11,7 @@ __all__ = [
     "ResultFormatError",
     "ResultLimitError",
     "StoreError",
+    "StoreLocationError",
     "StoreUnavailableError",
 ]
 
@@ -63,3 +64,7 @@ class ResultLimitError(QueryLimitError):
 
 class ResultFormatError(StoreError, InputError):
     """The answer cannot be written in the format asked for (a SELECT answer as Turtle, ...)."""
+
+
+class StoreLocationError(StoreError, InputError):
+    """The store location cannot hold a store: empty, a file, or a folder of other files."""

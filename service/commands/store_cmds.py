@@ -10,39 +10,61 @@ from __future__ import annotations
 __all__ = ["register"]
 
 import argparse
-import csv
 import io
-import json
 import re
 import sys
-from collections.abc import Sequence
+import tempfile
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import BinaryIO, TextIO, cast
 
 from kg import (
+    FORMAT_EXTENSIONS,
     IRI,
     BNode,
     Literal,
+    QueryLimitError,
+    QueryTimeoutError,
     RdfFormat,
-    SelectResult,
+    ResultLimitError,
     guess_format,
     load_files,
     n3,
-    run_query,
-    serialize_triples,
+    query_form,
+    wiping_operations,
 )
 from ontology.errors import InputError, ValidationError, Violation
-from ontology.namespaces import PREFIXES, XSD
+from ontology.namespaces import PREFIXES
 from service.context import CliContext
 
-_QUERY_FORMATS = ("table", "json", "csv", "tsv", "turtle")
-_EXPORT_FORMATS = ("turtle", "nt", "nquads", "trig", "jsonld")
+_QUERY_FORMATS = (
+    "table",
+    "json",
+    "xml",
+    "csv",
+    "tsv",
+    "turtle",
+    "ntriples",
+    "nquads",
+    "trig",
+    "jsonld",
+    "rdfxml",
+)
+_EXPORT_FORMATS = ("trig", "nquads", "jsonld", "turtle", "nt", "rdfxml")
+_GRAPH_FORMATS: frozenset[str] = frozenset({"nquads", "trig", "jsonld"})  # keep named graphs
+_STDIN = ("-", "/dev/stdin")
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the store commands to the ``intero`` parser."""
     p = subparsers.add_parser("load", help="load RDF files into the store (all or nothing)")
-    p.add_argument("files", nargs="+", metavar="FILE", type=Path)
+    p.add_argument(
+        "files",
+        nargs="+",
+        metavar="FILE",
+        type=Path,
+        help="RDF files; '-' or /dev/stdin reads standard input (Turtle unless --format)",
+    )
     p.add_argument(
         "--graph", metavar="IRI", help="named graph to load into (default graph if absent)"
     )
@@ -58,18 +80,31 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--format",
         choices=_QUERY_FORMATS,
-        help="SELECT: table (default), json, csv, tsv; CONSTRUCT/DESCRIBE: turtle (default), "
-        "json (JSON-LD); ASK: true/false, or json",
+        help="SELECT: table (default), json, xml, csv, tsv; ASK: true/false, json, xml; "
+        "CONSTRUCT/DESCRIBE: turtle (default), ntriples, nquads, trig, jsonld (or json), rdfxml. "
+        "Answers stream; --query-timeout and --max-rows bound them",
     )
     p.set_defaults(func=_query)
 
     p = subparsers.add_parser("update", help="run a SPARQL update (text or @FILE.ru)")
     p.add_argument("update", metavar="UPDATE|@FILE.ru")
+    p.add_argument(
+        "--yes", action="store_true", help="confirm DROP/CLEAR ALL, DEFAULT or NAMED (as clear)"
+    )
     p.set_defaults(func=_update)
 
     p = subparsers.add_parser("export", help="write the store (or one graph) as RDF")
     p.add_argument("--graph", metavar="IRI", help="only this named graph")
-    p.add_argument("--format", metavar="F", help=f"one of {', '.join(_EXPORT_FORMATS)}")
+    p.add_argument(
+        "--union",
+        action="store_true",
+        help="merge all graphs into one (for turtle, nt, rdfxml: formats without graphs)",
+    )
+    p.add_argument(
+        "--format",
+        metavar="F",
+        help=f"one of {', '.join(_EXPORT_FORMATS)} (default: trig, or from --out's extension)",
+    )
     p.add_argument("--out", metavar="FILE", type=Path, help="write here instead of stdout")
     p.set_defaults(func=_export)
 
@@ -117,10 +152,40 @@ def _check_iri(value: str | None, option: str) -> str | None:
     return value
 
 
-def _check_files(files: Sequence[Path]) -> None:
+def _check_files(files: Sequence[Path], *, stdin_ok: bool = False) -> None:
+    """Refuse what cannot be read as one RDF file, saying what it is instead."""
     for f in files:
-        if not f.is_file():
+        if stdin_ok and str(f) in _STDIN:
+            continue
+        if f.is_dir():
+            rdf = [p for p in f.iterdir() if p.is_file() and p.suffix.lower() in FORMAT_EXTENSIONS]
+            hint = (
+                f"it holds {len(rdf)} RDF file(s): name them, e.g. {f}/*{rdf[0].suffix}"
+                if rdf
+                else "name the files to load"
+            )
+            raise InputError(f"is a directory, not a file; {hint}", source=str(f))
+        if not f.exists():
             raise InputError("no such file", source=str(f))
+        if not f.is_file():
+            raise InputError(
+                "is not a regular file (a device or pipe); to read standard input give '-'",
+                source=str(f),
+            )
+
+
+def _sources(files: Sequence[Path], fmt: str | None) -> list[Path | tuple[str, bytes]]:
+    """The files to load, standard input ('-', /dev/stdin) read into memory once."""
+    out: list[Path | tuple[str, bytes]] = []
+    for f in files:
+        if str(f) in _STDIN:
+            if any(isinstance(o, tuple) for o in out):
+                raise InputError("standard input can be loaded once", source=str(f))
+            out.append(("<stdin>", sys.stdin.buffer.read()))
+        else:
+            guess_format(f, fmt)  # fail on an unknown format before touching anything
+            out.append(f)
+    return out
 
 
 # -- load / validate -----------------------------------------------------------------------------
@@ -130,9 +195,12 @@ def _load(args: argparse.Namespace, ctx: CliContext) -> int:
     files: list[Path] = args.files
     graph = _check_iri(args.graph, "--graph")
     base = _check_iri(args.base, "--base")
-    _check_files(files)
-    for f in files:
-        guess_format(f, args.format)  # fail on an unknown format before touching anything
+    _check_files(files, stdin_ok=True)
+    if args.validate and any(str(f) in _STDIN for f in files):
+        raise InputError("--validate reads files; save standard input to a file first", source="-")
+    if args.format is not None:
+        guess_format(None, args.format)
+    sources = _sources(files, args.format)
     if args.validate:
         from kg.validate import failing, validate_files
 
@@ -142,7 +210,7 @@ def _load(args: argparse.Namespace, ctx: CliContext) -> int:
             # service.cli reports the violations of the error on stderr.
             raise ValidationError(bad, source=", ".join(str(f) for f in files))
         _print_violations(found, ctx)  # warnings and notes only
-    counts = load_files(ctx.store(), files, format=args.format, graph=graph, base_iri=base)
+    counts = load_files(ctx.store(), sources, format=args.format, graph=graph, base_iri=base)
     for f, n in zip(files, counts, strict=True):
         print(f"{f}: {n} triples added", file=ctx.out)
     if len(files) > 1:
@@ -183,94 +251,110 @@ def _validate(args: argparse.Namespace, ctx: CliContext) -> int:
 # -- query / update ------------------------------------------------------------------------------
 
 
+def _binary(stream: TextIO) -> BinaryIO:
+    """The byte stream under ``stream`` (flushed), for answers written as bytes."""
+    stream.flush()
+    buffer = getattr(stream, "buffer", None)
+    if buffer is None:
+        raise InputError("cannot write bytes to this output", source="stdout")
+    return cast("BinaryIO", buffer)
+
+
 def _query(args: argparse.Namespace, ctx: CliContext) -> int:
     text = _read_arg(args.query, "query")
-    result = run_query(ctx.store(), text)
-    fmt: str | None = args.format
-    if isinstance(result, bool):
-        if fmt == "json":
-            print(_json({"head": {}, "boolean": result}), file=ctx.out)
-        else:
-            print("true" if result else "false", file=ctx.out)
-    elif isinstance(result, SelectResult):
-        if fmt == "turtle":
-            raise InputError(
-                "a SELECT result has no Turtle form; use table, json, csv or tsv", source="--format"
-            )
-        if fmt == "json":
-            print(result.to_json_text(), file=ctx.out)
-        elif fmt == "csv":
-            ctx.out.write(select_csv(result))
-        elif fmt == "tsv":
-            ctx.out.write(select_tsv(result))
-        else:
-            ctx.out.write(select_table(result))
-    else:
-        fmt_rdf: RdfFormat = (
-            "ntriples" if fmt in ("csv", "tsv") else "jsonld" if fmt == "json" else "turtle"
+    given: str | None = args.format
+    form = query_form(text) or "select"
+    graph_answer = form in ("construct", "describe")
+    if graph_answer:
+        fmt = {None: "turtle", "table": "turtle", "json": "jsonld", "csv": "ntriples"}.get(
+            given, given
         )
-        ctx.out.write(serialize_triples(result, fmt_rdf).decode("utf-8"))
+        fmt = "ntriples" if fmt == "tsv" else fmt
+    elif form == "ask" and given in (None, "table"):
+        fmt = "csv"  # one line: true / false
+    else:
+        fmt = given or "table"
+    store = ctx.store()
+    limits = ctx.settings.query_limits
+    try:
+        if fmt == "table":
+            with tempfile.SpooledTemporaryFile(max_size=16 << 20) as spool:
+                store.query_to(cast("BinaryIO", spool), text, format="tsv", limits=limits)
+                spool.seek(0)
+                ctx.out.write(_tsv_table(io.TextIOWrapper(spool, encoding="utf-8", newline="\n")))
+        else:
+            out = _binary(ctx.out)
+            store.query_to(out, text, format=fmt or "table", limits=limits)
+            out.flush()
+    except QueryLimitError as exc:
+        raise _with_hint(exc) from exc
     return 0
+
+
+def _with_hint(exc: QueryLimitError) -> QueryLimitError:
+    if isinstance(exc, QueryTimeoutError):
+        return QueryTimeoutError(
+            f"{exc}; raise it with --query-timeout S or INTERO_QUERY_TIMEOUT (0: no limit)",
+            limit_s=exc.limit_s,
+        )
+    if isinstance(exc, ResultLimitError):
+        return ResultLimitError(
+            f"{exc}; raise it with --max-rows N or INTERO_MAX_ROWS (0: no limit), or add LIMIT",
+            max_rows=exc.max_rows,
+        )
+    return exc
 
 
 def _update(args: argparse.Namespace, ctx: CliContext) -> int:
     text = _read_arg(args.update, "update")
+    wipes = wiping_operations(text)
+    if wipes and not args.yes:
+        raise InputError(
+            f"{' and '.join(dict.fromkeys(wipes))} removes data for good; add --yes to confirm",
+            source="update",
+        )
     store = ctx.store()
     store.update(text)
     print("update applied", file=ctx.err)
     return 0
 
 
-def _json(doc: Any) -> str:
-    return json.dumps(doc, ensure_ascii=False, indent=2)
+_TSV_LITERAL = re.compile(r'^"((?:[^"\\]|\\.)*)"(?:@([A-Za-z0-9-]+)|\^\^<([^>]*)>)?$')
+_ESCAPES = {"t": "\t", "b": "\b", "n": "\n", "r": "\r", "f": "\f", '"': '"', "'": "'", "\\": "\\"}
+_ESCAPE = re.compile(r"\\(?:u([0-9A-Fa-f]{4})|U([0-9A-Fa-f]{8})|(.))")
 
 
-def _csv_value(term: IRI | BNode | Literal | None) -> str:
-    # W3C SPARQL 1.1 CSV: IRIs bare, literals as their lexical form, blank nodes as _:id.
-    if term is None:
-        return ""
-    if isinstance(term, BNode):
-        return f"_:{term}"
-    if isinstance(term, Literal):
-        return term.value
-    return str(term)
+def _unescape(text: str) -> str:
+    def one(m: re.Match[str]) -> str:
+        code = m.group(1) or m.group(2)
+        return chr(int(code, 16)) if code else _ESCAPES.get(m.group(3), m.group(3))
+
+    return _ESCAPE.sub(one, text)
 
 
-def select_csv(result: SelectResult) -> str:
-    """``result`` in the W3C SPARQL 1.1 Query Results CSV format (CRLF line ends)."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\r\n")
-    writer.writerow(result.variables)
-    for row in result.rows:
-        writer.writerow([_csv_value(row.get(v)) for v in result.variables])
-    return buf.getvalue()
+def _tsv_term(cell: str) -> IRI | BNode | Literal | None:
+    """A term of a W3C SPARQL TSV cell (Turtle syntax; numbers and booleans may be bare)."""
+    if not cell:
+        return None
+    if cell.startswith("<") and cell.endswith(">"):
+        return IRI(_unescape(cell[1:-1]))
+    if cell.startswith("_:"):
+        return BNode(cell[2:])
+    match = _TSV_LITERAL.match(cell)
+    if match:
+        value, lang, datatype = match.groups()
+        return Literal(_unescape(value), datatype or None, lang)
+    return Literal(cell)
 
 
-def _tsv_value(term: IRI | BNode | Literal | None) -> str:
-    # W3C SPARQL 1.1 TSV: terms in Turtle syntax; integers, decimals, doubles, booleans may be bare.
-    if term is None:
-        return ""
-    if isinstance(term, Literal) and _bare_ok(term):
-        return term.value
-    return n3(term)
-
-
-def _bare_ok(term: Literal) -> bool:
-    patterns = {
-        XSD.integer: r"[+-]?[0-9]+",
-        XSD.decimal: r"[+-]?[0-9]*\.[0-9]+",
-        XSD.double: r"[+-]?(?:[0-9]+\.[0-9]*|\.?[0-9]+)[eE][+-]?[0-9]+",
-        XSD.boolean: r"true|false",
-    }
-    pattern = patterns.get(term.datatype or "")
-    return pattern is not None and re.fullmatch(pattern, term.value) is not None
-
-
-def select_tsv(result: SelectResult) -> str:
-    """``result`` in the W3C SPARQL 1.1 Query Results TSV format."""
-    lines = ["\t".join(f"?{v}" for v in result.variables)]
-    lines.extend("\t".join(_tsv_value(row.get(v)) for v in result.variables) for row in result.rows)
-    return "\n".join(lines) + "\n"
+def _tsv_table(lines: Iterable[str]) -> str:
+    """A TSV answer as aligned text columns (see :func:`select_table`)."""
+    rows = iter(lines)
+    header = [v.removeprefix("?") for v in next(rows, "").rstrip("\n").split("\t") if v]
+    body = [[compact(_tsv_term(c)) for c in line.rstrip("\n").split("\t")] for line in rows]
+    if len(header) == 1 and header[0] in ("true", "false"):  # an ASK answer
+        return f"{header[0]}\n"
+    return select_table(header, body)
 
 
 def compact(term: IRI | BNode | Literal | None) -> str:
@@ -292,15 +376,13 @@ def compact(term: IRI | BNode | Literal | None) -> str:
     return f"<{iri}>"
 
 
-def select_table(result: SelectResult) -> str:
-    """``result`` as aligned text columns with known prefixes compacted."""
-    header = list(result.variables)
-    body = [[compact(row.get(v)) for v in header] for row in result.rows]
-    widths = [max([len(h), *(len(r[i]) for r in body)]) for i, h in enumerate(header)]
+def select_table(header: Sequence[str], body: Sequence[Sequence[str]]) -> str:
+    """Rows of display strings as aligned text columns, with a row count."""
+    widths = [max([len(h), *(len(r[i]) for r in body if i < len(r))]) for i, h in enumerate(header)]
     lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)).rstrip()]
     lines.append("  ".join("-" * w for w in widths))
     lines.extend(
-        "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in body
+        "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=False)).rstrip() for r in body
     )
     lines.append(f"({len(body)} row{'s' if len(body) != 1 else ''})")
     return "\n".join(lines) + "\n"
@@ -309,19 +391,46 @@ def select_table(result: SelectResult) -> str:
 # -- export / graphs / count / clear -------------------------------------------------------------
 
 
-def _export(args: argparse.Namespace, ctx: CliContext) -> int:
-    graph = _check_iri(args.graph, "--graph")
+def _export_format(args: argparse.Namespace) -> RdfFormat:
     out: Path | None = args.out
     given: str | None = args.format
     if given is None and out is not None and out.suffix:
-        fmt = guess_format(out)
-    else:
-        fmt = guess_format(None, given or "turtle")
-    if fmt == "rdfxml":
-        raise InputError("export supports turtle, nt, nquads, trig and jsonld", source="--format")
-    data = ctx.store().export(graph=graph, format=fmt)
+        return guess_format(out)
+    return guess_format(None, given or "trig")
+
+
+def _export(args: argparse.Namespace, ctx: CliContext) -> int:
+    """Write the store so that loading the file gives it back.
+
+    Formats without graphs (Turtle, N-Triples, RDF/XML) write one graph (``--graph``) or all
+    graphs merged (``--union``) only when asked: a store with named graphs is otherwise refused,
+    naming the formats that keep graphs. The default is TriG (a store with no named graphs
+    comes out as plain Turtle syntax).
+    """
+    graph = _check_iri(args.graph, "--graph")
+    out: Path | None = args.out
+    fmt = _export_format(args)
+    if graph is not None and args.union:
+        raise InputError("give --graph IRI or --union, not both", source="--union")
+    if args.union and fmt in _GRAPH_FORMATS:
+        raise InputError(
+            f"--union merges the graphs into one: use it with turtle, nt or rdfxml, not {fmt}",
+            source="--union",
+        )
+    store = ctx.store()
+    if graph is None and not args.union and fmt not in _GRAPH_FORMATS:
+        named = store.graphs()
+        if named:
+            raise InputError(
+                f"the store has {len(named)} named graph(s), which {fmt} cannot keep: export "
+                "as trig, nquads or jsonld (they keep graphs), or choose --graph IRI or --union",
+                source="--format",
+            )
+    data = store.export(graph=graph, format=fmt)
     if out is None:
-        ctx.out.write(data.decode("utf-8"))
+        sink = _binary(ctx.out)
+        sink.write(data)
+        sink.flush()
         return 0
     try:
         out.write_bytes(data)
