@@ -165,6 +165,11 @@ def _term(obj: Mapping[str, Any]) -> Term:
     raise StoreError(f"unsupported term in the results: {obj!r}")
 
 
+def _never_connected(exc: BaseException) -> bool:
+    """Whether ``exc`` is a request that failed before reaching the server."""
+    return isinstance(exc, StoreUnavailableError) and isinstance(exc.__cause__, httpx.ConnectError)
+
+
 def _has_bnode(q: Quad) -> bool:
     return isinstance(q.subject, BNode) or isinstance(q.object, BNode)
 
@@ -874,12 +879,14 @@ class SparqlEndpointStore:
         load_id = uuid.uuid4().hex
         staged: list[tuple[int, IRI, IRI]] = []  # (source index, staging graph, target graph)
         counts = [0] * len(items)
+        written = False  # a staging request went through: there may be something to drop
         try:
             for i, parts in enumerate(uploads):
                 for part in parts:
                     staging = IRI(f"{_STAGING}{load_id}:{len(staged)}")
                     staged.append((i, staging, self._target(part.graph)))
                     self._stage(staging, part)
+                    written = True
             for i, staging, target in staged:
                 result = self.select(
                     _rq("endpoint_count_new.rq"), {"staging": staging, "target": target}
@@ -887,8 +894,11 @@ class SparqlEndpointStore:
                 counts[i] += int(str(result.rows[0]["n"])) if result.rows else 0
             if staged:
                 self._update_text(_commit_operation([(s, t) for _, s, t in staged]))
-        except BaseException:
-            self._drop_quietly([s for _, s, _ in staged])
+        except BaseException as exc:
+            # A request that could not even connect wrote nothing: no staging graph to drop,
+            # and no warning about one before the real error.
+            if written or not _never_connected(exc):
+                self._drop_quietly([s for _, s, _ in staged])
             raise
         self._drop_quietly([s for _, s, _ in staged])
         logger.debug("loaded %s new triples into %s", counts, self.query_url)

@@ -53,6 +53,8 @@ _QUERY_FORMATS = (
 _EXPORT_FORMATS = ("trig", "nquads", "jsonld", "turtle", "nt", "rdfxml")
 _GRAPH_FORMATS: frozenset[str] = frozenset({"nquads", "trig", "jsonld"})  # keep named graphs
 _STDIN = ("-", "/dev/stdin")
+# Extensions that name RDF for sure (.json and .xml files are often something else).
+_RDF_SUFFIXES = frozenset(FORMAT_EXTENSIONS) - {".json", ".xml"}
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -158,7 +160,7 @@ def _check_files(files: Sequence[Path], *, stdin_ok: bool = False) -> None:
         if stdin_ok and str(f) in _STDIN:
             continue
         if f.is_dir():
-            rdf = [p for p in f.iterdir() if p.is_file() and p.suffix.lower() in FORMAT_EXTENSIONS]
+            rdf = [p for p in f.iterdir() if p.is_file() and p.suffix.lower() in _RDF_SUFFIXES]
             hint = (
                 f"it holds {len(rdf)} RDF file(s): name them, e.g. {f}/*{rdf[0].suffix}"
                 if rdf
@@ -212,7 +214,7 @@ def _load(args: argparse.Namespace, ctx: CliContext) -> int:
         _print_violations(found, ctx)  # warnings and notes only
     counts = load_files(ctx.store(), sources, format=args.format, graph=graph, base_iri=base)
     for f, n in zip(files, counts, strict=True):
-        print(f"{f}: {n} triples added", file=ctx.out)
+        print(f"{'<stdin>' if str(f) in _STDIN else f}: {n} triples added", file=ctx.out)
     if len(files) > 1:
         print(f"total: {sum(counts)} triples added", file=ctx.out)
     return 0
@@ -279,9 +281,15 @@ def _query(args: argparse.Namespace, ctx: CliContext) -> int:
     try:
         if fmt == "table":
             with tempfile.SpooledTemporaryFile(max_size=16 << 20) as spool:
-                store.query_to(cast("BinaryIO", spool), text, format="tsv", limits=limits)
+                cut: ResultLimitError | None = None
+                try:
+                    store.query_to(cast("BinaryIO", spool), text, format="tsv", limits=limits)
+                except ResultLimitError as exc:
+                    cut = exc  # the first rows are complete: show them, then say why no more
                 spool.seek(0)
                 ctx.out.write(_tsv_table(io.TextIOWrapper(spool, encoding="utf-8", newline="\n")))
+                if cut is not None:
+                    raise cut
         else:
             out = _binary(ctx.out)
             store.query_to(out, text, format=fmt or "table", limits=limits)

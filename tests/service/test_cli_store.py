@@ -7,6 +7,7 @@ import io
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -306,3 +307,280 @@ def test_cli_against_virtuoso(
 
 XSD = "http://www.w3.org/2001/XMLSchema#"
 RDFS = "http://www.w3.org/2000/01/rdf-schema#"
+
+
+# -- no silent acceptance (issue 10) --------------------------------------------------------------
+
+
+def test_store_places_that_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, "--store", "", "count")
+    assert code == 2 and "--store: is empty" in err
+    assert list(tmp_path.iterdir()) == []  # nothing written into the current directory
+
+    monkeypatch.setenv("INTERO_STORE", "")
+    code, _, err = run(capsys, "count")
+    assert code == 2 and "INTERO_STORE: is set but empty" in err
+    monkeypatch.delenv("INTERO_STORE")
+
+    folder = tmp_path / "notes"
+    folder.mkdir()
+    (folder / "todo.txt").write_text("x", encoding="utf-8")
+    code, _, err = run(capsys, "--store", str(folder), "count")
+    assert code == 2 and "is not an intero store" in err and "todo.txt" in err
+    assert [p.name for p in folder.iterdir()] == ["todo.txt"]
+
+    code, _, err = run(capsys, "--store", str(folder / "todo.txt"), "count")
+    assert code == 2 and "is a file" in err
+
+    code, _, err = run(
+        capsys, "--store", str(tmp_path / "s"), "--endpoint", "http://x/sparql", "count"
+    )
+    assert code == 2 and "not both" in err
+
+    monkeypatch.setenv("INTERO_STORE", str(tmp_path / "s"))
+    monkeypatch.setenv("INTERO_ENDPOINT", "http://127.0.0.1:9/sparql")
+    code, _, err = run(capsys, "count")
+    assert code == 2 and "not both" in err
+    monkeypatch.delenv("INTERO_ENDPOINT")
+
+    for url, why in (("ftp://x/y", "scheme 'ftp'"), ("not a url", "no scheme")):
+        code, _, err = run(capsys, "--endpoint", url, "count")
+        assert code == 2 and f"--endpoint: {url!r}" in err and why in err, err
+    code, _, err = run(capsys, "--endpoint", "http:///sparql", "count")
+    assert code == 2 and "host" in err
+    # An empty folder is a fine new store.
+    (tmp_path / "empty").mkdir()
+    assert run(capsys, "--store", str(tmp_path / "empty"), "count")[:2] == (0, "0\n")
+
+
+def test_bad_limit_values_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    s = store_args(tmp_path)
+    code, _, err = run(capsys, *s, "--query-timeout", "soon", "count")
+    assert code == 2 and "--query-timeout" in err
+    code, _, err = run(capsys, *s, "--max-rows", "-3", "count")
+    assert code == 2 and "--max-rows" in err
+
+
+def test_wiping_updates_need_yes(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = store_args(tmp_path)
+    run(capsys, *s, "load", str(files["site.ttl"]))
+    run(capsys, *s, "load", str(files["more.nt"]), "--graph", G)
+    for text in ("DROP ALL", "clear all", "DROP SILENT DEFAULT", "CLEAR NAMED", "# x\nDROP  ALL"):
+        code, _, err = run(capsys, *s, "update", text)
+        assert code == 2 and "--yes" in err, text
+    assert run(capsys, *s, "count")[1] == "7\n"
+    # The words inside a string or a comment are data, not operations.
+    harmless = f'INSERT DATA {{ <{E}n> <{E}says> "DROP ALL" }} # CLEAR ALL'
+    assert run(capsys, *s, "update", harmless)[0] == 0
+    assert (
+        run(capsys, *s, "update", f"DROP GRAPH <{G}>")[0] == 0
+    )  # one named graph: as clear --graph
+    assert run(capsys, *s, "count")[1] == "7\n"
+    code, _, err = run(capsys, *s, "update", "DROP ALL", "--yes")
+    assert code == 0 and run(capsys, *s, "count")[1] == "0\n"
+
+
+def test_load_directory_and_stdin(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    store = str(tmp_path / "store")
+    code, _, err = run(capsys, "--store", store, "load", str(tmp_path))
+    assert code == 2 and "is a directory" in err and "RDF file(s)" in err
+    assert "no such file" not in err
+    piped = subprocess.run(
+        [str(INTERO), "--store", store, "load", "-"],
+        input=SITE,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert piped.returncode == 0 and "<stdin>: 6 triples added" in piped.stdout, piped.stderr
+    dev = subprocess.run(
+        [str(INTERO), "--store", store, "load", "/dev/stdin", "--format", "nt", "--graph", G],
+        input=MORE,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert dev.returncode == 0 and "1 triples added" in dev.stdout, dev.stderr
+    assert intero("--store", store, "count").stdout == "7\n"
+
+
+def test_syntax_errors_are_short(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    s = store_args(tmp_path)
+    code, _, err = run(capsys, *s, "query", "SELECT ?x WHERE { ?x foo:bar ?o }")
+    assert code == 2
+    assert (
+        err.strip()
+        == "intero: error: <query>:1:29: undeclared prefix 'foo:' (add PREFIX foo: <...>)"
+    )
+    code, _, err = run(capsys, *s, "query", "SELECT * WHERE {\n ?s ?p ?o . FILTER(?s = ?) }")
+    assert code == 2 and "\\u{" not in err and "..=" not in err and len(err.splitlines()) == 1
+    assert err.count("error at") == 0  # the parser's own position is not repeated
+
+
+def test_dead_endpoint_load_prints_only_the_error(
+    files: dict[str, Path], closed_port_url: str
+) -> None:
+    down = intero("--endpoint", closed_port_url, "load", str(files["site.ttl"]))
+    assert down.returncode == 3
+    assert down.stderr.splitlines() == [
+        f"intero: error: {closed_port_url}: unreachable ([Errno 111] Connection refused)"
+    ]
+
+
+def test_lock_hint_only_for_the_lock(tmp_path: Path) -> None:
+    holder = OxigraphStore(tmp_path / "store")
+    try:
+        locked = intero("--store", str(tmp_path / "store"), "count")
+    finally:
+        holder.close()
+    assert locked.returncode == 3 and "another process holds its lock" in locked.stderr
+    (tmp_path / "broken").mkdir()
+    (tmp_path / "broken" / "CURRENT").write_text("MANIFEST-000009\n", encoding="utf-8")
+    (tmp_path / "broken" / "MANIFEST-000001").write_bytes(b"garbage")
+    broken = intero("--store", str(tmp_path / "broken"), "count")
+    assert broken.returncode == 3 and "another process" not in broken.stderr, broken.stderr
+    assert "MANIFEST-000009" in broken.stderr
+
+
+# -- bounded queries -------------------------------------------------------------------------------
+
+
+def test_query_row_limit_and_timeout(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    s = store_args(tmp_path)
+    lines = "".join(f"<{E}s{i}> <{E}p> {i} .\n" for i in range(3000))
+    data = tmp_path / "many.ttl"
+    data.write_text(lines, encoding="utf-8")
+    assert run(capsys, *s, "load", str(data))[0] == 0
+    q = f"SELECT ?s WHERE {{ ?s <{E}p> ?o }} ORDER BY ?o"
+    code, out, err = run(capsys, *s, "--max-rows", "3", "query", q, "--format", "csv")
+    assert code == 2 and "more than 3 rows" in err and "--max-rows" in err
+    assert out.splitlines() == ["s", f"{E}s0", f"{E}s1", f"{E}s2"]
+    monkeypatch.setenv("INTERO_MAX_ROWS", "2")
+    code, out, err = run(capsys, *s, "query", q)  # the table too
+    assert code == 2 and "more than 2 rows" in err and out.endswith("(2 rows)\n")
+    monkeypatch.setenv("INTERO_MAX_ROWS", "0")  # no limit
+    code, out, _ = run(capsys, *s, "query", q, "--format", "tsv")
+    assert code == 0 and len(out.splitlines()) == 3001
+    runaway = "SELECT * WHERE { ?a ?p ?o . ?b ?q ?r } ORDER BY DESC(?o) ?r"
+    started = time.monotonic()
+    code, _, err = run(capsys, *s, "--query-timeout", "1", "query", runaway, "--format", "csv")
+    assert code == 2 and "time limit of 1 s" in err and "--query-timeout" in err
+    assert time.monotonic() - started < 3.0
+
+
+def test_query_formats_follow_the_form(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = store_args(tmp_path)
+    run(capsys, *s, "load", str(files["site.ttl"]))
+    code, out, _ = run(
+        capsys, *s, "query", f"SELECT ?z WHERE {{ ?z <{E}speed> 0.5 }}", "--format", "xml"
+    )
+    assert code == 0 and f"<uri>{E}zoneA</uri>" in out
+    code, _, err = run(capsys, *s, "query", "SELECT * WHERE { ?s ?p ?o }", "--format", "turtle")
+    assert code == 2 and "json, xml, csv, tsv" in err
+    construct = f"CONSTRUCT WHERE {{ ?z <{E}speed> ?v }}"
+    code, out, _ = run(capsys, *s, "query", construct, "--format", "rdfxml")
+    assert code == 0 and OxigraphStore().load(out, format="rdfxml") == 2
+    code, out, _ = run(capsys, *s, "query", construct, "--format", "json")
+    assert code == 0 and isinstance(json.loads(out), list)
+    assert run(capsys, *s, "query", "ASK { ?s ?p ?o }")[1] == "true\n"
+
+
+# -- exports that round-trip -----------------------------------------------------------------------
+
+
+def test_export_keeps_graphs_or_refuses(
+    tmp_path: Path, files: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = store_args(tmp_path)
+    run(capsys, *s, "load", str(files["site.ttl"]))
+    run(capsys, *s, "load", str(files["more.nt"]), "--graph", G)
+    for argv in (["--format", "turtle"], ["--format", "nt"], ["--out", str(tmp_path / "x.ttl")]):
+        code, out, err = run(capsys, *s, "export", *argv)
+        assert code == 2 and "1 named graph(s)" in err and "trig, nquads or jsonld" in err, argv
+        assert out == ""
+    assert not (tmp_path / "x.ttl").exists()
+    code, out, _ = run(capsys, *s, "export")  # default: TriG, graphs kept
+    copy = OxigraphStore()
+    copy.load(out, format="trig")
+    assert copy.graphs() == [G] and copy.count() == 7
+    code, out, _ = run(capsys, *s, "export", "--union", "--format", "nt")
+    assert code == 0 and len(out.splitlines()) == 7
+    code, out, _ = run(capsys, *s, "export", "--graph", G, "--format", "rdfxml")
+    one = OxigraphStore()
+    assert code == 0 and one.load(out, format="rdfxml") == 1
+    code, _, err = run(capsys, *s, "export", "--union", "--format", "nquads")
+    assert code == 2 and "--union" in err
+    code, _, err = run(capsys, *s, "export", "--union", "--graph", G)
+    assert code == 2 and "not both" in err
+    # Without named graphs a graph-less format is the whole store.
+    assert run(capsys, *s, "clear", "--graph", G, "--yes")[0] == 0
+    code, out, _ = run(capsys, *s, "export", "--format", "turtle")
+    assert code == 0 and OxigraphStore().load(out) == 6
+
+
+# -- one exit-code rule, per store command ---------------------------------------------------------
+
+EXIT_TABLE = [
+    # (command and arguments, where: "store" | "down", exit code, text on stderr)
+    (["load", "{site}"], "store", 0, ""),
+    (["load", "{bad}"], "store", 2, "bad.ttl:3:"),
+    (["load", "{dir}"], "store", 2, "is a directory"),
+    (["load", "{site}"], "down", 3, "unreachable"),
+    (["query", "SELECT * WHERE { ?s ?p ?o }", "--format", "csv"], "store", 0, ""),
+    (["query", "SELECT * WHERE {"], "store", 2, "<query>:1:"),
+    (["query", "ASK { ?s ?p ?o }"], "down", 3, "unreachable"),
+    (["update", f"INSERT DATA {{ <{E}a> <{E}b> <{E}c> }}"], "store", 0, ""),
+    (["update", "DROP ALL"], "store", 2, "--yes"),
+    (["update", "INSERT DATA { <a> }"], "store", 2, "<update>:1:"),
+    (["update", f"INSERT DATA {{ <{E}a> <{E}b> <{E}c> }}"], "down", 3, "unreachable"),
+    (["export", "--format", "nquads"], "store", 0, ""),
+    (["export", "--format", "yaml"], "store", 2, "yaml"),
+    (["export", "--graph", "not an iri"], "store", 2, "--graph"),
+    (["export"], "down", 3, "unreachable"),
+    (["validate", "{site}"], "store", 0, ""),
+    (["validate", "{violating}"], "store", 1, "violation"),
+    (["validate", "{bad}"], "store", 2, "bad.ttl:3:"),
+    (["graphs"], "store", 0, ""),
+    (["graphs"], "down", 3, "unreachable"),
+    (["count", "--graph", "<x>"], "store", 2, "--graph"),
+    (["count"], "down", 3, "unreachable"),
+    (["clear"], "store", 2, "--yes"),
+    (["clear", "--yes"], "store", 0, ""),
+    (["clear", "--yes"], "down", 3, "unreachable"),
+]
+
+
+@pytest.mark.parametrize(("argv", "where", "code", "text"), EXIT_TABLE)
+def test_exit_code_rule_per_store_command(
+    argv: list[str],
+    where: str,
+    code: int,
+    text: str,
+    tmp_path: Path,
+    files: dict[str, Path],
+    closed_port_url: str,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    names = {k.split(".")[0]: str(v) for k, v in files.items()} | {"dir": str(tmp_path)}
+    args = [names.get(a[1:-1], a) if a.startswith("{") and a.endswith("}") else a for a in argv]
+    place = (
+        store_args(tmp_path)
+        if where == "store"
+        else ["--endpoint", closed_port_url, "--timeout", "3"]
+    )
+    got, _, err = run(capsys, *place, *args)
+    assert got == code, err
+    assert text in err
