@@ -24,6 +24,7 @@ from kg.errors import (
     StoreUnavailableError,
 )
 from kg.store import (
+    DATASET_FORMATS,
     FORMAT_EXTENSIONS,
     GRAPH_RESULT_FORMATS,
     RDF_FORMATS,
@@ -43,6 +44,7 @@ if TYPE_CHECKING:
     from kg._sparql_endpoint import SparqlEndpointStore
 
 __all__ = [
+    "DATASET_FORMATS",
     "FORMAT_EXTENSIONS",
     "GRAPH_RESULT_FORMATS",
     "IRI",

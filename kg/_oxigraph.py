@@ -47,7 +47,14 @@ from kg.errors import (
     StoreLocationError,
     StoreUnavailableError,
 )
-from kg.store import QueryLimits, QueryOutcome, RdfFormat, SelectResult, guess_format
+from kg.store import (
+    DATASET_FORMATS,
+    QueryLimits,
+    QueryOutcome,
+    RdfFormat,
+    SelectResult,
+    guess_format,
+)
 from kg.terms import IRI, BNode, Literal, Quad, Term, Triple, bind, n3
 from ontology.namespaces import PREFIXES
 
@@ -61,7 +68,7 @@ _FORMATS: dict[str, ox.RdfFormat] = {
     "jsonld": ox.RdfFormat.JSON_LD,
     "rdfxml": ox.RdfFormat.RDF_XML,
 }
-_QUAD_FORMATS = frozenset({"nquads", "trig"})
+_QUAD_FORMATS = frozenset(DATASET_FORMATS)
 # Oxigraph's messages: "at line 3 between columns 9 and 13", "line 1 column 36", "error at 1:25".
 _POSITION = re.compile(r"(?:at |line )(\d+)(?::(\d+)| between columns (\d+)| column (\d+))?")
 
@@ -347,7 +354,7 @@ def _used_prefixes(triples: Iterable[ox.Triple | ox.Quad]) -> dict[str, str]:
 
 
 def serialize_quads(quads: Iterable[Quad], format: RdfFormat = "nquads") -> bytes:
-    """``quads`` as N-Quads or TriG.
+    """``quads`` as N-Quads, TriG or JSON-LD.
 
     Raises
     ------
@@ -779,12 +786,14 @@ class OxigraphStore:
         )
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
-        """Serialise ``graph`` (or everything: quads for N-Quads/TriG, the union otherwise).
+        """Serialise ``graph``, or everything (see :meth:`kg.Store.export`).
 
         Raises
         ------
+        ResultFormatError
+            RDF/XML and a predicate it cannot write.
         StoreError
-            When serialisation fails (RDF/XML cannot hold every dataset).
+            When serialisation fails.
         """
         fmt = _FORMATS[format]
         db = self._db

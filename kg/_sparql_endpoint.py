@@ -114,7 +114,14 @@ from kg.errors import (
     StoreError,
     StoreUnavailableError,
 )
-from kg.store import QueryLimits, QueryOutcome, RdfFormat, ResultKind, SelectResult
+from kg.store import (
+    DATASET_FORMATS,
+    QueryLimits,
+    QueryOutcome,
+    RdfFormat,
+    ResultKind,
+    SelectResult,
+)
 from kg.terms import IRI, BNode, Quad, Term, Triple, bind, n3
 from kg.terms import Literal as RdfLiteral
 from ontology.namespaces import PREFIXES, RDF, XSD
@@ -1012,23 +1019,25 @@ class SparqlEndpointStore:
         return triples
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
-        """Serialise ``graph`` or everything (quads for N-Quads/TriG, the union otherwise).
+        """Serialise ``graph``, or everything (see :meth:`kg.Store.export`).
 
         Raises
         ------
+        ResultFormatError
+            RDF/XML and a predicate it cannot write.
         StoreUnavailableError, StoreError
             When the endpoint or the serialisation fails.
         """
         if graph is not None:
             triples = self._graph_triples(graph)
-            if format in ("nquads", "trig"):
+            if format in DATASET_FORMATS:
                 return serialize_quads([Quad(*t) for t in triples], format)
             return serialize_triples(triples, format)
         quads: list[Quad] = []
         for g in self._data_graphs():
             name = None if g == self.default_graph else IRI(g)
             quads.extend(Quad(*t, name) for t in self._graph_triples(g))
-        if format in ("nquads", "trig"):
+        if format in DATASET_FORMATS:
             return serialize_quads(quads, format)
         union = dict.fromkeys(Triple(q.subject, q.predicate, q.object) for q in quads)
         return serialize_triples(list(union), format)

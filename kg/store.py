@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 __all__ = [
+    "DATASET_FORMATS",
     "FORMAT_EXTENSIONS",
     "GRAPH_RESULT_FORMATS",
     "RDF_FORMATS",
@@ -28,6 +29,8 @@ from ontology.errors import InputError
 
 RdfFormat = Literal["turtle", "ntriples", "nquads", "trig", "jsonld", "rdfxml"]
 RDF_FORMATS: tuple[RdfFormat, ...] = ("turtle", "ntriples", "nquads", "trig", "jsonld", "rdfxml")
+# The formats that keep named graphs; the others hold one graph.
+DATASET_FORMATS: tuple[RdfFormat, ...] = ("nquads", "trig", "jsonld")
 
 FORMAT_EXTENSIONS: dict[str, RdfFormat] = {
     ".ttl": "turtle",
@@ -259,7 +262,17 @@ class Store(Protocol):
         """
         ...
 
-    def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes: ...
+    def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
+        """Serialise ``graph``, or the whole dataset.
+
+        Whole dataset: with its named graphs in :data:`DATASET_FORMATS` (N-Quads, TriG,
+        JSON-LD); as the union of all graphs in the others (Turtle, N-Triples, RDF/XML), which
+        cannot keep graphs: callers that must round-trip check ``graphs()`` first (the CLI does).
+
+        Raises ``ResultFormatError`` (RDF/XML cannot write a predicate not ending in an XML
+        name), ``StoreError``, ``StoreUnavailableError``.
+        """
+        ...
 
     def count(self, *, graph: str | None = None) -> int:
         """Quads in ``graph`` (``None``: in the whole dataset)."""

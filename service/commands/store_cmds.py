@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import BinaryIO, TextIO, cast
 
 from kg import (
+    DATASET_FORMATS,
     FORMAT_EXTENSIONS,
     IRI,
     BNode,
@@ -51,7 +52,7 @@ _QUERY_FORMATS = (
     "rdfxml",
 )
 _EXPORT_FORMATS = ("trig", "nquads", "jsonld", "turtle", "nt", "rdfxml")
-_GRAPH_FORMATS: frozenset[str] = frozenset({"nquads", "trig", "jsonld"})  # keep named graphs
+_GRAPH_FORMATS: frozenset[str] = frozenset(DATASET_FORMATS)  # they keep named graphs
 _STDIN = ("-", "/dev/stdin")
 # Extensions that name RDF for sure (.json and .xml files are often something else).
 _RDF_SUFFIXES = frozenset(FORMAT_EXTENSIONS) - {".json", ".xml"}

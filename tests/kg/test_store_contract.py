@@ -377,7 +377,7 @@ def test_export_round_trip(any_store: Store, fmt: str) -> None:
     data = any_store.export(format=fmt)  # type: ignore[arg-type]
     copy = OxigraphStore()
     copy.load(data, format=fmt)  # type: ignore[arg-type]
-    if fmt in ("nquads", "trig"):
+    if fmt in ("nquads", "trig", "jsonld"):
         assert copy.graphs() == [G]
         assert snapshot(copy) == snapshot(any_store)
     else:  # triple formats hold the union
