@@ -14,6 +14,7 @@ from kg._oxigraph import OxigraphStore, parse_rdf, serialize_quads, serialize_tr
 from kg.errors import (
     MapFormatError,
     QueryLimitError,
+    QueryMemoryError,
     QuerySyntaxError,
     QueryTimeoutError,
     RdfParseError,
@@ -58,6 +59,7 @@ __all__ = [
     "QueryForm",
     "QueryLimitError",
     "QueryLimits",
+    "QueryMemoryError",
     "QueryOutcome",
     "QuerySyntaxError",
     "QueryTimeoutError",

@@ -24,16 +24,19 @@ from __future__ import annotations
 
 __all__ = ["QueryJob", "child_main", "run_bounded"]
 
+import faulthandler
 import json
 import logging
 import multiprocessing
 import os
+import resource
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any, BinaryIO, cast
@@ -43,6 +46,7 @@ import pyoxigraph as ox
 from kg._forms import syntax_error
 from kg._results import RowLimitReached, Sink, write_boolean, write_graph, write_solutions
 from kg.errors import (
+    QueryMemoryError,
     QueryTimeoutError,
     ResultFormatError,
     ResultLimitError,
@@ -53,6 +57,9 @@ from kg.store import QueryLimits, QueryOutcome, ResultKind
 logger = logging.getLogger(__name__)
 
 _KG_DIR = Path(__file__).resolve().parent
+# Heap a query's child may take beyond what it starts with; a sort over a cross join grows
+# without bound until the deadline otherwise (measured: 4.9 GB in 90 s, issue 10).
+QUERY_MEMORY = 2 << 30
 _DATA = b"D"
 _END = b"E"
 
@@ -68,6 +75,8 @@ class QueryJob:
     default_graphs: tuple[str, ...] | None = None
     named_graphs: tuple[str, ...] | None = None
     prefixes: tuple[tuple[str, str], ...] = ()
+    memory_bytes: int | None = None  # None: QUERY_MEMORY
+    stderr_path: str | None = None  # where the child's stderr goes (Oxigraph's abort message)
 
 
 def _evaluate(db: ox.Store, job: QueryJob, sink: Sink) -> tuple[ResultKind, int]:
@@ -103,6 +112,12 @@ def _evaluate(db: ox.Store, job: QueryJob, sink: Sink) -> tuple[ResultKind, int]
 def _child(conn: Connection, job: QueryJob, inherited: ox.Store | None) -> None:
     """The child's whole life: evaluate, stream ``D`` chunks, end with one ``E`` status."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C stops the child at once, too
+    faulthandler.disable()  # an abort at the memory limit is reported by the parent
+    if job.stderr_path is not None:
+        with Path(job.stderr_path).open("ab") as err:
+            os.dup2(err.fileno(), 2)
+    if job.memory_bytes is not None:
+        _cap_memory(job.memory_bytes)
 
     def emit(chunk: bytes) -> None:
         conn.send_bytes(_DATA + chunk)
@@ -120,6 +135,8 @@ def _child(conn: Connection, job: QueryJob, inherited: ox.Store | None) -> None:
         status = {"error": "format", "message": str(exc)}
     except SyntaxError as exc:
         status = {"error": "syntax", "message": str(exc)}
+    except MemoryError:
+        status = {"error": "memory"}
     except (OSError, RuntimeError, ValueError, TypeError) as exc:
         status = {"error": "store", "message": f"{type(exc).__name__}: {exc}"}
     try:
@@ -128,6 +145,22 @@ def _child(conn: Connection, job: QueryJob, inherited: ox.Store | None) -> None:
         pass  # the parent is gone or stopped reading
     finally:
         conn.close()
+
+
+def _cap_memory(extra: int) -> None:
+    """Limit this process's data segment to its current size plus ``extra`` bytes.
+
+    Past it, Oxigraph's allocator aborts the process ("memory allocation of N bytes failed"),
+    which the parent reports as :class:`QueryMemoryError`.
+    """
+    try:
+        with Path("/proc/self/status").open(encoding="ascii") as status:
+            data = next(int(ln.split()[1]) * 1024 for ln in status if ln.startswith("VmData:"))
+        _, hard = resource.getrlimit(resource.RLIMIT_DATA)
+        soft = data + extra if hard == resource.RLIM_INFINITY else min(hard, data + extra)
+        resource.setrlimit(resource.RLIMIT_DATA, (soft, hard))
+    except (OSError, ValueError, StopIteration):
+        logger.debug("could not limit the query's memory", exc_info=True)
 
 
 # The child interpreter imports ``kg`` as a bare namespace: kg/__init__ (and what it pulls in) is
@@ -221,7 +254,14 @@ def run_bounded(
     start = time.monotonic()
     deadline = None if limits.timeout_s is None else start + limits.timeout_s
     status: Mapping[str, Any] | None = None
-    child = _Child(job, inherited)
+    err_fd, err_path = tempfile.mkstemp(prefix="intero-query-", suffix=".err")
+    os.close(err_fd)
+    job = replace(job, stderr_path=err_path, memory_bytes=job.memory_bytes or QUERY_MEMORY)
+    try:
+        child = _Child(job, inherited)
+    except BaseException:
+        Path(err_path).unlink(missing_ok=True)
+        raise
     receiver = child.receiver
     try:
         while status is None:
@@ -236,9 +276,11 @@ def run_bounded(
                 message = receiver.recv_bytes()
             except EOFError:
                 child.stop()
+                if _ran_out_of_memory(err_path):
+                    raise _memory_error(location, job) from None
                 raise StoreError(
                     f"{location}: the query process ended without an answer "
-                    f"(exit code {child.exitcode}; out of memory?)"
+                    f"(exit code {child.exitcode}): {_tail(err_path)}"
                 ) from None
             if message[:1] == _DATA:
                 out.write(memoryview(message)[1:])
@@ -246,6 +288,7 @@ def run_bounded(
                 status = json.loads(message[1:])
     finally:
         child.stop()
+        Path(err_path).unlink(missing_ok=True)
     seconds = time.monotonic() - start
     error = status.get("error")
     if error is None:
@@ -256,8 +299,32 @@ def run_bounded(
             f"the first {status['rows']} were written",
             max_rows=int(status["rows"]),
         )
+    if error == "memory":
+        raise _memory_error(location, job)
     if error == "syntax":
         raise syntax_error(str(status["message"]), job.query, source="<query>")
     if error == "format":
         raise ResultFormatError(str(status["message"]))
     raise StoreError(f"{location}: query failed: {status['message']}")
+
+
+def _tail(path: str, size: int = 400) -> str:
+    try:
+        data = Path(path).read_bytes()[-size:]
+    except OSError:
+        return ""
+    return " ".join(data.decode("utf-8", "replace").split())
+
+
+def _ran_out_of_memory(path: str) -> bool:
+    text = _tail(path, 4000)
+    return "memory allocation of" in text or "bad_alloc" in text or "MemoryError" in text
+
+
+def _memory_error(location: str, job: QueryJob) -> QueryMemoryError:
+    mib = (job.memory_bytes or 0) >> 20
+    return QueryMemoryError(
+        f"{location}: the query needed more than {mib} MiB of memory and was stopped "
+        "(a sort, grouping or DISTINCT over a very large intermediate result?)",
+        limit_bytes=job.memory_bytes or 0,
+    )

@@ -22,6 +22,7 @@ import io
 import json
 import re
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from json.encoder import encode_basestring as _q
 from typing import BinaryIO, cast
 from xml.sax.saxutils import escape, quoteattr
 
@@ -114,26 +115,25 @@ def check_format(kind: ResultKind, format: str) -> None:
 # -- term forms -----------------------------------------------------------------------------
 
 
-def _json_term(term: OxTerm) -> dict[str, object]:
+def _json_term(term: OxTerm) -> str:
+    """One term of SPARQL 1.1 Results JSON, as text (``_q`` escapes, keeping non-ASCII)."""
     if isinstance(term, ox.NamedNode):
-        return {"type": "uri", "value": term.value}
+        return '{"type": "uri", "value": ' + _q(term.value) + "}"
     if isinstance(term, ox.BlankNode):
-        return {"type": "bnode", "value": term.value}
+        return '{"type": "bnode", "value": ' + _q(term.value) + "}"
     if isinstance(term, ox.Literal):
-        out: dict[str, object] = {"type": "literal", "value": term.value}
+        value = _q(term.value)
         if term.language:
-            out["xml:lang"] = term.language
-        elif term.datatype.value != _XSD_STRING:
-            out["datatype"] = term.datatype.value
-        return out
-    return {
-        "type": "triple",
-        "value": {
-            "subject": _json_term(term.subject),
-            "predicate": _json_term(term.predicate),
-            "object": _json_term(term.object),
-        },
-    }
+            lang = _q(term.language)
+            return '{"type": "literal", "value": ' + value + ', "xml:lang": ' + lang + "}"
+        if term.datatype.value != _XSD_STRING:
+            dt = _q(term.datatype.value)
+            return '{"type": "literal", "value": ' + value + ', "datatype": ' + dt + "}"
+        return '{"type": "literal", "value": ' + value + "}"
+    parts = (_json_term(term.subject), _json_term(term.predicate), _json_term(term.object))
+    return (
+        '{"type": "triple", "value": {"subject": %s, "predicate": %s, "object": %s}}' % parts  # noqa: UP031
+    )
 
 
 def _xml_term(term: OxTerm) -> str:
@@ -221,11 +221,12 @@ def write_solutions(
         if format == "json":
             head = json.dumps({"vars": names}, ensure_ascii=False)
             sink.text(f'{{"head": {head}, "results": {{"bindings": [')
+            keys = [_q(v) + ": " for v in names]
             for row in _limited(rows, max_rows, tick):
-                binding = {
-                    v: _json_term(t) for v, t in zip(names, row, strict=True) if t is not None
-                }
-                sink.text(("\n" if n == 0 else ",\n") + json.dumps(binding, ensure_ascii=False))
+                cells = ", ".join(
+                    k + _json_term(t) for k, t in zip(keys, row, strict=True) if t is not None
+                )
+                sink.text(("\n{" if n == 0 else ",\n{") + cells + "}")
                 n += 1
         elif format == "xml":
             sink.text(f"{_XML_HEAD}<head>")

@@ -5,6 +5,7 @@ from __future__ import annotations
 __all__ = [
     "MapFormatError",
     "QueryLimitError",
+    "QueryMemoryError",
     "QuerySyntaxError",
     "QueryTimeoutError",
     "RdfParseError",
@@ -59,6 +60,14 @@ class ResultLimitError(QueryLimitError):
 
     def __init__(self, message: str, *, max_rows: int) -> None:
         self.max_rows = max_rows
+        super().__init__(message)
+
+
+class QueryMemoryError(QueryLimitError):
+    """A query needed more memory than a query may take (``limit_bytes``) and was stopped."""
+
+    def __init__(self, message: str, *, limit_bytes: int) -> None:
+        self.limit_bytes = limit_bytes
         super().__init__(message)
 
 

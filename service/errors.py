@@ -12,13 +12,18 @@ __all__ = [
     "http_status",
 ]
 
-from kg.errors import StoreUnavailableError
+from kg.errors import (
+    QueryMemoryError,
+    QueryTimeoutError,
+    ResultLimitError,
+    StoreUnavailableError,
+)
 from ontology.errors import InputError, InteroError, ValidationError
 
 EXIT_OK = 0
 EXIT_ERROR = 1  # also: validation found violations
-EXIT_INPUT = 2  # malformed file, query or argument
-EXIT_UNAVAILABLE = 3  # endpoint unreachable or refusing, store locked
+EXIT_INPUT = 2  # anything the user can fix: a malformed file, query, argument, URL; a query limit
+EXIT_UNAVAILABLE = 3  # the store cannot be reached: endpoint down or refusing, directory locked
 EXIT_NO_PLAN = 4  # no path / unsatisfiable precondition
 
 
@@ -47,6 +52,10 @@ def http_status(exc: InteroError) -> int:
     """The HTTP status for a domain error."""
     if isinstance(exc, StoreUnavailableError):
         return 503
+    if isinstance(exc, ResultLimitError | QueryMemoryError):
+        return 413  # the answer (or its evaluation) is larger than allowed: narrow the query
+    if isinstance(exc, QueryTimeoutError):
+        return 422  # not 408: clients retry 408 on their own, and the query would run again
     if isinstance(exc, InputError):
         return 400
     if isinstance(exc, ValidationError):

@@ -20,7 +20,13 @@ from kg import (
     Store,
     parse_rdf,
 )
-from kg.errors import QueryTimeoutError, ResultFormatError, ResultLimitError, StoreError
+from kg.errors import (
+    QueryMemoryError,
+    QueryTimeoutError,
+    ResultFormatError,
+    ResultLimitError,
+    StoreError,
+)
 from kg.store import QueryLimits, QueryOutcome
 from ontology.errors import InputError
 from ontology.namespaces import XSD
@@ -188,3 +194,17 @@ def test_limits_validate() -> None:
     with pytest.raises(InputError):
         QueryLimits(max_rows=-1)
     assert QueryLimits() == QueryLimits(timeout_s=30.0, max_rows=1_000_000)
+
+
+@pytest.mark.parametrize("where", ["disk", "memory"])
+def test_memory_limit_stops_a_growing_query(
+    tmp_path: Path, where: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("kg._bounded.QUERY_MEMORY", 256 << 20)
+    store = _cross_store(tmp_path / "store" if where == "disk" else None)
+    with pytest.raises(QueryMemoryError, match="more than 256 MiB") as info:
+        store.query_to(io.BytesIO(), RUNAWAY, format="csv", limits=QueryLimits(timeout_s=120))
+    assert isinstance(info.value, InputError)
+    outcome, _ = _run(store, SELECT + " LIMIT 3", "csv")  # an ordinary query still runs
+    assert outcome.rows == 3
+    store.close()
