@@ -58,7 +58,7 @@ def _case(store_dir: str, case: str, out_path: str, rows: int) -> None:
     if case.startswith("query_to:"):
         fmt = case.split(":", 1)[1]
         store = OxigraphStore(store_dir)
-        query = CROSS_CONSTRUCT if fmt == "ntriples" else CROSS
+        query = CROSS_CONSTRUCT + f" LIMIT {rows}" if fmt == "ntriples" else CROSS
         with Path(out_path).open("wb") as out:
             outcome = store.query_to(
                 out, query, format=fmt, limits=QueryLimits(timeout_s=None, max_rows=None)
@@ -164,14 +164,12 @@ def main() -> int:
             f"{'vs peer':>9}"
         )
         peer = _run_case(store_dir, "pyoxigraph:csv", tmp, rows)
-        cases = [
-            "query_to:csv",
-            "query_to:tsv",
-            "query_to:json",
-            "query_to:xml",
-            "query_to:ntriples",
-        ]
+        cases = ["query_to:csv", "query_to:tsv", "query_to:json", "query_to:xml"]
         results = {c: _run_case(store_dir, c, tmp, rows) for c in cases}
+        # CONSTRUCT: Oxigraph keeps every distinct triple to drop duplicates (not bounded here).
+        results[f"construct nt @{args.old_rows // 1000}k"] = _run_case(
+            store_dir, "query_to:ntriples", tmp, args.old_rows
+        )
         results["pyoxigraph:csv (peer)"] = peer
         results[f"old:select+csv @{args.old_rows // 1000}k"] = _run_case(
             store_dir, "old:select+csv", tmp, args.old_rows

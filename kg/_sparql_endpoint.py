@@ -172,6 +172,17 @@ def _term(obj: Mapping[str, Any]) -> Term:
     raise StoreError(f"unsupported term in the results: {obj!r}")
 
 
+_VIRTUOSO_PREFIX = re.compile(r"^Virtuoso \w+ Error (SP\d+): SPARQL compiler, line \d+: ")
+
+
+def _short_virtuoso(message: str) -> str:
+    """Virtuoso's compiler message without its code and line (the error carries the line)."""
+    match = _VIRTUOSO_PREFIX.match(message)
+    if match is None:
+        return message
+    return f"{message[match.end() :]} (Virtuoso {match.group(1)})"
+
+
 def _never_connected(exc: BaseException) -> bool:
     """Whether ``exc`` is a request that failed before reaching the server."""
     return isinstance(exc, StoreUnavailableError) and isinstance(exc.__cause__, httpx.ConnectError)
@@ -335,14 +346,18 @@ class SparqlEndpointStore:
         if status == 400:
             match = _LINE.search(message)
             raise QuerySyntaxError(
-                message, source=f"<{what}>", line=int(match.group(1)) if match else None
+                _short_virtuoso(message),
+                source=f"<{what}>",
+                line=int(match.group(1)) if match else None,
             )
         if status == 500 and message.startswith("Virtuoso"):
             # The server ran the request and rejected it: an error of the request, not an outage.
             if re.search(r"Error SP0\d\d", message):
                 match = _LINE.search(message)
                 raise QuerySyntaxError(
-                    message, source=f"<{what}>", line=int(match.group(1)) if match else None
+                    _short_virtuoso(message),
+                    source=f"<{what}>",
+                    line=int(match.group(1)) if match else None,
                 )
             raise StoreError(f"{url}: {what} failed: {message}")
         if status == 404:

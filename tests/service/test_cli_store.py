@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -584,3 +585,33 @@ def test_exit_code_rule_per_store_command(
     got, _, err = run(capsys, *place, *args)
     assert got == code, err
     assert text in err
+
+
+def test_ctrl_c_stops_a_running_query_and_its_child(tmp_path: Path) -> None:
+    store = str(tmp_path / "store")
+    data = tmp_path / "many.ttl"
+    data.write_text("".join(f"<{E}s{i}> <{E}p> {i} .\n" for i in range(3000)), encoding="utf-8")
+    assert intero("--store", store, "load", str(data)).returncode == 0
+    runaway = "SELECT * WHERE { ?a ?p ?o . ?b ?q ?r } ORDER BY DESC(?o) ?r"
+    proc = subprocess.Popen(
+        [str(INTERO), "--store", store, "--query-timeout", "120", "query", runaway],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    children: list[int] = []
+    deadline = time.monotonic() + 30
+    while not children and time.monotonic() < deadline:  # wait for the query's child
+        time.sleep(0.1)
+        path = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+        children = [int(c) for c in path.read_text().split()] if path.exists() else []
+    assert children, "the query child never started"
+    time.sleep(0.5)
+    started = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert time.monotonic() - started < 5
+    for pid in children:  # reaped: no process (or only a zombie) is left
+        status = Path(f"/proc/{pid}/status")
+        assert not status.exists() or "State:\tZ" in status.read_text()
