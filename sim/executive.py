@@ -72,6 +72,9 @@ if TYPE_CHECKING:
 logger = logging.getLogger(__name__)
 
 _EPS = 1e-9
+#: How long every robot may stand waiting for tasks the backend carries out itself (the twin's
+#: arm) before the run counts as stuck: unlike waits on robots, those can still end.
+BACKEND_PATIENCE_S = 300.0
 
 
 @dataclass(frozen=True)
@@ -454,6 +457,7 @@ class _Coordinator:
         self.completed: dict[str, float] = {}
         self.releases: list[WaitRelease] = []
         self.blocked: dict[str, str] = {}
+        self.backend_held: set[str] = set()  # waiting for a task the backend is carrying out
         self._last_inside: dict[tuple[str, Region], float | None] = {}
 
     def hook(self, robot: str) -> ReleaseHook:
@@ -486,6 +490,7 @@ class _Coordinator:
             done = self._backend_says(rule.completes) if rule is not None else None
             if done is False:
                 self.blocked[robot] = rule.cause if rule is not None else w.reason
+                self.backend_held.add(robot)
                 return False
             if done is None and t < max(w.end, arrival + w.duration) - _EPS:
                 return False
@@ -540,6 +545,8 @@ class _Coordinator:
         if isinstance(c, RegionFree):
             return all(self._cell(r, k) not in c.region for r in self.samplers if r != me)
         done = self._backend_says(c.tasks)
+        if done is False:
+            self.backend_held.add(me)
         if done is not None:
             return done
         done_by = k * self.dt + _EPS
@@ -591,6 +598,7 @@ def run_lockstep(
     stalled = 0
     while True:
         coordinator.blocked = {}
+        coordinator.backend_held = set()
         for rid in ids:
             samplers[rid].step()
         active = [rid for rid in ids if not samplers[rid].done]
@@ -605,7 +613,12 @@ def run_lockstep(
                 samplers[rid].observe(states[rid].s)
         if all(rid in coordinator.blocked and samplers[rid].waiting for rid in active):
             stalled += 1
-            if stalled >= 2:  # everyone stood still over two steps: nothing can change
+            # everyone stood still over two steps: nothing can change -- unless the backend is
+            # still carrying out a task someone waits for
+            patience = 2
+            if coordinator.backend_held & set(active):
+                patience = max(2, round(BACKEND_PATIENCE_S / dt))
+            if stalled >= patience:
                 held = "; ".join(f"{rid} ({coordinator.blocked[rid]})" for rid in active)
                 raise PlanningError(f"the robots' waits hold each other for good: {held}")
         else:

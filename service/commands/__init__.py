@@ -12,4 +12,5 @@ COMMAND_MODULES: tuple[str, ...] = (
     "service.commands.plan",
     "service.commands.masks",
     "service.commands.ingest",
+    "service.commands.sim",
 )

@@ -87,7 +87,7 @@ def _backend(name: str) -> Backend | None:
     if name == "kinematic":
         return None
     try:
-        from sim.pybullet.backend import PybulletBackend  # type: ignore[import-not-found]
+        from sim.pybullet.backend import PybulletBackend
     except ImportError as exc:
         raise InputError(
             f"backend {name!r} is not available here ({exc})", source="backend"
@@ -102,8 +102,10 @@ def simulate(
     *,
     out: Path | None = None,
     plots: bool = True,
+    backend: Backend | None = None,
 ) -> tuple[ControlRun, RunSummary]:
-    """Run ``req.plan``; with ``out``, save the run, ``summary.json`` and the plots there; with
+    """Run ``req.plan`` (on ``backend`` when given, else the one ``req.backend`` names); with
+    ``out``, save the run, ``summary.json`` and the plots there; with
     ``req.store_events``, write its interventions, dissonance events, alerts and collisions.
 
     Raises
@@ -123,7 +125,7 @@ def simulate(
         params=control_params(req),
         site=site,
         blocked=blocked,
-        backend=_backend(req.backend),
+        backend=backend if backend is not None else _backend(req.backend),
     )
     summary = run.summary()
     if out is not None:

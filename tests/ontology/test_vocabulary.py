@@ -226,6 +226,8 @@ QUANTITY_UNITS = {
     "confidence": UNIT.UNITLESS,
     "peakDissonance": UNIT.UNITLESS,
     "meanDissonance": UNIT.UNITLESS,
+    "rollingResistance": UNIT.UNITLESS,
+    "lateralFriction": UNIT.UNITLESS,
 }
 
 

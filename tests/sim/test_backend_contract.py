@@ -17,9 +17,13 @@ from kg.trajectory import RobotParams
 from planner.plan import Plan
 from sim.backend import Backend, RobotCommand, RobotState
 from sim.kinematic import KinematicBackend
+from sim.pybullet.backend import PybulletBackend
 from tests.sim.plandoc import plan_of
 
-BACKENDS: list[object] = [pytest.param(KinematicBackend, id="kinematic")]
+BACKENDS: list[object] = [
+    pytest.param(KinematicBackend, id="kinematic"),
+    pytest.param(PybulletBackend, id="pybullet", marks=pytest.mark.sim),
+]
 
 FRAME = GridFrame(rows=8, cols=8, resolution=0.5, origin=(1.0, -2.0))
 DT = 0.1
@@ -67,12 +71,13 @@ def test_reset_puts_every_robot_at_its_start(backend: Backend) -> None:
     for r in PLAN.robots:
         st = states[r.robot]
         start = FRAME.center(r.cells[0])
-        assert st.s == 0.0
-        assert (st.pose.x, st.pose.y) == pytest.approx((start.x, start.y), abs=1e-6)
-        assert st.v == pytest.approx(0.0, abs=1e-9)
+        assert st.s == pytest.approx(0.0, abs=_tol(backend))
+        # a physics backend measures where the robot settled: within its tolerance
+        assert (st.pose.x, st.pose.y) == pytest.approx((start.x, start.y), abs=_tol(backend))
+        assert st.v == pytest.approx(0.0, abs=1e-9 + 0.01 * _tol(backend))
     # a second reset starts over
     backend.step({"a": RobotCommand(1.0)}, DT)
-    assert backend.reset(PLAN, None)["a"].s == 0.0
+    assert backend.reset(PLAN, None)["a"].s == pytest.approx(0.0, abs=_tol(backend))
 
 
 def test_step_moves_along_the_path_by_v_dt_and_never_back(backend: Backend) -> None:

@@ -1,0 +1,80 @@
+"""``intero sim handover`` and ``intero sim load`` end to end, in process, DIRECT."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from kg import OxigraphStore
+from service.cli import main
+
+pytestmark = pytest.mark.sim
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+YARD = "https://example.org/site/harbour-yard#yard"
+REPLAY_FIELDS = {"trial", "t", "v", "w", "v_robot", "v_human", "x", "y", "yaw", "context"}
+
+
+def test_sim_handover_on_the_harbour_yard(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    store = tmp_path / "store"
+    assert main(["--store", str(store), "load", str(DATA / "harbour_yard.ttl")]) == 0
+    capsys.readouterr()
+    out = tmp_path / "run"
+    args = ["--store", str(store), "sim", "handover", "--site", YARD]
+    args += ["--plan", str(DATA / "harbour_yard_plan.json"), "--out", str(out), "--no-plots"]
+    assert main(args) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert json.loads(capsys.readouterr().out) == summary
+    for key in (
+        "success",
+        "collisions",
+        "min_distance_m",
+        "alerts",
+        "dissonance",
+        "sim_seconds",
+        "wall_seconds",
+        "robots",
+    ):
+        assert key in summary, key
+    assert {"mean", "peak", "events"} <= set(summary["dissonance"])
+    assert summary["success"] is True
+    assert summary["twin"]["outcome"][0]["carrier"] == "tug2"
+    assert summary["sim_seconds"] > 20 and summary["twin"]["real_time_factor_cpu"] > 1
+    lines = [json.loads(x) for x in (out / "log.jsonl").read_text().splitlines()]
+    assert {ln["context"]["robot"] for ln in lines} == {"tug1", "tug2"}
+    assert all(set(ln) >= REPLAY_FIELDS for ln in lines)
+    assert any("wheels" in ln and "arms" in ln for ln in lines)
+    events = [json.loads(x)["event"] for x in (out / "twin_events.jsonl").read_text().splitlines()]
+    assert events[:2] == ["grasped", "picked"] and "placed" in events
+    # the run's events are in the store
+    st = OxigraphStore(store)
+    try:
+        query = "PREFIX intero: <https://w3id.org/intero/ns#> SELECT ?r { ?r a intero:ControlRun }"
+        rows = st.select(query).rows
+    finally:
+        st.close()
+    assert rows
+
+
+def test_sim_handover_needs_a_plan_for_another_site(tmp_path: Path) -> None:
+    store = tmp_path / "store"
+    assert main(["--store", str(store), "load", str(DATA / "harbour_yard.ttl")]) == 0
+    code = main(
+        ["--store", str(store), "sim", "handover", "--site", YARD, "--out", str(tmp_path / "o")]
+    )
+    assert code == 2
+
+
+def test_sim_load_compares_balanced_and_naive(tmp_path: Path) -> None:
+    out = tmp_path / "load"
+    assert main(["sim", "load", "--out", str(out)]) == 0
+    doc = json.loads((out / "summary.json").read_text())
+    assert doc["balanced"]["plan"]["offset_m"] < doc["first_fit"]["plan"]["offset_m"]
+    for name in ("balanced", "first_fit"):
+        run = doc[name]["run"]
+        assert {"max_tilt_deg", "max_shift_m", "tipped", "slid"} <= set(run)
+    assert (out / "layouts.png").stat().st_size > 1000
