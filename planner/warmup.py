@@ -7,7 +7,7 @@ build). It
    ``planner/_astar_aot*.so`` and records the source hash in ``planner/_astar_aot.hash`` (a later
    edit of the kernels makes the build stale, and :mod:`planner.astar` falls back to the JIT);
 2. runs the JIT kernels once so numba's on-disk cache holds them too (the fallback path), and
-   the multi-robot space-time kernels likewise.
+   the multi-robot space-time kernels and the LaCAM kernels (:mod:`planner.lacam`) likewise.
 
 Without a C compiler step 1 fails with a warning and the JIT path is used.
 """
@@ -80,11 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     from planner import spacetime
 
     spacetime.warm_up()
+    from planner import lacam
+
+    lacam.warm_up()
     t3 = time.perf_counter()
     sys.stdout.write(
         f"planner kernels: ahead-of-time build {'done' if built else 'skipped'} "
         f"({t1 - t0:.1f} s), JIT cache warm ({jit_seconds:.1f} s), active backend: {backend}; "
-        f"space-time kernels cached ({t3 - t2:.1f} s)\n"
+        f"space-time and LaCAM kernels cached ({t3 - t2:.1f} s)\n"
     )
     return 0
 

@@ -83,9 +83,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     multi.add_argument("--time-limit", type=float, metavar="S", help="planning time limit (s)")
     multi.add_argument(
         "--method",
-        choices=("pp", "cbs"),
+        choices=("pp", "cbs", "lacam"),
         help="pp: prioritized space-time A* (default); cbs: conflict-based search, optimal sum of"
-        " costs for small teams of point agents (with --agents)",
+        " costs for small teams of point agents (with --agents); lacam: LaCAM* for large teams"
+        " of point agents (with --agents)",
     )
     p.set_defaults(func=run)
 
@@ -193,9 +194,10 @@ def run(args: argparse.Namespace, ctx: CliContext) -> int:
         raise_if(not (args.weight >= 1.0), f"must be >= 1, got {args.weight}", "--weight")
         gm, layers = load_layers(args, ctx)
         return _run_scen(args, ctx, gm, layers)
-    if args.method == "cbs" and args.robots is None:
+    if args.method in ("cbs", "lacam") and args.robots is None:
         raise InputError(
-            "--method cbs plans MAPF instances: use it with --scen --agents", source="--method"
+            f"--method {args.method} plans MAPF instances: use it with --scen --agents",
+            source="--method",
         )
     request = _request(args)
     doc = plan(ctx.store, request)

@@ -30,7 +30,7 @@ class PlanRequest(BaseModel):
     use_knowledge: bool = True
     connectivity: Literal[4, 8] = 8
     weight: Annotated[float, Field(ge=1, allow_inf_nan=False)] = 1.0
-    method: Literal["pp", "cbs"] = "pp"
+    method: Literal["pp", "cbs", "lacam"] = "pp"
     time_limit: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
 
     @model_validator(mode="after")

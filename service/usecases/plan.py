@@ -148,9 +148,9 @@ def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
 
 def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
     assert req.robots is not None
-    if req.method == "cbs":
+    if req.method in ("cbs", "lacam"):
         raise InputError(
-            "CBS plans point agents only; site robots have footprints and tasks: use pp",
+            f"{req.method} plans point agents only; site robots have footprints and tasks: use pp",
             source="--method",
         )
     if req.map is not None and any(r.task for r in req.robots):
@@ -251,14 +251,25 @@ def plan_mapf(
                 source=scen_file,
                 line=e.line,
             )
-    result = solve_mapf(
-        ~gm.blocked,
-        [e.start for e in chosen],
-        [e.goal for e in chosen],
-        connectivity=connectivity,
-        time_limit=MAPF_TIME_LIMIT_S if time_limit is None else time_limit,
-        method=method,
-    )
+    if method == "lacam":
+        from planner.lacam import solve_lacam
+
+        result = solve_lacam(
+            ~gm.blocked,
+            [e.start for e in chosen],
+            [e.goal for e in chosen],
+            connectivity=connectivity,
+            time_limit=MAPF_TIME_LIMIT_S if time_limit is None else time_limit,
+        )
+    else:
+        result = solve_mapf(
+            ~gm.blocked,
+            [e.start for e in chosen],
+            [e.goal for e in chosen],
+            connectivity=connectivity,
+            time_limit=MAPF_TIME_LIMIT_S if time_limit is None else time_limit,
+            method=method,
+        )
     logger.info(
         "%d agents: makespan %d, sum of costs %d, %.3f s",
         n,
