@@ -18,7 +18,7 @@ trains and no rotations of cycles); with ``following = True`` it may, which is L
 
 from __future__ import annotations
 
-__all__ = ["bfs_distances", "lacam_search", "lns_refine", "pibt_step"]
+__all__ = ["bfs_distances", "lacam_search", "lns_refine", "pibt_step", "scatter_paths"]
 
 import time
 
@@ -181,15 +181,18 @@ def _pibt(
     cand_key: npt.NDArray[np.float64],
     following: bool,
     swap: bool,
+    snext: I32Arr,
 ) -> bool:
     u0 = q_from[i]
+    # the next cell of the agent's scatter path (SUO), tried first when there is one
+    pref = snext[i, u0] if snext.shape[0] > 1 else -1
     n_c = deg[u0] + 1
     # candidates: the neighbours and staying, by distance to the goal, random tie-breaks
     for k in range(deg[u0]):
         v = nbr[u0, k]
         cand_v[i, k] = v
         cand_k[i, k] = k
-        cand_key[i, k] = dist[i, v] + np.random.random()
+        cand_key[i, k] = -1.0 if v == pref else dist[i, v] + np.random.random()
     cand_v[i, n_c - 1] = u0
     cand_k[i, n_c - 1] = -1
     cand_key[i, n_c - 1] = dist[i, u0] + np.random.random()
@@ -276,6 +279,7 @@ def _pibt(
                 cand_key,
                 following,
                 swap,
+                snext,
             )
         ):
             continue  # priority inheritance failed: j could not make room; v stays reserved
@@ -321,6 +325,7 @@ def pibt_step(
     cand_key: npt.NDArray[np.float64],
     following: bool,
     swap: bool,
+    snext: I32Arr,
 ) -> bool:
     """Fill the undecided entries (``-1``) of ``q_to`` by PIBT in ``order``; False when the
     constraints already in ``q_to`` conflict or an agent finds no cell. ``occ_now`` and
@@ -361,6 +366,7 @@ def pibt_step(
                 cand_key,
                 following,
                 swap,
+                snext,
             ):
                 ok = False
                 break
@@ -438,6 +444,172 @@ def _grow_f32(a: F32Arr, n: int) -> F32Arr:
 
 
 @nb.njit(cache=True)
+def scatter_paths(
+    starts: I32Arr,
+    goals: I32Arr,
+    nbr: I32Arr,
+    deg: I32Arr,
+    dist: I32Arr,
+    margin: int,
+    seed: int,
+    deadline: float,
+) -> I32Arr:
+    """SUO (Han & Yu 2022, as in LaCAM3): ``snext[i, v]``, the cell after ``v`` on a path of
+    agent ``i`` at most ``margin`` longer than its shortest one that meets the others' paths
+    least (``-1`` off the path).
+
+    Each agent's path minimises (collisions, length) against the paths of the others; rounds
+    over all agents in random order repeat while the collision count falls.
+    """
+    np.random.seed(seed)
+    n = starts.shape[0]
+    n_cells = nbr.shape[0]
+    horizon = 0
+    for i in range(n):
+        horizon = max(horizon, dist[i, starts[i]] + margin + 2)
+    cnt = np.zeros((horizon, n_cells), dtype=np.int16)
+    who = np.full((horizon, n_cells), -1, dtype=np.int32)
+    goal_owner = np.full(n_cells, -1, dtype=np.int32)
+    goal_t = np.full(n_cells, -1, dtype=np.int32)
+    paths = np.full((n, horizon), -1, dtype=np.int32)
+    plen = np.zeros(n, dtype=np.int32)  # number of cells, 0 = none yet
+    parent = np.full(n_cells, -1, dtype=np.int32)
+    closed = np.zeros(n_cells, dtype=np.int32)
+    stamp = 0
+    cap = 1 << 12
+    hk = np.empty(cap, dtype=np.int64)
+    hv = np.empty(cap, dtype=np.int32)
+    pool_v = np.empty(cap, dtype=np.int32)
+    pool_g = np.empty(cap, dtype=np.int32)
+    pool_c = np.empty(cap, dtype=np.int32)
+    pool_p = np.empty(cap, dtype=np.int32)
+    last_cc = -1
+    loop = 0
+    while True:
+        loop += 1
+        order = np.random.permutation(n)
+        expired = False
+        for idx in range(n):
+            if (idx & 15) == 0 and _now() > deadline:
+                expired = True
+                break
+            i = order[idx]
+            # take the agent's own path out
+            for t in range(plen[i]):
+                v = paths[i, t]
+                cnt[t, v] -= 1
+                if who[t, v] == i:
+                    who[t, v] = -1
+            if plen[i] > 0:
+                goal_owner[goals[i]] = -1
+                goal_t[goals[i]] = -1
+            stamp += 1
+            ub = dist[i, starts[i]] + margin
+            size = 0
+            n_pool = 1
+            pool_v[0] = starts[i]
+            pool_g[0] = 0
+            pool_c[0] = 0
+            pool_p[0] = -1
+            _heap_push(hk, hv, size, int(dist[i, starts[i]]) << 21, 0)
+            size += 1
+            found = -1
+            while size > 0:
+                x = _heap_pop(hk, hv, size)
+                size -= 1
+                v = pool_v[x]
+                if closed[v] == stamp:
+                    continue
+                closed[v] = stamp
+                parent[v] = pool_p[x]
+                if v == goals[i]:
+                    found = x
+                    break
+                gv = pool_g[x]
+                t1 = gv + 1
+                if n_pool + 8 > cap or size + 8 > cap:
+                    cap *= 2
+                    hv = _grow_i32(hv, cap)
+                    pool_v = _grow_i32(pool_v, cap)
+                    pool_g = _grow_i32(pool_g, cap)
+                    pool_c = _grow_i32(pool_c, cap)
+                    pool_p = _grow_i32(pool_p, cap)
+                    hk2 = np.empty(cap, dtype=np.int64)
+                    hk2[:size] = hk[:size]
+                    hk = hk2
+                for k in range(deg[v]):
+                    u = nbr[v, k]
+                    if u == starts[i] or closed[u] == stamp or dist[i, u] + t1 > ub:
+                        continue
+                    c = pool_c[x]
+                    if t1 < horizon:
+                        c += cnt[t1, u]
+                        a = who[t1, v]
+                        if a >= 0 and who[gv, u] == a:
+                            c += 1  # would swap with agent a
+                    o = goal_owner[u]
+                    if o >= 0 and t1 > goal_t[u]:
+                        c += 1  # through another agent's goal after it arrived
+                    pool_v[n_pool] = u
+                    pool_g[n_pool] = t1
+                    pool_c[n_pool] = c
+                    pool_p[n_pool] = v
+                    key = (int(min(c, (1 << 20) - 1)) << 42) | (int(t1 + dist[i, u]) << 21) | u
+                    _heap_push(hk, hv, size, key, n_pool)
+                    size += 1
+                    n_pool += 1
+            if found >= 0:
+                length = pool_g[found] + 1
+                v = goals[i]
+                for t in range(length - 1, -1, -1):
+                    paths[i, t] = v
+                    v = parent[v]
+                plen[i] = length
+            for t in range(plen[i]):
+                v = paths[i, t]
+                cnt[t, v] += 1
+                who[t, v] = i
+            if plen[i] > 0:
+                goal_owner[goals[i]] = i
+                goal_t[goals[i]] = plen[i] - 1
+        cc = 0
+        for i in range(n):
+            for t in range(plen[i]):
+                cc += cnt[t, paths[i, t]] - 1
+        if expired or cc == 0 or (loop >= 2 and cc >= last_cc):
+            break
+        last_cc = cc
+    snext = np.full((n, n_cells), -1, dtype=np.int32)
+    for i in range(n):
+        for t in range(plen[i] - 1):
+            snext[i, paths[i, t]] = paths[i, t + 1]
+    return snext
+
+
+@nb.njit(cache=True)
+def _chain_soc(node_c: I32Arr, node_parent: I32Arr, last: int, goals: I32Arr) -> int:
+    """The sum of costs (arrival times) of the configurations from the root to ``last``."""
+    n = goals.shape[0]
+    arrival = np.zeros(n, dtype=np.int64)
+    done = np.zeros(n, dtype=np.bool_)
+    depth = 0
+    x = last
+    while x >= 0:
+        depth += 1
+        x = node_parent[x]
+    t = depth - 1
+    x = last
+    while x >= 0:
+        for i in range(n):
+            if not done[i] and node_c[x * n + i] != goals[i]:
+                done[i] = True
+                arrival[i] = t + 1
+        t -= 1
+        x = node_parent[x]
+    return int(arrival.sum())
+
+
+@nb.njit(cache=True)
 def lacam_search(
     starts: I32Arr,
     goals: I32Arr,
@@ -449,12 +621,14 @@ def lacam_search(
     following: bool,
     swap: bool,
     pibt_num: int,
+    snext: I32Arr,
     seed: int,
     deadline: float,
     star_seconds: float,
     max_entries: int,
 ) -> tuple[I32Arr, int, float, int, int]:
-    """LaCAM*: ``(configs, first_cost, first_time, nodes, status)``.
+    """LaCAM*: ``(configs, first_cost, first_time, nodes, status)``, ``first_cost`` the sum of
+    costs of the first solution.
 
     ``configs`` is the best solution found, one configuration per row from the starts to the
     goals (no rows when none was found). After the first solution the search goes on improving
@@ -565,7 +739,7 @@ def lacam_search(
                     break
             if at_goal:
                 goal_node = h_id
-                first_cost = node_g[h_id]
+                first_cost = _chain_soc(node_c, node_parent, goal_node, goals)
                 first_time = _now()
                 star_end = first_time + star_seconds
                 if star_seconds <= 0.0 or first_time > deadline:
@@ -635,6 +809,7 @@ def lacam_search(
                 cand_key,
                 following,
                 swap,
+                snext,
             ):
                 continue
             f = 0
@@ -995,7 +1170,7 @@ def lns_refine(
     rounds = 0
     improved = 0
     idle = 0
-    gmax = max(1, min(max_group, n // 4 if n >= 4 else 1))
+    gmax = max(1, min(max_group, n // 4 if n >= 16 else n))
     while idle < patience:
         if (rounds & 7) == 0 and _now() > deadline:
             break

@@ -59,6 +59,8 @@ _ORTHOGONAL = ((-1, 0), (1, 0), (0, -1), (0, 1))
 _DIAGONAL = ((-1, -1), (-1, 1), (1, -1), (1, 1))
 #: The node store of the configuration search holds at most this many cells (x 12 bytes).
 _MAX_ENTRIES = 1 << 24
+#: How much longer than its shortest path an agent's scatter path may be (LaCAM3's default).
+_SCATTER_MARGIN = 10
 #: Share of the refinement time spent in LaCAM* before the neighbourhood search takes over.
 _STAR_SHARE = 0.25
 
@@ -165,6 +167,8 @@ def run_lacam(
     allow_following: bool = True,
     seed: int = 0,
     pibt_runs: int = 1,
+    star_share: float = _STAR_SHARE,
+    scatter: bool = True,
 ) -> LacamRun:
     """:func:`solve_lacam` with statistics of the search (for the bench)."""
     warm_up()
@@ -186,7 +190,13 @@ def run_lacam(
         )
     deadline = t0 + time_limit
     refine = max(0.0, refine_seconds)
-    configs, _first_g, first_time, nodes, status = kern.lacam_search(
+    if scatter and n > 1:
+        # paths that keep out of each other's way, PIBT's first choice (LaCAM3's SUO)
+        half = time.perf_counter() + (deadline - time.perf_counter()) / 2
+        snext = kern.scatter_paths(s, g, graph.nbr, graph.deg, dist, _SCATTER_MARGIN, seed, half)
+    else:
+        snext = np.full((1, 1), -1, dtype=np.int32)
+    configs, first_cost, first_time, nodes, status = kern.lacam_search(
         s,
         g,
         graph.nbr,
@@ -197,9 +207,10 @@ def run_lacam(
         allow_following,
         True,
         max(1, pibt_runs),
+        snext,
         seed,
         deadline,
-        refine * _STAR_SHARE,
+        refine * star_share,
         _MAX_ENTRIES,
     )
     if configs.shape[0] == 0:
@@ -211,7 +222,6 @@ def run_lacam(
         raise MapfUnsolvedError(f"LaCAM found no plan for {n} agents: {why}")
     first_seconds = first_time - t0
     paths_v, costs = _agent_paths(configs, g)
-    first_cost = int(costs.sum())
     rounds: int = 0
     improved: int = 0
     lns_deadline = min(deadline, first_time + refine)
