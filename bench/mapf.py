@@ -18,15 +18,32 @@ on the same instances, so the last column is prioritized planning's suboptimalit
 medians of ``--repeats`` runs per instance. No published MAPF solver is installable here from
 PyPI for comparison (``cbs-mapf`` solves the anonymous variant), so none is run.
 
-Run: ``.venv/bin/python bench/mapf.py [--connectivity 8] [--agents 2,5,10,20,30,40,50]``.
+LaCAM suite (``--suites lacam``): intero's LaCAM* (:mod:`planner.lacam`) against LaCAM3
+(C++, Okumura; source in ``../shared/peers/lacam3/``, copied to a temporary folder and built
+with cmake and ``g++ -j2``; skipped with a message where cmake or g++ is missing), both
+4-connected, one thread, on ``random-32-32-20`` with ``random-1`` (the first N agents) and on
+``den520d`` with seeded random start/goal pairs on its largest 4-connected component (written
+as a ``.scen`` file for LaCAM3, so both solve the same instance). LaCAM3 runs with ``-t``
+``--lacam3-limit`` (1 s) and reports its first-solution time and final sum of costs; intero
+gets a 10 s limit to find a first solution and ``--lacam3-limit`` seconds to refine it. Also
+beside them: prioritized planning (``--pp-limit``) and CBS (up to ``--cbs-max`` agents) on the
+same instances, and the lower bound (the sum of the agents' BFS distances). Every intero
+solution is checked by ``planner.validate_plan``. Times and costs are medians of
+``--repeats`` runs (seeds 0, 1, ...).
+
+Run: ``.venv/bin/python bench/mapf.py [--suites pp,lacam] [--connectivity 8]
+[--agents 2,5,10,20,30,40,50] [--lacam-agents 20,50,100,200,300,400]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import platform
+import shutil
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -37,13 +54,17 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from kg.gridmap import load_map  # noqa: E402
+from planner._lacam_kernels import bfs_distances  # noqa: E402
 from planner.errors import MapfUnsolvedError  # noqa: E402
+from planner.lacam import lacam_graph, run_lacam  # noqa: E402
+from planner.lacam import warm_up as lacam_warm_up  # noqa: E402
 from planner.mapf import independent_paths, solve_mapf  # noqa: E402
 from planner.scenario import read_scenario  # noqa: E402
 from planner.spacetime import warm_up  # noqa: E402
 from planner.validate_plan import plan_conflicts  # noqa: E402
 
 DATA = ROOT / ".." / "shared" / "data" / "movingai"
+PEER = ROOT / ".." / "shared" / "peers" / "lacam3"
 
 Cell = tuple[int, int]
 
@@ -169,7 +190,7 @@ def run_row(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--agents", default="2,5,10,20,30,40,50")
     ap.add_argument("--connectivity", type=int, default=8, choices=(4, 8))
     ap.add_argument("--time-limit", type=float, default=1.0)
@@ -179,7 +200,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--cbs-max", type=int, default=10, help="also run CBS (optimal SoC) up to this many agents"
     )
+    ap.add_argument("--suites", default="pp,lacam", help="pp (with CBS), lacam (vs LaCAM3)")
+    ap.add_argument("--lacam-agents", default="20,50,100,200,300,400")
+    ap.add_argument("--lacam-maps", default="random-32-32-20,den520d")
+    ap.add_argument("--lacam3-limit", type=float, default=1.0)
+    ap.add_argument("--pp-limit", type=float, default=10.0)
     args = ap.parse_args(argv)
+    if "pp" in args.suites:
+        pp_suite(args)
+    if "lacam" in args.suites:
+        lacam_suite(args)
+    return 0
+
+
+def pp_suite(args: argparse.Namespace) -> None:
     warm_up()
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
@@ -238,7 +272,242 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['ind_ok']:>6}/{r['instances']:<6} | {r['cbs']:>26}"
         )
     print(f"total {time.perf_counter() - t0:.1f} s")
-    return 0
+
+
+# -- LaCAM suite -----------------------------------------------------------------------------
+
+
+def build_lacam3(workdir: Path) -> Path | None:
+    """LaCAM3 built in ``workdir``; None (and a message) when that is not possible."""
+    missing = [tool for tool in ("cmake", "g++", "make") if shutil.which(tool) is None]
+    if missing:
+        print(f"LaCAM3 skipped: {', '.join(missing)} not found")
+        return None
+    if not PEER.exists():
+        print(f"LaCAM3 skipped: {PEER} is absent")
+        return None
+    src = workdir / "lacam3"
+    shutil.copytree(PEER, src)
+    t0 = time.perf_counter()
+    try:
+        for cmd in (
+            ["cmake", "-B", "build", "-DCMAKE_BUILD_TYPE=Release"],
+            ["make", "-C", "build", "-j2", "main"],
+        ):
+            subprocess.run(cmd, cwd=src, check=True, capture_output=True, timeout=900)
+    except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as exc:
+        print(f"LaCAM3 skipped: the build failed ({exc})")
+        return None
+    gxx = subprocess.run(["g++", "--version"], capture_output=True, text=True, check=False)
+    print(
+        f"LaCAM3 (Kei18/lacam3 1a269b7) built in {time.perf_counter() - t0:.0f} s with "
+        f"{gxx.stdout.splitlines()[0] if gxx.stdout else 'g++'}"
+    )
+    return src / "build" / "main"
+
+
+def run_lacam3(
+    binary: Path, map_file: Path, scen: Path, n: int, limit: float, seed: int, out: Path
+) -> dict[str, float] | None:
+    """LaCAM3's ``result.txt`` keys as numbers; None when it did not solve."""
+    cmd = [
+        str(binary), "-m", str(map_file), "-i", str(scen), "-N", str(n), "-t", f"{limit:g}",
+        "-s", str(seed), "--no-multi-thread", "-o", str(out),
+    ]  # fmt: skip
+    subprocess.run(cmd, capture_output=True, check=False, timeout=120 + 2 * limit)
+    if not out.exists():
+        return None
+    values: dict[str, float] = {}
+    for line in out.read_text(encoding="utf-8").splitlines():
+        key, _, value = line.partition("=")
+        try:
+            values[key] = float(value)
+        except ValueError:
+            continue
+    out.unlink()
+    return values if values.get("solved") == 1 else None
+
+
+def largest_component_instance(
+    free: np.ndarray, n: int, seed: int
+) -> tuple[list[Cell], list[Cell]]:
+    """``n`` distinct starts and ``n`` distinct goals drawn (seeded) from the largest
+    4-connected component."""
+    graph = lacam_graph(free, connectivity=4)
+    label = np.full(len(graph.cells), -1, dtype=np.int64)
+    sizes: list[int] = []
+    for root in range(len(graph.cells)):
+        if label[root] >= 0:
+            continue
+        comp = len(sizes)
+        label[root] = comp
+        stack = [root]
+        size = 0
+        while stack:
+            v = stack.pop()
+            size += 1
+            for k in range(int(graph.deg[v])):
+                w = int(graph.nbr[v, k])
+                if label[w] < 0:
+                    label[w] = comp
+                    stack.append(w)
+        sizes.append(size)
+    big = int(np.argmax(sizes))
+    cells = graph.cells[label == big]
+    rng = np.random.default_rng(seed)
+    pick_s = rng.choice(len(cells), size=n, replace=False)
+    pick_g = rng.choice(len(cells), size=n, replace=False)
+    starts = [(int(cells[i, 0]), int(cells[i, 1])) for i in pick_s]
+    goals = [(int(cells[i, 0]), int(cells[i, 1])) for i in pick_g]
+    return starts, goals
+
+
+def write_scen(
+    path: Path, map_name: str, shape: tuple[int, int], pairs: list[tuple[Cell, Cell]]
+) -> None:
+    rows, cols = shape
+    lines = ["version 1"]
+    for (sr, sc), (gr, gc) in pairs:
+        lines.append(f"0\t{map_name}\t{cols}\t{rows}\t{sc}\t{sr}\t{gc}\t{gr}\t0")
+    path.write_text("\n".join(lines) + "\n", encoding="ascii")
+
+
+def _median(values: list[float]) -> float:
+    return statistics.median(values) if values else float("nan")
+
+
+def lacam_suite(args: argparse.Namespace) -> None:
+    lacam_warm_up()
+    warm_up()
+    ns = [int(x) for x in args.lacam_agents.split(",")]
+    print(
+        f"LaCAM suite: python {platform.python_version()}, numpy {np.__version__}, numba "
+        f"{numba.__version__}; 4-connected; LaCAM3 -t {args.lacam3_limit:g} --no-multi-thread; "
+        f"intero lacam: 10 s to a first solution + {args.lacam3_limit:g} s refinement; "
+        f"medians of {args.repeats} runs"
+    )
+    with tempfile.TemporaryDirectory(prefix="lacam3-") as tmp:
+        work = Path(tmp)
+        binary = build_lacam3(work)
+        header = (
+            f"{'map':<16} {'N':>3} | {'L3 first ms':>11} {'L3 SoC':>7} | {'lacam first ms':>14} "
+            f"{'lacam SoC':>9} {'ratio':>6} {'following off':>13} | {'PP SoC':>7} {'PP s':>6} "
+            f"{'CBS SoC':>7} | {'LB':>6}"
+        )
+        lines: list[str] = []
+        for name in args.lacam_maps.split(","):
+            map_file = DATA / f"{name}.map"
+            if not map_file.exists():
+                print(f"skipping {name}: {map_file} is absent")
+                continue
+            free = ~load_map(map_file).blocked
+            if name == "random-32-32-20":
+                scen = DATA / "random-32-32-20-random-1.scen"
+                entries = read_scenario(scen)
+                all_pairs = [(e.start, e.goal) for e in entries]
+            else:
+                starts, goals = largest_component_instance(free, max(ns), seed=520)
+                all_pairs = list(zip(starts, goals, strict=True))
+                scen = work / f"{name}-seeded.scen"
+                write_scen(scen, map_file.name, free.shape, all_pairs)
+            for n in ns:
+                if n > len(all_pairs):
+                    continue
+                starts = [p[0] for p in all_pairs[:n]]
+                goals = [p[1] for p in all_pairs[:n]]
+                lines.append(
+                    lacam_row(args, name, free, map_file, scen, binary, work, starts, goals)
+                )
+                if len(lines) == 1:
+                    print(header)
+                print(lines[-1], flush=True)
+        print()
+        print(header)
+        print("-" * len(header))
+        for line in lines:
+            print(line)
+        print(
+            "ratio = lacam SoC / LaCAM3 SoC; following off = lacam SoC with allow_following="
+            "False; LB = sum of BFS distances (each agent alone)"
+        )
+
+
+def lacam_row(
+    args: argparse.Namespace,
+    name: str,
+    free: np.ndarray,
+    map_file: Path,
+    scen: Path,
+    binary: Path | None,
+    work: Path,
+    starts: list[Cell],
+    goals: list[Cell],
+) -> str:
+    n = len(starts)
+    limit = args.lacam3_limit
+    l3_first: list[float] = []
+    l3_soc: list[float] = []
+    if binary is not None:
+        for seed in range(args.repeats):
+            res = run_lacam3(binary, map_file, scen, n, limit, seed, work / "result.txt")
+            if res is not None:
+                l3_first.append(res["comp_time_initial_solution"])
+                l3_soc.append(res["soc"])
+    first: list[float] = []
+    soc: list[float] = []
+    soc_nf: list[float] = []
+    for seed in range(args.repeats):
+        for following in (True, False):
+            try:
+                run = run_lacam(
+                    free,
+                    starts,
+                    goals,
+                    connectivity=4,
+                    time_limit=10.0,
+                    refine_seconds=limit,
+                    allow_following=following,
+                    seed=seed,
+                )
+            except MapfUnsolvedError:
+                continue
+            if plan_conflicts(free, run.result.paths, connectivity=4):
+                print(f"  INVALID lacam plan: {name} N={n} seed {seed} following {following}")
+                continue
+            if following:
+                first.append(run.first_seconds * 1000)
+                soc.append(run.result.sum_of_costs)
+            else:
+                soc_nf.append(run.result.sum_of_costs)
+    graph = lacam_graph(free, connectivity=4)
+    goal_v = np.array([graph.index[c] for c in goals], dtype=np.int32)
+    start_v = np.array([graph.index[c] for c in starts], dtype=np.int32)
+    lower = int(bfs_distances(graph.nbr, graph.deg, goal_v)[np.arange(n), start_v].sum())
+    pp = "-"
+    pp_s = "-"
+    try:
+        res_pp = solve_mapf(free, starts, goals, connectivity=4, time_limit=args.pp_limit)
+        if not plan_conflicts(free, res_pp.paths, connectivity=4):
+            pp, pp_s = str(res_pp.sum_of_costs), f"{res_pp.seconds:.2f}"
+    except MapfUnsolvedError:
+        pp_s = f">{args.pp_limit:g}"
+    cbs = "-"
+    if n <= args.cbs_max:
+        try:
+            res_cbs = solve_mapf(free, starts, goals, connectivity=4, time_limit=10.0, method="cbs")
+            cbs = str(res_cbs.sum_of_costs)
+        except MapfUnsolvedError:
+            cbs = "none"
+    l3f = f"{_median(l3_first):.0f}" if l3_first else "-"
+    l3s = f"{_median(l3_soc):.0f}" if l3_soc else "-"
+    ratio = f"{_median(soc) / _median(l3_soc):.3f}" if soc and l3_soc else "-"
+    return (
+        f"{name:<16} {n:>3} | {l3f:>11} {l3s:>7} | "
+        f"{(f'{_median(first):.1f}' if first else 'none'):>14} "
+        f"{(f'{_median(soc):.0f}' if soc else '-'):>9} {ratio:>6} "
+        f"{(f'{_median(soc_nf):.0f}' if soc_nf else 'none'):>13} | {pp:>7} {pp_s:>6} "
+        f"{cbs:>7} | {lower:>6}"
+    )
 
 
 if __name__ == "__main__":

@@ -251,6 +251,33 @@ def _pibt(
         j = occ_now[v]
         if j != NO_AGENT and j != i:
             if not following:
+                if c == 0 and q_to[j] == NO_AGENT:
+                    # i may not enter v this step: push its occupant away so that it can next
+                    # step (v marked taken, so j must leave or fail)
+                    occ_next[v] = i
+                    q_to[i] = u0  # i counts as decided while j moves: j must not push i
+                    _pibt(
+                        j,
+                        q_from,
+                        q_to,
+                        occ_now,
+                        occ_next,
+                        nbr,
+                        deg,
+                        cross_a,
+                        cross_b,
+                        dist,
+                        goals,
+                        cand_v,
+                        cand_k,
+                        cand_key,
+                        following,
+                        swap,
+                        snext,
+                    )
+                    q_to[i] = NO_AGENT
+                    if occ_next[v] == i:
+                        occ_next[v] = NO_AGENT
                 continue
             if q_to[j] == u0:
                 continue  # swap conflict
@@ -724,7 +751,7 @@ def lacam_search(
             exhausted = False
             break
         h_id = open_[n_open - 1]
-        if goal_node >= 0 and np.random.random() < 0.001:
+        if goal_node >= 0 and np.random.random() < 0.01:
             h_id = open_[np.random.randint(0, n_open)]  # LaCAM3's random restart point
         if goal_node >= 0 and node_g[h_id] + node_h[h_id] >= node_g[goal_node]:
             if h_id == open_[n_open - 1]:
@@ -883,7 +910,7 @@ def lacam_search(
                     e = e_next[e]
             if n_open + 1 >= open_.shape[0]:
                 open_ = _grow_i32(open_, n_open + 2)
-            open_[n_open] = found if np.random.random() >= 0.1 else 0
+            open_[n_open] = found if np.random.random() >= 0.001 else 0
             n_open += 1
             continue
         # a new node

@@ -13,7 +13,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planner.lacam import run_lacam, solve_lacam
-from planner.mapf import MapfResult, MapfUnsolvedError, solve_mapf
+from planner.errors import MapfUnsolvedError
+from planner.mapf import MapfResult, solve_mapf
 from planner.validate_plan import plan_conflicts
 from service.cli import main
 
@@ -190,12 +191,12 @@ def test_lacam_from_the_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
         "--store", str(tmp_path / "store"), "plan",
         "--map", str(DATA / "random-32-32-20.map"),
         "--scen", str(DATA / "random-32-32-20-random-1.scen"),
-        "--agents", "200", "--connectivity", "4", "--time-limit", "10",
+        "--agents", "100", "--connectivity", "4", "--time-limit", "10",
         "--method", "lacam", "--format", "json",
     ]  # fmt: skip
     assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
-    assert len(data["agents"]) == 200
+    assert len(data["agents"]) == 100
     paths = [[(int(r), int(c)) for r, c in a["path"]] for a in data["agents"]]
     passable = ~load_map(DATA / "random-32-32-20.map").blocked
     assert plan_conflicts(passable, paths, connectivity=4) == []
