@@ -1,4 +1,4 @@
-"""Multi-agent path finding: intero's prioritized space-time A* against independent A*.
+"""Multi-agent path finding: intero's PP, CBS and LaCAM* against independent A* and LaCAM3.
 
 Maps and instances:
 
