@@ -12,8 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner.lacam import run_lacam, solve_lacam
 from planner.errors import MapfUnsolvedError
+from planner.lacam import run_lacam, solve_lacam
 from planner.mapf import MapfResult, solve_mapf
 from planner.validate_plan import plan_conflicts
 from service.cli import main
@@ -186,25 +186,25 @@ def test_the_gap_to_the_cbs_optimum_is_small() -> None:
 @pytest.mark.skipif(not DATA.exists(), reason="MovingAI data folder ../shared/data/movingai absent")
 def test_lacam_from_the_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from kg.gridmap import load_map
+    from planner.scenario import read_scenario
 
+    scen = DATA / "random-32-32-20-random-1.scen"
     args = [
         "--store", str(tmp_path / "store"), "plan",
-        "--map", str(DATA / "random-32-32-20.map"),
-        "--scen", str(DATA / "random-32-32-20-random-1.scen"),
+        "--map", str(DATA / "random-32-32-20.map"), "--scen", str(scen),
         "--agents", "100", "--connectivity", "4", "--time-limit", "10",
         "--method", "lacam", "--format", "json",
     ]  # fmt: skip
     assert main(args) == 0
-    data = json.loads(capsys.readouterr().out)
-    assert len(data["agents"]) == 100
-    paths = [[(int(r), int(c)) for r, c in a["path"]] for a in data["agents"]]
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["search"]["method"] == "lacam"
+    paths = [[(int(r), int(c)) for r, c in robot["path"]] for robot in doc["robots"]]
+    entries = read_scenario(scen)[:100]
+    assert [p[0] for p in paths] == [e.start for e in entries]
+    assert [p[-1] for p in paths] == [e.goal for e in entries]
     passable = ~load_map(DATA / "random-32-32-20.map").blocked
     assert plan_conflicts(passable, paths, connectivity=4) == []
-    assert all(
-        p[0] == tuple(a["start"]) and p[-1] == tuple(a["goal"])
-        for p, a in zip(paths, data["agents"], strict=True)
-    )
-    assert data["sum_of_costs"] == sum(len(p) - 1 for p in paths)
+    assert doc["sum_of_costs"] == sum(len(p) - 1 for p in paths)
 
 
 def test_lacam_refuses_site_robots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
