@@ -77,6 +77,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--robot", metavar="ID", help="the robot's id (its limits from the store)")
     p.add_argument("--speed", type=float, metavar="M/S", help="the robot's top speed")
     p.add_argument("--radius", type=float, metavar="M", help="the robot's footprint radius")
+    p.add_argument(
+        "--objective",
+        choices=("time", "distance"),
+        help="minimise driving time under the speed limits, or distance (default: time when "
+        "--speed or --robot says how fast the robot is, else distance)",
+    )
     multi = p.add_argument_group("multi-robot planning")
     multi.add_argument("--robots", type=Path, metavar="FILE.json", help="robots and their goals")
     multi.add_argument("--agents", type=int, metavar="N", help="first N agents of --scen")
@@ -151,6 +157,7 @@ def _request(args: argparse.Namespace) -> PlanRequest:
         "time_limit": args.time_limit,
         "speed": args.speed,
         "radius_m": args.radius,
+        "objective": args.objective,
     }
     if args.robot is not None:
         fields["robot"] = args.robot

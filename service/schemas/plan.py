@@ -32,6 +32,8 @@ class PlanRequest(BaseModel):
     weight: Annotated[float, Field(ge=1, allow_inf_nan=False)] = 1.0
     method: Literal["pp", "cbs", "lacam"] = "pp"
     time_limit: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    # single robot: None = time when the robot's speed is known (speed given or robot named)
+    objective: Literal["time", "distance"] | None = None
 
     @model_validator(mode="after")
     def _shape(self) -> PlanRequest:

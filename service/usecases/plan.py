@@ -73,6 +73,11 @@ def _plan_one(store: StoreFactory, req: PlanRequest) -> Plan:
     layers: CompiledLayers | None = None
     if req.use_knowledge:
         layers = compile_site(store(), req.site) if req.site else compile_layers(store(), gm)
+    overrides = {req.robot: _overrides(req.speed, req.radius_m)}
+    params = robot_params(
+        store() if req.use_knowledge or req.site else None, [req.robot], overrides=overrides
+    )[req.robot]
+    known_speed = req.speed is not None or req.robot != PlanRequest.model_fields["robot"].default
     result = plan_path(
         gm,
         req.start,
@@ -81,11 +86,10 @@ def _plan_one(store: StoreFactory, req: PlanRequest) -> Plan:
         store=store() if layers is not None else None,
         connectivity=req.connectivity,
         weight=req.weight,
+        objective=req.objective or ("time" if known_speed else "distance"),
+        max_speed=params.max_speed,
+        acceleration=params.max_acceleration,
     )
-    overrides = {req.robot: _overrides(req.speed, req.radius_m)}
-    params = robot_params(
-        store() if req.use_knowledge or req.site else None, [req.robot], overrides=overrides
-    )[req.robot]
     speed_limit = None if layers is None else np.asarray(layers.speed_limit, dtype=np.float64)
     robot = timed_path(
         [Cell(r, c) for r, c in result.result.cells()], params, gm.frame, speed_limits=speed_limit
