@@ -1,0 +1,604 @@
+"""Fast replanning after a fact changes a region: D* Lite on the planner's grid, in numba.
+
+A :class:`Replanner` keeps one goal's search between queries. :meth:`Replanner.path` gives the
+optimal path from any start (the robot may have moved: the D* Lite key modifier ``km`` accounts
+for it); :meth:`Replanner.update` changes the cost multipliers of some cells (``inf`` blocks a
+cell) and the next :meth:`~Replanner.path` repairs only the part of the search the change reaches
+(Koenig & Likhachev, *D* Lite*, AAAI 2002, the optimised version with a key modifier).
+
+The graph is :mod:`planner.astar`'s with its default conventions, so a repaired path costs exactly
+what a fresh :class:`~planner.astar.GridSearch` A* finds: 8-connected (or 4), orthogonal step 1,
+diagonal sqrt(2), no corner cutting, a move costs ``step x (m[u] + m[v]) / 2``. The search runs
+backwards from the goal (those costs are symmetric), which is what lets the start move.
+
+The heuristic is the octile distance times the least multiplier the replanner has seen
+(admissible and consistent); an update that brings a multiplier below it restarts the search
+with the new least multiplier (the heuristic must not change under a running D* Lite).
+
+Arrays are the padded, flattened layout of :mod:`planner._kernels` (a blocked border, so no
+bounds checks). The kernels are JIT-compiled with numba's on-disk cache and warmed up by
+``python -m planner.warmup``.
+"""
+
+from __future__ import annotations
+
+__all__ = ["Replanner", "warm_up"]
+
+import math
+import threading
+import time
+
+import numba as nb
+import numpy as np
+import numpy.typing as npt
+
+from planner.astar import SQRT2, PathResult
+from planner.errors import NoPathError
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+U8Array = npt.NDArray[np.uint8]
+
+_INF = math.inf
+
+# Orthogonal moves first (k < 4), then diagonal ones (the order of planner/_kernels.py).
+_DRS = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
+_DCS = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
+
+
+# -- the compiled core -----------------------------------------------------------------------------
+# State: g, rhs (float64 per padded cell); an indexed binary min-heap of (k1, k2) keys with
+# ``pos[v]`` = v's slot or -1; ``meta`` (int64) = [heap size]; ``fmeta`` (float64) = [km].
+
+
+@nb.njit(cache=True, inline="always")
+def _less(a1: float, a2: float, b1: float, b2: float) -> bool:
+    return a1 < b1 or (a1 == b1 and a2 < b2)
+
+
+@nb.njit(cache=True)
+def _sift_up(hk1: FloatArray, hk2: FloatArray, hn: IntArray, pos: IntArray, i: int) -> None:
+    k1, k2, v = hk1[i], hk2[i], hn[i]
+    while i > 0:
+        p = (i - 1) >> 1
+        if not _less(k1, k2, hk1[p], hk2[p]):
+            break
+        hk1[i], hk2[i], hn[i] = hk1[p], hk2[p], hn[p]
+        pos[hn[i]] = i
+        i = p
+    hk1[i], hk2[i], hn[i] = k1, k2, v
+    pos[v] = i
+
+
+@nb.njit(cache=True)
+def _sift_down(
+    hk1: FloatArray, hk2: FloatArray, hn: IntArray, pos: IntArray, i: int, size: int
+) -> None:
+    k1, k2, v = hk1[i], hk2[i], hn[i]
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        if c + 1 < size and _less(hk1[c + 1], hk2[c + 1], hk1[c], hk2[c]):
+            c += 1
+        if not _less(hk1[c], hk2[c], k1, k2):
+            break
+        hk1[i], hk2[i], hn[i] = hk1[c], hk2[c], hn[c]
+        pos[hn[i]] = i
+        i = c
+    hk1[i], hk2[i], hn[i] = k1, k2, v
+    pos[v] = i
+
+
+@nb.njit(cache=True)
+def _heap_set(
+    hk1: FloatArray,
+    hk2: FloatArray,
+    hn: IntArray,
+    pos: IntArray,
+    meta: IntArray,
+    v: int,
+    k1: float,
+    k2: float,
+) -> None:
+    """Insert ``v`` with key (k1, k2), or change its key when it is in the heap."""
+    i = pos[v]
+    if i < 0:
+        i = meta[0]
+        meta[0] += 1
+        hk1[i], hk2[i], hn[i] = k1, k2, v
+        pos[v] = i
+        _sift_up(hk1, hk2, hn, pos, i)
+        return
+    up = _less(k1, k2, hk1[i], hk2[i])
+    hk1[i], hk2[i] = k1, k2
+    if up:
+        _sift_up(hk1, hk2, hn, pos, i)
+    else:
+        _sift_down(hk1, hk2, hn, pos, i, meta[0])
+
+
+@nb.njit(cache=True)
+def _heap_remove(
+    hk1: FloatArray, hk2: FloatArray, hn: IntArray, pos: IntArray, meta: IntArray, v: int
+) -> None:
+    i = pos[v]
+    if i < 0:
+        return
+    pos[v] = -1
+    last = meta[0] - 1
+    meta[0] = last
+    if i == last:
+        return
+    hk1[i], hk2[i], hn[i] = hk1[last], hk2[last], hn[last]
+    pos[hn[i]] = i
+    if i > 0 and _less(hk1[i], hk2[i], hk1[(i - 1) >> 1], hk2[(i - 1) >> 1]):
+        _sift_up(hk1, hk2, hn, pos, i)
+    else:
+        _sift_down(hk1, hk2, hn, pos, i, last)
+
+
+@nb.njit(cache=True, inline="always")
+def _h(a: int, b: int, width: int, conn8: bool, hd: float, hscale: float) -> float:
+    ar = a // width
+    br = b // width
+    dy = abs(ar - br)
+    dx = abs((a - ar * width) - (b - br * width))
+    if conn8:
+        return (max(dx, dy) + hd * min(dx, dy)) * hscale
+    return float(dx + dy) * hscale
+
+
+@nb.njit(cache=True, inline="always")
+def _edge(free: U8Array, mult: FloatArray, u: int, k: int, width: int, diag: float) -> float:
+    """Cost of move ``k`` out of ``u`` (inf when the target is blocked or a corner is cut)."""
+    dr = _DRS[k]
+    dc = _DCS[k]
+    v = u + dr * width + dc
+    if free[v] == 0 or free[u] == 0:
+        return np.inf
+    if k >= 4:
+        if free[u + dr * width] == 0 or free[u + dc] == 0:
+            return np.inf
+        return float(diag * (0.5 * mult[u] + 0.5 * mult[v]))
+    return float(0.5 * mult[u] + 0.5 * mult[v])
+
+
+@nb.njit(cache=True)
+def _best_rhs(
+    free: U8Array, mult: FloatArray, g: FloatArray, u: int, width: int, n_off: int, diag: float
+) -> float:
+    best = np.inf
+    for k in range(n_off):
+        c = _edge(free, mult, u, k, width, diag)
+        if c < np.inf:
+            v = u + _DRS[k] * width + _DCS[k]
+            t = c + g[v]
+            if t < best:
+                best = t
+    return best
+
+
+@nb.njit(cache=True)
+def _update_vertex(
+    g: FloatArray,
+    rhs: FloatArray,
+    hk1: FloatArray,
+    hk2: FloatArray,
+    hn: IntArray,
+    pos: IntArray,
+    meta: IntArray,
+    u: int,
+    start: int,
+    km: float,
+    width: int,
+    conn8: bool,
+    hd: float,
+    hscale: float,
+) -> None:
+    if g[u] != rhs[u]:
+        m = min(g[u], rhs[u])
+        _heap_set(hk1, hk2, hn, pos, meta, u, m + _h(start, u, width, conn8, hd, hscale) + km, m)
+    elif pos[u] >= 0:
+        _heap_remove(hk1, hk2, hn, pos, meta, u)
+
+
+@nb.njit(cache=True)
+def compute(
+    free: U8Array,
+    mult: FloatArray,
+    g: FloatArray,
+    rhs: FloatArray,
+    hk1: FloatArray,
+    hk2: FloatArray,
+    hn: IntArray,
+    pos: IntArray,
+    meta: IntArray,
+    start: int,
+    goal: int,
+    km: float,
+    width: int,
+    conn8: bool,
+    diag: float,
+    hscale: float,
+) -> int:
+    """D* Lite's ComputeShortestPath from ``goal`` towards ``start``; returns expansions."""
+    n_off = 8 if conn8 else 4
+    hd = min(diag, 2.0) - 1.0
+    expanded = 0
+    while meta[0] > 0:
+        ms = min(g[start], rhs[start])
+        s1 = ms + _h(start, start, width, conn8, hd, hscale) + km
+        k1, k2 = hk1[0], hk2[0]
+        if not (_less(k1, k2, s1, ms) or rhs[start] > g[start]):
+            break
+        u = hn[0]
+        mu = min(g[u], rhs[u])
+        n1 = mu + _h(start, u, width, conn8, hd, hscale) + km
+        if _less(k1, k2, n1, mu):
+            _heap_set(hk1, hk2, hn, pos, meta, u, n1, mu)
+            continue
+        expanded += 1
+        if g[u] > rhs[u]:
+            g[u] = rhs[u]
+            _heap_remove(hk1, hk2, hn, pos, meta, u)
+            gu = g[u]
+            for k in range(n_off):
+                c = _edge(free, mult, u, k, width, diag)
+                if c == np.inf:
+                    continue
+                s = u + _DRS[k] * width + _DCS[k]
+                if s != goal and c + gu < rhs[s]:
+                    rhs[s] = c + gu
+                    _update_vertex(
+                        g, rhs, hk1, hk2, hn, pos, meta, s, start, km, width, conn8, hd, hscale
+                    )
+        else:
+            g_old = g[u]
+            g[u] = np.inf
+            for k in range(n_off):
+                s = u + _DRS[k] * width + _DCS[k]
+                if free[s] == 0 or s == goal:
+                    continue
+                c = _edge(free, mult, u, k, width, diag)
+                if c < np.inf and rhs[s] == c + g_old:
+                    rhs[s] = _best_rhs(free, mult, g, s, width, n_off, diag)
+                _update_vertex(
+                    g, rhs, hk1, hk2, hn, pos, meta, s, start, km, width, conn8, hd, hscale
+                )
+            if u != goal:
+                rhs[u] = _best_rhs(free, mult, g, u, width, n_off, diag) if free[u] else np.inf
+            _update_vertex(g, rhs, hk1, hk2, hn, pos, meta, u, start, km, width, conn8, hd, hscale)
+    return expanded
+
+
+@nb.njit(cache=True)
+def apply_changes(
+    free: U8Array,
+    mult: FloatArray,
+    g: FloatArray,
+    rhs: FloatArray,
+    hk1: FloatArray,
+    hk2: FloatArray,
+    hn: IntArray,
+    pos: IntArray,
+    meta: IntArray,
+    cells: IntArray,  # flat padded indices
+    values: FloatArray,  # new multipliers, inf = blocked
+    start: int,
+    goal: int,
+    km: float,
+    width: int,
+    conn8: bool,
+    diag: float,
+    hscale: float,
+) -> int:
+    """Set the cells' multipliers; re-derive rhs around them (every move whose cost may change
+    starts in the 3 x 3 block of a changed cell). Returns how many cells changed."""
+    n_off = 8 if conn8 else 4
+    hd = min(diag, 2.0) - 1.0
+    changed = 0
+    for i in range(cells.shape[0]):
+        x = cells[i]
+        v = values[i]
+        f = np.uint8(0) if v == np.inf else np.uint8(1)
+        if f == free[x] and (f == 0 or mult[x] == v):
+            continue
+        changed += 1
+        free[x] = f
+        mult[x] = 1.0 if f == 0 else v
+        for dr in range(-1, 2):
+            for dc in range(-1, 2):
+                y = x + dr * width + dc
+                if y == goal:
+                    continue
+                if free[y] == 0:
+                    rhs[y] = np.inf
+                else:
+                    rhs[y] = _best_rhs(free, mult, g, y, width, n_off, diag)
+                _update_vertex(
+                    g, rhs, hk1, hk2, hn, pos, meta, y, start, km, width, conn8, hd, hscale
+                )
+    return changed
+
+
+@nb.njit(cache=True)
+def extract(
+    free: U8Array,
+    mult: FloatArray,
+    g: FloatArray,
+    start: int,
+    goal: int,
+    width: int,
+    conn8: bool,
+    diag: float,
+) -> tuple[IntArray, float]:
+    """Follow the least ``c(s, s') + g(s')`` from ``start`` to ``goal``: the path and its cost."""
+    n_off = 8 if conn8 else 4
+    cap = 1024
+    out = np.empty(cap, np.int64)
+    out[0] = start
+    n = 1
+    u = start
+    total = 0.0
+    limit = g.shape[0]
+    while u != goal:
+        best = np.inf
+        best_c = 0.0
+        nxt = -1
+        for k in range(n_off):
+            c = _edge(free, mult, u, k, width, diag)
+            if c == np.inf:
+                continue
+            v = u + _DRS[k] * width + _DCS[k]
+            t = c + g[v]
+            if t < best:
+                best = t
+                best_c = c
+                nxt = v
+        if nxt < 0 or best == np.inf or n >= limit:
+            return out[:0], np.inf
+        if n >= cap:
+            cap *= 2
+            o2 = np.empty(cap, np.int64)
+            o2[:n] = out[:n]
+            out = o2
+        out[n] = nxt
+        n += 1
+        total += best_c
+        u = nxt
+    return out[:n].copy(), total
+
+
+# -- the Python face -------------------------------------------------------------------------------
+
+
+class Replanner:
+    """D* Lite towards one goal on a grid of cost multipliers, repaired after changes.
+
+    Parameters
+    ----------
+    costs
+        ``[rows, cols]`` per-cell cost multipliers (> 0); ``inf`` marks a blocked cell.
+    goal
+        The goal cell ``(row, col)``.
+    blocked
+        Optional ``[rows, cols]`` mask of further blocked cells.
+    connectivity
+        8 (default) or 4.
+
+    Raises
+    ------
+    ValueError
+        On a non-2-D array, a multiplier that is not positive (or nan), a mask of another
+        shape or a connectivity other than 4 or 8.
+    NoPathError
+        When the goal is outside the map (``reason="goal_outside"``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> costs = np.ones((3, 4))
+    >>> rp = Replanner(costs, (0, 3))
+    >>> rp.path((2, 0)).cells()
+    [[2, 0], [1, 1], [1, 2], [0, 3]]
+    >>> rp.update([[1, 1], [1, 2]], [np.inf, np.inf])
+    2
+    >>> rp.path((2, 0)).cost  # round the wall: five orthogonal steps
+    5.0
+    """
+
+    def __init__(
+        self,
+        costs: FloatArray,
+        goal: tuple[int, int],
+        *,
+        blocked: npt.NDArray[np.bool_] | None = None,
+        connectivity: int = 8,
+    ) -> None:
+        m = np.asarray(costs, dtype=np.float64)
+        if m.ndim != 2:
+            raise ValueError("costs must be a 2-D array")
+        if connectivity not in (4, 8):
+            raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
+        if np.isnan(m).any() or (m <= 0).any():
+            r, c = np.argwhere(np.isnan(m) | (m <= 0))[0]
+            raise ValueError(f"cost multiplier at cell ({r}, {c}) is {m[r, c]!r}: need > 0")
+        passable = np.isfinite(m)
+        if blocked is not None:
+            b = np.asarray(blocked, dtype=np.bool_)
+            if b.shape != m.shape:
+                raise ValueError(f"blocked shape {b.shape} differs from costs {m.shape}")
+            passable &= ~b
+        rows, cols = m.shape
+        self.shape: tuple[int, int] = (rows, cols)
+        self.connectivity = connectivity
+        self._width: int = int(cols) + 2
+        free = np.zeros((rows + 2, cols + 2), dtype=np.uint8)
+        free[1:-1, 1:-1] = passable
+        padded = np.ones((rows + 2, cols + 2), dtype=np.float64)
+        padded[1:-1, 1:-1] = np.where(passable, m, 1.0)
+        self._free = free.ravel()
+        self._mult = padded.ravel()
+        self._hscale = float(m[passable].min()) if passable.any() else 1.0
+        gr, gc = int(goal[0]), int(goal[1])
+        if not (0 <= gr < rows and 0 <= gc < cols):
+            raise NoPathError(
+                f"goal ({gr}, {gc}) is outside the {rows}x{cols} map", reason="goal_outside"
+            )
+        self.goal = (gr, gc)
+        self._goal = self._flat(self.goal)
+        n = self._free.size
+        self._g = np.empty(n, dtype=np.float64)
+        self._rhs = np.empty(n, dtype=np.float64)
+        self._hk1 = np.empty(n, dtype=np.float64)
+        self._hk2 = np.empty(n, dtype=np.float64)
+        self._hn = np.empty(n, dtype=np.int64)
+        self._pos = np.empty(n, dtype=np.int64)
+        self._meta = np.zeros(1, dtype=np.int64)
+        self._lock = threading.Lock()
+        self._reset()
+
+    def _reset(self) -> None:
+        self._g.fill(_INF)
+        self._rhs.fill(_INF)
+        self._pos.fill(-1)
+        self._meta[0] = 0
+        self._km = 0.0
+        self._last: int | None = None  # the start the keys are relative to
+
+    def _flat(self, cell: tuple[int, int]) -> int:
+        return (int(cell[0]) + 1) * self._width + int(cell[1]) + 1
+
+    def _args(
+        self,
+    ) -> tuple[
+        U8Array, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray,
+        IntArray,
+    ]:  # fmt: skip
+        return (
+            self._free, self._mult, self._g, self._rhs,
+            self._hk1, self._hk2, self._hn, self._pos, self._meta,
+        )  # fmt: skip
+
+    def _check_start(self, start: tuple[int, int]) -> int:
+        r, c = int(start[0]), int(start[1])
+        if not (0 <= r < self.shape[0] and 0 <= c < self.shape[1]):
+            raise NoPathError(
+                f"start ({r}, {c}) is outside the {self.shape[0]}x{self.shape[1]} map",
+                reason="start_outside",
+            )
+        s = self._flat((r, c))
+        if not self._free[s]:
+            raise NoPathError(f"start ({r}, {c}) is blocked", reason="start_blocked")
+        if not self._free[self._goal]:
+            raise NoPathError(f"goal {self.goal} is blocked", reason="goal_blocked")
+        return s
+
+    def path(self, start: tuple[int, int]) -> PathResult:
+        """The optimal path from ``start`` to the goal under the current costs.
+
+        Raises
+        ------
+        NoPathError
+            When the start or goal is outside or blocked, or no path connects them.
+        """
+        with self._lock:
+            s = self._check_start(start)
+            t0 = time.perf_counter()
+            conn8 = self.connectivity == 8
+            if self._last is None:
+                self._last = s
+                self._rhs[self._goal] = 0.0
+                h = _h(s, self._goal, self._width, conn8, SQRT2 - 1.0, self._hscale)
+                _heap_set(self._hk1, self._hk2, self._hn, self._pos, self._meta, self._goal, h, 0.0)
+            elif s != self._last:
+                self._km += _h(self._last, s, self._width, conn8, SQRT2 - 1.0, self._hscale)
+                self._last = s
+            expanded = compute(
+                *self._args(), s, self._goal, self._km, self._width, conn8, SQRT2, self._hscale
+            )
+            # D* Lite stops once the start's rhs is right: its g may stay unexpanded (inf)
+            if not math.isfinite(self._rhs[s] if s != self._goal else 0.0):
+                raise NoPathError(
+                    f"goal {self.goal} cannot be reached from start {tuple(start)}: "
+                    "they are not connected by free cells",
+                    reason="disconnected",
+                )
+            flat, cost = extract(
+                self._free, self._mult, self._g, s, self._goal, self._width, conn8, SQRT2
+            )
+            seconds = time.perf_counter() - t0
+        r, c = np.divmod(flat, self._width)
+        cells = np.stack([r - 1, c - 1], axis=1).astype(np.int64)
+        return PathResult(path=cells, cost=float(cost), expanded=int(expanded), seconds=seconds)
+
+    def update(
+        self,
+        cells: IntArray | list[list[int]] | list[tuple[int, int]],
+        new_costs: FloatArray | list[float] | float,
+    ) -> int:
+        """Give ``cells`` (``[k, 2]`` row, col) new multipliers (``inf``: blocked); cells changed.
+
+        The search is repaired by the next :meth:`path`. A multiplier below the least one seen
+        so far restarts the search (see the module docs).
+
+        Raises
+        ------
+        ValueError
+            When a cell is outside the map or a multiplier is not positive (or nan).
+        """
+        p = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        v = np.broadcast_to(np.asarray(new_costs, dtype=np.float64), (len(p),)).copy()
+        rows, cols = self.shape
+        if len(p) and ((p[:, 0] < 0).any() or (p[:, 0] >= rows).any() or (p[:, 1] < 0).any()):
+            raise ValueError("a changed cell is outside the map")
+        if len(p) and (p[:, 1] >= cols).any():
+            raise ValueError("a changed cell is outside the map")
+        if np.isnan(v).any() or (v <= 0).any():
+            raise ValueError("new cost multipliers must be > 0 (inf blocks a cell)")
+        flat = (p[:, 0] + 1) * self._width + p[:, 1] + 1
+        finite = v[np.isfinite(v)]
+        with self._lock:
+            if len(finite) and float(finite.min()) < self._hscale:
+                self._free[flat] = np.where(np.isfinite(v), 1, 0).astype(np.uint8)
+                self._mult[flat] = np.where(np.isfinite(v), v, 1.0)
+                self._hscale = float(finite.min())
+                self._reset()
+                return len(p)
+            if self._last is None:  # nothing searched yet: just set the costs
+                before = self._free[flat].copy(), self._mult[flat].copy()
+                self._free[flat] = np.where(np.isfinite(v), 1, 0).astype(np.uint8)
+                self._mult[flat] = np.where(np.isfinite(v), v, 1.0)
+                return int(
+                    np.count_nonzero(
+                        (before[0] != self._free[flat]) | (before[1] != self._mult[flat])
+                    )
+                )
+            return int(
+                apply_changes(
+                    *self._args(),
+                    flat,
+                    v,
+                    self._last,
+                    self._goal,
+                    self._km,
+                    self._width,
+                    self.connectivity == 8,
+                    SQRT2,
+                    self._hscale,
+                )
+            )
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the replanning kernels; seconds taken."""
+    t0 = time.perf_counter()
+    costs = np.ones((6, 6))
+    costs[2, 1:5] = np.inf
+    for conn in (8, 4):
+        rp = Replanner(costs, (5, 5), connectivity=conn)
+        rp.path((0, 0))
+        rp.update([[3, 3]], [np.inf])
+        rp.path((1, 0))
+    return time.perf_counter() - t0
