@@ -22,8 +22,9 @@ bounds checks). The kernels are JIT-compiled with numba's on-disk cache and warm
 
 from __future__ import annotations
 
-__all__ = ["Replanner", "warm_up"]
+__all__ = ["Replanner", "RouteReplanner", "warm_up"]
 
+import contextlib
 import math
 import threading
 import time
@@ -41,9 +42,10 @@ U8Array = npt.NDArray[np.uint8]
 
 _INF = math.inf
 
-# Orthogonal moves first (k < 4), then diagonal ones (the order of planner/_kernels.py).
-_DRS = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
-_DCS = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
+# Orthogonal moves first (k < 4), then diagonal ones (the order of planner/_kernels.py). Tuples,
+# not arrays: numba would materialise a global array at every use inside an inlined helper.
+_DRS = (-1, 1, 0, 0, -1, -1, 1, 1)
+_DCS = (0, 0, -1, 1, -1, 1, -1, 1)
 
 
 # -- the compiled core -----------------------------------------------------------------------------
@@ -139,6 +141,17 @@ def _heap_remove(
 
 
 @nb.njit(cache=True, inline="always")
+def _h_from(sr: int, sc: int, b: int, width: int, conn8: bool, hd: float, hscale: float) -> float:
+    """The heuristic from the cell at row ``sr``, column ``sc`` (padded) to flat index ``b``."""
+    br = b // width
+    dy = abs(sr - br)
+    dx = abs(sc - (b - br * width))
+    if conn8:
+        return (max(dx, dy) + hd * min(dx, dy)) * hscale
+    return float(dx + dy) * hscale
+
+
+@nb.njit(cache=True, inline="always")
 def _h(a: int, b: int, width: int, conn8: bool, hd: float, hscale: float) -> float:
     ar = a // width
     br = b // width
@@ -198,7 +211,9 @@ def _update_vertex(
 ) -> None:
     if g[u] != rhs[u]:
         m = min(g[u], rhs[u])
-        _heap_set(hk1, hk2, hn, pos, meta, u, m + _h(start, u, width, conn8, hd, hscale) + km, m)
+        sr = start // width
+        h = _h_from(sr, start - sr * width, u, width, conn8, hd, hscale)
+        _heap_set(hk1, hk2, hn, pos, meta, u, m + h + km, m)
     elif pos[u] >= 0:
         _heap_remove(hk1, hk2, hn, pos, meta, u)
 
@@ -221,20 +236,32 @@ def compute(
     conn8: bool,
     diag: float,
     hscale: float,
+    budget: int,
 ) -> int:
-    """D* Lite's ComputeShortestPath from ``goal`` towards ``start``; returns expansions."""
+    """D* Lite's ComputeShortestPath from ``goal`` towards ``start``; returns expansions.
+
+    Stops after ``budget`` heap pops (< 0: no limit) with ``meta[1] = 0``; ``meta[1] = 1`` when
+    done. Stopping early leaves a valid state: a later call continues where this one stopped.
+    """
     n_off = 8 if conn8 else 4
     hd = min(diag, 2.0) - 1.0
     expanded = 0
+    pops = 0
+    meta[1] = 0
+    s_row = start // width
+    s_col = start - s_row * width
     while meta[0] > 0:
+        if pops == budget:
+            return expanded
+        pops += 1
         ms = min(g[start], rhs[start])
-        s1 = ms + _h(start, start, width, conn8, hd, hscale) + km
+        s1 = ms + km  # the heuristic from the start to itself is 0
         k1, k2 = hk1[0], hk2[0]
         if not (_less(k1, k2, s1, ms) or rhs[start] > g[start]):
             break
         u = hn[0]
         mu = min(g[u], rhs[u])
-        n1 = mu + _h(start, u, width, conn8, hd, hscale) + km
+        n1 = mu + _h_from(s_row, s_col, u, width, conn8, hd, hscale) + km
         if _less(k1, k2, n1, mu):
             _heap_set(hk1, hk2, hn, pos, meta, u, n1, mu)
             continue
@@ -262,13 +289,16 @@ def compute(
                     continue
                 c = _edge(free, mult, u, k, width, diag)
                 if c < np.inf and rhs[s] == c + g_old:
-                    rhs[s] = _best_rhs(free, mult, g, s, width, n_off, diag)
-                _update_vertex(
-                    g, rhs, hk1, hk2, hn, pos, meta, s, start, km, width, conn8, hd, hscale
-                )
+                    best = _best_rhs(free, mult, g, s, width, n_off, diag)
+                    if best != rhs[s]:  # only a changed rhs changes s's place in the heap
+                        rhs[s] = best
+                        _update_vertex(
+                            g, rhs, hk1, hk2, hn, pos, meta, s, start, km, width, conn8, hd, hscale
+                        )
             if u != goal:
                 rhs[u] = _best_rhs(free, mult, g, u, width, n_off, diag) if free[u] else np.inf
             _update_vertex(g, rhs, hk1, hk2, hn, pos, meta, u, start, km, width, conn8, hd, hscale)
+    meta[1] = 1
     return expanded
 
 
@@ -455,7 +485,7 @@ class Replanner:
         self._hk2 = np.empty(n, dtype=np.float64)
         self._hn = np.empty(n, dtype=np.int64)
         self._pos = np.empty(n, dtype=np.int64)
-        self._meta = np.zeros(1, dtype=np.int64)
+        self._meta = np.zeros(2, dtype=np.int64)  # heap size, done
         self._lock = threading.Lock()
         self._reset()
 
@@ -504,34 +534,49 @@ class Replanner:
             When the start or goal is outside or blocked, or no path connects them.
         """
         with self._lock:
-            s = self._check_start(start)
             t0 = time.perf_counter()
-            conn8 = self.connectivity == 8
-            if self._last is None:
-                self._last = s
-                self._rhs[self._goal] = 0.0
-                h = _h(s, self._goal, self._width, conn8, SQRT2 - 1.0, self._hscale)
-                _heap_set(self._hk1, self._hk2, self._hn, self._pos, self._meta, self._goal, h, 0.0)
-            elif s != self._last:
-                self._km += _h(self._last, s, self._width, conn8, SQRT2 - 1.0, self._hscale)
-                self._last = s
-            expanded = compute(
-                *self._args(), s, self._goal, self._km, self._width, conn8, SQRT2, self._hscale
+            s = self._prepare(start)
+            expanded, _ = self._advance(s, -1)
+            return self._result(s, start, expanded, t0)
+
+    def _prepare(self, start: tuple[int, int]) -> int:
+        """Check ``start``; seed the search or move its keys' origin (D* Lite's ``km``)."""
+        s = self._check_start(start)
+        conn8 = self.connectivity == 8
+        if self._last is None:
+            self._last = s
+            self._rhs[self._goal] = 0.0
+            h = _h(s, self._goal, self._width, conn8, SQRT2 - 1.0, self._hscale)
+            _heap_set(self._hk1, self._hk2, self._hn, self._pos, self._meta, self._goal, h, 0.0)
+        elif s != self._last:
+            self._km += _h(self._last, s, self._width, conn8, SQRT2 - 1.0, self._hscale)
+            self._last = s
+        return s
+
+    def _advance(self, s: int, budget: int) -> tuple[int, bool]:
+        """Run the search for at most ``budget`` pops (< 0: to the end); (expansions, done)."""
+        expanded = compute(
+            *self._args(), s, self._goal, self._km, self._width, self.connectivity == 8,
+            SQRT2, self._hscale, budget,
+        )  # fmt: skip
+        return int(expanded), bool(self._meta[1])
+
+    def _result(self, s: int, start: tuple[int, int], expanded: int, t0: float) -> PathResult:
+        # D* Lite stops once the start's rhs is right: its g may stay unexpanded (inf)
+        if not math.isfinite(self._rhs[s] if s != self._goal else 0.0):
+            raise NoPathError(
+                f"goal {self.goal} cannot be reached from start {tuple(start)}: "
+                "they are not connected by free cells",
+                reason="disconnected",
             )
-            # D* Lite stops once the start's rhs is right: its g may stay unexpanded (inf)
-            if not math.isfinite(self._rhs[s] if s != self._goal else 0.0):
-                raise NoPathError(
-                    f"goal {self.goal} cannot be reached from start {tuple(start)}: "
-                    "they are not connected by free cells",
-                    reason="disconnected",
-                )
-            flat, cost = extract(
-                self._free, self._mult, self._g, s, self._goal, self._width, conn8, SQRT2
-            )
-            seconds = time.perf_counter() - t0
+        flat, cost = extract(
+            self._free, self._mult, self._g, s, self._goal, self._width,
+            self.connectivity == 8, SQRT2,
+        )  # fmt: skip
+        seconds = time.perf_counter() - t0
         r, c = np.divmod(flat, self._width)
         cells = np.stack([r - 1, c - 1], axis=1).astype(np.int64)
-        return PathResult(path=cells, cost=float(cost), expanded=int(expanded), seconds=seconds)
+        return PathResult(path=cells, cost=float(cost), expanded=expanded, seconds=seconds)
 
     def update(
         self,
@@ -591,6 +636,100 @@ class Replanner:
             )
 
 
+class RouteReplanner:
+    """One robot's route, repaired after changes by two D* Lite searches raced against each other.
+
+    A :class:`Replanner` towards the goal (it follows the robot as it moves) and one towards the
+    route's start (``anchor``, searching the reversed route: the costs are symmetric). A change
+    near the goal is cheap to repair for the second and costly for the first, and the other way
+    round near the start, so :meth:`path` runs both in growing slices of heap pops and takes the
+    first that finishes (at most about twice the work of the better one); the other keeps its
+    partial repair for next time. Once the robot has left the anchor, only the first is used
+    until :meth:`reanchor` (a full search from the robot's new cell).
+
+    Raises
+    ------
+    ValueError, NoPathError
+        As :class:`Replanner`.
+    """
+
+    #: Heap pops of the first slice; each round doubles it.
+    FIRST_SLICE = 2048
+
+    def __init__(
+        self,
+        costs: FloatArray,
+        start: tuple[int, int],
+        goal: tuple[int, int],
+        *,
+        blocked: npt.NDArray[np.bool_] | None = None,
+        connectivity: int = 8,
+    ) -> None:
+        self.to_goal = Replanner(costs, goal, blocked=blocked, connectivity=connectivity)
+        self.anchor = (int(start[0]), int(start[1]))
+        self.to_anchor = Replanner(costs, self.anchor, blocked=blocked, connectivity=connectivity)
+        self.goal = self.to_goal.goal
+
+    def reanchor(self, start: tuple[int, int]) -> None:
+        """Root the second search at ``start`` (the robot's cell now): a full search."""
+        self.anchor = (int(start[0]), int(start[1]))
+        self.to_anchor = Replanner(
+            np.where(self._free_grid(), self._mult_grid(), np.inf),
+            self.anchor,
+            connectivity=self.to_goal.connectivity,
+        )
+        # the search is seeded even when there is no path; path() will say why
+        with contextlib.suppress(NoPathError):
+            self.to_anchor.path(self.goal)
+
+    def _free_grid(self) -> npt.NDArray[np.bool_]:
+        rows, cols = self.to_goal.shape
+        return self.to_goal._free.reshape(rows + 2, cols + 2)[1:-1, 1:-1].astype(np.bool_)
+
+    def _mult_grid(self) -> FloatArray:
+        rows, cols = self.to_goal.shape
+        return self.to_goal._mult.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
+
+    def update(
+        self,
+        cells: IntArray | list[list[int]] | list[tuple[int, int]],
+        new_costs: FloatArray | list[float] | float,
+    ) -> int:
+        """Change cells in both searches (see :meth:`Replanner.update`); cells changed."""
+        self.to_anchor.update(cells, new_costs)
+        return self.to_goal.update(cells, new_costs)
+
+    def path(self, start: tuple[int, int] | None = None) -> PathResult:
+        """The optimal path from ``start`` (default: the anchor) to the goal.
+
+        Raises
+        ------
+        NoPathError
+            When the start or goal is outside or blocked, or no path connects them.
+        """
+        start = self.anchor if start is None else (int(start[0]), int(start[1]))
+        if start != self.anchor:
+            return self.to_goal.path(start)
+        t0 = time.perf_counter()
+        back, fore = self.to_goal, self.to_anchor
+        with back._lock, fore._lock:
+            sb = back._prepare(start)
+            sf = fore._prepare(self.goal)
+            budget = self.FIRST_SLICE
+            spent = 0
+            while True:
+                for rp, s, reverse in ((back, sb, False), (fore, sf, True)):
+                    expanded, done = rp._advance(s, budget)
+                    spent += expanded
+                    if done:
+                        q = self.goal if reverse else start
+                        r = rp._result(s, q, spent, t0)
+                        if reverse:
+                            r = PathResult(r.path[::-1].copy(), r.cost, r.expanded, r.seconds)
+                        return r
+                budget *= 2
+
+
 def warm_up() -> float:
     """Compile (or load from numba's cache) the replanning kernels; seconds taken."""
     t0 = time.perf_counter()
@@ -601,4 +740,8 @@ def warm_up() -> float:
         rp.path((0, 0))
         rp.update([[3, 3]], [np.inf])
         rp.path((1, 0))
+        route = RouteReplanner(costs, (0, 0), (5, 5), connectivity=conn)
+        route.path()
+        route.update([[3, 3]], [np.inf])
+        route.path()
     return time.perf_counter() - t0

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from planner.astar import GridSearch
 from planner.errors import NoPathError
-from planner.replan import Replanner
+from planner.replan import Replanner, RouteReplanner
 
 
 def _fresh(costs: np.ndarray, start: tuple[int, int], goal: tuple[int, int], conn: int) -> float:
@@ -139,3 +139,53 @@ def test_repair_after_a_wall_expands_less_than_the_first_search() -> None:
     assert repaired.cost == pytest.approx(_fresh(costs, (5, 5), (110, 110), 8), rel=1e-9)
     assert repaired.cost > first.cost
     assert repaired.expanded < first.expanded
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    size=st.integers(4, 24),
+    conn=st.sampled_from([8, 4]),
+    changes=st.lists(change, min_size=1, max_size=5),
+)
+def test_the_raced_route_replanner_is_exact_too(
+    seed: int, size: int, conn: int, changes: list[tuple[object, ...]]
+) -> None:
+    rng = np.random.default_rng(seed)
+    costs = rng.integers(1, 10, (size, size)).astype(np.float64)
+    costs[rng.random((size, size)) < 0.2] = math.inf
+    free = np.argwhere(np.isfinite(costs))
+    if len(free) < 2:
+        return
+    i, j = rng.choice(len(free), 2, replace=False)
+    start = (int(free[i][0]), int(free[i][1]))
+    goal = (int(free[j][0]), int(free[j][1]))
+    route = RouteReplanner(costs, start, goal, connectivity=conn)
+    # a tiny first slice makes both searches take turns many times
+    route.FIRST_SLICE = 3
+    for r, c, h, w, value, moves in changes:
+        assert isinstance(r, int) and isinstance(c, int) and isinstance(h, int)
+        assert isinstance(w, int)
+        cells = np.array(
+            [
+                (a, b)
+                for a in range(r % size, min(r % size + h, size))
+                for b in range(c % size, min(c % size + w, size))
+            ]
+        )
+        vals = np.full(len(cells), math.inf if value == "random" else value)
+        route.update(cells, vals)
+        costs[cells[:, 0], cells[:, 1]] = vals
+        if moves and np.isfinite(costs[start]):
+            route.reanchor(start)
+        expected = _fresh(costs, start, goal, conn)
+        try:
+            got = route.path(start)
+        except NoPathError:
+            assert math.isinf(expected)
+            continue
+        assert got.cost == pytest.approx(expected, rel=1e-9, abs=1e-9)
+        assert tuple(got.path[0]) == start and tuple(got.path[-1]) == goal
+        blocked = ~np.isfinite(costs)
+        search = GridSearch(blocked, np.where(blocked, 1.0, costs), connectivity=conn)
+        assert search.path_cost(got.path) == pytest.approx(got.cost, rel=1e-9, abs=1e-9)
