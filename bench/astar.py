@@ -17,8 +17,16 @@ tcod            SimpleGraph: cost of the cell entered x 2 (orthogonal) or x 3 (d
 
 Reported: the median time per query (each query timed as the best of a few repeats, engines
 interleaved), the ratio engine / intero (> 1: intero is faster), and whether all costs matched.
-Also: the first plan in a fresh process (``intero plan`` as a subprocess) and compiling every
-cost layer of a 256 x 256 site from an Oxigraph store.
+Also: the first plan in a fresh process (``intero plan`` as a subprocess), compiling every
+cost layer of a 256 x 256 site from an Oxigraph store, and replanning after one new fact on a
+1024 x 1024 site (the same generator at 4x scale, compiled from the store, time objective at
+1 m/s): a 20 x 20 region (400 cells) centred on a point of the current route turns to mud
+(2.5 x cost, 0.3 m/s) or keep-out, at 9 points from 10 % to 90 % of the route. Timed: the
+repair (``update`` + ``path``) of :class:`planner.replan.FieldReplanner` (A* on the goal's kept
+cost-to-go field), :class:`~planner.replan.RouteReplanner` (two D* Lite searches raced) and the
+goal-rooted :class:`~planner.replan.Replanner` (D* Lite) against a fresh A* on the changed
+layers (search only, its set-up not timed), best of the repeats for each fact, medians over the
+18 facts; every repaired cost is checked equal to the fresh one.
 """
 
 from __future__ import annotations
@@ -318,8 +326,12 @@ def first_plan_seconds(runs: int) -> list[tuple[str, float]]:
 
 
 def synthetic_site(n: int = 256, seed: int = 7) -> str:
-    """A 256 x 256 site: zones, obstacles, keep-out zones, hazards, lanes and facts."""
+    """An n x n site (256 by default): zones, obstacles, keep-out zones, hazards, lanes, facts.
+
+    Sizes scale with ``n / 256``, so a 1024 x 1024 site has the same layout at 4x the cells.
+    """
     rng = np.random.default_rng(seed)
+    k = max(1, n // 256)
     terrains = ["Mud", "Gravel", "LooseGravel", "Sand", "Puddle", "Debris", "Ramp", "Rebar"]
     hazards = ["WorkersPresent", "LimitedVisibility", "LocalisationLoss", "Excavation"]
     lines = [
@@ -334,8 +346,8 @@ def synthetic_site(n: int = 256, seed: int = 7) -> str:
     ]
 
     def rect(name: str) -> str:
-        r0, c0 = (int(v) for v in rng.integers(0, n - 20, 2))
-        h, w = (int(v) for v in rng.integers(3, 30, 2))
+        r0, c0 = (int(v) for v in rng.integers(0, n - 20 * k, 2))
+        h, w = (k * int(v) for v in rng.integers(3, 30, 2))
         return (
             f"s:{name} a intero:CellRegion ; intero:onMap s:map ; intero:rowMin {r0} ; "
             f"intero:rowMax {r0 + h} ; intero:colMin {c0} ; intero:colMax {c0 + w} ."
@@ -356,7 +368,7 @@ def synthetic_site(n: int = 256, seed: int = 7) -> str:
             r, c = (int(v) for v in rng.integers(5, n - 5, 2))
             region = (
                 f"s:o{i}r a intero:CellRegion ; intero:onMap s:map ; intero:centerRow {r} ; "
-                f"intero:centerCol {c} ; intero:radius 1.5e0 ."
+                f"intero:centerCol {c} ; intero:radius {1.5 * k}e0 ."
             )
         else:
             region = rect(f"o{i}r")
@@ -414,6 +426,95 @@ def compile_bench(runs: int) -> dict[str, float]:
     }
 
 
+def replan_bench(repeats: int, points: int) -> dict[str, Any]:
+    """Replanning after one new fact on a 1024 x 1024 site vs a fresh A* (see the module docs)."""
+    from kg import OxigraphStore, ensure_ontology
+    from kg.compile import compile_site
+    from planner.knowledge import cell_speeds, time_multipliers
+    from planner.replan import FieldReplanner, Replanner, RouteReplanner
+    from planner.replan import warm_up as replan_warm_up
+
+    replan_warm_up()
+    n = 1024
+    store = OxigraphStore()
+    ensure_ontology(store)
+    store.load(synthetic_site(n), format="turtle")
+    layers = compile_site(store, "https://example.org/bench#site", use_cache=False)
+    speeds = cell_speeds(layers.speed_limit, layers.shape, 1.0)
+    blocked, mult = time_multipliers(layers.blocked, layers.cost, speeds)
+    free = np.argwhere(~blocked)
+
+    def nearest(cell: Cell) -> Cell:
+        i = int(np.argmin(np.abs(free - np.array(cell)).sum(axis=1)))
+        return (int(free[i][0]), int(free[i][1]))
+
+    start, goal = nearest((40, 40)), nearest((n - 40, n - 40))
+    costs = np.where(blocked, np.inf, mult)
+    t0 = time.perf_counter()
+    route = RouteReplanner(costs, start, goal)
+    first = route.path()
+    prepare = time.perf_counter() - t0
+    alone = Replanner(costs, goal)
+    alone.path(start)
+    t0 = time.perf_counter()
+    field = FieldReplanner(costs, goal)
+    field.path(start)
+    prepare_field = time.perf_counter() - t0
+    mud = 2.5 / 0.3  # the ontology's Mud: cost x 2.5, 0.3 m/s
+    rows: list[dict[str, Any]] = []
+    for frac in np.linspace(0.1, 0.9, points):
+        r, c = (int(v) for v in first.path[int(len(first.path) * frac)])
+        box = [(i, j) for i in range(r - 10, r + 10) for j in range(c - 10, c + 10)]
+        cells = np.array([(i, j) for i, j in box if 0 <= i < n and 0 <= j < n])
+        cells = cells[np.isfinite(costs[cells[:, 0], cells[:, 1]])]
+        old = costs[cells[:, 0], cells[:, 1]].copy()
+        for kind, value in (("mud", mud), ("keep-out", math.inf)):
+            new = np.maximum(old, value)
+            changed = costs.copy()
+            changed[cells[:, 0], cells[:, 1]] = new
+            b2 = ~np.isfinite(changed)
+            fresh_search = GridSearch(b2, np.where(b2, 1.0, changed))
+            t_fresh, fresh = _best(lambda fs=fresh_search: fs.astar(start, goal), repeats)
+            times: dict[str, float] = {}
+            results: dict[str, Any] = {}
+            for name, planner, query in (
+                ("field", field, start),
+                ("route", route, None),
+                ("goal-rooted", alone, start),
+            ):
+                best = math.inf
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    planner.update(cells, new)
+                    got = planner.path() if query is None else planner.path(query)
+                    best = min(best, time.perf_counter() - t0)
+                    planner.update(cells, old)  # undo, untimed, for the next repeat
+                    planner.path() if query is None else planner.path(query)
+                times[name], results[name] = best, got
+            rows.append(
+                {
+                    "at": float(frac),
+                    "kind": kind,
+                    "fresh_s": t_fresh,
+                    "fresh_expanded": fresh.expanded,
+                    "field_s": times["field"],
+                    "field_expanded": results["field"].expanded,
+                    "route_s": times["route"],
+                    "route_expanded": results["route"].expanded,
+                    "alone_s": times["goal-rooted"],
+                    "costs_equal": all(
+                        abs(results[k].cost - fresh.cost) <= 1e-9 * fresh.cost for k in results
+                    ),
+                }
+            )
+    return {
+        "rows": rows,
+        "prepare_s": prepare,
+        "prepare_field_s": prepare_field,
+        "first_expanded": first.expanded,
+    }
+
+
 # -- main ------------------------------------------------------------------------------------------
 
 
@@ -435,10 +536,15 @@ def main() -> int:
     parser.add_argument("--nx-queries", type=int, default=3, help="networkx queries per map")
     parser.add_argument("--repeats", type=int, default=3, help="timing repeats per query")
     parser.add_argument("--quick", action="store_true", help="fewer queries, no networkx 1024")
+    parser.add_argument(
+        "--replan-only", action="store_true", help="only the replanning bench (1024 x 1024 site)"
+    )
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     print(_versions())
     print(f"intero kernels: {astar_mod.kernels()[2]} ({platform.machine()}, {os.cpu_count()} cpus)")
+    if args.replan_only:
+        return 0 if print_replan(replan_bench(args.repeats, 5 if args.quick else 9)) else 1
     if not DATA.is_dir():
         print(f"missing {DATA}: MovingAI maps are needed")
         return 2
@@ -502,7 +608,45 @@ def main() -> int:
         f"{1e3 * c['full_s']:.1f} ms full, {1e3 * c['incremental_s']:.1f} ms after one new fact "
         f"({int(c['incremental_cells'])} cells recomputed)"
     )
-    return 0 if all(r["costs_equal"] for r in rows) else 1
+    replan_ok = print_replan(replan_bench(args.repeats, 5 if args.quick else 9))
+    return 0 if all(r["costs_equal"] for r in rows) and replan_ok else 1
+
+
+def print_replan(res: dict[str, Any]) -> bool:
+    """Print the replanning table; True when every repaired cost equals the fresh one."""
+    rows = res["rows"]
+    print()
+    print(
+        "replanning after one new fact, 1024x1024 site, time objective at 1 m/s; set-up, not "
+        f"timed below: cost-to-go field {1e3 * res['prepare_field_s']:.0f} ms, the two D* Lite "
+        f"searches {1e3 * res['prepare_s']:.0f} ms"
+    )
+    head = f"{'at':>5} {'fact':<9} {'fresh ms':>9} {'expanded':>9} {'field ms':>9} "
+    head += f"{'expanded':>9} {'fresh/field':>11} {'D*Lite race ms':>14} {'D*Lite ms':>10}"
+    head += "  costs equal"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(
+            f"{r['at']:>5.0%} {r['kind']:<9} {1e3 * r['fresh_s']:>9.2f} {r['fresh_expanded']:>9} "
+            f"{1e3 * r['field_s']:>9.2f} {r['field_expanded']:>9} "
+            f"{r['fresh_s'] / r['field_s']:>11.1f} {1e3 * r['route_s']:>14.2f} "
+            f"{1e3 * r['alone_s']:>10.2f}  {'yes' if r['costs_equal'] else 'NO'}"
+        )
+    fresh = statistics.median(r["fresh_s"] for r in rows)
+    print(f"median over {len(rows)} facts: fresh A* {1e3 * fresh:.2f} ms")
+    for key, name in (
+        ("field_s", "FieldReplanner (A* on the kept cost-to-go field)"),
+        ("route_s", "RouteReplanner (two D* Lite raced)"),
+        ("alone_s", "Replanner (goal-rooted D* Lite)"),
+    ):
+        med = statistics.median(r[key] for r in rows)
+        ratios = sorted(r["fresh_s"] / r[key] for r in rows)
+        print(
+            f"  {name}: {1e3 * med:.2f} ms, {fresh / med:.1f}x faster than fresh "
+            f"(per-fact ratios: median {statistics.median(ratios):.1f}x, worst {ratios[0]:.1f}x)"
+        )
+    return all(r["costs_equal"] for r in rows)
 
 
 if __name__ == "__main__":

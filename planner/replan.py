@@ -22,7 +22,7 @@ bounds checks). The kernels are JIT-compiled with numba's on-disk cache and warm
 
 from __future__ import annotations
 
-__all__ = ["Replanner", "RouteReplanner", "warm_up"]
+__all__ = ["FieldReplanner", "Replanner", "RouteReplanner", "warm_up"]
 
 import contextlib
 import math
@@ -400,6 +400,180 @@ def extract(
     return out[:n].copy(), total
 
 
+@nb.njit(cache=True)
+def field_astar(
+    free: U8Array,
+    mult: FloatArray,
+    hfield: FloatArray,  # an admissible, consistent cost-to-go (padded, inf = cannot reach)
+    g: FloatArray,
+    parent: IntArray,
+    stamp: IntArray,  # == 2 qid: g and parent valid; == 2 qid + 1: expanded
+    start: int,
+    goal: int,
+    width: int,
+    conn8: bool,
+    diag: float,
+    qid: int,
+) -> tuple[float, int]:
+    """A* from ``start`` to ``goal`` guided by ``hfield``; (cost, expansions), inf cost: none.
+
+    The heuristic is scaled by ``1 + 1e-12`` so that among equal f the deeper node goes first
+    (as in planner/_kernels.py): the cost is within that factor of optimal.
+    """
+    n_off = 8 if conn8 else 4
+    tie = 1.0 + 1e-12
+    open_mark = 2 * qid
+    done_mark = 2 * qid + 1
+    hk = np.empty(4096, np.float64)
+    hn = np.empty(4096, np.int64)
+    hk, hn, size = _push(hk, hn, 0, hfield[start] * tie, start)
+    g[start] = 0.0
+    stamp[start] = open_mark
+    parent[start] = -1
+    expanded = 0
+    while size > 0:
+        _, u, size = _pop(hk, hn, size)
+        if stamp[u] == done_mark:
+            continue
+        stamp[u] = done_mark
+        expanded += 1
+        gu = g[u]
+        if u == goal:
+            return gu, expanded
+        for k in range(n_off):
+            c = _edge(free, mult, u, k, width, diag)
+            if c == np.inf:
+                continue
+            v = u + _DRS[k] * width + _DCS[k]
+            sv = stamp[v]
+            if sv == done_mark:
+                continue
+            hv = hfield[v]
+            if hv == np.inf:
+                continue  # the goal cannot be reached from v
+            ng = gu + c
+            if sv == open_mark and ng >= g[v]:
+                continue
+            g[v] = ng
+            stamp[v] = open_mark
+            parent[v] = u
+            hk, hn, size = _push(hk, hn, size, ng + hv * tie, v)
+    return np.inf, expanded
+
+
+@nb.njit(cache=True)
+def field_trace(parent: IntArray, start: int, goal: int) -> IntArray:
+    """Flat indices from ``start`` to ``goal`` following the parents of the last search."""
+    n = 1
+    v = goal
+    while v != start:
+        v = parent[v]
+        n += 1
+    out = np.empty(n, np.int64)
+    v = goal
+    for i in range(n - 1, -1, -1):
+        out[i] = v
+        if i > 0:
+            v = parent[v]
+    return out
+
+
+@nb.njit(cache=True)
+def _push(
+    hk: FloatArray, hn: IntArray, size: int, key: float, node: int
+) -> tuple[FloatArray, IntArray, int]:
+    """Push onto a binary min-heap of (key, node), growing it when full."""
+    if size == hk.shape[0]:
+        k2 = np.empty(2 * size, np.float64)
+        n2 = np.empty(2 * size, np.int64)
+        k2[:size] = hk[:size]
+        n2[:size] = hn[:size]
+        hk = k2
+        hn = n2
+    j = size
+    while j > 0:
+        p = (j - 1) >> 1
+        if hk[p] <= key:
+            break
+        hk[j] = hk[p]
+        hn[j] = hn[p]
+        j = p
+    hk[j] = key
+    hn[j] = node
+    return hk, hn, size + 1
+
+
+@nb.njit(cache=True)
+def _pop(hk: FloatArray, hn: IntArray, size: int) -> tuple[float, int, int]:
+    """Pop the least (key, node) of a binary min-heap of ``size`` entries; (key, node, size)."""
+    ku = hk[0]
+    u = hn[0]
+    size -= 1
+    if size > 0:
+        key = hk[size]
+        node = hn[size]
+        j = 0
+        while True:
+            c = 2 * j + 1
+            if c >= size:
+                break
+            if c + 1 < size and hk[c + 1] < hk[c]:
+                c += 1
+            if hk[c] >= key:
+                break
+            hk[j] = hk[c]
+            hn[j] = hn[c]
+            j = c
+        hk[j] = key
+        hn[j] = node
+    return ku, u, size
+
+
+@nb.njit(cache=True)
+def lower_field(
+    free: U8Array,
+    mult: FloatArray,
+    hfield: FloatArray,
+    seeds: IntArray,
+    goal: int,
+    width: int,
+    conn8: bool,
+    diag: float,
+) -> int:
+    """Lower ``hfield`` where moves got cheaper: Dijkstra from ``seeds`` (every cell next to a
+    cell whose cost fell or that opened) until no move gives a smaller cost-to-go. The field
+    stays consistent and admissible; returns how many times a cell was lowered."""
+    n_off = 8 if conn8 else 4
+    hk = np.empty(1024, np.float64)
+    hn = np.empty(1024, np.int64)
+    size = 0
+    lowered = 0
+    for i in range(seeds.shape[0]):
+        y = seeds[i]
+        if free[y] == 0 or y == goal:
+            continue
+        best = _best_rhs(free, mult, hfield, y, width, n_off, diag)
+        if best < hfield[y]:
+            hfield[y] = best
+            lowered += 1
+            hk, hn, size = _push(hk, hn, size, best, y)
+    while size > 0:
+        ku, u, size = _pop(hk, hn, size)
+        if ku > hfield[u]:
+            continue  # stale: u was lowered again since
+        for k in range(n_off):
+            c = _edge(free, mult, u, k, width, diag)
+            if c == np.inf:
+                continue
+            v = u + _DRS[k] * width + _DCS[k]
+            nv = c + ku
+            if v != goal and nv < hfield[v]:
+                hfield[v] = nv
+                lowered += 1
+                hk, hn, size = _push(hk, hn, size, nv, v)
+    return lowered
+
+
 # -- the Python face -------------------------------------------------------------------------------
 
 
@@ -578,6 +752,24 @@ class Replanner:
         cells = np.stack([r - 1, c - 1], axis=1).astype(np.int64)
         return PathResult(path=cells, cost=float(cost), expanded=expanded, seconds=seconds)
 
+    def _validate(
+        self,
+        cells: IntArray | list[list[int]] | list[tuple[int, int]],
+        new_costs: FloatArray | list[float] | float,
+    ) -> tuple[IntArray, FloatArray, IntArray]:
+        """``(cells [k, 2], new multipliers [k], flat padded indices [k])``, checked."""
+        p = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        v = np.broadcast_to(np.asarray(new_costs, dtype=np.float64), (len(p),)).copy()
+        rows, cols = self.shape
+        if len(p) and ((p[:, 0] < 0).any() or (p[:, 0] >= rows).any() or (p[:, 1] < 0).any()):
+            raise ValueError("a changed cell is outside the map")
+        if len(p) and (p[:, 1] >= cols).any():
+            raise ValueError("a changed cell is outside the map")
+        if np.isnan(v).any() or (v <= 0).any():
+            raise ValueError("new cost multipliers must be > 0 (inf blocks a cell)")
+        flat = (p[:, 0] + 1) * self._width + p[:, 1] + 1
+        return p, v, flat
+
     def update(
         self,
         cells: IntArray | list[list[int]] | list[tuple[int, int]],
@@ -593,16 +785,7 @@ class Replanner:
         ValueError
             When a cell is outside the map or a multiplier is not positive (or nan).
         """
-        p = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-        v = np.broadcast_to(np.asarray(new_costs, dtype=np.float64), (len(p),)).copy()
-        rows, cols = self.shape
-        if len(p) and ((p[:, 0] < 0).any() or (p[:, 0] >= rows).any() or (p[:, 1] < 0).any()):
-            raise ValueError("a changed cell is outside the map")
-        if len(p) and (p[:, 1] >= cols).any():
-            raise ValueError("a changed cell is outside the map")
-        if np.isnan(v).any() or (v <= 0).any():
-            raise ValueError("new cost multipliers must be > 0 (inf blocks a cell)")
-        flat = (p[:, 0] + 1) * self._width + p[:, 1] + 1
+        p, v, flat = self._validate(cells, new_costs)
         finite = v[np.isfinite(v)]
         with self._lock:
             if len(finite) and float(finite.min()) < self._hscale:
@@ -634,6 +817,128 @@ class Replanner:
                     self._hscale,
                 )
             )
+
+
+class FieldReplanner:
+    """A* guided by the goal's exact cost-to-go field, which is kept admissible across changes.
+
+    The field is one full backward Dijkstra (the fast kernel of :mod:`planner.astar`). A cost
+    that rises leaves it admissible and consistent as it is (the old distance is a lower bound
+    of the new one), so after a region turns to mud or keep-out :meth:`path` is an A* that
+    expands little more than the detour: nodes whose old estimate beats the new optimum. A cost
+    that falls (a fact withdrawn, a cell opened) lowers the field by a Dijkstra from the changed
+    cells until no move offers a shorter cost-to-go (generalised adaptive A*, Sun, Koenig and Yeoh
+    2008), which keeps it consistent. Any start is served, so every robot with this goal shares
+    one field. :meth:`refresh` makes the field exact again (it only grows less informed as
+    costs rise).
+
+    Parameters and errors as :class:`Replanner`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fr = FieldReplanner(np.ones((3, 4)), (0, 3))
+    >>> fr.update([[1, 1], [1, 2]], np.inf)
+    2
+    >>> fr.path((2, 0)).cost
+    5.0
+    """
+
+    def __init__(
+        self,
+        costs: FloatArray,
+        goal: tuple[int, int],
+        *,
+        blocked: npt.NDArray[np.bool_] | None = None,
+        connectivity: int = 8,
+    ) -> None:
+        self._core = Replanner(costs, goal, blocked=blocked, connectivity=connectivity)
+        self.shape = self._core.shape
+        self.goal = self._core.goal
+        self.connectivity = connectivity
+        n = self._core._free.size
+        self._g = np.empty(n, dtype=np.float64)
+        self._parent = np.empty(n, dtype=np.int64)
+        self._stamp = np.zeros(n, dtype=np.int64)
+        self._qid = 0
+        self._h = np.full(n, _INF)
+        self._lock = threading.Lock()
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Recompute the cost-to-go field exactly (a full backward Dijkstra)."""
+        from planner.astar import GridSearch
+
+        rows, cols = self.shape
+        core = self._core
+        free = core._free.reshape(rows + 2, cols + 2)[1:-1, 1:-1].astype(np.bool_)
+        mult = core._mult.reshape(rows + 2, cols + 2)[1:-1, 1:-1]
+        h = np.full((rows + 2, cols + 2), _INF)
+        if free[self.goal]:
+            search = GridSearch(~free, mult, connectivity=self.connectivity)
+            h[1:-1, 1:-1] = search.cost_to_go(self.goal)
+        with self._lock:
+            self._h[:] = h.ravel()
+            self._h[core._goal] = 0.0
+
+    def path(self, start: tuple[int, int]) -> PathResult:
+        """The optimal path from ``start`` to the goal under the current costs.
+
+        Raises
+        ------
+        NoPathError
+            When the start or goal is outside or blocked, or no path connects them.
+        """
+        core = self._core
+        with self._lock:
+            s = core._check_start(start)
+            t0 = time.perf_counter()
+            self._qid += 1
+            cost, expanded = field_astar(
+                core._free, core._mult, self._h, self._g, self._parent, self._stamp, s,
+                core._goal, core._width, self.connectivity == 8, SQRT2, self._qid,
+            )  # fmt: skip
+            if not math.isfinite(cost):
+                raise NoPathError(
+                    f"goal {self.goal} cannot be reached from start {tuple(start)}: "
+                    "they are not connected by free cells",
+                    reason="disconnected",
+                )
+            flat = field_trace(self._parent, s, core._goal)
+            seconds = time.perf_counter() - t0
+        r, c = np.divmod(flat, core._width)
+        cells = np.stack([r - 1, c - 1], axis=1).astype(np.int64)
+        return PathResult(path=cells, cost=float(cost), expanded=int(expanded), seconds=seconds)
+
+    def update(
+        self,
+        cells: IntArray | list[list[int]] | list[tuple[int, int]],
+        new_costs: FloatArray | list[float] | float,
+    ) -> int:
+        """Give ``cells`` new multipliers (``inf``: blocked); lowers the field where they fell.
+
+        Raises
+        ------
+        ValueError
+            When a cell is outside the map or a multiplier is not positive (or nan).
+        """
+        core = self._core
+        _, v, flat = core._validate(cells, new_costs)
+        with self._lock:
+            old = np.where(core._free[flat] == 1, core._mult[flat], _INF)
+            core._free[flat] = np.where(np.isfinite(v), 1, 0).astype(np.uint8)
+            core._mult[flat] = np.where(np.isfinite(v), v, 1.0)
+            fell = flat[v < old]
+            if len(fell):
+                w = core._width
+                around = (
+                    fell[:, None] + np.array([-w - 1, -w, -w + 1, -1, 0, 1, w - 1, w, w + 1])
+                ).ravel()
+                lower_field(
+                    core._free, core._mult, self._h, np.unique(around), core._goal, w,
+                    self.connectivity == 8, SQRT2,
+                )  # fmt: skip
+            return int(np.count_nonzero(v != old))
 
 
 class RouteReplanner:
@@ -740,6 +1045,10 @@ def warm_up() -> float:
         rp.path((0, 0))
         rp.update([[3, 3]], [np.inf])
         rp.path((1, 0))
+        fr = FieldReplanner(costs, (5, 5), connectivity=conn)
+        fr.path((0, 0))
+        fr.update([[3, 3], [2, 2]], [np.inf, 1.0])
+        fr.path((1, 0))
         route = RouteReplanner(costs, (0, 0), (5, 5), connectivity=conn)
         route.path()
         route.update([[3, 3]], [np.inf])

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from planner.astar import GridSearch
 from planner.errors import NoPathError
-from planner.replan import Replanner, RouteReplanner
+from planner.replan import FieldReplanner, Replanner, RouteReplanner
 
 
 def _fresh(costs: np.ndarray, start: tuple[int, int], goal: tuple[int, int], conn: int) -> float:
@@ -26,7 +26,9 @@ def _fresh(costs: np.ndarray, start: tuple[int, int], goal: tuple[int, int], con
         return math.inf
 
 
-def _check(rp: Replanner, costs: np.ndarray, start: tuple[int, int], conn: int) -> None:
+def _check(
+    rp: Replanner | FieldReplanner, costs: np.ndarray, start: tuple[int, int], conn: int
+) -> None:
     expected = _fresh(costs, start, rp.goal, conn)
     try:
         got = rp.path(start)
@@ -52,16 +54,22 @@ change = st.tuples(
 )
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),
     size=st.integers(4, 20),
     conn=st.sampled_from([8, 4]),
     density=st.floats(0.0, 0.35),
     changes=st.lists(change, min_size=1, max_size=6),
+    kind=st.sampled_from([Replanner, FieldReplanner]),
 )
 def test_repaired_paths_cost_what_a_fresh_search_finds(
-    seed: int, size: int, conn: int, density: float, changes: list[tuple[object, ...]]
+    seed: int,
+    size: int,
+    conn: int,
+    density: float,
+    changes: list[tuple[object, ...]],
+    kind: type[Replanner] | type[FieldReplanner],
 ) -> None:
     rng = np.random.default_rng(seed)
     costs = rng.integers(1, 10, (size, size)).astype(np.float64)
@@ -71,7 +79,7 @@ def test_repaired_paths_cost_what_a_fresh_search_finds(
         return
     s, t = (tuple(int(x) for x in free[i]) for i in rng.choice(len(free), 2, replace=False))
     start, goal = (s[0], s[1]), (t[0], t[1])
-    rp = Replanner(costs, goal, connectivity=conn)
+    rp = kind(costs, goal, connectivity=conn)
     _check(rp, costs, start, conn)
     for r, c, h, w, value, moves in changes:
         assert isinstance(r, int) and isinstance(c, int) and isinstance(h, int)
