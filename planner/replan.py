@@ -49,8 +49,10 @@ _DCS = (0, 0, -1, 1, -1, 1, -1, 1)
 
 
 # -- the compiled core -----------------------------------------------------------------------------
-# State: g, rhs (float64 per padded cell); an indexed binary min-heap of (k1, k2) keys with
-# ``pos[v]`` = v's slot or -1; ``meta`` (int64) = [heap size]; ``fmeta`` (float64) = [km].
+# State: g, rhs (float64 per padded cell); a binary min-heap of (k1, k2, node) entries;
+# ``kc[2v], kc[2v + 1]`` = v's current key (k1 < 0: not in the open list); ``meta`` (int64) =
+# [heap size, done]. The heap is lazy (an update pushes a new entry, older ones are skipped
+# when popped): an indexed heap's position updates cost a cache miss per sift step.
 
 
 @nb.njit(cache=True, inline="always")
@@ -59,23 +61,7 @@ def _less(a1: float, a2: float, b1: float, b2: float) -> bool:
 
 
 @nb.njit(cache=True)
-def _sift_up(hk1: FloatArray, hk2: FloatArray, hn: IntArray, pos: IntArray, i: int) -> None:
-    k1, k2, v = hk1[i], hk2[i], hn[i]
-    while i > 0:
-        p = (i - 1) >> 1
-        if not _less(k1, k2, hk1[p], hk2[p]):
-            break
-        hk1[i], hk2[i], hn[i] = hk1[p], hk2[p], hn[p]
-        pos[hn[i]] = i
-        i = p
-    hk1[i], hk2[i], hn[i] = k1, k2, v
-    pos[v] = i
-
-
-@nb.njit(cache=True)
-def _sift_down(
-    hk1: FloatArray, hk2: FloatArray, hn: IntArray, pos: IntArray, i: int, size: int
-) -> None:
+def _sift_down(hk1: FloatArray, hk2: FloatArray, hn: IntArray, i: int, size: int) -> None:
     k1, k2, v = hk1[i], hk2[i], hn[i]
     while True:
         c = 2 * i + 1
@@ -86,10 +72,25 @@ def _sift_down(
         if not _less(hk1[c], hk2[c], k1, k2):
             break
         hk1[i], hk2[i], hn[i] = hk1[c], hk2[c], hn[c]
-        pos[hn[i]] = i
         i = c
     hk1[i], hk2[i], hn[i] = k1, k2, v
-    pos[v] = i
+
+
+@nb.njit(cache=True)
+def _compact(hk1: FloatArray, hk2: FloatArray, hn: IntArray, kc: FloatArray, size: int) -> int:
+    """Drop stale entries (not the node's current key) and re-heapify; the new size."""
+    j = 0
+    for i in range(size):
+        v = hn[i]
+        if kc[2 * v] == hk1[i] and kc[2 * v + 1] == hk2[i]:
+            hk1[j], hk2[j], hn[j] = hk1[i], hk2[i], v
+            kc[2 * v] = -2.0  # keep one entry per node: later copies become stale
+            j += 1
+    for i in range(j):
+        kc[2 * hn[i]] = hk1[i]
+    for i in range(j // 2 - 1, -1, -1):
+        _sift_down(hk1, hk2, hn, i, j)
+    return j
 
 
 @nb.njit(cache=True)
@@ -97,47 +98,40 @@ def _heap_set(
     hk1: FloatArray,
     hk2: FloatArray,
     hn: IntArray,
-    pos: IntArray,
+    kc: FloatArray,
     meta: IntArray,
     v: int,
     k1: float,
     k2: float,
 ) -> None:
-    """Insert ``v`` with key (k1, k2), or change its key when it is in the heap."""
-    i = pos[v]
-    if i < 0:
-        i = meta[0]
-        meta[0] += 1
-        hk1[i], hk2[i], hn[i] = k1, k2, v
-        pos[v] = i
-        _sift_up(hk1, hk2, hn, pos, i)
+    """Make (k1, k2) ``v``'s key in the open list: a lazy heap, whose older entries for ``v``
+    are recognised as stale when popped (``kc`` holds each node's current key, k1 < 0: none)."""
+    if kc[2 * v] == k1 and kc[2 * v + 1] == k2:
         return
-    up = _less(k1, k2, hk1[i], hk2[i])
-    hk1[i], hk2[i] = k1, k2
-    if up:
-        _sift_up(hk1, hk2, hn, pos, i)
-    else:
-        _sift_down(hk1, hk2, hn, pos, i, meta[0])
+    kc[2 * v] = k1
+    kc[2 * v + 1] = k2
+    size = meta[0]
+    if size == hk1.shape[0]:
+        size = _compact(hk1, hk2, hn, kc, size)
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        if not _less(k1, k2, hk1[p], hk2[p]):
+            break
+        hk1[i], hk2[i], hn[i] = hk1[p], hk2[p], hn[p]
+        i = p
+    hk1[i], hk2[i], hn[i] = k1, k2, v
+    meta[0] = size + 1
 
 
 @nb.njit(cache=True)
-def _heap_remove(
-    hk1: FloatArray, hk2: FloatArray, hn: IntArray, pos: IntArray, meta: IntArray, v: int
-) -> None:
-    i = pos[v]
-    if i < 0:
-        return
-    pos[v] = -1
-    last = meta[0] - 1
-    meta[0] = last
-    if i == last:
-        return
-    hk1[i], hk2[i], hn[i] = hk1[last], hk2[last], hn[last]
-    pos[hn[i]] = i
-    if i > 0 and _less(hk1[i], hk2[i], hk1[(i - 1) >> 1], hk2[(i - 1) >> 1]):
-        _sift_up(hk1, hk2, hn, pos, i)
-    else:
-        _sift_down(hk1, hk2, hn, pos, i, last)
+def _heap_pop(hk1: FloatArray, hk2: FloatArray, hn: IntArray, meta: IntArray) -> None:
+    """Remove the root entry."""
+    size = meta[0] - 1
+    meta[0] = size
+    if size > 0:
+        hk1[0], hk2[0], hn[0] = hk1[size], hk2[size], hn[size]
+        _sift_down(hk1, hk2, hn, 0, size)
 
 
 @nb.njit(cache=True, inline="always")
@@ -199,7 +193,7 @@ def _update_vertex(
     hk1: FloatArray,
     hk2: FloatArray,
     hn: IntArray,
-    pos: IntArray,
+    kc: FloatArray,
     meta: IntArray,
     u: int,
     start: int,
@@ -213,9 +207,9 @@ def _update_vertex(
         m = min(g[u], rhs[u])
         sr = start // width
         h = _h_from(sr, start - sr * width, u, width, conn8, hd, hscale)
-        _heap_set(hk1, hk2, hn, pos, meta, u, m + h + km, m)
-    elif pos[u] >= 0:
-        _heap_remove(hk1, hk2, hn, pos, meta, u)
+        _heap_set(hk1, hk2, hn, kc, meta, u, m + h + km, m)
+    else:
+        kc[2 * u] = -1.0  # consistent: out of the open list
 
 
 @nb.njit(cache=True)
@@ -227,7 +221,7 @@ def compute(
     hk1: FloatArray,
     hk2: FloatArray,
     hn: IntArray,
-    pos: IntArray,
+    kc: FloatArray,
     meta: IntArray,
     start: int,
     goal: int,
@@ -254,21 +248,24 @@ def compute(
         if pops == budget:
             return expanded
         pops += 1
+        k1, k2, u = hk1[0], hk2[0], hn[0]
+        if kc[2 * u] != k1 or kc[2 * u + 1] != k2:
+            _heap_pop(hk1, hk2, hn, meta)  # stale: u has a newer key or left the list
+            continue
         ms = min(g[start], rhs[start])
         s1 = ms + km  # the heuristic from the start to itself is 0
-        k1, k2 = hk1[0], hk2[0]
         if not (_less(k1, k2, s1, ms) or rhs[start] > g[start]):
             break
-        u = hn[0]
+        _heap_pop(hk1, hk2, hn, meta)
+        kc[2 * u] = -1.0
         mu = min(g[u], rhs[u])
         n1 = mu + _h_from(s_row, s_col, u, width, conn8, hd, hscale) + km
         if _less(k1, k2, n1, mu):
-            _heap_set(hk1, hk2, hn, pos, meta, u, n1, mu)
+            _heap_set(hk1, hk2, hn, kc, meta, u, n1, mu)
             continue
         expanded += 1
         if g[u] > rhs[u]:
             g[u] = rhs[u]
-            _heap_remove(hk1, hk2, hn, pos, meta, u)
             gu = g[u]
             for k in range(n_off):
                 c = _edge(free, mult, u, k, width, diag)
@@ -278,7 +275,7 @@ def compute(
                 if s != goal and c + gu < rhs[s]:
                     rhs[s] = c + gu
                     _update_vertex(
-                        g, rhs, hk1, hk2, hn, pos, meta, s, start, km, width, conn8, hd, hscale
+                        g, rhs, hk1, hk2, hn, kc, meta, s, start, km, width, conn8, hd, hscale
                     )
         else:
             g_old = g[u]
@@ -293,11 +290,11 @@ def compute(
                     if best != rhs[s]:  # only a changed rhs changes s's place in the heap
                         rhs[s] = best
                         _update_vertex(
-                            g, rhs, hk1, hk2, hn, pos, meta, s, start, km, width, conn8, hd, hscale
+                            g, rhs, hk1, hk2, hn, kc, meta, s, start, km, width, conn8, hd, hscale
                         )
             if u != goal:
                 rhs[u] = _best_rhs(free, mult, g, u, width, n_off, diag) if free[u] else np.inf
-            _update_vertex(g, rhs, hk1, hk2, hn, pos, meta, u, start, km, width, conn8, hd, hscale)
+            _update_vertex(g, rhs, hk1, hk2, hn, kc, meta, u, start, km, width, conn8, hd, hscale)
     meta[1] = 1
     return expanded
 
@@ -311,7 +308,7 @@ def apply_changes(
     hk1: FloatArray,
     hk2: FloatArray,
     hn: IntArray,
-    pos: IntArray,
+    kc: FloatArray,
     meta: IntArray,
     cells: IntArray,  # flat padded indices
     values: FloatArray,  # new multipliers, inf = blocked
@@ -347,7 +344,7 @@ def apply_changes(
                 else:
                     rhs[y] = _best_rhs(free, mult, g, y, width, n_off, diag)
                 _update_vertex(
-                    g, rhs, hk1, hk2, hn, pos, meta, y, start, km, width, conn8, hd, hscale
+                    g, rhs, hk1, hk2, hn, kc, meta, y, start, km, width, conn8, hd, hscale
                 )
     return changed
 
@@ -655,10 +652,12 @@ class Replanner:
         n = self._free.size
         self._g = np.empty(n, dtype=np.float64)
         self._rhs = np.empty(n, dtype=np.float64)
-        self._hk1 = np.empty(n, dtype=np.float64)
-        self._hk2 = np.empty(n, dtype=np.float64)
-        self._hn = np.empty(n, dtype=np.int64)
-        self._pos = np.empty(n, dtype=np.int64)
+        # room for every cell's current entry and a few more: stale entries fill the rest until
+        # a compaction (amortised O(1) a push, as the open list is far smaller than the map)
+        self._hk1 = np.empty(n + 64, dtype=np.float64)
+        self._hk2 = np.empty(n + 64, dtype=np.float64)
+        self._hn = np.empty(n + 64, dtype=np.int64)
+        self._kc = np.empty(2 * n, dtype=np.float64)
         self._meta = np.zeros(2, dtype=np.int64)  # heap size, done
         self._lock = threading.Lock()
         self._reset()
@@ -666,7 +665,7 @@ class Replanner:
     def _reset(self) -> None:
         self._g.fill(_INF)
         self._rhs.fill(_INF)
-        self._pos.fill(-1)
+        self._kc.fill(-1.0)
         self._meta[0] = 0
         self._km = 0.0
         self._last: int | None = None  # the start the keys are relative to
@@ -677,12 +676,12 @@ class Replanner:
     def _args(
         self,
     ) -> tuple[
-        U8Array, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray,
+        U8Array, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray, FloatArray,
         IntArray,
     ]:  # fmt: skip
         return (
             self._free, self._mult, self._g, self._rhs,
-            self._hk1, self._hk2, self._hn, self._pos, self._meta,
+            self._hk1, self._hk2, self._hn, self._kc, self._meta,
         )  # fmt: skip
 
     def _check_start(self, start: tuple[int, int]) -> int:
@@ -721,7 +720,7 @@ class Replanner:
             self._last = s
             self._rhs[self._goal] = 0.0
             h = _h(s, self._goal, self._width, conn8, SQRT2 - 1.0, self._hscale)
-            _heap_set(self._hk1, self._hk2, self._hn, self._pos, self._meta, self._goal, h, 0.0)
+            _heap_set(self._hk1, self._hk2, self._hn, self._kc, self._meta, self._goal, h, 0.0)
         elif s != self._last:
             self._km += _h(self._last, s, self._width, conn8, SQRT2 - 1.0, self._hscale)
             self._last = s
