@@ -157,7 +157,7 @@ def _request(args: argparse.Namespace) -> PlanRequest:
         "time_limit": args.time_limit,
         "speed": args.speed,
         "radius_m": args.radius,
-        "objective": args.objective,
+        "objective": getattr(args, "objective", None),  # callers may build their own Namespace
     }
     if args.robot is not None:
         fields["robot"] = args.robot
