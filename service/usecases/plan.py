@@ -105,6 +105,7 @@ def _plan_one(store: StoreFactory, req: PlanRequest) -> Plan:
             store_state=store().state_token() if layers is not None else None,
             facts=tuple(dict.fromkeys(e["iri"] for e in explanation if e.get("iri"))),
         ),
+        objective=doc.get("objective", "distance"),
         robots=(robot,),
         makespan=robot.planned_arrival,
         sum_of_costs=robot.planned_arrival,
