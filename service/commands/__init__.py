@@ -13,4 +13,5 @@ COMMAND_MODULES: tuple[str, ...] = (
     "service.commands.masks",
     "service.commands.ingest",
     "service.commands.sim",
+    "service.commands.replay",
 )
