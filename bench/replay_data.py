@@ -15,7 +15,7 @@ supervisor refines its speed:
   handover point, where the robot's own braking stops it.
 
 The supervisor reacts 0.2-0.6 s after the robot enters a stretch and lets go when it leaves.
-Inputs are timed, so the script runs :func:`planner.motion.simulate_control` once to see when
+Inputs are timed, so the script runs :func:`sim.run.simulate_control` once to see when
 the robot enters a stretch, adds the inputs for it, and runs again to see when it leaves (the
 inputs of earlier stretches do not change: a later input cannot move an earlier time).
 
@@ -36,20 +36,18 @@ from pathlib import Path
 import numpy as np
 
 from kg import ensure_ontology, open_store
-from planner.motion import (
-    Cell,
-    CellFrame,
-    HumanInput,
-    RobotParams,
-    TimedPath,
-    Trajectory,
-    simulate_control,
-)
+from kg.grid import Cell, GridFrame
+from kg.trajectory import RobotParams
+from planner.plan import MapRef, Plan, TimedPath
+from planner.velocity import Motion
 from replay.log import Trial, write_log
 from replay.store import terrain_of
+from sim.run import simulate_control
+from sim.shared_control import HumanInput
+from sim.site import SiteModel
 
 RESOLUTION_M = 0.5
-ROBOT = RobotParams("amr1", max_speed=1.0, max_acceleration=0.5)
+ROBOT = RobotParams(id="amr1", max_speed=1.0, max_acceleration=0.5)
 CONTEXTS = ("paved", "gravel", "mud", "ramp", "handover")
 TEST_SEED_BASE = 10_000
 _CHUNK_S = 0.5
@@ -108,12 +106,12 @@ def _inputs_for(
             u = level["handover"] * min(1.0, (k * _CHUNK_S + _CHUNK_S) / ramp_s)
         else:
             return []
-        out.append(HumanInput(ROBOT.id, t, _CHUNK_S, float(u)))
+        out.append(HumanInput(robot=ROBOT.id, t=t, duration=_CHUNK_S, increment=float(u)))
         k += 1
     return out
 
 
-def _contexts_at(tr: Trajectory, frame: CellFrame, by_cell: dict[Cell, str]) -> list[str]:
+def _contexts_at(tr: Motion, frame: GridFrame, by_cell: dict[Cell, str]) -> list[str]:
     cells = frame.cells_of(np.stack([tr.x, tr.y], axis=1))
     out = []
     last = "paved"
@@ -155,9 +153,20 @@ def demonstration(
     layout = _layout(rng)
     cells = _path_cells(len(layout), rng)
     by_cell = {c: str(x) for c, x in zip(cells, layout, strict=True)}
-    frame = CellFrame.enclosing(cells, RESOLUTION_M)
+    frame = GridFrame(
+        rows=max(c.row for c in cells) + 1,
+        cols=max(c.col for c in cells) + 1,
+        resolution=RESOLUTION_M,
+    )
     times = [i * RESOLUTION_M / ROBOT.max_speed for i in range(len(cells))]
-    path = TimedPath(ROBOT.id, tuple(cells), tuple(times))
+    path = TimedPath(robot=ROBOT.id, params=ROBOT, cells=tuple(cells), times=tuple(times))
+    plan = Plan(
+        map=MapRef(iri="https://example.org/bench/replay-map"),
+        frame=frame,
+        robots=(path,),
+        makespan=times[-1],
+        sum_of_costs=times[-1],
+    )
     level = {
         "gravel": float(rng.uniform(-0.4, -0.2)),
         "mud": float(rng.uniform(-0.25, -0.15)),
@@ -165,7 +174,6 @@ def demonstration(
         "handover": float(rng.uniform(-1.7, -1.5)),
         "handover_ramp": float(rng.uniform(2.0, 3.0)),
     }
-    robots = {ROBOT.id: ROBOT}
     inputs: list[HumanInput] = []
     runs = [(layout[0], 0)]
     for i in range(1, len(layout)):
@@ -176,10 +184,16 @@ def demonstration(
     for cell, context in by_cell.items():
         limits[cell.row, cell.col] = speed_limits.get(context, np.inf)
 
-    def simulate() -> Trajectory:
-        run = simulate_control(
-            [path], human_inputs=inputs, robots=robots, frame=frame, speed_limits=limits
-        )
+    site = SiteModel(
+        map_iri="https://example.org/bench/replay-map",
+        content_hash=None,
+        frame=frame,
+        blocked=np.zeros(frame.shape, dtype=bool),
+        speed_limit=limits,
+    )
+
+    def simulate() -> Motion:
+        run = simulate_control(plan, human_inputs=inputs, site=site)
         return run.trajectories[ROBOT.id]
 
     tr = simulate()
@@ -196,7 +210,7 @@ def demonstration(
             # The supervisor lets go when the robot leaves the stretch.
             t_exit = float(np.interp(_arc(runs[j + 1][1]), tr.s, tr.t))
             inputs = kept + [
-                HumanInput(h.robot, h.t, min(h.duration, t_exit - h.t), h.increment)
+                h.model_copy(update={"duration": min(h.duration, t_exit - h.t)})
                 for h in new
                 if h.t < t_exit
             ]
@@ -206,7 +220,7 @@ def demonstration(
             s_release = max(s_entry, float(tr.s[-1]) - 1.0)
             t_exit = float(np.interp(s_release, tr.s, tr.t))
             inputs = kept + [
-                HumanInput(h.robot, h.t, min(h.duration, t_exit - h.t), h.increment)
+                h.model_copy(update={"duration": min(h.duration, t_exit - h.t)})
                 for h in new
                 if h.t < t_exit
             ]

@@ -20,8 +20,8 @@ Training time is wall and process CPU time on this machine with ``torch.set_num_
 (the machine is shared: wall time includes waiting for a core); RMSE/MAE in m/s,
 medians over ``--seeds`` training seeds. The replay parameters (``k``, ``keep``, horizon,
 the boundary rule) were chosen on held-out seeds ``TEST_SEED_BASE + 0..7``; the table is on
-seeds from ``TEST_SEED_BASE + 500`` (``--test-seed``), which were not looked at. Writes ``replay_tsne.png`` and ``replay_profile.png``
-to ``--out``.
+seeds from ``TEST_SEED_BASE + 500`` (``--test-seed``), which were not looked at. Writes
+``replay_tsne.png`` and ``replay_profile.png`` to ``--out``.
 
 Usage: ``OMP_NUM_THREADS=1 .venv/bin/python bench/replay_eval.py [--train 1 6] [--seeds 3]``
 """

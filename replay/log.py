@@ -34,12 +34,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from kg.arrays import FloatArray
 from ontology.errors import InputError
-
-FloatArray = npt.NDArray[np.float64]
 
 LOG_FIELDS: tuple[str, ...] = (
     "trial",

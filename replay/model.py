@@ -47,6 +47,7 @@ import numpy.typing as npt
 import torch
 from torch import nn
 
+from kg.arrays import FloatArray
 from ontology.errors import InputError
 from replay.errors import ReplayError
 from replay.log import Trial
@@ -54,7 +55,6 @@ from replay.windows import Window, WindowParams, make_pairs, make_triplets, make
 
 logger = logging.getLogger(__name__)
 
-FloatArray = npt.NDArray[np.float64]
 MetricLoss = Literal["contrastive", "triplet"]
 FORMAT_VERSION = 1
 

@@ -20,7 +20,7 @@ boundaries too, so the profile is smooth between windows. Every sample is then c
 ``[0, min(robot's top speed, the context's speed limit in the store)]``.
 
 :class:`ReplaySpeedSource` offers the result through the planner's ``SpeedSource`` hook
-(``(robot, cell, s_m) -> m/s | None``), matched structurally.
+(``(robot, cell, s_m) -> m/s | None``, ``cell`` a :class:`kg.grid.Cell`), matched structurally.
 """
 
 from __future__ import annotations
@@ -36,20 +36,19 @@ __all__ = [
 ]
 
 import math
-from collections.abc import Callable, Hashable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
-import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from kg.arrays import BoolArray, FloatArray
+from kg.grid import Cell
 from ontology.errors import InputError
 from replay.log import Trial
 from replay.model import VelocityModel
 from replay.store import ContextCandidates
-
-FloatArray = npt.NDArray[np.float64]
 
 
 class Retriever(Protocol):
@@ -343,15 +342,11 @@ def evaluate(
     }
 
 
-class _CellLike(Protocol):
-    def __getitem__(self, i: int, /) -> int: ...
-
-
 @dataclass(frozen=True)
 class _PathProfile:
     s: FloatArray
     v: FloatArray
-    known: npt.NDArray[np.bool_]
+    known: BoolArray
 
 
 class ReplaySpeedSource:
@@ -368,8 +363,8 @@ class ReplaySpeedSource:
     def __init__(
         self,
         replayer: Replayer,
-        paths: Mapping[str, Sequence[Hashable]],
-        context_of: Callable[[Any], str | None],
+        paths: Mapping[str, Sequence[Cell]],
+        context_of: Callable[[Cell], str | None],
         *,
         resolution: float,
         max_speed: float | None = None,
@@ -383,8 +378,8 @@ class ReplaySpeedSource:
             robot: self._build(list(cells), max_speed) for robot, cells in paths.items()
         }
 
-    def _build(self, cells: list[Any], max_speed: float | None) -> _PathProfile:
-        merged = [c for i, c in enumerate(cells) if i == 0 or cells[i - 1] != c]
+    def _build(self, cells: list[Cell], max_speed: float | None) -> _PathProfile:
+        merged = [Cell(*c) for i, c in enumerate(cells) if i == 0 or cells[i - 1] != c]
         xy = np.array([(float(c[1]), -float(c[0])) for c in merged]) * self.resolution
         steps = np.hypot(*np.diff(xy, axis=0).T) if len(xy) > 1 else np.zeros(0)
         s_vertex = np.concatenate([[0.0], np.cumsum(steps)])
@@ -424,7 +419,7 @@ class ReplaySpeedSource:
             speed = max(float(self.replayer.decode(cand.bank.vectors).mean()), 0.05)
         return max(length / speed, self.replayer.model.dt)
 
-    def __call__(self, robot: str, cell: _CellLike, s_m: float) -> float | None:
+    def __call__(self, robot: str, cell: Cell, s_m: float) -> float | None:
         prof = self._profiles.get(robot)
         if prof is None or self.context_of(cell) is None:
             return None

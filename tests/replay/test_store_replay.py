@@ -8,10 +8,13 @@ import numpy as np
 import pytest
 
 from kg import OxigraphStore, ensure_ontology
+from kg.grid import Cell, GridFrame
 from kg.terms import IRI
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
 from ontology.namespaces import INTERO
-from planner.motion import Cell, CellFrame, RobotParams, TimedPath, time_parametrise
+from planner.plan import TimedPath
+from planner.velocity import time_parametrise
 from replay.errors import ReplayError
 from replay.log import Trial
 from replay.model import VelocityModel
@@ -118,9 +121,11 @@ def test_speed_source_plugs_into_the_planner(
     mud = source("amr1", Cell(0, 12), 6.0)
     paved = source("amr1", Cell(0, 3), 1.5)
     assert mud is not None and paved is not None and mud <= 0.3 < paved
-    frame = CellFrame(rows=1, cols=24, resolution=0.5)
-    path = TimedPath("amr1", tuple(cells), tuple(0.5 * i for i in range(24)))
-    robot = RobotParams("amr1", max_speed=1.0)
+    frame = GridFrame(rows=1, cols=24, resolution=0.5)
+    robot = RobotParams(id="amr1", max_speed=1.0)
+    path = TimedPath(
+        robot="amr1", params=robot, cells=tuple(cells), times=tuple(0.5 * i for i in range(24))
+    )
     plain = time_parametrise(path, robot, frame)
     replayed = time_parametrise(path, robot, frame, speed_source=source)
     in_mud = (replayed.s > 4.5) & (replayed.s < 7.5)
