@@ -9,8 +9,8 @@ the table compares what each method knows about the contexts:
 
 - ``constant``: the mean training speed everywhere;
 - ``context mean``: the mean training speed of the context;
-- ``window NN``: the nearest training window (raw samples) by place in the context run, stitched
-  like intero's (k = 1, no encoder, no decoder);
+- ``window NN``: the nearest training window (raw samples) by place in the context run, chosen
+  and stitched by the same rules as intero's (k = 1, no encoder, no decoder);
 - ``DMP``: a dynamic movement primitive (``movement_primitives``, 30 weights) fitted to the
   training stretch of the context whose duration is nearest, run for the wanted duration;
 - ``intero (contrastive|triplet)``: the Siamese GRU encoder + GRU decoder, embeddings retrieved
