@@ -1,12 +1,21 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
     .venv/bin/python bench/nlp_eval.py [--split all|dev|heldout] [--errors] [--runs N]
+        [--set gold|blind|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
 baseline (:mod:`nlp.baseline`: triples from the same spaCy parse, typed by the same lexicon),
 and sentences per second (median of ``--runs`` runs over the set, model already loaded).
 The labelled set is ``tests/data/rationale_gold.jsonl``; zone names come from
 ``examples/site/*.ttl`` (Riverside) and ``tests/data/harbour_site.ttl`` (a second site).
+
+The blind set (``--set blind``) was written by people who saw only the category definitions and
+the two sites: its dev split is ``tests/data/rationale_blind_dev.jsonl``, its frozen held-out
+split ``bench/data/rationale_blind_heldout.jsonl`` (scored, never printed: ``--errors`` lists dev
+errors only). Besides P/R/F1 it reports how many matched facts are attached to the right place:
+the zone (by label), an unresolved place (its label shares a word with the gold words) or, with
+no place named, the zone holding the record's cell (else the cell's region). ``--no-model`` runs
+the rules alone (no sentence-embedding layer).
 """
 
 from __future__ import annotations
@@ -21,15 +30,31 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from kg import OxigraphStore  # noqa: E402
+from kg import IRI, OxigraphStore  # noqa: E402
+from kg.regions import load_regions  # noqa: E402
 from nlp.baseline import StanfordOpenIEBaseline, SvoBaseline  # noqa: E402
-from nlp.evaluate import GoldSentence, Score, evaluate, load_gold, score_table  # noqa: E402
-from nlp.extract import RationaleExtractor  # noqa: E402
-from nlp.facts import Fact  # noqa: E402
+from nlp.evaluate import (  # noqa: E402
+    BlindScore,
+    BlindSentence,
+    GoldSentence,
+    Score,
+    SiteModel,
+    evaluate,
+    evaluate_blind,
+    load_blind,
+    load_gold,
+    score_table,
+)
+from nlp.extract import Context, RationaleExtractor  # noqa: E402
+from nlp.facts import CATEGORIES, Fact  # noqa: E402
 from nlp.language import DEFAULT_SPACY_MODELS, load_language  # noqa: E402
 from nlp.lexicon import Lexicon, load_lexicon  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
+BLIND = {
+    "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
+    "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
+}
 SITES = {
     "riverside": sorted((ROOT / "examples" / "site").glob("*.ttl")),
     "harbour": [ROOT / "tests" / "data" / "harbour_site.ttl"],
@@ -37,23 +62,45 @@ SITES = {
 
 
 def site_lexicons() -> dict[str, Lexicon]:
-    out: dict[str, Lexicon] = {}
-    for name, files in SITES.items():
-        store = OxigraphStore(None)
-        for f in files:
-            store.load(f)
-        out[name] = load_lexicon(store)
-    return out
+    return {name: site.lexicon for name, site in site_models().items()}
+
+
+_SITES: dict[str, SiteModel] = {}
+MAPS = {
+    "riverside": "https://example.org/site/riverside#map",
+    "harbour": "https://example.org/site/harbour#map",  # the harbour site has no grid map
+}
+
+
+def site_models() -> dict[str, SiteModel]:
+    """Each site's lexicon and, where it has a grid map, its regions (built once)."""
+    if not _SITES:
+        for name, files in SITES.items():
+            store = OxigraphStore(None)
+            for f in files:
+                store.load(f)
+            regions = None
+            head = store.select(
+                "PREFIX intero: <https://w3id.org/intero/ns#> SELECT ?r ?c ?res WHERE "
+                "{ $map intero:rows ?r ; intero:cols ?c ; intero:resolution ?res }",
+                {"map": IRI(MAPS[name])},
+            ).python_rows()
+            if head:
+                shape = (int(head[0]["r"]), int(head[0]["c"]))
+                regions = load_regions(store, MAPS[name], shape=shape, res=float(head[0]["res"]))
+            _SITES[name] = SiteModel(name, load_lexicon(store), MAPS[name], regions)
+    return _SITES
 
 
 _BUILT: dict[int, RationaleExtractor] = {}
+USE_MODEL = True
 _BUILT_SVO: dict[int, SvoBaseline] = {}
 
 
 def _extractor(nlp: object, lex: Lexicon) -> RationaleExtractor:
     # Built once per lexicon: the timings measure extraction, not matcher construction.
     if id(lex) not in _BUILT:
-        _BUILT[id(lex)] = RationaleExtractor(nlp, lex)
+        _BUILT[id(lex)] = RationaleExtractor(nlp, lex, semantic="default" if USE_MODEL else None)
     return _BUILT[id(lex)]
 
 
@@ -100,6 +147,83 @@ def run_openie(
     return out
 
 
+def run_intero_blind(nlp: object, gold: list[BlindSentence]) -> list[list[Fact]]:
+    """The extractor with each record's context: its robot and place (zone holding its cell)."""
+    sites = site_models()
+    out: list[list[Fact]] = [[] for _ in gold]
+    for name, site in sites.items():
+        ex = _extractor(nlp, site.lexicon)
+        idx = [i for i, g in enumerate(gold) if g.site == name]
+        items = []
+        for i in idx:
+            g = gold[i]
+            base = ex.context_for_robot(g.robot)
+            place = site.record_place(g.cell)
+            items.append((g.text, Context(subject=place, robot=base.robot, robot_id=g.robot)))
+        for i, extraction in zip(idx, ex.extract_many(items), strict=True):
+            out[i] = list(extraction.facts)
+    return out
+
+
+def run_baseline_blind(nlp: object, gold: list[BlindSentence], kind: str) -> list[list[Fact]]:
+    out: list[list[Fact]] = [[] for _ in gold]
+    for name, site in site_models().items():
+        base = (
+            _svo(nlp, site.lexicon) if kind == "svo" else StanfordOpenIEBaseline(nlp, site.lexicon)
+        )
+        idx = [i for i, g in enumerate(gold) if g.site == name]
+        for i, facts in zip(idx, base.extract_many([gold[i].text for i in idx]), strict=True):
+            out[i] = facts
+    return out
+
+
+def place_line(name: str, s: BlindScore) -> str:
+    kinds = ", ".join(
+        f"{k} {s.place_ok.get(k, 0)}/{s.place_n[k]}"
+        for k in ("zone", "unresolved", "record")
+        if k in s.place_n
+    )
+    return f"  {name:<24} place right {s.place_accuracy():.3f} ({kinds})"
+
+
+def run_blind(nlp: object, args: argparse.Namespace) -> None:
+    for split, path in BLIND.items():
+        if args.split not in ("all", split) or not path.exists():
+            continue
+        gold = load_blind(path)
+        ours, t_ours = timed(lambda gold=gold: run_intero_blind(nlp, gold), args.runs)
+        base = run_baseline_blind(nlp, gold, "svo")
+        oie = run_baseline_blind(nlp, gold, "openie")
+        sites = site_models()
+        s_ours = evaluate_blind(gold, ours, sites)
+        s_base = evaluate_blind(gold, base, sites)
+        s_oie = evaluate_blind(gold, oie, sites)
+        print(
+            f"\n== blind set, split: {split} ({len(gold)} sentences, "
+            f"{sum(len(g.facts) for g in gold)} facts) =="
+        )
+        print(
+            score_table(
+                [("intero", s_ours), ("SVO baseline", s_base), ("triplet-extract OpenIE", s_oie)]
+            )
+        )
+        worst = min((s_ours.prf(c)[2], c) for c in CATEGORIES if s_ours.support(c) > 0)
+        print(
+            f"overall F1 {s_ours.prf()[2]:.3f}; lowest category {worst[1]} {worst[0]:.3f}; "
+            f"sentences/s {len(gold) / t_ours:.0f} (median of {args.runs} runs, "
+            f"model {'on' if USE_MODEL else 'off'})"
+        )
+        for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
+            print(place_line(name, sc))
+        if args.errors and split == "dev":
+            for gid, text, missed, extra in s_ours.errors:
+                print(f"\n{gid}: {text}")
+                for m in missed:
+                    print(f"   missed: {m}")
+                for e in extra:
+                    print(f"   extra:  {e}")
+
+
 def timed(fn: object, runs: int) -> tuple[list[list[Fact]], float]:
     times: list[float] = []
     result: list[list[Fact]] = []
@@ -116,7 +240,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--errors", action="store_true", help="list the sentences with errors")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--model", action="append", help="spaCy model (repeatable)")
+    parser.add_argument("--set", choices=("gold", "blind", "both"), default="both")
+    parser.add_argument("--no-model", action="store_true", help="rules only, no embeddings")
     args = parser.parse_args(argv)
+    global USE_MODEL
+    USE_MODEL = not args.no_model
 
     import spacy
 
@@ -132,6 +260,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{nlp.meta.get('name')} {nlp.meta.get('version')}, {len(gold_all)} sentences "
         f"({sum(len(g.facts) for g in gold_all)} gold facts)"
     )
+    if args.set in ("blind", "both"):
+        run_blind(nlp, args)
+    if args.set == "blind":
+        return 0
     for split in splits:
         gold = [g for g in gold_all if split == "all" or g.split == split]
         ours, t_ours = timed(lambda gold=gold: run_intero(nlp, lexicons, gold), args.runs)

@@ -8,7 +8,21 @@ fact names one) and the same other robot (when given). Matching is one-to-one pe
 
 from __future__ import annotations
 
-__all__ = ["GoldSentence", "Score", "evaluate", "fact_view", "load_gold", "score_table"]
+__all__ = [
+    "BlindScore",
+    "BlindSentence",
+    "GoldSentence",
+    "Score",
+    "SiteModel",
+    "blind_view",
+    "evaluate",
+    "evaluate_blind",
+    "fact_view",
+    "load_blind",
+    "load_gold",
+    "place_right",
+    "score_table",
+]
 
 import json
 import math
@@ -17,8 +31,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from kg.regions import MapRegions
 from nlp.facts import CATEGORIES, Fact
 from nlp.lexicon import Lexicon, normalise_phrase
+from nlp.places import normalise_place, zone_at
+from nlp.storage import incompatible_with, region_quads
+from ontology.namespaces import INTERO
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,7 +110,11 @@ def _same_value(gold: Any, pred: Any) -> bool:
 
 
 def _matches(gold: dict[str, Any], pred: dict[str, Any]) -> bool:
-    if gold["category"] != pred["category"] or gold.get("object") != pred["object"]:
+    if gold["category"] != pred["category"]:
+        return False
+    # the first gold set predates typed traffic rules: its rules have no object
+    untyped_rule = gold["category"] == "traffic_rule" and gold.get("object") is None
+    if gold.get("object") != pred["object"] and not untyped_rule:
         return False
     if bool(gold.get("polarity", True)) != bool(pred["polarity"]):
         return False
@@ -166,3 +188,171 @@ def score_table(rows: Sequence[tuple[str, Score]]) -> str:
             cells += f"{p:7.3f}{r:7.3f}{f:7.3f}{n:7d}"
         lines.append(f"{label:<16}{cells}")
     return "\n".join(lines)
+
+
+# --- the blind set: facts with the place each belongs to ------------------------------------------
+#
+# ``tests/data/rationale_blind_dev.jsonl`` and ``bench/data/rationale_blind_heldout.jsonl`` were
+# written by people who saw only the category definitions and the sites. Each fact names its place:
+# ``{"kind": "zone", "label": ...}`` (a modelled zone or obstacle, by its rdfs:label),
+# ``{"kind": "unresolved", "words": ...}`` (a place the site does not model) or ``{"kind":
+# "record"}`` (no place named: the zone holding the record's cell, else the cell's region).
+
+
+@dataclass(frozen=True, slots=True)
+class BlindSentence:
+    id: str
+    text: str
+    split: str
+    site: str
+    facts: tuple[dict[str, Any], ...]
+    robot: str | None = None
+    cell: tuple[int, int] | None = None
+    style: tuple[str, ...] = ()
+
+
+def load_blind(path: str | Path) -> list[BlindSentence]:
+    out: list[BlindSentence] = []
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if not line.strip():
+            continue
+        d = json.loads(line)
+        cell = d.get("cell")
+        out.append(
+            BlindSentence(
+                id=d["id"],
+                text=d["text"],
+                split=d.get("split", "dev"),
+                site=d["site"],
+                facts=tuple(d.get("facts", ())),
+                robot=d.get("robot"),
+                cell=(int(cell[0]), int(cell[1])) if cell else None,
+                style=tuple(d.get("style", ())),
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class SiteModel:
+    """What scoring needs of a site: its lexicon, and the place of a record's cell."""
+
+    name: str
+    lexicon: Lexicon
+    map_iri: str
+    regions: MapRegions | None = None
+
+    def record_place(self, cell: tuple[int, int] | None) -> str | None:
+        """The zone holding ``cell``, else the cell's region (as ingestion grounds it)."""
+        if cell is None:
+            return None
+        if self.regions is not None:
+            zone = zone_at(self.regions, self.lexicon, cell)
+            if zone is not None:
+                return zone
+        return str(region_quads(self.map_iri, cell, None)[0])
+
+
+def blind_view(f: Fact, lexicon: Lexicon) -> dict[str, Any]:
+    """What the blind scorer compares (:func:`fact_view` plus the subject and its kind)."""
+    view = fact_view(f, lexicon)
+    if f.predicate == INTERO.keepOut:
+        view["object"] = "NoEntry"  # keep out is the no-entry rule, stated as intero:keepOut
+    subject = f.subject
+    if f.category == "task_sequence" and f.precondition is not None:
+        subject = f.precondition.gates or f.precondition.at_zone or f.subject
+    entry = lexicon.get(subject) if subject else None
+    view["subject"] = subject
+    view["subject_label"] = entry.label if entry else (f.zone_label or "")
+    view["unresolved"] = f.place_unresolved
+    return view
+
+
+def _same_condition(gold: dict[str, Any], pred: dict[str, Any]) -> bool:
+    """Same object and polarity, or a stated condition that excludes the negated one ("dry"
+    excludes slippery: ``intero:incompatibleWith`` in the ontology)."""
+    g_pol = bool(gold.get("polarity", True))
+    if gold.get("object") == pred["object"]:
+        return g_pol == bool(pred["polarity"])
+    if not g_pol and pred["polarity"] and gold.get("object") and pred["object"]:
+        return INTERO[gold["object"]] in incompatible_with(INTERO[pred["object"]])
+    return False
+
+
+def _blind_matches(gold: dict[str, Any], pred: dict[str, Any]) -> bool:
+    if gold["category"] != pred["category"] or not _same_condition(gold, pred):
+        return False
+    if not _same_value(gold.get("value"), pred["value"]):
+        return False
+    robot = gold.get("robot")
+    return not (gold["category"] == "task_sequence" and robot and robot != pred["other_robot"])
+
+
+def _words(text: str) -> set[str]:
+    return {w for w in normalise_place(text).split() if len(w) > 1 or w.isdigit()}
+
+
+def place_right(gold: dict[str, Any], pred: dict[str, Any], record_place: str | None) -> bool:
+    """Whether the predicted fact is attached where the gold fact says it belongs."""
+    place = gold.get("place") or {"kind": "record"}
+    kind = place.get("kind")
+    if kind == "zone":
+        return not pred["unresolved"] and normalise_phrase(pred["subject_label"]) == (
+            normalise_phrase(str(place.get("label", "")))
+        )
+    if kind == "unresolved":
+        return bool(pred["unresolved"] and _words(pred["subject_label"]) & _words(place["words"]))
+    return pred["subject"] is not None and pred["subject"] == record_place
+
+
+@dataclass
+class BlindScore(Score):
+    """Counts per category, and how many matched facts are attached to the right place."""
+
+    place_ok: dict[str, int] = field(default_factory=dict)
+    place_n: dict[str, int] = field(default_factory=dict)
+
+    def place_accuracy(self, kind: str | None = None) -> float:
+        kinds = list(self.place_n) if kind is None else [kind]
+        n = sum(self.place_n.get(k, 0) for k in kinds)
+        return sum(self.place_ok.get(k, 0) for k in kinds) / n if n else 1.0
+
+
+def evaluate_blind(
+    gold: Sequence[BlindSentence],
+    predictions: Iterable[Sequence[Fact]],
+    sites: dict[str, SiteModel],
+) -> BlindScore:
+    """Micro-averaged P/R/F1 per category; place accuracy over the matched facts.
+
+    Matching is one-to-one per sentence; among the predictions that match a gold fact, one
+    attached to the right place is preferred.
+    """
+    score = BlindScore()
+    for g, preds in zip(gold, predictions, strict=True):
+        site = sites[g.site]
+        record = site.record_place(g.cell)
+        views = [blind_view(f, site.lexicon) for f in preds]
+        unmatched = list(range(len(views)))
+        missed: list[dict[str, Any]] = []
+        for gf in g.facts:
+            hits = [i for i in unmatched if _blind_matches(gf, views[i])]
+            kind = str((gf.get("place") or {}).get("kind", "record"))
+            if not hits:
+                score.fn[gf["category"]] += 1
+                missed.append(gf)
+                continue
+            right = [i for i in hits if place_right(gf, views[i], record)]
+            hit = (right or hits)[0]
+            unmatched.remove(hit)
+            score.tp[gf["category"]] += 1
+            score.place_n[kind] = score.place_n.get(kind, 0) + 1
+            if right:
+                score.place_ok[kind] = score.place_ok.get(kind, 0) + 1
+            else:
+                missed.append({**gf, "wrong_place": views[hit]["subject_label"]})
+        for i in unmatched:
+            score.fp[views[i]["category"]] += 1
+        if missed or unmatched:
+            score.errors.append((g.id, g.text, missed, [views[i] for i in unmatched]))
+    return score

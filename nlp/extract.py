@@ -24,7 +24,7 @@ raises or lowers each fact's confidence.
 
 from __future__ import annotations
 
-__all__ = ["Context", "RationaleExtractor"]
+__all__ = ["PLACE_KINDS", "Context", "RationaleExtractor"]
 
 import logging
 import re
@@ -33,16 +33,72 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from nlp.clauses import extract_clauses
+from nlp.errors import ModelUnavailableError
 from nlp.facts import Extraction, Fact, Precondition, condition_claim, quantity_claim
 from nlp.lexicon import Lexicon
-from nlp.matching import DomainMatcher, Mention
+from nlp.matching import DomainMatcher, Mention, known_words
+from nlp.places import PlaceResolver, normalise_place
 from nlp.quantities import Quantity, find_quantities
 from nlp.records import MAX_TEXT_CHARS, RationaleRecord
+from nlp.semantic import (
+    DEFAULT_EMBEDDING_MODEL,
+    DEFAULT_PROPOSAL_THRESHOLD,
+    ConditionProposer,
+    SemanticModel,
+    load_semantic_model,
+)
+from nlp.storage import place_iri
+from nlp.typos import Corrected, TypoCorrector
 from ontology.namespaces import INTERO, RDFS
 
 logger = logging.getLogger(__name__)
 
 ROBOT_BASE = "https://w3id.org/intero/robot/"
+PLACE_KINDS = ("zone", "obstacle", "place")
+"""Mention kinds that name a place: modelled zones and obstacles, and unresolved places."""
+# Words the rules read that a typo may hide ("cloesd", "rihgt", "reverseing").
+_CUE_WORDS = (
+    "closed",
+    "right",
+    "left",
+    "reversing",
+    "reverse",
+    "overtaking",
+    "overtake",
+    "again",
+    "avoid",
+    "keep",
+    "stay",
+    "wait",
+    "until",
+    "slow",
+    "clear",
+    "clearance",
+    "metres",
+    "meters",
+    "lifting",
+    "running",
+    "everywhere",
+    "excavation",
+    "cables",
+    "pothole",
+    "potholes",
+    "narrow",
+    "around",
+    "slippery",
+    "muddy",
+    "blocked",
+    "finish",
+    "leave",
+    "workspace",
+    "struggling",
+    "dropping",
+    "lorries",
+    "dumpers",
+    "vehicles",
+    "people",
+    "workers",
+)
 
 # --- grammar cues (English function words and phrases, not domain vocabulary) -------------------
 _NEG_WORDS = frozenset({"no", "not", "n't", "never", "without", "none", "nothing", "nt", "non"})
@@ -106,9 +162,15 @@ _CLEARING = frozenset(
         "levelled",
         "leveled",
         "flattened",
+        "thawed",
+        "melted",
+        "settled",
+        "pumped",
+        "set",
+        "subsided",
+        "lifted",
     }
 )
-_DRY = frozenset({"dry", "dried", "drier"})
 _SLOW_CUES = re.compile(
     r"\b(slow\w*|cautious\w*|careful\w*|crawl\w*|halt\w*|stop\w*|brake\w*|easy|gently|gentle)\b"
 )
@@ -128,37 +190,34 @@ _PREFER_VERBS = frozenset(
     {"use", "take", "prefer", "stick", "follow", "route", "go", "travel", "drive", "head", "run"}
 )
 _PREFER_PHRASE = re.compile(
-    r"\b(use|take|prefer\w*|stick(?:ing)? to|follow|route|(?:better|best|quicker|safer|smoother)"
-    r"(?: to go)? (?:via|through|by)|go (?:via|through|by)|(?:is|are) (?:better|best|quicker|safer|"
-    r"smoother))\b"
+    r"\b(use|take|prefer\w*|stick(?:ing)? to|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
+    r"route|(?:better|best|quicker|safer|smoother)"
+    r"(?: to go)? (?:via|through|by)|go (?:round |around )?(?:via|through|by)|(?:is|are) (?:better|"
+    r"best|quicker|safer|smoother))\b"
 )
 _AVOID_PHRASE = re.compile(
     r"\b(avoid\w*|bypass\w*|stay(?:ing)? off|keep(?:ing)? off|stay(?:ing)? away from|"
     r"keep(?:ing)? away from|go(?:ing)? around|detour\w*|steer clear of|not through|never through|"
     r"don'?t use|do not use|don'?t take|do not take|not via|don'?t go (?:via|through)|"
-    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+(?:on|in|through))\b"
+    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through)\b"
 )
 _KEEP_OUT = re.compile(
     r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
     r"off[- ]limits|no[- ]go|out of bounds|restricted|barricaded|fenced off|cordoned off|"
-    r"taped off|shut|blocked off|not allowed (?:in|on|into))\b"
+    r"taped off|shut|blocked off|not allowed (?:in|on|into)|"
+    r"no\s+(?:robots|amrs|agvs|bots|vehicles)\s+(?:in|on|into|inside)|"
+    r"closed to (?:robots|amrs|agvs))\b"
 )
 _REOPEN = re.compile(r"\b(re-?opened|open again|back open|open now|is open|reopen\w*)\b")
-_RULES = re.compile(
-    r"\b(one[- ]way|give way|giving way|yield\w*|right of way|priority|"
-    r"keep (?:to the )?(?:left|right)|"
-    r"drive on the (?:left|right)|stay (?:to the )?(?:left|right)|no overtaking|no passing|"
-    r"do not overtake|don'?t overtake|never overtake|stop (?:at|before)|full stop|"
-    r"sound (?:the |your )?horn|"
-    r"honk\w*|beep\w*|one (?:robot |amr |at )?at a time|one at a time|single file|no reversing|"
-    r"reverse (?:in|out)|no turning|no u-?turns?|no parking|don'?t park|do not park|no stopping|"
-    r"must stop|always stop|check (?:both|left and right))\b"
-)
 _SEQ_STRONG = re.compile(
     r"\b(wait(?:ing|ed|s)? (?:for|till|until|on|til)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
     r"in sync with|hold(?:ing)? (?:for|until|till|on)|let (?:\w+ ){1,2}(?:go|pass) first|"
-    r"go(?:es)? first|only (?:after|once|when)|not before|first\b.+\bthen)\b"
+    r"go(?:es)? first|only (?:after|once|when)|not before|first\b.+\bthen|"
+    r"to finish\b.+\bfirst|finish(?:es|ed)? first)\b"
 )
+# A robot in the way: "handover area occupied by robot 2, wait", "agv 1 still on the lane, hold".
+_OCCUPIED = re.compile(r"\b(occupied by|in use by|still (?:on|in|at|inside|blocking))\b")
+_OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s?\b")
 _SEQ_WEAK = re.compile(r"\b(before|after|until|till|untill|til|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
     r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|gets? out|move[sd]? out|cross\w*|"
@@ -182,6 +241,277 @@ _GENERIC_OBJECT = re.compile(
     r"\b(materials?|pallets?|loads?|deliver(?:y|ies)|blocks?|bricks?|panels?|bundles?|tiles?|"
     r"boards?|pipes?|beams?|bags?|crates?|boxes|box|parts|supplies|formwork|cement|timber|"
     r"steel|glass|rebar bundles?|containers?|stock|goods|skips?)\b"
+)
+
+# Typed traffic rules: the phrase that states each (the individuals are in ontology/intero.ttl).
+_RULE_TYPES: tuple[tuple[str, re.Pattern[str]], ...] = (
+    (
+        "OneWay",
+        re.compile(
+            r"\b(one[- ]?way(?: only| system| traffic)?|single direction|one direction only|"
+            r"(?:north|south|east|west)bound only)\b"
+        ),
+    ),
+    (
+        "GiveWay",
+        re.compile(
+            r"\b(give[sn]? way|giving way|yield(?:s|ing)?(?: to)?|right of way|give priority)\b"
+        ),
+    ),
+    (
+        "KeepLeft",
+        re.compile(r"\b((?:keep|stay|drive|hold|stick)(?: to)?(?: the)? left(?:-hand side)?)\b"),
+    ),
+    (
+        "KeepRight",
+        re.compile(
+            r"\b((?:keep|stay|drive|hold|stick)(?: to)?(?: the)? (?:right|rite)(?:-hand side)?)\b"
+        ),
+    ),
+    (
+        "NoReversing",
+        re.compile(r"\b(no revers\w*|(?:do not|don'?t|never|not) reverse|no backing up)\b"),
+    ),
+    (
+        "NoOvertaking",
+        re.compile(
+            r"\b(no overtaking|no passing|(?:do not|don'?t|never|not|no) overtak\w*|"
+            r"no overtake)\b"
+        ),
+    ),
+)
+_ONE_WAY_DETAIL = re.compile(
+    r"\b((?:from )?(?:north|south|east|west|the \w+)\s+to\s+(?:the )?\w+|"
+    r"(?:north|south|east|west)bound|"
+    r"(?:up|down|in|out) (?:from|towards?|to) (?:the )?\w+(?: only)?)\b"
+)
+_GIVE_WAY_DETAIL = re.compile(r"\b(?:give way|giving way|yield\w*|priority) to (?P<what>[\w\s-]+)")
+# Place mentions: prepositions that locate ("at the weighbridge"), verbs whose object is a route.
+_LOCATIVE = frozenset(
+    {
+        "at",
+        "on",
+        "in",
+        "by",
+        "near",
+        "behind",
+        "past",
+        "along",
+        "beside",
+        "outside",
+        "inside",
+        "round",
+        "around",
+        "across",
+        "over",
+        "under",
+        "off",
+        "from",
+        "into",
+        "onto",
+        "through",
+        "alongside",
+        "between",
+        "towards",
+        "toward",
+        "beyond",
+        "opposite",
+        "up",
+        "down",
+        "via",
+        "next",
+        "underneath",
+        "beneath",
+        "within",
+        "out",
+    }
+)
+_OF_PLACE = frozenset(
+    {
+        "out",
+        "clear",
+        "front",
+        "side",
+        "edge",
+        "end",
+        "back",
+        "middle",
+        "corner",
+        "outside",
+        "inside",
+    }
+)
+# Words after which "to the X" names a place ("next to the cabin", "keep to the track").
+_TO_PLACE = frozenset(
+    {
+        "go",
+        "head",
+        "next",
+        "close",
+        "adjacent",
+        "up",
+        "down",
+        "back",
+        "road",
+        "way",
+        "track",
+        "route",
+        "lane",
+        "path",
+        "take",
+        "use",
+        "stick",
+        "keep",
+        "stay",
+        "enter",
+    }
+)
+_ROUTE_VERBS = frozenset(
+    {
+        "take",
+        "use",
+        "avoid",
+        "prefer",
+        "follow",
+        "bypass",
+        "stick",
+        "keep",
+        "stay",
+        "enter",
+        "leave",
+        "exit",
+        "clear",
+        "vacate",
+        "reach",
+        "cross",
+        "pass",
+        "skip",
+    }
+)
+# Nouns too vague to name a place on their own ("the ground", "the track here").
+_GENERIC_PLACE = frozenset(
+    {
+        "ground",
+        "floor",
+        "surface",
+        "area",
+        "track",
+        "path",
+        "way",
+        "road",
+        "route",
+        "lane",
+        "side",
+        "edge",
+        "bit",
+        "place",
+        "spot",
+        "thing",
+        "everything",
+        "everywhere",
+        "container",
+        "containers",
+        "box",
+        "boxes",
+        "wall",
+        "walls",
+        "stuff",
+        "lot",
+        "site",
+        "here",
+        "there",
+        "end",
+        "middle",
+        "top",
+        "bottom",
+        "front",
+        "back",
+        "left",
+        "right",
+        "corner",
+        "robot",
+        "robots",
+        "bot",
+        "it",
+        "one",
+        "tyres",
+        "tires",
+        "wheels",
+        "load",
+        "loads",
+        "sparks",
+        "lights",
+        "people",
+        "anything",
+        "nothing",
+        "gap",
+        "squeeze",
+        "rain",
+        "fog",
+        "wind",
+        "sun",
+        "weather",
+        "dark",
+        "snow",
+        "ice",
+        "mist",
+        "glare",
+        "shade",
+        "bars",
+        "metre",
+        "meter",
+    }
+)
+_PATH_HEADS = frozenset(
+    {"road", "route", "lane", "track", "path", "way", "side", "corridor", "strip", "end"}
+)
+_TIME_WORDS = frozenset(
+    {
+        "morning",
+        "afternoon",
+        "evening",
+        "night",
+        "today",
+        "tonight",
+        "tomorrow",
+        "yesterday",
+        "monday",
+        "tuesday",
+        "wednesday",
+        "thursday",
+        "friday",
+        "saturday",
+        "sunday",
+        "week",
+        "minute",
+        "minutes",
+        "hour",
+        "hours",
+        "moment",
+        "time",
+        "shift",
+        "lunch",
+        "break",
+        "day",
+        "pm",
+        "am",
+        "noon",
+        "midday",
+    }
+)
+_RECOVERY = frozenset({"back", "restored", "solid", "returned", "fixed", "recovered"})
+_BARE_SPEED = re.compile(
+    r"(?<![\w.:/])(?P<num>[0-3]?\.\d{1,2}|[.]\d{1,2})(?![\w.:/%]|\s*(?:x\b|%|m\b|cm|mm|ft|km|mph|kph|s\b))"
+)
+
+# A note about when or what state something is in: schedules, times, equipment status.
+_NOTE_CUES = re.compile(
+    r"\b(tomorrow|tonight|later today|this (?:afternoon|evening)|next week|monday|tuesday|"
+    r"wednesday|thursday|friday|saturday|sunday|due|scheduled|expected|arriv\w+|"
+    r"at \d{1,2}(?:[:.]\d{2})?\s*(?:am|pm)?|\d{1,2}:\d{2}|\d{1,2}\s*(?:am|pm)|around \d{1,2}|"
+    r"\d+\s*%|battery|charger|broken|out of order|not working|(?:gets?|getting|being|is) "
+    r"(?:moved|swapped|replaced|emptied|collected|serviced)|drill|inspection)\b",
+    re.IGNORECASE,
 )
 
 _CONDITION_CONF = 0.85
@@ -220,14 +550,20 @@ class _Clause:
         return str(doc[self.start : self.end].text)
 
 
+def _space_before(tok: Any) -> bool:
+    """Whether whitespace precedes ``tok``."""
+    return bool(tok.i == 0 or tok.doc[tok.i - 1].whitespace_ != "")
+
+
 def _clause_bounds(sent: Any) -> list[tuple[int, int]]:
     bounds: list[tuple[int, int]] = []
     start = sent.start
     for tok in sent:
         cut = False
         if tok.text in (";", ",", ":", "!", "?", "(", ")", "-", "–", "/") and tok.i > start:
-            # A slash inside a word pair ("loading/unloading") is not a clause break.
-            cut = tok.text != "/" or tok.whitespace_ != ""
+            # A slash or hyphen inside a word ("loading/unloading", "one-way") is no clause break.
+            glued = tok.whitespace_ == "" and not _space_before(tok)
+            cut = tok.text not in ("/", "-") or not glued
         elif (
             tok.lower_ in ("but", "though", "although", "however", "whereas", "so")
             and tok.i > start
@@ -261,11 +597,32 @@ class RationaleExtractor:
         Also keep ``other`` facts from OpenIE clauses that name a known place or robot.
     """
 
-    def __init__(self, nlp: Any, lexicon: Lexicon, *, keep_other: bool = True) -> None:
+    def __init__(
+        self,
+        nlp: Any,
+        lexicon: Lexicon,
+        *,
+        keep_other: bool = True,
+        semantic: SemanticModel | str | None = "default",
+        proposal_threshold: float = DEFAULT_PROPOSAL_THRESHOLD,
+        scope: str | None = None,
+    ) -> None:
         self.nlp = nlp
         self.lexicon = lexicon
         self.keep_other = keep_other
         self._matcher = DomainMatcher(nlp, lexicon)
+        self.semantic = _semantic_model(semantic)
+        self._resolver = PlaceResolver(lexicon, semantic=self.semantic)
+        self._proposer = (
+            ConditionProposer(self.semantic, lexicon, threshold=proposal_threshold)
+            if self.semantic is not None
+            else None
+        )
+        sites = [e.site for e in lexicon.entries if e.site]
+        self.scope = scope or (max(set(sites), key=sites.count) if sites else None)
+        vocab = {w for e in lexicon.entries for p in e.phrases for w in p.split()}
+        vocab |= set(_CUE_WORDS)
+        self._typos = TypoCorrector(vocab, known_words(nlp))
 
     # -- public --------------------------------------------------------------------------------
 
@@ -302,7 +659,8 @@ class RationaleExtractor:
             When ``text`` is empty or longer than :data:`~nlp.records.MAX_TEXT_CHARS`.
         """
         _check_text(text)
-        return self._extract_doc(self.nlp(text), context or Context())
+        fixed = self._typos.correct(text)
+        return self._finish(fixed, self._extract_doc(self.nlp(fixed.text), context or Context()))
 
     def extract_many(
         self, items: Iterable[tuple[str, Context | None]], *, batch_size: int = 64
@@ -311,14 +669,50 @@ class RationaleExtractor:
         pairs = list(items)
         for text, _ in pairs:
             _check_text(text)
-        docs = self.nlp.pipe((t for t, _ in pairs), batch_size=batch_size)
-        return [self._extract_doc(d, c or Context()) for d, (_, c) in zip(docs, pairs, strict=True)]
+        fixed = [self._typos.correct(t) for t, _ in pairs]
+        docs = list(self.nlp.pipe((f.text for f in fixed), batch_size=batch_size))
+        self._prewarm(docs)
+        return [
+            self._finish(f, self._extract_doc(d, c or Context()))
+            for f, d, (_, c) in zip(fixed, docs, pairs, strict=True)
+        ]
+
+    def _prewarm(self, docs: Sequence[Any]) -> None:
+        """Embed every clause and noun chunk of a batch at once (the model caches them): one
+        batched call instead of one per text."""
+        if self.semantic is None:
+            return
+        texts: list[str] = []
+        for doc in docs:
+            texts += [doc.text[cs:ce] for cs, ce, _ in clauses_of(doc, [])]
+            for chunk in doc.noun_chunks:
+                start, end = _place_span(doc, chunk)
+                if start < end:
+                    texts.append(normalise_place(doc[start:end].text))
+        self.semantic.encode([t for t in texts if t])
+
+    def _finish(self, fixed: Corrected, extraction: Extraction) -> Extraction:
+        """Spans back into the text as typed; the learned layer's proposals for what is left."""
+        if fixed.text == fixed.original:
+            return extraction
+        facts = tuple(
+            replace(
+                f,
+                span=(
+                    fixed.to_original(f.span[0]),
+                    max(fixed.to_original(f.span[0]) + 1, fixed.to_original(f.span[1])),
+                ),
+            )
+            for f in extraction.facts
+        )
+        return Extraction(text=fixed.original, facts=facts, reason=extraction.reason)
 
     # -- the rules ------------------------------------------------------------------------------
 
     def _extract_doc(self, doc: Any, ctx: Context) -> Extraction:
+        self._doc = doc
         text = doc.text
-        mentions = self._matcher.mentions(doc)
+        mentions, unresolved = self._with_places(doc, self._matcher.mentions(doc))
         facts: list[Fact] = []
         quantities = find_quantities(text)
         used_q: set[int] = set()
@@ -328,7 +722,7 @@ class RationaleExtractor:
                 _Clause(s, e, [m for m in sent_mentions if s <= m.start < e])
                 for s, e in _clause_bounds(sent)
             ]
-            sent_places = [m for m in sent_mentions if m.kind in ("zone", "obstacle")]
+            sent_places = [m for m in sent_mentions if m.kind in PLACE_KINDS]
             for ci, clause in enumerate(clauses):
                 facts.extend(
                     self._clause_facts(
@@ -342,12 +736,174 @@ class RationaleExtractor:
                     replace(f, until=until) if sent.start_char <= f.span[0] < sent.end_char else f
                     for f in facts
                 ]
-        facts.extend(self._speed_words(doc, ctx, clauses_of(doc, mentions), quantities))
+        facts.extend(self._speed_words(doc, ctx, clauses_of(doc, mentions), quantities, facts))
+        facts.extend(self._proposals(doc, mentions, facts, ctx))
         if not facts and self.keep_other:
-            facts.extend(self._other_facts(doc, mentions))
+            facts.extend(self._other_facts(doc, mentions, ctx))
+        facts = [
+            replace(
+                f,
+                place_unresolved=True,
+                candidates=unresolved[f.subject],
+                confidence=round(max(0.05, f.confidence - 0.15), 3),
+            )
+            if f.subject in unresolved
+            else f
+            for f in facts
+        ]
         facts = _dedupe([self._evidence(f, ctx, text) for f in facts])
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
+
+    # places named by meaning, and places the site does not model
+    def _with_places(
+        self, doc: Any, mentions: list[Mention]
+    ) -> tuple[list[Mention], dict[str, tuple[str, ...]]]:
+        """Mentions plus the places the lexicon's phrases missed: linked to a zone by meaning
+        (:class:`nlp.places.PlaceResolver`), else kept as unresolved places (``kind`` "place",
+        IRI from :func:`nlp.storage.place_iri`). Returns the unresolved IRIs with candidates."""
+        taken: set[int] = set()
+        for m in mentions:
+            if m.kind in (*PLACE_KINDS, "robot", "task"):
+                taken.update(range(m.start, m.end))
+        conditions = {
+            i
+            for m in mentions
+            if m.kind in ("terrain", "hazard", "object")
+            for i in range(m.start, m.end)
+        }
+        for q in find_quantities(doc.text):
+            span = doc.char_span(q.start, q.end, alignment_mode="expand")
+            if span is not None:
+                taken.update(range(span.start, span.end))  # "1 m clearance" is no place
+        out = list(mentions)
+        unresolved: dict[str, tuple[str, ...]] = {}
+        chunks = list(doc.noun_chunks)
+        for tok in doc:  # "the north one": no noun chunk, but a place by anaphora
+            mods = [c.i for c in tok.children if c.dep_ in ("compound", "amod", "det")]
+            if tok.lower_ == "one" and len(mods) >= 2:
+                chunks.append(doc[min(mods) : tok.i + 1])
+        chunks.sort(key=lambda c: c.start)
+        used: set[int] = set()
+        for k, chunk in enumerate(chunks):
+            start, end = _place_span(doc, chunk)
+            if start >= end or any(i in taken or i in used for i in range(start, end)):
+                continue
+            root = doc[start:end].root
+            if root.i in conditions or root.pos_ == "PRON" or root.lower_ in _TIME_WORDS:
+                continue
+            if root.lower_ != "one" and (
+                root.like_num or all(t.like_num or t.is_punct for t in doc[start:end])
+            ):
+                continue
+            if root.lower_ == "one" and not any(
+                m.kind in PLACE_KINDS and m.end <= start for m in out
+            ):
+                continue
+            words = doc[start:end].text
+            if root.lower_ == "one" and start < root.i:
+                # "the south track, the north one is closed": the north track
+                before = [m for m in out if m.kind in PLACE_KINDS and m.end <= start]
+                if not before:
+                    continue
+                noun = doc[before[-1].start : before[-1].end].root.text
+                words = f"{doc[start : root.i].text} {noun}"
+                anaphor = True
+            else:
+                anaphor = False
+            match = self._resolver.resolve(words)
+            if match.iri is not None:
+                entry = self.lexicon.get(match.iri)
+                kind = entry.kind if entry is not None else "zone"
+                out.append(Mention(start, end, kind, match.iri, words, fuzzy=True))
+                used.update(range(start, end))
+                continue
+            inner = [m for m in out if m.kind in ("terrain", "hazard") and start <= m.start < end]
+            if inner and not match.candidates:
+                # "the ice plant": a condition word naming what a place is, not a condition there
+                if not all(
+                    doc[i].dep_ in ("compound", "amod") and doc[i].head.i == root.i
+                    for m in inner
+                    for i in range(m.start, m.end)
+                ) or not self._place_like(doc, start, end, set()):
+                    continue  # "loose gravel", "slippy steel plates": a condition, not a place
+                out = [m for m in out if m not in inner]
+            # "the route past the tool store": a route named by a landmark is one place
+            nxt = chunks[k + 1] if k + 1 < len(chunks) else None
+            landmark = (
+                root.lower_ in _PATH_HEADS
+                and not (start > 0 and doc[start - 1].lemma_.lower() in ("give", "of", "one"))
+                and nxt is not None
+                and nxt.start == end + 1
+                and doc[end].lower_ in _LOCATIVE | {"to"}
+            )
+            if not (
+                anaphor
+                or landmark
+                or match.candidates
+                or self._place_like(doc, start, end, conditions)
+            ):
+                continue
+            if landmark and nxt is not None:
+                n_start, n_end = _place_span(doc, nxt)
+                end = max(end, n_end)
+                words = doc[start:end].text
+                n_root = doc[n_start:n_end].root
+                out = [
+                    m
+                    for m in out
+                    if not (
+                        m.kind in ("terrain", "hazard")
+                        and n_start <= m.start < n_end
+                        and all(
+                            doc[i].head.i == n_root.i and i != n_root.i
+                            for i in range(m.start, m.end)
+                        )
+                    )
+                ]
+            iri = str(place_iri(_place_words(words), scope=self.scope))
+            unresolved[iri] = match.candidates
+            out.append(Mention(start, end, "place", iri, _place_words(words)))
+            if anaphor:
+                used.update(range(start, end))
+                continue
+            used.update(range(start, end))
+        out.sort(key=lambda m: m.start)
+        return out, unresolved
+
+    def _place_like(self, doc: Any, start: int, end: int, conditions: set[int]) -> bool:
+        """Whether words no zone matched still name a place: the object of a locating
+        preposition or of a route verb, or a named or numbered subject ("berth 4 is ...")."""
+        span = doc[start:end]
+        root = span.root
+        modified = len([t for t in span if not t.is_punct]) >= 2
+        tagged = any(t.like_num or (len(t.text) == 1 and t.text.isupper()) for t in span)
+        if root.lower_ in _GENERIC_PLACE and not modified:
+            return False
+        if end < len(doc) and doc[end].lower_ in ("here", "there") and not tagged:
+            return False
+        if any(t.pos_ == "PROPN" and t.lower_ in ("gps", "lidar") for t in span):
+            return False
+        head = root.head
+        if _after_locative(doc, start):
+            return True  # by the words, when the parse misreads "round" as a verb
+        if root.dep_ == "pobj" and head.lower_ == "of" and head.head.lower_ in _OF_PLACE:
+            return True  # "keep out of the paint store", "in front of the canteen"
+        if root.dep_ == "pobj" and head.lower_ in _LOCATIVE | {"to"}:
+            return head.lower_ != "to" or head.head.lemma_.lower() in _TO_PLACE
+        if root.dep_ in ("dobj",) and head.lemma_.lower() in _ROUTE_VERBS:
+            return True
+        if root.dep_ in ("nsubj", "nsubjpass", "ROOT", "compound"):
+            if tagged:
+                return True  # "berth 4 is one way", "stack A closed off"
+            # "fish market floor is slippery": the subject of a condition's copula
+            return (
+                modified
+                and root.dep_ == "nsubj"
+                and head.lemma_ == "be"
+                and any(t.i in conditions for t in head.subtree if not start <= t.i < end)
+            )
+        return False
 
     # subject resolution
     def _place_for(
@@ -358,15 +914,20 @@ class RationaleExtractor:
         sent_places: list[Mention],
         anchor: int,
     ) -> Mention | None:
-        places = [m for m in clause.mentions if m.kind in ("zone", "obstacle")]
+        places = [m for m in clause.mentions if m.kind in PLACE_KINDS]
         if places:
-            return min(places, key=lambda m: abs(m.start - anchor))
+            # a place after a locating word ("over the formwork stack") before one that is part
+            # of what is said ("crane swinging loads"), then the nearest
+            return min(
+                places,
+                key=lambda m: (not _after_locative(self._doc, m.start), abs(m.start - anchor)),
+            )
         # A fragment like "ramp: mud" or "mud, north gate" names the place in a neighbour clause
         # that has no condition of its own.
         for j in (ci - 1, ci + 1):
             if 0 <= j < len(clauses):
                 nb = clauses[j]
-                nb_places = [m for m in nb.mentions if m.kind in ("zone", "obstacle")]
+                nb_places = [m for m in nb.mentions if m.kind in PLACE_KINDS]
                 nb_conditions = [m for m in nb.mentions if m.kind in ("terrain", "hazard")]
                 if nb_places and not nb_conditions:
                     return nb_places[0]
@@ -375,7 +936,7 @@ class RationaleExtractor:
         # Otherwise the place named last before this clause in the sentence ("potholes by the
         # south gate, 0.2 m/s max").
         for j in range(ci - 1, -1, -1):
-            prev = [m for m in clauses[j].mentions if m.kind in ("zone", "obstacle")]
+            prev = [m for m in clauses[j].mentions if m.kind in PLACE_KINDS]
             if prev:
                 return prev[-1]
         return None
@@ -410,6 +971,11 @@ class RationaleExtractor:
         conditions = [m for m in clause.mentions if m.kind in ("terrain", "hazard")]
         # conditions
         for m in conditions:
+            lead = doc.text[doc[clause.start].idx : doc[m.start].idx].lower()
+            if re.search(
+                r"\b(?:give way|giving way|yield|priority) to\s*(?:the\s+|any\s+)?$", lead
+            ):
+                continue  # "give way to pedestrians": whom the rule yields to
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             polarity = not self._negated(doc, clause, m)
@@ -429,29 +995,6 @@ class RationaleExtractor:
                     evidence=m.text,
                 )
             )
-        # "the ramp is dry now": wet ground is gone
-        if not any(m.kind == "terrain" for m in conditions):
-            for tok in doc[clause.start : clause.end]:
-                if tok.lower_ in _DRY and not any(
-                    m.start <= tok.i < m.end for m in clause.mentions
-                ):
-                    place = self._place_for(clause, clauses, ci, sent_places, tok.i)
-                    subject, zlabel, from_text = self._subject(doc, place, ctx)
-                    out.append(
-                        Fact(
-                            category="terrain",
-                            subject=subject,
-                            predicate=INTERO.hasTerrain,
-                            object=None,
-                            polarity=False,
-                            confidence=0.7,
-                            span=(tok.idx, tok.idx + len(tok)),
-                            zone_label=zlabel,
-                            subject_from_text=from_text,
-                            evidence=tok.text,
-                        )
-                    )
-                    break
         # quantities in this clause
         for qi, q in enumerate(quantities):
             if qi in used_q or not (c_start_char <= q.start < c_end_char):
@@ -481,7 +1024,7 @@ class RationaleExtractor:
                     doc.text[q.end : min(c_end_char, q.end + 12)].lower(),
                 )
                 if is_margin and not dimension:
-                    places = [m for m in clause.mentions if m.kind in ("zone", "obstacle")]
+                    places = [m for m in clause.mentions if m.kind in PLACE_KINDS]
                     place = (
                         min(places, key=lambda m: abs(doc[m.start].idx - q.end))
                         if places
@@ -498,7 +1041,7 @@ class RationaleExtractor:
                             out[k] = replace(f, value=q.si_value, unit="m")
                             break
         # path preference
-        places = [m for m in clause.mentions if m.kind in ("zone", "obstacle")]
+        places = [m for m in clause.mentions if m.kind in PLACE_KINDS]
         if places and not seq_clause:
             avoid = _AVOID_PHRASE.search(ctext)
             prefer = _PREFER_PHRASE.search(ctext)
@@ -529,8 +1072,7 @@ class RationaleExtractor:
         # traffic rules
         keep_out = _KEEP_OUT.search(ctext)
         reopen = _REOPEN.search(ctext)
-        rule = _RULES.search(ctext)
-        if keep_out or reopen or rule:
+        if keep_out or reopen:
             place = (
                 places[0]
                 if places
@@ -554,21 +1096,97 @@ class RationaleExtractor:
                         evidence=(keep_out or reopen).group(0),  # type: ignore[union-attr]
                     )
                 )
-            if rule and not (rule.group(0).startswith("priority") and seq_clause):
-                out.append(
-                    Fact(
-                        category="traffic_rule",
-                        subject=subject,
-                        predicate=INTERO.trafficRule,
-                        object=None,
-                        value=None,
-                        confidence=0.75,
-                        span=(c_start_char, c_end_char),
-                        zone_label=zlabel,
-                        subject_from_text=from_text,
-                        evidence=rule.group(0),
-                    )
+        sent_text = doc[clause.start].sent.text.lower()
+        for rule_type, rule_match, polarity, detail in _typed_rules(ctext, sent_text):
+            place = (
+                places[0]
+                if places
+                else self._place_for(clause, clauses, ci, sent_places, clause.start)
+            )
+            subject, zlabel, from_text = self._subject(doc, place, ctx)
+            out.append(
+                Fact(
+                    category="traffic_rule",
+                    subject=subject,
+                    predicate=INTERO.trafficRule,
+                    object=INTERO[rule_type],
+                    value=None,
+                    polarity=polarity,
+                    confidence=0.8,
+                    span=(c_start_char, c_end_char),
+                    zone_label=zlabel,
+                    subject_from_text=from_text,
+                    evidence=rule_match,
+                    detail=detail,
                 )
+            )
+        return out
+
+    def _proposals(
+        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
+    ) -> list[Fact]:
+        """Conditions the embedding model proposes for clauses no rule gave a fact for."""
+        if self._proposer is None:
+            return []
+        covered = [f.span for f in facts]
+        todo: list[tuple[int, int, str, Mention | None]] = []
+        for cs, ce, ms in clauses_of(doc, mentions):
+            if any(cs <= a < ce or a <= cs < b for a, b in covered):
+                continue
+            ctext = doc.text[cs:ce]
+            in_place = {
+                i
+                for m in ms
+                if m.kind in PLACE_KINDS or m.kind == "robot"
+                for i in range(m.start, m.end)
+            }
+            words = [
+                t
+                for t in doc.char_span(cs, ce, alignment_mode="expand") or []
+                if t.is_alpha and t.i not in in_place
+            ]
+            content = [
+                t
+                for t in words
+                if not t.is_stop
+                and not _SLOW_CUES.match(t.lower_)
+                and not _FAST_CUES.match(t.lower_)
+            ]
+            if len(words) < 2 or not content:
+                continue  # nothing besides the place's name and "slow down" to say anything new
+            places = sorted(
+                (m for m in ms if m.kind in PLACE_KINDS),
+                key=lambda m: (not _after_locative(doc, m.start), m.start),
+            )
+            todo.append((cs, ce, ctext, places[0] if places else None))
+        out: list[Fact] = []
+        for (cs, ce, ctext, place), prop in zip(
+            todo, self._proposer.propose([t[2] for t in todo]), strict=True
+        ):
+            if prop is None or any(f.object == prop.iri for f in facts):
+                continue  # "no more ice, all thawed": the rules already said it about the ice
+            category, predicate = condition_claim(prop.kind, prop.iri)
+            subject, zlabel, from_text = self._subject(doc, place, ctx)
+            negated = bool(
+                re.search(r"\b(no longer|no more|anymore|any more|gone|cleared)\b", ctext.lower())
+            ) or (
+                prop.iri == INTERO.LocalisationLoss
+                and bool(re.search(r"\b(back|restored|solid|recovered)\b", ctext.lower()))
+            )
+            out.append(
+                Fact(
+                    category=category,
+                    subject=subject,
+                    predicate=predicate,
+                    object=prop.iri,
+                    polarity=not negated,
+                    confidence=round(min(0.7, prop.similarity), 3),
+                    span=(cs, ce),
+                    zone_label=zlabel,
+                    subject_from_text=from_text,
+                    evidence=f"~{prop.prototype}",
+                )
+            )
         return out
 
     _NUMBER_THEN_MAX = re.compile(
@@ -581,10 +1199,22 @@ class RationaleExtractor:
         ctx: Context,
         clauses: list[tuple[int, int, list[Mention]]],
         quantities: list[Quantity],
+        facts: Sequence[Fact] = (),
     ) -> list[Fact]:
-        """Speed limits written without a unit ("limit 0.3", "max 5"): m/s up to 3, else km/h."""
+        """Speed limits written without a unit ("limit 0.3", "max 5"): m/s up to 3, else km/h;
+        and a bare decimal ("pier road 0.6") when the text states no other limit."""
         out: list[Fact] = []
         found = [*_SPEED_WORD_LIMIT.finditer(doc.text), *self._NUMBER_THEN_MAX.finditer(doc.text)]
+        if (
+            not found
+            and not any(q.kind == "speed" for q in quantities)
+            and not any(f.category == "speed_limit" for f in facts)
+        ):
+            found = [
+                m
+                for m in _BARE_SPEED.finditer(doc.text)
+                if not any(q.start <= m.start() < q.end for q in quantities)
+            ]
         for m in found:
             start, end = m.start("num"), m.end("num")
             if any(q.start <= start < q.end for q in quantities):
@@ -596,7 +1226,7 @@ class RationaleExtractor:
             place = None
             last_place: Mention | None = None
             for cs, ce, ms in clauses:
-                places = [x for x in ms if x.kind in ("zone", "obstacle")]
+                places = [x for x in ms if x.kind in PLACE_KINDS]
                 if cs <= start < ce:
                     place = places[0] if places else last_place
                     break
@@ -632,9 +1262,20 @@ class RationaleExtractor:
                 if self._weak_cue_ok(doc, sent, w, mentions):
                     weak = w
                     break
+        robots_here = [m for m in mentions if m.kind == "robot"]
+        if strong and strong.group(0).startswith("queue") and not robots_here:
+            # "lorries queueing at the weighbridge": traffic, not an order of work, unless
+            # another cue says so ("queue and wait for the delivery")
+            strong = next(
+                (c for c in _SEQ_STRONG.finditer(stext) if not c.group(0).startswith("queue")),
+                None,
+            )
         cue = strong or weak
         if cue is None:
-            return []
+            occupied = _OCCUPIED.search(stext)
+            if occupied is None or not robots_here:
+                return []
+            cue = occupied
         cue_char = sent.start_char + cue.start()
         # what the cue governs: up to the next clause break
         after = re.split(r"[,;:]| but | so | then ", stext[cue.start() :] + " ", maxsplit=1)[0]
@@ -648,7 +1289,7 @@ class RationaleExtractor:
         if before_cue and after_cue:
             waiting = before_cue[0]
             others = after_cue
-        zones = [m for m in mentions if m.kind == "zone"]
+        zones = [m for m in mentions if m.kind in PLACE_KINDS]
         gates = zones[-1].iri if zones else ctx.zone
         applies = self._robot_iri(waiting) if waiting else ctx.robot
         objects = [m for m in mentions if m.kind == "object"]
@@ -656,7 +1297,16 @@ class RationaleExtractor:
         kind: str
         pre: Precondition
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
-        if others and done and not _PATHWAY_VERBS.search(after):
+        if cue.group(0) in ("occupied by", "in use by") or cue.group(0).startswith("still"):
+            kind = "PathwayClearedBy"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                cleared_by=self._robot_iri(others[0]) if others else None,
+                cue=cue.group(0),
+            )
+        elif others and done and not _PATHWAY_VERBS.search(after):
             task_iri = tasks[0].iri if tasks else None
             tn = _TASK_NOUN.search(stext)
             kind = "TaskCompleted"
@@ -678,7 +1328,18 @@ class RationaleExtractor:
                 cleared_by=self._robot_iri(others[0]),
                 cue=cue.group(0),
             )
-        elif objects or (_OBJECT_VERBS.search(stext) and _GENERIC_OBJECT.search(stext)):
+        elif not others and _OTHER_ROBOT.search(stext) and _PATHWAY_VERBS.search(after):
+            kind = "PathwayClearedBy"  # "wait for the other bot to leave ...": a robot, unnamed
+            pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
+        elif objects or (
+            _GENERIC_OBJECT.search(stext)
+            and (
+                _OBJECT_VERBS.search(stext)
+                or re.search(
+                    r"\b(?:is|are|gets?|has been|have been) (?:at|in|on|here|there)\b", after
+                )
+            )
+        ):
             kind = "ObjectAvailableAt"
             if objects:
                 obj_iri: str | None = objects[0].iri
@@ -723,6 +1384,16 @@ class RationaleExtractor:
                 cleared_by=self._robot_iri(others[0]) if others else None,
                 cue=cue.group(0),
             )
+        if pre.kind == "PathwayClearedBy" and gates and not self._is_pathway(gates):
+            # leaving a zone that is no pathway frees it: the zone is the workspace to wait for
+            pre = Precondition(
+                "WorkspaceFree",
+                gates=gates,
+                applies_to=applies,
+                cleared_by=pre.cleared_by,  # the robot that occupies it
+                cue=cue.group(0),
+            )
+            kind = "WorkspaceFree"
         subject = applies or ctx.subject
         return [
             Fact(
@@ -738,6 +1409,12 @@ class RationaleExtractor:
                 evidence=cue.group(0),
             )
         ]
+
+    def _is_pathway(self, iri: str) -> bool:
+        entry = self.lexicon.get(iri)
+        if entry is None:
+            return False  # a place the site does not model: nothing says it is a lane
+        return INTERO.Pathway in entry.classes or any("Pathway" in c for c in entry.classes)
 
     def _weak_cue_ok(
         self, doc: Any, sent: Any, cue: re.Match[str], mentions: list[Mention]
@@ -757,7 +1434,7 @@ class RationaleExtractor:
         rest_text = " ".join(t.lower_ for t in rest)
         if word == "behind":
             return robot_after and not any(
-                m.kind in ("zone", "obstacle") and m.start == nxt.i for m in mentions
+                m.kind in PLACE_KINDS and m.start == nxt.i for m in mentions
             )
         if word == "then":
             return bool(re.search(r"\bfirst\b", sent.text.lower()[: cue.start()]))
@@ -822,11 +1499,12 @@ class RationaleExtractor:
                         continue
                     return True
                 if (
-                    low == "free"
+                    low in ("free", "cleared", "clear", "rid", "emptied", "cleaned")
                     and tok.i + 1 < len(doc)
                     and doc[tok.i + 1].lower_ in ("of", "from")
+                    and all(doc[j].pos_ in ("DET", "ADP", "ADJ") for j in range(tok.i + 1, m.start))
                 ):
-                    return True
+                    return True  # "cleared of debris", "free of ice"
                 if (
                     low in ("cleared", "removed", "filled", "fixed", "repaired", "swept", "cleaned")
                     and root.head == tok
@@ -837,7 +1515,13 @@ class RationaleExtractor:
                 if low in ("free",) and tok.i == m.end:
                     return True  # "gravel free", "ice-free"
                 if low in _CLEARING and not _clearing_exempt(doc, tok, clause):
-                    return True
+                    # negation scope: "rubble everywhere since the crew left" -- the crew left,
+                    # not the rubble; a clearing verb with a subject of its own says nothing of m
+                    own = [c for c in tok.children if c.dep_ in ("nsubj", "nsubjpass", "expl")]
+                    if not own or any(m.start <= c.i < m.end for c in own):
+                        return True
+                if low in _RECOVERY and m.iri == INTERO.LocalisationLoss and tok.i - m.end <= 3:
+                    return True  # "GPS back on pier road": localisation is restored
                 if low in ("longer",) and tok.i > 0 and doc[tok.i - 1].lower_ == "no":
                     return True
         return False
@@ -859,38 +1543,41 @@ class RationaleExtractor:
         ctext = clause.text(doc).lower()
         # "use/take/stick to/via/through X" or "X is better/quicker"
         return bool(
-            re.search(r"\b(use|take|prefer\w*|stick(?:ing)? to|via|through|follow|route)\b", ctext)
+            re.search(
+                r"\b(use|take|prefer\w*|stick(?:ing)? to|keep(?:ing)? too?|via|through|follow|"
+                r"route|by)\b",
+                ctext,
+            )
             or re.search(r"\b(better|best|quicker|faster|smoother|safer)\b", ctext)
         )
 
     # other
-    def _other_facts(self, doc: Any, mentions: list[Mention]) -> list[Fact]:
-        out: list[Fact] = []
-        grounded = [m for m in mentions if m.kind in ("zone", "obstacle", "robot") and m.iri]
-        if not grounded:
-            return out
-        for c in extract_clauses(doc):
-            hit = [m for m in grounded if c.start <= doc[m.start].idx < c.end]
-            if not hit or not c.object:
-                continue
-            subject = hit[0].iri
-            out.append(
-                Fact(
-                    category="other",
-                    subject=subject,
-                    predicate=RDFS.comment,
-                    object=None,
-                    value=None,
-                    polarity=not c.negated,
-                    confidence=0.3,
-                    span=(c.start, c.end),
-                    zone_label=hit[0].text,
-                    subject_from_text=True,
-                    evidence=f"{c.subject} | {c.relation} | {c.object}",
-                )
+    def _other_facts(self, doc: Any, mentions: list[Mention], ctx: Context) -> list[Fact]:
+        """A note with nothing to compile ("the skip is swapped on thursday", "ship due at 14:00")
+        is kept as an ``other`` fact about the place it names, else the record's place; text
+        without such a cue (a greeting, "see email") gives nothing."""
+        if not _NOTE_CUES.search(doc.text):
+            return []
+        places = [m for m in mentions if m.kind in PLACE_KINDS and m.iri]
+        place = places[0] if places else None
+        subject, zlabel, from_text = self._subject(doc, place, ctx)
+        clauses = extract_clauses(doc)
+        c = clauses[0] if clauses else None
+        return [
+            Fact(
+                category="other",
+                subject=subject,
+                predicate=RDFS.comment,
+                object=None,
+                value=None,
+                polarity=not (c.negated if c else False),
+                confidence=0.3,
+                span=(0, len(doc.text)),
+                zone_label=zlabel,
+                subject_from_text=from_text,
+                evidence=f"{c.subject} | {c.relation} | {c.object}" if c else doc.text,
             )
-            break
-        return out
+        ]
 
     # evidence from the override direction
     def _evidence(self, f: Fact, ctx: Context, text: str) -> Fact:
@@ -929,6 +1616,83 @@ class RationaleExtractor:
         return replace(f, confidence=round(min(0.99, max(0.05, conf)), 3))
 
 
+def _semantic_model(spec: SemanticModel | str | None) -> SemanticModel | None:
+    """The embedding model: given, ``"default"`` (the packaged one, or none when it is not
+    installed: rules only), a model name, or ``None`` (rules only)."""
+    if spec is None or isinstance(spec, SemanticModel):
+        return spec
+    name = DEFAULT_EMBEDDING_MODEL if spec == "default" else spec
+    try:
+        return load_semantic_model(name)
+    except ModelUnavailableError as exc:
+        if spec not in ("default", DEFAULT_EMBEDDING_MODEL):
+            raise  # a model asked for by name must be there
+        logger.warning("no embedding model (%s): extracting with the rules alone", exc)
+        return None
+
+
+def _after_locative(doc: Any, start: int) -> bool:
+    """Whether a locating word ("at", "round", "next to", "out of") stands right before token
+    ``start`` (articles and possessives aside)."""
+    i = start - 1
+    while i >= 0 and (doc[i].pos_ == "DET" or doc[i].lower_ in ("the", "a", "an")):
+        i -= 1
+    if i < 0:
+        return False
+    word = doc[i].lower_
+    if word in _LOCATIVE:
+        return True
+    return word in ("to", "of") and i > 0 and doc[i - 1].lower_ in _TO_PLACE | _OF_PLACE
+
+
+def _place_words(words: str) -> str:
+    return re.sub(r"^(?:the|a|an)\s+", "", words.strip(), flags=re.IGNORECASE).strip(" ,.;:!?")
+
+
+def _typed_rules(ctext: str, sent_text: str = "") -> list[tuple[str, str, bool, str | None]]:
+    """``(rule type, words, polarity, detail)`` of each typed traffic rule a clause states (the
+    detail, a direction or whom to give way to, may stand elsewhere in its sentence)."""
+    sent_text = sent_text or ctext
+    out: list[tuple[str, str, bool, str | None]] = []
+    for rule_type, pattern in _RULE_TYPES:
+        m = pattern.search(ctext)
+        if m is None:
+            continue
+        before = ctext[: m.start()]
+        polarity = not re.search(
+            r"\b(no longer|not|n't|isn't|never|no more)\s*(?:\w+\s+)?$", before
+        ) and not re.search(r"\b(anymore|any more|lifted|cancelled|over)\b", ctext[m.end() :])
+        detail = None
+        if rule_type == "OneWay":
+            d = _ONE_WAY_DETAIL.search(ctext) or _ONE_WAY_DETAIL.search(sent_text)
+            detail = d.group(0) if d else None
+        elif rule_type == "GiveWay":
+            d = _GIVE_WAY_DETAIL.search(ctext)
+            detail = d.group("what").strip() if d else None
+        out.append((rule_type, m.group(0), polarity, detail))
+    return out
+
+
+def _place_span(doc: Any, chunk: Any) -> tuple[int, int]:
+    """A noun chunk without its determiner, stretched over the numbers, tags and nouns that
+    follow it ("berth 4", "the reefer plugs", "stack B")."""
+    start, end = chunk.start, chunk.end
+    while start < end and doc[start].pos_ in ("DET", "PRON") and doc[start].dep_ in ("det", "poss"):
+        start += 1
+    while end < len(doc) and (
+        doc[end].pos_ in ("NUM", "PROPN")
+        or (
+            doc[end].pos_ == "NOUN"
+            and doc[end].dep_ in ("compound", "dobj", "pobj", "ROOT", "appos", "npadvmod")
+        )
+        or (len(doc[end].text) == 1 and doc[end].text.isupper())
+    ):
+        if doc[end].lower_ in _TIME_WORDS or doc[end].lower_ in ("here", "there"):
+            break
+        end += 1
+    return start, end
+
+
 def clauses_of(doc: Any, mentions: list[Mention]) -> list[tuple[int, int, list[Mention]]]:
     out: list[tuple[int, int, list[Mention]]] = []
     for sent in doc.sents:
@@ -948,8 +1712,8 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         return True
     if low in ("away",) and prev in ("stay", "keep", "far", "metres", "meters", "m"):
         return True
-    if low == "over" and nxt in ("the", "it", "them", "there"):
-        return True
+    if low == "over" and (nxt in ("the", "it", "them", "there") or prev == "all"):
+        return True  # "over the ramp", "rubble all over"
     if low in ("over", "done", "finished", "stopped") and tok.i > clause.start:
         # "... until the pour is done": the condition itself is not what is done
         return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))
@@ -993,7 +1757,7 @@ _DIRECTIONS = frozenset(
         "right",
     }
 )
-_BEYOND = frozenset({"beyond", "past", "behind", "opposite"})
+_BEYOND = frozenset({"beyond", "opposite"})
 
 
 def _between_bound(doc: Any, place: Mention) -> bool:

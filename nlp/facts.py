@@ -116,6 +116,12 @@ class Fact:
     evidence: str = ""
     until: tuple[int, int] | None = None
     """``(hour, minute)`` of the day the text says the fact ends ("until eleven"), if it says."""
+    place_unresolved: bool = False
+    """``subject`` is an ``intero:MentionedPlace``: words no zone of the site matched."""
+    candidates: tuple[str, ...] = ()
+    """Zones that fit the named place about equally well (an ambiguity, not guessed)."""
+    detail: str | None = None
+    """A traffic rule's direction ("north to south") or what to give way to."""
 
     def __post_init__(self) -> None:
         if self.category not in CATEGORY_CLASS:
@@ -147,6 +153,12 @@ class Fact:
             out["precondition"] = self.precondition.to_json()
         if self.until is not None:
             out["valid_until"] = f"{self.until[0]:02d}:{self.until[1]:02d}"
+        if self.place_unresolved:
+            out["place"] = {"label": self.zone_label, "resolved": False}
+            if self.candidates:
+                out["place"]["candidates"] = list(self.candidates)
+        if self.detail:
+            out["detail"] = self.detail
         return out
 
 

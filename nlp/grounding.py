@@ -14,14 +14,17 @@ import re
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 from kg import IRI, Quad, Store
 from kg.errors import MapFormatError, StoreError, StoreUnavailableError
 from kg.grid import GridFrame
 from kg.gridmap import GridMap, MapHeader, load_map, map_header
+from kg.regions import MapRegions, load_regions
 from nlp.errors import RationaleInputError
 from nlp.extract import robot_iri
 from nlp.lexicon import Lexicon
+from nlp.places import zone_at
 from nlp.records import RationaleRecord
 from nlp.storage import region_quads
 
@@ -176,19 +179,38 @@ def _frame(
     return None, None
 
 
+def _zone_at(
+    store: Store,
+    frame: _Frame,
+    lexicon: Lexicon,
+    cell: tuple[int, int],
+    cache: dict[str, Any],
+) -> str | None:
+    key = f"regions|{frame.iri}"
+    if key not in cache:
+        cache[key] = load_regions(
+            store, frame.iri, shape=(frame.rows, frame.cols), res=frame.resolution
+        )
+    regions = cache[key]
+    assert isinstance(regions, MapRegions)
+    return zone_at(regions, lexicon, cell)
+
+
 def ground_record(
     record: RationaleRecord,
     lexicon: Lexicon,
     *,
     store: Store | None = None,
-    maps: dict[str, GridMap | MapHeader] | None = None,
+    maps: dict[str, Any] | None = None,
 ) -> Grounding:
     """Resolve the record's zone, cell (or pose) and robot against the lexicon and its map.
 
     The map of a cell or pose is the record's map file, else its map IRI, else the grid map of
     its site in ``store`` (``?site intero:hasGridMap ?map``). Nothing is written: a map file the
     cell is on comes back as ``grid_map``, for :func:`kg.gridmap.register_map` when the record is
-    stored, so that later plans on the same file see the facts.
+    stored, so that later plans on the same file see the facts. A record with a cell and no zone is
+    located in the zone whose cells hold the cell (the smallest such zone), else the cell's region
+    (with a radius: its disc).
 
     Parameters
     ----------
@@ -250,7 +272,13 @@ def ground_record(
             )
         region, rq = region_quads(map_iri, cell, record.radius_m)
         quads.extend(rq)
-        location = region if zone is None else zone
+        if zone is None and not record.radius_m and frame is not None and store is not None:
+            # no zone given: the zone whose cells hold the record's cell, else the cell's region
+            # (a radius draws the record's own area: that disc it is)
+            zone_here = _zone_at(store, frame, lexicon, cell, maps)
+            location = zone_here or region
+        else:
+            location = region if zone is None else zone
     robot = robot_iri(record.robot, lexicon) if record.robot else None
     grid_map = gm if cell is not None else None
     return Grounding(location, zone, robot, map_iri, cell, tuple(quads), grid_map)

@@ -7,7 +7,7 @@ ontology, are recognised as soon as they are in the store (or the packaged ontol
 
 from __future__ import annotations
 
-__all__ = ["KINDS", "LexEntry", "Lexicon", "load_lexicon", "normalise_phrase"]
+__all__ = ["KINDS", "LexEntry", "Lexicon", "load_lexicon", "normalise_phrase", "ontology_store"]
 
 import logging
 import re
@@ -26,6 +26,8 @@ logger = logging.getLogger(__name__)
 KINDS: tuple[str, ...] = ("zone", "obstacle", "robot", "object", "task", "terrain", "hazard")
 _TOP_KIND = {
     INTERO.Zone: "zone",
+    # a place named in an earlier rationale: later texts that name it again refer to it
+    INTERO.MentionedPlace: "zone",
     INTERO.Obstacle: "obstacle",
     INTERO.Robot: "robot",
     INTERO.SiteObject: "object",
@@ -124,7 +126,8 @@ class Lexicon:
 
 
 @cache
-def _ontology_store() -> OxigraphStore:
+def ontology_store() -> OxigraphStore:
+    """The packaged ontology in a private in-memory store (read once)."""
     store = OxigraphStore(None)
     store.load(ontology_turtle(), format="turtle")
     return store
@@ -175,7 +178,7 @@ def load_lexicon(
     """
     sources: list[Store] = []
     if include_ontology:
-        sources.append(_ontology_store())
+        sources.append(ontology_store())
     if store is not None:
         sources.append(store)
     hierarchy = _hierarchy(sources)

@@ -6,7 +6,7 @@ Entities are set as ``doc.ents`` with the lexicon kind as label (``TERRAIN``, ``
 
 from __future__ import annotations
 
-__all__ = ["DomainMatcher", "Mention"]
+__all__ = ["DomainMatcher", "Mention", "known_words"]
 
 import re
 from dataclasses import dataclass
@@ -58,7 +58,7 @@ def _fuzzy_op(word: str) -> str | None:
     return None
 
 
-def _known_words(nlp: Any) -> frozenset[str]:
+def known_words(nlp: Any) -> frozenset[str]:
     """English words the model's lemmatizer knows (WordNet index): never fuzzy-matched."""
     try:
         tables = nlp.get_pipe("lemmatizer").lookups
@@ -81,7 +81,7 @@ class DomainMatcher:
         from spacy.matcher import Matcher, PhraseMatcher
 
         self.lexicon = lexicon
-        self._known = _known_words(nlp)
+        self._known = known_words(nlp)
         # Multi-word condition phrases as bags of lemmas: {frozenset(lemmas): entry}
         self._bags: list[tuple[frozenset[str], LexEntry]] = []
         conditions = [e for e in lexicon.entries if e.kind in ("terrain", "hazard")]

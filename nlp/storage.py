@@ -22,9 +22,13 @@ from __future__ import annotations
 __all__ = [
     "INTERVENTION_BASE",
     "PERSON_BASE",
+    "PLACE_BASE",
     "StoredRecord",
     "current_facts",
     "fact_quads",
+    "incompatible_with",
+    "place_iri",
+    "place_quads",
     "record_iri",
     "record_quads",
     "region_quads",
@@ -54,6 +58,7 @@ logger = logging.getLogger(__name__)
 
 INTERVENTION_BASE = "https://w3id.org/intero/intervention/"
 PERSON_BASE = "https://w3id.org/intero/person/"
+PLACE_BASE = "https://w3id.org/intero/place/"
 _UNITS = {"m/s": UNIT["M-PER-SEC"], "m": UNIT.M}
 # Predicates whose new value replaces the old one whatever the values are.
 _VALUED = frozenset({INTERO.speedLimit, INTERO.safetyMargin, INTERO.preferred})
@@ -201,6 +206,8 @@ def fact_quads(
             obj = _object_term(f)
             if obj is not None:
                 q.append(Quad(node, IRI(RDF.object), obj, g))
+        if f.detail and f.category == "traffic_rule":
+            q.append(Quad(node, IRI(INTERO.ruleDetail), Literal(f.detail), g))
         if isinstance(f.value, float) and not isinstance(f.value, bool):
             q.append(Quad(node, IRI(INTERO.value), literal(f.value), g))
             if f.unit in _UNITS:
@@ -247,13 +254,48 @@ def _precondition_quads(node: IRI, f: Fact, g: IRI) -> list[Quad]:
 
 
 def _contradicts(new: Fact, new_object: Any, old_polarity: bool, old_object: Any) -> bool:
+    """Whether ``new`` ends an earlier fact on the same subject and predicate.
+
+    The same statement again (from another record) corroborates it: both stay current. A new
+    value for a limit, margin or preference replaces the old one; an opposite polarity ends the
+    same condition; and a condition ends the current ones the ontology declares incompatible
+    with it (``intero:incompatibleWith``: "dry now" ends mud and puddles, not gravel).
+    """
     if new.category in ("task_sequence", "other"):
+        return False
+    same = old_object == new_object and old_polarity == new.polarity
+    if same:
         return False
     if new.predicate in _VALUED:
         return True  # a new limit, margin or preference replaces the old one
     if new.object is None and new.category == "terrain" and not new.polarity:
-        return old_polarity  # "dry now": the ground conditions stated before are over
-    return old_object == new_object and old_polarity != new.polarity
+        # "dry now" (no object): the wet conditions are over
+        return old_polarity and str(old_object) in incompatible_with(INTERO.DryGround)
+    if old_object == new_object:
+        return old_polarity != new.polarity
+    return (
+        new.polarity
+        and old_polarity
+        and new.object is not None
+        and str(old_object) in incompatible_with(new.object)
+    )
+
+
+@cache
+def _incompatibilities() -> dict[str, frozenset[str]]:
+    from nlp.lexicon import ontology_store
+
+    pairs: dict[str, set[str]] = {}
+    for row in ontology_store().select(_query("incompatible.rq")).rows:
+        a, b = str(row["a"]), str(row["b"])
+        pairs.setdefault(a, set()).add(b)
+        pairs.setdefault(b, set()).add(a)  # intero:incompatibleWith is symmetric
+    return {k: frozenset(v) for k, v in pairs.items()}
+
+
+def incompatible_with(condition: str) -> frozenset[str]:
+    """The conditions the ontology declares incompatible with ``condition`` (both directions)."""
+    return _incompatibilities().get(str(condition), frozenset())
 
 
 @dataclass(frozen=True, slots=True)
@@ -310,14 +352,19 @@ def store_extraction(
     kg.StoreError
         When the store refuses a query or the write (the store is then unchanged).
     """
-    moment = record.time or now or dt.datetime.now(dt.UTC)
+    rec = record_iri(record.record_id())
+    earlier = _stored_record_quads(store, rec)
+    # A record ingested again without a time keeps the time it was first stored with: the same
+    # record gives the same quads, and no other record's validity moves.
+    moment = record.time or _stored_time(earlier, rec) or now or dt.datetime.now(dt.UTC)
     graph = source_graph(source)
     rec, facts, quads = record_quads(
         record, extraction, graph=graph, moment=moment, location=location, robot=robot
     )
-    earlier = _stored_record_quads(store, rec)
+    extra = list(extra_quads)
+    quads += place_quads(facts, anchor=_anchor(extra, location), graph=graph)
     closing, closed = _closing_quads(store, rec, facts, moment=moment, graph=graph, replacing=True)
-    removed, added = store.replace(earlier, [*extra_quads, *quads, *closing])
+    removed, added = store.replace(earlier, [*extra, *quads, *closing])
     logger.info(
         "stored record %s: %d facts, %d closed, %d triples (%d of an earlier version replaced)",
         rec,
@@ -327,6 +374,49 @@ def store_extraction(
         removed,
     )
     return StoredRecord(rec, graph, tuple(facts), tuple(closed), added)
+
+
+def _stored_time(quads: Sequence[Quad], rec: IRI) -> dt.datetime | None:
+    for q in quads:
+        if q.subject == rec and q.predicate == IRI(PROV.startedAtTime):
+            return _to_dt(q.object)
+    return None
+
+
+def _anchor(extra: Sequence[Quad], location: str | None) -> str | None:
+    """The record's cell region (from its grounding quads), else its location."""
+    for q in extra:
+        if q.predicate == IRI(RDF.type) and q.object == IRI(INTERO.CellRegion):
+            return str(q.subject)
+    return location
+
+
+def place_iri(words: str, *, scope: str | None = None) -> IRI:
+    """The IRI of a mentioned place: one per site (or map) and normalised words, so that two
+    records naming "the tool store" share it and resolving it once serves both."""
+    key = slug(scope or "any")
+    return IRI(f"{PLACE_BASE}{key}/{slug(words)}")
+
+
+def place_quads(facts: Sequence[tuple[IRI, Fact]], *, anchor: str | None, graph: IRI) -> list[Quad]:
+    """The ``intero:MentionedPlace`` nodes the facts are about: label, anchor, not resolved,
+    and the candidates of an ambiguous mention."""
+    out: list[Quad] = []
+    seen: set[str] = set()
+    for _, f in facts:
+        if not f.place_unresolved or not f.subject or f.subject in seen:
+            continue
+        seen.add(f.subject)
+        node = IRI(f.subject)
+        out += [
+            Quad(node, IRI(RDF.type), IRI(INTERO.MentionedPlace), graph),
+            Quad(node, IRI(RDFS.label), Literal(f.zone_label or "place"), graph),
+            Quad(node, IRI(INTERO.resolved), literal(False), graph),
+        ]
+        if anchor:
+            out.append(Quad(node, IRI(INTERO.anchor), IRI(anchor), graph))
+        out += [Quad(node, IRI(INTERO.candidate), IRI(c), graph) for c in f.candidates]
+    return out
 
 
 def _stored_record_quads(store: Store, rec: IRI) -> list[Quad]:

@@ -155,7 +155,12 @@ _RECORD_FLAGS = (
 def _ingestor(ctx: CliContext) -> Ingestor:
     s = ctx.settings
     return Ingestor(
-        ctx.store, spacy_models=s.spacy_models, backend=s.nlp_backend, stanza_dir=s.stanza_dir
+        ctx.store,
+        spacy_models=s.spacy_models,
+        backend=s.nlp_backend,
+        stanza_dir=s.stanza_dir,
+        embedding_model=s.embedding_model,
+        embedding_threshold=s.embedding_threshold,
     )
 
 

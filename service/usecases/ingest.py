@@ -17,6 +17,7 @@ from kg.gridmap import register_map
 from kg.store import Store
 from kg.terms import Quad
 from nlp.extract import RationaleExtractor
+from nlp.semantic import DEFAULT_PROPOSAL_THRESHOLD
 from nlp.facts import Extraction
 from nlp.grounding import Grounding, check_site, ground_record
 from nlp.language import load_language
@@ -43,7 +44,7 @@ class Ingestor:
     ----------
     store
         Opens the store on first use.
-    spacy_models, backend, stanza_dir
+    spacy_models, backend, stanza_dir, embedding_model, embedding_threshold
         The NLP settings (:class:`service.settings.Settings`).
     """
 
@@ -54,8 +55,11 @@ class Ingestor:
         spacy_models: Sequence[str],
         backend: str = "spacy",
         stanza_dir: Path | None = None,
+        embedding_model: str | None = "default",
+        embedding_threshold: float = DEFAULT_PROPOSAL_THRESHOLD,
     ) -> None:
         self._store = store
+        self._embedding = (embedding_model, embedding_threshold)
         self._models = tuple(spacy_models)
         self._backend = backend
         self._stanza_dir = stanza_dir
@@ -82,7 +86,12 @@ class Ingestor:
         lexicon = self._lexicon(site)
         token, _, ex = self._lexicons[site]
         if ex is None:
-            ex = RationaleExtractor(self._language(), lexicon)
+            ex = RationaleExtractor(
+                self._language(),
+                lexicon,
+                semantic=self._embedding[0],
+                proposal_threshold=self._embedding[1],
+            )
             self._lexicons[site] = (token, lexicon, ex)
         return ex
 

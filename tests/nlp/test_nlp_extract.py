@@ -105,8 +105,9 @@ def test_prohibition_is_not_a_negated_condition() -> None:
     assert fact[:3] == ("terrain", "WetConcrete", SITE + "workspace") and fact[4] is True
 
 
-def test_dry_now_negates_wet_ground_on_the_zone() -> None:
-    assert facts("The ramp is dry now") == [("terrain", None, SITE + "ramp", None, False)]
+def test_dry_now_states_dry_ground_on_the_zone() -> None:
+    # dry ground ends the wet conditions (intero:incompatibleWith), see test_nlp_storage
+    assert facts("The ramp is dry now") == [("terrain", "DryGround", SITE + "ramp", None, True)]
 
 
 def test_several_facts_with_units_and_zones() -> None:

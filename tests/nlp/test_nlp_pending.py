@@ -392,7 +392,8 @@ def test_cell_with_site_is_on_the_sites_grid_map(
     # y = 8.75 m -> row 80 - 1 - floor(8.75 / 0.5) = 62
     code, out, err = run([*base, "--text", "mud here", "--pose", "30.75,8.75", "--dry-run"], capsys)
     assert code == 0, err
-    assert json.loads(out)["facts"][0]["subject"] == SITE_MAP + "/region/cell-62-61"
+    # no zone named: the fact is about the zone holding cell (62, 61), the loose-gravel patch
+    assert json.loads(out)["facts"][0]["subject"] == NS + "looseGravelPatch"
 
     st = OxigraphStore(site_store)
     count = st.count()

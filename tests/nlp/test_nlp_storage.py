@@ -114,7 +114,8 @@ def test_dry_closes_wet_ground_and_new_limit_replaces_old(any_store: Store) -> N
     ingest(any_store, "d1", "ramp muddy, 0.3 m/s max on the ramp", T0)
     ingest(any_store, "d2", "The ramp is dry now, 1 m/s on the ramp", T0 + dt.timedelta(hours=3))
     rows = current_facts(any_store, now=NOW).python_rows()
-    assert [(r["category"], r.get("value")) for r in rows] == [("speed_limit", 1.0)]
+    got = sorted((str(r["category"]), str(r.get("object")), r.get("value")) for r in rows)
+    assert got == [("speed_limit", "1.0", 1.0), ("terrain", INTERO.DryGround, None)]
 
 
 def test_late_earlier_record_is_closed_by_later_facts(any_store: Store) -> None:
@@ -261,3 +262,63 @@ def test_a_reingestion_the_server_rejects_leaves_the_earlier_record(
         store_extraction(virtuoso_store, rec, extraction, source="test", extra_quads=[bad])
     assert _dump(virtuoso_store) == before
     assert current(virtuoso_store) == {("terrain", SITE + "ramp", INTERO.Mud)}
+
+
+# --- knowledge integrity (issue 10, item 3) ------------------------------------------------------
+
+
+def _ingest_untimed(store: Store, rid: str, text: str, now: dt.datetime) -> Any:
+    rec = RationaleRecord(text=text, id=rid)
+    ex = _extractor()
+    ctx: Context = ex.context_for(rec)
+    extraction = ex.extract(text, ctx)
+    return store_extraction(store, rec, extraction, source="test", location=ctx.zone, now=now)
+
+
+def _current_limits(store: Store) -> list[tuple[str, float]]:
+    rows = current_facts(store, now=NOW + dt.timedelta(days=30)).python_rows()
+    return sorted((str(r["recordId"]), float(r["value"])) for r in rows if r.get("value"))
+
+
+def test_reingesting_a_record_without_a_time_changes_nothing(any_store: Store) -> None:
+    _ingest_untimed(any_store, "demo-a", "0.3 m/s on the ramp", T0)
+    _ingest_untimed(any_store, "demo-b", "ramp: 0.3 m/s max", T0 + dt.timedelta(hours=1))
+    before = _dump(any_store)
+    # the README's case: the same record again, later, without --time
+    _ingest_untimed(any_store, "demo-a", "0.3 m/s on the ramp", T0 + dt.timedelta(days=2))
+    assert _dump(any_store) == before
+
+
+def test_an_identical_fact_from_another_record_corroborates(any_store: Store) -> None:
+    ingest(any_store, "s1", "0.3 m/s on the ramp", T0)
+    ingest(any_store, "s2", "ramp: keep it to 0.3 m/s", T0 + dt.timedelta(hours=1))
+    assert _current_limits(any_store) == [("s1", 0.3), ("s2", 0.3)]
+    ingest(any_store, "s3", "mud on the ramp", T0 + dt.timedelta(hours=2))
+    ingest(any_store, "s4", "the ramp is muddy", T0 + dt.timedelta(hours=3))
+    muds = [r for r in current_facts(any_store, now=NOW).python_rows() if r["object"] == INTERO.Mud]
+    assert sorted(str(r["recordId"]) for r in muds) == ["s3", "s4"]
+
+
+def test_only_a_contradicting_fact_closes_earlier_intervals(any_store: Store) -> None:
+    ingest(any_store, "v1", "0.3 m/s on the ramp", T0)
+    ingest(any_store, "v2", "0.3 m/s max on the ramp", T0 + dt.timedelta(hours=1))
+    ingest(any_store, "v3", "ramp limit is 0.5 m/s now", T0 + dt.timedelta(hours=2))
+    assert _current_limits(any_store) == [("v3", 0.5)]
+
+
+def test_dry_closes_only_the_wet_conditions_the_ontology_declares(any_store: Store) -> None:
+    ingest(any_store, "w1", "mud and loose gravel on the ramp", T0)
+    ingest(any_store, "w2", "puddles on the ramp", T0 + dt.timedelta(minutes=5))
+    ingest(any_store, "w3", "the ramp is dry now", T0 + dt.timedelta(hours=3))
+    assert current(any_store) == {
+        ("terrain", SITE + "ramp", INTERO.LooseGravel),
+        ("terrain", SITE + "ramp", INTERO.DryGround),
+    }
+
+
+def test_incompatibility_is_data_in_the_ontology() -> None:
+    from nlp.storage import incompatible_with
+
+    wet = incompatible_with(INTERO.DryGround)
+    assert {INTERO.Mud, INTERO.Puddle} <= wet and INTERO.Gravel not in wet
+    assert INTERO.DryGround in incompatible_with(INTERO.Mud)  # symmetric

@@ -1,0 +1,306 @@
+"""Places: the zone a record's cell lies in, and the places people name, linked by meaning.
+
+A mention of a place is linked to the zone or obstacle it means by comparing its words with each
+candidate's ``rdfs:label`` and ``skos:altLabel`` values, the words of its class ("pathway",
+"gate", "material stack") and its label's initials ("EP" for the east pathway): fuzzy string
+similarity (rapidfuzz) on the whole name and word by word (so that "the eastern footpath",
+"fish mkt lane", "blok A" and "the laydown" find their zone), and, when a sentence-embedding
+model is loaded, the cosine similarity of the embeddings. The best candidate wins when it is
+good enough and clearly ahead of the next one; when two fit about equally well the mention stays
+an unresolved place with both as ``candidates`` (an ambiguity, reported, never guessed); when
+none fits it is an unresolved place of its own words.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "PlaceMatch",
+    "PlaceResolver",
+    "resolve_place",
+    "unresolved_places",
+    "zone_at",
+]
+
+import logging
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from rapidfuzz import fuzz
+
+from kg import IRI, Quad, Store, literal
+from kg.regions import MapRegions
+from nlp.lexicon import LexEntry, Lexicon
+from ontology.namespaces import INTERO
+
+if TYPE_CHECKING:
+    from nlp.semantic import SemanticModel
+
+logger = logging.getLogger(__name__)
+
+# Abbreviations people type in place names (English usage, not site vocabulary).
+_ABBREVIATIONS = {
+    "ln": "lane",
+    "rd": "road",
+    "st": "street",
+    "mkt": "market",
+    "ctr": "centre",
+    "yd": "yard",
+    "bldg": "building",
+    "blk": "block",
+    "hse": "house",
+    "whse": "warehouse",
+    "pkg": "parking",
+    "no": "",
+    "nr": "",
+    "num": "",
+    "#": "",
+}
+_NUMBER_WORDS = {
+    "one": "1",
+    "two": "2",
+    "three": "3",
+    "four": "4",
+    "five": "5",
+    "six": "6",
+    "seven": "7",
+    "eight": "8",
+    "nine": "9",
+    "ten": "10",
+    "first": "1",
+    "second": "2",
+    "third": "3",
+}
+# Words that say where, not what: "the eastern footpath" is the east pathway.
+_ADJECTIVE_FORMS = {
+    "eastern": "east",
+    "western": "west",
+    "northern": "north",
+    "southern": "south",
+    "easterly": "east",
+    "westerly": "west",
+}
+_STOP = frozenset({"the", "a", "an", "of", "to", "by", "at", "on", "in", "this", "that", "our"})
+_TOKEN = re.compile(r"[a-z0-9]+")
+_CAMEL = re.compile(r"(?<!^)(?=[A-Z])")
+
+RESOLVE_THRESHOLD = 0.78
+"""Below this score a mention is not linked to a zone."""
+AMBIGUITY_MARGIN = 0.04
+SEMANTIC_FLOOR = 0.45
+"""Below this fuzzy score embeddings are not consulted (nothing alike in the names)."""
+"""Two candidates closer than this are an ambiguity."""
+
+
+@cache
+def _query(name: str) -> str:
+    return (Path(__file__).parent / "queries" / name).read_text(encoding="utf-8")
+
+
+def normalise_place(text: str) -> str:
+    """Lower case, abbreviations and number words expanded, articles and punctuation gone."""
+    words: list[str] = []
+    for w in _TOKEN.findall(text.lower().replace("'s", "")):
+        w = _ADJECTIVE_FORMS.get(w, w)
+        w = _NUMBER_WORDS.get(w, w)
+        w = _ABBREVIATIONS.get(w, w)
+        if w and w not in _STOP:
+            words.append(w)
+    # "quay3" -> "quay 3"
+    out = " ".join(words)
+    return re.sub(r"(?<=[a-z])(?=\d)|(?<=\d)(?=[a-z]{2,})", " ", out)
+
+
+def _class_words(entry: LexEntry) -> list[str]:
+    return [
+        _CAMEL.sub(" ", c.rsplit("#", 1)[-1]).lower()
+        for c in entry.classes
+        if c.startswith(str(INTERO))
+    ]
+
+
+def _initials(phrase: str) -> str:
+    words = [w for w in phrase.split() if w not in _STOP]
+    return "".join(w[0] for w in words) if len(words) >= 2 else ""
+
+
+@dataclass(frozen=True, slots=True)
+class PlaceMatch:
+    """The zone a mention means (``iri``) with a confidence, or the candidates of an ambiguity."""
+
+    iri: str | None
+    score: float
+    candidates: tuple[str, ...] = ()
+
+
+class PlaceResolver:
+    """Links place mentions to the zones and obstacles of a lexicon (see the module docstring)."""
+
+    def __init__(
+        self,
+        lexicon: Lexicon,
+        *,
+        semantic: SemanticModel | None = None,
+        threshold: float = RESOLVE_THRESHOLD,
+    ) -> None:
+        self.threshold = threshold
+        self.semantic = semantic
+        self._entries = [e for e in lexicon.entries if e.kind in ("zone", "obstacle")]
+        self._kind = {e.iri: e.kind for e in self._entries}
+        self._names: list[tuple[LexEntry, str]] = []
+        self._initials: dict[str, set[str]] = {}
+        self._heads: dict[str, set[str]] = {}
+        for e in self._entries:
+            for p in e.phrases:
+                n = normalise_place(p)
+                if n:
+                    self._names.append((e, n))
+                ini = _initials(n)
+                if ini:
+                    self._initials.setdefault(ini, set()).add(e.iri)
+            for cw in _class_words(e):
+                self._names.append((e, f"{normalise_place(e.label)} {cw}"))
+        self._vectors = None
+        if semantic is not None and self._names:
+            self._vectors = semantic.encode([n for _, n in self._names])
+
+    def resolve(self, words: str) -> PlaceMatch:
+        """The best zone for ``words``, an ambiguity, or no match (``iri`` None, no candidates)."""
+        query = normalise_place(words)
+        if not query:
+            return PlaceMatch(None, 0.0)
+        raw = words.strip()
+        if re.fullmatch(r"[A-Z]{2,4}", raw):
+            found = self._initials.get(raw.lower(), set())
+            zones = {i for i in found if self._kind.get(i) == "zone"}
+            if len(found) > 1 and len(zones) == 1:
+                found = zones  # robots drive in zones: "EP" is the east pathway
+            if len(found) == 1:
+                return PlaceMatch(next(iter(found)), 0.8)
+            if len(found) > 1:
+                return PlaceMatch(None, 0.8, tuple(sorted(found)))
+        best: dict[str, float] = {}
+        for e, name in self._names:
+            s = _similarity(query, name)
+            if s > best.get(e.iri, 0.0):
+                best[e.iri] = s
+        top_fuzzy = max(best.values(), default=0.0)
+        if (
+            self._vectors is not None
+            and self.semantic is not None
+            and SEMANTIC_FLOOR <= top_fuzzy < self.threshold
+        ):
+            # only in the grey zone: embeddings help a paraphrase over the line, never carry a
+            # mention alone, and never join names whose numbers differ
+            q = self.semantic.encode([query])[0]
+            sims = self._vectors @ q
+            qd = {w for w in query.split() if w.isdigit()}
+            for (e, name), sim in zip(self._names, sims, strict=True):
+                if qd != {w for w in name.split() if w.isdigit()}:
+                    continue
+                s = 0.5 * best.get(e.iri, 0.0) + 0.5 * float(sim)
+                if s > best.get(e.iri, 0.0):
+                    best[e.iri] = s
+        if not best:
+            return PlaceMatch(None, 0.0)
+        ranked = sorted(best.items(), key=lambda kv: -kv[1])
+        top_iri, top = ranked[0]
+        if top < self.threshold:
+            return PlaceMatch(None, top)
+        close = [iri for iri, s in ranked[1:] if top - s < AMBIGUITY_MARGIN]
+        if close:
+            return PlaceMatch(None, top, tuple(sorted([top_iri, *close])))
+        return PlaceMatch(top_iri, top)
+
+
+def _similarity(query: str, name: str) -> float:
+    """In [0, 1]: the whole names, and every query word found (fuzzily) among the name's."""
+    whole = fuzz.ratio(query, name) / 100.0
+    if whole < 0.88:
+        whole = 0.0  # whole-name likeness counts only for near-identical names ("blok a")
+    qw, nw = query.split(), name.split()
+    if not qw or not nw:
+        return whole
+    # each query word's best fuzzy partner among the name's words
+    per_word = [max(fuzz.ratio(w, n) for n in nw) / 100.0 for w in qw]
+    covered = sum(1 for s in per_word if s >= 0.8)
+    if covered == 0:
+        return whole * 0.8
+    precision = sum(per_word) / len(qw)  # the query says nothing the name does not
+    recall = covered / len(nw)  # how much of the name the query says
+    # a number must agree exactly: "berth 4" is not "berth 5"
+    qd = {w for w in qw if w.isdigit()}
+    nd = {w for w in nw if w.isdigit()}
+    if qd != nd and (qd or nd):
+        return min(whole, 0.5)
+    return max(whole, 0.6 * precision + 0.4 * recall)
+
+
+def zone_at(regions: MapRegions, lexicon: Lexicon, cell: tuple[int, int]) -> str | None:
+    """The zone whose cells hold ``cell`` (the smallest such zone: the most specific), if any."""
+    r, c = cell
+    rows, cols = regions.shape
+    if not (0 <= r < rows and 0 <= c < cols):
+        return None
+    best: tuple[int, str] | None = None
+    for e in lexicon.of_kind("zone"):
+        mask = regions.masks.get(e.iri)
+        if mask is None or not mask[r, c]:
+            continue
+        area = int(mask.sum())
+        if best is None or area < best[0]:
+            best = (area, e.iri)
+    return best[1] if best else None
+
+
+def unresolved_places(store: Store) -> list[dict[str, object]]:
+    """Mentioned places no zone or region is known for yet, with their anchors and facts.
+
+    The same query is ``nlp/queries/unresolved_places.rq`` (for ``intero query``).
+
+    Raises
+    ------
+    kg.StoreError
+        When the query fails.
+    """
+    return store.select(_query("unresolved_places.rq")).python_rows()
+
+
+def resolve_place(
+    store: Store,
+    place: str,
+    *,
+    zone: str | None = None,
+    region: str | None = None,
+    graph: str | None = None,
+) -> int:
+    """Link a mentioned place to a zone (``intero:refersTo``) or give it a region
+    (``intero:hasRegion``): its facts then take effect in planning, without re-ingesting.
+
+    Raises
+    ------
+    ValueError
+        When neither or both of ``zone`` and ``region`` are given.
+    kg.StoreError
+        When the write fails.
+    """
+    if (zone is None) == (region is None):
+        raise ValueError("give a zone or a region, not both")
+    g = IRI(graph) if graph else IRI("https://w3id.org/intero/graph/places")
+    node = IRI(place)
+    link = (
+        Quad(node, IRI(INTERO.refersTo), IRI(zone), g)
+        if zone
+        else Quad(node, IRI(INTERO.hasRegion), IRI(str(region)), g)
+    )
+    stale = [Quad(node, IRI(INTERO.resolved), literal(False), gg) for gg in _graphs_of(store, node)]
+    store.replace(stale, [link, Quad(node, IRI(INTERO.resolved), literal(True), g)])
+    return 1
+
+
+def _graphs_of(store: Store, node: IRI) -> Sequence[IRI]:
+    rows = store.select(_query("place_graphs.rq"), {"place": node}).rows
+    return [IRI(str(r["g"])) for r in rows if r.get("g") is not None]

@@ -1,0 +1,106 @@
+"""Typo tolerance: misspelt words mapped to the lexicon's words before parsing.
+
+A word is corrected only when it is not an English word the language model knows, not a lexicon
+word already, and exactly one lexicon word (or rule cue) lies within a small optimal-string-
+alignment distance of it (rapidfuzz; a swap of two letters counts one edit): one edit for words
+of up to seven letters, two for longer ones, and the first letter must agree. Runs of three or
+more equal letters are squeezed first ("muddd"). Offsets of the corrected text map back to the
+original, so that the spans of facts point into what the person typed.
+"""
+
+from __future__ import annotations
+
+__all__ = ["Corrected", "TypoCorrector"]
+
+import bisect
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from rapidfuzz.distance import OSA
+
+_WORD = re.compile(r"[A-Za-z]+")
+_RUN = re.compile(r"(\w)\1{2,}")
+
+
+@dataclass(frozen=True, slots=True)
+class Corrected:
+    """A corrected text and how to map its offsets back to the original."""
+
+    text: str
+    original: str
+    # (corrected offset, original offset) at the start of every changed word and after it
+    _marks: tuple[tuple[int, int], ...] = ()
+    changes: tuple[tuple[str, str], ...] = ()
+
+    def to_original(self, pos: int) -> int:
+        """The offset in the original text of ``pos`` in the corrected one."""
+        if not self._marks:
+            return pos
+        keys = [m[0] for m in self._marks]
+        i = bisect.bisect_right(keys, pos) - 1
+        if i < 0:
+            return pos
+        new0, old0 = self._marks[i]
+        return min(len(self.original), old0 + (pos - new0))
+
+
+class TypoCorrector:
+    """See the module docstring. ``vocabulary``: the lexicon's words and the rules' cue words;
+    ``known``: words never corrected (English words the model knows)."""
+
+    def __init__(self, vocabulary: Iterable[str], known: Iterable[str] = ()) -> None:
+        self._vocab: dict[str, list[str]] = {}
+        words = {w.lower() for w in vocabulary if len(w) >= 4 and w.isalpha()}
+        self._words = frozenset(words)
+        for w in words:
+            self._vocab.setdefault(w[0], []).append(w)
+        self._known = frozenset(known)
+
+    def _best(self, word: str) -> str | None:
+        low = _RUN.sub(r"\1\1", word.lower())
+        if low in self._words:
+            return low if low != word.lower() else None
+        if len(low) < 4 or low in self._known:
+            return None
+        limit = 1 if len(low) <= 7 else 2
+        found: list[tuple[int, str]] = []
+        for cand in self._vocab.get(low[0], ()):
+            if abs(len(cand) - len(low)) > limit:
+                continue
+            d = OSA.distance(low, cand, score_cutoff=limit)
+            if d <= limit:
+                found.append((d, cand))
+        if not found:
+            return None
+        found.sort()
+        best = [c for d, c in found if d == found[0][0]]
+        return best[0] if len(best) == 1 else None  # two equally near: not a typo we can fix
+
+    def correct(self, text: str) -> Corrected:
+        parts: list[str] = []
+        marks: list[tuple[int, int]] = []
+        changes: list[tuple[str, str]] = []
+        last = 0
+        new_len = 0
+        for m in _WORD.finditer(text):
+            word = m.group(0)
+            if word.lower() in self._words or word.lower() in self._known:
+                continue
+            fixed = self._best(word)
+            if fixed is None:
+                continue
+            if word[0].isupper():
+                fixed = fixed[0].upper() + fixed[1:]
+            parts.append(text[last : m.start()])
+            new_len += m.start() - last
+            marks.append((new_len, m.start()))
+            parts.append(fixed)
+            new_len += len(fixed)
+            marks.append((new_len, m.end()))
+            changes.append((word, fixed))
+            last = m.end()
+        if not changes:
+            return Corrected(text, text)
+        parts.append(text[last:])
+        return Corrected("".join(parts), text, tuple(marks), tuple(changes))
