@@ -17,13 +17,13 @@ from kg.gridmap import register_map
 from kg.store import Store
 from kg.terms import Quad
 from nlp.extract import RationaleExtractor
-from nlp.semantic import DEFAULT_PROPOSAL_THRESHOLD
 from nlp.facts import Extraction
 from nlp.grounding import Grounding, check_site, ground_record
 from nlp.language import load_language
 from nlp.lexicon import Lexicon, load_lexicon
 from nlp.pending import DEFAULT_SOURCE, PendingResult, ingest_pending
 from nlp.records import RationaleRecord
+from nlp.semantic import DEFAULT_PROPOSAL_THRESHOLD
 from nlp.storage import record_iri, record_quads, source_graph, store_extraction
 from ontology.errors import InputError
 from service.schemas.rationale import IngestedRecord
