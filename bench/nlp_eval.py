@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
     .venv/bin/python bench/nlp_eval.py [--split all|dev|heldout] [--errors] [--runs N]
-        [--set gold|blind|both] [--no-model]
+        [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
 baseline (:mod:`nlp.baseline`: triples from the same spaCy parse, typed by the same lexicon),
@@ -15,7 +15,8 @@ split ``bench/data/rationale_blind_heldout.jsonl`` (scored, never printed: ``--e
 errors only). Besides P/R/F1 it reports how many matched facts are attached to the right place:
 the zone (by label), an unresolved place (its label shares a word with the gold words) or, with
 no place named, the zone holding the record's cell (else the cell's region). ``--no-model`` runs
-the rules alone (no sentence-embedding layer).
+the rules alone (no sentence-embedding layer). ``--set speed`` times ingestion's way of reading
+(one record at a time) with the model on and off.
 """
 
 from __future__ import annotations
@@ -177,6 +178,28 @@ def run_baseline_blind(nlp: object, gold: list[BlindSentence], kind: str) -> lis
     return out
 
 
+def ingest_speed(nlp: object, runs: int) -> None:
+    """Sentences per second the way ingestion reads them: one record at a time, the model on
+    and off (the same extractor settings as ``intero ingest``), median of ``runs``."""
+    gold = load_blind(BLIND["dev"])
+    site = site_models()["riverside"]
+    rows = []
+    for label, semantic in (("model on", "default"), ("rules only", None)):
+        ex = RationaleExtractor(nlp, site.lexicon, semantic=semantic)
+        ex.extract("warm up: mud on the ramp")
+        times = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            for g in gold:
+                ex.extract(g.text, Context(subject=site.record_place(g.cell)))
+            times.append(time.perf_counter() - t0)
+        rows.append((label, len(gold) / statistics.median(times)))
+    print(f"\n== ingest speed (one record at a time, {len(gold)} dev sentences) ==")
+    for label, rate in rows:
+        print(f"  {label:<12} {rate:8.0f} sentences/s")
+    print(f"  model on / rules only: {rows[0][1] / rows[1][1]:.2f}x")
+
+
 def place_line(name: str, s: BlindScore) -> str:
     kinds = ", ".join(
         f"{k} {s.place_ok.get(k, 0)}/{s.place_n[k]}"
@@ -240,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--errors", action="store_true", help="list the sentences with errors")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--model", action="append", help="spaCy model (repeatable)")
-    parser.add_argument("--set", choices=("gold", "blind", "both"), default="both")
+    parser.add_argument("--set", choices=("gold", "blind", "speed", "both"), default="both")
     parser.add_argument("--no-model", action="store_true", help="rules only, no embeddings")
     args = parser.parse_args(argv)
     global USE_MODEL
@@ -262,6 +285,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     if args.set in ("blind", "both"):
         run_blind(nlp, args)
+    if args.set in ("speed", "both"):
+        ingest_speed(nlp, args.runs)
+    if args.set == "speed":
+        return 0
     if args.set == "blind":
         return 0
     for split in splits:
