@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
-__all__ = ["Settings"]
+__all__ = ["HttpSettings", "Settings"]
 
 import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Annotated
 from urllib.parse import urlsplit
 
 import platformdirs
+from pydantic import Field, SecretStr, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from kg import QueryLimits
 from ontology.errors import InputError
@@ -205,3 +208,29 @@ def _similarity(text: str | None, base: Settings) -> float:
             f"{text!r}: a cosine similarity lies in [-1, 1]", source="INTERO_EMBEDDING_THRESHOLD"
         )
     return value
+
+
+class HttpSettings(BaseSettings):
+    """What the HTTP service adds to :class:`Settings`, read from ``INTERO_*`` when built.
+
+    ``INTERO_TOKEN`` (the bearer token writes need; unset: writes are refused),
+    ``INTERO_MAX_BODY_BYTES``, ``INTERO_FETCH_HOSTS`` (comma-separated hosts that SPARQL ``LOAD``
+    and ``SERVICE`` may reach; empty: none), ``INTERO_QUERY_TIMEOUT_S``, ``INTERO_MAX_ROWS``,
+    ``INTERO_BASE_IRI`` (base of relative IRIs in queries and updates; unset: the ``/sparql`` URL).
+    """
+
+    model_config = SettingsConfigDict(env_prefix="INTERO_", extra="ignore", frozen=True)
+
+    token: SecretStr | None = None
+    max_body_bytes: int = Field(default=16 * 1024 * 1024, gt=0)
+    fetch_hosts: Annotated[tuple[str, ...], NoDecode] = ()
+    query_timeout_s: float = Field(default=30.0, gt=0)
+    max_rows: int = Field(default=1_000_000, gt=0)
+    base_iri: str | None = None
+
+    @field_validator("fetch_hosts", mode="before")
+    @classmethod
+    def _split_hosts(cls, value: object) -> object:
+        if isinstance(value, str):
+            return tuple(h.strip().lower() for h in value.split(",") if h.strip())
+        return value

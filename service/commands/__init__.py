@@ -14,4 +14,5 @@ COMMAND_MODULES: tuple[str, ...] = (
     "service.commands.ingest",
     "service.commands.sim",
     "service.commands.replay",
+    "service.commands.serve",
 )

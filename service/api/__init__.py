@@ -1,0 +1,11 @@
+"""The HTTP API: one router per resource, assembled by :func:`service.app.create_app`."""
+
+from __future__ import annotations
+
+__all__ = ["ROUTERS"]
+
+from fastapi import APIRouter
+
+from service.api import graphs, health
+
+ROUTERS: tuple[APIRouter, ...] = (health.router, graphs.router)
