@@ -6,6 +6,6 @@ __all__ = ["ROUTERS"]
 
 from fastapi import APIRouter
 
-from service.api import graphs, health
+from service.api import graphs, health, sparql
 
-ROUTERS: tuple[APIRouter, ...] = (health.router, graphs.router)
+ROUTERS: tuple[APIRouter, ...] = (health.router, sparql.router, graphs.router)

@@ -11,6 +11,7 @@ __all__ = [
     "StoreDep",
     "WriteAccess",
     "WriteAccessDep",
+    "bearer",
     "get_http_settings",
     "get_state",
     "get_store",
@@ -95,3 +96,8 @@ def require_write(
 
 
 WriteAccessDep = Annotated[WriteAccess, Depends(require_write)]
+
+
+async def bearer(request: Request) -> HTTPAuthorizationCredentials | None:
+    """The request's bearer credentials, for routes that need a token only sometimes."""
+    return await _bearer(request)

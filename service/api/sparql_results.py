@@ -1,0 +1,266 @@
+"""Answers of ``/sparql``: the format by ``Accept``, the store's serialiser, streamed.
+
+The query runs in a thread that writes the store's serialisation (:meth:`kg.Store.query_to`) into
+a :class:`_Relay`. Small answers (under :data:`HOLD_BYTES`) are held until the query is done, so an
+error or a limit still becomes a proper 4xx/503 response; larger ones stream as they are written
+(a limit hit after that cuts the stream, and the log says so).
+"""
+
+from __future__ import annotations
+
+__all__ = ["HOLD_BYTES", "negotiate", "stream_answer"]
+
+import asyncio
+import logging
+import queue
+import threading
+from collections.abc import AsyncIterator, Callable, Sequence
+from typing import Any
+
+from fastapi import Response
+from fastapi.responses import StreamingResponse
+
+from kg import QueryForm
+from service.api.state import ServiceState
+from service.errors import NotAcceptableError
+
+logger = logging.getLogger(__name__)
+
+HOLD_BYTES = 256 * 1024
+"""Answers up to this size are sent whole, with the status the query ended with."""
+
+_SOLUTIONS: tuple[tuple[str, str], ...] = (
+    ("application/sparql-results+json", "json"),
+    ("application/sparql-results+xml", "xml"),
+    ("text/csv", "csv"),
+    ("text/tab-separated-values", "tsv"),
+    ("application/json", "json"),
+    ("application/xml", "xml"),
+    ("text/xml", "xml"),
+)
+_BOOLEAN = tuple(c for c in _SOLUTIONS if c[1] in ("json", "xml"))
+_GRAPHS: tuple[tuple[str, str], ...] = (
+    ("text/turtle", "turtle"),
+    ("application/n-triples", "ntriples"),
+    ("application/ld+json", "jsonld"),
+    ("application/rdf+xml", "rdfxml"),
+    ("application/n-quads", "nquads"),
+    ("application/trig", "trig"),
+    ("application/x-turtle", "turtle"),
+    ("text/plain", "ntriples"),
+    ("application/json", "jsonld"),
+    ("application/xml", "rdfxml"),
+)
+# The media type an answer is labelled with, per format.
+_LABEL = {
+    "json": "application/sparql-results+json",
+    "xml": "application/sparql-results+xml",
+    "csv": "text/csv; charset=utf-8",
+    "tsv": "text/tab-separated-values; charset=utf-8",
+    "turtle": "text/turtle; charset=utf-8",
+    "ntriples": "application/n-triples",
+    "jsonld": "application/ld+json",
+    "rdfxml": "application/rdf+xml",
+    "nquads": "application/n-quads",
+    "trig": "application/trig",
+}
+
+
+def _ranges(accept: str) -> list[tuple[str, float]]:
+    out = []
+    for item in accept.split(","):
+        media, *params = item.split(";")
+        media = media.strip().lower()
+        if not media:
+            continue
+        q = 1.0
+        for p in params:
+            key, _, value = p.partition("=")
+            if key.strip().lower() == "q":
+                try:
+                    q = float(value.strip())
+                except ValueError:
+                    q = 0.0
+        out.append((media, q))
+    return out
+
+
+def _quality(media: str, ranges: Sequence[tuple[str, float]]) -> float:
+    """The q of the most specific range matching ``media`` (RFC 9110, 12.5.1)."""
+    kind = media.split("/")[0]
+    best, rank = 0.0, -1
+    for pattern, q in ranges:
+        if pattern == media:
+            r = 2
+        elif pattern == f"{kind}/*":
+            r = 1
+        elif pattern == "*/*":
+            r = 0
+        else:
+            continue
+        if r > rank:
+            best, rank = q, r
+    return best
+
+
+def negotiate(form: QueryForm | None, accept: str | None) -> str:
+    """The store format for ``form``'s answer that ``accept`` likes best (ours first on ties).
+
+    Raises
+    ------
+    NotAcceptableError
+        When ``accept`` excludes every format the answer can be written in.
+    """
+    if form in ("construct", "describe"):
+        candidates = _GRAPHS
+    elif form == "ask":
+        candidates = _BOOLEAN
+    else:
+        candidates = _SOLUTIONS
+    if not accept or not accept.strip():
+        return candidates[0][1]
+    ranges = _ranges(accept)
+    best, chosen = 0.0, None
+    for media, fmt in candidates:
+        q = _quality(media, ranges)
+        if q > best:
+            best, chosen = q, fmt
+    if chosen is None:
+        offered = ", ".join(dict.fromkeys(m for m, _ in candidates))
+        raise NotAcceptableError(
+            f"cannot answer as {accept!r}; offered: {offered}", source="accept"
+        )
+    return chosen
+
+
+class _Relay:
+    """The file the query thread writes into; hands the bytes over to the response."""
+
+    def __init__(self, hold: int, on_stream: Callable[[], None]) -> None:
+        self._hold = hold
+        self._on_stream = on_stream
+        self._held = bytearray()
+        self.streaming = False
+        self.chunks: queue.Queue[bytes | BaseException | None] = queue.Queue(maxsize=64)
+
+    def write(self, data: bytes | bytearray | memoryview) -> int:
+        size = len(data)
+        if self.streaming:
+            self.chunks.put(bytes(data))
+            return size
+        self._held += data
+        if len(self._held) >= self._hold:
+            self.streaming = True
+            self.chunks.put(bytes(self._held))
+            self._held.clear()
+            self._on_stream()
+        return size
+
+    def held(self) -> bytes:
+        return bytes(self._held)
+
+
+async def stream_answer(
+    state: ServiceState,
+    query: str,
+    *,
+    form: QueryForm | None,
+    accept: str | None,
+    default_graphs: list[str] | None,
+    named_graphs: list[str] | None,
+) -> Response:
+    """Run ``query`` and answer with its serialisation (see the module docstring).
+
+    Raises
+    ------
+    NotAcceptableError
+        Before running anything, when no acceptable format fits the query's form.
+    QuerySyntaxError, QueryTimeoutError, ResultLimitError, StoreError
+        When the query ends so before its answer outgrew :data:`HOLD_BYTES`.
+    """
+    fmt = negotiate(form, accept)
+    loop = asyncio.get_running_loop()
+    started: asyncio.Future[BaseException | None] = loop.create_future()
+
+    def signal(value: BaseException | None) -> None:
+        if not started.done():
+            started.set_result(value)
+
+    def streaming() -> None:
+        loop.call_soon_threadsafe(signal, None)
+
+    relay = _Relay(HOLD_BYTES, streaming)
+
+    def run() -> None:
+        try:
+            _query_to(state, relay, query, fmt, default_graphs, named_graphs)
+        except Exception as exc:  # noqa: BLE001 -- handed over: raised in the request, or logged
+            if relay.streaming:
+                logger.warning("answer cut after streaming began: %s", exc)
+                relay.chunks.put(exc)
+            loop.call_soon_threadsafe(signal, exc)
+            return
+        if relay.streaming:
+            relay.chunks.put(None)
+        loop.call_soon_threadsafe(signal, None)
+
+    threading.Thread(target=run, name="intero-sparql", daemon=True).start()
+    error = await started
+    headers = {"Vary": "Accept"}
+    if not relay.streaming:
+        if error is not None:
+            raise error
+        return Response(relay.held(), media_type=_LABEL[fmt], headers=headers)
+    return StreamingResponse(_drain(relay), media_type=_LABEL[fmt], headers=headers)
+
+
+async def _drain(relay: _Relay) -> AsyncIterator[bytes]:
+    while True:
+        item = await asyncio.to_thread(relay.chunks.get)
+        if item is None or isinstance(item, BaseException):
+            return
+        yield item
+
+
+def _query_to(
+    state: ServiceState,
+    out: Any,
+    query: str,
+    fmt: str,
+    default_graphs: list[str] | None,
+    named_graphs: list[str] | None,
+) -> None:
+    if not hasattr(state.store, "query_to"):  # until kg's bounded queries are merged
+        _fallback(state, out, query, fmt, default_graphs, named_graphs)
+        return
+    state.store.query_to(
+        out,
+        query,
+        format=fmt,
+        limits=state.limits,
+        default_graphs=default_graphs,
+        named_graphs=named_graphs,
+    )
+
+
+def _fallback(
+    state: ServiceState,
+    out: Any,
+    query: str,
+    fmt: str,
+    default_graphs: list[str] | None,
+    named_graphs: list[str] | None,
+) -> None:
+    import json
+
+    from kg import SelectResult, run_query, serialize_triples
+
+    if default_graphs is not None or named_graphs is not None or fmt not in ("json", "turtle"):
+        raise NotAcceptableError("not supported before query_to")
+    result = run_query(state.store, query)
+    if isinstance(result, SelectResult):
+        out.write(result.to_json_text().encode())
+    elif isinstance(result, bool):
+        out.write(json.dumps({"head": {}, "boolean": result}).encode())
+    else:
+        out.write(serialize_triples(result, "turtle"))
