@@ -6,6 +6,13 @@ __all__ = ["ROUTERS"]
 
 from fastapi import APIRouter
 
-from service.api import graphs, health, sparql
+from service.api import dissonance, graphs, health, ontologies, rationale, sparql
 
-ROUTERS: tuple[APIRouter, ...] = (health.router, sparql.router, graphs.router)
+ROUTERS: tuple[APIRouter, ...] = (
+    health.router,
+    sparql.router,
+    graphs.router,
+    ontologies.router,
+    rationale.router,
+    dissonance.router,
+)

@@ -24,6 +24,7 @@ class ServiceState:
     http: HttpSettings
     store: Store
     writes: threading.Lock = field(default_factory=threading.Lock)
+    nlp_lock: threading.Lock = field(default_factory=threading.Lock)
     _nlp: Any = None
     _nlp_lock: threading.Lock = field(default_factory=threading.Lock)
 

@@ -1,0 +1,157 @@
+"""Request and response bodies of the resource routes (pydantic: errors name the field path)."""
+
+from __future__ import annotations
+
+__all__ = [
+    "AlertIn",
+    "CellBoxIn",
+    "DissonanceIn",
+    "EventReport",
+    "EventsStored",
+    "InterventionIn",
+    "OntologyStored",
+    "RationaleIn",
+    "RationaleStored",
+]
+
+import re
+from typing import Annotated, Any
+
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, NonNegativeInt, field_validator
+
+from kg.terms import IRI, n3
+from nlp.records import MAX_TEXT_CHARS
+
+_SOURCE = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Name = Annotated[str, Field(min_length=1, max_length=256)]
+
+
+def _iri(value: str | None) -> str | None:
+    if value is None or not re.match(r"^[A-Za-z][A-Za-z0-9+.-]*:", value):
+        return value  # not an IRI: a name, resolved (or refused) downstream
+    try:
+        n3(IRI(value))
+    except ValueError as exc:
+        raise ValueError(str(exc)) from exc
+    return value
+
+
+class _In(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class RationaleIn(_In):
+    """One supervisor's rationale and its context (the fields of an ``intero ingest`` record).
+
+    A map is named by IRI (``map_iri``) or by the site's grid map (``site``): the service reads
+    no files on a caller's behalf.
+    """
+
+    text: str = Field(min_length=1, max_length=MAX_TEXT_CHARS, description="the rationale as typed")
+    id: Name | None = Field(None, description="record id; re-posting an id replaces that record")
+    site: Name | None = Field(None, description="site IRI: its zones' names, its grid map")
+    map_iri: Name | None = Field(None, description="IRI of the grid map the cell is on")
+    cell: tuple[NonNegativeInt, NonNegativeInt] | None = Field(None, description="[row, col]")
+    radius_m: NonNegative | None = None
+    pose: tuple[Finite, Finite] | None = Field(None, description="metric [x, y] on the map")
+    zone: Name | None = Field(None, description="zone name or IRI")
+    robot: Name | None = None
+    author: Name | None = None
+    time: AwareDatetime | None = Field(None, description="when (default: now)")
+    v_robot: Finite | None = Field(None, description="the robot's own velocity (m/s)")
+    v_human: Finite | None = Field(None, description="the human's increment (m/s)")
+    source: str = Field("http", pattern=_SOURCE, description="source name of the named graph")
+
+    @field_validator("site", "map_iri")
+    @classmethod
+    def _check_iris(cls, value: str | None) -> str | None:
+        return _iri(value)
+
+    def record_fields(self) -> dict[str, Any]:
+        """The fields :func:`nlp.records.parse_record` reads."""
+        return self.model_dump(mode="json", exclude_none=True, exclude={"source"})
+
+
+class RationaleStored(BaseModel):
+    record: str
+    graph: str | None = None
+    facts: list[dict[str, Any]]
+    closed: list[str] = []
+    triples: int = 0
+    reason: str | None = None
+    stored: bool
+
+
+class OntologyStored(BaseModel):
+    graph: str
+    format: str
+    triples: int = Field(description="triples added (already present ones are not counted)")
+    validated: bool
+
+
+class CellBoxIn(_In):
+    row_min: NonNegativeInt
+    row_max: NonNegativeInt
+    col_min: NonNegativeInt
+    col_max: NonNegativeInt
+
+
+class InterventionIn(_In):
+    key: Name = Field(description="names the intervention within the report")
+    robot: Name
+    started_at: AwareDatetime
+    duration_s: NonNegative
+    increment_mps: Finite
+    text: str = Field(min_length=1, max_length=MAX_TEXT_CHARS)
+    robot_velocity_mps: Finite | None = None
+    author: Name | None = None
+    record_id: Name | None = None
+    region: CellBoxIn | None = None
+
+
+class DissonanceIn(_In):
+    robot: Name
+    start: AwareDatetime
+    end: AwareDatetime
+    peak: Finite
+    mean: Finite
+    duration_s: NonNegative
+    region: CellBoxIn | None = None
+    intervention: Name | None = Field(None, description="key of the intervention behind it")
+
+
+class AlertIn(_In):
+    robots: tuple[Name, Name]
+    start: AwareDatetime
+    end: AwareDatetime
+    min_distance_m: NonNegative
+    threshold_m: NonNegative
+    duration_s: NonNegative
+    region: CellBoxIn | None = None
+
+
+class EventReport(_In):
+    """What a robot reports of one control run: dissonance events, interventions, alerts."""
+
+    run_id: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+    started_at: AwareDatetime
+    map_iri: Name | None = None
+    label: Name | None = None
+    dissonance: list[DissonanceIn] = Field(default_factory=list, max_length=100_000)
+    interventions: list[InterventionIn] = Field(default_factory=list, max_length=100_000)
+    alerts: list[AlertIn] = Field(default_factory=list, max_length=100_000)
+
+    @field_validator("map_iri")
+    @classmethod
+    def _check_iri(cls, value: str | None) -> str | None:
+        return _iri(value)
+
+
+class EventsStored(BaseModel):
+    run: str
+    interventions: dict[str, str]
+    dissonance: list[str]
+    alerts: list[str]
+    triples: int
