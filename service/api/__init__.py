@@ -6,7 +6,7 @@ __all__ = ["ROUTERS"]
 
 from fastapi import APIRouter
 
-from service.api import dissonance, graphs, health, ontologies, rationale, sparql
+from service.api import dissonance, graphs, health, ontologies, plan, rationale, runs, sparql
 
 ROUTERS: tuple[APIRouter, ...] = (
     health.router,
@@ -15,4 +15,6 @@ ROUTERS: tuple[APIRouter, ...] = (
     ontologies.router,
     rationale.router,
     dissonance.router,
+    plan.router,
+    runs.router,
 )
