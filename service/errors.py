@@ -25,6 +25,7 @@ from typing import Any
 from kg.errors import (
     QueryMemoryError,
     QueryTimeoutError,
+    ResultFormatError,
     ResultLimitError,
     StoreUnavailableError,
 )
@@ -112,6 +113,7 @@ def http_status(exc: InteroError) -> int:
 
 # Checked in order, before the general cases of http_status: the first matching class wins.
 _HTTP_STATUSES: tuple[tuple[type[InteroError], int], ...] = (
+    (ResultFormatError, 406),
     (NotAuthenticatedError, 401),
     (WriteForbiddenError, 403),
     (FetchRefusedError, 403),
@@ -131,6 +133,12 @@ def error_body(exc: InteroError) -> dict[str, Any]:
             value = getattr(exc, key)
             if value is not None:
                 body[key] = value
+    if isinstance(exc, QueryTimeoutError):
+        body["limit_s"] = exc.limit_s
+        body["hint"] = "narrow the query, or raise INTERO_QUERY_TIMEOUT_S"
+    if isinstance(exc, ResultLimitError):
+        body["max_rows"] = exc.max_rows
+        body["hint"] = "add LIMIT (and OFFSET to page), or raise INTERO_MAX_ROWS"
     if isinstance(exc, ValidationError):
         body["violations"] = [
             {

@@ -230,9 +230,6 @@ def _query_to(
     default_graphs: list[str] | None,
     named_graphs: list[str] | None,
 ) -> None:
-    if not hasattr(state.store, "query_to"):  # until kg's bounded queries are merged
-        _fallback(state, out, query, fmt, default_graphs, named_graphs)
-        return
     state.store.query_to(
         out,
         query,
@@ -241,26 +238,3 @@ def _query_to(
         default_graphs=default_graphs,
         named_graphs=named_graphs,
     )
-
-
-def _fallback(
-    state: ServiceState,
-    out: Any,
-    query: str,
-    fmt: str,
-    default_graphs: list[str] | None,
-    named_graphs: list[str] | None,
-) -> None:
-    import json
-
-    from kg import SelectResult, run_query, serialize_triples
-
-    if default_graphs is not None or named_graphs is not None or fmt not in ("json", "turtle"):
-        raise NotAcceptableError("not supported before query_to")
-    result = run_query(state.store, query)
-    if isinstance(result, SelectResult):
-        out.write(result.to_json_text().encode())
-    elif isinstance(result, bool):
-        out.write(json.dumps({"head": {}, "boolean": result}).encode())
-    else:
-        out.write(serialize_triples(result, "turtle"))

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from kg import Store
+from kg.store import QueryLimits
 from service.settings import HttpSettings, Settings
 
 
@@ -27,6 +28,11 @@ class ServiceState:
     nlp_lock: threading.Lock = field(default_factory=threading.Lock)
     _nlp: Any = None
     _nlp_lock: threading.Lock = field(default_factory=threading.Lock)
+
+    @property
+    def limits(self) -> QueryLimits:
+        """The bounds of every ``/sparql`` query (INTERO_QUERY_TIMEOUT_S, INTERO_MAX_ROWS)."""
+        return QueryLimits(timeout_s=self.http.query_timeout_s, max_rows=self.http.max_rows)
 
     def language(self) -> Any:
         """The spaCy pipeline of the settings, loaded on first use (seconds), then shared."""
