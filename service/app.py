@@ -35,7 +35,12 @@ _DESCRIPTION = """A memory of what supervisors taught construction-site robots.
 
 
 class BodyLimit:
-    """Refuse request bodies over ``limit`` bytes with 413, by header or while they stream in."""
+    """Refuse request bodies over ``limit`` bytes with 413.
+
+    A declared ``Content-Length`` over the limit is refused before the body is read. A body
+    without one (chunked) is read here first, up to the limit, and handed on whole: the routes
+    then never see a partial body, and a JSON route answers 413 too, not a parse error.
+    """
 
     def __init__(self, app: ASGIApp, limit: int) -> None:
         self.app = app
@@ -45,34 +50,49 @@ class BodyLimit:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        declared = None
         for name, value in scope["headers"]:
             if name == b"content-length":
                 try:
                     declared = int(value)
                 except ValueError:
-                    declared = 0
-                if declared > self.limit:
-                    await self._refuse(scope, receive, send)
-                    return
-        seen = 0
-
-        async def limited() -> Message:
-            nonlocal seen
+                    declared = None
+        if declared is not None:
+            if declared > self.limit:
+                await self._refuse(scope, receive, send)
+                return
+            await self.app(scope, receive, send)  # the server holds the body to its length
+            return
+        body = bytearray()
+        more = True
+        while more:
             message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > self.limit:
-                    raise PayloadTooLargeError(self._message())
-            return message
+            if message["type"] != "http.request":
+                await self.app(scope, receive, send)  # a disconnect: let the app see it
+                return
+            body += message.get("body", b"")
+            more = message.get("more_body", False)
+            if len(body) > self.limit:
+                await self._refuse(scope, receive, send)
+                return
+        replayed = False
 
-        await self.app(scope, limited, send)
+        async def replay() -> Message:
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": bytes(body), "more_body": False}
+            return await receive()
 
-    def _message(self) -> str:
-        return f"the request body is over the limit of {self.limit} bytes (INTERO_MAX_BODY_BYTES)"
+        await self.app(scope, replay, send)
 
     async def _refuse(self, scope: Scope, receive: Receive, send: Send) -> None:
-        exc = PayloadTooLargeError(self._message())
-        response = JSONResponse(error_body(exc), status_code=http_status(exc))
+        exc = PayloadTooLargeError(
+            f"the request body is over the limit of {self.limit} bytes (INTERO_MAX_BODY_BYTES)"
+        )
+        response = JSONResponse(
+            error_body(exc), status_code=http_status(exc), headers={"Connection": "close"}
+        )
         await response(scope, receive, send)
 
 

@@ -9,7 +9,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 from urllib.parse import urlsplit
 
 import platformdirs
@@ -216,7 +216,11 @@ class HttpSettings(BaseSettings):
     ``INTERO_TOKEN`` (the bearer token writes need; unset: writes are refused),
     ``INTERO_MAX_BODY_BYTES``, ``INTERO_FETCH_HOSTS`` (comma-separated hosts that SPARQL ``LOAD``
     and ``SERVICE`` may reach; empty: none), ``INTERO_QUERY_TIMEOUT_S``, ``INTERO_MAX_ROWS``,
-    ``INTERO_BASE_IRI`` (base of relative IRIs in queries and updates; unset: the ``/sparql`` URL).
+    ``INTERO_BASE_IRI`` (base of relative IRIs in queries and updates; unset: the ``/sparql`` URL),
+    ``INTERO_QUERY_ISOLATION``: ``process`` (every query of the embedded store in a child process,
+    stopped at its deadline; 0.1 s and more per query) or ``thread`` (evaluated in this process,
+    many times faster; at the deadline the caller gets 503 while the query runs on to its end,
+    at most ``INTERO_INLINE_QUERIES`` at a time).
     """
 
     model_config = SettingsConfigDict(env_prefix="INTERO_", extra="ignore", frozen=True)
@@ -227,6 +231,8 @@ class HttpSettings(BaseSettings):
     query_timeout_s: float = Field(default=30.0, gt=0)
     max_rows: int = Field(default=1_000_000, gt=0)
     base_iri: str | None = None
+    query_isolation: Literal["process", "thread"] = "process"
+    inline_queries: int = Field(default=8, gt=0)
 
     @field_validator("fetch_hosts", mode="before")
     @classmethod

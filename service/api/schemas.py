@@ -14,10 +14,18 @@ __all__ = [
     "RationaleStored",
 ]
 
-import re
+import datetime as dt
 from typing import Annotated, Any
 
-from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, NonNegativeInt, field_validator
+from pydantic import (
+    AfterValidator,
+    AwareDatetime,
+    BaseModel,
+    ConfigDict,
+    Field,
+    NonNegativeInt,
+    field_validator,
+)
 
 from kg.terms import IRI, n3
 from nlp.records import MAX_TEXT_CHARS
@@ -25,17 +33,25 @@ from nlp.records import MAX_TEXT_CHARS
 _SOURCE = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Seconds = Annotated[float, Field(ge=0, le=366 * 86400, allow_inf_nan=False)]
 Name = Annotated[str, Field(min_length=1, max_length=256)]
 
 
 def _iri(value: str | None) -> str | None:
-    if value is None or not re.match(r"^[A-Za-z][A-Za-z0-9+.-]*:", value):
-        return value  # not an IRI: a name, resolved (or refused) downstream
-    try:
-        n3(IRI(value))
-    except ValueError as exc:
-        raise ValueError(str(exc)) from exc
+    if value is None:
+        return None
+    n3(IRI(value))  # raises ValueError (pydantic names the field) for a non-IRI
     return value
+
+
+def _moment(value: dt.datetime) -> dt.datetime:
+    # Far-off years overflow once durations are added to them.
+    if not 1900 <= value.year <= 9000:
+        raise ValueError("the year must be between 1900 and 9000")
+    return value
+
+
+Moment = Annotated[AwareDatetime, AfterValidator(_moment)]
 
 
 class _In(BaseModel):
@@ -59,7 +75,7 @@ class RationaleIn(_In):
     zone: Name | None = Field(None, description="zone name or IRI")
     robot: Name | None = None
     author: Name | None = None
-    time: AwareDatetime | None = Field(None, description="when (default: now)")
+    time: Moment | None = Field(None, description="when (default: now)")
     v_robot: Finite | None = Field(None, description="the robot's own velocity (m/s)")
     v_human: Finite | None = Field(None, description="the human's increment (m/s)")
     source: str = Field("http", pattern=_SOURCE, description="source name of the named graph")
@@ -101,8 +117,8 @@ class CellBoxIn(_In):
 class InterventionIn(_In):
     key: Name = Field(description="names the intervention within the report")
     robot: Name
-    started_at: AwareDatetime
-    duration_s: NonNegative
+    started_at: Moment
+    duration_s: Seconds
     increment_mps: Finite
     text: str = Field(min_length=1, max_length=MAX_TEXT_CHARS)
     robot_velocity_mps: Finite | None = None
@@ -113,22 +129,22 @@ class InterventionIn(_In):
 
 class DissonanceIn(_In):
     robot: Name
-    start: AwareDatetime
-    end: AwareDatetime
+    start: Moment
+    end: Moment
     peak: Finite
     mean: Finite
-    duration_s: NonNegative
+    duration_s: Seconds
     region: CellBoxIn | None = None
     intervention: Name | None = Field(None, description="key of the intervention behind it")
 
 
 class AlertIn(_In):
     robots: tuple[Name, Name]
-    start: AwareDatetime
-    end: AwareDatetime
+    start: Moment
+    end: Moment
     min_distance_m: NonNegative
     threshold_m: NonNegative
-    duration_s: NonNegative
+    duration_s: Seconds
     region: CellBoxIn | None = None
 
 
@@ -136,7 +152,7 @@ class EventReport(_In):
     """What a robot reports of one control run: dissonance events, interventions, alerts."""
 
     run_id: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
-    started_at: AwareDatetime
+    started_at: Moment
     map_iri: Name | None = None
     label: Name | None = None
     dissonance: list[DissonanceIn] = Field(default_factory=list, max_length=100_000)

@@ -4,6 +4,11 @@ The query runs in a thread that writes the store's serialisation (:meth:`kg.Stor
 a :class:`_Relay`. Small answers (under :data:`HOLD_BYTES`) are held until the query is done, so an
 error or a limit still becomes a proper 4xx/503 response; larger ones stream as they are written
 (a limit hit after that cuts the stream, and the log says so).
+
+With ``INTERO_QUERY_ISOLATION=thread`` an embedded store's query is evaluated in that thread
+(:func:`kg._inline.query_inline`) instead of a child process: the deadline is kept here (503, and
+the relay refuses further output, which stops a query that is producing rows; one stuck before its
+first row runs on in the background, holding one of ``INTERO_INLINE_QUERIES`` slots).
 """
 
 from __future__ import annotations
@@ -11,16 +16,20 @@ from __future__ import annotations
 __all__ = ["HOLD_BYTES", "negotiate", "stream_answer"]
 
 import asyncio
+import contextlib
 import logging
 import queue
 import threading
+import time
 from collections.abc import AsyncIterator, Callable, Sequence
 from typing import Any
 
 from fastapi import Response
 from fastapi.responses import StreamingResponse
 
-from kg import QueryForm
+from kg import OxigraphStore, QueryForm, StoreUnavailableError
+from kg._inline import query_inline
+from kg.errors import QueryTimeoutError
 from service.api.state import ServiceState
 from service.errors import NotAcceptableError
 
@@ -133,6 +142,10 @@ def negotiate(form: QueryForm | None, accept: str | None) -> str:
     return chosen
 
 
+class _Abandoned(Exception):  # noqa: N818 -- stops a query nobody waits for any more
+    pass
+
+
 class _Relay:
     """The file the query thread writes into; hands the bytes over to the response."""
 
@@ -141,20 +154,39 @@ class _Relay:
         self._on_stream = on_stream
         self._held = bytearray()
         self.streaming = False
+        self.abandoned = False
         self.chunks: queue.Queue[bytes | BaseException | None] = queue.Queue(maxsize=64)
 
     def write(self, data: bytes | bytearray | memoryview) -> int:
+        if self.abandoned:
+            raise _Abandoned
         size = len(data)
         if self.streaming:
-            self.chunks.put(bytes(data))
+            self._put(bytes(data))
             return size
         self._held += data
         if len(self._held) >= self._hold:
             self.streaming = True
-            self.chunks.put(bytes(self._held))
+            self._put(bytes(self._held))
             self._held.clear()
             self._on_stream()
         return size
+
+    def _put(self, chunk: bytes | BaseException | None) -> None:
+        # Wait for a slow reader, but never for one that has gone.
+        while True:
+            if self.abandoned:
+                raise _Abandoned
+            try:
+                self.chunks.put(chunk, timeout=0.5)
+                return
+            except queue.Full:
+                continue
+
+    def end(self, item: BaseException | None) -> None:
+        """Tell the reader the answer ended (``None``) or failed."""
+        with contextlib.suppress(_Abandoned):
+            self._put(item)
 
     def held(self) -> bytes:
         return bytes(self._held)
@@ -179,6 +211,14 @@ async def stream_answer(
         When the query ends so before its answer outgrew :data:`HOLD_BYTES`.
     """
     fmt = negotiate(form, accept)
+    inline = state.http.query_isolation == "thread" and isinstance(state.store, OxigraphStore)
+    limit = state.http.query_timeout_s
+    if inline and not state.inline_slots.acquire(blocking=False):
+        raise StoreUnavailableError(
+            f"{state.http.inline_queries} queries are running (INTERO_INLINE_QUERIES); "
+            "try again shortly",
+            location=state.store.location,
+        )
     loop = asyncio.get_running_loop()
     started: asyncio.Future[BaseException | None] = loop.create_future()
 
@@ -193,33 +233,66 @@ async def stream_answer(
 
     def run() -> None:
         try:
-            _query_to(state, relay, query, fmt, default_graphs, named_graphs)
-        except Exception as exc:  # noqa: BLE001 -- handed over: raised in the request, or logged
-            if relay.streaming:
+            _query_to(state, relay, query, fmt, default_graphs, named_graphs, inline=inline)
+        except Exception as exc:  # handed over: raised in the request, or logged
+            logger.debug("query ended with %s", type(exc).__name__, exc_info=True)
+            # The traceback would keep the store's result iterator alive on another thread.
+            exc.__traceback__ = None
+            exc.__context__ = None
+            if relay.abandoned:
+                logger.info("a query past its deadline ended: %s", type(exc).__name__)
+            elif relay.streaming:
                 logger.warning("answer cut after streaming began: %s", exc)
-                relay.chunks.put(exc)
+                relay.end(exc)
             loop.call_soon_threadsafe(signal, exc)
             return
+        finally:
+            if inline:
+                state.inline_slots.release()
         if relay.streaming:
-            relay.chunks.put(None)
+            relay.end(None)
         loop.call_soon_threadsafe(signal, None)
 
+    deadline = time.monotonic() + limit
     threading.Thread(target=run, name="intero-sparql", daemon=True).start()
-    error = await started
+    try:
+        error = await asyncio.wait_for(asyncio.shield(started), limit if inline else None)
+    except TimeoutError:
+        relay.abandoned = True
+        raise QueryTimeoutError(
+            f"{state.store.location}: no answer within the time limit of {limit:g} s",
+            limit_s=limit,
+        ) from None
     headers = {"Vary": "Accept"}
     if not relay.streaming:
         if error is not None:
             raise error
         return Response(relay.held(), media_type=_LABEL[fmt], headers=headers)
-    return StreamingResponse(_drain(relay), media_type=_LABEL[fmt], headers=headers)
+    return StreamingResponse(
+        _drain(relay, deadline if inline else None), media_type=_LABEL[fmt], headers=headers
+    )
 
 
-async def _drain(relay: _Relay) -> AsyncIterator[bytes]:
-    while True:
-        item = await asyncio.to_thread(relay.chunks.get)
-        if item is None or isinstance(item, BaseException):
-            return
-        yield item
+def _next_chunk(relay: _Relay, deadline: float | None) -> bytes | BaseException | None:
+    if deadline is None:
+        return relay.chunks.get()
+    try:
+        return relay.chunks.get(timeout=max(0.0, deadline - time.monotonic()))
+    except queue.Empty:
+        relay.abandoned = True
+        logger.warning("answer cut at the query time limit")
+        return None
+
+
+async def _drain(relay: _Relay, deadline: float | None) -> AsyncIterator[bytes]:
+    try:
+        while True:
+            item = await asyncio.to_thread(_next_chunk, relay, deadline)
+            if item is None or isinstance(item, BaseException):
+                return
+            yield item
+    finally:
+        relay.abandoned = True  # the client went away, or the answer is done
 
 
 def _query_to(
@@ -229,7 +302,21 @@ def _query_to(
     fmt: str,
     default_graphs: list[str] | None,
     named_graphs: list[str] | None,
+    *,
+    inline: bool,
 ) -> None:
+    if inline:
+        assert isinstance(state.store, OxigraphStore)
+        query_inline(
+            state.store,
+            out,
+            query,
+            format=fmt,
+            max_rows=state.http.max_rows,
+            default_graphs=default_graphs,
+            named_graphs=named_graphs,
+        )
+        return
     state.store.query_to(
         out,
         query,

@@ -28,6 +28,10 @@ class ServiceState:
     nlp_lock: threading.Lock = field(default_factory=threading.Lock)
     _nlp: Any = None
     _nlp_lock: threading.Lock = field(default_factory=threading.Lock)
+    inline_slots: threading.BoundedSemaphore = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.inline_slots = threading.BoundedSemaphore(self.http.inline_queries)
 
     @property
     def limits(self) -> QueryLimits:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 
 import httpx
@@ -324,3 +325,17 @@ def test_dissonance_report_is_stored_once(client: httpx.Client, store: OxigraphS
     assert again.json()["triples"] == 0
     naive = {**report, "started_at": "2026-12-15T10:00:00"}
     assert client.post("/dissonance", json=naive, headers=AUTH).status_code == 422
+
+
+def test_chunked_json_over_the_limit_is_413(client: httpx.Client, store: OxigraphStore) -> None:
+    big = json.dumps({"text": "x" * (2 * LIMIT)}).encode()
+
+    def chunks() -> Iterator[bytes]:
+        for i in range(0, len(big), 1000):
+            yield big[i : i + 1000]
+
+    r = client.post(
+        "/rationale", content=chunks(), headers={"Content-Type": "application/json", **AUTH}
+    )
+    assert r.status_code == 413
+    assert store.count() == 0

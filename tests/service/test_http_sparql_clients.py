@@ -34,11 +34,14 @@ SELECT = f"SELECT ?s ?name WHERE {{ ?s <{E}name> ?name }} ORDER BY ?s"
 CONSTRUCT = f"CONSTRUCT {{ ?s <{E}knows> ?o }} WHERE {{ ?s <{E}knows> ?o }}"
 
 
-@pytest.fixture(scope="module")
-def live() -> Iterator[tuple[LiveServer, OxigraphStore]]:
+@pytest.fixture(scope="module", params=["process", "thread"])
+def live(request: pytest.FixtureRequest) -> Iterator[tuple[LiveServer, OxigraphStore]]:
+    """The service in each query isolation mode (INTERO_QUERY_ISOLATION)."""
     store = OxigraphStore()
     store.load(DATA, format="turtle", graph=G)
-    http = HttpSettings(token=SecretStr(TOKEN), max_rows=50, query_timeout_s=2.0)
+    http = HttpSettings(
+        token=SecretStr(TOKEN), max_rows=50, query_timeout_s=2.0, query_isolation=request.param
+    )
     with LiveServer(create_app(Settings(), http, store=store)) as server:
         yield server, store
     store.close()

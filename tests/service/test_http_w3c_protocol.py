@@ -125,10 +125,11 @@ def test_the_manifest_has_34_tests_and_3_data_graphs() -> None:
     assert sorted(p.name for p in GRAPHS.values()) == ["data1.nt", "data2.nt", "data3.nt"]
 
 
-@pytest.fixture(scope="module")
-def service() -> Iterator[tuple[LiveServer, OxigraphStore]]:
+@pytest.fixture(scope="module", params=["process", "thread"])
+def service(request: pytest.FixtureRequest) -> Iterator[tuple[LiveServer, OxigraphStore]]:
+    """The service in each query isolation mode (INTERO_QUERY_ISOLATION)."""
     store = OxigraphStore()
-    http = HttpSettings(token=SecretStr(TOKEN))
+    http = HttpSettings(token=SecretStr(TOKEN), query_isolation=request.param)
     with LiveServer(create_app(Settings(), http, store=store)) as live:
         yield live, store
     store.close()

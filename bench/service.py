@@ -1,0 +1,333 @@
+"""Service benchmark: ``/sparql`` against Oxigraph's own server and Virtuoso, and a load test.
+
+Same data (the site-like N-Triples of ``bench/store.py``), same client (httpx, async, the same
+concurrency), same run, each server in its own process on 127.0.0.1:
+
+- intero: ``intero --store DIR serve`` (embedded Oxigraph on disk; every query bounded by
+  ``Store.query_to``, 30 s, 1M rows);
+- Oxigraph: ``oxigraph serve --union-default-graph --timeout-s 30`` (the ``oxigraph`` wheel,
+  pinned in constraints.txt);
+- Virtuoso: Debian's ``virtuoso-t`` started as the tests start it (:mod:`kg._virtuoso`).
+
+Queries (a fresh random subject per request, JSON results): a point query (all properties of one
+region) and a join (the terrain of one zone's regions). Each measurement runs ``--requests``
+requests or ``--budget`` seconds, whichever ends first, after a warm-up; ``--rounds`` rounds are
+interleaved across servers and the medians reported. Ratios: intero / peer requests per second
+(> 1: intero is faster).
+
+Then a bounded load test on intero alone (``--load-requests`` mixed requests: point queries,
+joins, /health, /graphs) reporting throughput and p50/p99 latency.
+
+Usage: ``.venv/bin/python bench/service.py [--triples 100000] [--no-virtuoso]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import importlib.util
+import os
+import platform
+import random
+import shutil
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import version
+from pathlib import Path
+
+import httpx
+
+from kg._sparql_endpoint import SparqlEndpointStore
+from kg._virtuoso import VirtuosoServer
+
+HERE = Path(__file__).resolve().parent
+BIN = Path(sys.executable).parent
+NS = "https://w3id.org/intero/ns#"
+SITE = "https://example.org/bench/site#"
+GRAPH = SITE + "graph"
+
+
+def _site_ntriples(n: int) -> bytes:
+    spec = importlib.util.spec_from_file_location("bench_store", HERE / "store.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    data: bytes = module.site_ntriples(n)
+    return data
+
+
+def point_query(rng: random.Random, regions: int) -> str:
+    return f"SELECT ?p ?o WHERE {{ <{SITE}region{rng.randrange(regions)}> ?p ?o }}"
+
+
+def join_query(rng: random.Random, _regions: int) -> str:
+    return (
+        f"SELECT ?r ?t WHERE {{ <{SITE}zone{rng.randrange(400)}> <{NS}hasRegion> ?r . "
+        f"?r <{NS}hasTerrain> ?t }}"
+    )
+
+
+QUERIES: dict[str, Callable[[random.Random, int], str]] = {
+    "point query": point_query,
+    "join": join_query,
+}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+def _wait(url: str, proc: subprocess.Popen[bytes] | None, timeout: float = 120) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc is not None and proc.poll() is not None:
+            raise RuntimeError(f"{url}: the server exited with {proc.returncode}")
+        try:
+            httpx.get(url, params={"query": "ASK {}"}, timeout=2)
+            return
+        except httpx.TransportError:
+            time.sleep(0.1)
+    raise RuntimeError(f"{url} did not answer within {timeout} s")
+
+
+@dataclass
+class Server:
+    name: str
+    version: str
+    url: str
+    proc: subprocess.Popen[bytes] | None = None
+    stop: Callable[[], None] | None = None
+
+    def close(self) -> None:
+        if self.proc is not None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        if self.stop is not None:
+            self.stop()
+
+
+def start_intero(folder: Path, data: Path) -> Server:
+    store = folder / "intero-store"
+    subprocess.run(
+        [str(BIN / "intero"), "--store", str(store), "load", str(data), "--graph", GRAPH],
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    port = _free_port()
+    env = {**os.environ, "INTERO_LOG_LEVEL": "WARNING"}
+    proc = subprocess.Popen(
+        [str(BIN / "intero"), "--store", str(store), "serve", "--port", str(port)], env=env
+    )
+    url = f"http://127.0.0.1:{port}/sparql"
+    _wait(url, proc)
+    return Server("intero /sparql", f"intero {version('intero')}", url, proc)
+
+
+def start_oxigraph(folder: Path, data: Path) -> Server:
+    location = folder / "oxigraph-store"
+    exe = str(BIN / "oxigraph")
+    subprocess.run(
+        [exe, "load", "--location", str(location), "--file", str(data), "--graph", GRAPH],
+        check=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    port = _free_port()
+    proc = subprocess.Popen(
+        [
+            exe,
+            "serve",
+            "--location",
+            str(location),
+            "--bind",
+            f"127.0.0.1:{port}",
+            "--union-default-graph",
+            "--timeout-s",
+            "30",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    url = f"http://127.0.0.1:{port}/query"
+    _wait(url, proc)
+    return Server("Oxigraph server", f"oxigraph {version('oxigraph')}", url, proc)
+
+
+def start_virtuoso(folder: Path, data: bytes) -> Server:
+    server = VirtuosoServer(folder / "virtuoso")
+    server.start()
+    banner = server.isql("SELECT sys_stat('st_dbms_ver');").split()
+    dbms = next((w for w in banner if w.startswith(("07.", "7."))), "?")
+    store = SparqlEndpointStore(server.sparql_url, timeout=600.0)
+    store.load(data, format="ntriples", graph=GRAPH)
+    store.close()
+    return Server("Virtuoso", f"Virtuoso {dbms}", server.sparql_url, stop=server.stop)
+
+
+@dataclass
+class Measured:
+    requests: int
+    seconds: float
+    latencies: list[float]
+    errors: int
+
+    @property
+    def rps(self) -> float:
+        return self.requests / self.seconds
+
+    def pct(self, q: float) -> float:
+        ordered = sorted(self.latencies)
+        return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+async def _drive(
+    make: Callable[[int], tuple[str, str, dict[str, str]]],
+    *,
+    requests: int,
+    budget: float,
+    concurrency: int,
+) -> Measured:
+    """``make(i)`` gives (method, url, params) of request ``i``; ``concurrency`` in flight."""
+    latencies: list[float] = []
+    errors = 0
+    next_i = 0
+    start = time.perf_counter()
+    limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
+    headers = {"Accept": "application/sparql-results+json"}
+    async with httpx.AsyncClient(limits=limits, timeout=60, headers=headers) as client:
+
+        async def worker() -> None:
+            nonlocal next_i, errors
+            while next_i < requests and time.perf_counter() - start < budget:
+                i = next_i
+                next_i += 1
+                method, url, params = make(i)
+                t0 = time.perf_counter()
+                r = await client.request(method, url, params=params)
+                await r.aread()
+                latencies.append(time.perf_counter() - t0)
+                if r.status_code != 200:
+                    errors += 1
+
+        await asyncio.gather(*(worker() for _ in range(concurrency)))
+    return Measured(len(latencies), time.perf_counter() - start, latencies, errors)
+
+
+def measure(
+    server: Server,
+    query: Callable[[random.Random, int], str],
+    regions: int,
+    args: argparse.Namespace,
+) -> Measured:
+    rng = random.Random(11)
+
+    def make(_i: int) -> tuple[str, str, dict[str, str]]:
+        return "GET", server.url, {"query": query(rng, regions)}
+
+    asyncio.run(_drive(make, requests=20, budget=30, concurrency=args.concurrency))  # warm-up
+    return asyncio.run(
+        _drive(make, requests=args.requests, budget=args.budget, concurrency=args.concurrency)
+    )
+
+
+def load_test(server: Server, regions: int, args: argparse.Namespace) -> Measured:
+    base = server.url.removesuffix("/sparql")
+    rng = random.Random(5)
+
+    def make(i: int) -> tuple[str, str, dict[str, str]]:
+        k = i % 10
+        if k < 6:
+            return "GET", server.url, {"query": point_query(rng, regions)}
+        if k < 8:
+            return "GET", server.url, {"query": join_query(rng, regions)}
+        if k < 9:
+            return "GET", f"{base}/health", {}
+        return "GET", f"{base}/graphs", {}
+
+    return asyncio.run(
+        _drive(make, requests=args.load_requests, budget=600, concurrency=args.concurrency)
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--triples", type=int, default=100_000)
+    parser.add_argument("--requests", type=int, default=2000, help="per measurement, at most")
+    parser.add_argument("--budget", type=float, default=15.0, help="seconds per measurement")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--concurrency", type=int, default=4)
+    parser.add_argument("--load-requests", type=int, default=3000)
+    parser.add_argument("--no-virtuoso", action="store_true")
+    args = parser.parse_args()
+
+    data = _site_ntriples(args.triples)
+    regions = sum(1 for line in data.splitlines() if line.endswith(b"CellRegion> ."))
+    folder = Path(tempfile.mkdtemp(prefix="intero-bench-service-"))
+    nt = folder / "data.nt"
+    nt.write_bytes(data)
+    servers: list[Server] = []
+    try:
+        servers.append(start_intero(folder, nt))
+        servers.append(start_oxigraph(folder, nt))
+        if not args.no_virtuoso and shutil.which("virtuoso-t"):
+            servers.append(start_virtuoso(folder, data))
+        print(f"# {platform.platform()}, Python {platform.python_version()}, {os.cpu_count()} cpus")
+        print(
+            f"# {args.triples} triples, {regions} regions; httpx {version('httpx')}, "
+            f"concurrency {args.concurrency}, {args.rounds} rounds"
+        )
+        for s in servers:
+            print(f"#   {s.name}: {s.version} at {s.url}")
+        results: dict[tuple[str, str], list[Measured]] = {}
+        for _ in range(args.rounds):
+            for qname, query in QUERIES.items():
+                for s in servers:
+                    results.setdefault((qname, s.name), []).append(measure(s, query, regions, args))
+        print()
+        print(
+            f"{'query':<12} {'server':<17} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
+            f"{'errors':>6} {'intero/peer':>12}"
+        )
+        for qname in QUERIES:
+            rps = {
+                s.name: statistics.median(m.rps for m in results[(qname, s.name)]) for s in servers
+            }
+            for s in servers:
+                runs = results[(qname, s.name)]
+                p50 = statistics.median(m.pct(0.5) for m in runs) * 1000
+                p99 = statistics.median(m.pct(0.99) for m in runs) * 1000
+                errors = sum(m.errors for m in runs)
+                ratio = rps[servers[0].name] / rps[s.name]
+                print(
+                    f"{qname:<12} {s.name:<17} {rps[s.name]:>9.1f} {p50:>8.2f} {p99:>8.2f} "
+                    f"{errors:>6} {ratio:>11.2f}x"
+                )
+        print()
+        m = load_test(servers[0], regions, args)
+        print(
+            f"load test (intero, {m.requests} mixed requests: 60% point, 20% join, "
+            f"10% /health, 10% /graphs; concurrency {args.concurrency}): "
+            f"{m.rps:.1f} req/s, p50 {m.pct(0.5) * 1000:.2f} ms, "
+            f"p99 {m.pct(0.99) * 1000:.2f} ms, {m.errors} errors"
+        )
+    finally:
+        for s in servers:
+            s.close()
+        shutil.rmtree(folder, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
