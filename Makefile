@@ -19,7 +19,8 @@ $(STAMP): $(BIN)/python pyproject.toml constraints.txt planner/_kernels.py plann
 
 install: $(STAMP)
 
-# Debian packages the tests need (Virtuoso for the SPARQL-endpoint backend), when we are root.
+# Debian packages the tests need (Virtuoso for the SPARQL-endpoint backend, Chromium for the
+# browser test of the web GUI), when we are root.
 system-deps:
 	@if ! command -v virtuoso-t >/dev/null 2>&1; then \
 	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
@@ -27,6 +28,14 @@ system-deps:
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq virtuoso-opensource >/dev/null; \
 	  else \
 	    echo "virtuoso-opensource is missing and we are not root: endpoint tests will fail"; \
+	  fi; \
+	fi
+	@if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing chromium and chromium-driver (Debian) for the browser test"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null; \
+	  else \
+	    echo "chromium is missing and we are not root: the browser test will fail"; \
 	  fi; \
 	fi
 

@@ -3,8 +3,8 @@
 Same data (the site-like N-Triples of ``bench/store.py``), same client (httpx, async, the same
 concurrency), same run, each server in its own process on 127.0.0.1:
 
-- intero: ``intero --store DIR serve`` (embedded Oxigraph on disk; every query bounded by
-  ``Store.query_to``, 30 s, 1M rows);
+- intero: ``intero --store DIR serve`` (embedded Oxigraph on disk; 30 s, 1M rows per query), once
+  with ``INTERO_QUERY_ISOLATION=thread`` and once with ``process`` (``Store.query_to``);
 - Oxigraph: ``oxigraph serve --union-default-graph --timeout-s 30`` (the ``oxigraph`` wheel,
   pinned in constraints.txt);
 - Virtuoso: Debian's ``virtuoso-t`` started as the tests start it (:mod:`kg._virtuoso`).
@@ -12,8 +12,9 @@ concurrency), same run, each server in its own process on 127.0.0.1:
 Queries (a fresh random subject per request, JSON results): a point query (all properties of one
 region) and a join (the terrain of one zone's regions). Each measurement runs ``--requests``
 requests or ``--budget`` seconds, whichever ends first, after a warm-up; ``--rounds`` rounds are
-interleaved across servers and the medians reported. Ratios: intero / peer requests per second
-(> 1: intero is faster).
+interleaved across servers and the medians reported. Ratios: intero's requests per second / the
+peer's (> 1: intero is faster), for intero in both query isolation modes (``thread``: evaluated in
+the server process; ``process``: a child process per query, stopped at its deadline).
 
 Then a bounded load test on intero alone (``--load-requests`` mixed requests: point queries,
 joins, /health, /graphs) reporting throughput and p50/p99 latency.
@@ -118,21 +119,24 @@ class Server:
             self.stop()
 
 
-def start_intero(folder: Path, data: Path) -> Server:
-    store = folder / "intero-store"
+def start_intero(folder: Path, data: Path, isolation: str) -> Server:
+    store = folder / f"intero-store-{isolation}"
     subprocess.run(
         [str(BIN / "intero"), "--store", str(store), "load", str(data), "--graph", GRAPH],
         check=True,
         stdout=subprocess.DEVNULL,
     )
     port = _free_port()
-    env = {**os.environ, "INTERO_LOG_LEVEL": "WARNING"}
+    env = {**os.environ, "INTERO_LOG_LEVEL": "WARNING", "INTERO_QUERY_ISOLATION": isolation}
     proc = subprocess.Popen(
         [str(BIN / "intero"), "--store", str(store), "serve", "--port", str(port)], env=env
     )
     url = f"http://127.0.0.1:{port}/sparql"
     _wait(url, proc)
-    return Server("intero /sparql", f"intero {version('intero')}", url, proc)
+    name = f"intero ({isolation})"
+    return Server(
+        name, f"intero {version('intero')}, INTERO_QUERY_ISOLATION={isolation}", url, proc
+    )
 
 
 def start_oxigraph(folder: Path, data: Path) -> Server:
@@ -279,7 +283,8 @@ def main() -> int:
     nt.write_bytes(data)
     servers: list[Server] = []
     try:
-        servers.append(start_intero(folder, nt))
+        servers.append(start_intero(folder, nt, "thread"))
+        servers.append(start_intero(folder, nt, "process"))
         servers.append(start_oxigraph(folder, nt))
         if not args.no_virtuoso and shutil.which("virtuoso-t"):
             servers.append(start_virtuoso(folder, data))
@@ -296,9 +301,11 @@ def main() -> int:
                 for s in servers:
                     results.setdefault((qname, s.name), []).append(measure(s, query, regions, args))
         print()
+        peers = [s for s in servers if not s.name.startswith("intero")]
+        head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
         print(
-            f"{'query':<12} {'server':<17} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
-            f"{'errors':>6} {'intero/peer':>12}"
+            f"{'query':<12} {'server':<18} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
+            f"{'errors':>6}{head}"
         )
         for qname in QUERIES:
             rps = {
@@ -309,10 +316,13 @@ def main() -> int:
                 p50 = statistics.median(m.pct(0.5) for m in runs) * 1000
                 p99 = statistics.median(m.pct(0.99) for m in runs) * 1000
                 errors = sum(m.errors for m in runs)
-                ratio = rps[servers[0].name] / rps[s.name]
+                ratios = "".join(
+                    f" {rps[s.name] / rps[p.name]:>11.2f}x" if s.name.startswith("intero") else ""
+                    for p in peers
+                )
                 print(
-                    f"{qname:<12} {s.name:<17} {rps[s.name]:>9.1f} {p50:>8.2f} {p99:>8.2f} "
-                    f"{errors:>6} {ratio:>11.2f}x"
+                    f"{qname:<12} {s.name:<18} {rps[s.name]:>9.1f} {p50:>8.2f} {p99:>8.2f} "
+                    f"{errors:>6}{ratios}"
                 )
         print()
         m = load_test(servers[0], regions, args)

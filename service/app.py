@@ -15,11 +15,13 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from kg import Store
 from ontology.errors import InteroError
 from service.api import ROUTERS
+from service.api.gui import STATIC
 from service.api.state import ServiceState
 from service.context import CliContext
 from service.errors import PayloadTooLargeError, error_body, http_status
@@ -149,6 +151,7 @@ def create_app(
     )
     for router in ROUTERS:
         app.include_router(router)
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
     app.add_exception_handler(InteroError, _domain_error)
     app.add_exception_handler(Exception, _internal_error)
     app.add_middleware(BodyLimit, limit=http_settings.max_body_bytes)

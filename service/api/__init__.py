@@ -6,7 +6,18 @@ __all__ = ["ROUTERS"]
 
 from fastapi import APIRouter
 
-from service.api import dissonance, graphs, health, ontologies, plan, rationale, runs, sparql
+from service.api import (
+    dissonance,
+    graphs,
+    gui,
+    health,
+    ontologies,
+    plan,
+    rationale,
+    runs,
+    sites,
+    sparql,
+)
 
 ROUTERS: tuple[APIRouter, ...] = (
     health.router,
@@ -17,4 +28,6 @@ ROUTERS: tuple[APIRouter, ...] = (
     dissonance.router,
     plan.router,
     runs.router,
+    sites.router,
+    gui.router,
 )
