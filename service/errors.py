@@ -135,7 +135,7 @@ def error_body(exc: InteroError) -> dict[str, Any]:
                 body[key] = value
     if isinstance(exc, QueryTimeoutError):
         body["limit_s"] = exc.limit_s
-        body["hint"] = "narrow the query, or raise INTERO_QUERY_TIMEOUT_S"
+        body["hint"] = "narrow the query, or raise INTERO_QUERY_TIMEOUT"
     if isinstance(exc, ResultLimitError):
         body["max_rows"] = exc.max_rows
         body["hint"] = "add LIMIT (and OFFSET to page), or raise INTERO_MAX_ROWS"

@@ -215,7 +215,7 @@ class HttpSettings(BaseSettings):
 
     ``INTERO_TOKEN`` (the bearer token writes need; unset: writes are refused),
     ``INTERO_MAX_BODY_BYTES``, ``INTERO_FETCH_HOSTS`` (comma-separated hosts that SPARQL ``LOAD``
-    and ``SERVICE`` may reach; empty: none), ``INTERO_QUERY_TIMEOUT_S``, ``INTERO_MAX_ROWS``,
+    and ``SERVICE`` may reach; empty: none),
     ``INTERO_BASE_IRI`` (base of relative IRIs in queries and updates; unset: the ``/sparql`` URL),
     ``INTERO_QUERY_ISOLATION``: ``process`` (every query of the embedded store in a child process,
     stopped at its deadline; 0.1 s and more per query) or ``thread`` (evaluated in this process,
@@ -228,8 +228,6 @@ class HttpSettings(BaseSettings):
     token: SecretStr | None = None
     max_body_bytes: int = Field(default=16 * 1024 * 1024, gt=0)
     fetch_hosts: Annotated[tuple[str, ...], NoDecode] = ()
-    query_timeout_s: float = Field(default=30.0, gt=0)
-    max_rows: int = Field(default=1_000_000, gt=0)
     base_iri: str | None = None
     query_isolation: Literal["process", "thread"] = "process"
     inline_queries: int = Field(default=8, gt=0)

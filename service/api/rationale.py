@@ -1,87 +1,60 @@
-"""``POST /rationale``: a supervisor's rationale to facts in the store (``/preview``: not stored).
+"""``POST /rationale``: supervisors' rationale to facts in the store (``dry_run``: facts only).
 
-The route calls the library functions ``intero ingest`` calls (lexicon, grounding, extraction,
-:func:`nlp.storage.store_extraction`); the write holds the app's write lock, so concurrent posts
-are stored one after the other, each exactly once.
+A thin route over :class:`service.usecases.ingest.Ingestor` (the workflow ``intero ingest`` runs);
+storing holds the app's write lock, so concurrent posts are stored one after the other, each
+exactly once.
 """
 
 from __future__ import annotations
 
 __all__ = ["router"]
 
-import datetime as dt
-from typing import Any
-
-from fastapi import APIRouter
+from fastapi import APIRouter, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-from nlp.extract import RationaleExtractor
-from nlp.grounding import Grounding, ground_record
-from nlp.lexicon import load_lexicon
-from nlp.records import RationaleRecord, parse_record
-from nlp.storage import record_iri, store_extraction
-from service.api.deps import ServiceStateDep, WriteAccessDep
-from service.api.schemas import RationaleIn, RationaleStored
+from service.api.deps import ServiceStateDep, bearer, require_write
 from service.api.state import ServiceState
+from service.errors import ProtocolError
+from service.schemas.rationale import IngestRequest, IngestResponse
 
 router = APIRouter(prefix="/rationale", tags=["rationale"])
 
 
-def _extract(state: ServiceState, body: RationaleIn) -> tuple[RationaleRecord, Grounding, Any]:
-    record = parse_record(body.record_fields(), source="body")
-    lexicon = load_lexicon(state.store, site=record.site)
-    grounding = ground_record(record, lexicon, store=state.store)
-    extractor = RationaleExtractor(state.language(), lexicon)
-    context = extractor.context_for(record, subject=grounding.location)
-    with state.nlp_lock:  # a spaCy pipeline is not documented as thread-safe
-        extraction = extractor.extract(record.text, context)
-    return record, grounding, extraction
+def _ingest(state: ServiceState, req: IngestRequest) -> IngestResponse:
+    if req.dry_run:
+        outcomes, _ = state.ingestor.ingest(req.records, source=req.source, dry_run=True)
+    else:
+        with state.writes:
+            outcomes, _ = state.ingestor.ingest(req.records, source=req.source)
+    return IngestResponse(results=[o.result for o in outcomes])
 
 
-def _ingest(state: ServiceState, body: RationaleIn) -> RationaleStored:
-    record, grounding, extraction = _extract(state, body)
-    with state.writes:
-        stored = store_extraction(
-            state.store,
-            record,
-            extraction,
-            source=body.source,
-            location=grounding.location,
-            robot=grounding.robot,
-            extra_quads=grounding.quads,
-            now=dt.datetime.now(dt.UTC),
-        )
-    return RationaleStored(
-        record=str(stored.record),
-        graph=str(stored.graph),
-        facts=[f.to_json() for f in extraction.facts],
-        closed=[str(c) for c in stored.closed],
-        triples=stored.triples,
-        reason=extraction.reason or None,
-        stored=True,
-    )
+@router.post(
+    "",
+    status_code=201,
+    summary="Store the facts of supervisors' rationale (dry_run: extract only)",
+    responses={
+        200: {"description": "dry run: the facts, nothing stored"},
+        400: {"description": "a record that cannot be grounded (names the field)"},
+    },
+)
+async def ingest(
+    req: IngestRequest, request: Request, response: Response, state: ServiceStateDep
+) -> IngestResponse:
+    """Extract the facts of each record's text in its context (site, zone, cell, robot, time)
+    and store them with their provenance; re-posting a record ``id`` replaces that record.
 
-
-def _preview(state: ServiceState, body: RationaleIn) -> RationaleStored:
-    record, _, extraction = _extract(state, body)
-    return RationaleStored(
-        record=str(record_iri(record.record_id())),
-        facts=[f.to_json() for f in extraction.facts],
-        reason=extraction.reason or None,
-        stored=False,
-    )
-
-
-@router.post("", status_code=201, summary="Store a rationale's facts")
-async def ingest(body: RationaleIn, state: ServiceStateDep, _: WriteAccessDep) -> RationaleStored:
-    """Extract the facts of ``text`` in its context and store them with their provenance.
-
-    Re-posting the same ``id`` replaces that record (and its facts).
+    With ``dry_run`` nothing is stored and no token is needed: the facts come back for a
+    supervisor to confirm first.
     """
-    return await run_in_threadpool(_ingest, state, body)
-
-
-@router.post("/preview", summary="Extract a rationale's facts without storing them")
-async def preview(body: RationaleIn, state: ServiceStateDep) -> RationaleStored:
-    """The facts ``POST /rationale`` would store, for a supervisor to confirm first."""
-    return await run_in_threadpool(_preview, state, body)
+    for i, rec in enumerate(req.records):
+        if rec.map is not None:
+            raise ProtocolError(
+                "the service reads no files for a caller: give map_iri or site instead",
+                source=f"records[{i}].map",
+            )
+    if req.dry_run:
+        response.status_code = 200
+    else:
+        require_write(state, await bearer(request))
+    return await run_in_threadpool(_ingest, state, req)

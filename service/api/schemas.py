@@ -10,12 +10,10 @@ __all__ = [
     "EventsStored",
     "InterventionIn",
     "OntologyStored",
-    "RationaleIn",
-    "RationaleStored",
 ]
 
 import datetime as dt
-from typing import Annotated, Any
+from typing import Annotated
 
 from pydantic import (
     AfterValidator,
@@ -30,7 +28,6 @@ from pydantic import (
 from kg.terms import IRI, n3
 from nlp.records import MAX_TEXT_CHARS
 
-_SOURCE = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Seconds = Annotated[float, Field(ge=0, le=366 * 86400, allow_inf_nan=False)]
@@ -56,48 +53,6 @@ Moment = Annotated[AwareDatetime, AfterValidator(_moment)]
 
 class _In(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class RationaleIn(_In):
-    """One supervisor's rationale and its context (the fields of an ``intero ingest`` record).
-
-    A map is named by IRI (``map_iri``) or by the site's grid map (``site``): the service reads
-    no files on a caller's behalf.
-    """
-
-    text: str = Field(min_length=1, max_length=MAX_TEXT_CHARS, description="the rationale as typed")
-    id: Name | None = Field(None, description="record id; re-posting an id replaces that record")
-    site: Name | None = Field(None, description="site IRI: its zones' names, its grid map")
-    map_iri: Name | None = Field(None, description="IRI of the grid map the cell is on")
-    cell: tuple[NonNegativeInt, NonNegativeInt] | None = Field(None, description="[row, col]")
-    radius_m: NonNegative | None = None
-    pose: tuple[Finite, Finite] | None = Field(None, description="metric [x, y] on the map")
-    zone: Name | None = Field(None, description="zone name or IRI")
-    robot: Name | None = None
-    author: Name | None = None
-    time: Moment | None = Field(None, description="when (default: now)")
-    v_robot: Finite | None = Field(None, description="the robot's own velocity (m/s)")
-    v_human: Finite | None = Field(None, description="the human's increment (m/s)")
-    source: str = Field("http", pattern=_SOURCE, description="source name of the named graph")
-
-    @field_validator("site", "map_iri")
-    @classmethod
-    def _check_iris(cls, value: str | None) -> str | None:
-        return _iri(value)
-
-    def record_fields(self) -> dict[str, Any]:
-        """The fields :func:`nlp.records.parse_record` reads."""
-        return self.model_dump(mode="json", exclude_none=True, exclude={"source"})
-
-
-class RationaleStored(BaseModel):
-    record: str
-    graph: str | None = None
-    facts: list[dict[str, Any]]
-    closed: list[str] = []
-    triples: int = 0
-    reason: str | None = None
-    stored: bool
 
 
 class OntologyStored(BaseModel):

@@ -212,7 +212,7 @@ async def stream_answer(
     """
     fmt = negotiate(form, accept)
     inline = state.http.query_isolation == "thread" and isinstance(state.store, OxigraphStore)
-    limit = state.http.query_timeout_s
+    limit = state.limits.timeout_s
     if inline and not state.inline_slots.acquire(blocking=False):
         raise StoreUnavailableError(
             f"{state.http.inline_queries} queries are running (INTERO_INLINE_QUERIES); "
@@ -253,11 +253,12 @@ async def stream_answer(
             relay.end(None)
         loop.call_soon_threadsafe(signal, None)
 
-    deadline = time.monotonic() + limit
+    deadline = None if limit is None else time.monotonic() + limit
     threading.Thread(target=run, name="intero-sparql", daemon=True).start()
     try:
         error = await asyncio.wait_for(asyncio.shield(started), limit if inline else None)
     except TimeoutError:
+        assert limit is not None
         relay.abandoned = True
         raise QueryTimeoutError(
             f"{state.store.location}: no answer within the time limit of {limit:g} s",
@@ -312,7 +313,7 @@ def _query_to(
             out,
             query,
             format=fmt,
-            max_rows=state.http.max_rows,
+            max_rows=state.limits.max_rows,
             default_graphs=default_graphs,
             named_graphs=named_graphs,
         )

@@ -1,4 +1,4 @@
-"""What every request of the app shares: settings, the store, the write lock, the NLP model."""
+"""What every request of the app shares: settings, the store, the write lock, the ingestor."""
 
 from __future__ import annotations
 
@@ -6,11 +6,11 @@ __all__ = ["ServiceState"]
 
 import threading
 from dataclasses import dataclass, field
-from typing import Any
 
 from kg import Store
 from kg.store import QueryLimits
 from service.settings import HttpSettings, Settings
+from service.usecases.ingest import Ingestor
 
 
 @dataclass
@@ -25,27 +25,21 @@ class ServiceState:
     http: HttpSettings
     store: Store
     writes: threading.Lock = field(default_factory=threading.Lock)
-    nlp_lock: threading.Lock = field(default_factory=threading.Lock)
-    _nlp: Any = None
-    _nlp_lock: threading.Lock = field(default_factory=threading.Lock)
     inline_slots: threading.BoundedSemaphore = field(init=False)
+    ingestor: Ingestor = field(init=False)
 
     def __post_init__(self) -> None:
         self.inline_slots = threading.BoundedSemaphore(self.http.inline_queries)
+        s = self.settings
+        # One per app: the language model (seconds to load) and the lexicons are kept.
+        self.ingestor = Ingestor(
+            lambda: self.store,
+            spacy_models=s.spacy_models,
+            backend=s.nlp_backend,
+            stanza_dir=s.stanza_dir,
+        )
 
     @property
     def limits(self) -> QueryLimits:
-        """The bounds of every ``/sparql`` query (INTERO_QUERY_TIMEOUT_S, INTERO_MAX_ROWS)."""
-        return QueryLimits(timeout_s=self.http.query_timeout_s, max_rows=self.http.max_rows)
-
-    def language(self) -> Any:
-        """The spaCy pipeline of the settings, loaded on first use (seconds), then shared."""
-        with self._nlp_lock:
-            if self._nlp is None:
-                from nlp.language import load_language
-
-                s = self.settings
-                self._nlp = load_language(
-                    s.spacy_models, backend=s.nlp_backend, stanza_dir=s.stanza_dir
-                )
-            return self._nlp
+        """The bounds of every ``/sparql`` query (INTERO_QUERY_TIMEOUT, INTERO_MAX_ROWS)."""
+        return self.settings.query_limits

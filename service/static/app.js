@@ -20,6 +20,12 @@ async function api(method, path, body, needsToken) {
   return data;
 }
 
+function record() {
+  const rec = { text: $("rationale").value };
+  if (site()) rec.site = site();
+  return rec;
+}
+
 function cell(text) { return text.split(",").map((v) => parseInt(v.trim(), 10)); }
 
 function draw() {
@@ -116,8 +122,8 @@ async function refresh() {
 async function preview(ev) {
   ev.preventDefault();
   try {
-    const body = { text: $("rationale").value, site: site() || undefined };
-    state.previewed = await api("POST", "/rationale/preview", body);
+    const body = { records: [record()], dry_run: true };
+    state.previewed = (await api("POST", "/rationale", body)).results[0];
     const list = $("facts");
     list.replaceChildren();
     for (const f of state.previewed.facts) {
@@ -135,8 +141,7 @@ async function preview(ev) {
 
 async function confirmFacts() {
   try {
-    const body = { text: $("rationale").value, site: site() || undefined };
-    const stored = await api("POST", "/rationale", body, true);
+    const stored = (await api("POST", "/rationale", { records: [record()] }, true)).results[0];
     $("facts-box").hidden = true;
     $("rationale").value = "";
     status(`stored ${stored.facts.length} fact(s); re-planning…`);

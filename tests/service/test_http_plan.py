@@ -88,11 +88,11 @@ def test_a_posted_rationale_changes_the_plan_and_is_cited(
     text = "The corridor is muddy after the rain."
     r = client.post(
         "/rationale",
-        json={"text": text, "site": SITE, "time": "2026-03-03T08:00:00Z"},
+        json={"records": [{"text": text, "site": SITE, "time": "2026-03-03T08:00:00Z"}]},
         headers=AUTH,
     )
     assert r.status_code == 201, r.text
-    assert r.json()["facts"]
+    assert r.json()["results"][0]["facts"]
     after = client.post("/plan", json=ask).json()
     assert after["robots"][0]["path"] != before["robots"][0]["path"]
     cited = [e for e in after["explanation"] if e.get("source_text") == text]

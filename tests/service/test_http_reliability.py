@@ -44,7 +44,8 @@ def test_a_thousand_concurrent_rationale_posts_are_each_stored_once() -> None:
         async with httpx.AsyncClient(base_url=url, limits=limits, timeout=600) as client:
 
             async def one(i: int) -> int:
-                body = {"text": texts[i % 3], "id": f"c-{i}", "robot": f"r{i % 7}"}
+                record = {"text": texts[i % 3], "id": f"c-{i}", "robot": f"r{i % 7}"}
+                body = {"records": [record]}
                 r = await client.post("/rationale", json=body, headers=AUTH)
                 return r.status_code
 
@@ -72,7 +73,7 @@ def test_restart_on_the_same_store_keeps_everything(tmp_path: Path) -> None:
             headers={"Content-Type": "text/turtle", **AUTH},
         )
         assert r.status_code == 201
-        body = {"text": "loose gravel, go slow", "id": "kept", "robot": "r1"}
+        body = {"records": [{"text": "loose gravel, go slow", "id": "kept", "robot": "r1"}]}
         assert c.post("/rationale", json=body, headers=AUTH).status_code == 201
         before = c.get("/sparql", params=query).json()
         graphs = c.get("/graphs").json()
@@ -91,10 +92,10 @@ def test_schemathesis_finds_no_500() -> None:
     """Every operation of the OpenAPI spec, 30 generated requests each, with the token."""
     store = OxigraphStore()
     store.load(TTL, format="turtle", graph=G)
-    http = HttpSettings(token=SecretStr(TOKEN), query_timeout_s=5.0, max_body_bytes=1 << 20)
+    http = HttpSettings(token=SecretStr(TOKEN), max_body_bytes=1 << 20)
     failures: list[str] = []
     calls = 0
-    with LiveServer(create_app(Settings(), http, store=store)) as live:
+    with LiveServer(create_app(Settings(query_timeout=5.0), http, store=store)) as live:
         schema = schemathesis.openapi.from_url(f"{live.url}/openapi.json")
         operations = [result.ok() for result in schema.get_all_operations()]
         assert len(operations) >= 9

@@ -258,16 +258,17 @@ def test_upload_needs_an_absolute_graph_iri(client: httpx.Client) -> None:
 
 
 def test_rationale_is_stored_with_its_facts(client: httpx.Client, store: OxigraphStore) -> None:
-    body = {"text": "loose gravel here, go slow", "id": "r-1", "robot": "r1", "author": "ana"}
-    preview = client.post("/rationale/preview", json=body)
+    record = {"text": "loose gravel here, go slow", "id": "r-1", "robot": "r1", "author": "ana"}
+    body = {"records": [record]}
+    preview = client.post("/rationale", json={**body, "dry_run": True})  # no token needed
     assert preview.status_code == 200, preview.text
-    assert preview.json()["stored"] is False
     assert store.count() == 0
+    assert client.post("/rationale", json=body).status_code == 401
     r = client.post("/rationale", json=body, headers=AUTH)
     assert r.status_code == 201, r.text
-    out = r.json()
-    assert out["stored"] is True
-    assert out["facts"] == preview.json()["facts"]
+    out = r.json()["results"][0]
+    assert out["record"].endswith("r-1")
+    assert out["facts"] == preview.json()["results"][0]["facts"]
     assert any(f["category"] == "terrain" for f in out["facts"]), out
     before = store.count()
     assert before > 0
@@ -275,15 +276,21 @@ def test_rationale_is_stored_with_its_facts(client: httpx.Client, store: Oxigrap
     assert store.count() == before  # the same id replaces the record
 
 
-def test_rationale_errors_name_the_field(client: httpx.Client) -> None:
-    r = client.post("/rationale", json={"text": "slow", "cell": [1, -2]}, headers=AUTH)
+def test_rationale_errors_name_the_field(client: httpx.Client, store: OxigraphStore) -> None:
+    def post(record: dict[str, object]) -> httpx.Response:
+        return client.post("/rationale", json={"records": [record]}, headers=AUTH)
+
+    r = post({"text": "slow", "cell": "here"})
     assert r.status_code == 422
-    assert r.json()["detail"][0]["loc"][:2] == ["body", "cell"]
-    r = client.post("/rationale", json={"text": "slow", "colour": "red"}, headers=AUTH)
-    assert r.status_code == 422
-    r = client.post("/rationale", json={"text": "slow", "zone": "nowhere"}, headers=AUTH)
+    assert r.json()["detail"][0]["loc"][:4] == ["body", "records", 0, "cell"]
+    assert post({"text": "slow", "colour": "red"}).status_code == 422
+    r = post({"text": "slow", "zone": "nowhere"})
     assert r.status_code == 400
-    assert r.json()["source"] == "zone"
+    assert "nowhere" in r.json()["message"]
+    r = post({"text": "slow", "map": "/etc/passwd", "cell": [1, 1]})
+    assert r.status_code == 400
+    assert r.json()["source"] == "records[0].map"
+    assert store.count() == 0
 
 
 def test_dissonance_report_is_stored_once(client: httpx.Client, store: OxigraphStore) -> None:
@@ -328,7 +335,7 @@ def test_dissonance_report_is_stored_once(client: httpx.Client, store: OxigraphS
 
 
 def test_chunked_json_over_the_limit_is_413(client: httpx.Client, store: OxigraphStore) -> None:
-    big = json.dumps({"text": "x" * (2 * LIMIT)}).encode()
+    big = json.dumps({"records": [{"text": "x" * (2 * LIMIT)}]}).encode()
 
     def chunks() -> Iterator[bytes]:
         for i in range(0, len(big), 1000):

@@ -39,10 +39,9 @@ def live(request: pytest.FixtureRequest) -> Iterator[tuple[LiveServer, OxigraphS
     """The service in each query isolation mode (INTERO_QUERY_ISOLATION)."""
     store = OxigraphStore()
     store.load(DATA, format="turtle", graph=G)
-    http = HttpSettings(
-        token=SecretStr(TOKEN), max_rows=50, query_timeout_s=2.0, query_isolation=request.param
-    )
-    with LiveServer(create_app(Settings(), http, store=store)) as server:
+    http = HttpSettings(token=SecretStr(TOKEN), query_isolation=request.param)
+    settings = Settings(max_rows=50, query_timeout=2.0)
+    with LiveServer(create_app(settings, http, store=store)) as server:
         yield server, store
     store.close()
 
@@ -127,10 +126,10 @@ def test_malformed_query_is_400_with_line_and_column(url: str) -> None:
 # -- limits ----------------------------------------------------------------------------------------
 
 
-def test_row_limit_is_a_clear_422(url: str) -> None:
+def test_row_limit_is_a_clear_413(url: str) -> None:
     query = "SELECT ?i WHERE { VALUES ?i { " + " ".join(str(i) for i in range(60)) + " } }"
     r = _get(url, query)
-    assert r.status_code == 422
+    assert r.status_code == 413
     body = r.json()
     assert body["error"] == "ResultLimitError"
     assert body["max_rows"] == 50
@@ -138,14 +137,14 @@ def test_row_limit_is_a_clear_422(url: str) -> None:
     assert _get(url, query + " LIMIT 50").status_code == 200
 
 
-def test_timeout_is_a_clear_503(url: str) -> None:
+def test_timeout_is_a_clear_422(url: str) -> None:
     slow = (
         "SELECT (COUNT(*) AS ?n) WHERE { "
         + " ".join(f"VALUES ?v{i} {{ {' '.join(str(j) for j in range(40))} }}" for i in range(6))
         + " }"
     )
     r = _get(url, slow)
-    assert r.status_code == 503, r.text[:200]
+    assert r.status_code == 422, r.text[:200]
     body = r.json()
     assert body["error"] == "QueryTimeoutError"
     assert body["limit_s"] == 2.0
