@@ -240,7 +240,7 @@ def measure(
     def make(_i: int) -> tuple[str, str, dict[str, str]]:
         return "GET", server.url, {"query": query(rng, regions)}
 
-    asyncio.run(_drive(make, requests=20, budget=30, concurrency=args.concurrency))  # warm-up
+    asyncio.run(_drive(make, requests=8, budget=10, concurrency=args.concurrency))  # warm-up
     return asyncio.run(
         _drive(make, requests=args.requests, budget=args.budget, concurrency=args.concurrency)
     )
