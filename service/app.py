@@ -53,17 +53,20 @@ class BodyLimit:
             await self.app(scope, receive, send)
             return
         declared = None
+        chunked = False
         for name, value in scope["headers"]:
             if name == b"content-length":
                 try:
                     declared = int(value)
                 except ValueError:
                     declared = None
-        if declared is not None:
-            if declared > self.limit:
+            elif name == b"transfer-encoding":
+                chunked = True
+        if not chunked:  # no body, or one the server holds to its declared length
+            if declared is not None and declared > self.limit:
                 await self._refuse(scope, receive, send)
                 return
-            await self.app(scope, receive, send)  # the server holds the body to its length
+            await self.app(scope, receive, send)
             return
         body = bytearray()
         more = True

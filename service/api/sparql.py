@@ -30,10 +30,12 @@ from kg import IRI, QuerySyntaxError, n3, query_form
 from service.api.deps import ServiceStateDep, bearer, require_write
 from service.api.sparql_results import stream_answer
 from service.api.sparql_text import (
+    Token,
     fetch_targets,
     has_relative_iri,
     host_of,
     keywords,
+    tokens,
     with_base,
     with_using,
 )
@@ -222,8 +224,8 @@ def parse_post(
     )
 
 
-def _check_fetches(text: str, allowed: Sequence[str]) -> None:
-    for keyword, target in fetch_targets(text):
+def _check_fetches(toks: list[Token], allowed: Sequence[str]) -> None:
+    for keyword, target in fetch_targets(toks):
         host = host_of(target) if target else None
         if host is None or host not in allowed:
             what = f"<{target}>" if target else "a target given by a variable or prefixed name"
@@ -238,8 +240,8 @@ def _check_fetches(text: str, allowed: Sequence[str]) -> None:
             )
 
 
-def _based(text: str, base: str) -> tuple[str, int]:
-    if not has_relative_iri(text):
+def _based(text: str, base: str, toks: list[Token] | None = None) -> tuple[str, int]:
+    if not has_relative_iri(toks if toks is not None else text):
         return text, 0
     return with_base(text, base)
 
@@ -279,13 +281,14 @@ def _run_update(state: ServiceState, op: Operation, base: str) -> None:
 
 
 async def _execute(request: Request, state: ServiceState, op: Operation) -> Response:
-    _check_fetches(op.text, state.http.fetch_hosts)
+    toks = tokens(op.text)  # once: for LOAD/SERVICE, and for relative IRIs
+    _check_fetches(toks, state.http.fetch_hosts)
     base = _base_iri(request, state)
     if op.kind == "update":
         require_write(state, await bearer(request))
         await run_in_threadpool(_run_update, state, op, base)
         return Response(status_code=204)
-    text, shift = _based(op.text, base)
+    text, shift = _based(op.text, base, toks)
     dataset = bool(op.default_graphs or op.named_graphs)
     try:
         return await stream_answer(

@@ -70,10 +70,10 @@ def keywords(text: str) -> set[str]:
     return {t.text.upper() for t in tokens(text) if t.kind == "word"}
 
 
-def fetch_targets(text: str) -> list[tuple[str, str | None]]:
+def fetch_targets(text: str | list[Token]) -> list[tuple[str, str | None]]:
     """Every ``LOAD`` and ``SERVICE`` with the IRI it names (``None``: a variable or a prefixed
-    name, whose target cannot be checked here)."""
-    toks = tokens(text)
+    name, whose target cannot be checked here). ``text`` may be given as its tokens."""
+    toks = tokens(text) if isinstance(text, str) else text
     out: list[tuple[str, str | None]] = []
     for i, tok in enumerate(toks):
         word = tok.text.upper()
@@ -95,9 +95,10 @@ def host_of(iri: str) -> str | None:
     return parts.hostname.lower() if parts.hostname else None
 
 
-def has_relative_iri(text: str) -> bool:
-    """Whether an IRI of ``text`` has no scheme (so it needs a base to resolve against)."""
-    return any(t.kind == "iri" and not _SCHEME.match(t.text[1:-1]) for t in tokens(text))
+def has_relative_iri(text: str | list[Token]) -> bool:
+    """Whether an IRI of ``text`` (or of its tokens) has no scheme (so it needs a base)."""
+    toks = tokens(text) if isinstance(text, str) else text
+    return any(t.kind == "iri" and not _SCHEME.match(t.text[1:-1]) for t in toks)
 
 
 def with_base(text: str, base: str) -> tuple[str, int]:
