@@ -11,10 +11,12 @@ from fastapi import APIRouter, Query
 from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
-from kg import Store
+from kg import IRI, Store, n3
 from kg.compile import compile_site
-from nlp.pending import pending_interventions
+from nlp.grounding import check_site
+from nlp.pending import PendingIntervention, pending_interventions
 from service.api.deps import StoreDep
+from service.errors import ProtocolError
 
 router = APIRouter(prefix="/sites", tags=["sites"])
 
@@ -44,7 +46,16 @@ class Pending(BaseModel):
     place: str | None
 
 
+def _check(store: Store, site: str) -> None:
+    try:
+        n3(IRI(site))
+    except ValueError as exc:
+        raise ProtocolError(str(exc), source="site") from exc
+    check_site(site, store)
+
+
 def _layers(store: Store, site: str) -> Layers:
+    _check(store, site)
     layers = compile_site(store, site)
     rows, cols = layers.shape
     out = []
@@ -81,7 +92,13 @@ async def site_layers(site: SiteParam, store: StoreDep) -> Layers:
 @router.get("/pending", summary="Interventions awaiting a rationale's facts")
 async def pending(store: StoreDep, site: Annotated[str | None, Query()] = None) -> list[Pending]:
     """Stored interventions with rationale text and no facts derived from them yet."""
-    found = await run_in_threadpool(pending_interventions, store, site=site)
+
+    def find() -> list[PendingIntervention]:
+        if site is not None:
+            _check(store, site)
+        return pending_interventions(store, site=site)
+
+    found = await run_in_threadpool(find)
     return [
         Pending(
             iri=p.iri,

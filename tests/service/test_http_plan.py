@@ -97,3 +97,19 @@ def test_a_posted_rationale_changes_the_plan_and_is_cited(
     assert after["robots"][0]["path"] != before["robots"][0]["path"]
     cited = [e for e in after["explanation"] if e.get("source_text") == text]
     assert cited and cited[0]["category"] == "terrain"
+
+
+def test_site_layers_and_pending(served: tuple[httpx.Client, OxigraphStore]) -> None:
+    client, _ = served
+    r = client.get("/sites/layers", params={"site": SITE})
+    assert r.status_code == 200, r.text
+    layers = r.json()
+    assert len(layers["cells"]) == layers["rows"]
+    assert all(len(row) == layers["cols"] for row in layers["cells"])
+    assert set("".join(layers["cells"])) <= set(".#Xcs")
+    assert client.get("/sites/layers", params={"site": "not an iri"}).status_code == 400
+    r = client.get("/sites/layers", params={"site": "https://example.org/nowhere"})
+    assert r.status_code == 400
+    assert "knows no site" in r.json()["message"]
+    assert client.get("/sites/pending", params={"site": SITE}).status_code == 200
+    assert client.get("/sites/pending", params={"site": "0"}).status_code == 400
