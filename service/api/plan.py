@@ -10,6 +10,7 @@ from starlette.concurrency import run_in_threadpool
 
 from planner.plan import Plan
 from service.api.deps import StoreDep
+from service.api.sites import check_site_iri
 from service.errors import ProtocolError
 from service.schemas.plan import PlanRequest
 from service.usecases.plan import plan as plan_usecase
@@ -32,4 +33,6 @@ async def make_plan(req: PlanRequest, store: StoreDep) -> Plan:
             "the service reads no files for a caller: plan on a site in the store (site IRI)",
             source="map",
         )
+    if req.site is not None:
+        check_site_iri(req.site, store)
     return await run_in_threadpool(plan_usecase, lambda: store, req)

@@ -9,6 +9,7 @@ from fastapi import APIRouter, Request
 from starlette.concurrency import run_in_threadpool
 
 from service.api.deps import ServiceStateDep, bearer, require_write
+from service.api.sites import check_site_iri
 from service.api.state import ServiceState
 from service.errors import ProtocolError
 from service.schemas.simulate import RunSummary, SimulateRequest
@@ -38,6 +39,8 @@ async def run_plan(req: SimulateRequest, request: Request, state: ServiceStateDe
             "the service reads no files for a caller: run plans made on a site in the store",
             source="map",
         )
+    if req.site is not None:
+        check_site_iri(req.site, state.store)
     if req.store_events:
         require_write(state, await bearer(request))
     return await run_in_threadpool(_run, state, req)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["router"]
+__all__ = ["check_site_iri", "router"]
 
 import math
 from typing import Annotated
@@ -46,7 +46,8 @@ class Pending(BaseModel):
     place: str | None
 
 
-def _check(store: Store, site: str) -> None:
+def check_site_iri(site: str, store: Store) -> None:
+    """Refuse (400) a site that is not an absolute IRI or that the store does not know."""
     try:
         n3(IRI(site))
     except ValueError as exc:
@@ -55,7 +56,7 @@ def _check(store: Store, site: str) -> None:
 
 
 def _layers(store: Store, site: str) -> Layers:
-    _check(store, site)
+    check_site_iri(site, store)
     layers = compile_site(store, site)
     rows, cols = layers.shape
     out = []
@@ -95,7 +96,7 @@ async def pending(store: StoreDep, site: Annotated[str | None, Query()] = None) 
 
     def find() -> list[PendingIntervention]:
         if site is not None:
-            _check(store, site)
+            check_site_iri(site, store)
         return pending_interventions(store, site=site)
 
     found = await run_in_threadpool(find)

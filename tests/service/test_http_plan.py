@@ -113,3 +113,13 @@ def test_site_layers_and_pending(served: tuple[httpx.Client, OxigraphStore]) -> 
     assert "knows no site" in r.json()["message"]
     assert client.get("/sites/pending", params={"site": SITE}).status_code == 200
     assert client.get("/sites/pending", params={"site": "0"}).status_code == 400
+
+
+def test_plan_refuses_a_site_that_is_no_iri_or_unknown(
+    served: tuple[httpx.Client, OxigraphStore],
+) -> None:
+    client, _ = served
+    for site in ("$-", "https://example.org/nowhere"):
+        r = client.post("/plan", json={"site": site, "start": [5, 20], "goal": [50, 20]})
+        assert r.status_code == 400, r.text
+        assert r.json()["source"] == "site"
