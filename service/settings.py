@@ -219,7 +219,7 @@ class HttpSettings(BaseSettings):
     ``INTERO_BASE_IRI`` (base of relative IRIs in queries and updates; unset: the ``/sparql`` URL),
     ``INTERO_QUERY_ISOLATION``: ``process`` (every query of the embedded store in a child process,
     stopped at its deadline; 0.1 s and more per query) or ``thread`` (evaluated in this process,
-    many times faster; at the deadline the caller gets 503 while the query runs on to its end,
+    many times faster; at the deadline the caller gets 422 while the query runs on to its end,
     at most ``INTERO_INLINE_QUERIES`` at a time).
     """
 

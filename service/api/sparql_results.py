@@ -6,7 +6,7 @@ error or a limit still becomes a proper 4xx/503 response; larger ones stream as 
 (a limit hit after that cuts the stream, and the log says so).
 
 With ``INTERO_QUERY_ISOLATION=thread`` an embedded store's query is evaluated in that thread
-(:func:`kg._inline.query_inline`) instead of a child process: the deadline is kept here (503, and
+(:func:`kg._inline.query_inline`) instead of a child process: the deadline is kept here (422, and
 the relay refuses further output, which stops a query that is producing rows; one stuck before its
 first row runs on in the background, holding one of ``INTERO_INLINE_QUERIES`` slots).
 """
