@@ -124,14 +124,16 @@ def _plan_for(args: argparse.Namespace, ctx: CliContext, site: str) -> Plan:
 
 
 def _log_lines(run: Any, backend: Any, trial: str) -> list[dict[str, Any]]:
-    """Replay's schema, one line per robot and sample; twin joint positions as extras."""
+    """Replay's schema, one line per robot and sample (a trial per robot: ``TRIAL/ROBOT``), the
+    context the surface under the robot (its terrain label; ``"unknown"`` where the backend does not
+    say); robot, arc length and the twin's joint positions as extras."""
     samples = backend.samples if backend is not None else []
     lines: list[dict[str, Any]] = []
     for rid, m in run.trajectories.items():
         for k in range(len(m.t)):
             twin = samples[k - 1] if 0 < k <= len(samples) else None
             line: dict[str, Any] = {
-                "trial": trial,
+                "trial": f"{trial}/{rid}",
                 "t": round(float(m.t[k]), 4),
                 "v": round(float(m.v_body[k]), 4),
                 "w": round(float(m.omega[k]), 4),
@@ -140,12 +142,14 @@ def _log_lines(run: Any, backend: Any, trial: str) -> list[dict[str, Any]]:
                 "x": round(float(m.x[k]), 4),
                 "y": round(float(m.y[k]), 4),
                 "yaw": round(float(m.heading[k]), 4),
-                "context": {"robot": rid, "s": round(float(m.s[k]), 4)},
+                "context": "unknown",
+                "robot": rid,
+                "s": round(float(m.s[k]), 4),
                 "intensity": round(float(m.intensity[k]), 4),
             }
             if twin is not None and rid in twin["robots"]:
                 r = twin["robots"][rid]
-                line["context"]["surface"] = r["surface"]
+                line["context"] = str(r["surface"] or "unknown")
                 line["wheels"] = [round(q, 4) for q in r["wheels"]]
                 line["tilt"] = round(r["tilt"], 5)
                 line["arms"] = {

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from kg import OxigraphStore
+from replay.log import read_log
 from service.cli import main
 
 pytestmark = pytest.mark.sim
@@ -45,7 +46,11 @@ def test_sim_handover_on_the_harbour_yard(
     assert summary["twin"]["outcome"][0]["carrier"] == "tug2"
     assert summary["sim_seconds"] > 20 and summary["twin"]["real_time_factor_cpu"] > 1
     lines = [json.loads(x) for x in (out / "log.jsonl").read_text().splitlines()]
-    assert {ln["context"]["robot"] for ln in lines} == {"tug1", "tug2"}
+    assert {ln["robot"] for ln in lines} == {"tug1", "tug2"}
+    assert all(isinstance(ln["context"], str) for ln in lines)
+    # replay reads the twin's log as it is: one trial per robot, contexts the surfaces driven on
+    trials = read_log(out / "log.jsonl")
+    assert sorted(t.id for t in trials) == sorted(f"{out.name}/{r}" for r in ("tug1", "tug2"))
     assert all(set(ln) >= REPLAY_FIELDS for ln in lines)
     assert any("wheels" in ln and "arms" in ln for ln in lines)
     events = [json.loads(x)["event"] for x in (out / "twin_events.jsonl").read_text().splitlines()]
