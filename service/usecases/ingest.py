@@ -10,6 +10,7 @@ import datetime as dt
 import threading
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,11 @@ class Outcome:
 
     result: IngestedRecord
     quads: list[Quad]
+
+
+@cache
+def _name_count_query() -> str:
+    return (Path(__file__).parent / "queries" / "name_count.rq").read_text(encoding="utf-8")
 
 
 class Ingestor:
@@ -66,6 +72,8 @@ class Ingestor:
         self._nlp: Any = None
         self._lexicons: dict[str | None, tuple[str | None, Lexicon, RationaleExtractor | None]] = {}
         self._lock = threading.Lock()  # one writer: the embedded store allows no other
+        self._seen_token: str | None = None
+        self._names: str | None = None
 
     def _language(self) -> Any:
         if self._nlp is None:
@@ -74,8 +82,17 @@ class Ingestor:
             )
         return self._nlp
 
+    def _names_token(self) -> str | None:
+        store = self._store()
+        token = store.state_token()
+        if token != self._seen_token:
+            rows = store.select(_name_count_query()).rows
+            self._seen_token = token
+            self._names = str(rows[0]["n"]) if rows and "n" in rows[0] else token
+        return self._names
+
     def _lexicon(self, site: str | None) -> Lexicon:
-        token = self._store().state_token()
+        token = self._names_token()
         cached = self._lexicons.get(site)
         if cached is None or cached[0] != token:
             cached = (token, load_lexicon(self._store(), site=site), None)
