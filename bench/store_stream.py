@@ -38,7 +38,7 @@ E = "http://example.org/bench/"
 XSD_INTEGER = "http://www.w3.org/2001/XMLSchema#integer"
 CROSS = f"SELECT ?a ?b WHERE {{ ?a <{E}p> ?x . ?b <{E}p> ?y }}"
 CROSS_CONSTRUCT = f"CONSTRUCT {{ ?a <{E}q> ?b }} WHERE {{ ?a <{E}p> ?x . ?b <{E}p> ?y }}"
-RUNAWAY = "SELECT ?a ?b WHERE { ?a ?p ?o . ?b ?q ?r } ORDER BY DESC(?o) ?r"
+RUNAWAY = "SELECT ?a ?b ?c WHERE { ?a ?p ?o . ?b ?q ?r . ?c ?x ?y FILTER(?o + ?r + ?y < 0) }"
 
 
 def _ntriples(subjects: int) -> str:
@@ -188,7 +188,7 @@ def main() -> int:
 
         print(
             f"\ntimeout overshoot past the limit ({args.timeout_runs} runs each; runaway: "
-            "ORDER BY over a 9M-row cross join)"
+            "a filter no row passes over a 27-billion-row cross join)"
         )
         print(f"{'store':<8}{'limit s':>8}{'median s':>10}{'worst s':>9}")
         _fill(tmp / "runaway", 3000)

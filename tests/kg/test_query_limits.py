@@ -162,12 +162,15 @@ def _cross_store(path: Path | None, n: int = 3000) -> OxigraphStore:
     return store
 
 
-RUNAWAY = "SELECT ?a ?b WHERE { ?a ?p ?o . ?b ?q ?r } ORDER BY DESC(?o) ?r"
+# A filter no row passes over a 27-billion-row cross join: Oxigraph never reaches a first row and
+# its memory stays flat, so only the time limit can stop it (whatever the machine's speed).
+RUNAWAY = "SELECT ?a ?b ?c WHERE { ?a ?p ?o . ?b ?q ?r . ?c ?x ?y FILTER(?o + ?r + ?y < 0) }"
+# A sort over a 9M-row cross join: its memory grows until the cap stops it.
+GROWING = "SELECT ?a ?b WHERE { ?a ?p ?o . ?b ?q ?r } ORDER BY DESC(?o) ?r"
 
 
 @pytest.mark.parametrize("where", ["disk", "memory"])
 def test_timeout_stops_a_runaway_query_within_a_second(tmp_path: Path, where: str) -> None:
-    # A sort over a 9M-row cross join: Oxigraph spends many seconds before its first row.
     store = _cross_store(tmp_path / "store" if where == "disk" else None)
     out = io.BytesIO()
     start = time.monotonic()
@@ -203,7 +206,7 @@ def test_memory_limit_stops_a_growing_query(
     monkeypatch.setattr("kg._bounded.QUERY_MEMORY", 256 << 20)
     store = _cross_store(tmp_path / "store" if where == "disk" else None)
     with pytest.raises(QueryMemoryError, match="more than 256 MiB") as info:
-        store.query_to(io.BytesIO(), RUNAWAY, format="csv", limits=QueryLimits(timeout_s=120))
+        store.query_to(io.BytesIO(), GROWING, format="csv", limits=QueryLimits(timeout_s=120))
     assert isinstance(info.value, InputError)
     outcome, _ = _run(store, SELECT + " LIMIT 3", "csv")  # an ordinary query still runs
     assert outcome.rows == 3

@@ -473,7 +473,8 @@ def test_query_row_limit_and_timeout(
     monkeypatch.setenv("INTERO_MAX_ROWS", "0")  # no limit
     code, out, _ = run(capsys, *s, "query", q, "--format", "tsv")
     assert code == 0 and len(out.splitlines()) == 3001
-    runaway = "SELECT * WHERE { ?a ?p ?o . ?b ?q ?r } ORDER BY DESC(?o) ?r"
+    # no row passes the filter and memory stays flat: only the time limit (or Ctrl-C) stops it
+    runaway = "SELECT * WHERE { ?a ?p ?o . ?b ?q ?r . ?c ?x ?y FILTER(?o + ?r + ?y < 0) }"
     started = time.monotonic()
     code, _, err = run(capsys, *s, "--query-timeout", "1", "query", runaway, "--format", "csv")
     assert code == 2 and "time limit of 1 s" in err and "--query-timeout" in err
@@ -592,7 +593,8 @@ def test_ctrl_c_stops_a_running_query_and_its_child(tmp_path: Path) -> None:
     data = tmp_path / "many.ttl"
     data.write_text("".join(f"<{E}s{i}> <{E}p> {i} .\n" for i in range(3000)), encoding="utf-8")
     assert intero("--store", store, "load", str(data)).returncode == 0
-    runaway = "SELECT * WHERE { ?a ?p ?o . ?b ?q ?r } ORDER BY DESC(?o) ?r"
+    # no row passes the filter and memory stays flat: only the time limit (or Ctrl-C) stops it
+    runaway = "SELECT * WHERE { ?a ?p ?o . ?b ?q ?r . ?c ?x ?y FILTER(?o + ?r + ?y < 0) }"
     proc = subprocess.Popen(
         [str(INTERO), "--store", store, "--query-timeout", "120", "query", runaway],
         stdout=subprocess.DEVNULL,
