@@ -26,7 +26,7 @@ import hashlib
 import logging
 import math
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
 from typing import Any
 
@@ -103,7 +103,7 @@ class GridMap:
         """Whether ``(row, col)`` is a cell of this map."""
         return 0 <= row < self.rows and 0 <= col < self.cols
 
-    @property
+    @cached_property
     def frame(self) -> GridFrame:
         """The map's metric frame (the one cell <-> pose conversion)."""
         return GridFrame(
@@ -113,7 +113,7 @@ class GridMap:
             origin=(float(self.origin[0]), float(self.origin[1])),
         )
 
-    @property
+    @cached_property
     def content_hash(self) -> str:
         """sha256 hex of the occupancy grid (``intero:contentHash``)."""
         return content_hash(self.blocked, self.resolution)
