@@ -5,20 +5,17 @@ from __future__ import annotations
 
 __all__ = ["MAPF_TIME_LIMIT_S", "SITE_TIME_LIMIT_S", "plan", "plan_mapf"]
 
-import dataclasses
 import logging
 from collections.abc import Callable
 
 import numpy as np
 
-from kg.arrays import BoolGrid
 from kg.compile import CompiledLayers, compile_layers, compile_site
 from kg.grid import Cell
 from kg.gridmap import GridMap, load_map, load_site_map
 from kg.robots import robot_params
 from kg.store import Store
 from ontology.errors import InputError
-from planner.footprint import inflate
 from planner.knowledge import plan_path
 from planner.plan import KnowledgeState, MapRef, Plan
 from planner.site import PlanOptions, RobotSpec, load_site_problem
@@ -112,34 +109,6 @@ def _plan_one(store: StoreFactory, req: PlanRequest) -> Plan:
         explanation=explanation,
         search=doc,
     )
-
-
-def _footprint_space(
-    gm: GridMap,
-    layers: CompiledLayers | None,
-    radius_m: float,
-    start: tuple[int, int],
-    goal: tuple[int, int],
-) -> tuple[GridMap, CompiledLayers | None]:
-    """The map and layers with blocked cells grown by the robot's footprint."""
-
-    def grow(blocked: BoolGrid) -> BoolGrid:
-        out = inflate(blocked, radius_m, gm.resolution)
-        out[start] = blocked[start]
-        return out
-
-    base = gm.blocked if layers is None else layers.blocked
-    grown = grow(base)
-    if grown[goal] and not base[goal]:
-        raise InputError(
-            f"goal {list(goal)} is too close to a blocked cell for the robot's footprint "
-            f"({radius_m:g} m)",
-            source="--goal",
-        )
-    gm = dataclasses.replace(gm, blocked=grow(gm.blocked))
-    if layers is not None:
-        layers = dataclasses.replace(layers, blocked=grown, base_blocked=grow(layers.base_blocked))
-    return gm, layers
 
 
 def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
