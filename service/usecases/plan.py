@@ -67,6 +67,10 @@ def _plan_one(store: StoreFactory, req: PlanRequest) -> Plan:
     for name, cell in (("start", req.start), ("goal", req.goal)):
         if not gm.in_bounds(*cell):
             raise InputError(f"{list(cell)} is off the {gm.rows}x{gm.cols} map", source=f"--{name}")
+        # An obstacle of the map itself is the caller's to fix (exit 2, as for a fleet's robots);
+        # a cell closed only by a stored fact stays a planning answer (exit 4, naming the fact).
+        if gm.blocked[cell]:
+            raise InputError(f"{list(cell)} is an obstacle cell of the map", source=f"--{name}")
     layers: CompiledLayers | None = None
     if req.use_knowledge:
         layers = compile_site(store(), req.site) if req.site else compile_layers(store(), gm)

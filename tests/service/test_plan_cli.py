@@ -65,7 +65,13 @@ def test_unreachable_and_malformed(tmp_path: Path, capsys: pytest.CaptureFixture
     code, _, err = _run(
         capsys, "--store", store, "plan", "--map", m, "--start", "1,1", "--goal", "0,0"
     )
-    assert code == 4 and "start (1, 1) is blocked" in err
+    assert code == 2 and "--start" in err and "[1, 1] is an obstacle cell" in err
+    walled = tmp_path / "walled.map"
+    walled.write_text("type octile\nheight 2\nwidth 3\nmap\n.@.\n.@.\n")
+    code, _, err = _run(
+        capsys, "--store", store, "plan", "--map", str(walled), "--start", "0,0", "--goal", "0,2"
+    )
+    assert code == 4 and "(0, 2)" in err
     bad = tmp_path / "bad.map"
     bad.write_text("type octile\nheight 1\nwidth 2\nmap\n.?\n")
     code, _, err = _run(
