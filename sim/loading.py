@@ -14,8 +14,16 @@ centre of mass is as close as possible above the tray's centre, then as low as p
    until no move improves the objective.
 
 Free positions are found for all offsets at once from a summed-area table of the occupancy grid.
-:func:`plan_first_fit` is the naive reference: items in the given order, upright, at the first free
-position from one corner.
+Two naive references: :func:`plan_first_fit` (items in the given order, upright, at the first free
+position from one corner, one layer) and :func:`plan_side_stacked` (what a loader working from one
+side of the robot does: items as delivered, each at the right-most, then front-most spot, on the
+tray or stacked on an item already there -- the heavy items end up high on one side).
+
+Friction follows pybullet's rule, the product of the two surfaces' coefficients: an item's
+``friction`` is its coefficient against a deck of ``friction`` 1.0 (a rubber mat), so a cardboard
+box (0.6) on a rubber-matted tray grips with 0.6, on another cardboard box with 0.36, and a
+polypropylene tub (0.45) on a cardboard box with 0.27 -- within the published ranges of those
+pairs.
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ __all__ = [
     "Tray",
     "plan_balanced",
     "plan_first_fit",
+    "plan_side_stacked",
 ]
 
 import math
@@ -44,17 +53,21 @@ BoolGrid = npt.NDArray[np.bool_]
 
 @dataclass(frozen=True, slots=True)
 class Item:
-    """A box-shaped item: name, mass (kg), size (m) as lying upright, and whether it may be laid
-    on its side (``flippable``; a glass panel may have to be, a bucket of adhesive may not)."""
+    """A box-shaped item: name, mass (kg), size (m) as lying upright, whether it may be laid
+    on its side (``flippable``; a glass panel may have to be, a bucket of adhesive may not), and
+    its surface's friction coefficient (against a rubber mat; see the module's note)."""
 
     name: str
     mass: float
     size: tuple[float, float, float]
     flippable: bool = False
+    friction: float = 0.6
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.mass) and self.mass > 0):
             raise InputError(f"mass must be positive, got {self.mass!r}", source=self.name)
+        if not (math.isfinite(self.friction) and 0 < self.friction <= 2):
+            raise InputError(f"friction must be in (0, 2], got {self.friction!r}", source=self.name)
         if len(self.size) != 3 or not all(math.isfinite(s) and s > 0 for s in self.size):
             raise InputError(
                 f"size must be three positive lengths, got {self.size!r}", source=self.name
@@ -81,31 +94,41 @@ class Item:
 
 @dataclass(frozen=True, slots=True)
 class Tray:
-    """The loading surface: length (x, forwards) and width (y) in metres; the origin is its
-    centre, which sits above the robot's axle centre on a robot."""
+    """The loading surface: length (x, forwards) and width (y) in metres, its surface's friction
+    coefficient (1.0: a rubber mat; bare painted steel about 0.6); the origin is its centre, which
+    sits above the robot's axle centre on a robot."""
 
     length: float
     width: float
+    friction: float = 1.0
 
     def __post_init__(self) -> None:
         if not (self.length > 0 and self.width > 0):
             raise InputError("a tray needs a positive length and width", source="tray")
+        if not (math.isfinite(self.friction) and 0 < self.friction <= 2):
+            raise InputError(f"friction must be in (0, 2], got {self.friction!r}", source="tray")
 
 
 @dataclass(frozen=True, slots=True)
 class Placement:
-    """Where an item goes: its centre (x, y) on the tray, its size as placed, flipped or not."""
+    """Where an item goes: its centre (x, y) on the tray, its size as placed, flipped or not, and
+    the height of its bottom above the tray (``base``: 0 on the tray, else stacked)."""
 
     item: Item
     x: float
     y: float
     size: tuple[float, float, float]
     flipped: bool
+    base: float = 0.0
 
     @property
     def z(self) -> float:
         """Height of its centre above the tray."""
-        return self.size[2] / 2
+        return self.base + self.size[2] / 2
+
+    @property
+    def top(self) -> float:
+        return self.base + self.size[2]
 
 
 @dataclass(frozen=True, slots=True)
@@ -134,9 +157,19 @@ class LoadPlan:
         x, y, _ = self.com
         return math.hypot(x, y)
 
+    @property
+    def height(self) -> float:
+        """Height of the load's top above the tray."""
+        return max((p.top for p in self.placements), default=0.0)
+
     def to_dict(self) -> dict[str, object]:
         return {
-            "tray": {"length": self.tray.length, "width": self.tray.width},
+            "tray": {
+                "length": self.tray.length,
+                "width": self.tray.width,
+                "friction": self.tray.friction,
+            },
+            "height_m": round(self.height, 4),
             "mass_kg": round(self.mass, 3),
             "com_m": [round(c, 4) for c in self.com],
             "offset_m": round(self.offset, 4),
@@ -146,8 +179,10 @@ class LoadPlan:
                     "mass_kg": p.item.mass,
                     "x": round(p.x, 4),
                     "y": round(p.y, 4),
+                    "base": round(p.base, 4),
                     "size": [round(s, 4) for s in p.size],
                     "flipped": p.flipped,
+                    "friction": p.item.friction,
                 }
                 for p in self.placements
             ],
@@ -346,4 +381,79 @@ def plan_first_fit(items: Sequence[Item], tray: Tray, *, step: float = 0.01) -> 
         p = Placement(item, x, y, dims, False)
         placed.append(p)
         grid.mark(p, True)
+    return LoadPlan(tray, tuple(placed))
+
+
+def _overlaps(
+    a: Placement, x: float, y: float, size: tuple[float, float, float], base: float
+) -> bool:
+    """Whether a box of ``size`` at (x, y) from height ``base`` intersects placement ``a``."""
+    eps = 1e-9
+    return (
+        abs(a.x - x) < (a.size[0] + size[0]) / 2 - eps
+        and abs(a.y - y) < (a.size[1] + size[1]) / 2 - eps
+        and a.base < base + size[2] - eps
+        and base < a.top - eps
+    )
+
+
+def plan_side_stacked(
+    items: Sequence[Item], tray: Tray, *, max_height: float = 0.6, step: float = 0.01
+) -> LoadPlan:
+    """The naive loader who works from the robot's right-hand side and stacks rather than walks
+    round: items in the order given, as delivered (upright; turned by 90 degrees only when that is
+    the only way it fits), each at the right-most, then front-most, then lowest spot where it
+    stands wholly on the tray or wholly on the top of one item already placed, its top at most
+    ``max_height`` above the tray. Heavy items delivered first end up at the bottom of a stack on
+    the right.
+
+    Raises
+    ------
+    InputError
+        When an item finds no spot.
+    """
+    placed: list[Placement] = []
+    hx, hy = tray.length / 2, tray.width / 2
+    for item in items:
+        lx, ly, lz = item.size
+        best: tuple[tuple[float, float, float], Placement] | None = None
+        for dims in ((lx, ly, lz), (ly, lx, lz)):
+            # supports: the tray, and the top of every item placed so far
+            supports: list[tuple[float, float, float, float, float]] = [(-hx, hx, -hy, hy, 0.0)]
+            supports += [
+                (
+                    s.x - s.size[0] / 2,
+                    s.x + s.size[0] / 2,
+                    s.y - s.size[1] / 2,
+                    s.y + s.size[1] / 2,
+                    s.top,
+                )
+                for s in placed
+            ]
+            for x0, x1, y0, y1, base in supports:
+                if base + dims[2] > max_height + 1e-9:
+                    continue
+                xs = np.arange(x1 - dims[0] / 2, x0 + dims[0] / 2 - 1e-9, -step)
+                ys = np.arange(y0 + dims[1] / 2, y1 - dims[1] / 2 + 1e-9, step)
+                for y in ys:
+                    for x in xs:
+                        cx, cy = float(x), float(y)
+                        if abs(cx) + dims[0] / 2 > hx + 1e-9 or abs(cy) + dims[1] / 2 > hy + 1e-9:
+                            continue
+                        if any(_overlaps(q, cx, cy, dims, base) for q in placed):
+                            continue
+                        key = (round(cy, 4), -round(cx, 4), base)
+                        if best is None or key < best[0]:
+                            best = (key, Placement(item, cx, cy, dims, False, base))
+                        break  # the front-most free spot at this y
+                    if best is not None and best[0][0] <= round(float(y), 4):
+                        break
+            if best is not None:
+                break
+        if best is None:
+            raise InputError(
+                f"finds no spot on the {tray.length} x {tray.width} m tray up to {max_height} m",
+                source=item.name,
+            )
+        placed.append(best[1])
     return LoadPlan(tray, tuple(placed))

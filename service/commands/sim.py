@@ -15,9 +15,12 @@ distance, alerts, dissonance, simulated and wall seconds, robots, the twin's own
 v_human, x, y, yaw, context, plus the wheel and arm joint positions), ``DIR/twin_events.jsonl``
 (contacts and the arm's task events), the plots, and the events into the store.
 
-``intero sim load [--items ITEMS.json] [--out DIR] [--gui]`` plans a weight-balanced placement
-of the items on a robot's tray and drives the balanced and the naive (first-fit) load through the
-same turning manoeuvre, reporting load displacement, tilt and whether it tipped or slid.
+``intero sim load [--items LOAD.json] [--speed V] [--radius R] [--out DIR] [--gui]`` plans a
+weight-balanced placement of the items on the robot's tray and drives it, a naive loader's
+(:func:`sim.loading.plan_side_stacked`: stacked high on the right-hand side) and a one-layer
+first fit through the same turn, left and right (speed within the robot's maximum, ramps at its
+maximum acceleration), reporting the turn's lateral acceleration, each item's displacement on the
+tray (m) and tilt against it (degrees), the robot's tilt, and whether the load slid or tipped.
 """
 
 from __future__ import annotations
@@ -85,11 +88,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     h.set_defaults(func=_handover)
 
     ld = sub.add_parser("load", help="balanced vs naive loading in a turn", description=__doc__)
-    ld.add_argument("--items", type=Path, metavar="ITEMS.json", help="items (default: example)")
+    ld.add_argument(
+        "--items",
+        type=Path,
+        metavar="LOAD.json",
+        help="robot, tray, manoeuvre and items (default: examples/loading/tile_kit.json)",
+    )
     ld.add_argument("--out", type=Path, default=Path("sim-load"), metavar="DIR")
     ld.add_argument("--gui", action="store_true", help="open the pybullet window")
     ld.add_argument("--speed", type=float, default=None, help="speed in the turn (m/s)")
-    ld.add_argument("--yaw-rate", type=float, default=None, help="yaw rate in the turn (rad/s)")
+    ld.add_argument("--radius", type=float, default=None, help="turn radius (m)")
     ld.set_defaults(func=_load)
 
 
@@ -242,50 +250,109 @@ class _ItemIn(BaseModel):
     mass_kg: float = Field(gt=0, allow_inf_nan=False)
     size_m: tuple[float, float, float]
     flippable: bool = False
+    friction: float = Field(default=0.6, gt=0, le=2, allow_inf_nan=False)
 
 
-class _LoadIn(BaseModel):
-    """The loading scenario's input file."""
+class _TrayIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    length: float = Field(gt=0, allow_inf_nan=False)
+    width: float = Field(gt=0, allow_inf_nan=False)
+    friction: float = Field(default=1.0, gt=0, le=2, allow_inf_nan=False)
+
+
+class _RobotIn(BaseModel):
+    """The carrying robot: its stored geometry and limits, and its own mass (the store has none)."""
 
     model_config = ConfigDict(extra="forbid")
 
-    tray_m: tuple[float, float] = (0.49, 0.40)
+    id: str = Field(min_length=1)
+    wheel_base: float = Field(gt=0, allow_inf_nan=False)
+    wheel_radius: float = Field(gt=0, allow_inf_nan=False)
+    footprint_radius: float = Field(gt=0, allow_inf_nan=False)
+    max_speed: float = Field(gt=0, allow_inf_nan=False)
+    max_acceleration: float = Field(gt=0, allow_inf_nan=False)
+    mass_kg: float = Field(gt=0, allow_inf_nan=False)
+
+
+class _ManoeuvreIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    speed: float = Field(gt=0, allow_inf_nan=False)
+    radius: float = Field(gt=0, allow_inf_nan=False)
+
+
+class _LoadIn(BaseModel):
+    """The loading scenario's input file (``examples/loading/tile_kit.json``)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    description: str = ""
+    robot: _RobotIn
+    tray: _TrayIn
+    manoeuvre: _ManoeuvreIn
     items: list[_ItemIn] = Field(min_length=1)
+    max_stack_m: float = Field(default=0.6, gt=0, allow_inf_nan=False)
 
 
-EXAMPLE_ITEMS = _LoadIn(
-    items=[
-        _ItemIn(name="tile stack", mass_kg=40, size_m=(0.15, 0.15, 0.35)),
-        _ItemIn(name="shingle stack", mass_kg=35, size_m=(0.15, 0.15, 0.35)),
-        _ItemIn(name="adhesive", mass_kg=10, size_m=(0.15, 0.15, 0.2)),
-        _ItemIn(name="grout", mass_kg=6, size_m=(0.15, 0.1, 0.1)),
-        _ItemIn(name="glass panel", mass_kg=6, size_m=(0.3, 0.03, 0.2), flippable=True),
-    ]
-)
+EXAMPLE_LOAD = _REPO / "examples" / "loading" / "tile_kit.json"
 
 
 def _load(args: argparse.Namespace, ctx: CliContext) -> int:
-    from sim.loading import Item, Tray, plan_balanced, plan_first_fit
+    from sim.loading import Item, Tray, plan_balanced, plan_first_fit, plan_side_stacked
     from sim.pybullet.loading import Manoeuvre, run_load
 
-    spec = load_model(_LoadIn, args.items) if args.items else EXAMPLE_ITEMS
-    items = [Item(i.name, i.mass_kg, i.size_m, i.flippable) for i in spec.items]
-    tray = Tray(*spec.tray_m)
-    man = Manoeuvre()
-    if args.speed is not None or args.yaw_rate is not None:
-        man = Manoeuvre(
-            speed=args.speed if args.speed is not None else man.speed,
-            yaw_rate=args.yaw_rate if args.yaw_rate is not None else man.yaw_rate,
+    source = args.items or EXAMPLE_LOAD
+    spec = load_model(_LoadIn, source)
+    speed = args.speed if args.speed is not None else spec.manoeuvre.speed
+    radius = args.radius if args.radius is not None else spec.manoeuvre.radius
+    if speed > spec.robot.max_speed:
+        raise InputError(
+            f"speed {speed} m/s is above {spec.robot.id}'s maximum {spec.robot.max_speed} m/s",
+            source="--speed" if args.speed is not None else f"{source}: manoeuvre.speed",
         )
-    out: dict[str, Any] = {"manoeuvre": {"speed": man.speed, "yaw_rate": man.yaw_rate}}
-    for name, planner in (("balanced", plan_balanced), ("first_fit", plan_first_fit)):
-        plan = planner(items, tray)
-        result = run_load(plan, manoeuvre=man, gui=args.gui)
-        out[name] = {"plan": plan.to_dict(), "run": result.to_dict()}
-    out["balanced_is_better"] = bool(
-        out["balanced"]["run"]["max_tilt_deg"] <= out["first_fit"]["run"]["max_tilt_deg"]
-        and not out["balanced"]["run"]["tipped"]
-    )
+    items = [Item(i.name, i.mass_kg, i.size_m, i.flippable, i.friction) for i in spec.items]
+    tray = Tray(spec.tray.length, spec.tray.width, spec.tray.friction)
+    turns = [
+        Manoeuvre(
+            speed=speed, radius=radius, max_acceleration=spec.robot.max_acceleration, left=left
+        )
+        for left in (True, False)
+    ]
+    plans = {
+        "balanced": plan_balanced(items, tray),
+        "side_stacked": plan_side_stacked(items, tray, max_height=spec.max_stack_m),
+        "first_fit": plan_first_fit(items, tray),
+    }
+    out: dict[str, Any] = {
+        "scenario": str(source),
+        "robot": spec.robot.model_dump(),
+        "manoeuvre": turns[0].to_dict() | {"turn": "left and right"},
+    }
+    for name, plan in plans.items():
+        runs: dict[str, dict[str, Any]] = {}
+        for man in turns:
+            result = run_load(
+                plan,
+                manoeuvre=man,
+                wheel_base=spec.robot.wheel_base,
+                wheel_radius=spec.robot.wheel_radius,
+                footprint_radius=spec.robot.footprint_radius,
+                robot_mass=spec.robot.mass_kg,
+                gui=args.gui,
+            )
+            runs["left" if man.left else "right"] = result.to_dict()
+        worst = {
+            "max_displacement_m": max(float(r["max_displacement_m"]) for r in runs.values()),
+            "max_load_tilt_deg": max(float(r["max_load_tilt_deg"]) for r in runs.values()),
+            "max_robot_tilt_deg": max(float(r["max_robot_tilt_deg"]) for r in runs.values()),
+            "tipped": any(bool(r["tipped"]) for r in runs.values()),
+            "slid": any(bool(r["slid"]) for r in runs.values()),
+        }
+        out[name] = {"plan": plan.to_dict(), "runs": runs, "worst": worst}
+    held = not (out["balanced"]["worst"]["tipped"] or out["balanced"]["worst"]["slid"])
+    failed = out["side_stacked"]["worst"]["tipped"] or out["side_stacked"]["worst"]["slid"]
+    out["balanced_holds_where_naive_fails"] = bool(held and failed)
     args.out.mkdir(parents=True, exist_ok=True)
     _plot_layouts(out, args.out / "layouts.png")
     text = jsonout.dumps(out)
@@ -301,8 +368,9 @@ def _plot_layouts(doc: dict[str, Any], path: Path) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 4))
-    for ax, name in zip(axes, ("balanced", "first_fit"), strict=True):
+    names = ("balanced", "side_stacked", "first_fit")
+    fig, axes = plt.subplots(1, len(names), figsize=(13, 4))
+    for ax, name in zip(axes, names, strict=True):
         plan = doc[name]["plan"]
         tl, tw = plan["tray"]["length"], plan["tray"]["width"]
         ax.add_patch(Rectangle((-tl / 2, -tw / 2), tl, tw, fill=False, lw=2))
@@ -312,24 +380,29 @@ def _plot_layouts(doc: dict[str, Any], path: Path) -> None:
             shade = 0.2 + 0.7 * pl["mass_kg"] / heaviest
             ax.add_patch(
                 Rectangle(
-                    (pl["x"] - sx / 2, pl["y"] - sy / 2), sx, sy, color=(shade, 0.3, 0.2, 0.8)
+                    (pl["x"] - sx / 2, pl["y"] - sy / 2), sx, sy, color=(shade, 0.3, 0.2, 0.5)
                 )
             )
             ax.text(
                 pl["x"],
-                pl["y"],
-                f"{pl['item']}\n{pl['mass_kg']:g} kg",
+                pl["y"] + 0.03 * pl["base"] / 0.15,
+                f"{pl['item']}\n{pl['mass_kg']:g} kg"
+                + (f" @ {pl['base'] * 100:.0f} cm" if pl["base"] > 0 else ""),
                 ha="center",
                 va="center",
                 fontsize=7,
             )
         cx, cy, _ = plan["com_m"]
         ax.plot([cx], [cy], "k+", ms=14, mew=2)
-        run = doc[name]["run"]
+        run = doc[name]["worst"]
         ax.set_title(
-            f"{name}: COM offset {plan['offset_m'] * 100:.1f} cm\n"
-            f"tilt {run['max_tilt_deg']:.1f} deg, shift {run['max_shift_m'] * 100:.1f} cm"
+            f"{name}: COM offset {plan['offset_m'] * 100:.1f} cm, "
+            f"height {plan['com_m'][2] * 100:.0f} cm\n"
+            f"load tilt {run['max_load_tilt_deg']:.1f} deg, "
+            f"displacement {run['max_displacement_m'] * 100:.1f} cm"
             + (" TIPPED" if run["tipped"] else "")
+            + (" SLID" if run["slid"] else ""),
+            fontsize=9,
         )
         ax.set_xlim(-tl / 2 - 0.05, tl / 2 + 0.05)
         ax.set_ylim(-tw / 2 - 0.05, tw / 2 + 0.05)

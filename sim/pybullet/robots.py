@@ -78,6 +78,9 @@ class DriveParams:
     caster_radius: float = 0.05
     rim_height: float = 0.04  # the deck is a tray: a low rim round its edge keeps loads on
     rim_thickness: float = 0.02
+    # implicit (smooth) wheel cylinders; the hand-over twin keeps the tessellated ones its
+    # terrain and tracking tests were calibrated with
+    smooth_wheels: bool = False
 
     def __post_init__(self) -> None:
         for name in ("mass_kg", "free_speed_factor", "stall_pull_g", "wheel_width"):
@@ -271,8 +274,16 @@ class DiffDriveRobot:
         )
         orn = p.getQuaternionFromEuler((0.0, 0.0, yaw), physicsClientId=client)
         try:
+            # by default pybullet tessellates a URDF cylinder into a convex hull, and a polygonal
+            # wheel rolls in bumps (vertical jolts of several g at 1 m/s): smooth_wheels asks for
+            # the implicit cylinder
+            flags = p.URDF_USE_IMPLICIT_CYLINDER if self.drive_params.smooth_wheels else 0
             self.body = p.loadURDF(
-                str(path), (x, y, wheel_radius + 0.002), orn, physicsClientId=client
+                str(path),
+                (x, y, wheel_radius + 0.002),
+                orn,
+                flags=flags,
+                physicsClientId=client,
             )
         except p.error as exc:
             raise SimulationError(f"cannot load the robot URDF {path}: {exc}") from exc

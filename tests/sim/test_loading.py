@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ontology.errors import InputError
-from sim.loading import Item, LoadPlan, Tray, plan_balanced, plan_first_fit
+from sim.loading import Item, LoadPlan, Tray, plan_balanced, plan_first_fit, plan_side_stacked
 
 TRAY = Tray(0.6, 0.45)
 
@@ -87,3 +87,53 @@ def test_balanced_is_valid_and_never_worse_than_first_fit(items: list[Item]) -> 
     _valid(plan, items)
     _valid(naive, items)
     assert plan.offset <= naive.offset + 0.002
+
+
+def _supported(plan: LoadPlan) -> None:
+    """Every stacked item stands wholly on the top face of one item; no two intersect."""
+    for p in plan.placements:
+        assert p.top <= 0.6 + 1e-9
+        if p.base == 0:
+            continue
+        below = [
+            q
+            for q in plan.placements
+            if abs(q.top - p.base) < 1e-9
+            and abs(q.x - p.x) + p.size[0] / 2 <= q.size[0] / 2 + 1e-9
+            and abs(q.y - p.y) + p.size[1] / 2 <= q.size[1] / 2 + 1e-9
+        ]
+        assert below, p.item.name
+    for a, b in itertools.combinations(plan.placements, 2):
+        apart_x = abs(a.x - b.x) >= (a.size[0] + b.size[0]) / 2 - 1e-9
+        apart_y = abs(a.y - b.y) >= (a.size[1] + b.size[1]) / 2 - 1e-9
+        apart_z = a.top <= b.base + 1e-9 or b.top <= a.base + 1e-9
+        assert apart_x or apart_y or apart_z, (a.item.name, b.item.name)
+
+
+def test_the_side_loader_stacks_on_the_right() -> None:
+    boxes = [Item(f"box {k}", 10, (0.2, 0.2, 0.15)) for k in range(3)]
+    plan = plan_side_stacked(boxes, TRAY, max_height=0.6)
+    _supported(plan)
+    # one column at the front right corner: heaviest-first deliveries end up high on one side
+    assert {(round(p.x, 3), round(p.y, 3)) for p in plan.placements} == {(0.2, -0.125)}
+    assert [p.base for p in plan.placements] == pytest.approx([0.0, 0.15, 0.3])
+    assert plan.offset > 0.2 and plan_balanced(boxes, TRAY).offset < plan.offset
+
+
+def test_the_side_loader_moves_on_when_the_stack_is_full() -> None:
+    boxes = [Item(f"box {k}", 10, (0.2, 0.2, 0.15)) for k in range(3)]
+    plan = plan_side_stacked(boxes, TRAY, max_height=0.35)
+    _supported(plan)
+    assert [p.base for p in plan.placements] == pytest.approx([0.0, 0.15, 0.0])
+    assert plan.placements[2].y == pytest.approx(-0.125)  # still the right-hand side, behind
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(_item, min_size=1, max_size=5, unique_by=lambda i: i.name))
+def test_side_stacked_loads_are_supported(items: list[Item]) -> None:
+    try:
+        plan = plan_side_stacked(items, TRAY, max_height=0.6, step=0.02)
+    except InputError:
+        return
+    _supported(plan)
+    assert sorted(p.item.name for p in plan.placements) == sorted(i.name for i in items)

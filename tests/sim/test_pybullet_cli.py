@@ -78,8 +78,15 @@ def test_sim_load_compares_balanced_and_naive(tmp_path: Path) -> None:
     out = tmp_path / "load"
     assert main(["sim", "load", "--out", str(out)]) == 0
     doc = json.loads((out / "summary.json").read_text())
-    assert doc["balanced"]["plan"]["offset_m"] < doc["first_fit"]["plan"]["offset_m"]
-    for name in ("balanced", "first_fit"):
-        run = doc[name]["run"]
-        assert {"max_tilt_deg", "max_shift_m", "tipped", "slid"} <= set(run)
+    assert doc["manoeuvre"]["lateral_acceleration_m_s2"] == pytest.approx(2.5)
+    assert doc["balanced"]["plan"]["offset_m"] < doc["side_stacked"]["plan"]["offset_m"]
+    for name in ("balanced", "side_stacked", "first_fit"):
+        assert set(doc[name]["runs"]) == {"left", "right"}
+        for run in doc[name]["runs"].values():
+            assert {"max_displacement_m", "max_load_tilt_deg", "tipped", "slid"} <= set(run)
+    assert doc["balanced_holds_where_naive_fails"] is True
     assert (out / "layouts.png").stat().st_size > 1000
+
+
+def test_sim_load_refuses_a_speed_above_the_robots(tmp_path: Path) -> None:
+    assert main(["sim", "load", "--speed", "1.5", "--out", str(tmp_path / "o")]) == 2
