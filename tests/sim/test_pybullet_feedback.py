@@ -1,13 +1,13 @@
 """The twin closes the loop (DIRECT): text -> store -> plan -> twin -> dissonance -> store -> plan.
 
-Run 1: amr2 crosses the drop zone on a plan made with the store's knowledge; a scripted
-supervisor, who sees mud on a stretch of it, slows the robot there to walking pace (0.3 m/s)
-and says why. The twin's run writes the intervention, the dissonance event it caused (PROV-O:
-``prov:wasInfluencedBy`` the intervention, the run ``prov:wasGeneratedBy``) into the store;
-ingestion turns the text into a mud fact on the place where the robot was. Run 2, the same
-scenario: the plan cites the fact and keeps to mud's 0.3 m/s speed limit on those cells (or
-goes round them), the twin's ground there is mud, and the same supervisor rule -- slow it to
-0.3 m/s where it is faster on the mud -- has nothing to do: the dissonance falls.
+Run 1: amr2 crosses the drop zone (gravel, 0.8 m/s) on a plan made with the store's knowledge; a
+scripted supervisor, who sees mud on a stretch of it, slows the robot there to walking pace
+(0.3 m/s) and says why ("The drop zone is deep mud after the rain ..."). The twin's run writes the
+intervention and the dissonance event it caused (PROV-O: ``prov:wasInfluencedBy`` the
+intervention, ``prov:wasGeneratedBy`` the run) into the store; ingestion turns the text into a
+mud fact on the drop zone. Run 2, the same scenario: the plan cites the fact, leaves the mud the
+shortest way at mud's 0.3 m/s speed limit and goes round it, and the same supervisor rule -- slow
+it to 0.3 m/s where it is faster on the mud -- has nothing to do: the dissonance falls.
 """
 
 from __future__ import annotations
