@@ -1,5 +1,6 @@
-"""The twin as a backend of the executive: the hand-over on the harbour yard, synchronised and
-not, the logs, the contract the executive relies on."""
+"""The twin as a backend of the executive: the hand-over on the harbour yard, the tracking, the
+contract the executive relies on (the unsynchronised variant runs through the CLI, with the
+store: tests/sim/test_pybullet_cli.py)."""
 
 from __future__ import annotations
 
@@ -82,14 +83,6 @@ def test_physics_tracks_the_plan(synchronised: tuple[ControlRun, PybulletBackend
         planned = run.plan.robot(rid).planned_arrival
         assert abs(m.arrival_time - planned) < 0.3 * planned, rid
     assert backend.t > 20 and backend.physics_steps == pytest.approx(backend.t * 240, rel=0.02)
-
-
-def test_unsynchronised_arm_collides_with_the_recipient(plan: Plan, site: SiteModel) -> None:
-    run, backend = _run(plan, site, synchronised=False)
-    hits = [c for c in run.collisions if c.kind == "contact" and "arm:sorter" in c.robots]
-    assert hits and "tug2" in hits[0].robots
-    (outcome,) = backend.outcome()
-    assert not outcome["delivered"]
 
 
 def test_step_and_state_contract(plan: Plan, site: SiteModel) -> None:

@@ -14,6 +14,7 @@ from service.cli import main
 pytestmark = pytest.mark.sim
 
 DATA = Path(__file__).resolve().parents[1] / "data"
+HY = "https://example.org/site/harbour-yard#"
 YARD = "https://example.org/site/harbour-yard#yard"
 REPLAY_FIELDS = {"trial", "t", "v", "w", "v_robot", "v_human", "x", "y", "yaw", "context"}
 
@@ -63,6 +64,32 @@ def test_sim_handover_on_the_harbour_yard(
     finally:
         st.close()
     assert rows
+
+
+def test_the_unsynchronised_collision_is_reported_and_stored(tmp_path: Path) -> None:
+    store = tmp_path / "store"
+    assert main(["--store", str(store), "load", str(DATA / "harbour_yard.ttl")]) == 0
+    out = tmp_path / "run"
+    args = ["--store", str(store), "sim", "handover", "--site", YARD, "--unsynchronised"]
+    args += ["--plan", str(DATA / "harbour_yard_plan.json"), "--out", str(out), "--no-plots"]
+    assert main(args) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] is False
+    assert not summary["twin"]["outcome"][0]["delivered"]
+    hits = [c for c in summary["collisions"] if "arm:sorter" in c["robots"]]
+    assert hits and "tug2" in hits[0]["robots"]
+    st = OxigraphStore(store)
+    try:
+        rows = st.select(
+            """PREFIX intero: <https://w3id.org/intero/ns#>
+            PREFIX prov: <http://www.w3.org/ns/prov#>
+            SELECT ?c ?robot WHERE {
+              ?c a intero:Collision ; intero:collidedWith "arm:sorter" ; intero:robot ?robot ;
+                 prov:wasGeneratedBy ?run . ?run a intero:ControlRun }"""
+        ).python_rows()
+    finally:
+        st.close()
+    assert rows and {str(r["robot"]) for r in rows} == {HY + "tug2"}
 
 
 def test_sim_handover_needs_a_plan_for_another_site(tmp_path: Path) -> None:
