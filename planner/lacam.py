@@ -49,7 +49,7 @@ import numpy.typing as npt
 
 from planner import _lacam_kernels as kern
 from planner.errors import MapfUnsolvedError
-from planner.mapf import MapfResult
+from planner.mapf import MapfResult, check_instance
 
 logger = logging.getLogger(__name__)
 
@@ -140,24 +140,9 @@ def lacam_graph(passable: npt.NDArray[np.bool_], *, connectivity: int = 4) -> La
     return LacamGraph(cells, index, nbr, deg, cross_a, cross_b)
 
 
-def _vertices(graph: LacamGraph, cells: Sequence[Cell], name: str) -> I32Arr:
-    rows, cols = graph.index.shape
-    out = np.empty(len(cells), dtype=np.int32)
-    seen: dict[Cell, int] = {}
-    for i, (r, c) in enumerate(cells):
-        if not (0 <= r < rows and 0 <= c < cols):
-            raise MapfUnsolvedError(f"agent {i}: {name} {(r, c)} is off the map", robots=[str(i)])
-        v = int(graph.index[r, c])
-        if v < 0:
-            raise MapfUnsolvedError(f"agent {i}: {name} {(r, c)} is blocked", robots=[str(i)])
-        if (r, c) in seen:
-            raise MapfUnsolvedError(
-                f"agents {seen[(r, c)]} and {i} share the {name} {(r, c)}",
-                robots=[str(seen[(r, c)]), str(i)],
-            )
-        seen[(r, c)] = i
-        out[i] = v
-    return out
+def _vertices(graph: LacamGraph, cells: Sequence[Cell]) -> I32Arr:
+    # the cells passed check_instance: every one is a vertex of the graph
+    return np.array([int(graph.index[r, c]) for r, c in cells], dtype=np.int32)
 
 
 def run_lacam(
@@ -183,12 +168,11 @@ def run_lacam(
     as PIBT's first choice); ``lns_group`` the largest group replanned at once.
     """
     warm_up()
-    if len(starts) != len(goals):
-        raise ValueError("starts and goals differ in length")
+    check_instance(np.asarray(passable, dtype=bool), starts, goals)
     t0 = time.perf_counter()
     graph = lacam_graph(passable, connectivity=connectivity)
-    s = _vertices(graph, starts, "start")
-    g = _vertices(graph, goals, "goal")
+    s = _vertices(graph, starts)
+    g = _vertices(graph, goals)
     n = len(s)
     if n == 0:
         empty = MapfResult([], [], time.perf_counter() - t0, method="lacam")

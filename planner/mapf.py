@@ -14,6 +14,7 @@ from __future__ import annotations
 
 __all__ = [
     "MapfResult",
+    "check_instance",
     "independent_paths",
     "solve_mapf",
 ]
@@ -121,9 +122,18 @@ class MapfResult:
         }
 
 
-def _check_instance(
+def check_instance(
     passable: npt.NDArray[np.bool_], starts: Sequence[Cell], goals: Sequence[Cell]
 ) -> None:
+    """Refuse an off-map, blocked or shared start or goal (the same check for every method).
+
+    Raises
+    ------
+    PlanInputError
+        Naming the agent, the cell and what is wrong with it.
+    ValueError
+        When ``starts`` and ``goals`` differ in length.
+    """
     if len(starts) != len(goals):
         raise ValueError("starts and goals differ in length")
     rows, cols = passable.shape
@@ -180,7 +190,7 @@ def solve_mapf(
     warm_up()
     t_begin = time.perf_counter()
     passable = np.asarray(passable, dtype=bool)
-    _check_instance(passable, starts, goals)
+    check_instance(passable, starts, goals)
     grid = SpaceTimeGrid(
         passable, move_ticks(passable, connectivity=connectivity, unit_diagonal=True)
     )

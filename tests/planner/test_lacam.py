@@ -12,11 +12,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner.errors import MapfUnsolvedError
+from planner.errors import MapfUnsolvedError, PlanInputError
 from planner.lacam import run_lacam, solve_lacam
 from planner.mapf import MapfResult, solve_mapf
 from planner.validate_plan import plan_conflicts
 from service.cli import main
+from service.errors import EXIT_INPUT, exit_code
 
 REPO = Path(__file__).resolve().parents[2]
 DATA = REPO / ".." / "shared" / "data" / "movingai"
@@ -107,11 +108,13 @@ def test_a_full_ring_cannot_move_without_following() -> None:
 def test_bad_instances_are_refused() -> None:
     free = np.ones((2, 2), dtype=bool)
     free[1, 1] = False
-    with pytest.raises(MapfUnsolvedError, match="blocked"):
+    # the same check as every other method: input the user can fix (exit 2), not "no plan" (4)
+    with pytest.raises(PlanInputError, match="blocked") as info:
         solve_lacam(free, [(1, 1)], [(0, 0)])
-    with pytest.raises(MapfUnsolvedError, match="share the goal"):
+    assert exit_code(info.value) == EXIT_INPUT
+    with pytest.raises(PlanInputError, match="share the goal"):
         solve_lacam(free, [(0, 0), (0, 1)], [(1, 0), (1, 0)])
-    with pytest.raises(MapfUnsolvedError, match="off the map"):
+    with pytest.raises(PlanInputError, match="off the 2x2 map"):
         solve_lacam(free, [(0, 0)], [(5, 0)])
     split = np.array([[True, False, True]])
     with pytest.raises(MapfUnsolvedError, match="not reachable"):
