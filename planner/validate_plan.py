@@ -11,11 +11,25 @@ its path ends). :func:`plan_conflicts` lists every way the plan is wrong:
 - ``crossing``: two diagonal moves across the same 2x2 block in the same tick;
 - ``radius``: two robots whose centres come closer than the sum of their radii (cells) at a
   tick or half tick (the midpoints of their moves).
+
+A plan *document* (:class:`planner.plan.Plan`, continuous time) is checked by
+:func:`separation_conflicts`: every robot's centre moves in a straight line at constant speed
+from one timed waypoint to the next (standing at a cell through the waits listed there), and for
+every pair of robots, at every instant, the centres must be at least the sum of their footprint
+radii (plus a margin) apart. The distance is minimised exactly on each piece where both move
+linearly, so a crossing between two waypoints is caught.
 """
 
 from __future__ import annotations
 
-__all__ = ["Conflict", "plan_conflicts", "timed_to_ticks"]
+__all__ = [
+    "Conflict",
+    "StaticBody",
+    "plan_conflicts",
+    "robot_waypoints",
+    "separation_conflicts",
+    "timed_to_ticks",
+]
 
 import math
 from collections.abc import Sequence
@@ -24,7 +38,10 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from planner.plan import Plan, TimedPath
+
 Cell = tuple[int, int]
+FloatArray = npt.NDArray[np.float64]
 
 
 class Conflict(NamedTuple):
@@ -120,4 +137,117 @@ def plan_conflicts(
                     mb = ((b0[0] + b[0]) / 2, (b0[1] + b[1]) / 2)
                     if math.dist(ma, mb) < sep - 1e-9 and not (a0 == a and b0 == b):
                         out.append(Conflict("radius", (i, j), t - 0.5, (a0, a, b0, b)))
+    return out
+
+
+class StaticBody(NamedTuple):
+    """Something that stands still for the whole plan (an arm's base): its id, cell, radius (m)."""
+
+    id: str
+    cell: Cell
+    radius_m: float
+
+
+def robot_waypoints(path: TimedPath) -> tuple[FloatArray, FloatArray]:
+    """``(times, positions)`` of a robot's centre (s; ``(k, 2)`` cells as ``(row, col)``): the
+    plan's cells at their times, with a stop at a cell through every wait listed there before
+    the robot leaves it (a wait may also be written as the cell repeated)."""
+    times: list[float] = []
+    points: list[tuple[float, float]] = []
+    cells, stamps = path.cells, path.times
+    for i, (cell, t) in enumerate(zip(cells, stamps, strict=True)):
+        nxt = stamps[i + 1] if i + 1 < len(cells) else math.inf
+        times.append(t)
+        points.append((cell.row, cell.col))
+        leave = max(
+            (min(w.end, nxt) for w in path.waits if w.cell == cell and w.end > t and w.start < nxt),
+            default=t,
+        )
+        if leave > t and math.isfinite(leave):
+            times.append(leave)
+            points.append((cell.row, cell.col))
+    return np.asarray(times, dtype=np.float64), np.asarray(points, dtype=np.float64)
+
+
+def _positions(times: FloatArray, points: FloatArray, at: FloatArray) -> FloatArray:
+    # np.interp holds the ends: before its first time a robot is at its first cell, after its
+    # last at its last; equal times (a jump) take the later point
+    return np.stack(
+        [np.interp(at, times, points[:, 0]), np.interp(at, times, points[:, 1])], axis=1
+    )
+
+
+def separation_conflicts(
+    plan: Plan, *, margin_m: float = 0.0, static: Sequence[StaticBody] = ()
+) -> list[Conflict]:
+    """Every pair of bodies (robots of ``plan``, then ``static``) whose centres come closer than
+    the sum of their footprint radii plus ``margin_m``, at any instant; one :class:`Conflict`
+    (kind ``separation``) per time span of closeness, at the time of the closest approach.
+
+    ``robots`` of a conflict are indices into ``plan.robots`` followed by ``static``; its
+    ``cells`` are the two (rounded) cells at that time.
+    """
+    res = plan.frame.resolution
+    tracks: list[tuple[FloatArray, FloatArray, float]] = []
+    for r in plan.robots:
+        t, p = robot_waypoints(r)
+        tracks.append((t, p, r.params.footprint_radius))
+    for body in static:
+        point = np.array([[float(body.cell[0]), float(body.cell[1])]])
+        tracks.append((np.zeros(1), point, body.radius_m))
+    out: list[Conflict] = []
+    for i in range(len(tracks)):
+        for j in range(i + 1, len(tracks)):
+            if i >= len(plan.robots):
+                break  # two static bodies: not the plan's concern
+            ti, pi, ri = tracks[i]
+            tj, pj, rj = tracks[j]
+            sep = (ri + rj + margin_m) / res  # cells
+            if sep <= 0:
+                continue
+            out.extend(_pair_conflicts(i, j, ti, pi, tj, pj, sep))
+    return out
+
+
+def _pair_conflicts(
+    i: int, j: int, ti: FloatArray, pi: FloatArray, tj: FloatArray, pj: FloatArray, sep: float
+) -> list[Conflict]:
+    stamps = np.unique(np.concatenate([ti, tj]))
+    # one piece more past the last waypoint: both stand still there for good
+    stamps = np.append(stamps, stamps[-1] + 1.0)
+    a = _positions(ti, pi, stamps) - _positions(tj, pj, stamps)  # relative position
+    # a waypoint pair at one time (a jump) is a piece of its own, ending at the later point
+    r0, r1 = a[:-1], a[1:]
+    d = r1 - r0
+    dd = np.einsum("ij,ij->i", d, d)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(dd > 0, -np.einsum("ij,ij->i", r0, d) / dd, 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    closest = r0 + s[:, None] * d
+    dist = np.hypot(closest[:, 0], closest[:, 1])
+    bad = dist < sep - 1e-9
+    out: list[Conflict] = []
+    k = 0
+    n = len(bad)
+    while k < n:
+        if not bad[k]:
+            k += 1
+            continue
+        m = k
+        while m + 1 < n and bad[m + 1]:
+            m += 1
+        w = k + int(np.argmin(dist[k : m + 1]))
+        t = float(stamps[w] + s[w] * (stamps[w + 1] - stamps[w]))
+        at = np.array([t])
+        ci = _positions(ti, pi, at)[0]
+        cj = _positions(tj, pj, at)[0]
+        out.append(
+            Conflict(
+                "separation",
+                (i, j),
+                t,
+                ((round(ci[0]), round(ci[1])), (round(cj[0]), round(cj[1]))),
+            )
+        )
+        k = m + 1
     return out
