@@ -26,6 +26,7 @@ from kg.hypergraph import PreconditionInfo, TaskInfo, TaskSpace
 from planner.errors import (
     UnsatisfiedPreconditionError,
 )
+from planner.sipp import MotionModel
 from planner.site import PlanOptions, RobotSpec
 from planner.spacetime import (
     SpaceTimeGrid,
@@ -56,6 +57,7 @@ class RobotState:
     index: int
     radius_cells: float
     grid: SpaceTimeGrid
+    motion: MotionModel | None = None  # continuous-time moves (SIPP)
     legs: list[Leg] = field(default_factory=list)
     tasks: list[TaskInfo] = field(default_factory=list)
 
@@ -79,6 +81,7 @@ class PlanContext:
         self.horizon = horizon
         self.positions: dict[str, npt.NDArray[np.int32]] = {}  # robot id -> cell per tick
         self.task_end: dict[str, int] = {}  # task IRI -> tick it completed
+        self.task_end_s: dict[str, float] = {}  # the same in seconds, where known exactly
         self.task_window: dict[str, tuple[int, int, str]] = {}  # task -> (enter, leave, robot)
         self.robot_end: dict[str, int] = {}  # robot id -> tick its plan ends
 

@@ -18,6 +18,7 @@ import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -45,6 +46,7 @@ class RobotSpec:
     task: str | None = None
     speed: float = 1.0
     radius_m: float = 0.0
+    acceleration: float | None = None  # m/s^2; None: speed changes take no time
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,9 @@ class PlanOptions:
     ticks_per_cell: int = 2  # the fastest robot crosses a cell in this many ticks
     max_orders: int = 24
     seed: int = 0  # draws the priority orders tried beyond the first (more than 7 robots)
+    # "sipp": continuous-time safe intervals (the default); "ticks": the space-time grid of
+    # planner.spacetime, kept for comparison (bench/mapf.py) and the tick-based tests
+    search: Literal["sipp", "ticks"] = "sipp"
 
 
 @dataclass
@@ -83,9 +88,10 @@ class RobotPlan:
             robot=self.id,
             params=params,
             cells=tuple(GridCell(*c) for c in self.cells),
-            times=tuple(round(t, 3) for t in self.times_s),
+            # microseconds: continuous-time plans keep their separation margins when rounded
+            times=tuple(round(t, 6) for t in self.times_s),
             waits=tuple(self.waits),
-            arrival=round(self.arrival_s, 3),
+            arrival=round(self.arrival_s, 6),
             length_m=round(self.length_m(resolution), 4),
         )
 
@@ -124,8 +130,8 @@ class RobotPlanSet:
             frame=frame,
             knowledge=knowledge or KnowledgeState(),
             robots=tuple(r.timed_path(params[r.id], frame.resolution) for r in self.robots),
-            makespan=round(self.makespan, 3),
-            sum_of_costs=round(self.sum_of_costs, 3),
+            makespan=round(self.makespan, 6),
+            sum_of_costs=round(self.sum_of_costs, 6),
         )
 
 

@@ -57,6 +57,7 @@ from planner.gates import (
     task_end,
 )
 from planner.plan import Wait
+from planner.sipp import REST, Reservations, SippPath, SippSearch, motion_model
 from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec
 from planner.spacetime import (
     FOREVER,
@@ -77,6 +78,8 @@ from planner.wait_reasons import (
     explain_failure,
     merge_waits,
     segment_waits,
+    table_users,
+    wait_reason,
 )
 
 logger = logging.getLogger(__name__)
@@ -159,6 +162,16 @@ def plan_site_robots(
             tick=tick_s,
             speed_limit=speed_limit,
         )
+        motion = None
+        if opts.search == "sipp":
+            motion = motion_model(
+                free,
+                connectivity=opts.connectivity,
+                speed=spec.speed,
+                resolution=resolution,
+                speed_limit=speed_limit,
+                acceleration=spec.acceleration,
+            )
         specs.append(
             RobotState(
                 spec,
@@ -166,6 +179,7 @@ def plan_site_robots(
                 i,
                 spec.radius_m / resolution,
                 SpaceTimeGrid(free, ticks),
+                motion,
             )
         )
     _check_separation(specs, "start", [r.spec.start for r in specs])
@@ -183,8 +197,9 @@ def plan_site_robots(
     for attempt, order in enumerate(orders, 1):
         if time.perf_counter() > deadline:
             break
+        plan_order = _plan_order_sipp if opts.search == "sipp" else _plan_order
         try:
-            result = _plan_order(order, specs, arms, task_space, horizon, tick_s, opts, deadline)
+            result = plan_order(order, specs, arms, task_space, horizon, tick_s, opts, deadline)
         except UnsatisfiedPreconditionError:
             raise
         except MapfUnsolvedError as exc:
@@ -609,11 +624,9 @@ def _plan_robot(
                     leg,
                     here,
                     target,
-                    t,
+                    t * tick_s,
                     gates,
-                    table,
-                    ids_by_agent,
-                    MapfUnsolvedError,
+                    table_users(table, ids_by_agent, cols),
                     tick_s,
                 )
             seg = list(zip(path.cells.tolist(), path.times.tolist(), strict=True))
@@ -658,3 +671,308 @@ def _plan_robot(
         radius_cells=robot.radius_cells,
         task_windows=windows,
     )
+
+
+# -- continuous time: safe-interval path planning (planner.sipp) ---------------------------------
+
+
+def _gate_intervals(row: npt.NDArray[np.uint8], tick_s: float) -> list[tuple[float, float]]:
+    """The open intervals (s) of one gate group's tick table; the last tick holds for good.
+
+    A closed tick closes its neighbours too: the table samples the robots planned before at
+    ticks, and one may be in the zone a little before or after a sample.
+    """
+    closed = row == 0
+    grown = closed.copy()
+    grown[1:] |= closed[:-1]
+    grown[:-1] |= closed[1:]
+    out: list[tuple[float, float]] = []
+    k = 0
+    n = len(row)
+    while k < n:
+        if grown[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and not grown[j + 1]:
+            j += 1
+        end = math.inf if j == n - 1 else (j + 1) * tick_s
+        out.append((k * tick_s, end))
+        k = j + 1
+    return out
+
+
+def _waypoint_track(
+    stops: list[tuple[int, float, float]], cols: int
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Times and centre positions (cells) of a plan given as (cell, arrival, departure)."""
+    times: list[float] = []
+    points: list[tuple[float, float]] = []
+    for cell, arrive, depart in stops:
+        r, c = divmod(cell, cols)
+        times.append(arrive)
+        points.append((r, c))
+        if depart > arrive:
+            times.append(depart)
+            points.append((r, c))
+    return np.asarray(times), np.asarray(points, dtype=np.float64)
+
+
+def _sample(
+    times: npt.NDArray[np.float64],
+    points: npt.NDArray[np.float64],
+    n: int,
+    tick_s: float,
+    cols: int,
+) -> npt.NDArray[np.int32]:
+    """The cell the centre is in at each of ``n`` ticks."""
+    at = np.arange(n) * tick_s
+    r = np.rint(np.interp(at, times, points[:, 0])).astype(np.int64)
+    c = np.rint(np.interp(at, times, points[:, 1])).astype(np.int64)
+    return np.asarray(r * cols + c, dtype=np.int32)
+
+
+def _plan_order_sipp(
+    order: list[RobotState],
+    robots: list[RobotState],
+    arms: list[tuple[str, Cell, float]],
+    space: TaskSpace | None,
+    horizon: int,
+    tick_s: float,
+    opts: PlanOptions,
+    deadline: float,
+) -> RobotPlanSet:
+    cols = robots[0].grid.shape[1]
+    reserved = Reservations()
+    ctx = PlanContext(horizon)
+    for aid, cell, rad in arms:
+        reserved.add_static(aid, cell, max(rad, 1e-6))
+        ctx.positions[aid] = np.full(horizon, cell[0] * cols + cell[1], dtype=np.int32)
+    plans: dict[str, RobotPlan] = {}
+    task_times: dict[str, tuple[float, float]] = {}
+    for robot in order:
+        if time.perf_counter() > deadline:
+            raise MapfUnsolvedError("time limit reached", robots=[robot.spec.id])
+        plan, stops = _plan_robot_sipp(robot, robots, reserved, ctx, space, tick_s, opts)
+        plans[robot.spec.id] = plan
+        times, points = _waypoint_track(stops, cols)
+        ctx.positions[robot.spec.id] = _sample(times, points, horizon, tick_s, cols)
+        ctx.robot_end[robot.spec.id] = math.ceil(float(times[-1]) / tick_s - 1e-9)
+        reserved.add(robot.spec.id, times, points, robot.radius_cells)
+        task_times.update(plan.task_windows)
+    for task, end in ctx.task_end.items():
+        if task not in task_times:
+            task_times[task] = (end * tick_s, end * tick_s)
+    return RobotPlanSet(
+        robots=[plans[r.spec.id] for r in robots],
+        tick_s=tick_s,
+        order=[r.spec.id for r in order],
+        seconds=0.0,
+        task_times=task_times,
+        static=list(arms),
+    )
+
+
+def _plan_robot_sipp(
+    robot: RobotState,
+    robots: list[RobotState],
+    reserved: Reservations,
+    ctx: PlanContext,
+    space: TaskSpace | None,
+    tick_s: float,
+    opts: PlanOptions,
+) -> tuple[RobotPlan, list[tuple[int, float, float]]]:
+    """One robot's legs in continuous time; its plan and its stops ``(cell, arrive, depart)``."""
+    model = robot.motion
+    assert model is not None
+    grid = robot.grid
+    rows, cols = grid.shape
+    n = rows * cols
+    horizon = ctx.horizon
+    here = robot.spec.start
+    t = 0.0
+    heading = REST
+    stops: list[tuple[int, float, float]] = [(grid.cell(here), 0.0, 0.0)]
+    waits: list[Wait] = []
+    windows: dict[str, tuple[float, float]] = {}
+    protections = protection_gates(robot, robots, ctx, space)
+
+    def users(cells: list[Cell]) -> set[str]:
+        return reserved.near(cells, robot.radius_cells)
+
+    for leg in robot.legs:
+        gates = list(protections)
+        if space is not None:
+            for p in leg.gates:
+                g = gate_for(p, robot, ctx, space, robots, tick_s, opts)
+                if g is not None:
+                    gates.append(g)
+        hold_until = 0
+        hold_task: str | None = None
+        if leg.task is not None and space is not None:
+            for d in leg.task.depends_on:
+                end = task_end(d, ctx, space, tick_s, opts)
+                if end is None and not any(d == x.iri for x in robot.tasks):
+                    raise UnsatisfiedPreconditionError(
+                        f"task {leg.task.iri} depends on {d}, which no planned robot carries out",
+                        robots=[robot.spec.id],
+                    )
+                if end is not None and end > hold_until:
+                    hold_until, hold_task = end, d
+        hold_s = 0.0
+        if hold_task is not None:
+            hold_s = ctx.task_end_s.get(hold_task, hold_until * tick_s)
+        if hold_s > t:
+            hold_mask = np.ones((rows, cols), dtype=bool)
+            hold_mask[here] = False
+            opened = np.zeros(horizon, dtype=np.uint8)
+            opened[hold_until:] = 1
+            label = space.label(hold_task) if space is not None and hold_task else ""
+            gates.append(
+                Gate(hold_mask, opened, f"task {hold_task} ({label}) not completed", task=hold_task)
+            )
+        # the hold is kept by starting the search at its end; its gate only explains the wait
+        group, open_table = compile_gates([g for g in gates if g.task is None], n, horizon)
+        search = SippSearch(
+            model,
+            reserved,
+            robot.radius_cells,
+            gate_group=group,
+            gate_open=[_gate_intervals(row, tick_s) for row in open_table],
+            horizon_s=horizon * tick_s,
+        )
+        min_arrival = 0.0
+        dwell = math.inf if leg.last else leg.dwell_s
+        if leg.handover is not None and space is not None:
+            others = [
+                task_end(d, ctx, space, tick_s, opts)
+                for d in leg.handover.depends_on
+                if leg.task is None or d != leg.task.iri
+            ]
+            min_arrival = max((e for e in others if e is not None), default=0) * tick_s
+            if not leg.last:
+                dwell = max(dwell, opts.handover_s)
+        t_leg_start = t
+        first_stop = len(stops) - 1
+        if hold_s > t:
+            # held at its cell until the task it depends on is done
+            cell = grid.cell(here)
+            k = search.interval_at(cell, t)
+            if k < 0 or search.intervals(cell)[k].end < hold_s:
+                raise explain_failure(robot, leg, here, here, t, gates, users, tick_s)
+            c0, a0, _ = stops[-1]
+            stops[-1] = (c0, a0, hold_s)
+            t = hold_s
+        targets = [*leg.via, leg.goal]
+        k = 0
+        prev: tuple[Cell, float, int, int] | None = None  # a via passed through, to redo at rest
+        arrival = t
+        while k < len(targets):
+            target = targets[k]
+            is_goal = k == len(targets) - 1
+            path = search.search(
+                here,
+                target,
+                t_start=t,
+                heading=heading,
+                min_arrival=min_arrival if is_goal else 0.0,
+                dwell=dwell if is_goal else 0.0,
+                stop=is_goal,
+            )
+            if path is None and heading != REST and prev is not None:
+                # passing the via point left no way on: stop there instead
+                here, t, heading, keep = prev
+                del stops[keep + 1 :]
+                c0, a0, _ = stops[-1]
+                stops[-1] = (c0, a0, t)
+                k -= 1
+                path = search.search(here, targets[k], t_start=t, heading=heading, stop=True)
+                prev = None
+                if path is not None:
+                    here, t, heading = _append(stops, path, grid, stop=True)
+                    k += 1
+                    continue
+            if path is None:
+                raise explain_failure(robot, leg, here, target, t, gates, users, tick_s)
+            prev = (here, t, heading, len(stops) - 1)
+            arrival = path.arrive[-1]
+            here, t, heading = _append(stops, path, grid, stop=is_goal)
+            k += 1
+        # the waits of this leg: every stop before its goal, with its cause
+        for q in range(first_stop, len(stops) - 1):
+            cell, arrive, depart = stops[q]
+            begin = t_leg_start if q == first_stop else arrive
+            if depart - begin > 1e-6:
+                rest = [(c, a) for c, a, _ in stops[q + 1 :]]
+                waits.append(
+                    wait_reason(cell, begin, depart, rest, robot, gates, ctx, tick_s, grid.shape)
+                )
+        if t - arrival > 1e-6 and leg.handover is not None and space is not None:
+            # at the hand-over cell before the arm can start: it waits for the other deliveries
+            others_iri = [
+                d for d in leg.handover.depends_on if leg.task is None or d != leg.task.iri
+            ]
+            waits.append(
+                Wait(
+                    at=here,
+                    start=arrival,
+                    end=t,
+                    reason=f"task {leg.handover.iri} ({leg.handover.label}): waits for "
+                    + ", ".join(others_iri),
+                    task=leg.handover.iri,
+                )
+            )
+        if leg.task is not None:
+            ctx.task_window[leg.task.iri] = (
+                int(t_leg_start / tick_s + 1e-9),
+                math.ceil(t / tick_s - 1e-9),
+                robot.spec.id,
+            )
+        if dwell > 0 and not leg.last:
+            reason, task_ref = dwell_reason(leg, space)
+            waits.append(Wait(at=here, start=t, end=t + dwell, reason=reason, task=task_ref))
+            c0, a0, _ = stops[-1]
+            stops[-1] = (c0, a0, t + dwell)
+            t += dwell
+        if leg.task is not None:
+            ctx.task_end[leg.task.iri] = math.ceil(t / tick_s - 1e-9)
+            ctx.task_end_s[leg.task.iri] = t
+            windows[leg.task.iri] = (t_leg_start, t)
+            if leg.handover is not None:
+                ctx.task_end[leg.handover.iri] = math.ceil(t / tick_s - 1e-9)
+                ctx.task_end_s[leg.handover.iri] = t
+                windows[leg.handover.iri] = (t - dwell, t)
+            ctx.task_window[leg.task.iri] = (
+                int(t_leg_start / tick_s + 1e-9),
+                math.ceil(t / tick_s - 1e-9),
+                robot.spec.id,
+            )
+    times, points = _waypoint_track(stops, cols)
+    last_arrival = stops[-1][1]
+    n_ticks = math.floor(last_arrival / tick_s + 1e-9) + 1
+    sampled = _sample(times, points, n_ticks, tick_s, cols)
+    plan = RobotPlan(
+        id=robot.spec.id,
+        cells=[grid.rc(c) for c, _, _ in stops],
+        times_s=[a for _, a, _ in stops],
+        waits=merge_waits(waits),
+        arrival_s=last_arrival,
+        ticks=[grid.rc(int(c)) for c in sampled],
+        radius_cells=robot.radius_cells,
+        task_windows=windows,
+    )
+    return plan, stops
+
+
+def _append(
+    stops: list[tuple[int, float, float]], path: SippPath, grid: SpaceTimeGrid, *, stop: bool
+) -> tuple[Cell, float, int]:
+    """Add a searched segment to ``stops``; where the robot is, when, and its heading."""
+    c0, a0, _ = stops[-1]
+    stops[-1] = (c0, a0, path.depart[0])
+    for i in range(1, len(path.cells)):
+        stops.append((path.cells[i], path.arrive[i], path.depart[i]))
+    if len(path.cells) == 1:
+        stops[-1] = (c0, a0, max(path.depart[0], a0))
+    heading = REST if stop else path.heading
+    return grid.rc(path.cells[-1]), path.depart[-1], heading

@@ -11,9 +11,13 @@ __all__ = [
     "explain_failure",
     "merge_waits",
     "segment_waits",
+    "table_users",
+    "wait_reason",
 ]
 
 import logging
+import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -26,6 +30,7 @@ from planner.errors import (
 from planner.gates import Gate, Leg, PlanContext, RobotState
 from planner.plan import Wait
 from planner.spacetime import (
+    DIRECTIONS,
     UNREACHABLE,
     ReservationTable,
     SpaceTimeGrid,
@@ -102,24 +107,32 @@ def segment_waits(
         t1 = seg[j][1]
         if j == len(seg) - 1:
             break  # waiting at the goal of the segment: part of the arrival, not a wait
-        out.append(_wait_reason(cell, t0, t1, seg[j + 1 :], robot, gates, ctx, tick_s, grid))
+        rest = [(c, t * tick_s) for c, t in seg[j + 1 :]]
+        out.append(
+            wait_reason(cell, t0 * tick_s, t1 * tick_s, rest, robot, gates, ctx, tick_s, grid.shape)
+        )
         i = j
     return out
 
 
-def _wait_reason(
+def wait_reason(
     cell: int,
-    t0: int,
-    t1: int,
-    rest: list[tuple[int, int]],
+    start_s: float,
+    end_s: float,
+    rest: list[tuple[int, float]],
     robot: RobotState,
     gates: list[Gate],
     ctx: PlanContext,
     tick_s: float,
-    grid: SpaceTimeGrid,
+    shape: tuple[int, int],
 ) -> Wait:
-    at = grid.rc(cell)
-    span = t1 - t0
+    """Why a robot stands at ``cell`` from ``start_s`` to ``end_s`` (s) before it drives on
+    through ``rest`` (cells with the times it reaches them): a gate it would otherwise have met
+    closed, a task it is held for, or the robot nearest to where it goes."""
+    at = divmod(cell, shape[1])
+    t0 = int(start_s / tick_s + 1e-9)
+    t1 = math.ceil(end_s / tick_s - 1e-9)
+    span = end_s - start_s
     causes: list[Gate] = []
     for g in gates:
         if g.task is not None and g.open[min(t0 + 1, len(g.open) - 1)] == 0:
@@ -130,14 +143,14 @@ def _wait_reason(
         if entered is None:
             continue
         # had the robot not waited it would have entered the gated zone while it was closed
-        earlier = max(0, entered - span)
+        earlier = max(0, int((entered - span) / tick_s + 1e-9))
         if g.open[min(earlier, len(g.open) - 1)] == 0:
             causes.append(g)
     if causes:
         return Wait(
             at=at,
-            start=t0 * tick_s,
-            end=t1 * tick_s,
+            start=start_s,
+            end=end_s,
             reason="; ".join(dict.fromkeys(g.reason for g in causes)),
             precondition=next((g.precondition for g in causes if g.precondition), None),
             robot=next((g.robot for g in causes if g.robot), None),
@@ -146,7 +159,7 @@ def _wait_reason(
     # otherwise: the robot nearest to where this one goes next during the wait
     nxt = rest[0][0] if rest else cell
     best: tuple[float, str] | None = None
-    nr, nc = grid.rc(nxt)
+    nr, nc = divmod(nxt, shape[1])
     cr, cc = at
     for rid, pos in ctx.positions.items():
         if rid == robot.spec.id:
@@ -154,7 +167,7 @@ def _wait_reason(
         window = pos[t0 : min(t1 + 2, len(pos))]
         if window.size == 0:
             continue
-        pr, pc = np.divmod(window, grid.shape[1])
+        pr, pc = np.divmod(window, shape[1])
         d = float(
             min(
                 np.min(np.hypot(pr - nr, pc - nc)),
@@ -166,12 +179,12 @@ def _wait_reason(
     if best is not None and best[0] <= 4.0 + 2 * robot.radius_cells:
         return Wait(
             at=at,
-            start=t0 * tick_s,
-            end=t1 * tick_s,
+            start=start_s,
+            end=end_s,
             reason=f"robot {best[1]}: giving way",
             robot=best[1],
         )
-    return Wait(at=at, start=t0 * tick_s, end=t1 * tick_s, reason="no earlier conflict-free move")
+    return Wait(at=at, start=start_s, end=end_s, reason="no earlier conflict-free move")
 
 
 def merge_waits(waits: list[Wait]) -> list[Wait]:
@@ -189,14 +202,14 @@ def explain_failure(
     leg: Leg,
     here: Cell,
     target: Cell,
-    t: int,
+    t_s: float,
     gates: list[Gate],
-    table: ReservationTable,
-    ids_by_agent: dict[int, str],
-    unsolved: type[PlanningError],
+    users: Callable[[list[Cell]], set[str]],
     tick_s: float,
 ) -> PlanningError:
-    """The clearest error for a leg that has no plan: a gate that never opens, or the robots."""
+    """The clearest error for a leg that has no plan: a gate that never opens, or the robots
+    (``users`` of the cells of the static shortest route) and preconditions in the way."""
+    t = int(t_s / tick_s + 1e-9)
     flat_target = target[0] * robot.grid.shape[1] + target[1]
     for g in gates:
         if g.mask.ravel()[flat_target] and not g.open[t:].any() and g.precondition is not None:
@@ -209,22 +222,19 @@ def explain_failure(
     # robots whose reservations lie on the static shortest route
     grid = robot.grid
     h = grid.distances_to(target)
-    blocking: set[str] = set()
+    route: list[Cell] = []
     cur = grid.cell(here)
     cols = grid.shape[1]
     for _ in range(grid.passable.size):
+        route.append(grid.rc(cur))
         if cur == flat_target or h[cur] >= UNREACHABLE:
             break
-        users = table.occ[:, cur]
-        blocking |= {ids_by_agent.get(int(a) - 1, str(a)) for a in np.unique(users[users > 0])}
         r, c = divmod(cur, cols)
         best = None
         for k in range(8):
             dur = grid.ticks[cur, k]
             if dur <= 0:
                 continue
-            from planner.spacetime import DIRECTIONS
-
             dr, dc = DIRECTIONS[k]
             nxt = (r + dr) * cols + (c + dc)
             if best is None or h[nxt] + dur < h[best[0]] + best[1]:
@@ -232,15 +242,30 @@ def explain_failure(
         if best is None:
             break
         cur = best[0]
+    blocking = users(route)
     blocking.discard(robot.spec.id)
     for g in gates:
         if g.mask.ravel()[flat_target] and g.precondition is not None:
             blocking.add(f"precondition {g.precondition}")
     what = f"task {leg.task.iri}" if leg.task is not None else "its goal"
-    assert unsolved is MapfUnsolvedError
     return MapfUnsolvedError(
         f"robot {robot.spec.id} ({what}) finds no conflict-free way from {list(here)} at "
-        f"{t * tick_s:g} s to {list(target)}; in the way: {', '.join(sorted(blocking)) or 'none'}",
+        f"{t_s:g} s to {list(target)}; in the way: {', '.join(sorted(blocking)) or 'none'}",
         robots=[robot.spec.id],
         blocking=sorted(blocking),
     )
+
+
+def table_users(
+    table: ReservationTable, ids_by_agent: dict[int, str], cols: int
+) -> Callable[[list[Cell]], set[str]]:
+    """The robots a tick reservation table holds on some of the given cells."""
+
+    def users(cells: list[Cell]) -> set[str]:
+        out: set[str] = set()
+        for r, c in cells:
+            col = table.occ[:, r * cols + c]
+            out |= {ids_by_agent.get(int(a) - 1, str(a)) for a in np.unique(col[col > 0])}
+        return out
+
+    return users

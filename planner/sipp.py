@@ -1,0 +1,613 @@
+"""Safe-interval path planning (SIPP; Phillips & Likhachev 2011) in continuous time, for the site
+planner's robots with footprints, speed limits, acceleration and gates.
+
+A robot's plan is a list of timed waypoints: it stands at a cell centre, then drives in a straight
+line at constant speed to a neighbour's centre, arriving at a time in seconds. The robots planned
+before it (and static bodies such as an arm's pedestal) are :class:`Reservations`: piecewise
+linear motions in continuous time, each with a footprint radius; after its last waypoint a robot
+stays where it is for good.
+
+- A cell's *safe intervals* are the maximal time intervals during which a robot standing on it
+  keeps the separation (the sum of the two footprint radii, in cells) from every reserved motion,
+  and the cell's gate (a precondition over its zone, :mod:`planner.gates`) is open. They are
+  computed exactly (a quadratic per reserved segment) and lazily, per cell.
+- A move ``u -> v`` departing at ``tau`` is safe when, during the whole move, the moving centre
+  keeps the separation from every reserved segment. The departure times at which a segment is
+  too close form one interval (the projection of a convex set), computed exactly.
+- A search state is ``(cell, safe interval, at rest or moving)``; waits are intervals (the robot
+  leaves a cell at the earliest safe departure, not at the next tick), and only a robot at rest
+  may wait.
+
+Move durations: ``step x resolution x (1/v_u + 1/v_v) / 2`` at cruise (the time objective's
+per-cell times; ``v`` is the robot's speed capped by the store's limits). With an acceleration
+``a``, the trapezoidal profile of :func:`planner.knowledge.traversal_times` instead: a move at the
+speed of its slower cell, plus ``v / 2a`` for starting from rest and as much for stopping, and
+``(v - w)^2 / (a v)`` for a turn through which the robot slows to ``w = v cos(turn)`` (turns of 90
+degrees or more stop it). The planned times are then what an executor following the profile
+needs, up to the profile's smoothing over one cell (on the hand-over, 0.2-0.4 s early over 75 s
+stretches, where the tick model is 1.2-3.5 s late).
+
+The search is SIPP's: the first arrival in a state's interval dominates later ones (the heading
+of a moving state is not part of it, so with acceleration the result is near-optimal rather than
+optimal in arrival time).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "MotionModel",
+    "Reservations",
+    "SafeInterval",
+    "SippPath",
+    "SippSearch",
+    "motion_model",
+]
+
+import bisect
+import heapq
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from planner.spacetime import DIRECTIONS
+
+logger = logging.getLogger(__name__)
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int32]
+INF = math.inf
+_EPS = 1e-7  # seconds: a departure just after a conflict interval
+_SEP_MARGIN = 1e-6  # cells: the planner keeps this much more than the separation it needs
+REST = -1  # heading of a robot at rest
+
+_DR = np.array([d[0] for d in DIRECTIONS], dtype=np.int64)
+_DC = np.array([d[1] for d in DIRECTIONS], dtype=np.int64)
+_UNIT = np.array([[d[0], d[1]] for d in DIRECTIONS], dtype=np.float64)
+_UNIT /= np.hypot(_UNIT[:, 0], _UNIT[:, 1])[:, None]
+
+
+@dataclass(frozen=True)
+class MotionModel:
+    """How one robot moves on the grid: per move its cruise duration (s; 0 where not allowed) and
+    speed (m/s), and its acceleration (m/s^2; ``None`` for instant speed changes)."""
+
+    free: npt.NDArray[np.bool_]
+    durations: FloatArray  # (cells, 8)
+    speeds: FloatArray  # (cells, 8) average speed over the move
+    acceleration: float | None
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        r, c = self.free.shape
+        return int(r), int(c)
+
+    def cell(self, rc: tuple[int, int]) -> int:
+        return int(rc[0]) * self.shape[1] + int(rc[1])
+
+    def rc(self, cell: int) -> tuple[int, int]:
+        r, c = divmod(int(cell), self.shape[1])
+        return r, c
+
+    def seconds_to(self, goal: tuple[int, int]) -> FloatArray:
+        """Cruise seconds from every cell to ``goal`` ignoring other robots (the heuristic)."""
+        rows, cols = self.shape
+        n = rows * cols
+        src, kk = np.nonzero(self.durations > 0)
+        dst = (src // cols + _DR[kk]) * cols + (src % cols + _DC[kk])
+        # reversed edges: distances from the goal along them are distances to it
+        graph = csr_matrix((self.durations[src, kk], (dst, src)), shape=(n, n))
+        return np.asarray(dijkstra(graph, indices=self.cell(goal)), dtype=np.float64)
+
+    def start_extra(self, speed: float) -> float:
+        return 0.0 if self.acceleration is None else speed / (2.0 * self.acceleration)
+
+    def turn_extra(self, h: int, k: int, v_in: float, v_out: float) -> float:
+        """Seconds a turn from heading ``h`` to ``k`` costs; ``inf`` when it needs a stop."""
+        if h == k or self.acceleration is None:
+            return 0.0
+        cos = float(_UNIT[h] @ _UNIT[k])
+        if cos < 1e-9:
+            return INF
+        v = min(v_in, v_out)
+        w = v * cos
+        return (v - w) ** 2 / (self.acceleration * v)
+
+
+def motion_model(
+    free: npt.NDArray[np.bool_],
+    *,
+    connectivity: int = 8,
+    speed: float = 1.0,
+    resolution: float = 1.0,
+    speed_limit: FloatArray | None = None,
+    acceleration: float | None = None,
+) -> MotionModel:
+    """The moves of a robot of top speed ``speed`` on ``free`` cells under ``speed_limit``.
+
+    Diagonal moves may not cut a blocked corner. A cell whose limit is 0 cannot be entered.
+
+    Raises
+    ------
+    ValueError
+        For a connectivity other than 4 or 8, or a non-positive speed, resolution or
+        acceleration.
+    """
+    if connectivity not in (4, 8):
+        raise ValueError(f"connectivity must be 4 or 8, not {connectivity}")
+    if not (speed > 0 and resolution > 0) or (acceleration is not None and acceleration <= 0):
+        raise ValueError("speed, resolution and acceleration must be positive")
+    rows, cols = free.shape
+    ok_cells = np.asarray(free, dtype=bool)
+    limit = np.full((rows, cols), INF) if speed_limit is None else np.asarray(speed_limit, float)
+    vel = np.minimum(speed, limit)
+    ok_cells = ok_cells & (vel > 0)
+    vel = np.where(vel > 0, vel, 1.0)
+    padded = np.zeros((rows + 2, cols + 2), dtype=bool)
+    padded[1:-1, 1:-1] = ok_cells
+    vpad = np.ones((rows + 2, cols + 2))
+    vpad[1:-1, 1:-1] = vel
+    durations = np.zeros((rows * cols, 8))
+    speeds = np.zeros((rows * cols, 8))
+    for d in range(4 if connectivity == 4 else 8):
+        dr, dc = DIRECTIONS[d]
+        ok = ok_cells & padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
+        if dr and dc:
+            ok &= padded[1 + dr : 1 + dr + rows, 1 : 1 + cols]
+            ok &= padded[1 : 1 + rows, 1 + dc : 1 + dc + cols]
+        step = math.hypot(dr, dc) * resolution
+        v_to = vpad[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
+        if acceleration is None:
+            dur = step * (1.0 / vel + 1.0 / v_to) / 2.0  # half of the move in each cell
+        else:
+            dur = step / np.minimum(vel, v_to)  # the profile's convention: the slower cell's speed
+        durations[:, d] = np.where(ok, dur, 0.0).ravel()
+        speeds[:, d] = np.where(ok, step / dur, 0.0).ravel()
+    return MotionModel(ok_cells, durations, speeds, acceleration)
+
+
+@dataclass(frozen=True)
+class SafeInterval:
+    """``[start, end)`` during which a robot may stand on a cell; ``gate_start``/``gate_end``
+    bound the open period of the cell's gate that contains it (a robot entering the cell must
+    not start the move before ``gate_start``; one leaving it must be out by ``gate_end``)."""
+
+    start: float
+    end: float
+    gate_start: float = 0.0
+    gate_end: float = INF
+
+
+@dataclass
+class Reservations:
+    """The motions of the robots planned so far (cells as ``(row, col)`` floats, radii in cells),
+    as segments ``q(t) = p0 + w (t - t0)`` for ``t0 <= t <= t1``."""
+
+    t0: list[float] = field(default_factory=list)
+    t1: list[float] = field(default_factory=list)
+    p0: list[tuple[float, float]] = field(default_factory=list)
+    w: list[tuple[float, float]] = field(default_factory=list)
+    radius: list[float] = field(default_factory=list)
+    owner: list[str] = field(default_factory=list)
+    _arrays: tuple[FloatArray, ...] | None = None
+
+    def add(self, owner: str, times: FloatArray, points: FloatArray, radius: float) -> None:
+        """A robot at ``points[i]`` at ``times[i]``, linear between, parked after the last."""
+        for i in range(len(times) - 1):
+            dt = float(times[i + 1] - times[i])
+            if dt <= 0:
+                continue
+            p, q = points[i], points[i + 1]
+            self._segment(owner, float(times[i]), float(times[i + 1]), p, (q - p) / dt, radius)
+        self._segment(owner, float(times[-1]), INF, points[-1], np.zeros(2), radius)
+        if times[0] > 0:
+            self._segment(owner, 0.0, float(times[0]), points[0], np.zeros(2), radius)
+
+    def add_static(self, owner: str, cell: tuple[int, int], radius: float) -> None:
+        self._segment(owner, 0.0, INF, np.asarray(cell, float), np.zeros(2), radius)
+
+    def _segment(
+        self,
+        owner: str,
+        t0: float,
+        t1: float,
+        p0: FloatArray,
+        w: FloatArray,
+        radius: float,
+    ) -> None:
+        self.t0.append(t0)
+        self.t1.append(t1)
+        self.p0.append((float(p0[0]), float(p0[1])))
+        self.w.append((float(w[0]), float(w[1])))
+        self.radius.append(radius)
+        self.owner.append(owner)
+        self._arrays = None
+
+    def arrays(self) -> tuple[FloatArray, ...]:
+        """``(t0, t1, p0, w, radius, box_lo, box_hi)`` of all segments."""
+        if self._arrays is None:
+            t0 = np.array(self.t0, dtype=np.float64)
+            t1 = np.array(self.t1, dtype=np.float64)
+            p0 = np.array(self.p0, dtype=np.float64).reshape(-1, 2)
+            w = np.array(self.w, dtype=np.float64).reshape(-1, 2)
+            rad = np.array(self.radius, dtype=np.float64)
+            span = np.where(np.isfinite(t1), t1 - t0, 0.0)
+            p1 = p0 + w * span[:, None]
+            self._arrays = (t0, t1, p0, w, rad, np.minimum(p0, p1), np.maximum(p0, p1))
+        return self._arrays
+
+    def near(self, cells: list[tuple[int, int]], radius: float) -> set[str]:
+        """Owners of segments that come within the separation of any of ``cells``."""
+        if not self.t0:
+            return set()
+        _t0, _t1, _p0, _w, rad, lo, hi = self.arrays()
+        out: set[str] = set()
+        for r, c in cells:
+            gap = np.hypot(
+                np.maximum(0, np.maximum(lo[:, 0] - r, r - hi[:, 0])),
+                np.maximum(0, np.maximum(lo[:, 1] - c, c - hi[:, 1])),
+            )
+            out |= {self.owner[i] for i in np.flatnonzero(gap < rad + radius)}
+        return out
+
+
+def _quad_below(m: FloatArray, n: FloatArray, r2: float) -> tuple[float, float] | None:
+    """The open interval of ``x`` where ``|m + n x|^2 < r2``, or ``None``."""
+    a = float(n @ n)
+    b = 2.0 * float(m @ n)
+    c = float(m @ m) - r2
+    if a <= 1e-18:
+        return (-INF, INF) if c < 0 else None
+    disc = b * b - 4.0 * a * c
+    if disc <= 0:
+        return None
+    s = math.sqrt(disc)
+    return ((-b - s) / (2.0 * a), (-b + s) / (2.0 * a))
+
+
+def _clip(iv: tuple[float, float] | None, lo: float, hi: float) -> tuple[float, float] | None:
+    if iv is None:
+        return None
+    a, b = max(iv[0], lo), min(iv[1], hi)
+    return (a, b) if a <= b else None
+
+
+def _edge_conflict(
+    u: FloatArray,
+    a: FloatArray,
+    d: float,
+    s0: float,
+    s1: float,
+    q0: FloatArray,
+    w: FloatArray,
+    r2: float,
+) -> tuple[float, float] | None:
+    """Departure times ``tau`` at which a move ``p(t) = u + a (t - tau)``, ``tau <= t <= tau + d``,
+    comes closer than ``sqrt(r2)`` to the segment ``q(t) = q0 + w (t - s0)``, ``s0 <= t <= s1``:
+    one interval (the projection of a convex set), or ``None``."""
+    if not math.isfinite(s1):
+        # a parked robot: too close iff some point of the move is, once the robot is there
+        inside = _clip(_quad_below(u - q0, a, r2), 0.0, d)
+        return None if inside is None else (s0 - inside[1], INF)
+    k = u - q0 + w * s0
+    b = a - w
+    found: list[float] = []
+    # the four edges of the region  tau <= t <= tau + d,  s0 <= t <= s1
+    for m, n, lo, hi in (
+        (k, -w, s0, s1),  # t = tau
+        (k + b * d, -w, s0 - d, s1 - d),  # t = tau + d
+        (k + b * s0, -a, s0 - d, s0),  # t = s0
+        (k + b * s1, -a, s1 - d, s1),  # t = s1
+    ):
+        iv = _clip(_quad_below(m, n, r2), lo, hi)
+        if iv is not None:
+            found.extend(iv)
+    # points inside the region where the closeness boundary is tangent to a constant tau
+    bb = float(b @ b)
+    cross_ab = float(a[0] * b[1] - a[1] * b[0])
+    if bb > 1e-18 and abs(cross_ab) > 1e-12:
+        cross_kb = float(k[0] * b[1] - k[1] * b[0])
+        rb = math.sqrt(r2 * bb)
+        for tau in ((cross_kb - rb) / cross_ab, (cross_kb + rb) / cross_ab):
+            t_star = -float((k - a * tau) @ b) / bb
+            if max(tau, s0) <= t_star <= min(tau + d, s1):
+                found.append(tau)
+    if not found:
+        return None
+    return (min(found), max(found))
+
+
+def _merge(ivs: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    out: list[tuple[float, float]] = []
+    for a, b in sorted(ivs):
+        if out and a <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], b))
+        else:
+            out.append((a, b))
+    return out
+
+
+@dataclass
+class SippPath:
+    """A searched segment: per waypoint the cell, the arrival time and the departure time (the
+    robot stands at the cell in between; the last one's departure is when it is done there)."""
+
+    cells: list[int]
+    arrive: list[float]
+    depart: list[float]
+    moving_at_end: bool = False
+    heading: int = REST
+    expansions: int = 0
+
+
+class SippSearch:
+    """Safe-interval search for one robot against fixed reservations and gates.
+
+    ``gate_group[cell]`` is the gate group of a cell (-1: none) and ``gate_open[g]`` the sorted
+    open intervals (s) of group ``g``.
+    """
+
+    def __init__(
+        self,
+        model: MotionModel,
+        reservations: Reservations,
+        radius: float,
+        *,
+        gate_group: IntArray | None = None,
+        gate_open: list[list[tuple[float, float]]] | None = None,
+        horizon_s: float = INF,
+    ) -> None:
+        self.model = model
+        self.res = reservations
+        self.radius = radius
+        n = model.free.size
+        self.gate_group = gate_group if gate_group is not None else np.full(n, -1, np.int32)
+        self.gate_open = gate_open or []
+        self.horizon_s = horizon_s
+        self._intervals: dict[int, list[SafeInterval]] = {}
+        self._starts: dict[int, list[float]] = {}
+        self._edges: dict[tuple[int, int, float], list[tuple[float, float]]] = {}
+        arr = reservations.arrays() if reservations.t0 else None
+        self._arr = arr
+
+    # -- safe intervals --------------------------------------------------------------------------
+
+    def intervals(self, cell: int) -> list[SafeInterval]:
+        """The safe intervals of ``cell``, in time order."""
+        got = self._intervals.get(cell)
+        if got is not None:
+            return got
+        r, c = self.model.rc(cell)
+        unsafe: list[tuple[float, float]] = []
+        if self._arr is not None:
+            t0, t1, p0, w, rad, lo, hi = self._arr
+            sep = rad + self.radius + _SEP_MARGIN
+            gap = np.hypot(
+                np.maximum(0, np.maximum(lo[:, 0] - r, r - hi[:, 0])),
+                np.maximum(0, np.maximum(lo[:, 1] - c, c - hi[:, 1])),
+            )
+            here = np.array([r, c], dtype=np.float64)
+            for i in np.flatnonzero(gap < sep):
+                span = t1[i] - t0[i]
+                iv = _clip(_quad_below(p0[i] - here, w[i], sep[i] ** 2), 0.0, span)
+                if iv is not None:
+                    unsafe.append((t0[i] + iv[0], t0[i] + iv[1]))
+        free: list[tuple[float, float]] = []
+        t = 0.0
+        for a, b in _merge(unsafe):
+            if a > t:
+                free.append((t, a))
+            t = max(t, b)
+        if t < INF:
+            free.append((t, INF))
+        g = int(self.gate_group[cell])
+        out: list[SafeInterval] = []
+        if g < 0:
+            out = [SafeInterval(a, b) for a, b in free]
+        else:
+            for ga, gb in self.gate_open[g]:
+                for a, b in free:
+                    lo_, hi_ = max(a, ga), min(b, gb)
+                    if lo_ < hi_:
+                        out.append(SafeInterval(lo_, hi_, ga, gb))
+            out.sort(key=lambda s: s.start)
+        self._intervals[cell] = out
+        self._starts[cell] = [s.start for s in out]
+        return out
+
+    def interval_at(self, cell: int, t: float) -> int:
+        """The index of the safe interval of ``cell`` that contains ``t``, or -1."""
+        ivs = self.intervals(cell)
+        k = bisect.bisect_right(self._starts[cell], t + 1e-9) - 1
+        if k >= 0 and ivs[k].start - 1e-9 <= t < ivs[k].end:
+            return k
+        return -1
+
+    # -- moves ----------------------------------------------------------------------------------
+
+    def _edge_bad(self, u: int, k: int, d: float) -> list[tuple[float, float]]:
+        key = (u, k, d)
+        got = self._edges.get(key)
+        if got is not None:
+            return got
+        out: list[tuple[float, float]] = []
+        if self._arr is not None:
+            t0, t1, p0, w, rad, lo, hi = self._arr
+            ur, uc = self.model.rc(u)
+            vr, vc = ur + int(_DR[k]), uc + int(_DC[k])
+            sep = rad + self.radius + _SEP_MARGIN
+            elo = (min(ur, vr), min(uc, vc))
+            ehi = (max(ur, vr), max(uc, vc))
+            gap = np.hypot(
+                np.maximum(0, np.maximum(lo[:, 0] - ehi[0], elo[0] - hi[:, 0])),
+                np.maximum(0, np.maximum(lo[:, 1] - ehi[1], elo[1] - hi[:, 1])),
+            )
+            pu = np.array([ur, uc], dtype=np.float64)
+            vel = np.array([vr - ur, vc - uc], dtype=np.float64) / d
+            for i in np.flatnonzero(gap < sep):
+                iv = _edge_conflict(pu, vel, d, t0[i], t1[i], p0[i], w[i], sep[i] ** 2)
+                if iv is not None:
+                    out.append(iv)
+        merged = _merge(out)
+        self._edges[key] = merged
+        return merged
+
+    def _depart(self, u: int, k: int, d: float, lo: float, hi: float) -> float | None:
+        """The earliest departure in ``[lo, hi]`` of a safe move, or ``None``."""
+        tau = lo
+        for a, b in self._edge_bad(u, k, d):
+            if b < tau:
+                continue
+            if a <= tau:
+                tau = b + _EPS
+            else:
+                break
+        return tau if tau <= hi else None
+
+    # -- the search -----------------------------------------------------------------------------
+
+    def search(
+        self,
+        start: tuple[int, int],
+        goal: tuple[int, int],
+        *,
+        t_start: float,
+        heading: int = REST,
+        min_arrival: float = 0.0,
+        dwell: float = 0.0,
+        stop: bool = True,
+        max_expansions: int = 500_000,
+    ) -> SippPath | None:
+        """The earliest safe way from ``start`` (at ``t_start``, at rest or moving along
+        ``heading``) to ``goal``: at rest there from ``max(arrival, min_arrival)`` for ``dwell``
+        seconds (``inf``: for good) when ``stop``, else passed through (a via point)."""
+        m = self.model
+        s = m.cell(start)
+        g = m.cell(goal)
+        h = m.seconds_to(goal)
+        if not math.isfinite(h[s]):
+            return None
+        i0 = self.interval_at(s, t_start)
+        if i0 < 0:
+            return None
+        cols = m.shape[1]
+        accel = m.acceleration is not None
+        # node: cell, interval, arrival, heading (REST or the direction it arrived in), parent,
+        # departure from the parent
+        n_cell: list[int] = [s]
+        n_iv: list[int] = [i0]
+        n_t: list[float] = [t_start]
+        n_head: list[int] = [heading]
+        n_parent: list[int] = [-1]
+        n_dep: list[float] = [t_start]
+        best: dict[tuple[int, int, bool], float] = {(s, i0, heading == REST): t_start}
+        heap: list[tuple[float, float, int]] = [(max(t_start + h[s], min_arrival), t_start, 0)]
+        expansions = 0
+        while heap:
+            _f, t, idx = heapq.heappop(heap)
+            cell, iv, head = n_cell[idx], n_iv[idx], n_head[idx]
+            key = (cell, iv, head == REST)
+            if best.get(key, INF) < t - 1e-12:
+                continue
+            ivs = self.intervals(cell)
+            if cell == g:
+                if not stop:
+                    return self._path(idx, n_cell, n_t, n_dep, n_parent, n_head, expansions)
+                if head == REST:
+                    done = max(t, min_arrival)
+                    if ivs[iv].end >= done + dwell and (
+                        math.isfinite(dwell) or ivs[iv].gate_end == INF
+                    ):
+                        path = self._path(idx, n_cell, n_t, n_dep, n_parent, n_head, expansions)
+                        path.depart[-1] = done
+                        return path
+            expansions += 1
+            if expansions > max_expansions:
+                logger.debug("SIPP: %d expansions, giving up", expansions)
+                return None
+            here = ivs[iv]
+            r, c = divmod(cell, cols)
+            for k in range(8):
+                base = float(m.durations[cell, k])
+                if base <= 0:
+                    continue
+                nxt = (r + int(_DR[k])) * cols + (c + int(_DC[k]))
+                if not math.isfinite(h[nxt]):
+                    continue
+                v = float(m.speeds[cell, k])
+                if head == REST:
+                    d_move = base + m.start_extra(v)
+                    dep_lo = t
+                    dep_hi = here.end
+                else:
+                    v_in = float(m.speeds[n_cell[n_parent[idx]], head]) if idx else v
+                    extra = m.turn_extra(head, k, v_in, v)
+                    if not math.isfinite(extra):
+                        continue
+                    d_move = base + extra
+                    dep_lo = dep_hi = t
+                # arrive moving (pass through), or to rest (then it may wait); without an
+                # acceleration both are the same
+                variants = (
+                    ((d_move, k), (d_move + m.start_extra(v), REST)) if accel else ((d_move, REST),)
+                )
+                for d, arrive_head in variants:
+                    for j, nv in enumerate(self.intervals(nxt)):
+                        if nv.start - d > dep_hi or nv.end <= t + d:
+                            continue
+                        lo = max(dep_lo, nv.start - d, nv.gate_start)
+                        hi = min(dep_hi, nv.end - d, here.gate_end - d)
+                        if lo > hi:
+                            continue
+                        tau = self._depart(cell, k, d, lo, hi)
+                        if tau is None:
+                            continue
+                        t1 = tau + d
+                        if t1 > self.horizon_s:
+                            continue
+                        nkey = (nxt, j, arrive_head == REST)
+                        if best.get(nkey, INF) <= t1:
+                            continue
+                        best[nkey] = t1
+                        n_cell.append(nxt)
+                        n_iv.append(j)
+                        n_t.append(t1)
+                        n_head.append(arrive_head)
+                        n_parent.append(idx)
+                        n_dep.append(tau)
+                        f = max(t1 + h[nxt], min_arrival)
+                        heapq.heappush(heap, (f, t1, len(n_cell) - 1))
+        return None
+
+    @staticmethod
+    def _path(
+        idx: int,
+        n_cell: list[int],
+        n_t: list[float],
+        n_dep: list[float],
+        n_parent: list[int],
+        n_head: list[int],
+        expansions: int,
+    ) -> SippPath:
+        chain: list[int] = []
+        i = idx
+        while i >= 0:
+            chain.append(i)
+            i = n_parent[i]
+        chain.reverse()
+        cells = [n_cell[i] for i in chain]
+        arrive = [n_t[i] for i in chain]
+        # a waypoint's departure is the departure of the move to the next one
+        depart = [n_dep[chain[q + 1]] for q in range(len(chain) - 1)] + [n_t[idx]]
+        return SippPath(
+            cells,
+            arrive,
+            depart,
+            moving_at_end=n_head[idx] != REST,
+            heading=n_head[idx],
+            expansions=expansions,
+        )
