@@ -62,7 +62,7 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int32]
 INF = math.inf
 _EPS = 1e-7  # seconds: a departure just after a conflict interval
-_SEP_MARGIN = 1e-6  # cells: the planner keeps this much more than the separation it needs
+_SEP_MARGIN = 0.0  # cells: exact (robots may start exactly at their separation)
 REST = -1  # heading of a robot at rest
 
 _DR = np.array([d[0] for d in DIRECTIONS], dtype=np.int64)

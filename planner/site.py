@@ -88,10 +88,10 @@ class RobotPlan:
             robot=self.id,
             params=params,
             cells=tuple(GridCell(*c) for c in self.cells),
-            # microseconds: continuous-time plans keep their separation margins when rounded
-            times=tuple(round(t, 6) for t in self.times_s),
+            # nanoseconds: continuous-time plans meet their separations exactly (tangent passes)
+            times=tuple(round(t, 9) for t in self.times_s),
             waits=tuple(self.waits),
-            arrival=round(self.arrival_s, 6),
+            arrival=round(self.arrival_s, 9),
             length_m=round(self.length_m(resolution), 4),
         )
 
@@ -130,8 +130,8 @@ class RobotPlanSet:
             frame=frame,
             knowledge=knowledge or KnowledgeState(),
             robots=tuple(r.timed_path(params[r.id], frame.resolution) for r in self.robots),
-            makespan=round(self.makespan, 6),
-            sum_of_costs=round(self.sum_of_costs, 6),
+            makespan=round(self.makespan, 9),
+            sum_of_costs=round(self.sum_of_costs, 9),
         )
 
 

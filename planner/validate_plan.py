@@ -16,8 +16,8 @@ A plan *document* (:class:`planner.plan.Plan`, continuous time) is checked by
 :func:`separation_conflicts`: every robot's centre moves in a straight line at constant speed
 from one timed waypoint to the next (standing at a cell through the waits listed there), and for
 every pair of robots, at every instant, the centres must be at least the sum of their footprint
-radii (plus a margin) apart. The distance is minimised exactly on each piece where both move
-linearly, so a crossing between two waypoints is caught.
+radii (plus a margin) apart, up to 1e-6 cells. The distance is minimised exactly on each piece
+where both move linearly, so a crossing between two waypoints is caught.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from __future__ import annotations
 __all__ = [
     "Conflict",
     "StaticBody",
+    "document_conflicts",
     "plan_conflicts",
     "robot_waypoints",
     "separation_conflicts",
@@ -42,6 +43,9 @@ from planner.plan import Plan, TimedPath
 
 Cell = tuple[int, int]
 FloatArray = npt.NDArray[np.float64]
+# cells: the separation check forgives this much (the document's times are rounded to 1e-9 s, and
+# a planner may let two robots pass exactly at their separation)
+_SEP_TOLERANCE = 1e-6
 
 
 class Conflict(NamedTuple):
@@ -225,7 +229,7 @@ def _pair_conflicts(
     s = np.clip(s, 0.0, 1.0)
     closest = r0 + s[:, None] * d
     dist = np.hypot(closest[:, 0], closest[:, 1])
-    bad = dist < sep - 1e-9
+    bad = dist < sep - _SEP_TOLERANCE
     out: list[Conflict] = []
     k = 0
     n = len(bad)
@@ -251,3 +255,23 @@ def _pair_conflicts(
         )
         k = m + 1
     return out
+
+
+def document_conflicts(
+    plan: Plan,
+    passable: npt.NDArray[np.bool_] | None = None,
+    *,
+    static: Sequence[StaticBody] = (),
+    margin_m: float = 0.0,
+    connectivity: int = 8,
+) -> list[Conflict]:
+    """Everything wrong with a plan document: each robot's path on ``passable`` (``blocked``,
+    ``jump``, ``corner``, as :func:`plan_conflicts`; robot indices as in ``plan.robots``) and the
+    continuous-time separation of every pair (:func:`separation_conflicts`)."""
+    out: list[Conflict] = []
+    if passable is not None:
+        for i, r in enumerate(plan.robots):
+            cells = [(c.row, c.col) for c in r.cells]
+            for k in plan_conflicts(passable, [cells], connectivity=connectivity):
+                out.append(k._replace(robots=(i,)))
+    return out + separation_conflicts(plan, margin_m=margin_m, static=static)

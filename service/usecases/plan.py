@@ -155,6 +155,7 @@ def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
             task=r.task,
             speed=params[r.id].max_speed,
             radius_m=params[r.id].footprint_radius,
+            acceleration=params[r.id].max_acceleration,
         )
         for r in req.robots
     ]

@@ -17,13 +17,13 @@ from planner.errors import UnsatisfiedPreconditionError
 from planner.plan import Plan
 from planner.site import RobotPlanSet, RobotSpec, load_site_problem
 from planner.tasks import plan_site_robots
-from planner.validate_plan import plan_conflicts
 from service.commands.plan import run
 from service.context import CliContext
 from service.errors import EXIT_NO_PLAN, exit_code
 from service.schemas import load_model
 from service.schemas.robots import RobotsFile
 from service.settings import Settings
+from tests.planner.site_checks import site_conflicts
 
 REPO = Path(__file__).resolve().parents[2]
 SITE_DIR = REPO / "examples" / "site"
@@ -103,12 +103,11 @@ def test_no_two_robots_come_closer_than_their_radii(
     store: OxigraphStore, plan: RobotPlanSet
 ) -> None:
     problem = load_site_problem(store, SITE)
-    paths = [p.ticks for p in plan.robots] + [[cell] for _, cell, _ in plan.static]
-    radii = [p.radius_cells for p in plan.robots] + [r for _, _, r in plan.static]
     assert plan.static, "the Panda arm stands in the workspace as a static robot"
-    assert plan_conflicts(problem.passable, paths, radii=radii) == []
+    # at every instant, not only at the waypoints (the plan is in continuous time)
+    assert site_conflicts(plan, problem.passable, problem.resolution) == []
     # radius 0.35 m at 0.5 m cells: the robots need 1.4 cells between centres
-    assert radii[0] == pytest.approx(0.7)
+    assert plan.robots[0].radius_cells == pytest.approx(0.7)
 
 
 def test_waits_carry_reasons_and_the_chain_is_ordered(plan: RobotPlanSet) -> None:
@@ -155,9 +154,8 @@ def test_removing_the_precondition_changes_the_schedule(plan: RobotPlanSet) -> N
     # still collision-free: the robots now share the pathway at the same time
     overlap = set(_ticks_in(relaxed, "amr1", pathway)) & set(_ticks_in(relaxed, "amr2", pathway))
     assert overlap
-    paths = [p.ticks for p in relaxed.robots] + [[c] for _, c, _ in relaxed.static]
-    radii = [p.radius_cells for p in relaxed.robots] + [r for _, _, r in relaxed.static]
-    assert plan_conflicts(load_site_problem(store, SITE).passable, paths, radii=radii) == []
+    problem = load_site_problem(store, SITE)
+    assert site_conflicts(relaxed, problem.passable, problem.resolution) == []
 
 
 def test_an_impossible_precondition_gives_the_clear_error() -> None:

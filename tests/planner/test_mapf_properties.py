@@ -14,6 +14,7 @@ from planner.mapf import solve_mapf
 from planner.site import PlanOptions, RobotSpec
 from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts
+from tests.planner.site_checks import site_conflicts
 
 
 @st.composite
@@ -62,14 +63,33 @@ def test_prioritized_plans_pass_the_validator() -> None:
 def test_site_robots_with_footprints_pass_the_validator() -> None:
     checked: list[int] = []
 
-    @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-    @given(instances(max_agents=3), st.floats(0.0, 0.45), st.sampled_from([0.5, 1.0]))
-    def prop(inst: tuple[np.ndarray, list, list, int], radius_m: float, speed: float) -> None:
+    @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(
+        instances(max_agents=3),
+        st.floats(0.0, 0.45),
+        st.sampled_from([0.5, 1.0]),
+        st.sampled_from([None, 1.0]),
+        st.sampled_from(["sipp", "ticks"]),
+    )
+    def prop(
+        inst: tuple[np.ndarray, list, list, int],
+        radius_m: float,
+        speed: float,
+        accel: float | None,
+        search: str,
+    ) -> None:
         free, starts, goals, conn = inst
         if not starts:
             return
         robots = [
-            RobotSpec(f"r{i}", s, goal=g, speed=speed if i % 2 else 1.0, radius_m=radius_m)
+            RobotSpec(
+                f"r{i}",
+                s,
+                goal=g,
+                speed=speed if i % 2 else 1.0,
+                radius_m=radius_m,
+                acceleration=accel,
+            )
             for i, (s, g) in enumerate(zip(starts, goals, strict=True))
         ]
         try:
@@ -77,19 +97,23 @@ def test_site_robots_with_footprints_pass_the_validator() -> None:
                 free,
                 robots,
                 resolution=0.5,
-                options=PlanOptions(connectivity=conn, time_limit=2.0),
+                options=PlanOptions(connectivity=conn, time_limit=2.0, search=search),  # type: ignore[arg-type]
             )
         except PlanningError:
             return
-        paths = [r.ticks for r in plan.robots]
-        radii = [r.radius_cells for r in plan.robots]
-        assert plan_conflicts(free, paths, radii=radii, connectivity=conn) == []
+        if search == "ticks":
+            paths = [r.ticks for r in plan.robots]
+            radii = [r.radius_cells for r in plan.robots]
+            assert plan_conflicts(free, paths, radii=radii, connectivity=conn) == []
+        # the plan document, in continuous time (for the tick plan too: it is exact at ticks
+        # and moves in straight lines between them)
+        assert site_conflicts(plan, free, 0.5, connectivity=conn) == []
         touches = inflate(~free, radius_m, 0.5)
         for r, s, g in zip(plan.robots, starts, goals, strict=True):
             assert r.cells[0] == s and r.cells[-1] == g
             assert r.times_s == sorted(r.times_s)
             # no footprint over a blocked cell, but where the robot was parked at the start
-            assert all(not touches[c] or tuple(c) == s for c in r.ticks)
+            assert all(not touches[c] or tuple(c) == s for c in r.cells)
         checked.append(len(robots))
 
     prop()
@@ -107,8 +131,7 @@ def test_robots_starting_too_close_for_their_footprints_are_named() -> None:
         plan_site_robots(free, robots, resolution=0.5)
     robots[1] = RobotSpec("b", (1, 1), goal=(3, 0), radius_m=0.3)  # diagonal: 1.41 cells
     plan = plan_site_robots(free, robots, resolution=0.5)
-    radii = [r.radius_cells for r in plan.robots]
-    assert plan_conflicts(free, [r.ticks for r in plan.robots], radii=radii) == []
+    assert site_conflicts(plan, free, 0.5) == []
 
 
 def test_a_wait_for_another_robot_names_it() -> None:
@@ -122,8 +145,7 @@ def test_a_wait_for_another_robot_names_it() -> None:
         RobotSpec("b", (0, 2), goal=(4, 2), radius_m=0.35),
     ]
     plan = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
-    radii = [r.radius_cells for r in plan.robots]
-    assert plan_conflicts(free, [r.ticks for r in plan.robots], radii=radii, connectivity=4) == []
+    assert site_conflicts(plan, free, 0.75, connectivity=4) == []
     waits = plan.plan("b").waits
     assert waits and all(w.robot == "a" and w.reason.startswith("robot a") for w in waits)
     assert plan.plan("a").waits == []
@@ -139,5 +161,4 @@ def test_parking_next_to_a_diagonal_move_counts_the_midpoint() -> None:
         for i, (s, g) in enumerate(zip(starts, goals, strict=True))
     ]
     plan = plan_site_robots(free, robots, resolution=0.5)
-    radii = [r.radius_cells for r in plan.robots]
-    assert plan_conflicts(free, [r.ticks for r in plan.robots], radii=radii) == []
+    assert site_conflicts(plan, free, 0.5) == []
