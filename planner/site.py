@@ -9,6 +9,7 @@ __all__ = [
     "RobotPlanSet",
     "RobotSpec",
     "SiteProblem",
+    "load_arm_reach",
     "load_site_problem",
 ]
 
@@ -18,6 +19,8 @@ import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -27,7 +30,9 @@ from kg.grid import Cell as GridCell
 from kg.grid import GridFrame
 from kg.hypergraph import TaskSpace
 from kg.store import Store
+from kg.terms import Literal as RdfLiteral
 from kg.trajectory import RobotParams
+from ontology.errors import InputError
 from planner.plan import KnowledgeState, MapRef, Plan, TimedPath, Wait
 
 logger = logging.getLogger(__name__)
@@ -144,6 +149,34 @@ class SiteProblem:
     speed_limit: npt.NDArray[np.float64]
     task_space: TaskSpace
     map_iri: str
+    arm_reach: Mapping[str, float] = field(default_factory=dict)  # arm IRI -> intero:reach (m)
+
+
+@cache
+def _arm_reach_query() -> str:
+    return (Path(__file__).parent / "queries" / "arm_reach.rq").read_text(encoding="utf-8")
+
+
+def load_arm_reach(store: Store) -> dict[str, float]:
+    """``intero:reach`` (m) of every arm in the store, by the arm's IRI.
+
+    Raises
+    ------
+    InputError
+        When an arm's reach is not a positive number (names the arm).
+    StoreError
+        When the store cannot be queried.
+    """
+    out: dict[str, float] = {}
+    for row in store.select(_arm_reach_query()).rows:
+        arm, term = str(row["arm"]), row["reach"]
+        value = term.to_python() if isinstance(term, RdfLiteral) else None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise InputError(
+                f"intero:reach of arm {arm} is not a positive number: {term}", source=arm
+            )
+        out.setdefault(arm, float(value))
+    return out
 
 
 def load_site_problem(store: Store, site: str, *, now: dt.datetime | None = None) -> SiteProblem:
@@ -168,4 +201,5 @@ def load_site_problem(store: Store, site: str, *, now: dt.datetime | None = None
         speed_limit=layers.speed_limit,
         task_space=space,
         map_iri=layers.map_iri,
+        arm_reach=load_arm_reach(store),
     )

@@ -32,12 +32,12 @@ import itertools
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
 
-from kg.hypergraph import TaskSpace
+from kg.hypergraph import TaskInfo, TaskSpace
 from planner.errors import (
     MapfUnsolvedError,
     PlanInputError,
@@ -98,6 +98,7 @@ def plan_site_robots(
     task_space: TaskSpace | None = None,
     speed_limit: npt.NDArray[np.float64] | None = None,
     options: PlanOptions | None = None,
+    arm_reach: Mapping[str, float] | None = None,
 ) -> RobotPlanSet:
     """Plan ``robots`` on the grid with their tasks and the store's preconditions.
 
@@ -115,9 +116,15 @@ def plan_site_robots(
         ``(rows, cols)`` m/s (``inf`` where none).
     options
         Service times, tick size, limits.
+    arm_reach
+        ``intero:reach`` (m) of the arms by IRI (:attr:`SiteProblem.arm_reach`): a robot an arm
+        serves stops within it.
 
     Raises
     ------
+    PlanInputError
+        When a start or goal is unusable, or no free cell of a zone lies within the reach of the
+        arm that serves a robot there (names the arm and the zone).
     UnsatisfiedPreconditionError
         When a precondition can never hold (names it and the robots involved).
     PlanningError
@@ -186,9 +193,10 @@ def plan_site_robots(
     if all(r.spec.goal is not None for r in specs):
         _check_separation(specs, "goal", [r.spec.goal for r in specs if r.spec.goal is not None])
     arms = _static_arms(task_space, passable, resolution, {r.iri for r in specs})
+    reach = _arm_reach_cells(task_space, arms, arm_reach or {}, resolution)
     final_goals: list[Cell] = []
     for r in specs:
-        _build_itinerary(r, task_space, r.grid.passable, arms, final_goals, opts)
+        _build_itinerary(r, task_space, r.grid.passable, arms, reach, final_goals, opts, resolution)
     must_precede = _robot_precedence(specs, task_space)
     horizon = _horizon(specs, tick_s, opts)
     orders = _orders(specs, must_precede, opts.max_orders, opts.seed)
@@ -259,6 +267,38 @@ def _zone_cells(space: TaskSpace, zone: str, passable: BoolGrid) -> BoolGrid:
     return mask & passable
 
 
+def _arm_reach_cells(
+    space: TaskSpace | None,
+    arms: list[tuple[str, Cell, float]],
+    reach_m: Mapping[str, float],
+    resolution: float,
+) -> dict[str, float]:
+    """The reach of each static arm in cells, by the arm's robot id (where the store gives it)."""
+    out: dict[str, float] = {}
+    if space is None:
+        return out
+    for iri, info in space.robots.items():
+        if info.is_arm and iri in reach_m and any(a[0] == info.robot_id for a in arms):
+            out[info.robot_id] = reach_m[iri] / resolution
+    return out
+
+
+def _serving_arm(
+    task: TaskInfo, space: TaskSpace, arms: list[tuple[str, Cell, float]]
+) -> tuple[str, Cell, float] | None:
+    """The static arm whose task depends on ``task`` (it takes over or hands over what the
+    robot brings or receives there), if any."""
+    by_iri = {iri: info.robot_id for iri, info in space.robots.items() if info.is_arm}
+    for other in space.tasks.values():
+        if task.iri not in other.depends_on:
+            continue
+        for r in other.assigned_to:
+            arm = next((a for a in arms if a[0] == by_iri.get(r)), None)
+            if arm is not None:
+                return arm
+    return None
+
+
 def _zone_goal(
     robot: RobotState,
     zone: str,
@@ -268,9 +308,25 @@ def _zone_goal(
     avoid: list[Cell],
     *,
     final: bool,
+    served_by: tuple[str, Cell, float] | None = None,
+    reach: Mapping[str, float] | None = None,
+    resolution: float = 1.0,
 ) -> Cell:
-    """A cell of ``zone`` to drive to: the robot's start when it lies there (home), else next to
-    an arm in the zone (hand-overs), else the free cell nearest the zone's centre."""
+    """A cell of ``zone`` to drive to.
+
+    For a robot an arm serves there (``served_by``): the free cell, clear of the arm's footprint,
+    where the arm reaches the robot's deck (the nearest point of its footprint lies within the
+    arm's reach of the base; ``reach`` in cells by arm id), nearest to the arm and then to the
+    robot's start (its approach side). Otherwise the robot's start when it lies in the zone
+    (home), else next to an arm in the zone, else the free cell nearest the zone's centre.
+
+    Raises
+    ------
+    PlanInputError
+        When no free cell of the zone lies within the serving arm's reach (names arm and zone).
+    PlanningError
+        When the zone has no free cell at all.
+    """
     cells = _zone_cells(space, zone, passable)
     if not cells.any():
         raise PlanningError(f"zone {space.label(zone)} ({zone}) has no free cell")
@@ -287,11 +343,30 @@ def _zone_goal(
     if len(rr) == 0:
         raise PlanningError(f"zone {space.label(zone)} ({zone}) has no cell free of arms")
     sr, sc = robot.spec.start
+    arm_reach = (reach or {}).get(served_by[0]) if served_by is not None else None
+    if served_by is not None and arm_reach is not None:
+        aid, (ar, ac), _ = served_by
+        d = np.hypot(rr - ar, cc - ac)
+        within = d - robot.radius_cells <= arm_reach + 1e-9
+        if not within.any():
+            raise PlanInputError(
+                f"arm {aid}: no free cell of zone {space.label(zone)} ({zone}) lies within its "
+                f"reach ({arm_reach * resolution:g} m from its base {[ar, ac]}) for robot "
+                f"{robot.spec.id} (footprint {robot.spec.radius_m:g} m)",
+                source=zone,
+            )
+        rr, cc, d = rr[within], cc[within], d[within]
+        best = np.lexsort(((rr - sr) ** 2 + (cc - sc) ** 2, d))[0]
+        return (int(rr[best]), int(cc[best]))
+    if served_by is not None:
+        logger.warning("arm %s: no intero:reach in the store; hand-over next to it", served_by[0])
     if cells[sr, sc] and (not final or (sr, sc) not in avoid):
         return (sr, sc)
     arm_here = [
         (ar, ac) for _a, (ar, ac), _r in arms if cells[ar, ac] or space.zone_mask(zone)[ar, ac]
     ]
+    if served_by is not None:
+        arm_here = [served_by[1]]
     if arm_here:
         ar, ac = arm_here[0]
         d2 = (rr - ar) ** 2 + (cc - ac) ** 2
@@ -308,8 +383,10 @@ def _build_itinerary(
     space: TaskSpace | None,
     passable: BoolGrid,
     arms: list[tuple[str, Cell, float]],
+    reach: Mapping[str, float],
     final_goals: list[Cell],
     opts: PlanOptions,
+    resolution: float,
 ) -> None:
     spec = robot.spec
     if spec.task is None:
@@ -327,7 +404,18 @@ def _build_itinerary(
         if task.to_zone is None:
             goal = spec.start  # e.g. clearing a pathway with nowhere named: back to the start
         else:
-            goal = _zone_goal(robot, task.to_zone, space, passable, arms, final_goals, final=last)
+            goal = _zone_goal(
+                robot,
+                task.to_zone,
+                space,
+                passable,
+                arms,
+                final_goals,
+                final=last,
+                served_by=_serving_arm(task, space, arms),
+                reach=reach,
+                resolution=resolution,
+            )
         handover = next(
             (
                 h

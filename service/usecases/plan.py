@@ -172,6 +172,7 @@ def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
             task_space=problem.task_space,
             speed_limit=problem.speed_limit,
             options=options,
+            arm_reach=problem.arm_reach,
         )
         knowledge = KnowledgeState(used=True, store_state=store().state_token())
     else:

@@ -17,6 +17,7 @@ from planner.errors import UnsatisfiedPreconditionError
 from planner.plan import Plan
 from planner.site import RobotPlanSet, RobotSpec, load_site_problem
 from planner.tasks import plan_site_robots
+from planner.validate_plan import StaticBody, document_conflicts
 from service.commands.plan import run
 from service.context import CliContext
 from service.errors import EXIT_NO_PLAN, exit_code
@@ -65,6 +66,7 @@ def _plan(store: OxigraphStore) -> RobotPlanSet:
         resolution=problem.resolution,
         task_space=problem.task_space,
         speed_limit=problem.speed_limit,
+        arm_reach=problem.arm_reach,
     )
 
 
@@ -237,8 +239,17 @@ def test_cli_prints_the_plan_document(store: OxigraphStore) -> None:
     amr2 = next(r for r in data["robots"] if r["id"] == "amr2")
     assert any(S + "eastPathwayClearedByAmr1" in w["reason"] for w in amr2["waits"])
     assert any(w.get("precondition") == S + "eastPathwayClearedByAmr1" for w in amr2["waits"])
+    # planned in continuous time (SIPP, with the store's accelerations): the independent
+    # validator checks the document at every instant, the arm standing as a static body
+    doc = Plan.from_json(data)
+    problem = load_site_problem(store, SITE)
+    arm = problem.task_space.robots[S + "panda1"]
+    assert arm.start is not None and arm.radius_m is not None
+    static = [StaticBody("panda1", arm.start, arm.radius_m)]
+    assert document_conflicts(doc, problem.passable, static=static) == []
+    assert any(t % 0.25 > 1e-6 for r in data["robots"] for t in r["times"])
     # the plan is the input of the twin's simulate-control
-    paths = {p.robot: p for p in Plan.from_json(data).robots}
+    paths = {p.robot: p for p in doc.robots}
     assert set(paths) == {"amr1", "amr2"}
     assert any(w.precondition == S + "eastPathwayClearedByAmr1" for w in paths["amr2"].waits)
 

@@ -1,0 +1,251 @@
+"""Safe-interval path planning (planner.sipp) and the site planner on it: exact safe intervals and
+move conflicts, waits no longer than needed, the hand-over in continuous time (validated at every
+instant), planned times close to the acceleration profile, and the hand-over cell in the arm's
+reach."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from kg import IRI, OxigraphStore, literal
+from ontology.namespaces import INTERO
+from planner.errors import PlanInputError
+from planner.knowledge import cell_speeds, traversal_times
+from planner.sipp import Reservations, SippSearch, _edge_conflict, motion_model
+from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec, load_site_problem
+from planner.tasks import plan_site_robots
+from planner.validate_plan import separation_conflicts
+from service.errors import EXIT_INPUT, exit_code
+from tests.planner.site_checks import site_conflicts, site_document
+from tests.planner.test_mapf_handover import ROBOTS, SITE, _store, read_robots
+
+S = "https://example.org/site/riverside#"
+
+
+# -- the geometry -------------------------------------------------------------------------------
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    u=st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    k=st.sampled_from([(0, 1), (1, 0), (1, 1), (-1, 1)]),
+    d=st.floats(0.3, 3.0),
+    q0=st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    w=st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
+    s0=st.floats(-2, 4),
+    span=st.floats(0.1, 4),
+    r=st.floats(0.2, 1.5),
+)
+def test_move_conflicts_are_exact(
+    u: tuple[float, float],
+    k: tuple[int, int],
+    d: float,
+    q0: tuple[float, float],
+    w: tuple[float, float],
+    s0: float,
+    span: float,
+    r: float,
+) -> None:
+    pu, a = np.array(u), np.array(k, dtype=float) / d
+    pq, vw = np.array(q0), np.array(w)
+    s1 = s0 + span
+    bad = _edge_conflict(pu, a, d, s0, s1, pq, vw, r * r)
+
+    def closest(tau: float) -> float:
+        lo, hi = max(tau, s0), min(tau + d, s1)
+        if lo > hi:
+            return math.inf
+        t = np.linspace(lo, hi, 4001)
+        p = pu + a * (t - tau)[:, None]
+        q = pq + vw * (t - s0)[:, None]
+        return float(np.min(np.hypot(*(p - q).T)))
+
+    for tau in np.linspace(s0 - d - 1, s1 + 1, 61):
+        inside = bad is not None and bad[0] + 1e-6 < tau < bad[1] - 1e-6
+        outside = bad is None or tau < bad[0] - 1e-6 or tau > bad[1] + 1e-6
+        if inside:
+            assert closest(tau) < r + 1e-3
+        elif outside:
+            assert closest(tau) >= r - 1e-3
+
+
+def test_safe_intervals_of_a_crossed_cell() -> None:
+    # a robot drives along row 0 at one cell a second, from column 0 at 0 s to 4 at 4 s; with
+    # 0.5 + 0.5 cells of separation it is too close to (0, 2) while |column - 2| < 1: 1 s to 3 s
+    res = Reservations()
+    res.add("a", np.array([0.0, 4.0]), np.array([[0.0, 0.0], [0.0, 4.0]]), 0.5)
+    free = np.ones((3, 5), dtype=bool)
+    search = SippSearch(motion_model(free), res, 0.5)
+    ivs = search.intervals(2)
+    assert [(s.start, s.end) for s in ivs] == [
+        (0.0, pytest.approx(1.0)),
+        (pytest.approx(3.0), math.inf),
+    ]
+    # (0, 4) is where it parks: safe only until it comes within one cell, at 3 s
+    assert [(s.start, s.end) for s in search.intervals(4)] == [(0.0, pytest.approx(3.0))]
+
+
+# -- waits in continuous time -------------------------------------------------------------------
+
+
+def _crossing() -> tuple[np.ndarray, list[RobotSpec]]:
+    free = np.zeros((5, 5), dtype=bool)
+    free[2, :] = True
+    free[:, 2] = True
+    robots = [
+        RobotSpec("a", (2, 0), goal=(2, 4), radius_m=0.35),
+        RobotSpec("b", (0, 2), goal=(4, 2), radius_m=0.35),
+    ]
+    return free, robots
+
+
+def test_a_wait_lasts_as_long_as_the_other_robot_needs() -> None:
+    free, robots = _crossing()
+    plan = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
+    assert site_conflicts(plan, free, 0.75, connectivity=4) == []
+    (wait,) = plan.plan("b").waits
+    assert wait.robot == "a"
+    # b leaves as soon as its whole move keeps 0.7 m from a at every instant: not on a tick
+    assert min(abs(wait.end / plan.tick_s - k) for k in range(40)) > 1e-3
+    doc = site_document(plan, free, 0.75)
+    # tight: a millimetre more separation and the same plan conflicts
+    assert separation_conflicts(doc) == []
+    assert separation_conflicts(doc, margin_m=0.001) != []
+
+
+def test_the_tick_search_waits_longer() -> None:
+    free, robots = _crossing()
+    sipp = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
+    ticks = plan_site_robots(
+        free, robots, resolution=0.75, options=PlanOptions(connectivity=4, search="ticks")
+    )
+    assert sipp.plan("b").arrival_s < ticks.plan("b").arrival_s
+    assert sipp.makespan < ticks.makespan
+
+
+# -- the hand-over ------------------------------------------------------------------------------
+
+
+def _handover(search: str, *, accel: float | None = 1.0) -> tuple[RobotPlanSet, object]:
+    store = _store()
+    problem = load_site_problem(store, SITE)
+    specs = [dataclasses.replace(r, acceleration=accel) for r in read_robots(ROBOTS)]
+    plan = plan_site_robots(
+        problem.passable,
+        specs,
+        resolution=problem.resolution,
+        task_space=problem.task_space,
+        speed_limit=problem.speed_limit,
+        arm_reach=problem.arm_reach,
+        options=PlanOptions(search=search),  # type: ignore[arg-type]
+    )
+    return plan, problem
+
+
+def _profile_arrival(r: RobotPlan, speeds: np.ndarray, resolution: float) -> float:
+    """When a robot following the trapezoidal profile (at rest at every wait) arrives."""
+    t = 0.0
+    k = 0
+    n = len(r.cells)
+    while k < n - 1:
+        leave = max(
+            [w.end for w in r.waits if w.at == r.cells[k] and r.times_s[k] - 1e-6 <= w.start] + [t]
+        )
+        m = k + 1
+        while m < n - 1 and not any(
+            w.at == r.cells[m] and abs(w.start - r.times_s[m]) < 1e-6 for w in r.waits
+        ):
+            m += 1
+        times = traversal_times(np.array(r.cells[k : m + 1]), speeds, resolution, acceleration=1.0)
+        t = leave + float(times[-1])
+        k = m
+    return t
+
+
+@pytest.fixture(scope="module")
+def handover_plans() -> tuple[RobotPlanSet, RobotPlanSet, object]:
+    sipp, problem = _handover("sipp")
+    ticks, _ = _handover("ticks")
+    return sipp, ticks, problem
+
+
+def test_the_handover_on_sipp_passes_the_validator_at_every_instant(
+    handover_plans: tuple[RobotPlanSet, RobotPlanSet, object],
+) -> None:
+    sipp, ticks, problem = handover_plans
+    assert site_conflicts(sipp, problem.passable, problem.resolution) == []  # type: ignore[attr-defined]
+    # the waits keep their causes
+    amr2 = sipp.plan("amr2")
+    assert any(w.precondition == S + "eastPathwayClearedByAmr1" for w in amr2.waits)
+    assert any(w.task == S + "handoverTiles" and "panda1" in w.reason for w in amr2.waits)
+    # continuous time: arrivals are not tick multiples, and no later than the tick plan's
+    assert sipp.makespan < ticks.makespan
+    assert sipp.makespan / sipp.tick_s % 1 > 1e-6
+
+
+def test_planned_arrivals_match_the_acceleration_profile(
+    handover_plans: tuple[RobotPlanSet, RobotPlanSet, object],
+) -> None:
+    sipp, ticks, problem = handover_plans
+    speeds = cell_speeds(problem.speed_limit, problem.passable.shape, 1.0)  # type: ignore[attr-defined]
+    res = problem.resolution  # type: ignore[attr-defined]
+    for rid in ("amr1", "amr2"):
+        s, t = sipp.plan(rid), ticks.plan(rid)
+        err_sipp = abs(s.arrival_s - _profile_arrival(s, speeds, res))
+        err_ticks = abs(t.arrival_s - _profile_arrival(t, speeds, res))
+        assert err_sipp < 0.6, (rid, err_sipp)
+        assert err_sipp < err_ticks / 2, (rid, err_sipp, err_ticks)
+
+
+# -- the hand-over cell -------------------------------------------------------------------------
+
+
+def _set_reach(store: OxigraphStore, metres: float) -> None:
+    store.update(
+        "DELETE { $arm $p ?old } INSERT { $arm $p $new } WHERE { $arm $p ?old }",
+        {"arm": IRI(S + "panda1"), "p": IRI(INTERO.reach), "new": literal(metres)},
+    )
+
+
+def _plan_store(store: OxigraphStore) -> RobotPlanSet:
+    problem = load_site_problem(store, SITE)
+    return plan_site_robots(
+        problem.passable,
+        read_robots(ROBOTS),
+        resolution=problem.resolution,
+        task_space=problem.task_space,
+        speed_limit=problem.speed_limit,
+        arm_reach=problem.arm_reach,
+    )
+
+
+def test_the_handover_cell_is_within_the_arms_reach() -> None:
+    store = _store()
+    problem = load_site_problem(store, SITE)
+    assert problem.arm_reach == {S + "panda1": 0.855}
+    plan = _plan_store(store)
+    arm = next(c for a, c, _ in plan.static if a == "panda1")
+    for rid, task in (("amr1", S + "deliverTiles"), ("amr2", S + "handoverTiles")):
+        r = plan.plan(rid)
+        cell = next(w.at for w in r.waits if w.task == task)
+        # the arm reaches the robot's deck: its centre less its footprint within 0.855 m
+        gap = math.dist(cell, arm) * problem.resolution - 0.35
+        assert gap <= 0.855, (rid, cell, gap)
+        # and the footprints keep apart (0.35 m + the arm's 0.4 m)
+        assert math.dist(cell, arm) * problem.resolution >= 0.75
+
+
+def test_an_arm_that_reaches_no_free_cell_is_named() -> None:
+    store = _store()
+    _set_reach(store, 0.3)  # 0.75 m between centres at the least, less 0.35 m: 0.4 m needed
+    with pytest.raises(PlanInputError) as info:
+        _plan_store(store)
+    assert "panda1" in str(info.value) and "workspace" in str(info.value)
+    assert "0.3 m" in str(info.value)
+    assert exit_code(info.value) == EXIT_INPUT
