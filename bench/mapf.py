@@ -31,7 +31,19 @@ same instances, and the lower bound (the sum of the agents' BFS distances). Ever
 solution is checked by ``planner.validate_plan``. Times and costs are medians of
 ``--repeats`` runs (seeds 0, 1, ...).
 
-Run: ``.venv/bin/python bench/mapf.py [--suites pp,lacam] [--connectivity 8]
+Site suite (``--suites site``): the site planner (:mod:`planner.tasks`) with its default
+continuous-time SIPP search (:mod:`planner.sipp`) against its tick search (``PlanOptions(search=
+"ticks")``, a space-time grid of 0.25 s ticks) on the same requests: the hand-over of
+``examples/handover`` (the riverside site of ``examples/site``, two AMRs with footprints, four
+preconditions, the Panda arm) and a generated 120 x 120 site (0.5 m cells, seeded rectangles of
+obstacles and 0.3 m/s zones, ``--site-robots`` robots of 0.3 m footprint at 1 m/s, 1 m/s^2, to
+seeded goals). Per search: planning time (median of ``--repeats``), makespan and sum of arrival
+times (s), the independent validator's conflicts (``planner.validate_plan.document_conflicts``:
+paths and continuous-time separation of the plan document, the arm as a static body) and the
+largest gap between a robot's planned arrival and the one its acceleration profile gives
+(``planner.knowledge.traversal_times``, at rest at every wait).
+
+Run: ``.venv/bin/python bench/mapf.py [--suites pp,lacam,site] [--connectivity 8]
 [--agents 2,5,10,20,30,40,50] [--lacam-agents 20,50,100,200,300,400]``.
 """
 
@@ -46,6 +58,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numba
 import numpy as np
@@ -53,15 +66,28 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from kg.grid import GridFrame  # noqa: E402
 from kg.gridmap import load_map  # noqa: E402
+from kg.trajectory import RobotParams  # noqa: E402
 from planner._lacam_kernels import bfs_distances  # noqa: E402
-from planner.errors import MapfUnsolvedError  # noqa: E402
+from planner.errors import MapfUnsolvedError, PlanningError  # noqa: E402
+from planner.footprint import inflate  # noqa: E402
+from planner.knowledge import cell_speeds, traversal_times  # noqa: E402
 from planner.lacam import lacam_graph, run_lacam  # noqa: E402
 from planner.lacam import warm_up as lacam_warm_up  # noqa: E402
 from planner.mapf import independent_paths, solve_mapf  # noqa: E402
+from planner.plan import MapRef  # noqa: E402
 from planner.scenario import read_scenario  # noqa: E402
+from planner.site import PlanOptions, RobotPlan, RobotSpec, load_site_problem  # noqa: E402
 from planner.spacetime import warm_up  # noqa: E402
-from planner.validate_plan import plan_conflicts  # noqa: E402
+from planner.tasks import plan_site_robots  # noqa: E402
+from planner.validate_plan import (  # noqa: E402
+    StaticBody,
+    document_conflicts,
+    plan_conflicts,
+)
+from service.schemas import load_model  # noqa: E402
+from service.schemas.robots import RobotsFile  # noqa: E402
 
 DATA = ROOT / ".." / "shared" / "data" / "movingai"
 PEER = ROOT / ".." / "shared" / "peers" / "lacam3"
@@ -200,7 +226,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--cbs-max", type=int, default=10, help="also run CBS (optimal SoC) up to this many agents"
     )
-    ap.add_argument("--suites", default="pp,lacam", help="pp (with CBS), lacam (vs LaCAM3)")
+    ap.add_argument(
+        "--suites",
+        default="pp,lacam,site",
+        help="pp (with CBS), lacam (vs LaCAM3), site (SIPP vs the tick search)",
+    )
+    ap.add_argument("--site-robots", type=int, default=12)
     ap.add_argument("--lacam-agents", default="20,50,100,200,300,400")
     ap.add_argument("--lacam-maps", default="random-32-32-20,den520d")
     ap.add_argument("--lacam3-limit", type=float, default=1.0)
@@ -210,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
         pp_suite(args)
     if "lacam" in args.suites:
         lacam_suite(args)
+    if "site" in args.suites:
+        site_suite(args)
     return 0
 
 
@@ -508,6 +541,170 @@ def lacam_row(
         f"{(f'{_median(soc_nf):.0f}' if soc_nf else 'none'):>13} | {pp:>7} {pp_s:>6} "
         f"{cbs:>7} | {lower:>6}"
     )
+
+
+# -- site suite: SIPP against the tick search -------------------------------------------------
+
+
+def _profile_arrival(r: RobotPlan, speeds: np.ndarray, resolution: float, accel: float) -> float:
+    """When a robot following its trapezoidal profile (at rest at every wait) arrives."""
+    t = 0.0
+    k = 0
+    n = len(r.cells)
+    while k < n - 1:
+        leave = max(
+            [w.end for w in r.waits if w.at == r.cells[k] and r.times_s[k] - 1e-6 <= w.start] + [t]
+        )
+        m = k + 1
+        while m < n - 1 and not any(
+            w.at == r.cells[m] and abs(w.start - r.times_s[m]) < 1e-6 for w in r.waits
+        ):
+            m += 1
+        cells = np.array(r.cells[k : m + 1])
+        t = leave + float(traversal_times(cells, speeds, resolution, acceleration=accel)[-1])
+        k = m
+    return t
+
+
+def generated_site(seed: int, size: int = 120) -> tuple[np.ndarray, np.ndarray]:
+    """``(passable, speed_limit)``: seeded obstacle rectangles and 0.3 m/s zones."""
+    rng = np.random.default_rng(seed)
+    free = np.ones((size, size), dtype=bool)
+    for _ in range(size // 4):
+        r, c = rng.integers(0, size - 8, 2)
+        h, w = rng.integers(2, 9, 2)
+        free[r : r + h, c : c + w] = False
+    limit = np.full((size, size), np.inf)
+    for _ in range(size // 20):
+        r, c = rng.integers(0, size - 20, 2)
+        limit[r : r + 20, c : c + 12] = 0.3
+    return free, limit
+
+
+def site_requests(
+    free: np.ndarray, n: int, seed: int, radius_m: float, resolution: float
+) -> list[RobotSpec]:
+    """``n`` robots with seeded starts and goals on one component, 3 cells apart."""
+    from scipy.ndimage import label
+
+    clear = ~inflate(~free, radius_m, resolution)
+    labels, _ = label(clear)
+    biggest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
+    cells = np.argwhere(labels == biggest)
+    rng = np.random.default_rng(seed)
+    chosen: list[tuple[int, int]] = []
+    for i in rng.permutation(len(cells)):
+        cell = (int(cells[i][0]), int(cells[i][1]))
+        if all(max(abs(cell[0] - o[0]), abs(cell[1] - o[1])) >= 3 for o in chosen):
+            chosen.append(cell)
+        if len(chosen) == 2 * n:
+            break
+    return [
+        RobotSpec(
+            f"r{i}",
+            chosen[i],
+            goal=chosen[n + i],
+            speed=1.0,
+            radius_m=radius_m,
+            acceleration=1.0,
+        )
+        for i in range(n)
+    ]
+
+
+def site_suite(args: argparse.Namespace) -> None:
+    from kg import OxigraphStore
+    from kg.robots import robot_params
+
+    print(
+        f"site suite: python {platform.python_version()}, numpy {np.__version__}, numba "
+        f"{numba.__version__}; SIPP (continuous time) vs the tick search (0.25 s ticks); "
+        f"times = median of {args.repeats} runs"
+    )
+    cases: list[tuple[str, dict[str, Any], list[RobotSpec], list[StaticBody]]] = []
+    store = OxigraphStore()
+    for f in sorted((ROOT / "examples" / "site").glob("*.ttl")):
+        store.load(f)
+    site = "https://example.org/site/riverside#riverside"
+    problem = load_site_problem(store, site)
+    robots = load_model(RobotsFile, ROOT / "examples" / "handover" / "robots.json").robots
+    params = robot_params(store, [r.id for r in robots])
+    specs = [
+        RobotSpec(
+            r.id,
+            r.start,
+            task=r.task,
+            speed=r.speed or params[r.id].max_speed,
+            radius_m=r.radius_m if r.radius_m is not None else params[r.id].footprint_radius,
+            acceleration=params[r.id].max_acceleration,
+        )
+        for r in robots
+    ]
+    arms = [
+        StaticBody(info.robot_id, info.start, info.radius_m or 0.0)
+        for info in problem.task_space.robots.values()
+        if info.is_arm and info.start is not None
+    ]
+    kwargs: dict[str, Any] = {
+        "passable": problem.passable,
+        "resolution": problem.resolution,
+        "task_space": problem.task_space,
+        "speed_limit": problem.speed_limit,
+        "arm_reach": problem.arm_reach,
+    }
+    cases.append(("handover (riverside)", kwargs, specs, arms))
+    free, limit = generated_site(seed=7)
+    gen = site_requests(free, args.site_robots, seed=7, radius_m=0.3, resolution=0.5)
+    kwargs = {"passable": free, "resolution": 0.5, "speed_limit": limit}
+    cases.append((f"generated 120x120, {len(gen)} robots", kwargs, gen, []))
+    header = (
+        f"{'site':<30} {'search':<6} {'plan s':>8} {'makespan s':>10} {'sum arr. s':>10} "
+        f"{'conflicts':>9} {'|planned-profile| max s':>23}"
+    )
+    print(header)
+    print("-" * len(header))
+    for name, kw, reqs, static in cases:
+        passable = kw["passable"]
+        rows, cols = passable.shape
+        frame = GridFrame(rows=rows, cols=cols, resolution=kw["resolution"])
+        speeds = cell_speeds(kw.get("speed_limit"), passable.shape, 1.0)
+        for search in ("sipp", "ticks"):
+            times: list[float] = []
+            result = None
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                try:
+                    result = plan_site_robots(
+                        kw["passable"],
+                        reqs,
+                        resolution=kw["resolution"],
+                        task_space=kw.get("task_space"),
+                        speed_limit=kw.get("speed_limit"),
+                        arm_reach=kw.get("arm_reach"),
+                        options=PlanOptions(search=search, time_limit=120.0),  # type: ignore[arg-type]
+                    )
+                except PlanningError as exc:
+                    print(f"{name:<30} {search:<6} failed: {exc}")
+                    result = None
+                    break
+                times.append(time.perf_counter() - t0)
+            if result is None:
+                continue
+            rp = {
+                r.id: RobotParams(id=r.id, footprint_radius=r.radius_m, max_speed=r.speed)
+                for r in reqs
+            }
+            doc = result.to_plan(frame=frame, map_ref=MapRef(), params=rp)
+            bad = document_conflicts(doc, passable, static=static)
+            gap = max(
+                abs(r.arrival_s - _profile_arrival(r, speeds, kw["resolution"], 1.0))
+                for r in result.robots
+            )
+            print(
+                f"{name:<30} {search:<6} {_median(times):>8.3f} {result.makespan:>10.2f} "
+                f"{result.sum_of_costs:>10.2f} {len(bad):>9} {gap:>23.2f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -61,8 +61,13 @@ def test_crossing_runs_at_the_plans_map_speed_and_timing(
     assert summary["resolution_m"] == 1.0 and summary["grid"] == [20, 20]
     for r in summary["robots"]:
         p = by_id[r["id"]]
-        assert r["length_m"] == pytest.approx(19.0)  # not 9.5 m on 0.5 m cells
-        assert r["planned_length_m"] == pytest.approx(19.0)
+        # 19 m straight (not 9.5 m on 0.5 m cells); SIPP may sidestep diagonally (19.83 m)
+        # where that is faster than waiting for the other robot
+        assert r["planned_length_m"] in (
+            pytest.approx(19.0),
+            pytest.approx(19.0 + 2 * (2**0.5 - 1), abs=1e-3),
+        )
+        assert r["length_m"] == pytest.approx(r["planned_length_m"])
         assert 0.0 < r["max_speed_mps"] <= SPEED + 1e-9  # the plan's speed, not 1.0 m/s
         assert r["footprint_radius_m"] == RADIUS
         # every stop costs at most one full deceleration and acceleration more than planned
