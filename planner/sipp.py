@@ -41,6 +41,7 @@ __all__ = [
     "SippPath",
     "SippSearch",
     "motion_model",
+    "warm_up",
 ]
 
 import bisect
@@ -54,6 +55,7 @@ import numpy.typing as npt
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from planner import _sipp_kernels as kern
 from planner.spacetime import DIRECTIONS
 
 logger = logging.getLogger(__name__)
@@ -194,6 +196,7 @@ class Reservations:
     radius: list[float] = field(default_factory=list)
     owner: list[str] = field(default_factory=list)
     _arrays: tuple[FloatArray, ...] | None = None
+    _index: dict[float, tuple[int, dict[tuple[int, int], list[int]]]] = field(default_factory=dict)
 
     def add(self, owner: str, times: FloatArray, points: FloatArray, radius: float) -> None:
         """A robot at ``points[i]`` at ``times[i]``, linear between, parked after the last."""
@@ -240,6 +243,27 @@ class Reservations:
             self._arrays = (t0, t1, p0, w, rad, np.minimum(p0, p1), np.maximum(p0, p1))
         return self._arrays
 
+    def index(self, radius: float) -> dict[tuple[int, int], list[int]]:
+        """For a robot of ``radius``: per cell, the segments that may come within the
+        separation of the robot on that cell or on any move from it (a spatial index; kept up
+        to date as robots are added)."""
+        done, cells = self._index.get(radius, (0, {}))
+        n = len(self.t0)
+        if done < n:
+            _t0, _t1, _p0, _w, rad, lo, hi = self.arrays()
+            # a move from a cell stays within 1.5 cells of it
+            reach = rad[done:] + radius + 1.5
+            r_lo = np.ceil(lo[done:, 0] - reach).astype(np.int64)
+            r_hi = np.floor(hi[done:, 0] + reach).astype(np.int64)
+            c_lo = np.ceil(lo[done:, 1] - reach).astype(np.int64)
+            c_hi = np.floor(hi[done:, 1] + reach).astype(np.int64)
+            for j in range(n - done):
+                for r in range(int(r_lo[j]), int(r_hi[j]) + 1):
+                    for c in range(int(c_lo[j]), int(c_hi[j]) + 1):
+                        cells.setdefault((r, c), []).append(done + j)
+            self._index[radius] = (n, cells)
+        return cells
+
     def near(self, cells: list[tuple[int, int]], radius: float) -> set[str]:
         """Owners of segments that come within the separation of any of ``cells``."""
         if not self.t0:
@@ -255,27 +279,6 @@ class Reservations:
         return out
 
 
-def _quad_below(m: FloatArray, n: FloatArray, r2: float) -> tuple[float, float] | None:
-    """The open interval of ``x`` where ``|m + n x|^2 < r2``, or ``None``."""
-    a = float(n @ n)
-    b = 2.0 * float(m @ n)
-    c = float(m @ m) - r2
-    if a <= 1e-18:
-        return (-INF, INF) if c < 0 else None
-    disc = b * b - 4.0 * a * c
-    if disc <= 0:
-        return None
-    s = math.sqrt(disc)
-    return ((-b - s) / (2.0 * a), (-b + s) / (2.0 * a))
-
-
-def _clip(iv: tuple[float, float] | None, lo: float, hi: float) -> tuple[float, float] | None:
-    if iv is None:
-        return None
-    a, b = max(iv[0], lo), min(iv[1], hi)
-    return (a, b) if a <= b else None
-
-
 def _edge_conflict(
     u: FloatArray,
     a: FloatArray,
@@ -289,36 +292,11 @@ def _edge_conflict(
     """Departure times ``tau`` at which a move ``p(t) = u + a (t - tau)``, ``tau <= t <= tau + d``,
     comes closer than ``sqrt(r2)`` to the segment ``q(t) = q0 + w (t - s0)``, ``s0 <= t <= s1``:
     one interval (the projection of a convex set), or ``None``."""
-    if not math.isfinite(s1):
-        # a parked robot: too close iff some point of the move is, once the robot is there
-        inside = _clip(_quad_below(u - q0, a, r2), 0.0, d)
-        return None if inside is None else (s0 - inside[1], INF)
-    k = u - q0 + w * s0
-    b = a - w
-    found: list[float] = []
-    # the four edges of the region  tau <= t <= tau + d,  s0 <= t <= s1
-    for m, n, lo, hi in (
-        (k, -w, s0, s1),  # t = tau
-        (k + b * d, -w, s0 - d, s1 - d),  # t = tau + d
-        (k + b * s0, -a, s0 - d, s0),  # t = s0
-        (k + b * s1, -a, s1 - d, s1),  # t = s1
-    ):
-        iv = _clip(_quad_below(m, n, r2), lo, hi)
-        if iv is not None:
-            found.extend(iv)
-    # points inside the region where the closeness boundary is tangent to a constant tau
-    bb = float(b @ b)
-    cross_ab = float(a[0] * b[1] - a[1] * b[0])
-    if bb > 1e-18 and abs(cross_ab) > 1e-12:
-        cross_kb = float(k[0] * b[1] - k[1] * b[0])
-        rb = math.sqrt(r2 * bb)
-        for tau in ((cross_kb - rb) / cross_ab, (cross_kb + rb) / cross_ab):
-            t_star = -float((k - a * tau) @ b) / bb
-            if max(tau, s0) <= t_star <= min(tau + d, s1):
-                found.append(tau)
-    if not found:
-        return None
-    return (min(found), max(found))
+    lo, hi, ok = kern.edge_conflict(
+        float(u[0]), float(u[1]), float(a[0]), float(a[1]), d, s0, s1,
+        float(q0[0]), float(q0[1]), float(w[0]), float(w[1]), r2,
+    )  # fmt: skip
+    return (float(lo), float(hi)) if ok else None
 
 
 def _merge(ivs: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -371,8 +349,10 @@ class SippSearch:
         self._intervals: dict[int, list[SafeInterval]] = {}
         self._starts: dict[int, list[float]] = {}
         self._edges: dict[tuple[int, int, float], list[tuple[float, float]]] = {}
-        arr = reservations.arrays() if reservations.t0 else None
-        self._arr = arr
+        self._arr = reservations.arrays() if reservations.t0 else None
+        self._cols = model.shape[1]
+        self._index = reservations.index(radius) if reservations.t0 else {}
+        self._cand: dict[int, IntArray] = {}
 
     # -- safe intervals --------------------------------------------------------------------------
 
@@ -381,21 +361,15 @@ class SippSearch:
         got = self._intervals.get(cell)
         if got is not None:
             return got
-        r, c = self.model.rc(cell)
+        r, c = divmod(cell, self._cols)
         unsafe: list[tuple[float, float]] = []
-        if self._arr is not None:
-            t0, t1, p0, w, rad, lo, hi = self._arr
-            sep = rad + self.radius + _SEP_MARGIN
-            gap = np.hypot(
-                np.maximum(0, np.maximum(lo[:, 0] - r, r - hi[:, 0])),
-                np.maximum(0, np.maximum(lo[:, 1] - c, c - hi[:, 1])),
+        cand = self._candidates(cell, r, c)
+        if self._arr is not None and len(cand):
+            t0, t1, p0, w, rad, _lo, _hi = self._arr
+            found = kern.cell_unsafe(
+                cand, t0, t1, p0, w, rad, self.radius + _SEP_MARGIN, float(r), float(c)
             )
-            here = np.array([r, c], dtype=np.float64)
-            for i in np.flatnonzero(gap < sep):
-                span = t1[i] - t0[i]
-                iv = _clip(_quad_below(p0[i] - here, w[i], sep[i] ** 2), 0.0, span)
-                if iv is not None:
-                    unsafe.append((t0[i] + iv[0], t0[i] + iv[1]))
+            unsafe = [(float(a), float(b)) for a, b in found]
         free: list[tuple[float, float]] = []
         t = 0.0
         for a, b in _merge(unsafe):
@@ -427,6 +401,13 @@ class SippSearch:
             return k
         return -1
 
+    def _candidates(self, cell: int, r: int, c: int) -> IntArray:
+        got = self._cand.get(cell)
+        if got is None:
+            got = np.array(self._index.get((r, c), ()), dtype=np.int32)
+            self._cand[cell] = got
+        return got
+
     # -- moves ----------------------------------------------------------------------------------
 
     def _edge_bad(self, u: int, k: int, d: float) -> list[tuple[float, float]]:
@@ -435,23 +416,28 @@ class SippSearch:
         if got is not None:
             return got
         out: list[tuple[float, float]] = []
-        if self._arr is not None:
+        ur, uc = divmod(u, self._cols)
+        cand = self._candidates(u, ur, uc)
+        if self._arr is not None and len(cand):
             t0, t1, p0, w, rad, lo, hi = self._arr
-            ur, uc = self.model.rc(u)
             vr, vc = ur + int(_DR[k]), uc + int(_DC[k])
-            sep = rad + self.radius + _SEP_MARGIN
-            elo = (min(ur, vr), min(uc, vc))
-            ehi = (max(ur, vr), max(uc, vc))
-            gap = np.hypot(
-                np.maximum(0, np.maximum(lo[:, 0] - ehi[0], elo[0] - hi[:, 0])),
-                np.maximum(0, np.maximum(lo[:, 1] - ehi[1], elo[1] - hi[:, 1])),
+            found = kern.edge_bad(
+                cand,
+                t0,
+                t1,
+                p0,
+                w,
+                rad,
+                lo,
+                hi,
+                self.radius + _SEP_MARGIN,
+                float(ur),
+                float(uc),
+                float(vr),
+                float(vc),
+                d,
             )
-            pu = np.array([ur, uc], dtype=np.float64)
-            vel = np.array([vr - ur, vc - uc], dtype=np.float64) / d
-            for i in np.flatnonzero(gap < sep):
-                iv = _edge_conflict(pu, vel, d, t0[i], t1[i], p0[i], w[i], sep[i] ** 2)
-                if iv is not None:
-                    out.append(iv)
+            out = [(float(a), float(b)) for a, b in found]
         merged = _merge(out)
         self._edges[key] = merged
         return merged
@@ -611,3 +597,18 @@ class SippSearch:
             heading=n_head[idx],
             expansions=expansions,
         )
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile the numba kernels (cached on disk) on a tiny problem."""
+    global _warm
+    if _warm:
+        return
+    res = Reservations()
+    res.add("a", np.array([0.0, 2.0]), np.array([[0.0, 0.0], [0.0, 2.0]]), 0.4)
+    search = SippSearch(motion_model(np.ones((3, 3), dtype=bool)), res, 0.4)
+    search.search((2, 0), (0, 2), t_start=0.0)
+    _warm = True

@@ -58,6 +58,7 @@ from planner.gates import (
 )
 from planner.plan import Wait
 from planner.sipp import REST, Reservations, SippPath, SippSearch, motion_model
+from planner.sipp import warm_up as sipp_warm_up
 from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec
 from planner.spacetime import (
     FOREVER,
@@ -131,9 +132,11 @@ def plan_site_robots(
         When a start, goal or task is unusable, or no conflict-free plan is found within the
         limits (:class:`planner.mapf.MapfUnsolvedError` naming the robots).
     """
-    warm_up()
-    t_begin = time.perf_counter()
     opts = options or PlanOptions()
+    warm_up()
+    if opts.search == "sipp":
+        sipp_warm_up()
+    t_begin = time.perf_counter()
     passable = np.asarray(passable, dtype=bool)
     if not robots:
         raise PlanInputError("no robots to plan")

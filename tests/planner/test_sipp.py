@@ -20,7 +20,7 @@ from planner.knowledge import cell_speeds, traversal_times
 from planner.sipp import Reservations, SippSearch, _edge_conflict, motion_model
 from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec, load_site_problem
 from planner.tasks import plan_site_robots
-from planner.validate_plan import separation_conflicts
+from planner.validate_plan import plan_conflicts, separation_conflicts
 from service.errors import EXIT_INPUT, exit_code
 from tests.planner.site_checks import site_conflicts, site_document
 from tests.planner.test_mapf_handover import ROBOTS, SITE, _store, read_robots
@@ -249,3 +249,22 @@ def test_an_arm_that_reaches_no_free_cell_is_named() -> None:
     assert "panda1" in str(info.value) and "workspace" in str(info.value)
     assert "0.3 m" in str(info.value)
     assert exit_code(info.value) == EXIT_INPUT
+
+
+def test_the_continuous_validator_catches_what_the_tick_check_misses() -> None:
+    # two robots of 0.25 m at 0.5 m cells (1 cell apart at the least), one at 1 m/s, one at
+    # 0.5 m/s: the tick search keeps them apart at every tick and half tick, but in its plan
+    # document (straight lines between timed cells, as executors drive it) they meet between
+    free = np.ones((5, 6), dtype=bool)
+    robots = [
+        RobotSpec("r0", (1, 0), goal=(0, 3), speed=1.0, radius_m=0.25),
+        RobotSpec("r1", (0, 1), goal=(4, 3), speed=0.5, radius_m=0.25),
+    ]
+    ticks = plan_site_robots(free, robots, resolution=0.5, options=PlanOptions(search="ticks"))
+    radii = [r.radius_cells for r in ticks.robots]
+    assert plan_conflicts(free, [r.ticks for r in ticks.robots], radii=radii) == []
+    caught = site_conflicts(ticks, free, 0.5)
+    assert caught and caught[0].kind == "separation"
+    assert min(abs(caught[0].tick / ticks.tick_s - k) for k in range(0, 40)) > 0.1  # between ticks
+    sipp = plan_site_robots(free, robots, resolution=0.5)
+    assert site_conflicts(sipp, free, 0.5) == []
