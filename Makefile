@@ -11,7 +11,7 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(STAMP): $(BIN)/python pyproject.toml constraints.txt planner/_kernels.py planner/_lacam_kernels.py
+$(STAMP): $(BIN)/python pyproject.toml constraints.txt planner/_kernels.py planner/_lacam_kernels.py planner/_sipp_kernels.py
 	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0 numpy
 	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev]'
 	$(BIN)/python -m planner.warmup

@@ -86,6 +86,9 @@ def main(argv: list[str] | None = None) -> int:
     from planner import replan  # D* Lite replanning kernels (JIT-only, cached on disk)
 
     replan.warm_up()
+    from planner import sipp  # safe-interval geometry kernels (JIT-only, cached on disk)
+
+    sipp.warm_up()
     t3 = time.perf_counter()
     sys.stdout.write(
         f"planner kernels: ahead-of-time build {'done' if built else 'skipped'} "
