@@ -491,10 +491,12 @@ class SippSearch:
         n_parent: list[int] = [-1]
         n_dep: list[float] = [t_start]
         best: dict[tuple[int, int, bool], float] = {(s, i0, heading == REST): t_start}
-        heap: list[tuple[float, float, int]] = [(max(t_start + h[s], min_arrival), t_start, 0)]
+        # ties on f go to the later arrival (the deeper state), as A* on grids wants
+        heap: list[tuple[float, float, int]] = [(max(t_start + h[s], min_arrival), -t_start, 0)]
         expansions = 0
         while heap:
-            _f, t, idx = heapq.heappop(heap)
+            _f, neg_t, idx = heapq.heappop(heap)
+            t = -neg_t
             cell, iv, head = n_cell[idx], n_iv[idx], n_head[idx]
             key = (cell, iv, head == REST)
             if best.get(key, INF) < t - 1e-12:
@@ -566,7 +568,7 @@ class SippSearch:
                         n_parent.append(idx)
                         n_dep.append(tau)
                         f = max(t1 + h[nxt], min_arrival)
-                        heapq.heappush(heap, (f, t1, len(n_cell) - 1))
+                        heapq.heappush(heap, (f, -t1, len(n_cell) - 1))
         return None
 
     @staticmethod
