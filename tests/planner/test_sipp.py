@@ -6,7 +6,9 @@ reach."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +23,7 @@ from planner.sipp import Reservations, SippSearch, _edge_conflict, motion_model
 from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec, load_site_problem
 from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts, separation_conflicts
+from service.cli import main
 from service.errors import EXIT_INPUT, exit_code
 from tests.planner.site_checks import site_conflicts, site_document
 from tests.planner.test_mapf_handover import ROBOTS, SITE, _store, read_robots
@@ -268,3 +271,23 @@ def test_the_continuous_validator_catches_what_the_tick_check_misses() -> None:
     assert min(abs(caught[0].tick / ticks.tick_s - k) for k in range(0, 40)) > 0.1  # between ticks
     sipp = plan_site_robots(free, robots, resolution=0.5)
     assert site_conflicts(sipp, free, 0.5) == []
+
+
+def test_sim_handover_plans_on_sipp_and_arrives_when_planned(tmp_path: Path) -> None:
+    # `intero sim handover --robots` plans here (SIPP, the store's accelerations) and executes
+    # the plan with the kinematic twin: no collision, waits released on their causes, and the
+    # executed arrivals within 1 s of the planned ones (the tick plan: 2.6 s and 4.2 s early)
+    out = tmp_path / "run"
+    argv = ["--store", str(tmp_path / "store"), "sim", "handover", "--robots", str(ROBOTS)]
+    assert (
+        main([*argv, "--backend", "kinematic", "--out", str(out), "--no-store", "--no-plots"]) == 0
+    )
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["collisions"] == []
+    for r in summary["robots"]:
+        assert abs(r["arrival_s"] - r["planned_arrival_s"]) < 1.0, r
+        assert r["planned_arrival_s"] / 0.25 % 1 > 1e-6  # seconds, not ticks
+    amr2 = next(r for r in summary["robots"] if r["id"] == "amr2")
+    assert any(
+        w["event_driven"] and "eastPathwayClearedByAmr1" in w["cause"] for w in amr2["waits"]
+    )
