@@ -475,6 +475,27 @@ class SippSearch:
         s = m.cell(start)
         g = m.cell(goal)
         h = m.seconds_to(goal)
+        # what acceleration adds at the least: the stop at the goal (through the slowest move
+        # into it), and for a robot at rest the start (through its cell's slowest move out)
+        h_rest = h
+        if m.acceleration is not None:
+            speeds = np.where(m.durations > 0, m.speeds, np.inf)
+            h_rest = speeds.min(axis=1) / (2.0 * m.acceleration)
+            h_rest[~np.isfinite(h_rest)] = 0.0
+            if stop:
+                rows_, cols_ = m.shape
+                gr, gc = divmod(g, cols_)
+                into = [
+                    float(m.speeds[(gr - int(_DR[q])) * cols_ + gc - int(_DC[q]), q])
+                    for q in range(8)
+                    if 0 <= gr - int(_DR[q]) < rows_
+                    and 0 <= gc - int(_DC[q]) < cols_
+                    and m.durations[(gr - int(_DR[q])) * cols_ + gc - int(_DC[q]), q] > 0
+                ]
+                h = h + (min(into, default=0.0) / (2.0 * m.acceleration))
+            h[g] = 0.0
+            h_rest = h + h_rest
+            h_rest[g] = 0.0
         if not math.isfinite(h[s]):
             return None
         i0 = self.interval_at(s, t_start)
@@ -492,7 +513,8 @@ class SippSearch:
         n_dep: list[float] = [t_start]
         best: dict[tuple[int, int, bool], float] = {(s, i0, heading == REST): t_start}
         # ties on f go to the later arrival (the deeper state), as A* on grids wants
-        heap: list[tuple[float, float, int]] = [(max(t_start + h[s], min_arrival), -t_start, 0)]
+        h0 = h_rest[s] if heading == REST else h[s]
+        heap: list[tuple[float, float, int]] = [(max(t_start + h0, min_arrival), -t_start, 0)]
         expansions = 0
         while heap:
             _f, neg_t, idx = heapq.heappop(heap)
@@ -567,7 +589,8 @@ class SippSearch:
                         n_head.append(arrive_head)
                         n_parent.append(idx)
                         n_dep.append(tau)
-                        f = max(t1 + h[nxt], min_arrival)
+                        hn = h_rest[nxt] if arrive_head == REST else h[nxt]
+                        f = max(t1 + hn, min_arrival)
                         heapq.heappush(heap, (f, -t1, len(n_cell) - 1))
         return None
 
