@@ -41,7 +41,9 @@ seeded goals). Per search: planning time (median of ``--repeats``), makespan and
 times (s), the independent validator's conflicts (``planner.validate_plan.document_conflicts``:
 paths and continuous-time separation of the plan document, the arm as a static body) and the
 largest gap between a robot's planned arrival and the one its acceleration profile gives
-(``planner.knowledge.traversal_times``, at rest at every wait).
+(``planner.knowledge.traversal_times``, at rest at every wait). "sipp, no acceleration" plans the
+same robots as if speed changes took no time (the tick search's kinematics), which isolates what
+continuous time alone changes.
 
 Run: ``.venv/bin/python bench/mapf.py [--suites pp,lacam,site] [--connectivity 8]
 [--agents 2,5,10,20,30,40,50] [--lacam-agents 20,50,100,200,300,400]``.
@@ -50,6 +52,7 @@ Run: ``.venv/bin/python bench/mapf.py [--suites pp,lacam,site] [--connectivity 8
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import platform
 import shutil
 import statistics
@@ -658,7 +661,7 @@ def site_suite(args: argparse.Namespace) -> None:
     kwargs = {"passable": free, "resolution": 0.5, "speed_limit": limit}
     cases.append((f"generated 120x120, {len(gen)} robots", kwargs, gen, []))
     header = (
-        f"{'site':<30} {'search':<6} {'plan s':>8} {'makespan s':>10} {'sum arr. s':>10} "
+        f"{'site':<30} {'search':<22} {'plan s':>8} {'makespan s':>10} {'sum arr. s':>10} "
         f"{'conflicts':>9} {'|planned-profile| max s':>23}"
     )
     print(header)
@@ -668,15 +671,20 @@ def site_suite(args: argparse.Namespace) -> None:
         rows, cols = passable.shape
         frame = GridFrame(rows=rows, cols=cols, resolution=kw["resolution"])
         speeds = cell_speeds(kw.get("speed_limit"), passable.shape, 1.0)
-        for search in ("sipp", "ticks"):
+        for label, search, accel in (
+            ("sipp", "sipp", True),
+            ("sipp, no acceleration", "sipp", False),
+            ("ticks", "ticks", True),
+        ):
             times: list[float] = []
             result = None
+            specs = reqs if accel else [dataclasses.replace(r, acceleration=None) for r in reqs]
             for _ in range(args.repeats):
                 t0 = time.perf_counter()
                 try:
                     result = plan_site_robots(
                         kw["passable"],
-                        reqs,
+                        specs,
                         resolution=kw["resolution"],
                         task_space=kw.get("task_space"),
                         speed_limit=kw.get("speed_limit"),
@@ -684,7 +692,7 @@ def site_suite(args: argparse.Namespace) -> None:
                         options=PlanOptions(search=search, time_limit=120.0),  # type: ignore[arg-type]
                     )
                 except PlanningError as exc:
-                    print(f"{name:<30} {search:<6} failed: {exc}")
+                    print(f"{name:<30} {label:<22} failed: {exc}")
                     result = None
                     break
                 times.append(time.perf_counter() - t0)
@@ -701,7 +709,7 @@ def site_suite(args: argparse.Namespace) -> None:
                 for r in result.robots
             )
             print(
-                f"{name:<30} {search:<6} {_median(times):>8.3f} {result.makespan:>10.2f} "
+                f"{name:<30} {label:<22} {_median(times):>8.3f} {result.makespan:>10.2f} "
                 f"{result.sum_of_costs:>10.2f} {len(bad):>9} {gap:>23.2f}",
                 flush=True,
             )

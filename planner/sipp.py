@@ -499,8 +499,9 @@ class SippSearch:
         if not math.isfinite(h[s]):
             return None
         i0 = self.interval_at(s, t_start)
-        if i0 < 0:
-            return None
+        # a robot on a cell whose gate has just closed (the gates are sampled) may still leave
+        # at once; ``-1`` stands for that instant
+        leave_now = SafeInterval(t_start, t_start)
         cols = m.shape[1]
         accel = m.acceleration is not None
         # node: cell, interval, arrival, heading (REST or the direction it arrived in), parent,
@@ -524,14 +525,13 @@ class SippSearch:
             if best.get(key, INF) < t - 1e-12:
                 continue
             ivs = self.intervals(cell)
+            here = ivs[iv] if iv >= 0 else leave_now
             if cell == g:
                 if not stop:
                     return self._path(idx, n_cell, n_t, n_dep, n_parent, n_head, expansions)
                 if head == REST:
                     done = max(t, min_arrival)
-                    if ivs[iv].end >= done + dwell and (
-                        math.isfinite(dwell) or ivs[iv].gate_end == INF
-                    ):
+                    if here.end >= done + dwell and (math.isfinite(dwell) or here.gate_end == INF):
                         path = self._path(idx, n_cell, n_t, n_dep, n_parent, n_head, expansions)
                         path.depart[-1] = done
                         return path
@@ -539,7 +539,6 @@ class SippSearch:
             if expansions > max_expansions:
                 logger.debug("SIPP: %d expansions, giving up", expansions)
                 return None
-            here = ivs[iv]
             r, c = divmod(cell, cols)
             for k in range(8):
                 base = float(m.durations[cell, k])

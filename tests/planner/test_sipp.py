@@ -94,6 +94,27 @@ def test_safe_intervals_of_a_crossed_cell() -> None:
     assert [(s.start, s.end) for s in search.intervals(4)] == [(0.0, pytest.approx(3.0))]
 
 
+def test_a_gate_is_an_interval_the_move_into_it_starts_in() -> None:
+    # a corridor of five 1 m cells at 1 m/s; cell (0, 3) is gated, open from 5 s on: the robot
+    # waits at (0, 2) and starts the move into the gated cell at 5 s, not before
+    free = np.ones((1, 5), dtype=bool)
+    group = np.full(5, -1, dtype=np.int32)
+    group[3] = 0
+    search = SippSearch(
+        motion_model(free), Reservations(), 0.3, gate_group=group, gate_open=[[(5.0, math.inf)]]
+    )
+    path = search.search((0, 0), (0, 4), t_start=0.0, dwell=math.inf)
+    assert path is not None
+    assert path.cells == [0, 1, 2, 3, 4]
+    assert path.arrive[2] == pytest.approx(2.0) and path.depart[2] == pytest.approx(5.0)
+    assert path.arrive[-1] == pytest.approx(7.0)
+    # a gate that closes again at 5.5 s leaves too little time to cross: no way
+    closing = SippSearch(
+        motion_model(free), Reservations(), 0.3, gate_group=group, gate_open=[[(5.0, 5.5)]]
+    )
+    assert closing.search((0, 0), (0, 4), t_start=0.0, dwell=math.inf) is None
+
+
 # -- waits in continuous time -------------------------------------------------------------------
 
 
