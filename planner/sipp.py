@@ -452,7 +452,7 @@ class SippSearch:
                 tau = b + _EPS
             else:
                 break
-        return tau if tau <= hi else None
+        return tau if tau <= hi and math.isfinite(tau) else None
 
     # -- the search -----------------------------------------------------------------------------
 
