@@ -13,7 +13,8 @@ stays where it is for good.
   computed exactly (a quadratic per reserved segment) and lazily, per cell.
 - A move ``u -> v`` departing at ``tau`` is safe when, during the whole move, the moving centre
   keeps the separation from every reserved segment. The departure times at which a segment is
-  too close form one interval (the projection of a convex set), computed exactly.
+  too close form one interval (the projection of a convex set), computed exactly. Both run in
+  numba (:mod:`planner._sipp_kernels`) over the segments a per-cell index keeps near the cell.
 - A search state is ``(cell, safe interval, at rest or moving)``; waits are intervals (the robot
   leaves a cell at the earliest safe departure, not at the next tick), and only a robot at rest
   may wait.
@@ -24,17 +25,20 @@ per-cell times; ``v`` is the robot's speed capped by the store's limits). With a
 speed of its slower cell, plus ``v / 2a`` for starting from rest and as much for stopping, and
 ``(v - w)^2 / (a v)`` for a turn through which the robot slows to ``w = v cos(turn)`` (turns of 90
 degrees or more stop it). The planned times are then what an executor following the profile
-needs, up to the profile's smoothing over one cell (on the hand-over, 0.2-0.4 s early over 75 s
-stretches, where the tick model is 1.2-3.5 s late).
+needs, up to the profile's smoothing over one cell (on the hand-over, the kinematic twin arrives
+0.4 s and 0.7 s before the planned times, where it arrives 4.2 s and 2.6 s before the tick
+model's).
 
 The search is SIPP's: the first arrival in a state's interval dominates later ones (the heading
 of a moving state is not part of it, so with acceleration the result is near-optimal rather than
-optimal in arrival time).
+optimal in arrival time). The heuristic is the cruise time to the goal plus the least start and
+stop costs still to come (admissible).
 """
 
 from __future__ import annotations
 
 __all__ = [
+    "REST",
     "MotionModel",
     "Reservations",
     "SafeInterval",

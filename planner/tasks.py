@@ -1,4 +1,4 @@
-"""Site robots with task chains and task-space preconditions, planned in space-time.
+"""Site robots with task chains and task-space preconditions, planned in continuous time.
 
 Each robot of a request has a goal cell or a task. A task expands into the chain of tasks assigned
 to the same robot that are linked to it (``dependsOn``, hand-overs, ``TaskCompleted``), ordered by
@@ -16,10 +16,13 @@ functions* over the plans of the robots planned before:
 - ``WorkspaceFree``: holds while no other mobile robot is in the zone (both ways: robots planned
   later keep out while the protected robot is inside).
 
-A robot may occupy a cell of a gated zone at tick ``t`` only while the gate holds at ``t``; the
-search (:mod:`planner.spacetime`) sees the gates as a per-cell group id and an open/closed table.
+A robot may occupy a cell of a gated zone only while the gate holds. Gates are compiled as a
+per-cell group id and an open/closed table over 0.25 s ticks; the default search, safe-interval
+path planning in continuous time (:mod:`planner.sipp`), reads each group's table as open
+intervals; ``PlanOptions(search="ticks")`` searches the tick grid itself (:mod:`planner.spacetime`).
 Robots are planned by priority: any order consistent with the precondition dependencies (the one
-given first, then others), each against the reservations of those before it.
+given first, then others), each against the reservations of those before it. A robot an arm
+serves (it delivers to or receives from the arm's task) stops where the arm reaches it.
 """
 
 from __future__ import annotations
