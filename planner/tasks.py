@@ -17,9 +17,10 @@ functions* over the plans of the robots planned before:
   later keep out while the protected robot is inside).
 
 A robot may occupy a cell of a gated zone only while the gate holds. Gates are compiled as a
-per-cell group id and an open/closed table over 0.25 s ticks; the default search, safe-interval
-path planning in continuous time (:mod:`planner.sipp`), reads each group's table as open
-intervals; ``PlanOptions(search="ticks")`` searches the tick grid itself (:mod:`planner.spacetime`).
+per-cell group id and an open/closed table over ticks (0.25 s; 0.0625 s for SIPP); the default
+search, safe-interval path planning in continuous time (:mod:`planner.sipp`), reads each group's
+table as open intervals; ``PlanOptions(search="ticks")`` searches the tick grid itself
+(:mod:`planner.spacetime`).
 Robots are planned by priority: any order consistent with the precondition dependencies (the one
 given first, then others), each against the reservations of those before it. A robot an arm
 serves (it delivers to or receives from the arm's task) stops where the arm reaches it.
@@ -92,6 +93,7 @@ Cell = tuple[int, int]
 BoolGrid = npt.NDArray[np.bool_]
 
 _SERVICE_KINDS = frozenset({"DeliverTask", "PickTask", "PlaceTask"})
+_GATE_SAMPLES = 4  # SIPP: gate tables sample the robots planned before 4 times per planning tick
 
 
 def plan_site_robots(
@@ -211,9 +213,23 @@ def plan_site_robots(
     for attempt, order in enumerate(orders, 1):
         if time.perf_counter() > deadline:
             break
-        plan_order = _plan_order_sipp if opts.search == "sipp" else _plan_order
         try:
-            result = plan_order(order, specs, arms, task_space, horizon, tick_s, opts, deadline)
+            if opts.search == "sipp":
+                # gates and task ends are sampled at a finer tick than the tick search moves on
+                result = _plan_order_sipp(
+                    order,
+                    specs,
+                    arms,
+                    task_space,
+                    horizon * _GATE_SAMPLES,
+                    tick_s / _GATE_SAMPLES,
+                    opts,
+                    deadline,
+                )
+            else:
+                result = _plan_order(
+                    order, specs, arms, task_space, horizon, tick_s, opts, deadline
+                )
         except UnsatisfiedPreconditionError:
             raise
         except MapfUnsolvedError as exc:
