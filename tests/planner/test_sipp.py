@@ -115,6 +115,63 @@ def test_a_gate_is_an_interval_the_move_into_it_starts_in() -> None:
     assert closing.search((0, 0), (0, 4), t_start=0.0, dwell=math.inf) is None
 
 
+def test_a_robot_is_in_a_gated_cell_only_while_the_gate_is_open() -> None:
+    crossed: list[int] = []
+
+    @settings(max_examples=80, deadline=None)
+    @given(
+        gated=st.sets(st.tuples(st.integers(0, 3), st.integers(1, 4)), min_size=1, max_size=8),
+        opens=st.lists(
+            st.tuples(st.floats(0.0, 12.0), st.floats(0.3, 6.0)), min_size=1, max_size=3
+        ),
+        accel=st.sampled_from([None, 1.0]),
+        wall=st.booleans(),
+    )
+    def prop(
+        gated: set[tuple[int, int]],
+        opens: list[tuple[float, float]],
+        accel: float | None,
+        wall: bool,
+    ) -> None:
+        free = np.ones((4, 6), dtype=bool)
+        if wall:
+            # column 3 gated in full: the robot has to cross the gate
+            gated = gated | {(r, 3) for r in range(4)}
+        cols = free.shape[1]
+        group = np.full(free.size, -1, dtype=np.int32)
+        for r, c in gated:
+            group[r * cols + c] = 0
+        merged: list[tuple[float, float]] = []
+        for a, b in sorted((a, a + w) for a, w in opens):
+            if merged and a <= merged[-1][1]:
+                merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+            else:
+                merged.append((a, b))
+        model = motion_model(free, resolution=0.5, acceleration=accel)
+        search = SippSearch(model, Reservations(), 0.3, gate_group=group, gate_open=[merged])
+        path = search.search((1, 0), (2, 5), t_start=0.0, dwell=math.inf)
+        if path is None:
+            return
+        inside = 0
+        for i, cell in enumerate(path.cells):
+            if group[cell] < 0:
+                continue
+            inside += 1
+            # in the cell from the start of the move into it to the end of the move out of it
+            enter = path.depart[i - 1] if i else path.arrive[0]
+            leave = path.arrive[i + 1] if i + 1 < len(path.cells) else math.inf
+            assert any(a - 1e-9 <= enter and leave <= b + 1e-9 for a, b in merged), (
+                cell,
+                enter,
+                leave,
+                merged,
+            )
+        crossed.append(inside)
+
+    prop()
+    assert sum(1 for k in crossed if k) >= 15, f"only {crossed} crossed a gate"
+
+
 # -- waits in continuous time -------------------------------------------------------------------
 
 
