@@ -17,14 +17,14 @@ from hypothesis import strategies as st
 
 from kg import IRI, OxigraphStore, literal
 from ontology.namespaces import INTERO
-from planner.errors import PlanInputError
+from planner.errors import MapfUnsolvedError, PlanInputError
 from planner.knowledge import cell_speeds, traversal_times
 from planner.sipp import Reservations, SippSearch, _edge_conflict, motion_model
 from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec, load_site_problem
 from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts, separation_conflicts
 from service.cli import main
-from service.errors import EXIT_INPUT, exit_code
+from service.errors import EXIT_INPUT, EXIT_NO_PLAN, exit_code
 from tests.planner.site_checks import site_conflicts, site_document
 from tests.planner.test_mapf_handover import ROBOTS, SITE, _store, read_robots
 
@@ -369,3 +369,16 @@ def test_sim_handover_plans_on_sipp_and_arrives_when_planned(tmp_path: Path) -> 
     assert any(
         w["event_driven"] and "eastPathwayClearedByAmr1" in w["cause"] for w in amr2["waits"]
     )
+
+
+def test_no_way_past_a_parked_robot_names_it() -> None:
+    # a one-cell corridor: b parks in the middle for good, a cannot get by in any order
+    free = np.ones((1, 5), dtype=bool)
+    robots = [
+        RobotSpec("a", (0, 0), goal=(0, 4), radius_m=0.2),
+        RobotSpec("b", (0, 2), goal=(0, 2), radius_m=0.2),
+    ]
+    with pytest.raises(MapfUnsolvedError, match="finds no conflict-free way") as info:
+        plan_site_robots(free, robots, resolution=0.5)
+    assert info.value.blocking == ["b"]
+    assert exit_code(info.value) == EXIT_NO_PLAN
