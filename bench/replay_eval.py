@@ -18,10 +18,14 @@ the table compares what each method knows about the contexts:
 
 Training time is wall and process CPU time on this machine with ``torch.set_num_threads(1)``
 (the machine is shared: wall time includes waiting for a core); RMSE/MAE in m/s,
-medians over ``--seeds`` training seeds. The replay parameters (``k``, ``keep``, horizon,
-the boundary rule) were chosen on held-out seeds ``TEST_SEED_BASE + 0..7``; the table is on
-seeds from ``TEST_SEED_BASE + 500`` (``--test-seed``), which were not looked at. Writes
-``replay_tsne.png`` and ``replay_profile.png`` to ``--out``.
+medians over ``--seeds`` training seeds.
+
+Splits (all from :mod:`bench.replay_data`, each trial its own seed, so its own layout, context
+lengths and supervisor levels): training seeds ``0..n-1``; validation ``TEST_SEED_BASE + 0..23``
+(``--test-seed 0 --test 24``), on which the replay parameters were chosen, for each method on
+its own (intero: ``ReplayParams()`` with horizon 3.5 s and the envelope rule; window NN: its best
+horizon, 3.25 s, :data:`NN_PARAMS`); test ``TEST_SEED_BASE + 500..515`` (the default), only
+scored. Writes ``replay_tsne.png`` and ``replay_profile.png`` to ``--out``.
 
 Usage: ``OMP_NUM_THREADS=1 .venv/bin/python bench/replay_eval.py [--train 1 6] [--seeds 3]``
 """
@@ -57,6 +61,9 @@ from replay.store import ContextCandidates, StoreRetriever, register_model
 from replay.windows import WindowParams, make_windows
 
 WINDOW = WindowParams(length=20, stride=2, sigma=1.0)
+# The window-lookup baseline's own best horizon on the validation seeds (3.25 s: RMSE 0.063 with
+# one training trial, 0.0505 with six; 0.090 and 0.052 at intero's former 4 s).
+NN_PARAMS = ReplayParams(k=1, keep=1, horizon_s=3.25)
 Segments = Sequence[tuple[str, float]]
 ProfileFn = Callable[[Segments], np.ndarray]
 
@@ -180,7 +187,7 @@ def _replay_fn(replayer: Replayer) -> ProfileFn:
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--train", type=int, nargs="+", default=[1, 6], help="training trial counts")
-    ap.add_argument("--test", type=int, default=8, help="held-out trials")
+    ap.add_argument("--test", type=int, default=16, help="held-out trials")
     ap.add_argument("--test-seed", type=int, default=500, help="first held-out seed offset")
     ap.add_argument("--seeds", type=int, default=3, help="training seeds per method")
     ap.add_argument("--epochs", type=int, default=150)
@@ -192,7 +199,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"movement_primitives {version('movement_primitives')}, numpy {np.__version__}, "
         f"{platform.machine()}"
     )
-    # Replay parameters were chosen on held-out seeds 0..7; the table uses seeds from 500 on.
+    # Replay parameters were chosen on held-out seeds 0..23; the table uses seeds from 500 on.
     test = held_out(args.test, seed=args.test_seed)
     dt = test[0].dt
     store = open_store()
@@ -226,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         nn = Replayer(
             base_model,
             _RawWindows(base_model, train, base_ret),
-            params=ReplayParams(k=1, keep=1),
+            params=NN_PARAMS,
             decode=lambda x: x,
         )
         t0, c0 = time.perf_counter(), time.process_time()

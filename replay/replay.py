@@ -14,6 +14,10 @@ planned path's terrain sequence) the profile is built window by window, ``stride
 3. nearest neighbours in embedding space: of those ``k``, the ``keep`` nearest to their
    centroid (a demonstration that went differently is dropped);
 4. the decoder turns each kept embedding into a window of velocities and they are averaged.
+   Where the wanted window lies next to a boundary none of the ``k`` shares (the steady case of
+   step 2), their elementwise maximum is taken instead (``envelope``): a transition learned next
+   to other contexts only ever lowers the speed (acceleration ramps), so the upper envelope is the
+   best estimate of the context's own speed, and the acceleration limit draws this transition.
 
 Windows overlap (``stride < length``) and are blended with a Hann weight, across context
 boundaries too, so the profile is smooth between windows. Every sample is then clipped to
@@ -61,9 +65,10 @@ class ReplayParams:
 
     k: int | None = None
     keep: int | None = None
-    horizon_s: float = 4.0
+    horizon_s: float = 3.5
     boundary_cost: float = 1.0
     steady_fallback: bool = True
+    envelope: bool = True
 
     def __post_init__(self) -> None:
         if self.k is not None and self.k < 1:
@@ -204,6 +209,10 @@ class Replayer:
         k, n_keep = p.neighbours(len(set(bank.trial)))
         k = min(k, len(bank))
         near = np.argsort(cost, kind="stable")[:k]
+        if p.steady_fallback and p.envelope:
+            matched = (same_prev[near] | (since >= h)) & (same_next[near] | (until >= h))
+            if not matched.any():
+                return np.asarray(decoded[near].max(axis=0), dtype=np.float64)
         z = bank.vectors[near]
         centroid = z.mean(axis=0)
         keep = near[np.argsort(np.linalg.norm(z - centroid, axis=1), kind="stable")][

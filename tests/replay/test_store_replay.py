@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -17,10 +18,24 @@ from planner.plan import TimedPath
 from planner.velocity import time_parametrise
 from replay.errors import ReplayError
 from replay.log import Trial
-from replay.model import VelocityModel
-from replay.replay import ReplayedProfile, Replayer, ReplaySpeedSource, accel_limited, evaluate
+from replay.model import EmbeddingBank, VelocityModel
+from replay.replay import (
+    ReplayedProfile,
+    Replayer,
+    ReplayParams,
+    ReplaySpeedSource,
+    accel_limited,
+    evaluate,
+)
 from replay.rosbag import read_twist_bag, write_twist_bag
-from replay.store import GRAPH_REPLAY, StoreRetriever, model_iri, register_model, terrain_of
+from replay.store import (
+    GRAPH_REPLAY,
+    ContextCandidates,
+    StoreRetriever,
+    model_iri,
+    register_model,
+    terrain_of,
+)
 
 
 def test_terrain_lookup_uses_the_store_labels(replay_store: OxigraphStore) -> None:
@@ -99,6 +114,58 @@ def test_replay_of_the_training_trial_is_close(
     result = evaluate(replayer, [demo], max_speed=1.0, max_acceleration=0.5)
     assert result["samples"] == len(demo)
     assert result["rmse"] < 0.1  # the per-context mean is ~0.17 here
+
+
+class _Windows:
+    """Candidates whose vectors are velocity windows themselves (decoded by the identity)."""
+
+    def __init__(self, bank: EmbeddingBank) -> None:
+        self.bank = bank
+
+    def candidates(self, context: str) -> ContextCandidates:
+        rows = [i for i, c in enumerate(self.bank.context) if c == context]
+        return ContextCandidates(context, self.bank.rows(rows), None)
+
+
+def _paved_bank(length: int) -> EmbeddingBank:
+    """Four paved windows learned between mud and ramp, two ramping, two steady (1.0 m/s)."""
+    ramp = np.linspace(0.4, 1.0, length)
+    vectors = np.stack([ramp, ramp[::-1], np.full(length, 1.0), np.full(length, 0.98)])
+    return EmbeddingBank(
+        vectors=vectors,
+        trial=("a", "a", "b", "b"),
+        index=(0, 1, 2, 3),
+        context=("paved",) * 4,
+        since=np.array([0.0, 2.0, 1.0, 1.2]),
+        until=np.array([2.0, 0.0, 1.2, 1.0]),
+        previous=("mud",) * 4,
+        following=("ramp",) * 4,
+    )
+
+
+def test_steady_fallback_takes_the_upper_envelope(small_model: VelocityModel) -> None:
+    # Wanted: paved between gravel and handover, which no stored window saw: each sample is the
+    # most any of the k nearest reached (a transition only lowers the speed).
+    bank = _paved_bank(small_model.window.length)
+    params = ReplayParams(k=4, keep=2)
+    env = Replayer(small_model, _Windows(bank), params=params, decode=lambda x: x)
+    mean = Replayer(
+        small_model,
+        _Windows(bank),
+        params=dataclasses.replace(params, envelope=False),
+        decode=lambda x: x,
+    )
+    cand = env.retriever.candidates("paved")
+    got = env._window(cand, 1.0, 1.0, "gravel", "handover")
+    assert got is not None
+    np.testing.assert_allclose(got, bank.vectors.max(axis=0))
+    averaged = mean._window(cand, 1.0, 1.0, "gravel", "handover")
+    assert averaged is not None and np.all(averaged <= got + 1e-12)
+    np.testing.assert_allclose(averaged, 0.99)  # the two nearest the centroid: the steady ones
+    # next to boundaries the windows did see, they are averaged as before
+    same = env._window(cand, 1.0, 1.0, "mud", "ramp")
+    assert same is not None
+    np.testing.assert_allclose(same, averaged)
 
 
 def test_accel_limited_only_lowers() -> None:
