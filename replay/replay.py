@@ -47,11 +47,11 @@ from typing import Any, Protocol
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from kg.arrays import BoolArray, FloatArray
+from kg.arrays import BoolArray, FloatArray, IntArray
 from kg.grid import Cell
 from ontology.errors import InputError
 from replay.log import Trial
-from replay.model import VelocityModel
+from replay.model import EmbeddingBank, VelocityModel
 from replay.store import ContextCandidates
 
 
@@ -69,6 +69,8 @@ class ReplayParams:
     boundary_cost: float = 1.0
     steady_fallback: bool = True
     envelope: bool = True
+    align: bool = True
+    max_shift: int = 4
 
     def __post_init__(self) -> None:
         if self.k is not None and self.k < 1:
@@ -218,7 +220,40 @@ class Replayer:
         keep = near[np.argsort(np.linalg.norm(z - centroid, axis=1), kind="stable")][
             : min(n_keep, k)
         ]
-        return np.asarray(decoded[keep].mean(axis=0), dtype=np.float64)
+        windows = decoded[keep]
+        if p.align:
+            windows = self._aligned(windows, bank, keep, since, until, same_prev, same_next)
+        return np.asarray(windows.mean(axis=0), dtype=np.float64)
+
+    def _aligned(
+        self,
+        windows: FloatArray,
+        bank: EmbeddingBank,
+        rows: IntArray,
+        since: float,
+        until: float,
+        same_prev: BoolArray,
+        same_next: BoolArray,
+    ) -> FloatArray:
+        """Each window shifted (edges held) so the boundary it was matched on lines up.
+
+        Near the end of the run it is the exit (``until``), else near its start the entry
+        (``since``); a window matched on neither stays as it is.
+        """
+        h, dt = self.params.horizon_s, self.model.dt
+        length = windows.shape[1]
+        out = np.empty_like(windows)
+        for j, row in enumerate(rows):
+            shift = 0
+            if until < h and same_next[row] and (until <= since or not same_prev[row]):
+                shift = round((bank.until[row] - until) / dt)
+            elif since < h and same_prev[row]:
+                shift = round((since - bank.since[row]) / dt)
+            if abs(shift) > self.params.max_shift:
+                shift = 0  # a far place is not this one moved a little
+            idx = np.clip(np.arange(length) + shift, 0, length - 1)
+            out[j] = windows[j, idx]
+        return out
 
     def profile(
         self,

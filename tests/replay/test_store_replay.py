@@ -168,6 +168,24 @@ def test_steady_fallback_takes_the_upper_envelope(small_model: VelocityModel) ->
     np.testing.assert_allclose(same, averaged)
 
 
+def test_neighbours_are_aligned_on_the_boundary_they_matched(small_model: VelocityModel) -> None:
+    bank = _paved_bank(small_model.window.length)
+    params = ReplayParams(max_shift=4)
+    rep = Replayer(small_model, _Windows(bank), params=params, decode=lambda x: x)
+    ramp = bank.vectors[0]
+    same = np.ones(4, dtype=bool)
+    rows = np.array([0, 0, 0])
+    # wanted 0.2 s later after the entry than row 0 was learned: read 2 samples further on
+    got = rep._aligned(bank.vectors[rows], bank, rows, 0.2, 9.0, same, same)
+    np.testing.assert_allclose(got[0], np.concatenate([ramp[2:], [ramp[-1]] * 2]))
+    # near the exit row 1 (0 s left) is read as if it ended 0.3 s later
+    got = rep._aligned(bank.vectors[[1]], bank, np.array([1]), 3.0, 0.3, same, same)
+    np.testing.assert_allclose(got[0], np.concatenate([[ramp[-1]] * 3, ramp[::-1][:-3]]))
+    # more than max_shift apart: not moved
+    got = rep._aligned(bank.vectors[[0]], bank, np.array([0]), 1.0, 9.0, same, same)
+    np.testing.assert_allclose(got[0], ramp)
+
+
 def test_accel_limited_only_lowers() -> None:
     v = np.array([0.0, 1.0, 1.0, 0.2, 1.0])
     out = accel_limited(v, 0.3)
