@@ -23,9 +23,10 @@ medians over ``--seeds`` training seeds.
 Splits (all from :mod:`bench.replay_data`, each trial its own seed, so its own layout, context
 lengths and supervisor levels): training seeds ``0..n-1``; validation ``TEST_SEED_BASE + 0..23``
 (``--test-seed 0 --test 24``), on which the replay parameters were chosen, for each method on
-its own (intero: ``ReplayParams()`` with horizon 3.5 s and the envelope rule; window NN: its best
-horizon, 3.25 s, :data:`NN_PARAMS`); test ``TEST_SEED_BASE + 500..515`` (the default), only
-scored. Writes ``replay_tsne.png`` and ``replay_profile.png`` to ``--out``.
+its own (intero: ``ReplayParams()``: horizon 3.5 s, the envelope rule, alignment by at most 4
+samples; window NN: its best, 3.25 s without alignment, :data:`NN_PARAMS`); test
+``TEST_SEED_BASE + 500..515`` (the default), only scored. Writes ``replay_tsne.png`` and
+``replay_profile.png`` to ``--out``.
 
 Usage: ``OMP_NUM_THREADS=1 .venv/bin/python bench/replay_eval.py [--train 1 6] [--seeds 3]``
 """
@@ -61,9 +62,10 @@ from replay.store import ContextCandidates, StoreRetriever, register_model
 from replay.windows import WindowParams, make_windows
 
 WINDOW = WindowParams(length=20, stride=2, sigma=1.0)
-# The window-lookup baseline's own best horizon on the validation seeds (3.25 s: RMSE 0.063 with
-# one training trial, 0.0505 with six; 0.090 and 0.052 at intero's former 4 s).
-NN_PARAMS = ReplayParams(k=1, keep=1, horizon_s=3.25)
+# The window-lookup baseline's own best rules on the validation seeds: horizon 3.25 s, windows
+# not shifted (RMSE 0.063 with one training trial, 0.0505 with six; with intero's 3.5 s and
+# alignment 0.0675 and 0.0502; at the former 4 s 0.090 and 0.052).
+NN_PARAMS = ReplayParams(k=1, keep=1, horizon_s=3.25, align=False)
 Segments = Sequence[tuple[str, float]]
 ProfileFn = Callable[[Segments], np.ndarray]
 
