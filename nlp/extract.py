@@ -98,6 +98,11 @@ _CUE_WORDS = (
     "vehicles",
     "people",
     "workers",
+    "bots",
+    "robots",
+    "amrs",
+    "agvs",
+    "nobody",
 )
 
 # --- grammar cues (English function words and phrases, not domain vocabulary) -------------------
@@ -216,6 +221,10 @@ _SEQ_STRONG = re.compile(
     r"to finish\b.+\bfirst|finish(?:es|ed)? first)\b"
 )
 # A robot in the way: "handover area occupied by robot 2, wait", "agv 1 still on the lane, hold".
+_NOT_YET = re.compile(
+    r"\b(?:(?:not|n'?t|nt|never) (?:\w+ ){0,4}yet|still (?:waiting|not)\w*|(?:has|have)n'?t "
+    r"(?:arrived|come|turned up|landed)|not (?:here|there|arrived|in) yet|held it|holding)\b"
+)
 _OCCUPIED = re.compile(r"\b(occupied by|in use by|still (?:on|in|at|inside|blocking))\b")
 _OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s?\b")
 _SEQ_WEAK = re.compile(r"\b(before|after|until|till|untill|til|once|behind|when|then)\b")
@@ -514,6 +523,34 @@ _NOTE_CUES = re.compile(
     re.IGNORECASE,
 )
 
+# Localisation stated as what a sensor does: a positioning word with a word of trouble ("lidar
+# blinded by the dust", "scanner can't find the walls") or of recovery ("pose is solid again").
+_POSITIONING = re.compile(
+    r"\b(gps|gnss|rtk|lidar|lidars|laser|scanner|scanners|slam|locali[sz]\w*|"
+    r"pose|position(?:ing)?|odom\w*|map match\w*|scan match\w*|nav(?:igation)?)\b"
+)
+_POSITION_TROUBLE = re.compile(
+    r"\b(lost|los(?:es|ing)|strug+l\w*|blind\w*|jump\w*|drift\w*|fail\w*|can'?t|cannot|"
+    r"confus\w*|unreliable|poor|bad|weak|flaky|patchy|spotty|dropp?\w*|dead|black hole|"
+    r"all over|wander\w*|useless|rubbish|garbage|wrong|off|jittery|jumpy|no fix|float\w*|"
+    r"mess\w* up|playing up|acting up|not working|down|out)\b"
+)
+_POSITION_RECOVERY = re.compile(
+    r"\b(back|solid|restored|recovered|fine|good|ok|okay|stable|locked|returned|fixed|"
+    r"working again|sorted)\b"
+)
+# The robot not knowing where it is, without naming a sensor.
+_LOST_ITSELF = re.compile(
+    r"\b(?:(?:does ?n'?t|do ?n'?t|doesnt|dont|not|no idea|unsure|isn'?t sure) (?:\w+ )?"
+    r"(?:know|sure|idea)? ?where (?:it|she|he|we) (?:is|are)|"
+    r"thinks (?:it'?s|it is|its) (?:somewhere|elsewhere|some ?where else)|"
+    r"(?:robot|bot|it)(?: is|'s|s)? (?:completely |totally )?lost\b(?! (?:time|the load))|"
+    r"lost (?:itself|its way|its bearings))"
+)
+# Nobody at a place: the absence of workers ("nobody left in the yard", "no one on the lane").
+_NOBODY = re.compile(
+    r"\b(nobody|no ?-?one|no people|no workers|no-body|deserted|empty of people)\b"
+)
 _CONDITION_CONF = 0.85
 _FUZZY_CONF = 0.65
 
@@ -737,6 +774,7 @@ class RationaleExtractor:
                     for f in facts
                 ]
         facts.extend(self._speed_words(doc, ctx, clauses_of(doc, mentions), quantities, facts))
+        facts.extend(self._cue_conditions(doc, mentions, facts, ctx))
         facts.extend(self._proposals(doc, mentions, facts, ctx))
         if not facts and self.keep_other:
             facts.extend(self._other_facts(doc, mentions, ctx))
@@ -748,6 +786,8 @@ class RationaleExtractor:
                 confidence=round(max(0.05, f.confidence - 0.15), 3),
             )
             if f.subject in unresolved
+            else replace(f, place_unresolved=True, candidates=unresolved[_gated(f)])
+            if _gated(f) in unresolved
             else f
             for f in facts
         ]
@@ -1122,6 +1162,60 @@ class RationaleExtractor:
             )
         return out
 
+    def _cue_conditions(
+        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
+    ) -> list[Fact]:
+        """Conditions stated by what happens rather than named: localisation from a sensor's
+        trouble or recovery, the absence of workers from "nobody"."""
+        out: list[Fact] = []
+        for cs, ce, ms in clauses_of(doc, mentions):
+            ctext = doc.text[cs:ce].lower()
+            claims: list[tuple[str, str, bool, str]] = []
+            said = {
+                f.object
+                for f in [*facts, *out]
+                if cs <= f.span[0] < ce or f.span[0] <= cs < f.span[1]
+            }
+            if INTERO.LocalisationLoss not in said:
+                sensor = _POSITIONING.search(ctext)
+                lost = _LOST_ITSELF.search(ctext)
+                if lost is not None:
+                    claims.append(("hazard", INTERO.LocalisationLoss, True, lost.group(0)))
+                elif sensor is not None:
+                    rest = ctext[: sensor.start()] + " " + ctext[sensor.end() :]
+                    if _POSITION_RECOVERY.search(rest):
+                        claims.append(("hazard", INTERO.LocalisationLoss, False, sensor.group(0)))
+                    elif _POSITION_TROUBLE.search(rest) or re.search(r"(n'?t|not|no)", rest):
+                        claims.append(("hazard", INTERO.LocalisationLoss, True, sensor.group(0)))
+            if INTERO.WorkersPresent not in said:
+                nobody = _NOBODY.search(ctext)
+                if nobody is not None:
+                    claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
+            if not claims:
+                continue
+            places = sorted(
+                (m for m in ms if m.kind in PLACE_KINDS),
+                key=lambda m: (not _after_locative(doc, m.start), m.start),
+            )
+            subject, zlabel, from_text = self._subject(doc, places[0] if places else None, ctx)
+            for kind, iri, polarity, evidence in claims:
+                category, predicate = condition_claim(kind, iri)
+                out.append(
+                    Fact(
+                        category=category,
+                        subject=subject,
+                        predicate=predicate,
+                        object=iri,
+                        polarity=polarity,
+                        confidence=_FUZZY_CONF,
+                        span=(cs, ce),
+                        zone_label=zlabel,
+                        subject_from_text=from_text,
+                        evidence=evidence,
+                    )
+                )
+        return out
+
     def _proposals(
         self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
     ) -> list[Fact]:
@@ -1271,6 +1365,12 @@ class RationaleExtractor:
                 None,
             )
         cue = strong or weak
+        if cue is None and (
+            robots_here
+            or any(m.kind in ("object", "task") for m in mentions)
+            or _GENERIC_OBJECT.search(stext)
+        ):
+            cue = _NOT_YET.search(stext)  # "tiles aren't at the workspace yet": waiting for them
         if cue is None:
             occupied = _OCCUPIED.search(stext)
             if occupied is None or not robots_here:
@@ -1290,14 +1390,14 @@ class RationaleExtractor:
             waiting = before_cue[0]
             others = after_cue
         zones = [m for m in mentions if m.kind in PLACE_KINDS]
-        gates = zones[-1].iri if zones else ctx.zone
+        gates = zones[-1].iri if zones else (ctx.zone or ctx.subject)
         applies = self._robot_iri(waiting) if waiting else ctx.robot
         objects = [m for m in mentions if m.kind == "object"]
         tasks = [m for m in mentions if m.kind == "task"]
         kind: str
         pre: Precondition
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
-        if cue.group(0) in ("occupied by", "in use by") or cue.group(0).startswith("still"):
+        if cue.re is _OCCUPIED:
             kind = "PathwayClearedBy"
             pre = Precondition(
                 kind,
@@ -1335,6 +1435,7 @@ class RationaleExtractor:
             _GENERIC_OBJECT.search(stext)
             and (
                 _OBJECT_VERBS.search(stext)
+                or cue.re is _NOT_YET
                 or re.search(
                     r"\b(?:is|are|gets?|has been|have been) (?:at|in|on|here|there)\b", after
                 )
@@ -1643,6 +1744,13 @@ def _after_locative(doc: Any, start: int) -> bool:
     if word in _LOCATIVE:
         return True
     return word in ("to", "of") and i > 0 and doc[i - 1].lower_ in _TO_PLACE | _OF_PLACE
+
+
+def _gated(f: Fact) -> str:
+    """The place a precondition is about (its gated zone), "" for other facts."""
+    if f.precondition is None:
+        return ""
+    return f.precondition.gates or f.precondition.at_zone or ""
 
 
 def _place_words(words: str) -> str:

@@ -154,8 +154,12 @@ def labelled_examples() -> tuple[tuple[str, str, str], ...]:
 
 @cache
 def _comments() -> dict[str, str]:
+    """Each condition's comment and examples, as one text (split into sentences by the caller)."""
     q = (Path(__file__).parent / "queries" / "condition_comments.rq").read_text(encoding="utf-8")
-    return {str(r["t"]): str(r["c"]) for r in ontology_store().select(q).python_rows()}
+    out: dict[str, list[str]] = {}
+    for r in ontology_store().select(q).python_rows():
+        out.setdefault(str(r["t"]), []).append(str(r["c"]).rstrip(". "))
+    return {t: ". ".join(sorted(texts)) for t, texts in out.items()}
 
 
 class ConditionProposer:

@@ -21,6 +21,7 @@ from rapidfuzz.distance import OSA
 
 _WORD = re.compile(r"[A-Za-z]+")
 _RUN = re.compile(r"(\w)\1{2,}")
+_SUFFIXES = ("ing", "es", "s", "ed", "d", "er", "est", "ly")
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,11 +58,29 @@ class TypoCorrector:
             self._vocab.setdefault(w[0], []).append(w)
         self._known = frozenset(known)
 
+    def _inflection_of_known(self, low: str) -> bool:
+        """Whether ``low`` is an inflection of a known English word ("thinks", "drifting",
+        "jammed", "wider"): the model's word index holds base forms only."""
+        if not self._known:
+            return False
+        for suffix in _SUFFIXES:
+            if not low.endswith(suffix) or len(low) - len(suffix) < 3:
+                continue
+            stem = low[: -len(suffix)]
+            options = {stem, stem + "e"}
+            if len(stem) >= 2 and stem[-1] == stem[-2]:
+                options.add(stem[:-1])  # "jammed", "slipping"
+            if stem.endswith("i"):
+                options.add(stem[:-1] + "y")  # "dries", "muddier"
+            if options & self._known:
+                return True
+        return False
+
     def _best(self, word: str) -> str | None:
         low = _RUN.sub(r"\1\1", word.lower())
         if low in self._words:
             return low if low != word.lower() else None
-        if len(low) < 4 or low in self._known:
+        if len(low) < 4 or low in self._known or self._inflection_of_known(low):
             return None
         limit = 1 if len(low) <= 7 else 2
         found: list[tuple[int, str]] = []

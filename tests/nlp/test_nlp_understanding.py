@@ -282,3 +282,47 @@ def test_one_mentioned_place_serves_every_record_that_names_it() -> None:
     rows: list[dict[str, Any]] = unresolved_places(store)
     assert len(rows) == 1 and int(str(rows[0]["facts"])) == 2
     assert str(rows[0]["place"]).startswith(PLACE_BASE)
+
+
+# --- conditions stated by what happens -----------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "polarity"),
+    [
+        ("the laser scanner keeps failing beside the glass walls", True),
+        ("odometry drifting badly on the ramp", True),
+        ("it thinks it's somewhere else again", True),
+        ("gnss solid again by the north gate", False),
+    ],
+)
+def test_localisation_is_read_from_what_the_sensor_does(text: str, polarity: bool) -> None:
+    f = _one(text, "localization")
+    assert f.object == INTERO.LocalisationLoss and f.polarity is polarity
+    # the rules alone read it: no model needed
+    rules = _extractor(model=False).extract(text, Context(subject="urn:rec")).facts
+    assert [x.polarity for x in rules if x.category == "localization"] == [polarity]
+
+
+def test_nobody_at_a_place_is_the_absence_of_workers() -> None:
+    f = _one("no one left on the ramp", "hazard")
+    assert (f.object, f.polarity, f.subject) == (INTERO.WorkersPresent, False, SITE + "ramp")
+
+
+def test_an_object_not_there_yet_is_a_precondition() -> None:
+    f = _one("formwork panels still not at the drop zone yet", "task_sequence")
+    assert f.object == INTERO.ObjectAvailableAt
+    assert f.precondition is not None and f.precondition.at_zone == SITE + "dropZone"
+    # a condition that is not there yet is no precondition
+    assert [x.category for x in _facts("the ramp isn't dry yet")] == ["terrain"]
+
+
+def test_a_precondition_at_an_unknown_place_is_kept_unresolved() -> None:
+    f = _one("hold until robot 3 has left the wash bay", "task_sequence")
+    assert f.place_unresolved and f.precondition is not None
+    assert f.precondition.gates is not None and f.precondition.gates.startswith(PLACE_BASE)
+
+
+def test_a_precondition_with_no_place_gates_the_record_place() -> None:
+    f = _one("wait for robot 2 to finish unloading", "task_sequence")
+    assert f.precondition is not None and f.precondition.gates == "urn:rec"
