@@ -37,7 +37,7 @@ from nlp.errors import ModelUnavailableError
 from nlp.facts import Extraction, Fact, Precondition, condition_claim, quantity_claim
 from nlp.lexicon import Lexicon
 from nlp.matching import DomainMatcher, Mention, known_words
-from nlp.places import PlaceResolver, normalise_place
+from nlp.places import PlaceMatch, PlaceResolver, normalise_place
 from nlp.quantities import Quantity, find_quantities
 from nlp.records import MAX_TEXT_CHARS, RationaleRecord
 from nlp.semantic import (
@@ -471,6 +471,41 @@ _GENERIC_PLACE = frozenset(
         "meter",
     }
 )
+# Parts of a place: "the edge of the hole" is about the hole.
+_PART_WORDS = frozenset(
+    {
+        "edge",
+        "edges",
+        "side",
+        "sides",
+        "end",
+        "corner",
+        "top",
+        "bottom",
+        "front",
+        "back",
+        "rear",
+        "middle",
+        "floor",
+        "level",
+        "entrance",
+        "base",
+        "foot",
+        "far",
+        "near",
+        "north",
+        "south",
+        "east",
+        "west",
+        "outside",
+        "inside",
+        "rest",
+        "part",
+        "half",
+        "lip",
+        "rim",
+    }
+)
 _PATH_HEADS = frozenset(
     {"road", "route", "lane", "track", "path", "way", "side", "corridor", "strip", "end"}
 )
@@ -827,9 +862,28 @@ class RationaleExtractor:
         used: set[int] = set()
         for k, chunk in enumerate(chunks):
             start, end = _place_span(doc, chunk)
+            inside = [
+                m
+                for m in out
+                if m.kind in PLACE_KINDS
+                and min(start, chunk.start) <= m.start
+                and m.end < end
+                and not m.fuzzy
+            ]
+            if len(inside) == 1 and not any(i in used for i in range(start, end)):
+                # "the block pile": a name ("the block") inside a longer one that fits better
+                whole = self._resolver.resolve(doc[start:end].text)
+                if whole.iri is not None and whole.iri != inside[0].iri and whole.score >= 0.9:
+                    entry = self.lexicon.get(whole.iri)
+                    kind = entry.kind if entry is not None else "zone"
+                    out.remove(inside[0])
+                    first = min(start, inside[0].start)
+                    out.append(Mention(first, end, kind, whole.iri, doc[first:end].text, True))
+                    used.update(range(first, end))
+                    continue
             if start >= end or any(i in taken or i in used for i in range(start, end)):
                 continue
-            root = doc[start:end].root
+            root = chunk.root if start <= chunk.root.i < end else doc[start:end].root
             if root.i in conditions or root.pos_ == "PRON" or root.lower_ in _TIME_WORDS:
                 continue
             if root.lower_ != "one" and (
@@ -851,6 +905,41 @@ class RationaleExtractor:
                 anaphor = True
             else:
                 anaphor = False
+            nxt = chunks[k + 1] if k + 1 < len(chunks) else None
+            part_of = root.lower_ in _PART_WORDS and end < len(doc) and doc[end].lower_ == "of"
+            if part_of and any(
+                m.kind in PLACE_KINDS and end < m.start <= end + 2 for m in mentions
+            ):
+                continue  # "the far end of the laydown": the laydown, named after "of"
+            if part_of:
+                # "the edge of the hole": the place is the whole; the words after "of" (the
+                # parser may not see a noun chunk there: "the laydown")
+                n_end = end + 1
+                while (
+                    n_end < len(doc)
+                    and n_end - end <= 5
+                    and not doc[n_end].is_punct
+                    and doc[n_end].pos_ not in ("ADP", "CCONJ", "SCONJ", "AUX", "PRON")
+                    and n_end not in taken
+                ):
+                    n_end += 1
+                part = (
+                    self._resolver.resolve(doc[end + 1 : n_end].text)
+                    if n_end > end + 1
+                    else PlaceMatch(None, 0.0)
+                )
+                if part.iri is not None:
+                    entry = self.lexicon.get(part.iri)
+                    kind = entry.kind if entry is not None else "zone"
+                    out.append(Mention(start, n_end, kind, part.iri, doc[start:n_end].text, True))
+                    used.update(range(start, n_end))
+                    continue
+            if (
+                end < len(doc)
+                and doc[end].lower_ in ("here", "there")
+                and len(normalise_place(words).split()) == 1
+            ):
+                continue  # "across the track here": the track the robot is on, its own place
             match = self._resolver.resolve(words)
             if match.iri is not None:
                 entry = self.lexicon.get(match.iri)
@@ -1798,6 +1887,15 @@ def _place_span(doc: Any, chunk: Any) -> tuple[int, int]:
         if doc[end].lower_ in _TIME_WORDS or doc[end].lower_ in ("here", "there"):
             break
         end += 1
+    # "entrance no. 1", "gate number 2", "berth # 4": the number belongs to the name
+    if end < len(doc) and doc[end - 1].lower_ in ("no", "no.", "number", "nr", "#"):
+        nxt = end + 1 if doc[end].text == "." and end + 1 < len(doc) else end
+        if doc[nxt].like_num:
+            end = nxt + 1
+    elif end + 1 < len(doc) and doc[end].lower_ in ("no", "no.", "number", "nr", "#"):
+        nxt = end + 2 if doc[end + 1].text == "." and end + 2 < len(doc) else end + 1
+        if doc[nxt].like_num:
+            end = nxt + 1
     return start, end
 
 

@@ -55,6 +55,7 @@ _ABBREVIATIONS = {
     "whse": "warehouse",
     "pkg": "parking",
     "no": "",
+    "number": "",
     "nr": "",
     "num": "",
     "#": "",
@@ -83,6 +84,63 @@ _ADJECTIVE_FORMS = {
     "easterly": "east",
     "westerly": "west",
 }
+# Nouns that name the same kind of place (English usage): "the eastern footpath" is the east
+# pathway, "entrance 1" is gate 1, "the block pile" the block stack, "the hole" the excavation.
+_PLACE_SYNONYMS: tuple[frozenset[str], ...] = (
+    frozenset(
+        {
+            "pathway",
+            "path",
+            "footpath",
+            "footway",
+            "walkway",
+            "lane",
+            "corridor",
+            "track",
+            "passage",
+            "passageway",
+            "aisle",
+        }
+    ),
+    frozenset({"gate", "entrance", "entry", "gateway", "exit"}),
+    frozenset({"stack", "pile", "heap", "stockpile", "stash", "pallets"}),
+    frozenset({"base", "pad", "foundation", "footing"}),
+    frozenset({"cabin", "hut", "portacabin", "portakabin", "office"}),
+    frozenset({"excavation", "hole", "pit", "dig", "trench", "hollow"}),
+    frozenset({"ramp", "slope", "incline"}),
+    frozenset({"yard", "compound"}),
+    frozenset({"skip", "bin", "dumpster"}),
+    frozenset({"barrier", "barriers", "railing", "railings", "guardrail"}),
+    frozenset({"fence", "fencing"}),
+    frozenset({"building", "block", "structure"}),
+)
+_SYNONYM_OF = {w: group for group in _PLACE_SYNONYMS for w in group}
+# Words that say nothing of which place by themselves ("the edge", "the area").
+_GENERIC = frozenset(
+    {
+        "edge",
+        "side",
+        "end",
+        "area",
+        "zone",
+        "bit",
+        "part",
+        "spot",
+        "place",
+        "corner",
+        "top",
+        "bottom",
+        "front",
+        "back",
+        "middle",
+        "way",
+        "site",
+        "floor",
+        "level",
+        "ground",
+        "one",
+    }
+)
 _STOP = frozenset({"the", "a", "an", "of", "to", "by", "at", "on", "in", "this", "that", "our"})
 _TOKEN = re.compile(r"[a-z0-9]+")
 _CAMEL = re.compile(r"(?<!^)(?=[A-Z])")
@@ -183,10 +241,14 @@ class PlaceResolver:
             if len(found) > 1:
                 return PlaceMatch(None, 0.8, tuple(sorted(found)))
         best: dict[str, float] = {}
+        # the best score of the names that share a word with the query (not only a synonym)
+        literal: dict[str, float] = {}
         for e, name in self._names:
             s = _similarity(query, name)
             if s > best.get(e.iri, 0.0):
                 best[e.iri] = s
+            if s > literal.get(e.iri, 0.0) and _says_a_word_of(query, name):
+                literal[e.iri] = s
         top_fuzzy = max(best.values(), default=0.0)
         if (
             self._vectors is not None
@@ -206,14 +268,47 @@ class PlaceResolver:
                     best[e.iri] = s
         if not best:
             return PlaceMatch(None, 0.0)
+        named = {i: s for i, s in literal.items() if s >= self.threshold}
+        if named:
+            # names sharing a word with the mention decide first ("lane": the east or the west
+            # lane, whatever a synonym says)
+            best = named
         ranked = sorted(best.items(), key=lambda kv: -kv[1])
         top_iri, top = ranked[0]
         if top < self.threshold:
+            return PlaceMatch(None, top)
+        if not named and any(s >= self.threshold for _, s in ranked[1:]) and top_fuzzy >= top:
+            # only a synonym of a head noun ("the track"): a place of that kind, but which one
+            # only when the site has no other ("the hole": the one excavation)
             return PlaceMatch(None, top)
         close = [iri for iri, s in ranked[1:] if top - s < AMBIGUITY_MARGIN]
         if close:
             return PlaceMatch(None, top, tuple(sorted([top_iri, *close])))
         return PlaceMatch(top_iri, top)
+
+
+def _word_likeness(w: str, n: str) -> float:
+    """How alike two words of place names are: equal, synonyms (0.9), or a typo of each other
+    (fuzzy: "blok", "block")."""
+    if w == n:
+        return 1.0
+    group = _SYNONYM_OF.get(w)
+    if group is not None and n in group:
+        return 0.9
+    if w.isdigit() or n.isdigit():
+        return 0.0
+    return fuzz.ratio(w, n) / 100.0
+
+
+def _says_a_word_of(query: str, name: str) -> bool:
+    """Whether a content word of ``query`` is one of ``name``'s, as it is or misspelt (not only
+    a synonym)."""
+    nw = name.split()
+    return any(
+        w not in _GENERIC
+        and any(w == n or (not w.isdigit() and fuzz.ratio(w, n) >= 80.0) for n in nw)
+        for w in query.split()
+    )
 
 
 def _similarity(query: str, name: str) -> float:
@@ -224,13 +319,19 @@ def _similarity(query: str, name: str) -> float:
     qw, nw = query.split(), name.split()
     if not qw or not nw:
         return whole
-    # each query word's best fuzzy partner among the name's words
-    per_word = [max(fuzz.ratio(w, n) for n in nw) / 100.0 for w in qw]
+    if all(w in _GENERIC for w in qw) and query != name:
+        return 0.0  # "the edge" alone names no place ("edge protection" is not meant)
+    # each query word's best partner among the name's words
+    per_word = [max(_word_likeness(w, n) for n in nw) for w in qw]
     covered = sum(1 for s in per_word if s >= 0.8)
     if covered == 0:
         return whole * 0.8
     precision = sum(per_word) / len(qw)  # the query says nothing the name does not
     recall = covered / len(nw)  # how much of the name the query says
+    if len(nw) >= 2 and any(_word_likeness(w, nw[-1]) >= 0.8 for w in qw):
+        # the name's head noun said counts double: "the hole" is the "basement dig"
+        head_said = 2 + sum(1 for n in nw[:-1] if any(_word_likeness(w, n) >= 0.8 for w in qw))
+        recall = max(recall, head_said / (len(nw) + 1))
     # a number must agree exactly: "berth 4" is not "berth 5"
     qd = {w for w in qw if w.isdigit()}
     nd = {w for w in nw if w.isdigit()}

@@ -75,6 +75,12 @@ def _one(text: str, category: str, site: str = "riverside") -> Fact:
         ("mud in front of blok A", "blockA"),  # a typo in the name
         ("potholes along the EP", "eastPathway"),  # initials
         ("fish mkt lane is flooded", None),  # harbour: an abbreviated word
+        ("puddles along the eastern footpath", "eastPathway"),  # direction adjective, synonym
+        ("loose gravel by entrance no. 1", "northGate"),  # "entrance no. 1" is gate 1
+        ("mud round the crane pad", "towerCraneBase"),  # a synonym of the head noun
+        ("ruts past the block pile", "brickStack"),
+        ("debris at the edge of the hole", "excavationZone"),  # a part of a place: the place
+        ("ice at the far end of the laydown", "laydownYard"),
     ],
 )
 def test_a_place_named_the_way_people_name_it_is_linked(text: str, zone: str | None) -> None:
@@ -82,6 +88,12 @@ def test_a_place_named_the_way_people_name_it_is_linked(text: str, zone: str | N
     want = HB + "fishMarketLane" if zone is None else SITE + zone
     facts = [f for f in _facts(text, site) if f.category == "terrain"]
     assert facts and all(f.subject == want and not f.place_unresolved for f in facts), facts
+
+
+def test_a_lone_generic_place_word_here_is_the_record_place() -> None:
+    # "the track here": the track the robot is on, not the pathway that a synonym would give
+    (f,) = _facts("cables across the track here")
+    assert f.object == INTERO.ElectricalHazard and f.subject == "urn:rec"
 
 
 def test_two_places_that_fit_equally_are_reported_not_guessed() -> None:
