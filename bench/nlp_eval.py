@@ -54,6 +54,7 @@ from nlp.lexicon import Lexicon, load_lexicon  # noqa: E402
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
+    "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -238,7 +239,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
         )
         for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
             print(place_line(name, sc))
-        if args.errors and split == "dev":
+        if args.errors and split in ("dev", "dev2"):
             for gid, text, missed, extra in s_ours.errors:
                 print(f"\n{gid}: {text}")
                 for m in missed:
@@ -259,7 +260,7 @@ def timed(fn: object, runs: int) -> tuple[list[list[Fact]], float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--split", choices=("all", "dev", "heldout"), default="all")
+    parser.add_argument("--split", choices=("all", "dev", "dev2", "heldout"), default="all")
     parser.add_argument("--errors", action="store_true", help="list the sentences with errors")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--model", action="append", help="spaCy model (repeatable)")

@@ -224,13 +224,22 @@ def load_blind(path: str | Path) -> list[BlindSentence]:
                 text=d["text"],
                 split=d.get("split", "dev"),
                 site=d["site"],
-                facts=tuple(d.get("facts", ())),
+                facts=tuple(_preference_as_bool(f) for f in d.get("facts", ())),
                 robot=d.get("robot"),
                 cell=(int(cell[0]), int(cell[1])) if cell else None,
                 style=tuple(d.get("style", ())),
             )
         )
     return out
+
+
+def _preference_as_bool(fact: dict[str, Any]) -> dict[str, Any]:
+    """A path preference's value as prefer (true) / avoid (false): some writers typed +1 / -1."""
+    value = fact.get("value")
+    if fact.get("category") == "path_preference" and isinstance(value, int | float):
+        if not isinstance(value, bool):
+            return {**fact, "value": value > 0}
+    return fact
 
 
 @dataclass(frozen=True)
