@@ -26,14 +26,16 @@ __all__ = [
 
 import json
 import math
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 from kg.regions import MapRegions
 from nlp.facts import CATEGORIES, Fact
-from nlp.lexicon import Lexicon, normalise_phrase
+from nlp.lexicon import Lexicon, normalise_phrase, ontology_store
 from nlp.places import normalise_place, zone_at
 from nlp.storage import incompatible_with, region_quads
 from ontology.namespaces import INTERO
@@ -277,11 +279,30 @@ def blind_view(f: Fact, lexicon: Lexicon) -> dict[str, Any]:
     return view
 
 
+@cache
+def _rule_names() -> dict[str, str]:
+    """Traffic rules by their names' words run together ("KeepOut" is the rule "no entry",
+    whose altLabel is "keep out")."""
+    q = (Path(__file__).parent / "queries" / "traffic_rule_names.rq").read_text(encoding="utf-8")
+    out: dict[str, str] = {}
+    for r in ontology_store().select(q).python_rows():
+        key = re.sub(r"[^a-z]", "", str(r["name"]).lower())
+        out.setdefault(key, str(r["rule"]).rsplit("#", 1)[-1])
+    return out
+
+
+def _canonical(obj: Any) -> Any:
+    """A gold object named by a rule's other name ("KeepOut") as the rule's individual."""
+    if not isinstance(obj, str):
+        return obj
+    return _rule_names().get(obj.lower(), obj) if obj not in _rule_names().values() else obj
+
+
 def _same_condition(gold: dict[str, Any], pred: dict[str, Any]) -> bool:
     """Same object and polarity, or a stated condition that excludes the negated one ("dry"
     excludes slippery: ``intero:incompatibleWith`` in the ontology)."""
     g_pol = bool(gold.get("polarity", True))
-    if gold.get("object") == pred["object"]:
+    if _canonical(gold.get("object")) == pred["object"]:
         return g_pol == bool(pred["polarity"])
     if not g_pol and pred["polarity"] and gold.get("object") and pred["object"]:
         return INTERO[gold["object"]] in incompatible_with(INTERO[pred["object"]])

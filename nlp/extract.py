@@ -255,6 +255,20 @@ _GENERIC_OBJECT = re.compile(
 # Typed traffic rules: the phrase that states each (the individuals are in ontology/intero.ttl).
 _RULE_TYPES: tuple[tuple[str, re.Pattern[str]], ...] = (
     (
+        "SlowZone",
+        re.compile(
+            r"\b(slow(?:-| )?(?:zone|area|speed zone)|(?:reduced|restricted|low)[- ]speed "
+            r"(?:zone|area)|speed[- ]restricted (?:zone|area))\b"
+        ),
+    ),
+    (
+        "PreferredLane",
+        re.compile(
+            r"\b((?:the )?(?:preferred|designated|dedicated|marked) (?:robot |amr |agv )?"
+            r"(?:lane|route|path|corridor)|(?:robot|amr|agv) (?:lane|route))\b"
+        ),
+    ),
+    (
         "OneWay",
         re.compile(
             r"\b(one[- ]?way(?: only| system| traffic)?|single direction|one direction only|"
@@ -1679,6 +1693,12 @@ class RationaleExtractor:
                     ):
                         continue
                     head = tok.head
+                    if (
+                        tok.dep_ == "neg"
+                        and head.lemma_.lower() in ("see", "notice", "spot", "find", "hear")
+                        and _through_preposition(root, head)
+                    ):
+                        continue  # "can't see a thing in this fog": the fog is there
                     # "do not drive on wet concrete": the driving is forbidden, not the concrete
                     if (
                         tok.dep_ == "neg"
@@ -1704,7 +1724,13 @@ class RationaleExtractor:
             else:
                 if low in ("free",) and tok.i == m.end:
                     return True  # "gravel free", "ice-free"
-                if low in _CLEARING and not _clearing_exempt(doc, tok, clause):
+                if (
+                    low in _CLEARING
+                    and not _clearing_exempt(doc, tok, clause)
+                    and not any(c.dep_ == "neg" for c in tok.children)
+                    and not (tok.i > 0 and doc[tok.i - 1].lower_ in ("n't", "not", "nt", "never"))
+                ):
+                    # "the puddle still hasn't drained": a clearing that did not happen
                     # negation scope: "rubble everywhere since the crew left" -- the crew left,
                     # not the rubble; a clearing verb with a subject of its own says nothing of m
                     own = [c for c in tok.children if c.dep_ in ("nsubj", "nsubjpass", "expl")]
@@ -1833,6 +1859,18 @@ def _after_locative(doc: Any, start: int) -> bool:
     if word in _LOCATIVE:
         return True
     return word in ("to", "of") and i > 0 and doc[i - 1].lower_ in _TO_PLACE | _OF_PLACE
+
+
+def _through_preposition(tok: Any, head: Any) -> bool:
+    """Whether ``tok`` hangs from ``head`` through a preposition (not as its object)."""
+    node = tok
+    for _ in range(12):
+        if node.i == head.i or node.head.i == node.i:
+            return False
+        if node.dep_ in ("pobj", "prep"):
+            return True
+        node = node.head
+    return False
 
 
 def _gated(f: Fact) -> str:
