@@ -238,9 +238,9 @@ def load_blind(path: str | Path) -> list[BlindSentence]:
 def _preference_as_bool(fact: dict[str, Any]) -> dict[str, Any]:
     """A path preference's value as prefer (true) / avoid (false): some writers typed +1 / -1."""
     value = fact.get("value")
-    if fact.get("category") == "path_preference" and isinstance(value, int | float):
-        if not isinstance(value, bool):
-            return {**fact, "value": value > 0}
+    numeric = isinstance(value, int | float) and not isinstance(value, bool)
+    if fact.get("category") == "path_preference" and numeric:
+        return {**fact, "value": value > 0}
     return fact
 
 
