@@ -238,8 +238,9 @@ def load_blind(path: str | Path) -> list[BlindSentence]:
 def _preference_as_bool(fact: dict[str, Any]) -> dict[str, Any]:
     """A path preference's value as prefer (true) / avoid (false): some writers typed +1 / -1."""
     value = fact.get("value")
-    numeric = isinstance(value, int | float) and not isinstance(value, bool)
-    if fact.get("category") == "path_preference" and numeric:
+    if fact.get("category") != "path_preference" or isinstance(value, bool):
+        return fact
+    if isinstance(value, int | float):
         return {**fact, "value": value > 0}
     return fact
 
