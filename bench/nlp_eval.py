@@ -180,22 +180,28 @@ def run_baseline_blind(nlp: object, gold: list[BlindSentence], kind: str) -> lis
 
 
 def ingest_speed(nlp: object, runs: int) -> None:
-    """Sentences per second the way ingestion reads them: one record at a time, the model on
-    and off (the same extractor settings as ``intero ingest``), median of ``runs``."""
-    gold = load_blind(BLIND["dev"])
+    """Sentences per second the way ingestion reads them (``service.usecases.ingest``: batches
+    of 64 records, parsed and embedded together), the model on and off, median of ``runs``.
+    Every run starts with the model's cache of sentence embeddings emptied (the prototypes'
+    vectors, built once per extractor, stay): no sentence is embedded for free."""
+    gold = [*load_blind(BLIND["dev"]), *load_blind(BLIND["dev2"])]
     site = site_models()["riverside"]
+    items = [(g.text, Context(subject=site.record_place(g.cell))) for g in gold]
     rows = []
     for label, semantic in (("model on", "default"), ("rules only", None)):
         ex = RationaleExtractor(nlp, site.lexicon, semantic=semantic)
         ex.extract("warm up: mud on the ramp")
+        kept = ex.semantic.snapshot() if ex.semantic is not None else None
         times = []
         for _ in range(runs):
+            if ex.semantic is not None and kept is not None:
+                ex.semantic.restore(kept)
             t0 = time.perf_counter()
-            for g in gold:
-                ex.extract(g.text, Context(subject=site.record_place(g.cell)))
+            for k in range(0, len(items), 64):
+                ex.extract_many(items[k : k + 64])
             times.append(time.perf_counter() - t0)
-        rows.append((label, len(gold) / statistics.median(times)))
-    print(f"\n== ingest speed (one record at a time, {len(gold)} dev sentences) ==")
+        rows.append((label, len(items) / statistics.median(times)))
+    print(f"\n== ingest speed (batches of 64, {len(items)} dev and dev2 sentences) ==")
     for label, rate in rows:
         print(f"  {label:<12} {rate:8.0f} sentences/s")
     print(f"  model on / rules only: {rows[0][1] / rows[1][1]:.2f}x")

@@ -28,7 +28,7 @@ __all__ = ["PLACE_KINDS", "Context", "RationaleExtractor"]
 
 import logging
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Generator, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -758,24 +758,39 @@ class RationaleExtractor:
         fixed = [self._typos.correct(t) for t, _ in pairs]
         docs = list(self.nlp.pipe((f.text for f in fixed), batch_size=batch_size))
         self._prewarm(docs)
-        return [
-            self._finish(f, self._extract_doc(d, c or Context()))
-            for f, d, (_, c) in zip(fixed, docs, pairs, strict=True)
-        ]
+        # every doc up to the learned layer, its clauses embedded in one call, then the rest
+        steps = [self._steps(d, c or Context()) for d, (_, c) in zip(docs, pairs, strict=True)]
+        done: list[Extraction | None] = [None] * len(steps)
+        wanted: list[str] = []
+        for i, step in enumerate(steps):
+            try:
+                wanted += next(step)
+            except StopIteration as stop:
+                done[i] = stop.value
+        if self.semantic is not None and wanted:
+            self.semantic.encode(wanted)
+        for i, step in enumerate(steps):
+            while done[i] is None:
+                try:
+                    next(step)
+                except StopIteration as stop:
+                    done[i] = stop.value
+        return [self._finish(f, e) for f, e in zip(fixed, done, strict=True) if e is not None]
 
     def _prewarm(self, docs: Sequence[Any]) -> None:
-        """Embed every clause and noun chunk of a batch at once (the model caches them): one
-        batched call instead of one per text."""
+        """Embed the noun chunks of a batch whose place the names alone leave in doubt, at once
+        (the model caches them): one batched call instead of one per text."""
         if self.semantic is None:
             return
         texts: list[str] = []
         for doc in docs:
-            texts += [doc.text[cs:ce] for cs, ce, _ in clauses_of(doc, [])]
             for chunk in doc.noun_chunks:
                 start, end = _place_span(doc, chunk)
                 if start < end:
-                    texts.append(normalise_place(doc[start:end].text))
-        self.semantic.encode([t for t in texts if t])
+                    query = self._resolver.embedding_query(doc[start:end].text)
+                    if query is not None:
+                        texts.append(query)
+        self.semantic.encode(texts)
 
     def _finish(self, fixed: Corrected, extraction: Extraction) -> Extraction:
         """Spans back into the text as typed; the learned layer's proposals for what is left."""
@@ -796,6 +811,17 @@ class RationaleExtractor:
     # -- the rules ------------------------------------------------------------------------------
 
     def _extract_doc(self, doc: Any, ctx: Context) -> Extraction:
+        steps = self._steps(doc, ctx)
+        try:
+            while True:
+                next(steps)
+        except StopIteration as done:
+            result: Extraction = done.value
+            return result
+
+    def _steps(self, doc: Any, ctx: Context) -> Generator[list[str], None, Extraction]:
+        """The extraction of one doc, pausing once to yield the clause texts the learned layer
+        will embed (so that a batch embeds all of its texts in one call)."""
         self._doc = doc
         text = doc.text
         mentions, unresolved = self._with_places(doc, self._matcher.mentions(doc))
@@ -824,6 +850,9 @@ class RationaleExtractor:
                 ]
         facts.extend(self._speed_words(doc, ctx, clauses_of(doc, mentions), quantities, facts))
         facts.extend(self._cue_conditions(doc, mentions, facts, ctx))
+        if self._proposer is not None:
+            yield [t[2] for t in self._proposal_todo(doc, mentions, facts)]
+            self._doc = doc  # other docs of the batch ran meanwhile
         facts.extend(self._proposals(doc, mentions, facts, ctx))
         if not facts and self.keep_other:
             facts.extend(self._other_facts(doc, mentions, ctx))
@@ -1319,12 +1348,11 @@ class RationaleExtractor:
                 )
         return out
 
-    def _proposals(
-        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
-    ) -> list[Fact]:
-        """Conditions the embedding model proposes for clauses no rule gave a fact for."""
-        if self._proposer is None:
-            return []
+    def _proposal_todo(
+        self, doc: Any, mentions: list[Mention], facts: list[Fact]
+    ) -> list[tuple[int, int, str, Mention | None]]:
+        """The clauses no rule gave a fact for that say something besides a place's name:
+        ``(start, end, text, place)``."""
         covered = [f.span for f in facts]
         todo: list[tuple[int, int, str, Mention | None]] = []
         for cs, ce, ms in clauses_of(doc, mentions):
@@ -1356,6 +1384,15 @@ class RationaleExtractor:
                 key=lambda m: (not _after_locative(doc, m.start), m.start),
             )
             todo.append((cs, ce, ctext, places[0] if places else None))
+        return todo
+
+    def _proposals(
+        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
+    ) -> list[Fact]:
+        """Conditions the embedding model proposes for clauses no rule gave a fact for."""
+        if self._proposer is None:
+            return []
+        todo = self._proposal_todo(doc, mentions, facts)
         out: list[Fact] = []
         for (cs, ce, ctext, place), prop in zip(
             todo, self._proposer.propose([t[2] for t in todo]), strict=True

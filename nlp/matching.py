@@ -97,6 +97,7 @@ class DomainMatcher:
         self._phrases = PhraseMatcher(nlp.vocab, attr="LOWER")
         self._fuzzy = Matcher(nlp.vocab)
         self._keys: dict[int, LexEntry] = {}
+        self._vocab = frozenset(w for e in lexicon.entries for p in e.phrases for w in p.split())
         for entry in lexicon.entries:
             key = f"{entry.kind}|{entry.iri}"
             docs = [nlp.make_doc(p) for p in entry.phrases]
@@ -124,7 +125,15 @@ class DomainMatcher:
             e = self._keys[match_id]
             m = Mention(start, end, e.kind, e.iri, doc[start:end].text, robot_id=e.robot_id)
             found.append((-(end - start), 0, _PRIORITY[e.kind], start, m))
-        for match_id, start, end in self._fuzzy(doc):
+        typo_like = any(
+            len(t.text) >= 6
+            and t.lower_ not in self._vocab
+            and t.lower_ not in self._known
+            and t.lemma_.lower() not in self._known
+            for t in doc
+        )
+        # Fuzzy matches are for misspelt long words: a text without any skips the matcher.
+        for match_id, start, end in self._fuzzy(doc) if typo_like else ():
             e = self._keys[match_id]
             if all(
                 t.lower_ in self._known or t.lemma_.lower() in self._known for t in doc[start:end]

@@ -221,9 +221,51 @@ class PlaceResolver:
                     self._initials.setdefault(ini, set()).add(e.iri)
             for cw in _class_words(e):
                 self._names.append((e, f"{normalise_place(e.label)} {cw}"))
+        self._fuzzy_cache: dict[str, dict[str, float]] = {}
+        self._literal_cache: dict[str, dict[str, float]] = {}
         self._vectors = None
         if semantic is not None and self._names:
             self._vectors = semantic.encode([n for _, n in self._names])
+
+    def embedding_query(self, words: str) -> str | None:
+        """The text :meth:`resolve` would embed for ``words`` (names alone leave it in doubt),
+        else ``None``: lets a batch embed all such texts in one call."""
+        query = normalise_place(words)
+        if not query or self._vectors is None:
+            return None
+        top = max(self._fuzzy(query).values(), default=0.0)
+        return query if SEMANTIC_FLOOR <= top < self.threshold else None
+
+    def _literal(self, query: str) -> dict[str, float]:
+        """The best likeness of the names that share a word with ``query`` (cached)."""
+        found = self._literal_cache.get(query)
+        if found is None:
+            found = {}
+            words = query.split()
+            for e, name in self._names:
+                if not any(_word_is_in(w, name.split()) for w in words):
+                    continue
+                s = _similarity(query, name)
+                if s > found.get(e.iri, 0.0):
+                    found[e.iri] = s
+            if len(self._literal_cache) > 20_000:
+                self._literal_cache.clear()
+            self._literal_cache[query] = found
+        return found
+
+    def _fuzzy(self, query: str) -> dict[str, float]:
+        """The best name-likeness of every candidate (cached: the same places come back)."""
+        found = self._fuzzy_cache.get(query)
+        if found is None:
+            found = {}
+            for e, name in self._names:
+                s = _similarity(query, name)
+                if s > found.get(e.iri, 0.0):
+                    found[e.iri] = s
+            if len(self._fuzzy_cache) > 20_000:
+                self._fuzzy_cache.clear()
+            self._fuzzy_cache[query] = found
+        return found
 
     def resolve(self, words: str) -> PlaceMatch:
         """The best zone for ``words``, an ambiguity, or no match (``iri`` None, no candidates)."""
@@ -240,15 +282,9 @@ class PlaceResolver:
                 return PlaceMatch(next(iter(found)), 0.8)
             if len(found) > 1:
                 return PlaceMatch(None, 0.8, tuple(sorted(found)))
-        best: dict[str, float] = {}
+        best = dict(self._fuzzy(query))
         # the best score of the names that share a word with the query (not only a synonym)
-        literal: dict[str, float] = {}
-        for e, name in self._names:
-            s = _similarity(query, name)
-            if s > best.get(e.iri, 0.0):
-                best[e.iri] = s
-            if s > literal.get(e.iri, 0.0) and _says_a_word_of(query, name):
-                literal[e.iri] = s
+        literal = self._literal(query)
         top_fuzzy = max(best.values(), default=0.0)
         if (
             self._vectors is not None
@@ -300,14 +336,10 @@ def _word_likeness(w: str, n: str) -> float:
     return fuzz.ratio(w, n) / 100.0
 
 
-def _says_a_word_of(query: str, name: str) -> bool:
-    """Whether a content word of ``query`` is one of ``name``'s, as it is or misspelt (not only
-    a synonym)."""
-    nw = name.split()
-    return any(
-        w not in _GENERIC
-        and any(w == n or (not w.isdigit() and fuzz.ratio(w, n) >= 80.0) for n in nw)
-        for w in query.split()
+def _word_is_in(w: str, nw: list[str]) -> bool:
+    """Whether the content word ``w`` is one of ``nw``, as it is or misspelt (not a synonym)."""
+    return w not in _GENERIC and any(
+        w == n or (not w.isdigit() and fuzz.ratio(w, n) >= 80.0) for n in nw
     )
 
 

@@ -56,6 +56,14 @@ class SemanticModel:
         self.name = name
         self._cache: dict[str, npt.NDArray[np.float32]] = {}
 
+    def snapshot(self) -> dict[str, npt.NDArray[np.float32]]:
+        """The cache as it is now (for benchmarks that start each run cold)."""
+        return dict(self._cache)
+
+    def restore(self, cache: dict[str, npt.NDArray[np.float32]]) -> None:
+        """Put back a :meth:`snapshot`, dropping whatever was embedded since."""
+        self._cache = dict(cache)
+
     def encode(self, texts: Sequence[str]) -> Vectors:
         todo = [t for t in dict.fromkeys(texts) if t not in self._cache]
         if todo:

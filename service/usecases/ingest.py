@@ -29,6 +29,8 @@ from nlp.storage import record_iri, record_quads, source_graph, store_extraction
 from ontology.errors import InputError
 from service.schemas.rationale import IngestedRecord
 
+_BATCH = 64  # records parsed and embedded together (one model call per batch and site)
+
 
 @dataclass(frozen=True)
 class Outcome:
@@ -171,11 +173,13 @@ class Ingestor:
             prepared: list[tuple[RationaleRecord, Grounding, Extraction]] = []
             ordered = [rec for rec, _ in grounded]
             by_id = {id(rec): g for rec, g in grounded}
+            batch: list[RationaleRecord] = []
             for rec in progress(ordered) if progress is not None else ordered:
-                ex = self._extractor(rec.site)
-                grounding = by_id[id(rec)]
-                context = ex.context_for(rec, subject=grounding.location)
-                prepared.append((rec, grounding, ex.extract(rec.text, context)))
+                batch.append(rec)
+                if len(batch) >= _BATCH:
+                    prepared += self._extract_batch(batch, by_id)
+                    batch = []
+            prepared += self._extract_batch(batch, by_id)
             out = []
             for rec, grounding, extraction in prepared:
                 _, _, quads = record_quads(
@@ -208,6 +212,21 @@ class Ingestor:
                 )
                 out.append(Outcome(result, [*grounding.quads, *quads]))
         return out, errors
+
+    def _extract_batch(
+        self, batch: Sequence[RationaleRecord], by_id: dict[int, Grounding]
+    ) -> list[tuple[RationaleRecord, Grounding, Extraction]]:
+        """The extractions of ``batch``, in its order: parsed and embedded together per site."""
+        found: dict[int, Extraction] = {}
+        for site in dict.fromkeys(rec.site for rec in batch):
+            ex = self._extractor(site)
+            recs = [rec for rec in batch if rec.site == site]
+            items = [
+                (rec.text, ex.context_for(rec, subject=by_id[id(rec)].location)) for rec in recs
+            ]
+            for rec, extraction in zip(recs, ex.extract_many(items), strict=True):
+                found[id(rec)] = extraction
+        return [(rec, by_id[id(rec)], found[id(rec)]) for rec in batch]
 
     def pending(
         self, *, site: str | None = None, source: str | None = None, dry_run: bool = False
