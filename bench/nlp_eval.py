@@ -52,9 +52,10 @@ from nlp.language import DEFAULT_SPACY_MODELS, load_language  # noqa: E402
 from nlp.lexicon import Lexicon, load_lexicon  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
+CELL_ORDER = {"dev2": "x-y"}  # how each set writes a cell: (row, col) unless named here
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
-    "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",
+    "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -184,7 +185,7 @@ def ingest_speed(nlp: object, runs: int) -> None:
     of 64 records, parsed and embedded together), the model on and off, median of ``runs``.
     Every run starts with the model's cache of sentence embeddings emptied (the prototypes'
     vectors, built once per extractor, stay): no sentence is embedded for free."""
-    gold = [*load_blind(BLIND["dev"]), *load_blind(BLIND["dev2"])]
+    gold = [*load_blind(BLIND["dev"]), *load_blind(BLIND["dev2"], cell_order="x-y")]
     site = site_models()["riverside"]
     items = [(g.text, Context(subject=site.record_place(g.cell))) for g in gold]
     rows = []
@@ -220,7 +221,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
     for split, path in BLIND.items():
         if args.split not in ("all", split) or not path.exists():
             continue
-        gold = load_blind(path)
+        gold = load_blind(path, cell_order=CELL_ORDER.get(split, "row-col"))
         ours, t_ours = timed(lambda gold=gold: run_intero_blind(nlp, gold), args.runs)
         base = run_baseline_blind(nlp, gold, "svo")
         oie = run_baseline_blind(nlp, gold, "openie")

@@ -213,7 +213,9 @@ class BlindSentence:
     style: tuple[str, ...] = ()
 
 
-def load_blind(path: str | Path) -> list[BlindSentence]:
+def load_blind(path: str | Path, *, cell_order: str = "row-col") -> list[BlindSentence]:
+    """The labelled sentences of a blind set. ``cell_order`` "x-y": the set gives cells as
+    (column, row). A fact's place of kind "here" is the record's place (kind "record")."""
     out: list[BlindSentence] = []
     for line in Path(path).read_text(encoding="utf-8").splitlines():
         if not line.strip():
@@ -226,17 +228,28 @@ def load_blind(path: str | Path) -> list[BlindSentence]:
                 text=d["text"],
                 split=d.get("split", "dev"),
                 site=d["site"],
-                facts=tuple(_preference_as_bool(f) for f in d.get("facts", ())),
+                facts=tuple(_normalised(f) for f in d.get("facts", ())),
                 robot=d.get("robot"),
-                cell=(int(cell[0]), int(cell[1])) if cell else None,
+                cell=_cell(cell, cell_order),
                 style=tuple(d.get("style", ())),
             )
         )
     return out
 
 
-def _preference_as_bool(fact: dict[str, Any]) -> dict[str, Any]:
-    """A path preference's value as prefer (true) / avoid (false): some writers typed +1 / -1."""
+def _cell(cell: Sequence[int] | None, order: str) -> tuple[int, int] | None:
+    if not cell:
+        return None
+    if order == "x-y":
+        return int(cell[1]), int(cell[0])
+    return int(cell[0]), int(cell[1])
+
+
+def _normalised(fact: dict[str, Any]) -> dict[str, Any]:
+    """One labelling convention: a path preference's value as prefer (true) / avoid (false)
+    (some writers typed +1 / -1), the place "here" as the record's place."""
+    if (fact.get("place") or {}).get("kind") == "here":
+        fact = {**fact, "place": {"kind": "record"}}
     value = fact.get("value")
     if fact.get("category") != "path_preference" or isinstance(value, bool):
         return fact
