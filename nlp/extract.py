@@ -47,7 +47,7 @@ from nlp.semantic import (
     SemanticModel,
     load_semantic_model,
 )
-from nlp.storage import place_iri
+from nlp.storage import incompatible_with, place_iri
 from nlp.typos import Corrected, TypoCorrector
 from ontology.namespaces import INTERO, RDFS
 
@@ -174,6 +174,10 @@ _CLEARING = frozenset(
         "set",
         "subsided",
         "lifted",
+        "picked",
+        "collected",
+        "shifted",
+        "isolated",
     }
 )
 _SLOW_CUES = re.compile(
@@ -599,6 +603,10 @@ _LOST_ITSELF = re.compile(
 # Nobody at a place: the absence of workers ("nobody left in the yard", "no one on the lane").
 _NOBODY = re.compile(
     r"\b(nobody|no ?-?one|no people|no workers|no-body|deserted|empty of people)\b"
+)
+# A negation as one token: "not", "n't", "never", "hasnt", "didnt".
+_NOT = re.compile(
+    r"^(?:not|n'?t|nt|never|(?:has|have|had|is|was|are|were|did|does|do|wo|ca|could|would)n'?t)$"
 )
 _CONDITION_CONF = 0.85
 _FUZZY_CONF = 0.65
@@ -1348,6 +1356,14 @@ class RationaleExtractor:
                 )
         return out
 
+    def _says_words_of(self, text: str, iri: str) -> bool:
+        """Whether ``text`` has a word (stem) of one of the lexicon's names of ``iri``."""
+        entry = self.lexicon.get(iri)
+        if entry is None:
+            return False
+        words = {w[:4] for w in re.findall(r"[a-z]+", text.lower()) if len(w) >= 3}
+        return any(w[:4] in words for p in entry.phrases for w in p.split() if len(w) >= 3)
+
     def _proposal_todo(
         self, doc: Any, mentions: list[Mention], facts: list[Fact]
     ) -> list[tuple[int, int, str, Mention | None]]:
@@ -1399,10 +1415,16 @@ class RationaleExtractor:
         ):
             if prop is None or any(f.object == prop.iri for f in facts):
                 continue  # "no more ice, all thawed": the rules already said it about the ice
+            if incompatible_with(prop.iri) and not self._says_words_of(ctext, prop.iri):
+                continue  # embeddings confuse opposites ("still wet" near "dry"): words decide
             category, predicate = condition_claim(prop.kind, prop.iri)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             negated = bool(
-                re.search(r"\b(no longer|no more|anymore|any more|gone|cleared)\b", ctext.lower())
+                re.search(
+                    r"\b(no longer|no more|anymore|any more|gone|cleared|nothing|nobody|"
+                    r"finished)\b",
+                    ctext.lower(),
+                )
             ) or (
                 prop.iri == INTERO.LocalisationLoss
                 and bool(re.search(r"\b(back|restored|solid|recovered)\b", ctext.lower()))
@@ -1719,6 +1741,8 @@ class RationaleExtractor:
         toks = doc[clause.start : clause.end]
         for tok in toks:
             if tok.i in ent_idx:
+                if tok.dep_ == "neg" and tok.i > m.start and not self._negative_name(m):
+                    return True  # "crane not working": a phrase read around its negation
                 continue
             low = tok.lower_
             if tok.i < m.start:
@@ -1765,19 +1789,30 @@ class RationaleExtractor:
                     low in _CLEARING
                     and not _clearing_exempt(doc, tok, clause)
                     and not any(c.dep_ == "neg" for c in tok.children)
-                    and not (tok.i > 0 and doc[tok.i - 1].lower_ in ("n't", "not", "nt", "never"))
+                    and not (tok.i > 0 and _NOT.match(doc[tok.i - 1].lower_))
                 ):
                     # "the puddle still hasn't drained": a clearing that did not happen
                     # negation scope: "rubble everywhere since the crew left" -- the crew left,
                     # not the rubble; a clearing verb with a subject of its own says nothing of m
                     own = [c for c in tok.children if c.dep_ in ("nsubj", "nsubjpass", "expl")]
-                    if not own or any(m.start <= c.i < m.end for c in own):
+                    if not own or any(
+                        m.start <= c.i < m.end
+                        or (root.dep_ in ("compound", "amod") and root.head.i == c.i)
+                        for c in own
+                    ):
                         return True
                 if low in _RECOVERY and m.iri == INTERO.LocalisationLoss and tok.i - m.end <= 3:
                     return True  # "GPS back on pier road": localisation is restored
                 if low in ("longer",) and tok.i > 0 and doc[tok.i - 1].lower_ == "no":
                     return True
         return False
+
+    def _negative_name(self, m: Mention) -> bool:
+        """Whether the condition has a name with a negation in it ("can't see")."""
+        entry = self.lexicon.get(m.iri) if m.iri else None
+        return entry is not None and any(
+            re.search(r"n't|\bnot\b|cannot|\bno\b", p) for p in entry.phrases
+        )
 
     def _negated_verb(self, doc: Any, clause: _Clause) -> bool:
         return any(

@@ -46,6 +46,15 @@ class Corrected:
         return min(len(self.original), old0 + (pos - new0))
 
 
+def _one_doubled_letter_more(word: str, cand: str) -> bool:
+    """Whether ``word`` is ``cand`` with one letter typed twice."""
+    if len(word) != len(cand) + 1:
+        return False
+    return any(
+        word[i] == word[i + 1] and word[:i] + word[i + 1 :] == cand for i in range(len(word) - 1)
+    )
+
+
 class TypoCorrector:
     """See the module docstring. ``vocabulary``: the lexicon's words and the rules' cue words;
     ``known``: words never corrected (English words the model knows)."""
@@ -94,6 +103,12 @@ class TypoCorrector:
             return None
         found.sort()
         best = [c for d, c in found if d == found[0][0]]
+        if len(best) > 1:
+            # the commonest slips decide a tie: a key pressed twice ("snoww", "reebar"), then two
+            # keys swapped or one missed (same length: "puddels" is "puddles", not "puddel")
+            doubled = [c for c in best if _one_doubled_letter_more(low, c)]
+            same_length = [c for c in best if len(c) == len(low)]
+            best = doubled if len(doubled) == 1 else same_length
         return best[0] if len(best) == 1 else None  # two equally near: not a typo we can fix
 
     def correct(self, text: str) -> Corrected:

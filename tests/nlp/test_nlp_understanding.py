@@ -338,3 +338,44 @@ def test_a_precondition_at_an_unknown_place_is_kept_unresolved() -> None:
 def test_a_precondition_with_no_place_gates_the_record_place() -> None:
     f = _one("wait for robot 2 to finish unloading", "task_sequence")
     assert f.precondition is not None and f.precondition.gates == "urn:rec"
+
+
+@pytest.mark.parametrize(
+    ("text", "obj"),
+    [
+        ("snoww on the ramp", INTERO.Snow),  # a key pressed twice
+        ("puddels by the skip", INTERO.Puddle),  # two keys swapped (ties with a missed key)
+    ],
+)
+def test_the_commonest_slips_decide_a_tie_between_corrections(text: str, obj: str) -> None:
+    assert obj in {f.object for f in _facts(text)}
+
+
+@pytest.mark.parametrize(
+    ("text", "obj", "polarity"),
+    [
+        ("the ice on the ramp still hasn't melted", INTERO.Ice, True),
+        ("the tower crane is not working today", INTERO.CraneOperation, False),
+        ("rebar offcuts have been picked up off the ramp", INTERO.Rebar, False),
+    ],
+)
+def test_negation_inside_and_around_a_phrase(text: str, obj: str, polarity: bool) -> None:
+    assert (obj, polarity) in {(f.object, f.polarity) for f in _facts(text)}
+
+
+def test_the_learned_layer_does_not_propose_the_opposite_of_what_is_said() -> None:
+    # "still wet" lies near "dry" in the embedding space: a condition that ends others must be
+    # said in words
+    assert INTERO.DryGround not in {f.object for f in _facts("fresh slab, still wet, stay off")}
+
+
+@pytest.mark.parametrize(
+    ("text", "rule"),
+    [
+        ("the laydown yard is a slow zone from today", "SlowZone"),
+        ("the east pathway is the designated robot lane", "PreferredLane"),
+    ],
+)
+def test_slow_zones_and_preferred_lanes_are_typed_rules(text: str, rule: str) -> None:
+    rules = [f for f in _facts(text) if f.category == "traffic_rule"]
+    assert [f.object for f in rules] == [INTERO[rule]]
