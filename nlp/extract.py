@@ -226,12 +226,12 @@ _SEQ_STRONG = re.compile(
 )
 # A robot in the way: "handover area occupied by robot 2, wait", "agv 1 still on the lane, hold".
 _NOT_YET = re.compile(
-    r"\b(?:(?:not|n'?t|nt|never) (?:\w+ ){0,4}yet|still (?:waiting|not)\w*|(?:has|have)n'?t "
+    r"\b(?:(?:not|\w*n'?t|never) (?:\w+ ){0,4}yet|still (?:waiting|not)\w*|(?:has|have)n'?t "
     r"(?:arrived|come|turned up|landed)|not (?:here|there|arrived|in) yet|held it|holding)\b"
 )
 _OCCUPIED = re.compile(r"\b(occupied by|in use by|still (?:on|in|at|inside|blocking))\b")
 _OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s?\b")
-_SEQ_WEAK = re.compile(r"\b(before|after|until|till|untill|til|once|behind|when|then)\b")
+_SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
     r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|gets? out|move[sd]? out|cross\w*|"
     r"go(?:es)? first|behind|out of|gone|past|drive[sn]? (?:by|past)|backs? out|reverse[sd]? out|"
@@ -1568,6 +1568,19 @@ class RationaleExtractor:
                 cleared_by=self._robot_iri(others[0]) if others else None,
                 cue=cue.group(0),
             )
+        elif self._object_awaited(stext, others, doc, sent.start_char):
+            objects = objects or []
+            kind = "ObjectAvailableAt"  # "waiting on the pallet to arrive before bot7 goes"
+            g = _GENERIC_OBJECT.search(after) or _GENERIC_OBJECT.search(stext)
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_object=objects[0].iri if objects else None,
+                object_label=objects[0].text if objects else (g.group(0) if g else None),
+                at_zone=gates,
+                cue=cue.group(0),
+            )
         elif others and done and not _PATHWAY_VERBS.search(after):
             task_iri = tasks[0].iri if tasks else None
             tn = _TASK_NOUN.search(stext)
@@ -1672,6 +1685,20 @@ class RationaleExtractor:
                 evidence=cue.group(0),
             )
         ]
+
+    def _object_awaited(self, stext: str, others: list[Mention], doc: Any, sent_start: int) -> bool:
+        """Whether the cue awaits an object named before any robot: "waiting on the pallet to
+        arrive at quay 3 before bot7 heads over", "bundle needs to be at the workspace b4 ..."."""
+        g = _GENERIC_OBJECT.search(stext)
+        if g is None:
+            return False
+        moving = _OBJECT_VERBS.search(stext) or re.search(
+            r"\b(?:needs? to be|must be|has to be|should be|to be) (?:at|in|on)\b", stext
+        )
+        if moving is None:
+            return False
+        first_robot = min((doc[r.start].idx for r in others), default=None)
+        return first_robot is None or sent_start + g.start() < first_robot
 
     def _is_pathway(self, iri: str) -> bool:
         entry = self.lexicon.get(iri)

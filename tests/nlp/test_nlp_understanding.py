@@ -379,3 +379,17 @@ def test_the_learned_layer_does_not_propose_the_opposite_of_what_is_said() -> No
 def test_slow_zones_and_preferred_lanes_are_typed_rules(text: str, rule: str) -> None:
     rules = [f for f in _facts(text) if f.category == "traffic_rule"]
     assert [f.object for f in rules] == [INTERO[rule]]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "waiting on the pallet of blocks to arrive at the drop zone before robot 2 goes",
+        "the bricks need to be at the drop zone b4 robot 2 moves",
+        "pallet of tiles isnt at the drop zone yet, hold",
+    ],
+)
+def test_an_awaited_object_is_the_precondition_even_with_a_robot_named(text: str) -> None:
+    f = _one(text, "task_sequence")
+    assert f.object == INTERO.ObjectAvailableAt
+    assert f.precondition is not None and f.precondition.at_zone == SITE + "dropZone"
