@@ -1156,6 +1156,16 @@ class RationaleExtractor:
                 r"\b(?:give way|giving way|yield|priority) to\s*(?:the\s+|any\s+)?$", lead
             ):
                 continue  # "give way to pedestrians": whom the rule yields to
+            root = doc[m.start : m.end].root
+            if (
+                m.iri in (INTERO.VehicleTraffic, INTERO.WorkersPresent)
+                and root.dep_ == "pobj"
+                and (
+                    root.head.lower_ == "from"
+                    or (root.head.lower_ == "for" and root.head.head.pos_ in ("NOUN", "PROPN"))
+                )
+            ):
+                continue  # "ruts from the dumper", "right side for trucks": no one there now
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             polarity = not self._negated(doc, clause, m)

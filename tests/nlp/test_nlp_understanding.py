@@ -393,3 +393,8 @@ def test_an_awaited_object_is_the_precondition_even_with_a_robot_named(text: str
     f = _one(text, "task_sequence")
     assert f.object == INTERO.ObjectAvailableAt
     assert f.precondition is not None and f.precondition.at_zone == SITE + "dropZone"
+
+
+def test_vehicles_named_as_a_cause_or_a_purpose_are_no_traffic_there() -> None:
+    assert INTERO.VehicleTraffic not in {f.object for f in _facts("ruts from the dumpers here")}
+    assert INTERO.VehicleTraffic in {f.object for f in _facts("watch out for trucks here")}
