@@ -220,7 +220,9 @@ _KEEP_OUT = re.compile(
 _REOPEN = re.compile(r"\b(re-?opened|open again|back open|open now|is open|reopen\w*)\b")
 _SEQ_STRONG = re.compile(
     r"\b(wait(?:ing|ed|s)? (?:for|till|until|on|til)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
-    r"in sync with|hold(?:ing)? (?:for|until|till|on)|let (?:\w+ ){1,2}(?:go|pass) first|"
+    r"in sync with|hold(?:ing)? (?:for|until|till|on)|let (?:\w+ ){1,3}(?:go|pass) first|"
+    r"let (?:\w+ ){1,3}(?:through|by|past)(?: first)?|"
+    r"give (?:\w+ ){1,2}(?:a minute|a min|a sec|a second|a moment|time) to|"
     r"go(?:es)? first|only (?:after|once|when)|not before|first\b.+\bthen|"
     r"to finish\b.+\bfirst|finish(?:es|ed)? first)\b"
 )
@@ -246,7 +248,9 @@ _FREE_WORDS = re.compile(
 )
 _DONE_WORDS = re.compile(r"\b(done|finish\w*|complet\w*|over|ends?|ended)\b")
 _TASK_NOUN = re.compile(
-    r"\b(hand-?overs?|handing over|loading|unloading|offloading|delivery|deliveries|pour(?:ing)?|"
+    r"\b(hand-?overs?|handing over|hands? over|handed over|unloads?|unloaded|offloads?|"
+    r"offloaded|delivers|delivered|pours|poured|"
+    r"loading|unloading|offloading|delivery|deliveries|pour(?:ing)?|"
     r"lift(?:ing|s)?|inspection|install\w*|pick-?up|picking|placing|placement|drop-?off|"
     r"transfer|cleaning|welding|survey\w*|shift change|break)\b"
 )
@@ -1642,7 +1646,16 @@ class RationaleExtractor:
                 at_zone=gates,
                 cue=cue.group(0),
             )
-        elif _FREE_WORDS.search(after) and not _TASK_NOUN.search(after) and not others:
+        elif (
+            (
+                _FREE_WORDS.search(after)
+                or (
+                    weak is not None and re.search(r"\b(?:be|is|are) (?:free|empty|clear)\b", stext)
+                )
+            )
+            and not _TASK_NOUN.search(_without(after, zones))
+            and not others
+        ):
             kind = "WorkspaceFree"
             pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
         elif others and not _DONE_WORDS.search(after) and not _TASK_NOUN.search(after):
@@ -1670,7 +1683,7 @@ class RationaleExtractor:
                 cleared_by=self._robot_iri(others[0]) if others else None,
                 cue=cue.group(0),
             )
-        if pre.kind == "PathwayClearedBy" and gates and not self._is_pathway(gates):
+        if pre.kind == "PathwayClearedBy" and zones and gates and not self._is_pathway(gates):
             # leaving a zone that is no pathway frees it: the zone is the workspace to wait for
             pre = Precondition(
                 "WorkspaceFree",
@@ -1739,6 +1752,12 @@ class RationaleExtractor:
         if word == "then":
             return bool(re.search(r"\bfirst\b", sent.text.lower()[: cue.start()]))
         if word == "when":
+            place_after = any(m.kind in PLACE_KINDS for m in ments_after)
+            if place_after and re.search(
+                r"\b(?:is|are|'s)\s+(?:\w+\s+)?(?:free|empty|clear)\b",
+                rest_text + " " + sent.text.lower()[cue.end() :],
+            ):
+                return True  # "go when the handover area is free"
             return (robot_after or obj_after) and bool(
                 _DONE_WORDS.search(rest_text)
                 or _PATHWAY_VERBS.search(rest_text)
@@ -1980,6 +1999,13 @@ def _through_preposition(tok: Any, head: Any) -> bool:
             return True
         node = node.head
     return False
+
+
+def _without(text: str, places: Sequence[Mention]) -> str:
+    """``text`` without the words of ``places`` ("the handover area is free" names no task)."""
+    for m in places:
+        text = text.replace(m.text.lower(), " ")
+    return text
 
 
 def _gated(f: Fact) -> str:

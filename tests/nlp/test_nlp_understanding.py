@@ -398,3 +398,17 @@ def test_an_awaited_object_is_the_precondition_even_with_a_robot_named(text: str
 def test_vehicles_named_as_a_cause_or_a_purpose_are_no_traffic_there() -> None:
     assert INTERO.VehicleTraffic not in {f.object for f in _facts("ruts from the dumpers here")}
     assert INTERO.VehicleTraffic in {f.object for f in _facts("watch out for trucks here")}
+
+
+@pytest.mark.parametrize(
+    ("text", "kind"),
+    [
+        ("let robot 2 through first", "PathwayClearedBy"),
+        ("give robot 2 a minute to clear the east pathway", "PathwayClearedBy"),
+        ("the workspace needs to be empty before you go in", "WorkspaceFree"),
+        ("go when the handover area is free", "WorkspaceFree"),
+        ("after robot 2 unloads, go", "TaskCompleted"),
+    ],
+)
+def test_orders_of_work_people_type(text: str, kind: str) -> None:
+    assert _one(text, "task_sequence").object == INTERO[kind]
