@@ -425,6 +425,8 @@ def _stored_record_quads(store: Store, rec: IRI) -> list[Quad]:
     Quads holding a blank node (never written by intero) cannot be named in a removal: they
     are left in place, with a warning.
     """
+    if not store.ask(_query("record_known.rq"), {"record": rec}):
+        return []  # a new record (the usual case): no scan of the whole store
     rows = store.select(
         _query("record_quads.rq"), {"record": Literal(str(rec)), "prefix": Literal(f"{rec}/")}
     ).rows
