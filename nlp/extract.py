@@ -720,7 +720,8 @@ class RationaleExtractor:
         self.scope = scope or (max(set(sites), key=sites.count) if sites else None)
         vocab = {w for e in lexicon.entries for p in e.phrases for w in p.split()}
         vocab |= set(_CUE_WORDS)
-        self._typos = TypoCorrector(vocab, known_words(nlp))
+        alone = {p for e in lexicon.entries for p in e.phrases if " " not in p} | set(_CUE_WORDS)
+        self._typos = TypoCorrector(vocab, known_words(nlp), standalone=alone)
 
     # -- public --------------------------------------------------------------------------------
 

@@ -59,10 +59,21 @@ class TypoCorrector:
     """See the module docstring. ``vocabulary``: the lexicon's words and the rules' cue words;
     ``known``: words never corrected (English words the model knows)."""
 
-    def __init__(self, vocabulary: Iterable[str], known: Iterable[str] = ()) -> None:
+    def __init__(
+        self,
+        vocabulary: Iterable[str],
+        known: Iterable[str] = (),
+        *,
+        standalone: Iterable[str] | None = None,
+    ) -> None:
         self._vocab: dict[str, list[str]] = {}
         words = {w.lower() for w in vocabulary if len(w) >= 4 and w.isalpha()}
         self._words = frozenset(words)
+        # Words that name something alone; a word found only inside longer names ("narow" of
+        # "narow passage", a misspelling kept as an altLabel) may still be a typo of one of them.
+        self._standalone = (
+            self._words if standalone is None else frozenset(w.lower() for w in standalone)
+        )
         for w in words:
             self._vocab.setdefault(w[0], []).append(w)
         self._known = frozenset(known)
@@ -87,13 +98,15 @@ class TypoCorrector:
 
     def _best(self, word: str) -> str | None:
         low = _RUN.sub(r"\1\1", word.lower())
-        if low in self._words:
+        if low in self._words and (low in self._standalone or low in self._known):
             return low if low != word.lower() else None
         if len(low) < 4 or low in self._known or self._inflection_of_known(low):
             return None
         limit = 1 if len(low) <= 7 else 2
         found: list[tuple[int, str]] = []
         for cand in self._vocab.get(low[0], ()):
+            if cand == low or (low in self._words and cand not in self._standalone):
+                continue
             if abs(len(cand) - len(low)) > limit:
                 continue
             d = OSA.distance(low, cand, score_cutoff=limit)
@@ -119,7 +132,7 @@ class TypoCorrector:
         new_len = 0
         for m in _WORD.finditer(text):
             word = m.group(0)
-            if word.lower() in self._words or word.lower() in self._known:
+            if word.lower() in self._standalone or word.lower() in self._known:
                 continue
             fixed = self._best(word)
             if fixed is None:

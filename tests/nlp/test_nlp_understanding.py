@@ -412,3 +412,8 @@ def test_vehicles_named_as_a_cause_or_a_purpose_are_no_traffic_there() -> None:
 )
 def test_orders_of_work_people_type(text: str, kind: str) -> None:
     assert _one(text, "task_sequence").object == INTERO[kind]
+
+
+def test_a_misspelling_kept_inside_a_longer_name_is_still_corrected_alone() -> None:
+    # "narow" is a word of the altLabel "narow passage" only: alone it is a typo of "narrow"
+    assert INTERO.NarrowPassage in {f.object for f in _facts("narow between the skip and fence")}
