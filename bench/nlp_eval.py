@@ -22,6 +22,7 @@ the rules alone (no sentence-embedding layer). ``--set speed`` times ingestion's
 from __future__ import annotations
 
 import argparse
+import functools
 import platform
 import statistics
 import sys
@@ -208,6 +209,61 @@ def ingest_speed(nlp: object, runs: int) -> None:
     print(f"  model on / rules only: {rows[0][1] / rows[1][1]:.2f}x")
 
 
+def _same(store: OxigraphStore) -> OxigraphStore:
+    return store
+
+
+def stored_ingest_speed(runs: int) -> None:
+    """Sentences per second end to end, the way ``intero ingest --file`` runs them: grounded at
+    their cell of the riverside site, extracted with the model on, and stored with their
+    provenance and contradiction check in a fresh on-disk store holding the ontology and the
+    site and the facts of 3 x the riverside dev2 sentences (the language model and the lexicon
+    loaded before the clock starts). Median of
+    ``runs``, each into a new store."""
+    import tempfile
+
+    from nlp.records import RationaleRecord
+    from service.usecases.ingest import Ingestor
+
+    gold = [g for g in load_blind(BLIND["dev"]) if g.site == "riverside"]
+    history = [g for g in load_blind(BLIND["dev2"], cell_order="x-y") if g.site == "riverside"] * 3
+    site = "https://example.org/site/riverside#riverside"
+    times = []
+    for run in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            store = OxigraphStore(Path(tmp) / "store")
+            try:
+                store.load(ROOT / "ontology" / "intero.ttl")
+                for f in SITES["riverside"]:
+                    store.load(f)
+                ing = Ingestor(functools.partial(_same, store), spacy_models=DEFAULT_SPACY_MODELS)
+                warm = RationaleRecord(text="mud on the ramp", id=f"warm{run}", site=site)
+                ing.ingest([warm], source="bench")
+                # a store with a history: the contradiction check then has facts to look through
+                ing.ingest(
+                    [
+                        RationaleRecord(text=g.text, id=f"h{run}-{i}", site=site, cell=g.cell)
+                        for i, g in enumerate(history)
+                    ],
+                    source="history",
+                )
+                records = [
+                    RationaleRecord(text=g.text, id=f"r{run}-{i}", site=site, cell=g.cell)
+                    for i, g in enumerate(gold)
+                ]
+                t0 = time.perf_counter()
+                ing.ingest(records, source="bench")
+                times.append(time.perf_counter() - t0)
+            finally:
+                store.close()
+    rate = len(gold) / statistics.median(times)
+    print(
+        f"\n== stored ingest ({len(gold)} riverside dev sentences, on-disk store holding "
+        f"{len(history)} earlier records, model on) =="
+    )
+    print(f"  {rate:8.0f} sentences/s (median of {runs} runs; goal >= 100)")
+
+
 def place_line(name: str, s: BlindScore) -> str:
     kinds = ", ".join(
         f"{k} {s.place_ok.get(k, 0)}/{s.place_n[k]}"
@@ -295,6 +351,7 @@ def main(argv: list[str] | None = None) -> int:
         run_blind(nlp, args)
     if args.set in ("speed", "both"):
         ingest_speed(nlp, args.runs)
+        stored_ingest_speed(args.runs)
     if args.set == "speed":
         return 0
     if args.set == "blind":
