@@ -43,6 +43,7 @@ __all__ = [
     "RegionCleared",
     "RegionFree",
     "RobotProgress",
+    "StepObserver",
     "TasksDone",
     "WaitRelease",
     "WaitRule",
@@ -54,7 +55,7 @@ import logging
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -63,7 +64,7 @@ from kg.grid import Cell, GridFrame, Pose
 from planner.errors import PlanningError
 from planner.plan import Plan, TimedPath, Wait
 from planner.velocity import Motion, MotionSampler, ReleaseHook
-from sim.backend import Backend, ContactEvent, RobotCommand
+from sim.backend import Backend, ContactEvent, RobotCommand, RobotState
 
 if TYPE_CHECKING:
     from kg.hypergraph import TaskSpace
@@ -440,6 +441,13 @@ def _check(rule: WaitRule, by_id: Mapping[str, TimedPath]) -> None:
 # -- the lockstep simulation ---------------------------------------------------------------------
 
 
+class StepObserver(Protocol):
+    """Something that watches the robots during a run (a reactive supervisor): called with the
+    states at ``t = 0`` and after every step, before the samplers decide the next one."""
+
+    def observe(self, t: float, states: Mapping[str, RobotState]) -> None: ...
+
+
 class _Coordinator:
     def __init__(
         self,
@@ -571,12 +579,14 @@ def run_lockstep(
     *,
     site: SiteModel | None = None,
     dt: float,
+    observer: StepObserver | None = None,
 ) -> LockstepResult:
     """Step the robots' samplers and the backend together, releasing waits by ``rules``.
 
     ``make(robot, hook)`` builds the robot's sampler (sampling step ``dt``) with ``hook`` as its
     release hook. At every step each sampler decides its robot's speed from the robot's last
     measured progress, the backend moves the robots, and the samplers observe where they are.
+    ``observer`` (optional) sees the backend's states after every step.
 
     Raises
     ------
@@ -594,8 +604,11 @@ def run_lockstep(
     for rid in ids:
         samplers[rid].tolerance_m = backend.tolerance_m
         coordinator.poses[rid] = [states[rid].pose]
+    if observer is not None:
+        observer.observe(0.0, states)
     contacts: list[ContactEvent] = []
     stalled = 0
+    k = 0
     while True:
         coordinator.blocked = {}
         coordinator.backend_held = set()
@@ -606,6 +619,9 @@ def run_lockstep(
             break
         commands = {rid: RobotCommand(samplers[rid].command) for rid in ids}
         states = backend.step(commands, dt)
+        k += 1
+        if observer is not None:
+            observer.observe(k * dt, states)
         contacts.extend(backend.contacts())
         for rid in ids:
             coordinator.poses[rid].append(states[rid].pose)

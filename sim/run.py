@@ -50,6 +50,7 @@ from kg.trajectory import RobotParams
 from ontology.errors import InputError
 from planner.plan import Plan, TimedPath
 from planner.velocity import (
+    CommandHook,
     Motion,
     MotionSampler,
     ProfileParams,
@@ -93,6 +94,7 @@ from sim.monitor.tracking import (
 from sim.shared_control import (
     HumanInput,
     HumanInputs,
+    HumanPolicy,
     SharedController,
     SharedControlParams,
 )
@@ -582,6 +584,7 @@ def simulate_control(
     backend: Backend | None = None,
     speed_source: SpeedSource | None = None,
     wait_conditions: Mapping[tuple[str, int], Sequence[Condition]] | None = None,
+    policy: HumanPolicy | None = None,
 ) -> ControlRun:
     """Execute the plan document on a backend with the supervisor's inputs, and analyse it.
 
@@ -611,6 +614,9 @@ def simulate_control(
         Optional replayed speeds (see :class:`planner.velocity.SpeedSource`).
     wait_conditions
         Release conditions given explicitly for waits ``(robot id, index in its plan waits)``.
+    policy
+        A reactive supervisor (:class:`sim.shared_control.HumanPolicy`) that watches the
+        executed run and intervenes; the inputs it applied join ``human_inputs`` in the result.
 
     Raises
     ------
@@ -649,7 +655,16 @@ def simulate_control(
         def make(rid: str, hook: ReleaseHook) -> MotionSampler:
             robot = by_id[rid].params
             mine = [h for h in inputs if h.robot == rid] if with_human else []
-            ctl = SharedController(mine, p.control, v_max=robot.max_speed) if mine else None
+            ctl: CommandHook | None = (
+                SharedController(mine, p.control, v_max=robot.max_speed) if mine else None
+            )
+            if with_human and policy is not None and scales is None:
+                if mine:
+                    raise InputError(
+                        "give either a timeline of human inputs or a reactive policy, not both",
+                        source="human",
+                    )
+                ctl = policy.controller(rid, p.control, v_max=robot.max_speed)
             return MotionSampler(
                 by_id[rid],
                 robot,
@@ -663,12 +678,18 @@ def simulate_control(
             )
 
         try:
-            return run_lockstep(plan, make, rules, where, site=site, dt=p.profile.dt)
+            # the policy watches the executed run; Monte Carlo draws replay the inputs it applied
+            watcher = policy if with_human and scales is None else None
+            return run_lockstep(
+                plan, make, rules, where, site=site, dt=p.profile.dt, observer=watcher
+            )
         finally:
             where.close()
 
     executed_backend = backend or KinematicBackend(reversal_angle_deg=p.profile.reversal_angle_deg)
     result = run(executed_backend, with_human=True)
+    if policy is not None:
+        inputs = [*inputs, *policy.inputs()]
     nominal = (
         run(KinematicBackend(reversal_angle_deg=p.profile.reversal_angle_deg), with_human=False)
         if inputs or not executed_backend.ideal
@@ -828,6 +849,7 @@ def simulate_on_site(
     params: ControlParams | None = None,
     backend: Backend | None = None,
     speed_source: SpeedSource | None = None,
+    policy: HumanPolicy | None = None,
 ) -> ControlRun:
     """:func:`simulate_control` on a site held in the store (its map, current speed limits and
     task space, :func:`sim.site.load_site_model`).
@@ -850,6 +872,7 @@ def simulate_on_site(
         site=model,
         backend=backend,
         speed_source=speed_source,
+        policy=policy,
     )
 
 

@@ -36,6 +36,7 @@ from __future__ import annotations
 __all__ = [
     "HumanInput",
     "HumanInputs",
+    "HumanPolicy",
     "SharedControlParams",
     "SharedController",
     "blend",
@@ -45,14 +46,19 @@ __all__ = [
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, Protocol, TypeVar
 
 import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 
 from kg.arrays import FloatArray
 from ontology.errors import InputError
-from planner.velocity import Command
+from planner.velocity import Command, CommandHook
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from sim.backend import RobotState
 
 _Num = TypeVar("_Num", float, FloatArray)
 
@@ -222,3 +228,19 @@ class SharedController:
             self.params.gain * u,
             input_intensity(u, self.params, v_max=self.v_max),
         )
+
+
+class HumanPolicy(Protocol):
+    """A supervisor who reacts to what the robots do, beside the fixed JSON timeline
+    (:class:`HumanInputs`): it watches every step (:meth:`observe`, the executive's
+    :class:`sim.executive.StepObserver`), drives each robot's shared control through the
+    controller it gives (:meth:`controller`), and afterwards says which inputs it applied
+    (:meth:`inputs`), as :class:`HumanInput` with their rationale texts."""
+
+    def observe(self, t: float, states: Mapping[str, RobotState]) -> None: ...
+
+    def controller(
+        self, robot: str, params: SharedControlParams, *, v_max: float
+    ) -> CommandHook | None: ...
+
+    def inputs(self) -> tuple[HumanInput, ...]: ...

@@ -15,4 +15,5 @@ COMMAND_MODULES: tuple[str, ...] = (
     "service.commands.sim",
     "service.commands.replay",
     "service.commands.serve",
+    "service.commands.demo",
 )

@@ -1,0 +1,559 @@
+"""Closing the loop over episodes: text -> store -> plan -> twin -> dissonance -> store -> better plan.
+
+:func:`run_episodes` runs the hand-over scenario of a site several times on one store. Episode 1
+plans with the site model only; a scripted supervisor who knows the site's hidden truth
+(:mod:`sim.supervisor`) watches the run and corrects the robots; every dissonance event asks it
+why, and its rationale is ingested with the robot's pose at the time (so the facts land where it
+happened). Episodes 2..N plan again with what the store has learned, and replay
+(:mod:`replay`) learns the supervisor's velocity profiles from the episodes' logs and drives the
+robots' speeds through the planner's ``SpeedSource`` hook. The hidden truth is read here and
+handed to the supervisor only: the planner, the NLP and the store never see it.
+
+Each episode writes ``DIR/episode_K/`` (the run, its plots, its replay log, ``episode.json``);
+:func:`run_episodes` returns the per-episode rows of ``DIR/summary.json``.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DEMO_SITES",
+    "DemoSite",
+    "EpisodeOptions",
+    "EpisodeRow",
+    "EpisodesResult",
+    "Misread",
+    "run_episodes",
+]
+
+import dataclasses
+import datetime as dt
+import json
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from kg import ensure_ontology
+from kg.grid import Cell
+from kg.store import Store
+from nlp.records import RationaleRecord
+from ontology.errors import InputError
+from planner.errors import PlanningError
+from planner.plan import Plan
+from planner.velocity import SpeedSource
+from replay.errors import ReplayError
+from service.schemas.plan import PlanRequest
+from service.schemas.robots import RobotsFile
+from service.usecases.ingest import Ingestor
+from service.usecases.plan import plan as plan_site
+from sim.backend import Backend
+from sim.run import ControlParams, ControlRun, simulate_on_site
+from sim.site import SiteModel, load_site_model
+from sim.supervisor import HiddenTruth, ScriptedSupervisor, SupervisorParams, load_truth
+
+logger = logging.getLogger(__name__)
+
+StoreFactory = Callable[[], Store]
+
+_REPO = Path(__file__).resolve().parents[2]
+SOURCE = "supervisor"
+"""Source name of the supervisor's facts (graph ``.../graph/source/supervisor``)."""
+OPEN_GROUND = "open ground"
+"""The replay context of a cell in no zone."""
+
+
+@dataclass(frozen=True)
+class DemoSite:
+    """A site the demo can run: its data files, the hand-over robots and the hidden truth."""
+
+    key: str
+    site: str
+    data: tuple[Path, ...]
+    robots: Path
+    truth: Path
+
+
+DEMO_SITES: dict[str, DemoSite] = {
+    "example": DemoSite(
+        "example",
+        "https://example.org/site/riverside#riverside",
+        tuple(_REPO / "examples" / "site" / f for f in ("site.ttl", "robots.ttl", "tasks.ttl")),
+        _REPO / "examples" / "handover" / "robots.json",
+        _REPO / "examples" / "site" / "hidden_truth.json",
+    ),
+    "harbour": DemoSite(
+        "harbour",
+        "https://example.org/site/harbour-yard#yard",
+        (_REPO / "tests" / "data" / "harbour_yard.ttl",),
+        _REPO / "examples" / "harbour" / "robots.json",
+        _REPO / "examples" / "harbour" / "hidden_truth.json",
+    ),
+}
+
+
+@dataclass(frozen=True)
+class EpisodeOptions:
+    """How many episodes, on which backend; replay training settings; the supervisor's."""
+
+    episodes: int = 5
+    backend: str = "kinematic"
+    seed: int = 0
+    replay: bool = True
+    replay_epochs: int = 40
+    plots: bool = True
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+    control: ControlParams = field(default_factory=ControlParams)
+
+
+class EpisodeRow(BaseModel):
+    """One row of ``summary.json`` (the schema of issue 15)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    episode: int
+    interventions: int
+    human_input_energy: float
+    dissonance_mean: float
+    dissonance_peak: float
+    seconds_above: float
+    alerts: int
+    min_distance_m: float | None
+    collisions: list[dict[str, Any]]
+    task_completed: bool
+    task_seconds: float | None
+    facts_learned: int
+
+
+@dataclass(frozen=True)
+class Misread:
+    """A rationale the NLP got wrong: no fact, or a fact about another place than the robot's."""
+
+    episode: int
+    text: str
+    robot: str
+    area: str
+    facts: tuple[dict[str, Any], ...]
+    reason: str | None
+    why: str
+
+
+@dataclass
+class EpisodesResult:
+    """What :func:`run_episodes` did: the rows, what each episode learned and ran, timings."""
+
+    site: DemoSite
+    backend: str
+    rows: list[EpisodeRow]
+    runs: list[ControlRun]
+    plans: list[Plan]
+    models: list[SiteModel]
+    rationales: list[list[dict[str, Any]]]
+    misreads: list[Misread]
+    truth: HiddenTruth
+    wall_seconds: float = 0.0
+    replay_model: Path | None = None
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+def prepare_store(store: Store, site: DemoSite) -> None:
+    """Load the ontology and the site's data into ``store`` unless it holds the site already."""
+    ensure_ontology(store)
+    ask = "ASK { GRAPH ?g { ?s ?p ?o } FILTER(?s = ?site) }"
+    from kg.terms import IRI
+
+    if store.ask(ask, bindings={"site": IRI(site.site)}):
+        return
+    for path in site.data:
+        store.load(path)
+    logger.info("loaded %s into the store", ", ".join(p.name for p in site.data))
+
+
+def _backend(name: str) -> Backend | None:
+    if name == "kinematic":
+        return None
+    if name != "pybullet":
+        raise InputError(f"unknown backend {name!r} (pybullet or kinematic)", source="--backend")
+    try:
+        from sim.pybullet.backend import PybulletBackend
+    except ImportError as exc:  # pragma: no cover - pybullet is a dependency
+        raise InputError(f"backend pybullet is not available here ({exc})", source="backend") from exc
+    return PybulletBackend()
+
+
+def _context_of(model: SiteModel) -> Callable[[Cell], str]:
+    """The replay context of a cell: the label of the zone it is in, else open ground."""
+    space = model.task_space
+    if space is None:
+        return lambda _cell: OPEN_GROUND
+    ids = space.zone_ids
+    labels = [space.label(z).lower() for z in space.zone_order]
+
+    def context(cell: Cell) -> str:
+        if not (0 <= cell.row < ids.shape[0] and 0 <= cell.col < ids.shape[1]):
+            return OPEN_GROUND
+        z = int(ids[cell.row, cell.col])
+        return labels[z - 1] if z > 0 else OPEN_GROUND
+
+    return context
+
+
+def _log_lines(
+    run: ControlRun, trial: str, context: Callable[[Cell], str], *, every: int = 1
+) -> list[str]:
+    """The run in replay's log schema: one trial per robot and stretch of driving
+    (``TRIAL/ROBOT/N``; standing at waits is not a velocity profile), every ``every``-th sample."""
+    lines = []
+    frame = run.frame
+    for rid, m in run.trajectories.items():
+        cells = frame.cells_of(np.stack([m.x, m.y], axis=1))
+        moving = (np.abs(m.v) > 1e-6) | (np.abs(m.v_planned) > 1e-6)
+        stretch = 0
+        for k in range(len(m.t)):
+            if not moving[k]:
+                if k > 0 and moving[k - 1]:
+                    stretch += 1
+                continue
+            if k % every:
+                continue
+            lines.append(
+                json.dumps(
+                    {
+                        "trial": f"{trial}/{rid}/{stretch}",
+                        "t": round(float(m.t[k]), 4),
+                        "v": round(float(m.v[k]), 4),
+                        "w": round(float(m.omega[k]), 4),
+                        "v_robot": round(float(m.v_planned[k]), 4),
+                        "v_human": round(float(m.increment[k]), 4),
+                        "x": round(float(m.x[k]), 4),
+                        "y": round(float(m.y[k]), 4),
+                        "yaw": round(float(m.heading[k]), 4),
+                        "context": context(Cell(int(cells[k, 0]), int(cells[k, 1]))),
+                        "robot": rid,
+                    }
+                )
+            )
+    return lines
+
+
+def _train_replay(
+    store: Store, logs: Sequence[Path], out: Path, *, epochs: int, seed: int
+) -> tuple[Any, Path]:
+    from replay.log import read_logs
+    from replay.model import ModelParams, train_model
+    from replay.store import register_model, vector_file_for
+
+    trials = [t for t in read_logs(logs) if len(t) > 1]
+    model = train_model(trials, params=ModelParams(epochs=epochs), seed=seed)
+    path = out / "replay_model.pt"
+    model.save(path)
+    register_model(store, model, vector_file_for(path))
+    return model, path
+
+
+def _refined_contexts(logs: Sequence[Path], *, share: float = 0.5) -> set[str]:
+    """The contexts whose driving the supervisor shaped: in some log, at least ``share`` of the
+    samples in the context carry its input (a correction at one spot of a large context, such
+    as a crawl past a hazard, is no profile of the context)."""
+    out: set[str] = set()
+    for path in logs:
+        seen: dict[str, list[int]] = {}
+        with path.open(encoding="utf-8") as fh:
+            for line in fh:
+                doc = json.loads(line)
+                n = seen.setdefault(str(doc["context"]), [0, 0])
+                n[0] += 1
+                n[1] += doc["v_human"] != 0
+        out |= {c for c, (total, shaped) in seen.items() if shaped >= share * total}
+    return out
+
+
+def _speed_source(
+    store: Store, model: Any, plan: Plan, site: SiteModel, refined: set[str]
+) -> SpeedSource:
+    """Replayed speeds where the supervisor refined them (elsewhere the plan's own profile)."""
+    from replay.replay import Replayer, ReplaySpeedSource
+    from replay.store import StoreRetriever
+
+    replayer = Replayer(model, StoreRetriever(store, model))
+    label = _context_of(site)
+
+    def context(cell: Cell) -> str | None:
+        c = label(cell)
+        return c if c in refined else None
+
+    return ReplaySpeedSource(
+        replayer,
+        {p.robot: list(p.cells) for p in plan.robots},
+        context,
+        resolution=plan.frame.resolution,
+    )
+
+
+def _completed(run: ControlRun, backend: Backend | None) -> bool:
+    for m in run.trajectories.values():
+        if float(m.s[-1]) < m.geometry.length - max(0.5, run.frame.resolution):
+            return False
+    outcome = getattr(backend, "outcome", None)
+    if callable(outcome):
+        got = outcome()
+        if not got or not all(o.get("delivered") for o in got):
+            return False
+    return True
+
+
+def _row(
+    episode: int, run: ControlRun | None, completed: bool, facts: int, dt_s: float
+) -> EpisodeRow:
+    if run is None:
+        return EpisodeRow(
+            episode=episode,
+            interventions=0,
+            human_input_energy=0.0,
+            dissonance_mean=0.0,
+            dissonance_peak=0.0,
+            seconds_above=0.0,
+            alerts=0,
+            min_distance_m=None,
+            collisions=[],
+            task_completed=False,
+            task_seconds=None,
+            facts_learned=facts,
+        )
+    energy = sum(float(np.sum(np.square(m.increment))) * m.dt for m in run.trajectories.values())
+    md = run.min_distance()
+    stats = run.stats
+    return EpisodeRow(
+        episode=episode,
+        interventions=len(run.human_inputs),
+        human_input_energy=round(energy, 4),
+        dissonance_mean=round(stats.mean, 5),
+        dissonance_peak=round(stats.peak, 5),
+        seconds_above=round(stats.seconds_above, 3),
+        alerts=len(run.alerts),
+        min_distance_m=None if md is None else round(md[0], 4),
+        collisions=[c.to_dict() for c in run.collisions],
+        task_completed=completed,
+        task_seconds=round(max(m.arrival_time for m in run.trajectories.values()), 3),
+        facts_learned=facts,
+    )
+
+
+def _requests(run: ControlRun) -> list[int]:
+    """The inputs whose rationale the dissonance events ask for (each once, in order)."""
+    asked: list[int] = []
+    for e in run.events:
+        for i in e.inputs:
+            if i not in asked:
+                asked.append(i)
+    return sorted(asked)
+
+
+def _misread(
+    episode: int, answer: Any, result: Any, model: SiteModel, space_zone: Callable[[Cell], str]
+) -> Misread | None:
+    facts = tuple(result.facts)
+    if not facts:
+        return Misread(episode, answer.text, answer.robot, answer.area, facts, result.reason, "no fact")
+    unresolved = [f for f in facts if isinstance(f.get("place"), dict) and not f["place"].get("resolved", True)]
+    if unresolved:
+        return Misread(
+            episode, answer.text, answer.robot, answer.area, facts, result.reason,
+            "a place name it could not resolve: " + ", ".join(str(f["place"].get("label")) for f in unresolved),
+        )
+    cell = model.frame.cell_of(answer.pose.x, answer.pose.y)
+    here = space_zone(cell)
+    subjects = {str(f.get("subject", "")) for f in facts}
+    if here != OPEN_GROUND and answer.radius_m is None:
+        space = model.task_space
+        zones = {z for z in (space.zone_order if space else []) if space and space.label(z).lower() == here}
+        if zones and not subjects & zones:
+            return Misread(
+                episode, answer.text, answer.robot, answer.area, facts, result.reason,
+                f"the facts are about {sorted(subjects)}, the robot was in {here}",
+            )
+    return None
+
+
+def run_episodes(
+    store: StoreFactory,
+    ingestor: Ingestor,
+    site: DemoSite,
+    out: Path,
+    options: EpisodeOptions | None = None,
+    *,
+    progress: Callable[[str], None] | None = None,
+) -> EpisodesResult:
+    """Run ``options.episodes`` episodes of the hand-over on ``site`` (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        For a bad hidden-truth or robots file, or an unknown backend.
+    StoreError
+        When the store fails.
+    """
+    opts = options or EpisodeOptions()
+    if opts.episodes < 1:
+        raise InputError(f"episodes must be >= 1, got {opts.episodes}", source="--episodes")
+    say = progress or (lambda _msg: None)
+    wall0 = time.perf_counter()
+    truth = load_truth(site.truth)  # handed to the supervisor only
+    robots = RobotsFile.model_validate_json(site.robots.read_text(encoding="utf-8"))
+    prepare_store(store(), site)
+    out.mkdir(parents=True, exist_ok=True)
+    result = EpisodesResult(site, opts.backend, [], [], [], [], [], [], truth)
+    model: Any = None
+    logs: list[Path] = []
+    seconds = {"plan": 0.0, "run": 0.0, "ingest": 0.0, "replay": 0.0, "plots": 0.0}
+    for episode in range(1, opts.episodes + 1):
+        here = out / f"episode_{episode}"
+        here.mkdir(parents=True, exist_ok=True)
+        t0 = time.perf_counter()
+        req = PlanRequest.model_validate({"site": site.site, "robots": robots.robots})
+        plan = plan_site(store, req)
+        model_now = load_site_model(store(), site.site)
+        seconds["plan"] += time.perf_counter() - t0
+        speed = None
+        if model is not None:
+            speed = _speed_source(store(), model, plan, model_now, _refined_contexts(logs))
+        supervisor = ScriptedSupervisor(
+            truth,
+            plan.frame,
+            {p.robot: p.params.footprint_radius for p in plan.robots},
+            params=dataclasses.replace(opts.supervisor, seed=opts.seed + episode),
+            id_prefix=f"{site.key}-ep{episode}",
+        )
+        backend = _backend(opts.backend)
+        t0 = time.perf_counter()
+        run: ControlRun | None = None
+        try:
+            run = simulate_on_site(
+                store(),
+                site.site,
+                plan,
+                params=opts.control,
+                backend=backend,
+                speed_source=speed,
+                policy=supervisor,
+            )
+        except PlanningError as exc:
+            logger.error("episode %d: the run did not finish: %s", episode, exc)
+        seconds["run"] += time.perf_counter() - t0
+        completed = run is not None and _completed(run, backend)
+        # -- rationale requests, ingestion ---------------------------------------------------
+        t0 = time.perf_counter()
+        answers: list[dict[str, Any]] = []
+        facts = 0
+        if run is not None:
+            started = dt.datetime.now(dt.UTC) - dt.timedelta(
+                seconds=max(m.t[-1] for m in run.trajectories.values()) + 5.0
+            )
+            # the events go to the store without the texts: each rationale is stored once,
+            # as the intervention the ingestion below records (with its facts)
+            silent = dataclasses.replace(
+                run, human_inputs=tuple(h.model_copy(update={"text": None}) for h in run.human_inputs)
+            )
+            silent.write_events(
+                store(),
+                run_id=f"{site.key}-episode-{episode}-{int(time.time())}",
+                started_at=started,
+                label=f"demo episode {episode} on {site.site}",
+            )
+            asked = _requests(run)
+            records = []
+            for i in asked:
+                a = supervisor.rationale(i)
+                records.append(
+                    (
+                        a,
+                        RationaleRecord(
+                            text=a.text,
+                            id=f"{site.key}-ep{episode}-{i + 1}-{int(time.time())}",
+                            site=site.site,
+                            pose=(a.pose.x, a.pose.y),
+                            radius_m=a.radius_m,
+                            robot=a.robot,
+                            author=truth.author,
+                            time=started + dt.timedelta(seconds=a.t),
+                        ),
+                    )
+                )
+            if records:
+                outcomes, _ = ingestor.ingest([r for _, r in records], source=SOURCE)
+                zone_at = _context_of(model_now)
+                for (a, _rec), o in zip(records, outcomes, strict=True):
+                    facts += len(o.result.facts)
+                    answers.append(
+                        {
+                            "robot": a.robot,
+                            "t": round(a.t, 2),
+                            "text": a.text,
+                            "pose": [round(a.pose.x, 2), round(a.pose.y, 2)],
+                            "radius_m": a.radius_m,
+                            "truth": a.area,
+                            "facts": o.result.facts,
+                        }
+                    )
+                    bad = _misread(episode, a, o.result, model_now, zone_at)
+                    if bad is not None:
+                        result.misreads.append(bad)
+        seconds["ingest"] += time.perf_counter() - t0
+        # -- replay: the logs, a model of the supervisor's profiles ---------------------------
+        if run is not None:
+            trial = f"{site.key}-ep{episode}"
+            context = _context_of(model_now)
+            log = here / "log.jsonl"
+            log.write_text("\n".join(_log_lines(run, trial, context)) + "\n", encoding="utf-8")
+            # replay trains on the log at 2 Hz: the profiles a supervisor shapes are slow
+            light = here / "replay_train.jsonl"
+            every = max(1, round(opts.control.profile.rate_hz / 2))
+            light.write_text(
+                "\n".join(_log_lines(run, trial, context, every=every)) + "\n", encoding="utf-8"
+            )
+            logs.append(light)
+            if opts.replay and run.human_inputs and episode < opts.episodes:
+                t0 = time.perf_counter()
+                try:
+                    model, path = _train_replay(
+                        store(), logs, out, epochs=opts.replay_epochs, seed=opts.seed
+                    )
+                    result.replay_model = path
+                except ReplayError as exc:
+                    logger.warning("episode %d: no replay model from these logs: %s", episode, exc)
+                seconds["replay"] += time.perf_counter() - t0
+        # -- the episode's files -------------------------------------------------------------
+        row = _row(episode, run, completed, facts, opts.control.profile.dt)
+        if run is not None:
+            t0 = time.perf_counter()
+            run.save(here)
+            if opts.plots:
+                from sim.plots import render_run
+
+                render_run(run, here, only=("velocities", "dissonance"))
+            seconds["plots"] += time.perf_counter() - t0
+            result.runs.append(run)
+        result.plans.append(plan)
+        result.models.append(model_now)
+        result.rows.append(row)
+        result.rationales.append(answers)
+        doc = {
+            "row": row.model_dump(mode="json"),
+            "rationales": answers,
+            "replay_used": speed is not None,
+            "plan_facts": list(plan.knowledge.facts),
+        }
+        (here / "episode.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        say(
+            f"episode {episode}: {row.interventions} interventions, dissonance mean "
+            f"{row.dissonance_mean:.3f} peak {row.dissonance_peak:.2f}, "
+            f"{'completed' if row.task_completed else 'NOT completed'} in "
+            f"{row.task_seconds} s, {len(row.collisions)} collisions, {facts} facts learned"
+        )
+    result.wall_seconds = time.perf_counter() - wall0
+    result.seconds = {k: round(v, 2) for k, v in seconds.items()}
+    return result
