@@ -108,7 +108,7 @@ def _plot_paths(result: EpisodesResult, path: Path) -> Path:
             model.speed_limit < np.where(np.isfinite(first_model.speed_limit), first_model.speed_limit, np.inf) - 1e-9
         )
         img[slower & ~model.blocked] = (1.0, 0.8, 0.45)
-        learned_block = model.blocked & ~first_model.blocked
+        learned_block = (model.blocked & ~first_model.blocked) | (model.speed_limit <= 0)
         img[learned_block] = (0.85, 0.2, 0.2)
         ax.imshow(img, origin="upper", interpolation="nearest")
         for area in result.truth.areas:

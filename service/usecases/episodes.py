@@ -39,10 +39,12 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from kg import ensure_ontology
+from kg.compile import compile_site
 from kg.grid import Cell
 from kg.store import Store
 from nlp.records import RationaleRecord
 from ontology.errors import InputError
+from ontology.namespaces import INTERO
 from planner.errors import PlanningError
 from planner.plan import Plan
 from planner.velocity import SpeedSource
@@ -185,19 +187,25 @@ def _backend(name: str) -> Backend | None:
     return PybulletBackend()
 
 
-def _context_of(model: SiteModel) -> Callable[[Cell], str]:
-    """The replay context of a cell: the label of the zone it is in, else open ground."""
+def _contexts(store: Store, site: str, model: SiteModel) -> Callable[[Cell], str]:
+    """The replay context of a cell as the store knows it now: the terrain a current fact gives
+    it (``mud``, ``slippery``, ...), else the label of the zone it is in, else open ground."""
+    shape = model.frame.shape
+    labels = np.full(shape, OPEN_GROUND, dtype=object)
     space = model.task_space
-    if space is None:
-        return lambda _cell: OPEN_GROUND
-    ids = space.zone_ids
-    labels = [space.label(z).lower() for z in space.zone_order]
+    if space is not None and space.zone_ids.shape == shape:
+        names = np.array(
+            [OPEN_GROUND, *(space.label(z).lower() for z in space.zone_order)], dtype=object
+        )
+        labels = names[space.zone_ids]
+    for e in compile_site(store, site).effects:
+        if e.is_fact and e.predicate == str(INTERO.hasTerrain):
+            labels[e.full_mask(shape)] = e.obj.rsplit("#", 1)[-1].rsplit("/", 1)[-1].lower()
 
     def context(cell: Cell) -> str:
-        if not (0 <= cell.row < ids.shape[0] and 0 <= cell.col < ids.shape[1]):
+        if not (0 <= cell.row < shape[0] and 0 <= cell.col < shape[1]):
             return OPEN_GROUND
-        z = int(ids[cell.row, cell.col])
-        return labels[z - 1] if z > 0 else OPEN_GROUND
+        return str(labels[cell.row, cell.col])
 
     return context
 
@@ -273,14 +281,13 @@ def _refined_contexts(logs: Sequence[Path], *, share: float = 0.5) -> set[str]:
 
 
 def _speed_source(
-    store: Store, model: Any, plan: Plan, site: SiteModel, refined: set[str]
+    store: Store, model: Any, plan: Plan, label: Callable[[Cell], str], refined: set[str]
 ) -> SpeedSource:
     """Replayed speeds where the supervisor refined them (elsewhere the plan's own profile)."""
     from replay.replay import Replayer, ReplaySpeedSource
     from replay.store import StoreRetriever
 
     replayer = Replayer(model, StoreRetriever(store, model))
-    label = _context_of(site)
 
     def context(cell: Cell) -> str | None:
         c = label(cell)
@@ -353,29 +360,36 @@ def _requests(run: ControlRun) -> list[int]:
     return sorted(asked)
 
 
-def _misread(
-    episode: int, answer: Any, result: Any, model: SiteModel, space_zone: Callable[[Cell], str]
-) -> Misread | None:
-    facts = tuple(result.facts)
-    if not facts:
-        return Misread(episode, answer.text, answer.robot, answer.area, facts, result.reason, "no fact")
-    unresolved = [f for f in facts if isinstance(f.get("place"), dict) and not f["place"].get("resolved", True)]
+def _misread(episode: int, answer: Any, result: Any, model: SiteModel) -> Misread | None:
+    """Whether the NLP got the supervisor's rationale wrong: no fact, a place name it could not
+    resolve, or (for a rationale that only says "here") facts about another zone than the one
+    the robot was in."""
+
+    def miss(why: str) -> Misread:
+        facts = tuple(result.facts)
+        return Misread(episode, answer.text, answer.robot, answer.area, facts, result.reason, why)
+
+    if not result.facts:
+        return miss("no fact")
+    unresolved = [
+        str(f["place"].get("label"))
+        for f in result.facts
+        if isinstance(f.get("place"), dict) and not f["place"].get("resolved", True)
+    ]
     if unresolved:
-        return Misread(
-            episode, answer.text, answer.robot, answer.area, facts, result.reason,
-            "a place name it could not resolve: " + ", ".join(str(f["place"].get("label")) for f in unresolved),
-        )
+        return miss("a place name it could not resolve: " + ", ".join(unresolved))
+    space = model.task_space
+    if answer.radius_m is not None or space is None or not space.zone_order:
+        return None
     cell = model.frame.cell_of(answer.pose.x, answer.pose.y)
-    here = space_zone(cell)
-    subjects = {str(f.get("subject", "")) for f in facts}
-    if here != OPEN_GROUND and answer.radius_m is None:
-        space = model.task_space
-        zones = {z for z in (space.zone_order if space else []) if space and space.label(z).lower() == here}
-        if zones and not subjects & zones:
-            return Misread(
-                episode, answer.text, answer.robot, answer.area, facts, result.reason,
-                f"the facts are about {sorted(subjects)}, the robot was in {here}",
-            )
+    rows, cols = space.zone_ids.shape
+    z = int(space.zone_ids[cell.row, cell.col]) if 0 <= cell.row < rows and 0 <= cell.col < cols else 0
+    if z == 0:
+        return None
+    zone = space.zone_order[z - 1]
+    subjects = {str(f.get("subject", "")) for f in result.facts}
+    if zone not in subjects:
+        return miss(f"the facts are about {sorted(subjects)}, the robot was in {zone}")
     return None
 
 
@@ -420,7 +434,13 @@ def run_episodes(
         seconds["plan"] += time.perf_counter() - t0
         speed = None
         if model is not None:
-            speed = _speed_source(store(), model, plan, model_now, _refined_contexts(logs))
+            speed = _speed_source(
+                store(),
+                model,
+                plan,
+                _contexts(store(), site.site, model_now),
+                _refined_contexts(logs),
+            )
         supervisor = ScriptedSupervisor(
             truth,
             plan.frame,
@@ -485,7 +505,6 @@ def run_episodes(
                 )
             if records:
                 outcomes, _ = ingestor.ingest([r for _, r in records], source=SOURCE)
-                zone_at = _context_of(model_now)
                 for (a, _rec), o in zip(records, outcomes, strict=True):
                     facts += len(o.result.facts)
                     answers.append(
@@ -499,14 +518,15 @@ def run_episodes(
                             "facts": o.result.facts,
                         }
                     )
-                    bad = _misread(episode, a, o.result, model_now, zone_at)
+                    bad = _misread(episode, a, o.result, model_now)
                     if bad is not None:
                         result.misreads.append(bad)
         seconds["ingest"] += time.perf_counter() - t0
         # -- replay: the logs, a model of the supervisor's profiles ---------------------------
         if run is not None:
             trial = f"{site.key}-ep{episode}"
-            context = _context_of(model_now)
+            # labelled with what the store knows after this episode's rationale
+            context = _contexts(store(), site.site, model_now)
             log = here / "log.jsonl"
             log.write_text("\n".join(_log_lines(run, trial, context)) + "\n", encoding="utf-8")
             # replay trains on the log at 2 Hz: the profiles a supervisor shapes are slow
