@@ -54,8 +54,8 @@ from service.schemas.robots import RobotsFile
 from service.usecases.ingest import Ingestor
 from service.usecases.plan import plan as plan_site
 from sim.backend import Backend
-from sim.run import ControlParams, ControlRun, simulate_on_site
-from sim.site import SiteModel, load_site_model
+from sim.run import ControlParams, ControlRun, check_plan_map, simulate_control
+from sim.site import SiteModel, TwinSite, load_site_model
 from sim.supervisor import HiddenTruth, ScriptedSupervisor, SupervisorParams, load_truth
 
 logger = logging.getLogger(__name__)
@@ -378,8 +378,14 @@ def _misread(episode: int, answer: Any, result: Any, model: SiteModel) -> Misrea
     ]
     if unresolved:
         return miss("a place name it could not resolve: " + ", ".join(unresolved))
+    subjects = {str(f.get("subject", "")) for f in result.facts}
+    if answer.radius_m is not None:
+        elsewhere = sorted(x for x in subjects if "/region/" not in x)
+        if elsewhere:
+            return miss(f"facts about {elsewhere}, not the place marked around the robot")
+        return None
     space = model.task_space
-    if answer.radius_m is not None or space is None or not space.zone_order:
+    if space is None or not space.zone_order:
         return None
     cell = model.frame.cell_of(answer.pose.x, answer.pose.y)
     rows, cols = space.zone_ids.shape
@@ -387,7 +393,6 @@ def _misread(episode: int, answer: Any, result: Any, model: SiteModel) -> Misrea
     if z == 0:
         return None
     zone = space.zone_order[z - 1]
-    subjects = {str(f.get("subject", "")) for f in result.facts}
     if zone not in subjects:
         return miss(f"the facts are about {sorted(subjects)}, the robot was in {zone}")
     return None
@@ -422,6 +427,7 @@ def run_episodes(
     out.mkdir(parents=True, exist_ok=True)
     result = EpisodesResult(site, opts.backend, [], [], [], [], [], [], truth)
     model: Any = None
+    ground: TwinSite | None = None
     logs: list[Path] = []
     seconds = {"plan": 0.0, "run": 0.0, "ingest": 0.0, "replay": 0.0, "plots": 0.0}
     for episode in range(1, opts.episodes + 1):
@@ -451,12 +457,17 @@ def run_episodes(
         backend = _backend(opts.backend)
         t0 = time.perf_counter()
         run: ControlRun | None = None
+        if ground is None:
+            ground = model_now.twin
+        # The twin's ground stays the site as built: what the store learns changes the plans,
+        # not the mud under the wheels (the twin would otherwise build learned terrain as physics)
+        executed = dataclasses.replace(model_now, twin=ground)
         try:
-            run = simulate_on_site(
-                store(),
-                site.site,
+            check_plan_map(plan, model_now.content_hash, model_now.frame, where=site.site)
+            run = simulate_control(
                 plan,
                 params=opts.control,
+                site=executed,
                 backend=backend,
                 speed_source=speed,
                 policy=supervisor,
