@@ -287,11 +287,11 @@ class ScriptedSupervisor:
             if t - seen[1] < p.reaction_s - 1e-9:
                 continue
             self._onset.pop(robot, None)
+            started = self._start(robot, area, t, state)
             if current is not None:  # still too fast under a held correction: push harder
                 current.end = t
                 self._done.append(current)
-                del self._open[robot]
-            self._open[robot] = self._start(robot, area, t, state)
+            self._open[robot] = started
 
     def _start(self, robot: str, area: TruthArea, t: float, state: RobotState) -> _Correction:
         p = self.params
