@@ -462,11 +462,14 @@ def run_episodes(
         # The twin's ground stays the site as built: what the store learns changes the plans,
         # not the mud under the wheels (the twin would otherwise build learned terrain as physics)
         executed = dataclasses.replace(model_now, twin=ground)
+        # a run that has not ended after five times its plan has failed (robots stuck)
+        cap = max(300.0, 5.0 * plan.makespan)
+        profile = dataclasses.replace(opts.control.profile, max_duration_s=cap)
         try:
             check_plan_map(plan, model_now.content_hash, model_now.frame, where=site.site)
             run = simulate_control(
                 plan,
-                params=opts.control,
+                params=dataclasses.replace(opts.control, profile=profile),
                 site=executed,
                 backend=backend,
                 speed_source=speed,
