@@ -1,9 +1,15 @@
-"""The end-to-end scenario on the embedded store, as a user would type it.
+"""The loop closed, as ``make demo`` runs it: ``intero demo`` on the example site in the twin.
 
-Each step is an ``intero`` command; the demo prints it, runs it and shows its output. It starts
-from an empty store under ``out/demo/`` so it can be run again and again.
+Episode 1 runs the tile hand-over with the site model only, while a scripted supervisor who knows
+the site's hidden truth (``examples/site/hidden_truth.json``) corrects the robots and says why;
+the rationale becomes facts where it happened, replay learns the supervisor's profiles, and the
+next episodes plan and drive with what was learned. The report is ``out/demo/index.html``
+(``summary.json``, plots); the table is printed at the end.
 
-    make demo            # or: .venv/bin/python examples/demo.py [--out DIR]
+``--walkthrough`` first runs the single steps of the loop as a user would type them (validate,
+load, queries, ingest, plan, simulate-control, ingest --pending), each printed with its output.
+
+    make demo            # or: .venv/bin/python examples/demo.py [--out DIR] [--episodes N]
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import json
 import shlex
 import shutil
 import sys
+import time
 from pathlib import Path
 
 from ontology.namespaces import GRAPH_ONTOLOGY
@@ -115,16 +122,12 @@ def _show(text: str) -> str:
     return jsonout.dumps(_compact(doc))
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
-    parser.add_argument("--keep-going", action="store_true", help="do not stop at a failed step")
-    args = parser.parse_args(argv)
-    if (args.out / "store").exists():
-        shutil.rmtree(args.out / "store")
-    args.out.mkdir(parents=True, exist_ok=True)
+def _walkthrough(out: Path, *, keep_going: bool) -> int:
+    if (out / "store").exists():
+        shutil.rmtree(out / "store")
+    out.mkdir(parents=True, exist_ok=True)
     failed = 0
-    for n, (title, argv_step, save) in enumerate(_steps(args.out), 1):
+    for n, (title, argv_step, save) in enumerate(_steps(out), 1):
         print(f"\n== {n}. {title}\n$ intero {shlex.join(argv_step)}", flush=True)
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
@@ -141,10 +144,32 @@ def main(argv: list[str] | None = None) -> int:
         if code != 0:
             print(f"(exit code {code})")
             failed += 1
-            if not args.keep_going:
+            if not keep_going:
                 return code
-    print(f"\nDemo finished: {failed} failed step(s). Output in {args.out}")
+    print(f"\nWalkthrough finished: {failed} failed step(s). Output in {out}")
     return 1 if failed else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
+    parser.add_argument("--site", choices=("example", "harbour"), default="example")
+    parser.add_argument("--walkthrough", action="store_true", help="the single steps first")
+    parser.add_argument("--keep-going", action="store_true", help="do not stop at a failed step")
+    args = parser.parse_args(argv)
+    if args.walkthrough:
+        code = _walkthrough(args.out / "walkthrough", keep_going=args.keep_going)
+        if code and not args.keep_going:
+            return code
+    loop = ["demo", "--out", str(args.out), "--episodes", str(args.episodes)]
+    loop += ["--backend", args.backend, "--site", args.site]
+    print(f"\n== The loop closed over {args.episodes} episodes\n$ intero {shlex.join(loop)}")
+    started = time.perf_counter()
+    code = intero(loop)
+    print(f"(demo wall time {time.perf_counter() - started:.0f} s; open {args.out / 'index.html'})")
+    return code
 
 
 if __name__ == "__main__":

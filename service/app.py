@@ -22,6 +22,7 @@ from kg import Store
 from ontology.errors import InteroError
 from service.api import ROUTERS
 from service.api.gui import STATIC
+from service.api.reports import router as reports_router
 from service.api.state import ServiceState
 from service.context import CliContext
 from service.errors import PayloadTooLargeError, error_body, http_status
@@ -154,6 +155,7 @@ def create_app(
     )
     for router in ROUTERS:
         app.include_router(router)
+    app.include_router(reports_router)
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     app.add_exception_handler(InteroError, _domain_error)
     app.add_exception_handler(Exception, _internal_error)

@@ -105,7 +105,8 @@ def _plot_paths(result: EpisodesResult, path: Path) -> Path:
         img = np.ones((*model.frame.shape, 3))
         img[model.blocked] = (0.35, 0.35, 0.35)
         slower = np.isfinite(model.speed_limit) & (
-            model.speed_limit < np.where(np.isfinite(first_model.speed_limit), first_model.speed_limit, np.inf) - 1e-9
+            model.speed_limit
+            < np.where(np.isfinite(first_model.speed_limit), first_model.speed_limit, np.inf) - 1e-9
         )
         img[slower & ~model.blocked] = (1.0, 0.8, 0.45)
         learned_block = (model.blocked & ~first_model.blocked) | (model.speed_limit <= 0)
@@ -135,8 +136,8 @@ def _plot_paths(result: EpisodesResult, path: Path) -> Path:
             ax.plot([rc[1]], [rc[0]], "kx", ms=6)
         n = result.rows[i].episode
         ax.set_title(
-            title or f"episode {n}: with what was learned ({result.rows[i].interventions} "
-            "interventions)"
+            title
+            or f"episode {n}: with what was learned ({result.rows[i].interventions} interventions)"
         )
         ax.legend(fontsize=7, loc="lower right")
         ax.set_xticks([])
@@ -195,6 +196,15 @@ def _plot_tsne(result: EpisodesResult, path: Path) -> Path | None:
     return plot_tsne(model.bank, path)
 
 
+def _local(iri: object) -> str:
+    return str(iri).rsplit("#", 1)[-1].rsplit("/", 1)[-1]
+
+
+def _fact_text(f: dict[str, Any]) -> str:
+    value = f["value"] if f.get("value") is not None else _local(f.get("object"))
+    return f"{f['category']} {_local(f['subject'])} {_local(f['predicate'])} {value}"
+
+
 def _page(result: EpisodesResult, details: dict[str, Any], images: dict[str, Path]) -> str:
     e = html.escape
     head = [
@@ -231,12 +241,7 @@ def _page(result: EpisodesResult, details: dict[str, Any], images: dict[str, Pat
     said = []
     for k, answers in enumerate(result.rationales, 1):
         for a in answers:
-            facts = "; ".join(
-                f"{f['category']} {str(f['subject']).rsplit('#', 1)[-1].rsplit('/', 1)[-1]}"
-                f" {str(f['predicate']).rsplit('#', 1)[-1]}"
-                f" {f['value'] if f.get('value') is not None else str(f.get('object')).rsplit('#', 1)[-1]}"
-                for f in a["facts"]
-            )
+            facts = "; ".join(_fact_text(f) for f in a["facts"])
             said.append(
                 f"<tr><td>{k}</td><td>{e(a['robot'])}</td><td>{a['t']}</td>"
                 f"<td>&ldquo;{e(a['text'])}&rdquo;</td><td>{e(facts or 'no fact')}</td></tr>"
@@ -314,12 +319,11 @@ def print_table(result: EpisodesResult, written: dict[str, Path], *, file: TextI
         f"{result.wall_seconds:.0f} s",
         file=file,
     )
-    print(
-        " ep  interventions  dissonance mean/peak  task s  done  collisions  facts", file=file
-    )
+    print(" ep  interventions  dissonance mean/peak  task s  done  collisions  facts", file=file)
     for r in result.rows:
         print(
-            f"{r.episode:3d}  {r.interventions:13d}  {r.dissonance_mean:9.4f} / {r.dissonance_peak:5.2f}"
+            f"{r.episode:3d}  {r.interventions:13d}  "
+            f"{r.dissonance_mean:9.4f} / {r.dissonance_peak:5.2f}"
             f"  {r.task_seconds if r.task_seconds is not None else '-':>6}  "
             f"{'yes' if r.task_completed else 'NO':>4}  {len(r.collisions):10d}  "
             f"{r.facts_learned:5d}",

@@ -13,8 +13,9 @@ During a run the executive shows it the robots' states after every step
   faster than ``crawl_speed`` within its footprint radius of a ``keep_out`` area, for
   ``reaction_s`` seconds (the supervisor's reaction delay), gets a correction: a negative
   velocity increment (in ``notch`` steps) that brings the pooled velocity of the shared-control
-  law (:func:`sim.shared_control.blend`) down to ``aim`` times the safe speed, held while the robot is in the
-  area and for at least ``correction_s`` seconds, released ``release_s`` after it left;
+  law (:func:`sim.shared_control.blend`) down to ``aim`` times the safe speed, held while the
+  robot is in the area and for at least ``correction_s`` seconds, released ``release_s`` after
+  it left;
 - when the robot is still too fast under a held correction, the supervisor pushes harder: a new
   input (a new intervention);
 - each input carries a rationale chosen from a phrase bank (``sim/data/supervisor_phrases.json``)
@@ -82,9 +83,7 @@ class TruthArea(BaseModel):
         return self
 
     def contains(self, cell: Cell) -> bool:
-        return (
-            self.rows[0] <= cell.row <= self.rows[1] and self.cols[0] <= cell.col <= self.cols[1]
-        )
+        return self.rows[0] <= cell.row <= self.rows[1] and self.cols[0] <= cell.col <= self.cols[1]
 
     def distance_m(self, pose: Pose, frame: GridFrame) -> float:
         """Metres from ``pose`` to the area's cells (0 inside)."""

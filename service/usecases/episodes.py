@@ -1,4 +1,4 @@
-"""Closing the loop over episodes: text -> store -> plan -> twin -> dissonance -> store -> better plan.
+"""The loop closed over episodes: text -> store -> plan -> twin -> dissonance -> store -> plan.
 
 :func:`run_episodes` runs the hand-over scenario of a site several times on one store. Episode 1
 plans with the site model only; a scripted supervisor who knows the site's hidden truth
@@ -183,7 +183,9 @@ def _backend(name: str) -> Backend | None:
     try:
         from sim.pybullet.backend import PybulletBackend
     except ImportError as exc:  # pragma: no cover - pybullet is a dependency
-        raise InputError(f"backend pybullet is not available here ({exc})", source="backend") from exc
+        raise InputError(
+            f"backend pybullet is not available here ({exc})", source="backend"
+        ) from exc
     return PybulletBackend()
 
 
@@ -313,9 +315,7 @@ def _completed(run: ControlRun, backend: Backend | None) -> bool:
     return True
 
 
-def _row(
-    episode: int, run: ControlRun | None, completed: bool, facts: int, dt_s: float
-) -> EpisodeRow:
+def _row(episode: int, run: ControlRun | None, completed: bool, facts: int) -> EpisodeRow:
     if run is None:
         return EpisodeRow(
             episode=episode,
@@ -389,7 +389,11 @@ def _misread(episode: int, answer: Any, result: Any, model: SiteModel) -> Misrea
         return None
     cell = model.frame.cell_of(answer.pose.x, answer.pose.y)
     rows, cols = space.zone_ids.shape
-    z = int(space.zone_ids[cell.row, cell.col]) if 0 <= cell.row < rows and 0 <= cell.col < cols else 0
+    z = (
+        int(space.zone_ids[cell.row, cell.col])
+        if 0 <= cell.row < rows and 0 <= cell.col < cols
+        else 0
+    )
     if z == 0:
         return None
     zone = space.zone_order[z - 1]
@@ -490,7 +494,8 @@ def run_episodes(
             # the events go to the store without the texts: each rationale is stored once,
             # as the intervention the ingestion below records (with its facts)
             silent = dataclasses.replace(
-                run, human_inputs=tuple(h.model_copy(update={"text": None}) for h in run.human_inputs)
+                run,
+                human_inputs=tuple(h.model_copy(update={"text": None}) for h in run.human_inputs),
             )
             silent.write_events(
                 store(),
@@ -561,7 +566,7 @@ def run_episodes(
                     logger.warning("episode %d: no replay model from these logs: %s", episode, exc)
                 seconds["replay"] += time.perf_counter() - t0
         # -- the episode's files -------------------------------------------------------------
-        row = _row(episode, run, completed, facts, opts.control.profile.dt)
+        row = _row(episode, run, completed, facts)
         if run is not None:
             t0 = time.perf_counter()
             run.save(here)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import httpx
 import pytest
 
 from kg.store import Store
@@ -81,6 +82,23 @@ def test_intero_demo_on_the_example_site_kinematic(tmp_path: Path) -> None:
     assert details["rationales"][0], "no rationale was asked for in episode 1"
     # the rationale is in the store, as facts of the supervisor's source (read back by the CLI)
     assert main(["--store", str(store), "query", FACTS_FROM_SUPERVISOR]) == 0
+    # the service's GUI serves the report (live uvicorn on 127.0.0.1)
+    from kg import OxigraphStore
+    from service.app import create_app
+    from tests.service.live_server import LiveServer
+
+    app = create_app(Settings(), store=OxigraphStore())
+    app.state.reports_dir = out
+    with LiveServer(app) as live:
+        r = httpx.get(f"{live.url}/reports/demo/")
+        assert r.status_code == 200
+        assert "dissonance_per_episode.png" in r.text
+        png = httpx.get(f"{live.url}/reports/demo/dissonance_per_episode.png")
+        assert png.status_code == 200 and png.content[:4] == b"\x89PNG"
+        summary = httpx.get(f"{live.url}/reports/demo/summary.json").json()
+        assert summary == doc
+        assert httpx.get(f"{live.url}/reports/demo/../../etc/passwd").status_code == 404
+        assert httpx.get(f"{live.url}/reports/demo/store/x.html").status_code == 404
 
 
 @pytest.mark.slow

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import inspect
+import itertools
 import json
 from pathlib import Path
 
@@ -26,9 +27,7 @@ from sim.supervisor import (
 
 ROOT = Path(__file__).resolve().parents[2]
 FRAME = GridFrame(rows=20, cols=40, resolution=0.5, origin=(0.0, 0.0))
-MUD = TruthArea(
-    name="mud", kind="slow", rows=(5, 9), cols=(10, 19), max_speed=0.3, phrases="mud"
-)
+MUD = TruthArea(name="mud", kind="slow", rows=(5, 9), cols=(10, 19), max_speed=0.3, phrases="mud")
 DEBRIS = TruthArea(
     name="debris", kind="keep_out", rows=(5, 9), cols=(30, 33), phrases="debris", mark_radius_m=2
 )
@@ -64,7 +63,9 @@ def test_too_fast_in_the_mud_gets_one_correction_after_the_reaction_delay() -> N
     inputs = sup.inputs()
     assert len(inputs) == 1
     h = inputs[0]
-    first_inside = next(k for k, c in enumerate(cols) if FRAME.cell_of(*_state(c, 0).pose[:2]).col >= 10)
+    first_inside = next(
+        k for k, c in enumerate(cols) if FRAME.cell_of(*_state(c, 0).pose[:2]).col >= 10
+    )
     assert h.t == pytest.approx(first_inside * DT + 1.0, abs=DT + 1e-9)
     # the pooled velocity is brought to aim * 0.3 m/s or below: 0.5 + 0.5 * u <= 0.24
     assert blend(0.5, h.increment, SharedControlParams(), v_max=1.0) <= 0.8 * 0.3 + 1e-9
@@ -133,7 +134,7 @@ def test_wording_varies_between_corrections() -> None:
             t += DT
     texts = [h.text for h in sup.inputs()]
     assert len(texts) == 8
-    assert all(a != b for a, b in zip(texts, texts[1:], strict=False))
+    assert all(a != b for a, b in itertools.pairwise(texts))
     assert len(set(texts)) >= 3
 
 
@@ -182,7 +183,10 @@ def test_the_phrase_bank_is_not_the_nlp_test_set() -> None:
 
 
 def test_every_truth_file_reads_and_its_phrases_exist() -> None:
-    for path in (ROOT / "examples" / "site" / "hidden_truth.json", ROOT / "examples" / "harbour" / "hidden_truth.json"):
+    for path in (
+        ROOT / "examples" / "site" / "hidden_truth.json",
+        ROOT / "examples" / "harbour" / "hidden_truth.json",
+    ):
         truth = load_truth(path)
         bank = load_phrase_bank()
         assert all(a.phrases in bank.phrases for a in truth.areas)
@@ -191,11 +195,17 @@ def test_every_truth_file_reads_and_its_phrases_exist() -> None:
 def test_a_bad_truth_file_names_the_field(tmp_path: Path) -> None:
     bad = tmp_path / "t.json"
     bad.write_text(
-        json.dumps({"site": "s", "areas": [{"name": "m", "kind": "slow", "rows": [1, 2],
-                                             "cols": [1, 2], "phrases": "mud"}]}),
+        json.dumps(
+            {
+                "site": "s",
+                "areas": [
+                    {"name": "m", "kind": "slow", "rows": [1, 2], "cols": [1, 2], "phrases": "mud"}
+                ],
+            }
+        ),
         encoding="utf-8",
     )
-    with pytest.raises(InputError, match="areas.0"):
+    with pytest.raises(InputError, match=r"areas\.0"):
         load_truth(bad)
     bad.write_text("{", encoding="utf-8")
     with pytest.raises(InputError) as info:
