@@ -96,11 +96,13 @@ def _plot_paths(result: EpisodesResult, path: Path) -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    first_model, last_model = result.models[0], result.models[-1]
-    picks = [(0, "episode 1 (site model only)"), (len(result.runs) - 1, "")]
+    first_model = result.models[0]
+    ran = [i for i, r in enumerate(result.runs) if r is not None]
+    picks = [(ran[0], "episode 1 (site model only)" if ran[0] == 0 else ""), (ran[-1], "")]
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
     for ax, (i, title) in zip(axes, picks, strict=True):
         run = result.runs[i]
+        assert run is not None
         model = result.models[i]
         img = np.ones((*model.frame.shape, 3))
         img[model.blocked] = (0.35, 0.35, 0.35)
@@ -109,7 +111,7 @@ def _plot_paths(result: EpisodesResult, path: Path) -> Path:
             < np.where(np.isfinite(first_model.speed_limit), first_model.speed_limit, np.inf) - 1e-9
         )
         img[slower & ~model.blocked] = (1.0, 0.8, 0.45)
-        learned_block = (model.blocked & ~first_model.blocked) | (model.speed_limit <= 0)
+        learned_block = (model.blocked & ~first_model.blocked) | result.keep_out[i]
         img[learned_block] = (0.85, 0.2, 0.2)
         ax.imshow(img, origin="upper", interpolation="nearest")
         for area in result.truth.areas:
@@ -150,7 +152,6 @@ def _plot_paths(result: EpisodesResult, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    del last_model
     return path
 
 
@@ -160,10 +161,12 @@ def _plot_distances(result: EpisodesResult, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    picks = sorted({0, len(result.runs) - 1})
+    ran = [i for i, r in enumerate(result.runs) if r is not None]
+    picks = sorted({ran[0], ran[-1]})
     fig, axes = plt.subplots(len(picks), 1, figsize=(8, 2.8 * len(picks)), squeeze=False)
     for ax, i in zip(axes[:, 0], picks, strict=True):
         run = result.runs[i]
+        assert run is not None
         for pair, d in run.distances.items():
             ax.plot(run.tracks.t, d, lw=1.2, label=" - ".join(pair))
         thr = run.params.threshold_m
@@ -296,7 +299,7 @@ def write_report(
     details = _details(result)
     (out / "details.json").write_text(json.dumps(details, indent=1) + "\n", encoding="utf-8")
     written["details"] = out / "details.json"
-    if not plots or not result.runs:
+    if not plots or all(r is None for r in result.runs):
         return written
     images: dict[str, Path] = {}
     images["dissonance_per_episode"] = _plot_dissonance(result, out / "dissonance_per_episode.png")

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict
 
 from kg import ensure_ontology
@@ -151,9 +152,12 @@ class EpisodesResult:
     site: DemoSite
     backend: str
     rows: list[EpisodeRow]
-    runs: list[ControlRun]
+    runs: list[ControlRun | None]
+    """Per episode (``None`` where the run failed)."""
     plans: list[Plan]
     models: list[SiteModel]
+    keep_out: list[npt.NDArray[np.bool_]]
+    """Per episode: the cells the store's facts (not the site data) keep robots out of."""
     rationales: list[list[dict[str, Any]]]
     misreads: list[Misread]
     truth: HiddenTruth
@@ -429,7 +433,7 @@ def run_episodes(
     robots = RobotsFile.model_validate_json(site.robots.read_text(encoding="utf-8"))
     prepare_store(store(), site)
     out.mkdir(parents=True, exist_ok=True)
-    result = EpisodesResult(site, opts.backend, [], [], [], [], [], [], truth)
+    result = EpisodesResult(site, opts.backend, [], [], [], [], [], [], [], truth)
     model: Any = None
     ground: TwinSite | None = None
     logs: list[Path] = []
@@ -441,6 +445,8 @@ def run_episodes(
         req = PlanRequest.model_validate({"site": site.site, "robots": robots.robots})
         plan = plan_site(store, req)
         model_now = load_site_model(store(), site.site)
+        layers = compile_site(store(), site.site)
+        result.keep_out.append(layers.blocked & ~layers.base_blocked & ~model_now.blocked)
         seconds["plan"] += time.perf_counter() - t0
         speed = None
         if model is not None:
@@ -575,7 +581,7 @@ def run_episodes(
 
                 render_run(run, here, only=("velocities", "dissonance"))
             seconds["plots"] += time.perf_counter() - t0
-            result.runs.append(run)
+        result.runs.append(run)
         result.plans.append(plan)
         result.models.append(model_now)
         result.rows.append(row)
