@@ -103,7 +103,7 @@ def test_intero_demo_on_the_example_site_kinematic(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 @pytest.mark.sim
-def test_episodes_on_the_harbour_yard_in_the_pybullet_twin(tmp_path: Path) -> None:
+def test_episodes_on_the_example_site_in_the_pybullet_twin(tmp_path: Path) -> None:
     from kg import open_store
 
     store = open_store(store_dir=tmp_path / "store")
@@ -111,14 +111,14 @@ def test_episodes_on_the_harbour_yard_in_the_pybullet_twin(tmp_path: Path) -> No
         result = run_episodes(
             lambda: store,
             _ingestor(store),
-            DEMO_SITES["harbour"],
+            DEMO_SITES["example"],
             tmp_path / "out",
             EpisodeOptions(episodes=2, backend="pybullet", plots=False),
         )
         _converged(result.rows)
         assert result.replay_model is not None  # replay learned from episode 1
         rows = store.select(FACTS_FROM_SUPERVISOR).rows
-        assert int(str(rows[0]["n"])) == result.rows[0].facts_learned
+        assert int(str(rows[0]["n"])) == sum(r.facts_learned for r in result.rows)
     finally:
         store.close()
 
@@ -131,6 +131,6 @@ def test_episodes_against_a_sparql_server(virtuoso_store: Store, tmp_path: Path)
         _ingestor(virtuoso_store),
         DEMO_SITES["harbour"],
         tmp_path / "out",
-        EpisodeOptions(episodes=2, backend="kinematic", plots=False),
+        EpisodeOptions(episodes=3, backend="kinematic", plots=False),
     )
     _converged(result.rows)
