@@ -446,7 +446,11 @@ def run_episodes(
         plan = plan_site(store, req)
         model_now = load_site_model(store(), site.site)
         layers = compile_site(store(), site.site)
-        result.keep_out.append(layers.blocked & ~layers.base_blocked & ~model_now.blocked)
+        learned = np.zeros(model_now.frame.shape, dtype=np.bool_)
+        for e in layers.effects:
+            if e.is_fact and e.layer == "blocked":
+                learned |= e.full_mask(model_now.frame.shape)
+        result.keep_out.append(learned)
         seconds["plan"] += time.perf_counter() - t0
         speed = None
         if model is not None:
