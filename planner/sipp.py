@@ -202,14 +202,28 @@ class Reservations:
     _arrays: tuple[FloatArray, ...] | None = None
     _index: dict[float, tuple[int, dict[tuple[int, int], list[int]]]] = field(default_factory=dict)
 
-    def add(self, owner: str, times: FloatArray, points: FloatArray, radius: float) -> None:
-        """A robot at ``points[i]`` at ``times[i]``, linear between, parked after the last."""
+    def add(
+        self,
+        owner: str,
+        times: FloatArray,
+        points: FloatArray,
+        radius: float,
+        *,
+        margin: float = 0.0,
+    ) -> None:
+        """A robot at ``points[i]`` at ``times[i]``, linear between, parked after the last.
+
+        ``margin`` (cells) widens the robot on its way, not where it starts and ends: starts
+        and goals are the request's, checked against the footprints alone."""
+        last = len(times) - 2
         for i in range(len(times) - 1):
             dt = float(times[i + 1] - times[i])
             if dt <= 0:
                 continue
             p, q = points[i], points[i + 1]
-            self._segment(owner, float(times[i]), float(times[i + 1]), p, (q - p) / dt, radius)
+            at_rest_end = (i == 0 or i == last) and bool(np.all(p == q))
+            rad = radius if at_rest_end else radius + margin
+            self._segment(owner, float(times[i]), float(times[i + 1]), p, (q - p) / dt, rad)
         self._segment(owner, float(times[-1]), INF, points[-1], np.zeros(2), radius)
         if times[0] > 0:
             self._segment(owner, 0.0, float(times[0]), points[0], np.zeros(2), radius)

@@ -68,6 +68,10 @@ class PlanOptions:
     # "sipp": continuous-time safe intervals (the default); "ticks": the space-time grid of
     # planner.spacetime, kept for comparison (bench/mapf.py) and the tick-based tests
     search: Literal["sipp", "ticks"] = "sipp"
+    # SIPP only: extra clearance kept between robots (not from arms or walls), so that a robot
+    # lagging its plan (physics, a supervisor slowing it) does not run into the next one; with 0
+    # robots may pass at exactly their footprints' sum, and the harbour twin deadlocked on it
+    robot_margin_m: float = 0.2
 
 
 @dataclass

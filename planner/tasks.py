@@ -225,6 +225,7 @@ def plan_site_robots(
                     tick_s / _GATE_SAMPLES,
                     opts,
                     deadline,
+                    margin_cells=opts.robot_margin_m / resolution,
                 )
             else:
                 result = _plan_order(
@@ -842,6 +843,19 @@ def _sample(
     return np.asarray(r * cols + c, dtype=np.int32)
 
 
+def _margin(robot: RobotState, robots: list[RobotState], margin: float) -> float:
+    """``margin`` (cells), less where another robot starts (or has its goal) closer than the
+    footprints and ``margin`` need: the request's own positions must stay feasible."""
+    for other in robots:
+        if other is robot:
+            continue
+        sep = robot.radius_cells + other.radius_cells
+        for a, b in ((robot.spec.start, other.spec.start), (robot.spec.goal, other.spec.goal)):
+            if a is not None and b is not None:
+                margin = min(margin, max(0.0, math.dist(a, b) - sep - 1e-6))
+    return margin
+
+
 def _plan_order_sipp(
     order: list[RobotState],
     robots: list[RobotState],
@@ -851,6 +865,8 @@ def _plan_order_sipp(
     tick_s: float,
     opts: PlanOptions,
     deadline: float,
+    *,
+    margin_cells: float = 0.0,
 ) -> RobotPlanSet:
     cols = robots[0].grid.shape[1]
     reserved = Reservations()
@@ -868,7 +884,13 @@ def _plan_order_sipp(
         times, points = _waypoint_track(stops, cols)
         ctx.positions[robot.spec.id] = _sample(times, points, horizon, tick_s, cols)
         ctx.robot_end[robot.spec.id] = math.ceil(float(times[-1]) / tick_s - 1e-9)
-        reserved.add(robot.spec.id, times, points, robot.radius_cells)
+        reserved.add(
+            robot.spec.id,
+            times,
+            points,
+            robot.radius_cells,
+            margin=_margin(robot, robots, margin_cells),
+        )
         task_times.update(plan.task_windows)
     for task, end in ctx.task_end.items():
         if task not in task_times:

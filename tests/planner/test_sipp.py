@@ -188,7 +188,8 @@ def _crossing() -> tuple[np.ndarray, list[RobotSpec]]:
 
 def test_a_wait_lasts_as_long_as_the_other_robot_needs() -> None:
     free, robots = _crossing()
-    plan = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
+    exact = PlanOptions(connectivity=4, robot_margin_m=0.0)  # the footprints alone
+    plan = plan_site_robots(free, robots, resolution=0.75, options=exact)
     assert site_conflicts(plan, free, 0.75, connectivity=4) == []
     (wait,) = plan.plan("b").waits
     assert wait.robot == "a"
@@ -200,9 +201,18 @@ def test_a_wait_lasts_as_long_as_the_other_robot_needs() -> None:
     assert separation_conflicts(doc, margin_m=0.001) != []
 
 
+def test_the_robot_margin_keeps_robots_further_apart() -> None:
+    free, robots = _crossing()
+    plan = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
+    doc = site_document(plan, free, 0.75)
+    margin = PlanOptions().robot_margin_m
+    assert separation_conflicts(doc, margin_m=margin - 1e-6) == []
+
+
 def test_the_tick_search_waits_longer() -> None:
     free, robots = _crossing()
-    sipp = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
+    exact = PlanOptions(connectivity=4, robot_margin_m=0.0)  # as the tick search: footprints
+    sipp = plan_site_robots(free, robots, resolution=0.75, options=exact)
     ticks = plan_site_robots(
         free, robots, resolution=0.75, options=PlanOptions(connectivity=4, search="ticks")
     )
