@@ -28,7 +28,9 @@ __all__ = [
 ]
 
 import logging
+import os
 import re
+import threading
 import uuid
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -37,7 +39,7 @@ from typing import BinaryIO
 
 import pyoxigraph as ox
 
-from kg._bounded import QueryJob, run_bounded
+from kg._bounded import QueryJob, QueryPool, run_bounded
 from kg._forms import query_form, syntax_error
 from kg._results import check_format
 from kg.errors import (
@@ -376,6 +378,9 @@ class OxigraphStore:
     ----------
     path
         Directory of the store; created when missing. Only one process may open it at a time.
+    query_workers
+        How many warm processes answer :meth:`query_to` on an on-disk store at once (each keeps
+        the store open read-only; started on first use). Default: the number of CPUs, 2 to 4.
 
     Raises
     ------
@@ -386,7 +391,7 @@ class OxigraphStore:
         when that is the cause), no permission, a damaged store.
     """
 
-    def __init__(self, path: str | Path | None = None) -> None:
+    def __init__(self, path: str | Path | None = None, *, query_workers: int | None = None) -> None:
         if path is not None and not str(path).strip():
             raise StoreLocationError(
                 "the store path is empty (that would put the store's files in the current "
@@ -403,6 +408,10 @@ class OxigraphStore:
             raise StoreUnavailableError(_open_failure(exc), location=str(self._path)) from exc
         self._session = uuid.uuid4().hex
         self._writes = 0
+        # Held by every write, and by a query worker while it reopens (kg._bounded).
+        self._writing = threading.Lock()
+        workers = query_workers or min(4, max(2, os.cpu_count() or 1))
+        self._pool = QueryPool(str(self._path), workers, self._writing) if self._path else None
 
     @property
     def location(self) -> str:
@@ -453,10 +462,12 @@ class OxigraphStore:
             kwargs["to_graph"] = ox.NamedNode(graph)
         try:
             # Store.load is one transaction: a parse error anywhere leaves the store as it was.
-            if isinstance(data, Path):
-                db.load(path=str(data), **kwargs)  # type: ignore[arg-type]
-            else:
-                db.load(data, **kwargs)  # type: ignore[arg-type]
+            with self._writing:
+                if isinstance(data, Path):
+                    db.load(path=str(data), **kwargs)  # type: ignore[arg-type]
+                else:
+                    db.load(data, **kwargs)  # type: ignore[arg-type]
+                self._changed()
         except SyntaxError as exc:
             raise _parse_error(exc, name) from exc
         except ValueError as exc:
@@ -465,7 +476,6 @@ class OxigraphStore:
             if isinstance(data, Path) and not data.exists():
                 raise RdfParseError("no such file", source=name) from exc
             raise StoreError(f"{name}: {exc}") from exc
-        self._changed()
         added = len(db) - before
         logger.debug("loaded %d new quads from %s", added, name)
         return added
@@ -508,10 +518,11 @@ class OxigraphStore:
                         new += 1
             counts.append(new)
         try:
-            db.extend(q for quads in parsed for q in quads)  # one transaction
+            with self._writing:
+                db.extend(q for quads in parsed for q in quads)  # one transaction
+                self._changed()
         except OSError as exc:
             raise StoreError(f"{self.location}: load failed: {exc}") from exc
-        self._changed()
         return counts
 
     def insert(self, quads: Iterable[Quad]) -> int:
@@ -527,10 +538,11 @@ class OxigraphStore:
         new = sum(1 for q in batch if q not in db)
         if batch:
             try:
-                db.extend(batch)
+                with self._writing:
+                    db.extend(batch)
+                    self._changed()
             except OSError as exc:
                 raise StoreError(f"{self.location}: insert failed: {exc}") from exc
-            self._changed()
         return new
 
     def remove(self, quads: Iterable[Quad]) -> int:
@@ -554,14 +566,16 @@ class OxigraphStore:
                 for q in ground
             )
             try:
-                db.update(f"DELETE DATA {{ {body} }}")
+                with self._writing:
+                    db.update(f"DELETE DATA {{ {body} }}")
+                    self._changed()
             except (SyntaxError, OSError) as exc:
                 raise StoreError(f"{self.location}: remove failed: {exc}") from exc
         for q in present:
             if _has_bnode(q):
-                db.remove(q)
-        if present:
-            self._changed()
+                with self._writing:
+                    db.remove(q)
+                    self._changed()
         return len(present)
 
     def replace(self, remove: Iterable[Quad], add: Iterable[Quad]) -> tuple[int, int]:
@@ -603,10 +617,11 @@ class OxigraphStore:
         present = {q for q in gone_ox if q in db}
         added = sum(1 for q in new_ox if _has_bnode(q) or q in present or q not in db)
         try:
-            db.update(" ;\n".join(operations))  # one update = one transaction
+            with self._writing:
+                db.update(" ;\n".join(operations))  # one update = one transaction
+                self._changed()
         except (SyntaxError, OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"{self.location}: replace failed: {exc}") from exc
-        self._changed()
         return len(present), added
 
     @staticmethod
@@ -633,12 +648,13 @@ class OxigraphStore:
         """
         text = self._bind(update, bindings)
         try:
-            self._db.update(text)
+            with self._writing:
+                self._db.update(text)
+                self._changed()
         except SyntaxError as exc:
             raise syntax_error(str(exc), text, source="<update>") from exc
         except (OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"update failed: {exc}") from exc
-        self._changed()
 
     def clear(self, *, graph: str | None = None) -> None:
         """Remove everything, or the named ``graph``.
@@ -649,13 +665,14 @@ class OxigraphStore:
             When the write fails.
         """
         try:
-            if graph is None:
-                self._db.clear()
-            else:
-                self._db.remove_graph(ox.NamedNode(graph))
+            with self._writing:
+                if graph is None:
+                    self._db.clear()
+                else:
+                    self._db.remove_graph(ox.NamedNode(graph))
+                self._changed()
         except (OSError, ValueError) as exc:
             raise StoreError(f"{self.location}: clear failed: {exc}") from exc
-        self._changed()
 
     # -- reads ----------------------------------------------------------------------------------
 
@@ -756,7 +773,8 @@ class OxigraphStore:
     ) -> QueryOutcome:
         """Stream ``query``'s answer to ``out`` within ``limits`` (see :meth:`kg.Store.query_to`).
 
-        The query runs in a child process killed at the deadline (:mod:`kg._bounded`).
+        The query runs in another process, killed at the deadline (:mod:`kg._bounded`): one of
+        the store's warm query workers (on disk), a fork of this process (in memory).
 
         Raises
         ------
@@ -776,13 +794,12 @@ class OxigraphStore:
             default_graphs=tuple(default_graphs) if default_graphs is not None else None,
             named_graphs=tuple(named_graphs) if named_graphs is not None else None,
             prefixes=tuple(PREFIXES.items()),
+            version=self.state_token(),
         )
+        if self._pool is not None:
+            return self._pool.run(out, job, limits=limits or QueryLimits(), location=self.location)
         return run_bounded(
-            out,
-            job,
-            limits=limits or QueryLimits(),
-            inherited=db if self._path is None else None,
-            location=self.location,
+            out, job, limits=limits or QueryLimits(), inherited=db, location=self.location
         )
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
@@ -850,6 +867,8 @@ class OxigraphStore:
         """Flush and release the store (and its directory lock); idempotent."""
         if self._store is None:
             return
+        if self._pool is not None:
+            self._pool.close()
         try:
             if self._path is not None:
                 self._store.flush()
