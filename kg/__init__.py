@@ -111,10 +111,12 @@ def open_store(
     password: str | None = None,
     auth: str = "basic",
     timeout: float = 30.0,
+    query_workers: int | None = None,
 ) -> Store:
     """Open the store a caller asked for: an endpoint when ``endpoint`` is given, else Oxigraph.
 
-    ``store_dir=None`` and no endpoint gives an in-memory Oxigraph store.
+    ``store_dir=None`` and no endpoint gives an in-memory Oxigraph store; ``query_workers``: the
+    warm query processes of an on-disk one (:class:`OxigraphStore`).
 
     Raises
     ------
@@ -134,7 +136,7 @@ def open_store(
             auth=auth,
             timeout=timeout,
         )
-    return OxigraphStore(store_dir)
+    return OxigraphStore(store_dir, query_workers=query_workers)
 
 
 def load_files(

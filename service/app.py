@@ -144,6 +144,7 @@ def create_app(
         try:
             yield
         finally:
+            app.state.intero.query_threads.shutdown(wait=False, cancel_futures=True)
             ctx.close()
 
     app = FastAPI(

@@ -34,7 +34,7 @@ class CliContext:
                 )
             else:
                 s.store_dir.parent.mkdir(parents=True, exist_ok=True)
-                self._store = open_store(store_dir=s.store_dir)
+                self._store = open_store(store_dir=s.store_dir, query_workers=s.query_workers)
         return self._store
 
     def close(self) -> None:

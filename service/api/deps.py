@@ -37,7 +37,12 @@ _bearer = HTTPBearer(
 )
 
 
-def get_state(request: Request) -> ServiceState:
+# The dependencies that only look things up are ``async``: FastAPI runs a plain ``def`` dependency
+# in its thread pool, a thread hop per dependency and request (measured: most of a point query's
+# time in the service).
+
+
+async def get_state(request: Request) -> ServiceState:
     state: ServiceState = request.app.state.intero
     return state
 
@@ -45,11 +50,11 @@ def get_state(request: Request) -> ServiceState:
 ServiceStateDep = Annotated[ServiceState, Depends(get_state)]
 
 
-def get_store(state: ServiceStateDep) -> Store:
+async def get_store(state: ServiceStateDep) -> Store:
     return state.store
 
 
-def get_http_settings(state: ServiceStateDep) -> HttpSettings:
+async def get_http_settings(state: ServiceStateDep) -> HttpSettings:
     return state.http
 
 

@@ -19,7 +19,6 @@ import asyncio
 import contextlib
 import logging
 import queue
-import threading
 import time
 from collections.abc import AsyncIterator, Callable, Sequence
 from typing import Any
@@ -254,7 +253,7 @@ async def stream_answer(
         loop.call_soon_threadsafe(signal, None)
 
     deadline = None if limit is None else time.monotonic() + limit
-    threading.Thread(target=run, name="intero-sparql", daemon=True).start()
+    state.query_threads.submit(run)
     try:
         error = await asyncio.wait_for(asyncio.shield(started), limit if inline else None)
     except TimeoutError:

@@ -5,6 +5,7 @@ from __future__ import annotations
 __all__ = ["ServiceState"]
 
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 from kg import Store
@@ -26,10 +27,17 @@ class ServiceState:
     store: Store
     writes: threading.Lock = field(default_factory=threading.Lock)
     inline_slots: threading.BoundedSemaphore = field(init=False)
+    query_threads: ThreadPoolExecutor = field(init=False)
     ingestor: Ingestor = field(init=False)
 
     def __post_init__(self) -> None:
         self.inline_slots = threading.BoundedSemaphore(self.http.inline_queries)
+        # The threads that run /sparql queries (a query waits there for its worker process, or
+        # is evaluated there in thread mode); kept, since starting a thread per request blocks the
+        # event loop until the new thread runs.
+        self.query_threads = ThreadPoolExecutor(
+            max_workers=self.http.inline_queries + 32, thread_name_prefix="intero-sparql"
+        )
         s = self.settings
         # One per app: the language model (seconds to load) and the lexicons are kept.
         self.ingestor = Ingestor(
