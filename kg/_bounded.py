@@ -32,6 +32,7 @@ from __future__ import annotations
 
 __all__ = ["QUERY_MEMORY", "QueryJob", "QueryPool", "run_bounded", "worker_main"]
 
+import asyncio
 import collections
 import contextlib
 import faulthandler
@@ -43,13 +44,14 @@ import os
 import queue
 import resource
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, replace
+from collections.abc import Awaitable, Callable, Mapping
+from dataclasses import dataclass, fields, replace
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any, BinaryIO, cast
@@ -226,6 +228,15 @@ _BOOT = (
 )
 
 
+_JOB_FIELDS = tuple(f.name for f in fields(QueryJob))
+
+
+def _payload(job: QueryJob) -> bytes:
+    # Shallow: dataclasses.asdict deep-copies every tuple (measured: a third of the service's
+    # time per point query).
+    return json.dumps({name: getattr(job, name) for name in _JOB_FIELDS}).encode("utf-8")
+
+
 def _job_from_json(data: bytes) -> QueryJob:
     spec = json.loads(data)
     for key in ("default_graphs", "named_graphs", "prefixes"):
@@ -355,7 +366,10 @@ class _Seats:
 
     def __init__(self, seats: list[_Seat]) -> None:
         self._free = seats
-        self._waiters: collections.deque[tuple[threading.Event, list[_Seat]]] = collections.deque()
+        # (wake, box): put() drops the seat into box and calls wake (a thread's or a task's).
+        self._waiters: collections.deque[tuple[Callable[[], None], list[_Seat]]] = (
+            collections.deque()
+        )
         self._lock = threading.Lock()
 
     def get(self, timeout: float | None) -> _Seat:
@@ -366,22 +380,57 @@ class _Seats:
         with self._lock:
             if self._free and not self._waiters:
                 return self._free.pop()
-            waiter: tuple[threading.Event, list[_Seat]] = (threading.Event(), [])
+            event = threading.Event()
+            waiter: tuple[Callable[[], None], list[_Seat]] = (event.set, [])
             self._waiters.append(waiter)
-        waiter[0].wait(timeout)
+        event.wait(timeout)
         with self._lock:
             if waiter[1]:
                 return waiter[1][0]
             self._waiters.remove(waiter)
         raise queue.Empty
 
+    async def get_async(self, timeout: float | None) -> _Seat:
+        """:meth:`get` for a task of the running event loop (no thread waits)."""
+        loop = asyncio.get_running_loop()
+        with self._lock:
+            if self._free and not self._waiters:
+                return self._free.pop()
+            ready: asyncio.Future[None] = loop.create_future()
+
+            def resolve() -> None:
+                if not ready.done():
+                    ready.set_result(None)
+
+            def wake() -> None:
+                loop.call_soon_threadsafe(resolve)
+
+            waiter: tuple[Callable[[], None], list[_Seat]] = (wake, [])
+            self._waiters.append(waiter)
+        cancelled: BaseException | None = None
+        try:
+            await asyncio.wait({ready}, timeout=timeout)
+        except asyncio.CancelledError as exc:
+            cancelled = exc
+        with self._lock:
+            got = waiter[1][0] if waiter[1] else None
+            if got is None:
+                self._waiters.remove(waiter)
+        if cancelled is not None:
+            if got is not None:
+                self.put(got)  # handed to us as we were cancelled: pass it on
+            raise cancelled
+        if got is None:
+            raise queue.Empty
+        return got
+
     def put(self, seat: _Seat) -> None:
         """Give ``seat`` to the longest waiting thread, or back to the free ones."""
         with self._lock:
             if self._waiters:
-                event, box = self._waiters.popleft()
+                wake, box = self._waiters.popleft()
                 box.append(seat)
-                event.set()
+                wake()
             else:
                 self._free.append(seat)
 
@@ -499,7 +548,7 @@ class QueryPool:
                     f"(exit code {worker.exitcode}): {_tail(worker.err_path)}"
                 ) from None
 
-        payload = json.dumps(asdict(job)).encode("utf-8")
+        payload = _payload(job)
 
         def send() -> None:
             try:
@@ -532,6 +581,118 @@ class QueryPool:
                     worker.version = None  # reopen before the next query
                 return status
 
+    async def run_async(
+        self,
+        write: Callable[[bytes], Awaitable[None]],
+        job: QueryJob,
+        *,
+        limits: QueryLimits,
+        location: str,
+    ) -> QueryOutcome:
+        """As :meth:`run`, awaited on the event loop: the answer goes to ``await write(chunk)``.
+
+        No thread is involved while a worker is free: the job is written to the worker's pipe and
+        its answer read as the pipe becomes readable. Cancelling the task kills the worker.
+        """
+        loop = asyncio.get_running_loop()
+        start = time.monotonic()
+        deadline = None if limits.timeout_s is None else start + limits.timeout_s
+        job = replace(job, memory_bytes=job.memory_bytes or QUERY_MEMORY)
+
+        def remaining() -> float | None:
+            return None if deadline is None else max(0.0, deadline - time.monotonic())
+
+        def timed_out(what: str) -> QueryTimeoutError:
+            return QueryTimeoutError(
+                f"{location}: the query was stopped at its time limit of "
+                f"{limits.timeout_s:g} s{what}",
+                limit_s=cast("float", limits.timeout_s),
+            )
+
+        try:
+            seat = await self._seats.get_async(remaining())
+        except queue.Empty:
+            raise timed_out(f" (all {self.size} query workers were busy)") from None
+        worker = seat[0]
+        clean = False
+        status: Mapping[str, Any] = {}
+        try:
+            if worker is None or worker.exitcode is not None:
+                if worker is not None:
+                    self._discard(worker)
+                seat[0] = worker = await loop.run_in_executor(None, self._spawn)
+            try:
+                status = await asyncio.wait_for(
+                    self._exchange_async(worker, write, job, location), remaining()
+                )
+            except TimeoutError:
+                raise timed_out("") from None
+            clean = True
+        finally:
+            if clean and not status.get("retire"):
+                self._seats.put(seat)
+            else:
+                if worker is not None:
+                    self._discard(worker)
+                seat[0] = None
+                self._refill(seat)
+        return _outcome(status, job, location, time.monotonic() - start)
+
+    async def _exchange_async(
+        self,
+        worker: _Worker,
+        write: Callable[[bytes], Awaitable[None]],
+        job: QueryJob,
+        location: str,
+    ) -> Mapping[str, Any]:
+        frames = _Frames(worker.answers.fileno())
+        payload = _payload(job)
+
+        async def receive() -> bytes:
+            message = await frames.recv()
+            if message is not None:
+                return message
+            await asyncio.get_running_loop().run_in_executor(None, worker.popen.wait)
+            if worker.exitcode == -signal.SIGABRT or _ran_out_of_memory(worker.err_path):
+                raise _memory_error(location, job)
+            raise StoreError(
+                f"{location}: the query process ended without an answer "
+                f"(exit code {worker.exitcode}): {_tail(worker.err_path)}"
+            )
+
+        def send() -> None:
+            try:
+                worker.jobs.send_bytes(payload)
+            except OSError as exc:
+                raise StoreError(f"{location}: the query process is gone: {exc}") from exc
+
+        try:
+            if worker.version != job.version:
+                # The worker reopens before it evaluates: no write of ours may run meanwhile.
+                while not self._guard.acquire(blocking=False):
+                    await asyncio.sleep(0.002)  # writes are short; polling keeps this cancellable
+                try:
+                    send()
+                    message = await receive()
+                finally:
+                    self._guard.release()
+                if message != _OPENED:
+                    raise StoreError(f"{location}: the query process answered out of turn")
+                worker.version = job.version
+            else:
+                send()
+            while True:
+                message = await receive()
+                if message[:1] == _DATA:
+                    await write(message[1:])
+                elif message[:1] == _END:
+                    status: Mapping[str, Any] = json.loads(message[1:])
+                    if status.get("error") == "store":
+                        worker.version = None  # reopen before the next query
+                    return status
+        finally:
+            frames.close()
+
     def close(self) -> None:
         """End every worker (those answering a query are killed); idempotent."""
         with self._lock:
@@ -540,6 +701,71 @@ class QueryPool:
             self._live.clear()
         for worker in live:
             worker.stop()
+
+
+class _Frames:
+    """Messages of a :class:`multiprocessing.connection.Connection` pipe, read on the event loop.
+
+    The framing is the one ``Connection.send_bytes`` writes: a 4-byte big-endian length (-1 then
+    an 8-byte length for huge messages), then the bytes. The descriptor is non-blocking while
+    this reads it, and blocking again afterwards (for :meth:`QueryPool.run`).
+    """
+
+    def __init__(self, fd: int) -> None:
+        self._fd = fd
+        self._buffer = bytearray()
+        self._eof = False
+        os.set_blocking(fd, False)
+
+    def _frame(self) -> bytes | None:
+        buf = self._buffer
+        if len(buf) < 4:
+            return None
+        (size,) = struct.unpack_from("!i", buf)
+        head = 4
+        if size == -1:
+            if len(buf) < 12:
+                return None
+            (size,) = struct.unpack_from("!Q", buf, 4)
+            head = 12
+        if len(buf) < head + size:
+            return None
+        message = bytes(buf[head : head + size])
+        del buf[: head + size]
+        return message
+
+    async def recv(self) -> bytes | None:
+        """The next message; ``None`` at the end of the pipe."""
+        loop = asyncio.get_running_loop()
+        while True:
+            message = self._frame()
+            if message is not None:
+                return message
+            if self._eof:
+                return None
+            try:
+                data = os.read(self._fd, 1 << 16)
+            except BlockingIOError:
+                ready: asyncio.Future[None] = loop.create_future()
+
+                def wake(fut: asyncio.Future[None] = ready) -> None:
+                    if not fut.done():
+                        fut.set_result(None)
+
+                loop.add_reader(self._fd, wake)
+                try:
+                    await ready
+                finally:
+                    loop.remove_reader(self._fd)
+                continue
+            if data:
+                self._buffer += data
+            else:
+                self._eof = True
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError):
+            os.set_blocking(self._fd, True)
 
 
 def run_bounded(

@@ -32,7 +32,7 @@ import os
 import re
 import threading
 import uuid
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
@@ -71,6 +71,7 @@ _FORMATS: dict[str, ox.RdfFormat] = {
     "rdfxml": ox.RdfFormat.RDF_XML,
 }
 _QUAD_FORMATS = frozenset(DATASET_FORMATS)
+_PREFIX_ITEMS = tuple(PREFIXES.items())
 # Oxigraph's messages: "at line 3 between columns 9 and 13", "line 1 column 36", "error at 1:25".
 _POSITION = re.compile(r"(?:at |line )(\d+)(?::(\d+)| between columns (\d+)| column (\d+))?")
 
@@ -781,25 +782,68 @@ class OxigraphStore:
         QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError, StoreError
             As :meth:`kg.Store.query_to` says.
         """
+        job = self._job(query, format, bindings, limits, default_graphs, named_graphs)
+        if self._pool is not None:
+            return self._pool.run(out, job, limits=limits or QueryLimits(), location=self.location)
+        return run_bounded(
+            out, job, limits=limits or QueryLimits(), inherited=self._db, location=self.location
+        )
+
+    @property
+    def queries_async(self) -> bool:
+        """Whether :meth:`query_to_async` can run here (an on-disk store: its query workers)."""
+        return self._pool is not None
+
+    async def query_to_async(
+        self,
+        write: Callable[[bytes], Awaitable[None]],
+        query: str,
+        *,
+        format: str,
+        bindings: Mapping[str, Term] | None = None,
+        limits: QueryLimits | None = None,
+        default_graphs: Sequence[str] | None = None,
+        named_graphs: Sequence[str] | None = None,
+    ) -> QueryOutcome:
+        """:meth:`query_to` awaited on the running event loop; the answer to ``await write(b)``.
+
+        Only for an on-disk store (:attr:`queries_async`); cancelling the call kills the worker.
+
+        Raises
+        ------
+        QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError, StoreError
+            As :meth:`kg.Store.query_to` says.
+        """
+        if self._pool is None:
+            raise StoreError(f"{self.location}: an in-memory store answers by query_to only")
+        job = self._job(query, format, bindings, limits, default_graphs, named_graphs)
+        return await self._pool.run_async(
+            write, job, limits=limits or QueryLimits(), location=self.location
+        )
+
+    def _job(
+        self,
+        query: str,
+        format: str,
+        bindings: Mapping[str, Term] | None,
+        limits: QueryLimits | None,
+        default_graphs: Sequence[str] | None,
+        named_graphs: Sequence[str] | None,
+    ) -> QueryJob:
         text = self._bind(query, bindings)
         form = query_form(text)
         if form is not None:
             check_format("graph" if form in ("construct", "describe") else form, format)  # type: ignore[arg-type]
-        db = self._db
-        job = QueryJob(
+        self._db  # noqa: B018 -- raises when the store is closed
+        return QueryJob(
             path=str(self._path) if self._path is not None else None,
             query=text,
             format=format,
             max_rows=(limits or QueryLimits()).max_rows,
             default_graphs=tuple(default_graphs) if default_graphs is not None else None,
             named_graphs=tuple(named_graphs) if named_graphs is not None else None,
-            prefixes=tuple(PREFIXES.items()),
+            prefixes=_PREFIX_ITEMS,
             version=self.state_token(),
-        )
-        if self._pool is not None:
-            return self._pool.run(out, job, limits=limits or QueryLimits(), location=self.location)
-        return run_bounded(
-            out, job, limits=limits or QueryLimits(), inherited=db, location=self.location
         )
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:

@@ -210,6 +210,13 @@ async def stream_answer(
         When the query ends so before its answer outgrew :data:`HOLD_BYTES`.
     """
     fmt = negotiate(form, accept)
+    store = state.store
+    if (
+        state.http.query_isolation == "process"
+        and isinstance(store, OxigraphStore)
+        and store.queries_async
+    ):
+        return await _answer_async(store, state, query, fmt, default_graphs, named_graphs)
     inline = state.http.query_isolation == "thread" and isinstance(state.store, OxigraphStore)
     limit = state.limits.timeout_s
     if inline and not state.inline_slots.acquire(blocking=False):
@@ -271,6 +278,84 @@ async def stream_answer(
     return StreamingResponse(
         _drain(relay, deadline if inline else None), media_type=_LABEL[fmt], headers=headers
     )
+
+
+async def _answer_async(
+    store: OxigraphStore,
+    state: ServiceState,
+    query: str,
+    fmt: str,
+    default_graphs: list[str] | None,
+    named_graphs: list[str] | None,
+) -> Response:
+    """The answer of a query on the store's worker processes, awaited on the event loop.
+
+    As the threaded path: held whole up to :data:`HOLD_BYTES` (so errors keep their status),
+    streamed beyond; a client that goes away cancels the query (its worker is killed).
+    """
+    loop = asyncio.get_running_loop()
+    started: asyncio.Future[BaseException | None] = loop.create_future()
+    chunks: asyncio.Queue[bytes | None] = asyncio.Queue(maxsize=64)
+    held = bytearray()
+    streaming = False
+
+    async def write(chunk: bytes) -> None:
+        nonlocal streaming
+        if streaming:
+            await chunks.put(chunk)
+            return
+        held.extend(chunk)
+        if len(held) >= HOLD_BYTES:
+            streaming = True
+            await chunks.put(bytes(held))
+            held.clear()
+            started.set_result(None)
+
+    async def run() -> None:
+        try:
+            await store.query_to_async(
+                write,
+                query,
+                format=fmt,
+                limits=state.limits,
+                default_graphs=default_graphs,
+                named_graphs=named_graphs,
+            )
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:  # handed over: raised in the request, or logged
+            logger.debug("query ended with %s", type(exc).__name__, exc_info=True)
+            if streaming:
+                logger.warning("answer cut after streaming began: %s", exc)
+                await chunks.put(None)
+            elif not started.done():
+                started.set_result(exc)
+            return
+        if streaming:
+            await chunks.put(None)
+        elif not started.done():
+            started.set_result(None)
+
+    task = asyncio.create_task(run())
+    try:
+        error = await asyncio.shield(started)
+    except asyncio.CancelledError:
+        task.cancel()
+        raise
+    headers = {"Vary": "Accept"}
+    if not streaming:
+        if error is not None:
+            raise error
+        return Response(bytes(held), media_type=_LABEL[fmt], headers=headers)
+
+    async def drain() -> AsyncIterator[bytes]:
+        try:
+            while (item := await chunks.get()) is not None:
+                yield item
+        finally:
+            task.cancel()  # the client went away, or the answer is done (then a no-op)
+
+    return StreamingResponse(drain(), media_type=_LABEL[fmt], headers=headers)
 
 
 def _next_chunk(relay: _Relay, deadline: float | None) -> bytes | BaseException | None:
