@@ -16,6 +16,10 @@ interleaved across servers and the medians reported. Ratios: intero's requests p
 peer's (> 1: intero is faster), for intero in both query isolation modes (``thread``: evaluated in
 the server process; ``process``: a child process per query, stopped at its deadline).
 
+``/plan`` (intero alone: no peer plans): the example site (``examples/site``) on a 128 x 128 grid,
+two robots crossing it, with the store's knowledge (zones, hazards, interventions, tasks), sent
+one after the other; p50/p99 of ``--plan-requests`` requests after a warm-up.
+
 Then a bounded load test on intero alone (``--load-requests`` mixed requests: point queries,
 joins, /health, /graphs) reporting throughput and p50/p99 latency.
 
@@ -48,6 +52,16 @@ from kg._sparql_endpoint import SparqlEndpointStore
 from kg._virtuoso import VirtuosoServer
 
 HERE = Path(__file__).resolve().parent
+EXAMPLE = HERE.parent / "examples" / "site"
+RIVERSIDE = "https://example.org/site/riverside#"
+PLAN_REQUEST = {
+    "site": RIVERSIDE + "riverside",
+    "use_knowledge": True,
+    "robots": [
+        {"id": RIVERSIDE + "amr1", "start": [5, 90], "goal": [120, 20]},
+        {"id": RIVERSIDE + "amr2", "start": [120, 10], "goal": [6, 100]},
+    ],
+}
 BIN = Path(sys.executable).parent
 NS = "https://w3id.org/intero/ns#"
 SITE = "https://example.org/bench/site#"
@@ -78,6 +92,16 @@ QUERIES: dict[str, Callable[[random.Random, int], str]] = {
     "point query": point_query,
     "join": join_query,
 }
+
+
+def _default_workers() -> int:
+    from kg import OxigraphStore
+
+    store = OxigraphStore(Path(tempfile.mkdtemp(prefix="intero-bench-w-")) / "s")
+    try:
+        return store._pool.size if store._pool is not None else 0
+    finally:
+        store.close()
 
 
 def _free_port() -> int:
@@ -119,10 +143,30 @@ class Server:
             self.stop()
 
 
+def site_files(folder: Path) -> list[Path]:
+    """The example site's files, its grid enlarged to 128 x 128 cells (zones stay put)."""
+    ttl = (EXAMPLE / "site.ttl").read_text(encoding="utf-8")
+    for old, new in (
+        ("intero:rows 80 ;", "intero:rows 128 ;"),
+        ("intero:cols 120 ;", "intero:cols 128 ;"),
+    ):
+        if old not in ttl:
+            raise RuntimeError(f"examples/site/site.ttl no longer holds {old!r}")
+        ttl = ttl.replace(old, new)
+    site = folder / "site-128.ttl"
+    site.write_text(ttl, encoding="utf-8")
+    return [site, *(EXAMPLE / f for f in ("robots.ttl", "interventions.ttl", "tasks.ttl"))]
+
+
 def start_intero(folder: Path, data: Path, isolation: str) -> Server:
     store = folder / f"intero-store-{isolation}"
     subprocess.run(
         [str(BIN / "intero"), "--store", str(store), "load", str(data), "--graph", GRAPH],
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    subprocess.run(
+        [str(BIN / "intero"), "--store", str(store), "load", *map(str, site_files(folder))],
         check=True,
         stdout=subprocess.DEVNULL,
     )
@@ -246,6 +290,24 @@ def measure(
     )
 
 
+def measure_plan(server: Server, args: argparse.Namespace) -> Measured:
+    """``/plan`` requests one after the other (a planner uses a core; concurrency 1)."""
+    url = server.url.removesuffix("/sparql") + "/plan"
+    latencies: list[float] = []
+    errors = 0
+    with httpx.Client(timeout=300) as client:
+        first = client.post(url, json=PLAN_REQUEST)
+        if first.status_code != 200:
+            raise RuntimeError(f"/plan answered {first.status_code}: {first.text[:500]}")
+        start = time.perf_counter()
+        for _ in range(args.plan_requests):
+            t0 = time.perf_counter()
+            r = client.post(url, json=PLAN_REQUEST)
+            latencies.append(time.perf_counter() - t0)
+            errors += r.status_code != 200
+    return Measured(len(latencies), time.perf_counter() - start, latencies, errors)
+
+
 def load_test(server: Server, regions: int, args: argparse.Namespace) -> Measured:
     base = server.url.removesuffix("/sparql")
     rng = random.Random(5)
@@ -273,6 +335,7 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--concurrency", type=int, default=4)
     parser.add_argument("--load-requests", type=int, default=3000)
+    parser.add_argument("--plan-requests", type=int, default=20)
     parser.add_argument("--no-virtuoso", action="store_true")
     args = parser.parse_args()
 
@@ -283,8 +346,8 @@ def main() -> int:
     nt.write_bytes(data)
     servers: list[Server] = []
     try:
+        servers.append(start_intero(folder, nt, "process"))  # the default configuration
         servers.append(start_intero(folder, nt, "thread"))
-        servers.append(start_intero(folder, nt, "process"))
         servers.append(start_oxigraph(folder, nt))
         if not args.no_virtuoso and shutil.which("virtuoso-t"):
             servers.append(start_virtuoso(folder, data))
@@ -292,6 +355,11 @@ def main() -> int:
         print(
             f"# {args.triples} triples, {regions} regions; httpx {version('httpx')}, "
             f"concurrency {args.concurrency}, {args.rounds} rounds"
+        )
+        print(
+            f"# intero in its default configuration unless named: INTERO_QUERY_ISOLATION=process, "
+            f"{_default_workers()} query workers, query timeout 30 s, 1M rows; uvicorn "
+            f"{version('uvicorn')}, uvloop {version('uvloop')}, httptools {version('httptools')}"
         )
         for s in servers:
             print(f"#   {s.name}: {s.version} at {s.url}")
@@ -324,6 +392,12 @@ def main() -> int:
                     f"{qname:<12} {s.name:<18} {rps[s.name]:>9.1f} {p50:>8.2f} {p99:>8.2f} "
                     f"{errors:>6}{ratios}"
                 )
+        plan = measure_plan(servers[0], args)
+        print(
+            f"{'/plan':<12} {servers[0].name:<18} {plan.rps:>9.1f} {plan.pct(0.5) * 1000:>8.2f} "
+            f"{plan.pct(0.99) * 1000:>8.2f} {plan.errors:>6}   (128 x 128 site, 2 robots, "
+            f"knowledge; goal p50 < 100 ms; {plan.requests} requests one at a time)"
+        )
         print()
         m = load_test(servers[0], regions, args)
         print(

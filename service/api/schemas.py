@@ -10,6 +10,7 @@ __all__ = [
     "EventsStored",
     "InterventionIn",
     "OntologyStored",
+    "RunSeries",
 ]
 
 import datetime as dt
@@ -126,3 +127,21 @@ class EventsStored(BaseModel):
     dissonance: list[str]
     alerts: list[str]
     triples: int
+
+
+class RunSeries(BaseModel):
+    """A run's distances over time, thinned to at most :data:`SERIES_POINTS` samples, for charts.
+
+    ``distances_m[pair]``: centre-to-centre distance of two robots (``"a|b"``);
+    ``obstacle_m[robot]``: from the robot's centre cell to the nearest blocked cell of the map
+    (``None`` when the run had no map); ``alerts``: the proximity alerts (start, end in s).
+    """
+
+    t: list[float]
+    distances_m: dict[str, list[float]]
+    obstacle_m: dict[str, list[float]] | None
+    threshold_m: float
+    alerts: list[tuple[float, float]]
+
+
+SERIES_POINTS = 400

@@ -2,7 +2,7 @@
 // The supervisor's page: plain JS over the service's JSON API (no build step).
 const $ = (id) => document.getElementById(id);
 const COLORS = { ".": "#f4f4f4", "#": "#333333", X: "#c0392b", c: "#e6b85c", s: "#7fb3d5" };
-const state = { layers: null, plan: null, previewed: null, pendingIri: null };
+const state = { layers: null, plan: null, previewed: null, pendingIri: null, run: null };
 window.intero = state; // for the browser test and for curious supervisors
 
 function status(text) { $("status").textContent = text; }
@@ -42,10 +42,11 @@ function draw() {
     }
   }
   if (state.plan) {
-    ctx.fillStyle = "#27ae60";
-    for (const robot of state.plan.robots) {
+    const colours = ["#27ae60", "#1f618d"];
+    state.plan.robots.forEach((robot, i) => {
+      ctx.fillStyle = colours[i % colours.length];
       for (const [r, c] of robot.path) ctx.fillRect(c * size, r * size, size, size);
-    }
+    });
   }
   state.drawn = (state.drawn || 0) + 1;
 }
@@ -56,12 +57,20 @@ async function loadLayers() {
 }
 
 async function plan() {
-  const body = { site: site(), start: cell($("start").value), goal: cell($("goal").value),
-                 use_knowledge: $("use-knowledge").checked };
+  const body = { site: site(), use_knowledge: $("use-knowledge").checked };
+  if ($("start2").value.trim() && $("goal2").value.trim()) {
+    body.robots = [
+      { id: "robot-1", start: cell($("start").value), goal: cell($("goal").value) },
+      { id: "robot-2", start: cell($("start2").value), goal: cell($("goal2").value) },
+    ];
+  } else {
+    body.start = cell($("start").value);
+    body.goal = cell($("goal").value);
+  }
   state.plan = await api("POST", "/plan", body);
-  const robot = state.plan.robots[0];
-  $("plan-summary").textContent =
-    `${robot.path.length} cells, arrival ${state.plan.makespan.toFixed(1)} s`;
+  $("plan-summary").textContent = state.plan.robots
+    .map((r) => `${r.id}: ${r.path.length} cells, arrival ${r.times[r.times.length - 1].toFixed(1)} s`)
+    .join("; ") + ` (makespan ${state.plan.makespan.toFixed(1)} s)`;
   const list = $("explanation");
   list.replaceChildren();
   for (const e of state.plan.explanation) {
@@ -71,6 +80,55 @@ async function plan() {
     list.appendChild(li);
   }
   draw();
+}
+
+// The distance/alert chart of a run: robot-robot distances, each robot's distance to the
+// nearest obstacle, the alert threshold and the alert spans, over time.
+function drawDistance() {
+  const canvas = $("distance"), ctx = canvas.getContext("2d");
+  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  const run = state.run;
+  if (!run) return;
+  const s = run.series, pad = 28, W = canvas.width - pad - 6, H = canvas.height - pad - 6;
+  const lines = [
+    ...Object.entries(s.distances_m).map(([k, v]) => ({ name: k.replace("|", " – "), v, colour: "#2c3e50", dash: [] })),
+    ...Object.entries(s.obstacle_m || {}).map(([k, v]) => ({ name: `${k} – obstacle`, v, colour: "#e67e22", dash: [4, 3] })),
+  ];
+  const tmax = Math.max(1e-9, s.t[s.t.length - 1] || 0);
+  const dmax = Math.max(s.threshold_m * 1.5, ...lines.flatMap((l) => l.v));
+  const x = (t) => pad + (t / tmax) * W, y = (d) => 6 + H - (d / dmax) * H;
+  ctx.fillStyle = "rgba(231, 76, 60, .3)";
+  for (const [a, b] of s.alerts) ctx.fillRect(x(a), 6, Math.max(1, x(b) - x(a)), H);
+  ctx.strokeStyle = "#999"; ctx.lineWidth = 1; ctx.setLineDash([]);
+  ctx.strokeRect(pad, 6, W, H);
+  ctx.fillStyle = "#333"; ctx.font = "10px sans-serif";
+  ctx.fillText(`${dmax.toFixed(1)} m`, 0, 14); ctx.fillText("0", pad - 10, 6 + H);
+  ctx.fillText(`${tmax.toFixed(0)} s`, pad + W - 24, canvas.height - 4);
+  ctx.strokeStyle = "#e74c3c"; ctx.setLineDash([6, 4]);
+  ctx.beginPath(); ctx.moveTo(pad, y(s.threshold_m)); ctx.lineTo(pad + W, y(s.threshold_m)); ctx.stroke();
+  for (const l of lines) {
+    ctx.strokeStyle = l.colour; ctx.setLineDash(l.dash); ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    l.v.forEach((d, i) => (i ? ctx.lineTo(x(s.t[i]), y(d)) : ctx.moveTo(x(s.t[i]), y(d))));
+    ctx.stroke();
+  }
+  ctx.setLineDash([]);
+  state.distanceLines = lines.length;
+  const md = run.min_distance_m === null ? "" : `closest ${run.min_distance_m.toFixed(2)} m, `;
+  $("run-summary").textContent =
+    `run on ${run.backend}: ${md}${run.alerts.length} alert(s), arrival ${run.makespan_s.toFixed(1)} s`;
+}
+
+async function simulateRun() {
+  if (!state.plan) return;
+  status("simulating…");
+  try {
+    const body = { plan: state.plan, site: site(), store_events: Boolean(token()) };
+    state.run = await api("POST", "/runs", body, true);
+    drawDistance();
+    if (token()) await loadDissonance();
+    status("run done");
+  } catch (err) { status("error: " + err.message); }
 }
 
 async function loadPending() {
@@ -153,6 +211,7 @@ async function confirmFacts() {
 }
 
 $("load").onclick = refresh;
+$("simulate").onclick = simulateRun;
 $("plan-form").onsubmit = (ev) => { ev.preventDefault(); plan().catch((e) => status("error: " + e.message)); };
 $("rationale-form").onsubmit = preview;
 $("confirm").onclick = confirmFacts;

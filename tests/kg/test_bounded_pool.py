@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from kg import IRI, Literal, OxigraphStore, Quad
-from kg.errors import QueryTimeoutError, ResultLimitError
+from kg.errors import QueryTimeoutError, ResultLimitError, StoreError
 from kg.store import QueryLimits
 from ontology.namespaces import XSD
 
@@ -67,7 +67,7 @@ def test_every_kind_of_write_is_visible_to_the_next_query(store: OxigraphStore) 
     assert _count(store) == 0
     store.insert([_quad(1)])
     assert _count(store) == 1
-    store.load(f"<{E}s2> <{E}p> \"2\" .".encode(), format="ntriples", graph=f"{E}g")
+    store.load(f'<{E}s2> <{E}p> "2" .'.encode(), format="ntriples", graph=f"{E}g")
     assert _count(store) == 2
     store.update(f"INSERT DATA {{ <{E}s3> <{E}p> 3 }}")
     assert _count(store) == 3
@@ -77,7 +77,9 @@ def test_every_kind_of_write_is_visible_to_the_next_query(store: OxigraphStore) 
     assert _count(store) == 3
     store.clear(graph=f"{E}g")
     assert _count(store) == 2
-    store.load_many([(f"<{E}s6> <{E}p> \"6\" .", "ntriples", "a"), (f"<{E}s7> <{E}p> 7 .", None, "b")])
+    store.load_many(
+        [(f'<{E}s6> <{E}p> "6" .', "ntriples", "a"), (f"<{E}s7> <{E}p> 7 .", None, "b")]
+    )
     assert _count(store) == 4
     store.clear()
     assert _count(store) == 0
@@ -93,7 +95,7 @@ def test_writes_interleaved_with_concurrent_queries(store: OxigraphStore) -> Non
         try:
             while not stop.is_set():
                 seen.setdefault(k, []).append(_count(store))
-        except BaseException as exc:  # handed to the test thread
+        except (StoreError, OSError) as exc:  # handed to the test thread
             errors.append(exc)
 
     threads = [threading.Thread(target=reader, args=(k,)) for k in range(3)]
@@ -144,21 +146,23 @@ def test_all_workers_busy_is_a_timeout_that_says_so(tmp_path: Path) -> None:
     try:
         store.insert(_quad(i) for i in range(3000))
         _count(store)
-        runaway = threading.Thread(
-            target=lambda: pytest.raises(
-                QueryTimeoutError,
-                store.query_to,
-                io.BytesIO(),
-                RUNAWAY,
-                format="csv",
-                limits=QueryLimits(timeout_s=3.0),
-            )
-        )
+        outcome: list[BaseException] = []
+
+        def run_away() -> None:
+            try:
+                store.query_to(
+                    io.BytesIO(), RUNAWAY, format="csv", limits=QueryLimits(timeout_s=3.0)
+                )
+            except QueryTimeoutError as exc:
+                outcome.append(exc)
+
+        runaway = threading.Thread(target=run_away)
         runaway.start()
         time.sleep(0.5)
         with pytest.raises(QueryTimeoutError, match="all 1 query workers were busy"):
             store.query_to(io.BytesIO(), COUNT, format="json", limits=QueryLimits(timeout_s=0.5))
         runaway.join()
+        assert len(outcome) == 1  # the runaway query itself was stopped at its limit
         assert _count(store) == 3000
     finally:
         store.close()

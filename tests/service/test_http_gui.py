@@ -35,7 +35,7 @@ FLAGS = (
     "--disable-component-update",
     "--disable-sync",
     "--no-first-run",
-    "--window-size=1280,900",
+    "--window-size=1280,1350",
 )
 
 
@@ -106,6 +106,30 @@ def test_supervisor_teaches_the_robot_and_the_plan_changes(
     assert after != before
     explanation = browser.find_element(By.ID, "explanation").text
     assert text in explanation
+
+    # Two robots crossing the site, then a simulated run: the distance/alert chart is drawn.
+    browser.find_element(By.ID, "start2").send_keys("50,30")
+    browser.find_element(By.ID, "goal2").send_keys("5,30")
+    browser.find_element(By.CSS_SELECTOR, "#plan-form button[type=submit]").click()
+    wait.until(lambda b: b.execute_script("return window.intero.plan.robots.length") == 2)
+    browser.find_element(By.ID, "simulate").click()
+    assert wait.until(lambda b: _settled(b, "run done")) == "run done"
+    series = json.loads(str(_state(browser, "window.intero.run.series")))
+    assert list(series["distances_m"]) == ["robot-1|robot-2"]
+    pair = series["distances_m"]["robot-1|robot-2"]
+    assert len(pair) == len(series["t"]) > 10
+    # They start (45, 10) cells apart on a 0.5 m grid, hypot = 23.05 m, and pass each other
+    # 10 columns (5 m) apart, or closer where a path bends.
+    assert abs(pair[0] - 23.05) < 0.3 and min(pair) < 6.0
+    assert series["obstacle_m"] is not None and set(series["obstacle_m"]) == {"robot-1", "robot-2"}
+    assert browser.execute_script("return window.intero.distanceLines") == 3
+    ink = browser.execute_script(
+        "const c = document.getElementById('distance').getContext('2d');"
+        "const d = c.getImageData(0, 0, 512, 180).data; let n = 0;"
+        "for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 0) n++; return n;"
+    )
+    assert ink > 500, ink
+    assert "alert(s)" in browser.find_element(By.ID, "run-summary").text
     shot = tmp_path / "gui.png"
     browser.save_screenshot(str(shot))
     assert shot.stat().st_size > 10_000
