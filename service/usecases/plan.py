@@ -6,6 +6,8 @@ from __future__ import annotations
 __all__ = ["MAPF_TIME_LIMIT_S", "SITE_TIME_LIMIT_S", "plan", "plan_mapf"]
 
 import logging
+import threading
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -18,7 +20,7 @@ from kg.store import Store
 from ontology.errors import InputError
 from planner.knowledge import plan_path
 from planner.plan import KnowledgeState, MapRef, Plan
-from planner.site import PlanOptions, RobotSpec, load_site_problem
+from planner.site import PlanOptions, RobotSpec, SiteProblem, load_site_problem
 from planner.tasks import plan_site_robots
 from planner.timing import timed_path
 from service.schemas.plan import PlanRequest
@@ -124,6 +126,37 @@ def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
     return out
 
 
+# A site's compiled problem (layers + task space: most of a /plan request's time) is kept while
+# the store's state is the same, for at most SITE_CACHE_S seconds (facts with a validity window
+# are read again at least that often). Stores that cannot tell their state are never cached.
+SITE_CACHE_S = 10.0
+_site_cache: dict[tuple[str, str, str], tuple[float, SiteProblem]] = {}
+_site_cache_lock = threading.Lock()
+
+
+def site_problem(store: Store, site: str) -> SiteProblem:
+    """:func:`planner.site.load_site_problem`, kept per store state for :data:`SITE_CACHE_S`."""
+    token = store.state_token()
+    if token is None:
+        return load_site_problem(store, site)
+    key = (store.location, token, site)
+    now = time.monotonic()
+    with _site_cache_lock:
+        hit = _site_cache.get(key)
+    if hit is not None and now - hit[0] < SITE_CACHE_S:
+        return hit[1]
+    problem = load_site_problem(store, site)
+    with _site_cache_lock:
+        for old in [
+            k
+            for k, (at, _) in _site_cache.items()
+            if (k[0] == key[0] and k[1] != key[1]) or now - at > SITE_CACHE_S
+        ]:
+            del _site_cache[old]  # one state per store: an older one is never asked for again
+        _site_cache[key] = (now, problem)
+    return problem
+
+
 def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
     assert req.robots is not None
     if req.method in ("cbs", "lacam"):
@@ -164,7 +197,7 @@ def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
         time_limit=req.time_limit or SITE_TIME_LIMIT_S,
     )
     if req.site is not None:
-        problem = load_site_problem(store(), req.site)
+        problem = site_problem(store(), req.site)
         result = plan_site_robots(
             problem.passable,
             specs,
