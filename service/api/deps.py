@@ -14,6 +14,7 @@ __all__ = [
     "bearer",
     "get_http_settings",
     "get_state",
+    "get_state_now",
     "get_store",
     "require_write",
 ]
@@ -42,9 +43,14 @@ _bearer = HTTPBearer(
 # time in the service).
 
 
-async def get_state(request: Request) -> ServiceState:
+def get_state_now(request: Request) -> ServiceState:
+    """The app's state, for a route that takes no dependencies (``/sparql``: they cost time)."""
     state: ServiceState = request.app.state.intero
     return state
+
+
+async def get_state(request: Request) -> ServiceState:
+    return get_state_now(request)
 
 
 ServiceStateDep = Annotated[ServiceState, Depends(get_state)]

@@ -27,7 +27,7 @@ from fastapi import APIRouter, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from kg import IRI, QuerySyntaxError, n3, query_form
-from service.api.deps import ServiceStateDep, bearer, require_write
+from service.api.deps import bearer, get_state_now, require_write
 from service.api.sparql_results import stream_answer
 from service.api.sparql_text import (
     Token,
@@ -308,9 +308,11 @@ async def _execute(request: Request, state: ServiceState, op: Operation) -> Resp
     summary="SPARQL query by GET",
     openapi_extra={"parameters": _PARAMETERS, "responses": _ANSWERS},
 )
-async def sparql_get(request: Request, state: ServiceStateDep) -> Response:
+async def sparql_get(request: Request) -> Response:
     """A query in ``?query=`` with its dataset in ``default-graph-uri``/``named-graph-uri``."""
-    return await _execute(request, state, parse_get(request.url.query))
+    # The state straight from the app, not as a dependency: FastAPI's dependency solving cost
+    # about a third of the service's own time per point query.
+    return await _execute(request, get_state_now(request), parse_get(request.url.query))
 
 
 @router.post(
@@ -337,8 +339,9 @@ async def sparql_get(request: Request, state: ServiceStateDep) -> Response:
         },
     },
 )
-async def sparql_post(request: Request, state: ServiceStateDep) -> Response:
+async def sparql_post(request: Request) -> Response:
     """A query or an update, by form or as the body; updates need the bearer token."""
     media, options = _media_type(request)
     body = await request.body()
-    return await _execute(request, state, parse_post(request.url.query, media, options, body))
+    op = parse_post(request.url.query, media, options, body)
+    return await _execute(request, get_state_now(request), op)
