@@ -12,7 +12,6 @@ from __future__ import annotations
 
 __all__ = ["query_inline"]
 
-import gc
 import time
 from collections.abc import Sequence
 from typing import BinaryIO
@@ -67,6 +66,10 @@ def query_inline(
     try:
         kind, rows = _evaluate(store._db, job, Sink(out.write))
     except RowLimitReached as exc:
+        # kg._results keeps the limit exception in a local it re-raises (a frame <-> traceback
+        # cycle holding the result iterator): cut it here, so the iterator goes now, on this
+        # thread (a full gc.collect() took seconds in a process holding language models).
+        exc.__traceback__ = None
         error = ResultLimitError(
             f"{store.location}: the answer has more than {max_rows} rows, the row limit; "
             f"the first {exc.rows} were written",
@@ -77,9 +80,5 @@ def query_inline(
     except (OSError, RuntimeError, ValueError, TypeError) as exc:
         error = StoreError(f"{store.location}: query failed: {type(exc).__name__}: {exc}")
     if error is not None:
-        if isinstance(error, ResultLimitError):
-            # kg._results keeps the limit exception in a local it re-raises (a frame <-> traceback
-            # cycle holding the iterator): collect it here, not in whichever thread GC runs next.
-            gc.collect()
         raise error
     return QueryOutcome(kind=kind, rows=rows, seconds=time.monotonic() - start)
