@@ -28,16 +28,18 @@ __all__ = [
 ]
 
 import logging
+import os
 import re
+import threading
 import uuid
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
 import pyoxigraph as ox
 
-from kg._bounded import QueryJob, run_bounded
+from kg._bounded import QueryJob, QueryPool, run_bounded
 from kg._forms import query_form, syntax_error
 from kg._results import check_format
 from kg.errors import (
@@ -69,6 +71,7 @@ _FORMATS: dict[str, ox.RdfFormat] = {
     "rdfxml": ox.RdfFormat.RDF_XML,
 }
 _QUAD_FORMATS = frozenset(DATASET_FORMATS)
+_PREFIX_ITEMS = tuple(PREFIXES.items())
 # Oxigraph's messages: "at line 3 between columns 9 and 13", "line 1 column 36", "error at 1:25".
 _POSITION = re.compile(r"(?:at |line )(\d+)(?::(\d+)| between columns (\d+)| column (\d+))?")
 
@@ -376,6 +379,9 @@ class OxigraphStore:
     ----------
     path
         Directory of the store; created when missing. Only one process may open it at a time.
+    query_workers
+        How many warm processes answer :meth:`query_to` on an on-disk store at once (each keeps
+        the store open read-only; started on first use). Default: the number of CPUs, 2 to 4.
 
     Raises
     ------
@@ -386,7 +392,7 @@ class OxigraphStore:
         when that is the cause), no permission, a damaged store.
     """
 
-    def __init__(self, path: str | Path | None = None) -> None:
+    def __init__(self, path: str | Path | None = None, *, query_workers: int | None = None) -> None:
         if path is not None and not str(path).strip():
             raise StoreLocationError(
                 "the store path is empty (that would put the store's files in the current "
@@ -403,6 +409,10 @@ class OxigraphStore:
             raise StoreUnavailableError(_open_failure(exc), location=str(self._path)) from exc
         self._session = uuid.uuid4().hex
         self._writes = 0
+        # Held by every write, and by a query worker while it reopens (kg._bounded).
+        self._writing = threading.Lock()
+        workers = query_workers or min(4, max(2, os.cpu_count() or 1))
+        self._pool = QueryPool(str(self._path), workers, self._writing) if self._path else None
 
     @property
     def location(self) -> str:
@@ -453,10 +463,12 @@ class OxigraphStore:
             kwargs["to_graph"] = ox.NamedNode(graph)
         try:
             # Store.load is one transaction: a parse error anywhere leaves the store as it was.
-            if isinstance(data, Path):
-                db.load(path=str(data), **kwargs)  # type: ignore[arg-type]
-            else:
-                db.load(data, **kwargs)  # type: ignore[arg-type]
+            with self._writing:
+                if isinstance(data, Path):
+                    db.load(path=str(data), **kwargs)  # type: ignore[arg-type]
+                else:
+                    db.load(data, **kwargs)  # type: ignore[arg-type]
+                self._changed()
         except SyntaxError as exc:
             raise _parse_error(exc, name) from exc
         except ValueError as exc:
@@ -465,7 +477,6 @@ class OxigraphStore:
             if isinstance(data, Path) and not data.exists():
                 raise RdfParseError("no such file", source=name) from exc
             raise StoreError(f"{name}: {exc}") from exc
-        self._changed()
         added = len(db) - before
         logger.debug("loaded %d new quads from %s", added, name)
         return added
@@ -508,10 +519,11 @@ class OxigraphStore:
                         new += 1
             counts.append(new)
         try:
-            db.extend(q for quads in parsed for q in quads)  # one transaction
+            with self._writing:
+                db.extend(q for quads in parsed for q in quads)  # one transaction
+                self._changed()
         except OSError as exc:
             raise StoreError(f"{self.location}: load failed: {exc}") from exc
-        self._changed()
         return counts
 
     def insert(self, quads: Iterable[Quad]) -> int:
@@ -527,10 +539,11 @@ class OxigraphStore:
         new = sum(1 for q in batch if q not in db)
         if batch:
             try:
-                db.extend(batch)
+                with self._writing:
+                    db.extend(batch)
+                    self._changed()
             except OSError as exc:
                 raise StoreError(f"{self.location}: insert failed: {exc}") from exc
-            self._changed()
         return new
 
     def remove(self, quads: Iterable[Quad]) -> int:
@@ -554,14 +567,16 @@ class OxigraphStore:
                 for q in ground
             )
             try:
-                db.update(f"DELETE DATA {{ {body} }}")
+                with self._writing:
+                    db.update(f"DELETE DATA {{ {body} }}")
+                    self._changed()
             except (SyntaxError, OSError) as exc:
                 raise StoreError(f"{self.location}: remove failed: {exc}") from exc
         for q in present:
             if _has_bnode(q):
-                db.remove(q)
-        if present:
-            self._changed()
+                with self._writing:
+                    db.remove(q)
+                    self._changed()
         return len(present)
 
     def replace(self, remove: Iterable[Quad], add: Iterable[Quad]) -> tuple[int, int]:
@@ -603,10 +618,11 @@ class OxigraphStore:
         present = {q for q in gone_ox if q in db}
         added = sum(1 for q in new_ox if _has_bnode(q) or q in present or q not in db)
         try:
-            db.update(" ;\n".join(operations))  # one update = one transaction
+            with self._writing:
+                db.update(" ;\n".join(operations))  # one update = one transaction
+                self._changed()
         except (SyntaxError, OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"{self.location}: replace failed: {exc}") from exc
-        self._changed()
         return len(present), added
 
     @staticmethod
@@ -633,12 +649,13 @@ class OxigraphStore:
         """
         text = self._bind(update, bindings)
         try:
-            self._db.update(text)
+            with self._writing:
+                self._db.update(text)
+                self._changed()
         except SyntaxError as exc:
             raise syntax_error(str(exc), text, source="<update>") from exc
         except (OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"update failed: {exc}") from exc
-        self._changed()
 
     def clear(self, *, graph: str | None = None) -> None:
         """Remove everything, or the named ``graph``.
@@ -649,13 +666,14 @@ class OxigraphStore:
             When the write fails.
         """
         try:
-            if graph is None:
-                self._db.clear()
-            else:
-                self._db.remove_graph(ox.NamedNode(graph))
+            with self._writing:
+                if graph is None:
+                    self._db.clear()
+                else:
+                    self._db.remove_graph(ox.NamedNode(graph))
+                self._changed()
         except (OSError, ValueError) as exc:
             raise StoreError(f"{self.location}: clear failed: {exc}") from exc
-        self._changed()
 
     # -- reads ----------------------------------------------------------------------------------
 
@@ -756,33 +774,76 @@ class OxigraphStore:
     ) -> QueryOutcome:
         """Stream ``query``'s answer to ``out`` within ``limits`` (see :meth:`kg.Store.query_to`).
 
-        The query runs in a child process killed at the deadline (:mod:`kg._bounded`).
+        The query runs in another process, killed at the deadline (:mod:`kg._bounded`): one of
+        the store's warm query workers (on disk), a fork of this process (in memory).
 
         Raises
         ------
         QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError, StoreError
             As :meth:`kg.Store.query_to` says.
         """
+        job = self._job(query, format, bindings, limits, default_graphs, named_graphs)
+        if self._pool is not None:
+            return self._pool.run(out, job, limits=limits or QueryLimits(), location=self.location)
+        return run_bounded(
+            out, job, limits=limits or QueryLimits(), inherited=self._db, location=self.location
+        )
+
+    @property
+    def queries_async(self) -> bool:
+        """Whether :meth:`query_to_async` can run here (an on-disk store: its query workers)."""
+        return self._pool is not None
+
+    async def query_to_async(
+        self,
+        write: Callable[[bytes], Awaitable[None]],
+        query: str,
+        *,
+        format: str,
+        bindings: Mapping[str, Term] | None = None,
+        limits: QueryLimits | None = None,
+        default_graphs: Sequence[str] | None = None,
+        named_graphs: Sequence[str] | None = None,
+    ) -> QueryOutcome:
+        """:meth:`query_to` awaited on the running event loop; the answer to ``await write(b)``.
+
+        Only for an on-disk store (:attr:`queries_async`); cancelling the call kills the worker.
+
+        Raises
+        ------
+        QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError, StoreError
+            As :meth:`kg.Store.query_to` says.
+        """
+        if self._pool is None:
+            raise StoreError(f"{self.location}: an in-memory store answers by query_to only")
+        job = self._job(query, format, bindings, limits, default_graphs, named_graphs)
+        return await self._pool.run_async(
+            write, job, limits=limits or QueryLimits(), location=self.location
+        )
+
+    def _job(
+        self,
+        query: str,
+        format: str,
+        bindings: Mapping[str, Term] | None,
+        limits: QueryLimits | None,
+        default_graphs: Sequence[str] | None,
+        named_graphs: Sequence[str] | None,
+    ) -> QueryJob:
         text = self._bind(query, bindings)
         form = query_form(text)
         if form is not None:
             check_format("graph" if form in ("construct", "describe") else form, format)  # type: ignore[arg-type]
-        db = self._db
-        job = QueryJob(
+        self._db  # noqa: B018 -- raises when the store is closed
+        return QueryJob(
             path=str(self._path) if self._path is not None else None,
             query=text,
             format=format,
             max_rows=(limits or QueryLimits()).max_rows,
             default_graphs=tuple(default_graphs) if default_graphs is not None else None,
             named_graphs=tuple(named_graphs) if named_graphs is not None else None,
-            prefixes=tuple(PREFIXES.items()),
-        )
-        return run_bounded(
-            out,
-            job,
-            limits=limits or QueryLimits(),
-            inherited=db if self._path is None else None,
-            location=self.location,
+            prefixes=_PREFIX_ITEMS,
+            version=self.state_token(),
         )
 
     def export(self, *, graph: str | None = None, format: RdfFormat = "turtle") -> bytes:
@@ -850,6 +911,8 @@ class OxigraphStore:
         """Flush and release the store (and its directory lock); idempotent."""
         if self._store is None:
             return
+        if self._pool is not None:
+            self._pool.close()
         try:
             if self._path is not None:
                 self._store.flush()

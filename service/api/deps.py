@@ -14,6 +14,7 @@ __all__ = [
     "bearer",
     "get_http_settings",
     "get_state",
+    "get_state_now",
     "get_store",
     "require_write",
 ]
@@ -37,19 +38,29 @@ _bearer = HTTPBearer(
 )
 
 
-def get_state(request: Request) -> ServiceState:
+# The dependencies that only look things up are ``async``: FastAPI runs a plain ``def`` dependency
+# in its thread pool, a thread hop per dependency and request (measured: most of a point query's
+# time in the service).
+
+
+def get_state_now(request: Request) -> ServiceState:
+    """The app's state, for a route that takes no dependencies (``/sparql``: they cost time)."""
     state: ServiceState = request.app.state.intero
     return state
+
+
+async def get_state(request: Request) -> ServiceState:
+    return get_state_now(request)
 
 
 ServiceStateDep = Annotated[ServiceState, Depends(get_state)]
 
 
-def get_store(state: ServiceStateDep) -> Store:
+async def get_store(state: ServiceStateDep) -> Store:
     return state.store
 
 
-def get_http_settings(state: ServiceStateDep) -> HttpSettings:
+async def get_http_settings(state: ServiceStateDep) -> HttpSettings:
     return state.http
 
 
