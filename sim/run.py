@@ -15,6 +15,7 @@ __all__ = [
     "ControlParams",
     "ControlRun",
     "check_plan_map",
+    "log_sample",
     "simulate_control",
     "simulate_on_site",
 ]
@@ -895,3 +896,25 @@ def check_plan_map(plan: Plan, content_hash: str | None, frame: GridFrame, *, wh
             f"the plan's frame {plan.frame} is not the frame of {where} ({frame})",
             source="plan: frame",
         )
+
+
+def log_sample(
+    motion: Motion, k: int, *, trial: str, robot: str, context: str, signed: bool = True
+) -> dict[str, Any]:
+    """Sample ``k`` of ``motion`` as a line of replay's velocity log (the fields of
+    ``replay.log.LogSample`` and ``robot``): ``v`` the executed body speed, negative when reversing
+    (``signed``), else the speed along the path."""
+    v = motion.v_body if signed else motion.v
+    return {
+        "trial": trial,
+        "t": round(float(motion.t[k]), 4),
+        "v": round(float(v[k]), 4),
+        "w": round(float(motion.omega[k]), 4),
+        "v_robot": round(float(motion.v_planned[k]), 4),
+        "v_human": round(float(motion.increment[k]), 4),
+        "x": round(float(motion.x[k]), 4),
+        "y": round(float(motion.y[k]), 4),
+        "yaw": round(float(motion.heading[k]), 4),
+        "context": context,
+        "robot": robot,
+    }

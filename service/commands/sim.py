@@ -46,6 +46,7 @@ from service.schemas.plan import PlanRequest
 from service.schemas.robots import RobotsFile
 from service.schemas.simulate import SimulateRequest
 from service.usecases.simulate import simulate
+from sim.run import log_sample
 from sim.shared_control import HumanInputs
 
 logger = logging.getLogger(__name__)
@@ -140,21 +141,9 @@ def _log_lines(run: Any, backend: Any, trial: str) -> list[dict[str, Any]]:
     for rid, m in run.trajectories.items():
         for k in range(len(m.t)):
             twin = samples[k - 1] if 0 < k <= len(samples) else None
-            line: dict[str, Any] = {
-                "trial": f"{trial}/{rid}",
-                "t": round(float(m.t[k]), 4),
-                "v": round(float(m.v_body[k]), 4),
-                "w": round(float(m.omega[k]), 4),
-                "v_robot": round(float(m.v_planned[k]), 4),
-                "v_human": round(float(m.increment[k]), 4),
-                "x": round(float(m.x[k]), 4),
-                "y": round(float(m.y[k]), 4),
-                "yaw": round(float(m.heading[k]), 4),
-                "context": "unknown",
-                "robot": rid,
-                "s": round(float(m.s[k]), 4),
-                "intensity": round(float(m.intensity[k]), 4),
-            }
+            line = log_sample(m, k, trial=f"{trial}/{rid}", robot=rid, context="unknown")
+            line["s"] = round(float(m.s[k]), 4)
+            line["intensity"] = round(float(m.intensity[k]), 4)
             if twin is not None and rid in twin["robots"]:
                 r = twin["robots"][rid]
                 line["context"] = str(r["surface"] or "unknown")

@@ -55,7 +55,7 @@ from service.schemas.robots import RobotsFile
 from service.usecases.ingest import Ingestor
 from service.usecases.plan import plan as plan_site
 from sim.backend import Backend
-from sim.run import ControlParams, ControlRun, check_plan_map, simulate_control
+from sim.run import ControlParams, ControlRun, check_plan_map, log_sample, simulate_control
 from sim.site import SiteModel, TwinSite, load_site_model
 from sim.supervisor import HiddenTruth, ScriptedSupervisor, SupervisorParams, load_truth
 
@@ -234,23 +234,11 @@ def _log_lines(
                 continue
             if k % every:
                 continue
-            lines.append(
-                json.dumps(
-                    {
-                        "trial": f"{trial}/{rid}/{stretch}",
-                        "t": round(float(m.t[k]), 4),
-                        "v": round(float(m.v[k]), 4),
-                        "w": round(float(m.omega[k]), 4),
-                        "v_robot": round(float(m.v_planned[k]), 4),
-                        "v_human": round(float(m.increment[k]), 4),
-                        "x": round(float(m.x[k]), 4),
-                        "y": round(float(m.y[k]), 4),
-                        "yaw": round(float(m.heading[k]), 4),
-                        "context": context(Cell(int(cells[k, 0]), int(cells[k, 1]))),
-                        "robot": rid,
-                    }
-                )
+            here = context(Cell(int(cells[k, 0]), int(cells[k, 1])))
+            sample = log_sample(
+                m, k, trial=f"{trial}/{rid}/{stretch}", robot=rid, context=here, signed=False
             )
+            lines.append(json.dumps(sample))
     return lines
 
 
