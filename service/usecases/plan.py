@@ -146,6 +146,7 @@ def site_problem(store: Store, site: str) -> SiteProblem:
     if hit is not None and now - hit[0] < SITE_CACHE_S:
         return hit[1]
     problem = load_site_problem(store, site)
+    now = time.monotonic()  # its age counts from when it was read, not from when it was asked for
     with _site_cache_lock:
         for old in [
             k
