@@ -9,6 +9,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from typing import TypeVar, cast
 
 import numpy as np
 
@@ -35,7 +36,8 @@ StoreFactory = Callable[[], Store]
 
 def _map(req: PlanRequest, store: StoreFactory) -> GridMap:
     if req.site is not None:
-        return load_site_map(store(), req.site)
+        st, site = store(), req.site
+        return _per_state(st, site, "map", lambda: load_site_map(st, site))
     assert req.map is not None
     return load_map(req.map, resolution=req.resolution)
 
@@ -126,26 +128,28 @@ def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
     return out
 
 
-# A site's compiled problem (layers + task space: most of a /plan request's time) is kept while
-# the store's state is the same, for at most SITE_CACHE_S seconds (facts with a validity window
-# are read again at least that often). Stores that cannot tell their state are never cached.
+# A site's compiled problem (layers + task space: most of a /plan request's time) and its grid map
+# are kept while the store's state is the same, for at most SITE_CACHE_S seconds (facts with a
+# validity window are read again at least that often). Stores that cannot tell their state are
+# never cached.
 SITE_CACHE_S = 10.0
-_site_cache: dict[tuple[str, str, str], tuple[float, SiteProblem]] = {}
+_site_cache: dict[tuple[str, str, str, str], tuple[float, object]] = {}
 _site_cache_lock = threading.Lock()
+_T = TypeVar("_T")
 
 
-def site_problem(store: Store, site: str) -> SiteProblem:
-    """:func:`planner.site.load_site_problem`, kept per store state for :data:`SITE_CACHE_S`."""
+def _per_state(store: Store, site: str, kind: str, load: Callable[[], _T]) -> _T:
+    """``load()``, kept per store state, site and ``kind`` for :data:`SITE_CACHE_S`."""
     token = store.state_token()
     if token is None:
-        return load_site_problem(store, site)
-    key = (store.location, token, site)
+        return load()
+    key = (store.location, token, site, kind)
     now = time.monotonic()
     with _site_cache_lock:
         hit = _site_cache.get(key)
     if hit is not None and now - hit[0] < SITE_CACHE_S:
-        return hit[1]
-    problem = load_site_problem(store, site)
+        return cast(_T, hit[1])
+    value = load()
     now = time.monotonic()  # its age counts from when it was read, not from when it was asked for
     with _site_cache_lock:
         for old in [
@@ -154,8 +158,13 @@ def site_problem(store: Store, site: str) -> SiteProblem:
             if (k[0] == key[0] and k[1] != key[1]) or now - at > SITE_CACHE_S
         ]:
             del _site_cache[old]  # one state per store: an older one is never asked for again
-        _site_cache[key] = (now, problem)
-    return problem
+        _site_cache[key] = (now, value)
+    return value
+
+
+def site_problem(store: Store, site: str) -> SiteProblem:
+    """:func:`planner.site.load_site_problem`, kept per store state for :data:`SITE_CACHE_S`."""
+    return _per_state(store, site, "problem", lambda: load_site_problem(store, site))
 
 
 def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
