@@ -503,6 +503,7 @@ class QueryPool:
             raise timed_out(f" (all {self.size} query workers were busy)") from None
         worker = seat[0]
         clean = False
+        interrupted = False
         status: Mapping[str, Any] = {}
         try:
             if worker is None or worker.exitcode is not None:
@@ -511,6 +512,9 @@ class QueryPool:
                 seat[0] = worker = self._spawn()
             status = self._exchange(worker, out, job, remaining, timed_out, location)
             clean = True
+        except (KeyboardInterrupt, SystemExit):
+            interrupted = True
+            raise
         finally:
             if clean and not status.get("retire"):
                 self._seats.put(seat)
@@ -518,7 +522,12 @@ class QueryPool:
                 if worker is not None:
                     self._discard(worker)
                 seat[0] = None
-                self._refill(seat)
+                if interrupted:
+                    # Ctrl-C or exit: no replacement is started while the process ends (its
+                    # start could outlive the interpreter); the next query starts one if any
+                    self._seats.put(seat)
+                else:
+                    self._refill(seat)
         return _outcome(status, job, location, time.monotonic() - start)
 
     def _exchange(
