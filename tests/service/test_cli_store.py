@@ -588,6 +588,10 @@ def test_exit_code_rule_per_store_command(
     assert text in err
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_stops_a_running_query_and_its_child(tmp_path: Path) -> None:
     store = str(tmp_path / "store")
     data = tmp_path / "many.ttl"
@@ -600,6 +604,9 @@ def test_ctrl_c_stops_a_running_query_and_its_child(tmp_path: Path) -> None:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # a suite started in the background (nohup, `make test &`) passes SIGINT on ignored, and
+        # an interpreter started so keeps ignoring it: give the CLI the terminal's default
+        preexec_fn=_default_sigint,
     )
     children: list[int] = []
     deadline = time.monotonic() + 30
