@@ -622,6 +622,19 @@ def _plan_order(
         path = TickPath(positions, np.arange(len(positions), dtype=np.int32))
         table.reserve(robot.index, path, radius=robot.radius_cells)
         task_times.update(plan.task_windows)
+    return _plan_set(plans, robots, order, arms, ctx, task_times, tick_s)
+
+
+def _plan_set(
+    plans: dict[str, RobotPlan],
+    robots: list[RobotState],
+    order: list[RobotState],
+    arms: list[tuple[str, Cell, float]],
+    ctx: PlanContext,
+    task_times: dict[str, tuple[float, float]],
+    tick_s: float,
+) -> RobotPlanSet:
+    """The planned set of one priority order; a task with no window of its own ends at its tick."""
     for task, end in ctx.task_end.items():
         if task not in task_times:
             task_times[task] = (end * tick_s, end * tick_s)
@@ -892,17 +905,7 @@ def _plan_order_sipp(
             margin=_margin(robot, robots, margin_cells),
         )
         task_times.update(plan.task_windows)
-    for task, end in ctx.task_end.items():
-        if task not in task_times:
-            task_times[task] = (end * tick_s, end * tick_s)
-    return RobotPlanSet(
-        robots=[plans[r.spec.id] for r in robots],
-        tick_s=tick_s,
-        order=[r.spec.id for r in order],
-        seconds=0.0,
-        task_times=task_times,
-        static=list(arms),
-    )
+    return _plan_set(plans, robots, order, arms, ctx, task_times, tick_s)
 
 
 def _plan_robot_sipp(
