@@ -14,12 +14,9 @@ from kg.gridmap import load_map
 from kg.store import Store
 from ontology.errors import InputError
 from planner.plan import Plan
-from planner.velocity import ProfileParams
 from service.schemas.simulate import RunSummary, SimulateRequest
 from sim.backend import Backend
-from sim.monitor.dissonance import DissonanceParams
-from sim.run import ControlParams, ControlRun, check_plan_map, simulate_control
-from sim.shared_control import SharedControlParams
+from sim.run import ControlRun, check_plan_map, simulate_control
 from sim.site import SiteModel, load_site_model
 
 logger = logging.getLogger(__name__)
@@ -65,24 +62,6 @@ def find_map(
     return None, gm.blocked
 
 
-def control_params(req: SimulateRequest) -> ControlParams:
-    """The run's parameters from the request."""
-    return ControlParams(
-        profile=ProfileParams(rate_hz=req.rate_hz),
-        control=SharedControlParams(
-            robot_weight=req.robot_weight, human_weight=req.human_weight, gain=req.gain
-        ),
-        dissonance=DissonanceParams(
-            threshold=req.dissonance_threshold, min_duration_s=req.min_event_s
-        ),
-        threshold_m=req.threshold_m,
-        hysteresis_m=req.hysteresis_m,
-        monte_carlo_samples=req.monte_carlo,
-        speed_sigma=req.speed_sigma,
-        seed=req.seed,
-    )
-
-
 def _backend(name: str) -> Backend | None:
     if name == "kinematic":
         return None
@@ -122,7 +101,7 @@ def simulate(
     run = simulate_control(
         req.plan,
         human_inputs=req.human.inputs,
-        params=control_params(req),
+        params=req.control_params(),
         site=site,
         blocked=blocked,
         backend=backend if backend is not None else _backend(req.backend),
