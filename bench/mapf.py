@@ -41,7 +41,7 @@ seeded goals). Per search: planning time (median of ``--repeats``), makespan and
 times (s), the independent validator's conflicts (``planner.validate_plan.document_conflicts``:
 paths and continuous-time separation of the plan document, the arm as a static body) and the
 largest gap between a robot's planned arrival and the one its acceleration profile gives
-(``planner.knowledge.traversal_times``, at rest at every wait). "sipp, no acceleration" plans the
+(``planner.knowledge.profile_arrival``: at rest at every wait). "sipp, no acceleration" plans the
 same robots as if speed changes took no time (the tick search's kinematics), which isolates what
 continuous time alone changes.
 
@@ -75,13 +75,13 @@ from kg.trajectory import RobotParams  # noqa: E402
 from planner._lacam_kernels import bfs_distances  # noqa: E402
 from planner.errors import MapfUnsolvedError, PlanningError  # noqa: E402
 from planner.footprint import inflate  # noqa: E402
-from planner.knowledge import cell_speeds, traversal_times  # noqa: E402
+from planner.knowledge import cell_speeds, profile_arrival  # noqa: E402
 from planner.lacam import lacam_graph, run_lacam  # noqa: E402
 from planner.lacam import warm_up as lacam_warm_up  # noqa: E402
 from planner.mapf import independent_paths, solve_mapf  # noqa: E402
 from planner.plan import MapRef  # noqa: E402
 from planner.scenario import read_scenario  # noqa: E402
-from planner.site import PlanOptions, RobotPlan, RobotSpec, load_site_problem  # noqa: E402
+from planner.site import PlanOptions, RobotSpec, load_site_problem  # noqa: E402
 from planner.spacetime import warm_up  # noqa: E402
 from planner.tasks import plan_site_robots  # noqa: E402
 from planner.validate_plan import (  # noqa: E402
@@ -549,26 +549,6 @@ def lacam_row(
 # -- site suite: SIPP against the tick search -------------------------------------------------
 
 
-def _profile_arrival(r: RobotPlan, speeds: np.ndarray, resolution: float, accel: float) -> float:
-    """When a robot following its trapezoidal profile (at rest at every wait) arrives."""
-    t = 0.0
-    k = 0
-    n = len(r.cells)
-    while k < n - 1:
-        leave = max(
-            [w.end for w in r.waits if w.at == r.cells[k] and r.times_s[k] - 1e-6 <= w.start] + [t]
-        )
-        m = k + 1
-        while m < n - 1 and not any(
-            w.at == r.cells[m] and abs(w.start - r.times_s[m]) < 1e-6 for w in r.waits
-        ):
-            m += 1
-        cells = np.array(r.cells[k : m + 1])
-        t = leave + float(traversal_times(cells, speeds, resolution, acceleration=accel)[-1])
-        k = m
-    return t
-
-
 def generated_site(seed: int, size: int = 120) -> tuple[np.ndarray, np.ndarray]:
     """``(passable, speed_limit)``: seeded obstacle rectangles and 0.3 m/s zones."""
     rng = np.random.default_rng(seed)
@@ -705,7 +685,12 @@ def site_suite(args: argparse.Namespace) -> None:
             doc = result.to_plan(frame=frame, map_ref=MapRef(), params=rp)
             bad = document_conflicts(doc, passable, static=static)
             gap = max(
-                abs(r.arrival_s - _profile_arrival(r, speeds, kw["resolution"], 1.0))
+                abs(
+                    r.arrival_s
+                    - profile_arrival(
+                        r.cells, r.times_s, r.waits, speeds, kw["resolution"], acceleration=1.0
+                    )
+                )
                 for r in result.robots
             )
             print(

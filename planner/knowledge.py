@@ -43,15 +43,16 @@ __all__ = [
     "cell_speeds",
     "explain",
     "plan_path",
+    "profile_arrival",
     "time_multipliers",
     "traversal_times",
 ]
 
 import logging
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -61,6 +62,9 @@ from kg.gridmap import GridMap
 from kg.store import Store
 from planner.astar import GridSearch, PathResult
 from planner.errors import NoPathError
+
+if TYPE_CHECKING:
+    from planner.plan import Wait
 
 logger = logging.getLogger(__name__)
 
@@ -260,6 +264,37 @@ def traversal_times(
         t += _segment_time(float(step[i]), float(w[i]), float(w[i + 1]), float(seg_cap[i]), a)
         out[i + 1] = t
     return out
+
+
+def profile_arrival(
+    cells: Sequence[tuple[int, int]],
+    times: Sequence[float],
+    waits: Sequence[Wait],
+    speeds: FloatArray,
+    resolution: float,
+    *,
+    acceleration: float,
+) -> float:
+    """When a robot that follows ``cells`` on the trapezoidal profile of :func:`traversal_times`,
+    at rest at every wait (leaving when it ends), arrives; ``times`` are the planned arrivals at
+    the cells, which only say which wait belongs to which visit of a cell.
+
+    An independent estimate of a plan's arrival, for checking a planner's timing against it.
+    """
+    t = 0.0
+    k = 0
+    n = len(cells)
+    while k < n - 1:
+        leave = max([w.end for w in waits if w.at == cells[k] and times[k] - 1e-6 <= w.start] + [t])
+        m = k + 1
+        while m < n - 1 and not any(
+            w.at == cells[m] and abs(w.start - times[m]) < 1e-6 for w in waits
+        ):
+            m += 1
+        path = np.array(cells[k : m + 1])
+        t = leave + float(traversal_times(path, speeds, resolution, acceleration=acceleration)[-1])
+        k = m
+    return t
 
 
 def _local(iri: str) -> str:

@@ -29,6 +29,7 @@ serves (it delivers to or receives from the arm's task) stops where the arm reac
 from __future__ import annotations
 
 __all__ = [
+    "plan_site_problem",
     "plan_site_robots",
 ]
 
@@ -63,7 +64,7 @@ from planner.gates import (
 from planner.plan import Wait
 from planner.sipp import REST, Reservations, SippPath, SippSearch, motion_model
 from planner.sipp import warm_up as sipp_warm_up
-from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec
+from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec, SiteProblem
 from planner.spacetime import (
     FOREVER,
     UNREACHABLE,
@@ -94,6 +95,23 @@ BoolGrid = npt.NDArray[np.bool_]
 
 _SERVICE_KINDS = frozenset({"DeliverTask", "PickTask", "PlaceTask"})
 _GATE_SAMPLES = 4  # SIPP: gate tables sample the robots planned before 4 times per planning tick
+
+
+def plan_site_problem(
+    problem: SiteProblem, robots: Sequence[RobotSpec], *, options: PlanOptions | None = None
+) -> RobotPlanSet:
+    """:func:`plan_site_robots` on a site loaded from the store
+    (:func:`planner.site.load_site_problem`): its passable cells, resolution, tasks, speed
+    limits and arms' reach. Raises what :func:`plan_site_robots` raises."""
+    return plan_site_robots(
+        problem.passable,
+        robots,
+        resolution=problem.resolution,
+        task_space=problem.task_space,
+        speed_limit=problem.speed_limit,
+        options=options,
+        arm_reach=problem.arm_reach,
+    )
 
 
 def plan_site_robots(

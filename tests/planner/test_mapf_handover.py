@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import io
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,69 +14,24 @@ from kg import IRI, Literal, OxigraphStore, Quad
 from ontology.namespaces import INTERO, RDF
 from planner.errors import UnsatisfiedPreconditionError
 from planner.plan import Plan
-from planner.site import RobotPlanSet, RobotSpec, load_site_problem
-from planner.tasks import plan_site_robots
+from planner.site import RobotPlanSet, load_site_problem
 from planner.validate_plan import StaticBody, document_conflicts
 from service.commands.plan import run
 from service.context import CliContext
 from service.errors import EXIT_NO_PLAN, exit_code
-from service.schemas import load_model
-from service.schemas.robots import RobotsFile
 from service.settings import Settings
+from tests.planner.handover import ROBOTS, SITE, S, handover_store, plan_handover
 from tests.planner.site_checks import site_conflicts
-
-REPO = Path(__file__).resolve().parents[2]
-SITE_DIR = REPO / "examples" / "site"
-ROBOTS = REPO / "examples" / "handover" / "robots.json"
-S = "https://example.org/site/riverside#"
-SITE = S + "riverside"
-
-
-def _store() -> OxigraphStore:
-    store = OxigraphStore()
-    for f in sorted(SITE_DIR.glob("*.ttl")):
-        store.load(f)
-    extra = REPO / "examples" / "handover" / "preconditions.ttl"
-    if extra.exists():
-        store.load(extra)
-    return store
-
-
-def read_robots(path: Path) -> list[RobotSpec]:
-    """The robots file as the planner's specs (speed and radius as the file gives them)."""
-    return [
-        RobotSpec(
-            id=r.id,
-            start=r.start,
-            goal=r.goal,
-            task=r.task,
-            speed=r.speed if r.speed is not None else 1.0,
-            radius_m=r.radius_m if r.radius_m is not None else 0.0,
-        )
-        for r in load_model(RobotsFile, path).robots
-    ]
-
-
-def _plan(store: OxigraphStore) -> RobotPlanSet:
-    problem = load_site_problem(store, SITE)
-    return plan_site_robots(
-        problem.passable,
-        read_robots(ROBOTS),
-        resolution=problem.resolution,
-        task_space=problem.task_space,
-        speed_limit=problem.speed_limit,
-        arm_reach=problem.arm_reach,
-    )
 
 
 @pytest.fixture(scope="module")
 def store() -> OxigraphStore:
-    return _store()
+    return handover_store()
 
 
 @pytest.fixture(scope="module")
 def plan(store: OxigraphStore) -> RobotPlanSet:
-    return _plan(store)
+    return plan_handover(store)[0]
 
 
 def _ticks_in(plan: RobotPlanSet, robot: str, mask: np.ndarray) -> list[int]:
@@ -138,16 +92,16 @@ FACT8 = S + "fact8"
 
 
 def test_removing_the_precondition_changes_the_schedule(plan: RobotPlanSet) -> None:
-    store = _store()
+    store = handover_store()
     pc = IRI(S + "eastPathwayClearedByAmr1")
     _drop(store, pc)
     # the supervisor's fact alone still keeps amr2 out until amr1's clearing task is done
-    still = _plan(store)
+    still = plan_handover(store)[0]
     mask = load_site_problem(store, SITE).task_space.zone_mask(S + "eastPathway")
     assert min(_ticks_in(still, "amr2", mask)) > max(_ticks_in(still, "amr1", mask))
     assert any(w.task == S + "clearEastPathway" for w in still.plan("amr2").waits)
     _drop(store, FACT8)
-    relaxed = _plan(store)
+    relaxed = plan_handover(store)[0]
     pathway = load_site_problem(store, SITE).task_space.zone_mask(S + "eastPathway")
     before = min(_ticks_in(plan, "amr2", pathway))
     after = min(_ticks_in(relaxed, "amr2", pathway))
@@ -161,7 +115,7 @@ def test_removing_the_precondition_changes_the_schedule(plan: RobotPlanSet) -> N
 
 
 def test_an_impossible_precondition_gives_the_clear_error() -> None:
-    store = _store()
+    store = handover_store()
     # the rebar bundle never comes to the workspace: no task brings it there
     pc = IRI("https://example.org/test#rebarAtWorkspace")
     store.insert(
@@ -174,7 +128,7 @@ def test_an_impossible_precondition_gives_the_clear_error() -> None:
         ]
     )
     with pytest.raises(UnsatisfiedPreconditionError) as info:
-        _plan(store)
+        plan_handover(store)[0]
     assert info.value.precondition == str(pc)
     assert "amr2" in info.value.robots
     assert str(pc) in str(info.value) and "rebar bundle" in str(info.value)
@@ -182,7 +136,7 @@ def test_an_impossible_precondition_gives_the_clear_error() -> None:
 
 
 def test_a_pathway_never_cleared_is_named() -> None:
-    store = _store()
+    store = handover_store()
     # amr1's last task ends inside the east pathway: it never clears it
     to_zone = "<https://w3id.org/intero/ns#toZone>"
     store.update(
@@ -190,7 +144,7 @@ def test_a_pathway_never_cleared_is_named() -> None:
         {"t": IRI(S + "clearEastPathway"), "p": IRI(S + "eastPathway")},
     )
     with pytest.raises(UnsatisfiedPreconditionError) as info:
-        _plan(store)
+        plan_handover(store)[0]
     assert info.value.precondition == S + "eastPathwayClearedByAmr1"
     assert set(info.value.robots) == {"amr1", "amr2"}
 
@@ -299,11 +253,11 @@ def _fact_quads(end: str | None) -> tuple[IRI, list[Quad]]:
 
 @pytest.mark.parametrize("ended", [False, True])
 def test_a_precondition_from_rationale_gates_the_plan_while_current(ended: bool) -> None:
-    store = _store()
+    store = handover_store()
     _drop(store, S + "eastPathwayClearedByAmr1", FACT8)
     pre, quads = _fact_quads("2026-01-01T09:00:00Z" if ended else None)
     store.insert(quads)
-    plan = _plan(store)
+    plan = plan_handover(store)[0]
     pathway = load_site_problem(store, SITE).task_space.zone_mask(S + "eastPathway")
     first, second = _ticks_in(plan, "amr1", pathway), _ticks_in(plan, "amr2", pathway)
     cited = [w for w in plan.plan("amr2").waits if w.precondition == str(pre)]
@@ -314,9 +268,9 @@ def test_a_precondition_from_rationale_gates_the_plan_while_current(ended: bool)
 
 
 def test_tasks_that_wait_for_each_other_are_an_error() -> None:
-    store = _store()
+    store = handover_store()
     store.insert(
         [Quad(IRI(S + "deliverTiles"), IRI(INTERO.dependsOn), IRI(S + "clearEastPathway"))]
     )
     with pytest.raises(UnsatisfiedPreconditionError, match="wait for each other"):
-        _plan(store)
+        plan_handover(store)[0]

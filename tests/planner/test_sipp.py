@@ -5,7 +5,6 @@ reach."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from pathlib import Path
@@ -18,15 +17,22 @@ from hypothesis import strategies as st
 from kg import IRI, OxigraphStore, literal
 from ontology.namespaces import INTERO
 from planner.errors import MapfUnsolvedError, PlanInputError
-from planner.knowledge import cell_speeds, traversal_times
+from planner.knowledge import cell_speeds, profile_arrival
 from planner.sipp import Reservations, SippSearch, _edge_conflict, motion_model
-from planner.site import PlanOptions, RobotPlan, RobotPlanSet, RobotSpec, load_site_problem
+from planner.site import (
+    PlanOptions,
+    RobotPlan,
+    RobotPlanSet,
+    RobotSpec,
+    SiteProblem,
+    load_site_problem,
+)
 from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts, separation_conflicts
 from service.cli import main
 from service.errors import EXIT_INPUT, EXIT_NO_PLAN, exit_code
+from tests.planner.handover import ROBOTS, SITE, handover_store, plan_handover
 from tests.planner.site_checks import site_conflicts, site_document
-from tests.planner.test_mapf_handover import ROBOTS, SITE, _store, read_robots
 
 S = "https://example.org/site/riverside#"
 
@@ -223,54 +229,30 @@ def test_the_tick_search_waits_longer() -> None:
 # -- the hand-over ------------------------------------------------------------------------------
 
 
-def _handover(search: str, *, accel: float | None = 1.0) -> tuple[RobotPlanSet, object]:
-    store = _store()
-    problem = load_site_problem(store, SITE)
-    specs = [dataclasses.replace(r, acceleration=accel) for r in read_robots(ROBOTS)]
-    plan = plan_site_robots(
-        problem.passable,
-        specs,
-        resolution=problem.resolution,
-        task_space=problem.task_space,
-        speed_limit=problem.speed_limit,
-        arm_reach=problem.arm_reach,
+def _handover(search: str) -> tuple[RobotPlanSet, SiteProblem]:
+    return plan_handover(
+        handover_store(),
+        acceleration=1.0,
         options=PlanOptions(search=search),  # type: ignore[arg-type]
     )
-    return plan, problem
 
 
-def _profile_arrival(r: RobotPlan, speeds: np.ndarray, resolution: float) -> float:
-    """When a robot following the trapezoidal profile (at rest at every wait) arrives."""
-    t = 0.0
-    k = 0
-    n = len(r.cells)
-    while k < n - 1:
-        leave = max(
-            [w.end for w in r.waits if w.at == r.cells[k] and r.times_s[k] - 1e-6 <= w.start] + [t]
-        )
-        m = k + 1
-        while m < n - 1 and not any(
-            w.at == r.cells[m] and abs(w.start - r.times_s[m]) < 1e-6 for w in r.waits
-        ):
-            m += 1
-        times = traversal_times(np.array(r.cells[k : m + 1]), speeds, resolution, acceleration=1.0)
-        t = leave + float(times[-1])
-        k = m
-    return t
+def _arrival(r: RobotPlan, speeds: np.ndarray, resolution: float) -> float:
+    return profile_arrival(r.cells, r.times_s, r.waits, speeds, resolution, acceleration=1.0)
 
 
 @pytest.fixture(scope="module")
-def handover_plans() -> tuple[RobotPlanSet, RobotPlanSet, object]:
+def handover_plans() -> tuple[RobotPlanSet, RobotPlanSet, SiteProblem]:
     sipp, problem = _handover("sipp")
     ticks, _ = _handover("ticks")
     return sipp, ticks, problem
 
 
 def test_the_handover_on_sipp_passes_the_validator_at_every_instant(
-    handover_plans: tuple[RobotPlanSet, RobotPlanSet, object],
+    handover_plans: tuple[RobotPlanSet, RobotPlanSet, SiteProblem],
 ) -> None:
     sipp, ticks, problem = handover_plans
-    assert site_conflicts(sipp, problem.passable, problem.resolution) == []  # type: ignore[attr-defined]
+    assert site_conflicts(sipp, problem.passable, problem.resolution) == []
     # the waits keep their causes
     amr2 = sipp.plan("amr2")
     assert any(w.precondition == S + "eastPathwayClearedByAmr1" for w in amr2.waits)
@@ -281,15 +263,15 @@ def test_the_handover_on_sipp_passes_the_validator_at_every_instant(
 
 
 def test_planned_arrivals_match_the_acceleration_profile(
-    handover_plans: tuple[RobotPlanSet, RobotPlanSet, object],
+    handover_plans: tuple[RobotPlanSet, RobotPlanSet, SiteProblem],
 ) -> None:
     sipp, ticks, problem = handover_plans
-    speeds = cell_speeds(problem.speed_limit, problem.passable.shape, 1.0)  # type: ignore[attr-defined]
-    res = problem.resolution  # type: ignore[attr-defined]
+    speeds = cell_speeds(problem.speed_limit, problem.passable.shape, 1.0)
+    res = problem.resolution
     for rid in ("amr1", "amr2"):
         s, t = sipp.plan(rid), ticks.plan(rid)
-        err_sipp = abs(s.arrival_s - _profile_arrival(s, speeds, res))
-        err_ticks = abs(t.arrival_s - _profile_arrival(t, speeds, res))
+        err_sipp = abs(s.arrival_s - _arrival(s, speeds, res))
+        err_ticks = abs(t.arrival_s - _arrival(t, speeds, res))
         assert err_sipp < 0.6, (rid, err_sipp)
         assert err_sipp < err_ticks / 2, (rid, err_sipp, err_ticks)
 
@@ -304,23 +286,11 @@ def _set_reach(store: OxigraphStore, metres: float) -> None:
     )
 
 
-def _plan_store(store: OxigraphStore) -> RobotPlanSet:
-    problem = load_site_problem(store, SITE)
-    return plan_site_robots(
-        problem.passable,
-        read_robots(ROBOTS),
-        resolution=problem.resolution,
-        task_space=problem.task_space,
-        speed_limit=problem.speed_limit,
-        arm_reach=problem.arm_reach,
-    )
-
-
 def test_the_handover_cell_is_within_the_arms_reach() -> None:
-    store = _store()
+    store = handover_store()
     problem = load_site_problem(store, SITE)
     assert problem.arm_reach == {S + "panda1": 0.855}
-    plan = _plan_store(store)
+    plan = plan_handover(store)[0]
     arm = next(c for a, c, _ in plan.static if a == "panda1")
     for rid, task in (("amr1", S + "deliverTiles"), ("amr2", S + "handoverTiles")):
         r = plan.plan(rid)
@@ -333,10 +303,10 @@ def test_the_handover_cell_is_within_the_arms_reach() -> None:
 
 
 def test_an_arm_that_reaches_no_free_cell_is_named() -> None:
-    store = _store()
+    store = handover_store()
     _set_reach(store, 0.3)  # 0.75 m between centres at the least, less 0.35 m: 0.4 m needed
     with pytest.raises(PlanInputError) as info:
-        _plan_store(store)
+        plan_handover(store)[0]
     assert "panda1" in str(info.value) and "workspace" in str(info.value)
     assert "0.3 m" in str(info.value)
     assert exit_code(info.value) == EXIT_INPUT
