@@ -638,15 +638,8 @@ class OxigraphStore:
             raise StoreError(f"invalid term in {q!r}: {exc}") from exc
 
     def update(self, update: str, bindings: Mapping[str, Term] | None = None) -> None:
-        """Run a SPARQL 1.1 update in one transaction.
-
-        Raises
-        ------
-        QuerySyntaxError
-            With the parser's message and position (store unchanged).
-        StoreError
-            On a bad binding or a failed write.
-        """
+        """:meth:`kg.Store.update` in one transaction; a syntax error carries the parser's
+        message and position."""
         text = self._bind(update, bindings)
         try:
             with self._writing:
@@ -720,29 +713,21 @@ class OxigraphStore:
             raise StoreError(f"query failed: {exc}") from exc
 
     def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult:
-        """Run a SELECT query over the union of all graphs.
-
-        Raises
-        ------
-        QuerySyntaxError
-            With the parser's message and position.
-        StoreError
-            When it is not a SELECT query or evaluation fails.
-        """
+        """:meth:`kg.Store.select`; a syntax error carries the parser's message and position."""
         result = self._query(query, bindings)
         if not isinstance(result, ox.QuerySolutions):
             raise StoreError("not a SELECT query")
         return self._solutions(result)
 
     def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool:
-        """Run an ASK query (raises like :meth:`select`)."""
+        """:meth:`kg.Store.ask`."""
         result = self._query(query, bindings)
         if not isinstance(result, ox.QueryBoolean):
             raise StoreError("not an ASK query")
         return bool(result)
 
     def construct(self, query: str, bindings: Mapping[str, Term] | None = None) -> list[Triple]:
-        """Run a CONSTRUCT or DESCRIBE query (raises like :meth:`select`)."""
+        """:meth:`kg.Store.construct`."""
         result = self._query(query, bindings)
         if not isinstance(result, ox.QueryTriples):
             raise StoreError("not a CONSTRUCT or DESCRIBE query")
@@ -772,16 +757,9 @@ class OxigraphStore:
         default_graphs: Sequence[str] | None = None,
         named_graphs: Sequence[str] | None = None,
     ) -> QueryOutcome:
-        """Stream ``query``'s answer to ``out`` within ``limits`` (see :meth:`kg.Store.query_to`).
-
-        The query runs in another process, killed at the deadline (:mod:`kg._bounded`): one of
-        the store's warm query workers (on disk), a fork of this process (in memory).
-
-        Raises
-        ------
-        QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError, StoreError
-            As :meth:`kg.Store.query_to` says.
-        """
+        """:meth:`kg.Store.query_to`, run in another process killed at the deadline
+        (:mod:`kg._bounded`): one of the store's warm query workers (on disk), a fork of this
+        process (in memory)."""
         job = self._job(query, format, bindings, limits, default_graphs, named_graphs)
         if self._pool is not None:
             return self._pool.run(out, job, limits=limits or QueryLimits(), location=self.location)
@@ -808,11 +786,7 @@ class OxigraphStore:
         """:meth:`query_to` awaited on the running event loop; the answer to ``await write(b)``.
 
         Only for an on-disk store (:attr:`queries_async`); cancelling the call kills the worker.
-
-        Raises
-        ------
-        QuerySyntaxError, ResultFormatError, QueryTimeoutError, ResultLimitError, StoreError
-            As :meth:`kg.Store.query_to` says.
+        Raises what :meth:`kg.Store.query_to` raises, and ``StoreError`` on an in-memory store.
         """
         if self._pool is None:
             raise StoreError(f"{self.location}: an in-memory store answers by query_to only")

@@ -514,7 +514,7 @@ class SparqlEndpointStore:
         return [Triple(q.subject, q.predicate, q.object) for q in quads]
 
     def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult:
-        """Run a SELECT query.
+        """:meth:`kg.Store.select`, as the endpoint answers it.
 
         Raises
         ------
@@ -532,14 +532,14 @@ class SparqlEndpointStore:
         return self._select_checked(doc, cap)
 
     def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool:
-        """Run an ASK query (raises like :meth:`select`)."""
+        """:meth:`kg.Store.ask` (raises like :meth:`select`)."""
         doc, _ = self._select_response(self._bind(query, bindings))
         if not isinstance(doc.get("boolean"), bool):
             raise StoreError("not an ASK query")
         return bool(doc["boolean"])
 
     def construct(self, query: str, bindings: Mapping[str, Term] | None = None) -> list[Triple]:
-        """Run a CONSTRUCT or DESCRIBE query (raises like :meth:`select`).
+        """:meth:`kg.Store.construct` (raises like :meth:`select`).
 
         On Virtuoso a DESCRIBE gets ``DEFINE sql:describe-mode "CBD"``: its default mode finds
         nothing without ``FROM``; CBD over the union is what Oxigraph returns.
@@ -572,7 +572,7 @@ class SparqlEndpointStore:
         default_graphs: Sequence[str] | None = None,
         named_graphs: Sequence[str] | None = None,
     ) -> QueryOutcome:
-        """Stream ``query``'s answer to ``out`` within ``limits`` (see :meth:`kg.Store.query_to`).
+        """:meth:`kg.Store.query_to` on the endpoint.
 
         The answer is asked for as SPARQL results XML or N-Triples, parsed as it arrives and
         written in ``format``; the reading stops (and the connection closes) at the row limit or
@@ -697,7 +697,7 @@ class SparqlEndpointStore:
         )
 
     def update(self, update: str, bindings: Mapping[str, Term] | None = None) -> None:
-        """Run a SPARQL 1.1 update in one request.
+        """:meth:`kg.Store.update` in one request.
 
         On Virtuoso the update's dataset is ``default_graph`` as its default graph and every
         named graph (as Oxigraph's update sees its default graph and its named graphs).

@@ -199,9 +199,23 @@ class Store(Protocol):
         """
         ...
 
-    def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult: ...
+    def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult:
+        """Run a SELECT query over the union of all graphs, ``bindings`` bound as terms.
 
-    def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool: ...
+        Raises
+        ------
+        QuerySyntaxError
+            The query is malformed (with the parser's or the server's message and position).
+        StoreError
+            It is not a SELECT query, or evaluation fails.
+        StoreUnavailableError
+            The store cannot be reached.
+        """
+        ...
+
+    def ask(self, query: str, bindings: Mapping[str, Term] | None = None) -> bool:
+        """Run an ASK query (raises like :meth:`select`)."""
+        ...
 
     def query_to(
         self,
@@ -241,9 +255,23 @@ class Store(Protocol):
         """
         ...
 
-    def construct(self, query: str, bindings: Mapping[str, Term] | None = None) -> list[Triple]: ...
+    def construct(self, query: str, bindings: Mapping[str, Term] | None = None) -> list[Triple]:
+        """Run a CONSTRUCT or DESCRIBE query (raises like :meth:`select`)."""
+        ...
 
-    def update(self, update: str, bindings: Mapping[str, Term] | None = None) -> None: ...
+    def update(self, update: str, bindings: Mapping[str, Term] | None = None) -> None:
+        """Run a SPARQL 1.1 update as one write, ``bindings`` bound as terms.
+
+        Raises
+        ------
+        QuerySyntaxError
+            The update is malformed (store unchanged).
+        StoreError
+            A bad binding, or the write failed.
+        StoreUnavailableError
+            The store cannot be reached.
+        """
+        ...
 
     def insert(self, quads: Iterable[Quad]) -> int:
         """Add quads without going through SPARQL text; returns how many were new."""
