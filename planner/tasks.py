@@ -43,6 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kg.hypergraph import TaskInfo, TaskSpace
+from kg.reach import within_reach
 from planner.errors import (
     MapfUnsolvedError,
     PlanInputError,
@@ -356,8 +357,9 @@ def _zone_goal(
     """A cell of ``zone`` to drive to.
 
     For a robot an arm serves there (``served_by``): the free cell, clear of the arm's footprint,
-    where the arm reaches the robot's deck (the nearest point of its footprint lies within the
-    arm's reach of the base; ``reach`` in cells by arm id), nearest to the arm and then to the
+    where the arm reaches the robot's deck (:func:`kg.reach.within_reach`: the nearest point of
+    its footprint lies within the arm's reach of the base; ``reach`` in cells by arm id), nearest
+    to the arm and then to the
     robot's start (its approach side). Otherwise the robot's start when it lies in the zone
     (home), else next to an arm in the zone, else the free cell nearest the zone's centre.
 
@@ -388,7 +390,7 @@ def _zone_goal(
     if served_by is not None and arm_reach is not None:
         aid, (ar, ac), _ = served_by
         d = np.hypot(rr - ar, cc - ac)
-        within = d - robot.radius_cells <= arm_reach + 1e-9
+        within = within_reach(d, robot.radius_cells, arm_reach)
         if not within.any():
             raise PlanInputError(
                 f"arm {aid}: no free cell of zone {space.label(zone)} ({zone}) lies within its "

@@ -8,16 +8,19 @@ is carried with its mass capped at the payload while it is in the hand and an al
 
 :class:`Handover` is the paper's hand-over as a state machine stepped with the simulation: wait
 until the delivering robot stands still with the material within reach, pick it from its deck and
-hold it up, wait until the recipient stands still under the placement pose (synchronised), lower it
-onto the deck, release and retreat. In the unsynchronised variant the arm keeps the plan's clock
-instead: it lowers the material into the planned placement pose ``lead_s`` before the recipient's
-planned arrival (as a timing-only program pre-positions to save time), holds it there until the
-plan's hand-over ends and releases it, whether the recipient is under it or still driving in.
+hold it up, wait until the recipient stands still where the arm reaches its deck (synchronised),
+lower the material onto the deck, release and retreat. Within reach is :mod:`kg.reach`, the
+planner's definition: the hand takes the material at the point of its top nearest the top's centre
+that the arm reaches, and sets it down where the recipient's deck says (``deck_point``). In the
+unsynchronised variant the arm keeps the plan's clock instead: it lowers the material into the
+planned placement pose ``lead_s`` before the recipient's planned arrival (as a timing-only program
+pre-positions to save time), holds it there until the plan's hand-over ends and releases it,
+whether the recipient is under it or still driving in.
 """
 
 from __future__ import annotations
 
-__all__ = ["ArmParams", "Handover", "PandaArm", "material_body"]
+__all__ = ["ArmParams", "Handover", "PandaArm", "grip_point", "material_body"]
 
 import logging
 import math
@@ -28,6 +31,7 @@ from pathlib import Path
 import pybullet as p
 import pybullet_data
 
+from kg.reach import reach_point
 from sim.errors import SimulationError
 
 logger = logging.getLogger(__name__)
@@ -51,6 +55,7 @@ class ArmParams:
     tolerance: float = 0.015  # m: a waypoint is reached within this distance
     settle_s: float = 1.5  # ... or once the hand has stood at its target this long
     payload_kg: float = 3.0
+    reach: float = 0.855  # m from the base, horizontally (store: intero:reach; kg.reach)
 
 
 class PandaArm:
@@ -198,6 +203,15 @@ class PandaArm:
         return math.hypot(x - self.base[0], y - self.base[1])
 
 
+def grip_point(
+    base: tuple[float, float], centre: tuple[float, float], edge: float, reach: float
+) -> tuple[float, float] | None:
+    """Where the hand of an arm at ``base`` takes a material of ``edge`` whose top is centred at
+    ``centre``: the reach point (:func:`kg.reach.reach_point`) of the top, 2 cm inside its edge;
+    ``None`` when the arm does not reach it."""
+    return reach_point(base, centre, max(edge / 2 - 0.02, 0.0), reach)
+
+
 def _dist(a: Vec3, b: Vec3) -> float:
     return math.dist(a, b)
 
@@ -214,8 +228,12 @@ class Handover:
     deliverer_still, recipient_still
         Callables returning the robot's (x, y, deck height) when it stands still, else None.
     placement
-        The planned placement point (x, y, deck height) on the recipient (its planned hand-over
-        pose): used by the unsynchronised variant.
+        The planned placement point (x, y, deck height) of the material's centre on the recipient
+        (at its planned hand-over pose): used by the unsynchronised variant.
+    deck_point
+        Where the material's centre goes on the recipient standing still at ``(x, y, deck
+        height)``, or ``None`` when the arm does not reach its deck (default: the deck's centre
+        when the arm reaches it).
     synchronised
         Wait for the recipient to stand under the placement pose (True) or keep the plan's clock.
     planned
@@ -242,6 +260,8 @@ class Handover:
         planned: tuple[float, float] = (0.0, 0.0),
         lead_s: float = 3.0,
         placement_clear: Callable[[], bool] = lambda: True,
+        deck_point: Callable[[tuple[float, float, float]], tuple[float, float] | None]
+        | None = None,
     ) -> None:
         self.arm = arm
         self.material = material
@@ -254,6 +274,8 @@ class Handover:
         self.planned = planned
         self.lead_s = lead_s
         self.placement_clear = placement_clear
+        self.deck_point = deck_point or self._deck_centre
+        self._hand_offset = (0.0, 0.0)  # hand minus material centre (x, y) while held
         self.phase = "await_delivery"
         self.waypoints: list[Vec3] = []
         self._target: Vec3 | None = None
@@ -263,6 +285,12 @@ class Handover:
         self.placed = False
         self._settle = 0.0
         self._at_goal = 0.0
+
+    def _deck_centre(self, seen: tuple[float, float, float]) -> tuple[float, float] | None:
+        return (seen[0], seen[1]) if self._reaches((seen[0], seen[1])) else None
+
+    def _reaches(self, xy: tuple[float, float]) -> bool:
+        return self.arm.distance_to(*xy) <= self.arm.params.reach + 1e-6
 
     def _material_top(self) -> Vec3:
         pos, _ = p.getBasePositionAndOrientation(self.material, physicsClientId=self.arm.client)
@@ -307,13 +335,18 @@ class Handover:
             if self.deliverer_still() is None:
                 return
             top = self._material_top()
-            if self.arm.distance_to(top[0], top[1]) > 0.8:
+            base = (self.arm.base[0], self.arm.base[1])
+            grip = grip_point(base, (top[0], top[1]), self.edge, self.arm.params.reach)
+            if grip is None:
                 return
-            self._plan((top[0], top[1], top[2] + hover), (top[0], top[1], top[2] + 0.005))
+            x, y = grip
+            self._plan((x, y, top[2] + hover), (x, y, top[2] + 0.005))
             self.phase = "pick"
         elif self.phase == "pick":
             if self._advance(dt):
                 self.payload_exceeded = self.arm.grasp(self.material, self.mass)
+                hand, top = self.arm.ee_position(), self._material_top()
+                self._hand_offset = (hand[0] - top[0], hand[1] - top[1])
                 self.events.append(("grasped", t))
                 up = self.arm.ee_position()
                 self._plan((up[0], up[1], up[2] + hover))
@@ -327,13 +360,16 @@ class Handover:
             self._advance(dt)
             if self.synchronised:
                 seen = self.recipient_still()
-                if seen is None or self.arm.distance_to(seen[0], seen[1]) > 0.8:
+                centre = self.deck_point(seen) if seen is not None else None
+                if seen is None or centre is None:
                     return
-                x, y, deck = seen
+                (x, y), deck = centre, seen[2]
             else:
                 if t < self.planned[0] - self.lead_s or not self.placement_clear():
                     return
                 x, y, deck = self.placement
+            # the hand holds the material where it took it: it goes that far off the centre
+            x, y = x + self._hand_offset[0], y + self._hand_offset[1]
             z = deck + self.edge + 0.01
             self._plan((x, y, z + hover), (x, y, z))
             self.phase = "place"

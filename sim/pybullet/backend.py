@@ -14,10 +14,14 @@ answers for the tasks the twin carries out: the delivery (the arm has lifted the
 delivering robot), the hand-over (the material rests on the recipient and the arm has let go) and
 the transport (the recipient has arrived with the material on board).
 
-The arm's pedestal stands on the arm's stored cell. When that is out of reach of the plan's
-hand-over point the twin moves the pedestal beside the point (a free cell off the robots' paths)
-and says so in :attr:`PybulletBackend.alerts`; so it does when the material is heavier than the
-arm's payload (it is carried with its mass capped, see :mod:`sim.pybullet.arm`).
+The arm's pedestal stands on the arm's stored cell. The arm reaches a robot as the planner says
+(:mod:`kg.reach`: the nearest point of the robot's footprint within the stored ``intero:reach``):
+the material rides on the delivering robot's deck where, at the planned hand-over pose, the arm
+reaches it, and goes onto the recipient's deck at the point nearest its centre that the arm
+reaches (inside the deck's rim). A plan that puts a robot of a hand-over out of reach, or leaves
+no room within reach for the material, is refused with :class:`sim.errors.OutOfReachError` when
+the twin is set up. A material heavier than the arm's payload is carried with its mass capped
+(see :mod:`sim.pybullet.arm`) and said so in :attr:`PybulletBackend.alerts`.
 
 ``synchronised=False`` is the paper's failure: the arm does not wait for the recipient but lowers
 the material to the planned placement pose as soon as it holds it, and the arriving recipient
@@ -35,16 +39,17 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pybullet as p
 
 from kg.geometry import PathGeometry
 from kg.grid import GridFrame, Pose
+from kg.reach import reach_point
 from sim.backend import ContactEvent, RobotCommand, RobotState
-from sim.errors import SimulationError
-from sim.pybullet.arm import ArmParams, Handover, PandaArm, material_body
+from sim.errors import OutOfReachError, SimulationError
+from sim.pybullet.arm import ArmParams, Handover, PandaArm, grip_point, material_body
 from sim.pybullet.robots import DiffDriveRobot, DriveParams, PurePursuit, TrackerParams
 from sim.pybullet.world import World, build_world
 from sim.site import HandoverSpec, TwinSite
@@ -109,6 +114,48 @@ class _HandoverRun:
     handover: Handover
     recipient: str
     deliverer: str | None
+
+
+class _DeckPose(NamedTuple):
+    """A robot standing for a hand-over: its cell, centre (m), heading and footprint radius."""
+
+    robot: str
+    cell: tuple[int, int]
+    x: float
+    y: float
+    heading: float
+    footprint: float
+
+
+def _deck_offset(
+    base: tuple[float, float],
+    reach: float,
+    pose: tuple[float, float, float],
+    footprint: float,
+    deck_size: tuple[float, float],
+    edge: float,
+) -> tuple[float, float] | None:
+    """Where the material's centre goes on a robot at ``pose`` (x, y, yaw), in the robot's frame
+    (along, across): the deck's reach point (:func:`kg.reach.reach_point`), moved towards the
+    deck's centre as far as the material needs to stay inside the rim. ``None`` when the arm
+    does not reach the robot."""
+    x, y, yaw = pose
+    point = reach_point(base, (x, y), footprint, reach)
+    if point is None:
+        return None
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = point[0] - x, point[1] - y
+    room = [max(side / 2 - edge / 2 - 0.005, 0.0) for side in deck_size]
+    along = min(max(c * dx + s * dy, -room[0]), room[0])
+    across = min(max(-s * dx + c * dy, -room[1]), room[1])
+    return (along, across)
+
+
+def _on_robot(pose: tuple[float, float, float], offset: tuple[float, float]) -> tuple[float, float]:
+    """The world point ``offset`` (along, across) from a robot at ``pose`` (x, y, yaw)."""
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    return (x + c * offset[0] - s * offset[1], y + s * offset[0] + c * offset[1])
 
 
 def _rest_cell(path: TimedPath, task: str | None) -> tuple[int, int] | None:
@@ -243,28 +290,35 @@ class PybulletBackend:
         self._body_names[body.body] = tp.robot
         self.robots[tp.robot] = _Robot(tp.robot, body, tracker, geometry)
 
-    def _handover_point(
+    def _handover_poses(
         self, plan: Plan, spec: HandoverSpec, frame: GridFrame
-    ) -> tuple[tuple[float, float], tuple[float, float], float] | None:
-        """Planned delivery point, placement point, and the recipient's heading there."""
+    ) -> tuple[_DeckPose | None, _DeckPose] | None:
+        """The planned hand-over poses of the delivering robot (``None``: not in the plan) and
+        of the recipient (``None`` overall when the recipient is not in the plan)."""
         ids = plan.ids
         if spec.recipient not in ids:
             return None
-        rec = plan.robot(spec.recipient)
-        cell = _rest_cell(rec, spec.task)
-        deliver_cell = None
+        rec = self._planned_pose(plan.robot(spec.recipient), spec.task, frame)
+        deliverer = None
         if spec.deliverer is not None and spec.deliverer in ids:
-            deliver_cell = _rest_cell(plan.robot(spec.deliverer), spec.deliver)
-        cell = cell or deliver_cell
+            deliverer = self._planned_pose(plan.robot(spec.deliverer), spec.deliver, frame)
+        rec = rec or deliverer
+        if rec is None:
+            return None
+        return deliverer, rec
+
+    def _planned_pose(
+        self, path: TimedPath, task: str | None, frame: GridFrame
+    ) -> _DeckPose | None:
+        """Where and how ``path``'s robot stands for ``task`` (its heading as it drove in)."""
+        cell = _rest_cell(path, task)
         if cell is None:
             return None
-        deliver_cell = deliver_cell or cell
-        g = self.robots[spec.recipient].geometry
+        g = self.robots[path.robot].geometry
         k = next((i for i, v in enumerate(g.vertices) if tuple(v) == cell), 0)
-        heading = float(g.heading(np.array([g.s[k]]))[0])
-        pc = frame.center(cell)
-        pd = frame.center(deliver_cell)
-        return ((pd.x, pd.y), (pc.x, pc.y), heading)
+        heading = float(g.edge_heading[max(k - 1, 0)]) if len(g.edge_heading) else 0.0
+        c = frame.center(cell)
+        return _DeckPose(path.robot, cell, c.x, c.y, heading, path.params.footprint_radius)
 
     @staticmethod
     def _planned_window(plan: Plan, spec: HandoverSpec) -> tuple[float, float]:
@@ -275,68 +329,54 @@ class PybulletBackend:
                     return (w.start, w.end)
         return (0.0, 0.0)
 
-    def _pedestal(
-        self,
-        twin: TwinSite,
-        frame: GridFrame,
-        stored: tuple[float, float] | None,
-        deliver: tuple[float, float],
-        place: tuple[float, float],
-        heading: float,
-        reach: float,
-    ) -> tuple[float, float]:
-        """The stored arm position when both points are within reach, else a free spot beside."""
-        if stored is not None and all(
-            math.dist(stored, q) <= reach - 0.1 for q in (deliver, place)
-        ):
-            return stored
-        mid = ((deliver[0] + place[0]) / 2, (deliver[1] + place[1]) / 2)
-        on_path = np.zeros(frame.shape, dtype=np.bool_)
-        for r in self.robots.values():
-            for v in r.geometry.vertices:
-                on_path[v[0], v[1]] = True
-        best: tuple[float, tuple[float, float]] | None = None
-        for side in (1.0, -1.0):
-            for dist in (0.5, 0.55, 0.6):
-                a = heading + side * math.pi / 2
-                q = (mid[0] + dist * math.cos(a), mid[1] + dist * math.sin(a))
-                cell = frame.cell_of(*q)
-                if not frame.contains(cell) or twin.obstacles[cell]:
-                    continue
-                penalty = 10.0 if on_path[cell] else 0.0
-                score = penalty + (math.dist(q, stored) if stored is not None else 0.0) * 0.01
-                if best is None or score < best[0]:
-                    best = (score, q)
-        if best is None:
-            raise SimulationError("no free place for the arm's pedestal beside the hand-over point")
-        return best[1]
-
     def _add_handover(
         self, spec: HandoverSpec, plan: Plan, frame: GridFrame, twin: TwinSite
     ) -> None:
         assert self.client is not None
         c = self.client
-        points = self._handover_point(plan, spec, frame)
-        if points is None:
+        poses = self._handover_poses(plan, spec, frame)
+        if poses is None:
             logger.info("hand-over %s: its robots are not in the plan", spec.task)
             return
-        deliver, place, heading = points
+        giver, taker = poses
         arm_spec = twin.arm(spec.arm)
-        reach = arm_spec.reach if arm_spec is not None else 0.855
-        payload = arm_spec.payload if arm_spec is not None else self.params.arm.payload_kg
-        stored = None
-        if arm_spec is not None and arm_spec.cell is not None:
-            centre = frame.center(arm_spec.cell)
-            stored = (centre.x, centre.y)
-        base = self._pedestal(twin, frame, stored, deliver, place, heading, reach)
-        if stored is not None and base != stored:
-            far = max(math.dist(stored, deliver), math.dist(stored, place))
-            self.alerts.append(
-                f"arm {spec.arm} stands {far:.2f} m from the hand-over point, beyond its "
-                f"{reach:.3f} m reach: the twin puts its pedestal at ({base[0]:.2f}, "
-                f"{base[1]:.2f})"
+        if arm_spec is None or arm_spec.cell is None:
+            raise SimulationError(
+                f"hand-over {spec.task}: the store gives arm {spec.arm} no cell to stand on"
             )
-            logger.warning("%s", self.alerts[-1])
+        reach, payload = arm_spec.reach, arm_spec.payload
+        centre = frame.center(arm_spec.cell)
+        base = (centre.x, centre.y)
+        rec = self.robots[spec.recipient].body
+        carrier = self.robots.get(spec.deliverer or "")
+        edge = min(self.params.material_edge, 0.9 * min(rec.deck_size))
+        if carrier is not None:
+            edge = min(edge, 0.9 * min(carrier.body.deck_size))
+
+        def material_at(
+            who: _DeckPose, deck: tuple[float, float], pose: tuple[float, float, float]
+        ) -> tuple[float, float]:
+            """The material's offset on ``who``'s deck, checked at its planned pose."""
+            planned = (who.x, who.y, who.heading)
+            offset = _deck_offset(base, reach, planned, who.footprint, deck, edge)
+            far = math.dist(base, (who.x, who.y)) - who.footprint
+            if offset is None:
+                raise OutOfReachError(
+                    f"robot {who.robot} stands at {list(who.cell)} with its deck {far:.2f} m "
+                    f"from arm {spec.arm}, beyond the arm's {reach:g} m reach (plan again with "
+                    "the store's arms)",
+                    source=f"hand-over {spec.task}",
+                )
+            if grip_point(base, _on_robot(planned, offset), edge, reach) is None:
+                raise OutOfReachError(
+                    f"arm {spec.arm} reaches robot {who.robot}'s deck at {list(who.cell)} only "
+                    f"{reach - far:.2f} m deep, too little for the {edge:.2f} m material inside "
+                    "the deck's rim",
+                    source=f"hand-over {spec.task}",
+                )
+            return _on_robot(pose, offset)
+
+        place = material_at(taker, rec.deck_size, (taker.x, taker.y, taker.heading))
         yaw = math.atan2(place[1] - base[1], place[0] - base[0])
         arm = PandaArm(
             c,
@@ -350,21 +390,23 @@ class PybulletBackend:
                 hover=self.params.arm.hover,
                 tolerance=self.params.arm.tolerance,
                 payload_kg=payload,
+                reach=reach,
             ),
         )
         self._body_names[arm.body] = f"arm:{spec.arm}"
         self._body_names[arm.pedestal] = f"arm:{spec.arm}"
         material = twin.material(spec.material)
         mass = material.mass if material is not None else 5.0
-        rec = self.robots[spec.recipient].body
-        edge = min(self.params.material_edge, 0.9 * min(rec.deck_size))
-        carrier = self.robots.get(spec.deliverer or "")
-        if carrier is not None:
+        if carrier is not None and giver is not None:
+            # loaded where the arm will reach it when the robot stands for the hand-over
             st = carrier.body.state()
-            x, y, z, yaw0 = st.x, st.y, carrier.body.deck_height, st.yaw
-            edge = min(edge, 0.9 * min(carrier.body.deck_size))
-        else:  # no delivering robot in the plan: the material waits on the floor by the arm
-            x, y, z, yaw0 = deliver[0], deliver[1], 0.0, 0.0
+            start = (st.x, st.y, st.yaw)
+            x, y = material_at(giver, carrier.body.deck_size, start)
+            z, yaw0 = carrier.body.deck_height, st.yaw
+        else:  # no delivering robot in the plan: the material waits on the floor within reach
+            floor = reach_point(base, (taker.x, taker.y), math.inf, reach - edge / 2)
+            assert floor is not None  # an infinite footprint is always reached
+            x, y, z, yaw0 = floor[0], floor[1], 0.0, yaw
         cube = material_body(c, x=x, y=y, z=z + 0.002, edge=edge, mass=mass, yaw=yaw0)
         self._body_names[cube] = "material"
         if mass > payload:
@@ -373,6 +415,14 @@ class PybulletBackend:
                 f"{payload:g} kg payload: the twin carries it with its mass capped"
             )
         rec_z = rec.deck_height
+        rec_fp = taker.footprint
+
+        def deck_point(seen: tuple[float, float, float]) -> tuple[float, float] | None:
+            """Where the material goes on the recipient standing still as it stands now."""
+            st = self.robots[spec.recipient].body.state()
+            pose = (seen[0], seen[1], st.yaw)
+            offset = _deck_offset(base, reach, pose, rec_fp, rec.deck_size, edge)
+            return None if offset is None else _on_robot(pose, offset)
 
         def still(rid: str | None) -> tuple[float, float, float] | None:
             r = self.robots.get(rid or "")
@@ -399,7 +449,8 @@ class PybulletBackend:
             synchronised=self.params.synchronised,
             planned=self._planned_window(plan, spec),
             lead_s=self.params.unsynchronised_lead_s,
-            placement_clear=lambda: self._clear_of(spec.deliverer, place, 0.6),
+            placement_clear=lambda: self._clear_of(spec.deliverer, (taker.x, taker.y), 0.6),
+            deck_point=deck_point,
         )
         self.handovers.append(
             _HandoverRun(spec, arm, cube, mass, edge, handover, spec.recipient, spec.deliverer)
