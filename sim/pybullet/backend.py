@@ -356,7 +356,8 @@ class PybulletBackend:
         def material_at(
             who: _DeckPose, deck: tuple[float, float], pose: tuple[float, float, float]
         ) -> tuple[float, float]:
-            """The material's offset on ``who``'s deck, checked at its planned pose."""
+            """Where the material's centre is on ``who``'s deck with the robot at ``pose``,
+            checked at its planned hand-over pose."""
             planned = (who.x, who.y, who.heading)
             offset = _deck_offset(base, reach, planned, who.footprint, deck, edge)
             far = math.dist(base, (who.x, who.y)) - who.footprint
