@@ -102,6 +102,8 @@ EDGE_CLASSES: frozenset[str] = (
 # JSON encoding of terms: an IRI is its string, a blank node "_:id", a literal [lexical, dt, lang].
 JsonTerm = str | list[str | None]
 
+_MISC = "misc_properties"  # HyperNetX's column of per-item property dicts
+
 
 def _enc(term: Term) -> JsonTerm:
     if isinstance(term, Literal):
@@ -147,9 +149,16 @@ def _kind(types: Iterable[str]) -> str | None:
 
 
 def load_hypergraph(
-    store: Store, *, name: str | None = None, now: dt.datetime | None = None
+    store: Store,
+    *,
+    site: str | None = None,
+    name: str | None = None,
+    now: dt.datetime | None = None,
 ) -> Any:
-    """The task-space hypergraph of everything in ``store`` (all graphs, as a union).
+    """The task-space hypergraph of everything in ``store`` (all graphs, as a union), or of one
+    ``site`` (a site or grid map IRI): then only the zones the site contains or that have a region
+    on its map, with their regions (tasks, preconditions, robots and site objects, which the
+    vocabulary ties to no site, are all kept).
 
     Task-sequence facts extracted from rationale count like site data while they are current
     (:mod:`kg.knowledge`'s rule at ``now``, default the current UTC time): a current fact's
@@ -161,7 +170,10 @@ def load_hypergraph(
     StoreError
         When the store cannot answer the query.
     """
-    triples = set(store.construct(_query("task_space.rq")))
+    if site is None:
+        triples = set(store.construct(_query("task_space.rq")))
+    else:
+        triples = set(store.construct(_query("task_space_site.rq"), {"site": IRI(site)}))
     added, withdrawn = _task_facts(store, now or dt.datetime.now(dt.UTC))
     triples |= added
     # only preconditions are withdrawn (a stale "dependsOn" fact must not drop the task it names)
@@ -183,7 +195,7 @@ def load_hypergraph(
 def _task_facts(store: Store, now: dt.datetime) -> tuple[set[Triple], set[str]]:
     """Statements of current task-sequence facts (by :mod:`kg.knowledge`'s rule), and the objects
     (preconditions) that facts name but no current fact does."""
-    facts = [a for a in all_assertions(store) if a.is_fact and a.category == "task_sequence"]
+    facts = [a for a in all_assertions(store, facts_only=True) if a.category == "task_sequence"]
     current = current_assertions(store, now, assertions=facts).assertions
     added: set[Triple] = set()
     current_objects: set[str] = set()
@@ -262,25 +274,36 @@ def build_hypergraph(triples: Iterable[Triple], *, name: str | None = None) -> A
         empty = hnx.Hypergraph(name=name)
         empty.__dict__["_intero_isolated"] = {**edge_props, **node_props}
         return empty
-    frame = pd.DataFrame([{"edges": e, "nodes": n} for e, n in inc])
+    # one constructor call with every property in its misc column: setting them one at a time
+    # (PropertyStore.set_property, a pandas .loc write each) took 28 s for 13k regions
+    frame = pd.DataFrame(
+        {
+            "edges": [e for e, _ in inc],
+            "nodes": [n for _, n in inc],
+            _MISC: list(inc.values()),
+        }
+    )
+    members = set(frame["edges"]), set(frame["nodes"])
+    edge_frame = pd.DataFrame({"uid": list(edge_props), _MISC: list(edge_props.values())})
+    node_frame = pd.DataFrame({"uid": list(node_props), _MISC: list(node_props.values())})
     try:
-        hg = hnx.Hypergraph(frame, edge_col="edges", node_col="nodes", name=name)
+        hg = hnx.Hypergraph(
+            frame,
+            edge_col="edges",
+            node_col="nodes",
+            misc_cell_properties_col=_MISC,
+            # HyperNetX 2.4 reads edge and node frames with this column name (not the
+            # misc_edge/node_properties_col it documents)
+            misc_properties_col=_MISC,
+            edge_properties=edge_frame[edge_frame["uid"].isin(members[0])],
+            node_properties=node_frame[node_frame["uid"].isin(members[1])],
+            name=name,
+        )
     except Exception as exc:  # HyperNetX raises many kinds on bad input
         raise StoreError(f"cannot build the task-space hypergraph: {exc}") from exc
-    for (e, n), v in inc.items():
-        hg.incidences.property_store.set_property((e, n), "roles", v["roles"])
-        hg.incidences.property_store.set_property((e, n), "derived_roles", v["derived_roles"])
-    for e, props in edge_props.items():
-        if e in hg.edges:
-            for k, val in props.items():
-                hg.edges.property_store.set_property(e, k, val)
-    for n, props in node_props.items():
-        if n in hg.nodes:
-            for k, val in props.items():
-                hg.nodes.property_store.set_property(n, k, val)
     # resources that relate to nothing still have to survive the round trip
-    lonely = {s: p for s, p in edge_props.items() if s not in hg.edges}
-    lonely.update({s: p for s, p in node_props.items() if s not in hg.nodes})
+    lonely = {s: p for s, p in edge_props.items() if s not in members[0]}
+    lonely.update({s: p for s, p in node_props.items() if s not in members[1]})
     hg.__dict__["_intero_isolated"] = lonely
     return hg
 
@@ -329,6 +352,21 @@ def _props(view: Any, uid: Any) -> dict[str, Any]:
     return out
 
 
+def _all_props(view: Any) -> dict[Any, dict[str, Any]]:
+    """Every item's properties as :func:`_props` gives them, read in one pass over the table
+    (``get_properties`` per item costs a pandas row lookup each: 3 s for 26k items)."""
+    table = view.property_store.properties
+    columns = [str(c) for c in table.columns]
+    out: dict[Any, dict[str, Any]] = {}
+    for uid, *values in table.itertuples(name=None):
+        props = dict(zip(columns, values, strict=True))
+        misc = props.pop(_MISC, None)
+        if isinstance(misc, dict):
+            props.update(misc)
+        out[uid] = props
+    return out
+
+
 def _records(
     hg: Any,
 ) -> tuple[
@@ -341,13 +379,15 @@ def _records(
         for uid, props in hg.__dict__.get("_intero_isolated", {}).items():
             (edges if "kind" in props else nodes)[uid] = props
         return edges, nodes, incs
+    edge_table, node_table = _all_props(hg.edges), _all_props(hg.nodes)
     for e in hg.edges:
-        edges[str(e)] = _props(hg.edges, e)
+        got = edge_table.get(e)
+        edges[str(e)] = got if got is not None else _props(hg.edges, e)
     for n in hg.nodes:
-        nodes[str(n)] = _props(hg.nodes, n)
-    for e in hg.edges:
-        for n in hg.edges[e]:
-            incs.append((str(e), str(n), _props(hg.incidences, (e, n))))
+        got = node_table.get(n)
+        nodes[str(n)] = got if got is not None else _props(hg.nodes, n)
+    for (e, n), props in _all_props(hg.incidences).items():
+        incs.append((str(e), str(n), props))
     for uid, props in hg.__dict__.get("_intero_isolated", {}).items():
         (edges if "kind" in props else nodes)[uid] = props
     return edges, nodes, incs

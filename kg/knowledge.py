@@ -165,8 +165,9 @@ def _text(term: Term | None) -> str | None:
     return term.value if isinstance(term, Literal) else None
 
 
-def all_assertions(store: Store) -> list[Assertion]:
-    """Every assertion in the store, current or not (one per source and statement).
+def all_assertions(store: Store, *, facts_only: bool = False) -> list[Assertion]:
+    """Every assertion in the store, current or not (one per source and statement); with
+    ``facts_only`` the reified facts alone (no scan of the site data's own triples).
 
     Raises
     ------
@@ -175,7 +176,8 @@ def all_assertions(store: Store) -> list[Assertion]:
     """
     cats = categories(store)
     found: dict[tuple[str, tuple[str | None, str, str]], Assertion] = {}
-    for row in store.select(_query("assertions.rq")).rows:
+    query = "fact_assertions.rq" if facts_only else "assertions.rq"
+    for row in store.select(_query(query)).rows:
         pred, obj = str(row["p"]), row["o"]
         thing = row.get("thing")
         subject = str(thing) if isinstance(thing, IRI) else None

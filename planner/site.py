@@ -21,7 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -34,6 +34,9 @@ from kg.terms import Literal as RdfLiteral
 from kg.trajectory import RobotParams
 from ontology.errors import InputError
 from planner.plan import KnowledgeState, MapRef, Plan, TimedPath, Wait
+
+if TYPE_CHECKING:
+    from kg.compile import CompiledLayers
 
 logger = logging.getLogger(__name__)
 
@@ -183,9 +186,16 @@ def load_arm_reach(store: Store) -> dict[str, float]:
     return out
 
 
-def load_site_problem(store: Store, site: str, *, now: dt.datetime | None = None) -> SiteProblem:
+def load_site_problem(
+    store: Store,
+    site: str,
+    *,
+    now: dt.datetime | None = None,
+    layers: CompiledLayers | None = None,
+) -> SiteProblem:
     """Compile the site's map layers (blocked cells, speed limits) and its task space, with the
-    facts current at ``now`` (default: the current UTC time).
+    facts current at ``now`` (default: the current UTC time); ``layers`` are the site's already
+    compiled ones (:func:`kg.compile.compile_site`), when the caller has them.
 
     Raises
     ------
@@ -196,9 +206,10 @@ def load_site_problem(store: Store, site: str, *, now: dt.datetime | None = None
     from kg.hypergraph import compile_task_space, load_hypergraph
     from kg.regions import load_regions
 
-    layers = compile_site(store, site, now=now)
+    if layers is None:
+        layers = compile_site(store, site, now=now)
     regions = load_regions(store, layers.map_iri, shape=layers.shape, res=layers.resolution)
-    space = compile_task_space(load_hypergraph(store, now=now), regions)
+    space = compile_task_space(load_hypergraph(store, site=site, now=now), regions)
     return SiteProblem(
         passable=~layers.blocked,
         resolution=layers.resolution,

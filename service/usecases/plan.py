@@ -5,6 +5,7 @@ from __future__ import annotations
 
 __all__ = ["MAPF_TIME_LIMIT_S", "SITE_TIME_LIMIT_S", "plan", "plan_mapf"]
 
+import json
 import logging
 import threading
 import time
@@ -18,6 +19,7 @@ from kg.grid import Cell
 from kg.gridmap import GridMap, load_map, load_site_map
 from kg.robots import robot_params
 from kg.store import Store
+from kg.trajectory import RobotParams
 from ontology.errors import InputError
 from planner.knowledge import plan_path
 from planner.plan import KnowledgeState, MapRef, Plan
@@ -40,6 +42,19 @@ def _map(req: PlanRequest, store: StoreFactory) -> GridMap:
         return _per_state(st, site, "map", lambda: load_site_map(st, site))
     assert req.map is not None
     return load_map(req.map, resolution=req.resolution)
+
+
+def _robot_params(
+    store: Store | None, site: str | None, overrides: dict[str, dict[str, float]]
+) -> dict[str, RobotParams]:
+    """:func:`kg.robots.robot_params` of the robots ``overrides`` names, kept per store state."""
+    ids = list(overrides)
+    if store is None:
+        return robot_params(None, ids, overrides=overrides)
+    kind = "robots " + json.dumps(overrides, sort_keys=True)
+    return _per_state(
+        store, site or "", kind, lambda: robot_params(store, ids, overrides=overrides)
+    )
 
 
 def _map_ref(req: PlanRequest, gm: GridMap) -> MapRef:
@@ -77,11 +92,11 @@ def _plan_one(store: StoreFactory, req: PlanRequest) -> Plan:
             raise InputError(f"{list(cell)} is an obstacle cell of the map", source=f"--{name}")
     layers: CompiledLayers | None = None
     if req.use_knowledge:
-        layers = compile_site(store(), req.site) if req.site else compile_layers(store(), gm)
+        layers = site_layers(store(), req.site) if req.site else compile_layers(store(), gm)
     overrides = {req.robot: _overrides(req.speed, req.radius_m)}
-    params = robot_params(
-        store() if req.use_knowledge or req.site else None, [req.robot], overrides=overrides
-    )[req.robot]
+    params = _robot_params(store() if req.use_knowledge or req.site else None, req.site, overrides)[
+        req.robot
+    ]
     known_speed = req.speed is not None or req.robot != PlanRequest.model_fields["robot"].default
     result = plan_path(
         gm,
@@ -128,10 +143,11 @@ def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
     return out
 
 
-# A site's compiled problem (layers + task space: most of a /plan request's time) and its grid map
-# are kept while the store's state is the same, for at most SITE_CACHE_S seconds (facts with a
-# validity window are read again at least that often). Stores that cannot tell their state are
-# never cached.
+# What a /plan request reads from the store (a site's grid map, compiled layers and task space,
+# the robots' parameters: most of a request's time) is kept while the store's state is the same,
+# for at most SITE_CACHE_S seconds (facts with a validity window are read again at least that
+# often). A write changes the state (Store.state_token), so the next request reads it all again.
+# Stores that cannot tell their state are never cached.
 SITE_CACHE_S = 10.0
 _site_cache: dict[tuple[str, str, str, str], tuple[float, object]] = {}
 _site_cache_lock = threading.Lock()
@@ -162,9 +178,20 @@ def _per_state(store: Store, site: str, kind: str, load: Callable[[], _T]) -> _T
     return value
 
 
+def site_layers(store: Store, site: str) -> CompiledLayers:
+    """:func:`kg.compile.compile_site`, kept per store state for :data:`SITE_CACHE_S`."""
+    return _per_state(store, site, "layers", lambda: compile_site(store, site))
+
+
 def site_problem(store: Store, site: str) -> SiteProblem:
-    """:func:`planner.site.load_site_problem`, kept per store state for :data:`SITE_CACHE_S`."""
-    return _per_state(store, site, "problem", lambda: load_site_problem(store, site))
+    """:func:`planner.site.load_site_problem` (on :func:`site_layers`), kept per store state for
+    :data:`SITE_CACHE_S`."""
+    return _per_state(
+        store,
+        site,
+        "problem",
+        lambda: load_site_problem(store, site, layers=site_layers(store, site)),
+    )
 
 
 def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
@@ -185,10 +212,9 @@ def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
                     f"{list(cell)} is off the {gm.rows}x{gm.cols} map",
                     source=f"robots[{i}].{name}",
                 )
-    ids = [r.id for r in req.robots]
     known = store() if req.site is not None or req.use_knowledge else None
-    params = robot_params(
-        known, ids, overrides={r.id: _overrides(r.speed, r.radius_m) for r in req.robots}
+    params = _robot_params(
+        known, req.site, {r.id: _overrides(r.speed, r.radius_m) for r in req.robots}
     )
     specs = [
         RobotSpec(

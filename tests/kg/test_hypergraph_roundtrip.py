@@ -147,3 +147,54 @@ def test_empty_task_space() -> None:
     space = compile_task_space(hg)
     assert space.tasks == {} and space.gate_table.shape == (0, 0)
     assert np.asarray(space.zone_mask("x")).size == 0
+
+
+def test_a_site_s_task_space_leaves_other_sites_zones_out(site_store: OxigraphStore) -> None:
+    # on the example store (one site) the site's task space is the whole store's
+    whole = load_hypergraph(site_store)
+    mine = load_hypergraph(site_store, site=S + "riverside")
+    assert hypergraph_triples(mine) == hypergraph_triples(whole)
+    assert to_hif(mine) == to_hif(whole)
+    # a zone of another site (with a region on that site's map) and a zone no site holds are not
+    # the riverside's; its own zones and their regions stay
+    other = OxigraphStore()
+    for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
+        other.load(f)
+    o = "https://example.org/site/other#"
+    other.load(
+        f"""@prefix o: <{o}> . @prefix intero: <{INTERO}> . @prefix bot: <https://w3id.org/bot#> .
+        o:site a intero:Site ; intero:hasGridMap o:map ; bot:containsZone o:yard .
+        o:map a intero:GridMap ; intero:rows 10 ; intero:cols 10 ; intero:resolution 1.0 .
+        o:yard a intero:LaydownYard ; intero:hasRegion o:yardRegion .
+        o:yardRegion a intero:CellRegion ; intero:onMap o:map ; intero:rowMin 0 ;
+            intero:rowMax 1 ; intero:colMin 0 ; intero:colMax 1 .
+        o:loose a intero:Zone ; intero:hasRegion o:looseRegion .
+        o:looseRegion a intero:CellRegion ; intero:rowMin 0 ; intero:rowMax 1 .
+        """.encode(),
+        format="turtle",
+    )
+    edges = {e["edge"] for e in to_hif(load_hypergraph(other, site=S + "riverside"))["edges"]}
+    assert S + "eastPathway" in edges and S + "deliverTiles" in edges
+    assert o + "yard" not in edges and o + "loose" not in edges
+    theirs = load_hypergraph(other, site=o + "site")
+    triples = hypergraph_triples(theirs)
+    assert Triple(IRI(o + "yardRegion"), IRI(INTERO.rowMax), Literal("1", XSD.integer)) in triples
+    subjects = {str(t.subject) for t in triples}
+    assert S + "eastPathway" not in subjects and S + "eastPathwayRegion" not in subjects
+    assert S + "eastPathwayClearedByAmr1" in subjects  # preconditions belong to no one site
+    # the map IRI names the site's map as well as the site does (the zone has a region on it)
+    by_map = {e["edge"] for e in to_hif(load_hypergraph(other, site=o + "map"))["edges"]}
+    assert o + "yard" in by_map and S + "eastPathway" not in by_map
+    # the whole store still has them all
+    everything = {e["edge"] for e in to_hif(load_hypergraph(other))["edges"]}
+    assert {o + "yard", o + "loose", S + "eastPathway"} <= everything
+
+
+def test_facts_only_are_the_facts_of_all_assertions(site_store: OxigraphStore) -> None:
+    from kg.knowledge import all_assertions
+
+    facts = all_assertions(site_store, facts_only=True)
+    assert facts and all(a.is_fact for a in facts)
+    assert sorted(facts, key=repr) == sorted(
+        (a for a in all_assertions(site_store) if a.is_fact), key=repr
+    )
