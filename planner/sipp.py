@@ -14,7 +14,8 @@ stays where it is for good.
 - A move ``u -> v`` departing at ``tau`` is safe when, during the whole move, the moving centre
   keeps the separation from every reserved segment. The departure times at which a segment is
   too close form one interval (the projection of a convex set), computed exactly. Both run in
-  numba (:mod:`planner._sipp_kernels`) over the segments a per-cell index keeps near the cell.
+  numba (:mod:`planner._sipp_kernels`) over the segments a per-cell index keeps near the cell;
+  every cell's safe intervals are computed at once, when a search first needs them.
 - A search state is ``(cell, safe interval, at rest or moving)``; waits are intervals (the robot
   leaves a cell at the earliest safe departure, not at the next tick), and only a robot at rest
   may wait.
@@ -29,10 +30,11 @@ needs, up to the profile's smoothing over one cell (on the hand-over, the kinema
 0.4 s and 0.7 s before the planned times, where it arrives 4.2 s and 2.6 s before the tick
 model's).
 
-The search is SIPP's: the first arrival in a state's interval dominates later ones (the heading
-of a moving state is not part of it, so with acceleration the result is near-optimal rather than
-optimal in arrival time). The heuristic is the cruise time to the goal plus the least start and
-stop costs still to come (admissible).
+The search loop runs in numba too (:func:`planner._sipp_kernels.search`, the same operations as
+the Python loop it replaced, so the same plans). The search is SIPP's: the first arrival in a
+state's interval dominates later ones (the heading of a moving state is not part of it, so with
+acceleration the result is near-optimal rather than optimal in arrival time). The heuristic is
+the cruise time to the goal plus the least start and stop costs still to come (admissible).
 """
 
 from __future__ import annotations
@@ -49,15 +51,13 @@ __all__ = [
 ]
 
 import bisect
-import heapq
 import logging
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from planner import _sipp_kernels as kern
 from planner.spacetime import DIRECTIONS
@@ -75,6 +75,19 @@ _DR = np.array([d[0] for d in DIRECTIONS], dtype=np.int64)
 _DC = np.array([d[1] for d in DIRECTIONS], dtype=np.int64)
 _UNIT = np.array([[d[0], d[1]] for d in DIRECTIONS], dtype=np.float64)
 _UNIT /= np.hypot(_UNIT[:, 0], _UNIT[:, 1])[:, None]
+# cosines of the turns between headings, as MotionModel.turn_extra computes them
+_COS = np.array([[float(_UNIT[h] @ _UNIT[k]) for k in range(8)] for h in range(8)])
+
+
+class _Tables(NamedTuple):
+    """A search's compiled reservations: the per-cell candidate segments (CSR), every cell's
+    safe intervals (CSR rows ``start, end, gate_start, gate_end``) and the segment arrays."""
+
+    cand_ptr: npt.NDArray[np.int64]
+    cand_idx: IntArray
+    iv_ptr: npt.NDArray[np.int64]
+    ivs: FloatArray
+    segments: tuple[FloatArray, ...]
 
 
 @dataclass(frozen=True)
@@ -102,12 +115,7 @@ class MotionModel:
     def seconds_to(self, goal: tuple[int, int]) -> FloatArray:
         """Cruise seconds from every cell to ``goal`` ignoring other robots (the heuristic)."""
         rows, cols = self.shape
-        n = rows * cols
-        src, kk = np.nonzero(self.durations > 0)
-        dst = (src // cols + _DR[kk]) * cols + (src % cols + _DC[kk])
-        # reversed edges: distances from the goal along them are distances to it
-        graph = csr_matrix((self.durations[src, kk], (dst, src)), shape=(n, n))
-        return np.asarray(dijkstra(graph, indices=self.cell(goal)), dtype=np.float64)
+        return kern.seconds_to(self.durations, _DR, _DC, rows, cols, self.cell(goal))
 
     def start_extra(self, speed: float) -> float:
         return 0.0 if self.acceleration is None else speed / (2.0 * self.acceleration)
@@ -200,7 +208,6 @@ class Reservations:
     radius: list[float] = field(default_factory=list)
     owner: list[str] = field(default_factory=list)
     _arrays: tuple[FloatArray, ...] | None = None
-    _index: dict[float, tuple[int, dict[tuple[int, int], list[int]]]] = field(default_factory=dict)
 
     def add(
         self,
@@ -261,27 +268,6 @@ class Reservations:
             self._arrays = (t0, t1, p0, w, rad, np.minimum(p0, p1), np.maximum(p0, p1))
         return self._arrays
 
-    def index(self, radius: float) -> dict[tuple[int, int], list[int]]:
-        """For a robot of ``radius``: per cell, the segments that may come within the
-        separation of the robot on that cell or on any move from it (a spatial index; kept up
-        to date as robots are added)."""
-        done, cells = self._index.get(radius, (0, {}))
-        n = len(self.t0)
-        if done < n:
-            _t0, _t1, _p0, _w, rad, lo, hi = self.arrays()
-            # a move from a cell stays within 1.5 cells of it
-            reach = rad[done:] + radius + 1.5
-            r_lo = np.ceil(lo[done:, 0] - reach).astype(np.int64)
-            r_hi = np.floor(hi[done:, 0] + reach).astype(np.int64)
-            c_lo = np.ceil(lo[done:, 1] - reach).astype(np.int64)
-            c_hi = np.floor(hi[done:, 1] + reach).astype(np.int64)
-            for j in range(n - done):
-                for r in range(int(r_lo[j]), int(r_hi[j]) + 1):
-                    for c in range(int(c_lo[j]), int(c_hi[j]) + 1):
-                        cells.setdefault((r, c), []).append(done + j)
-            self._index[radius] = (n, cells)
-        return cells
-
     def near(self, cells: list[tuple[int, int]], radius: float) -> set[str]:
         """Owners of segments that come within the separation of any of ``cells``."""
         if not self.t0:
@@ -315,16 +301,6 @@ def _edge_conflict(
         float(q0[0]), float(q0[1]), float(w[0]), float(w[1]), r2,
     )  # fmt: skip
     return (float(lo), float(hi)) if ok else None
-
-
-def _merge(ivs: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    out: list[tuple[float, float]] = []
-    for a, b in sorted(ivs):
-        if out and a <= out[-1][1]:
-            out[-1] = (out[-1][0], max(out[-1][1], b))
-        else:
-            out.append((a, b))
-    return out
 
 
 @dataclass
@@ -366,11 +342,43 @@ class SippSearch:
         self.horizon_s = horizon_s
         self._intervals: dict[int, list[SafeInterval]] = {}
         self._starts: dict[int, list[float]] = {}
-        self._edges: dict[tuple[int, int, float], list[tuple[float, float]]] = {}
-        self._arr = reservations.arrays() if reservations.t0 else None
-        self._cols = model.shape[1]
-        self._index = reservations.index(radius) if reservations.t0 else {}
-        self._cand: dict[int, IntArray] = {}
+        self._tables: _Tables | None = None
+
+    def _compiled(self) -> _Tables:
+        """The reservations' per-cell index and every cell's safe intervals (numba, once)."""
+        if self._tables is None:
+            rows, cols = self.model.shape
+            if self.res.t0:
+                t0, t1, p0, w, rad, lo, hi = self.res.arrays()
+            else:
+                t0 = t1 = rad = np.zeros(0)
+                p0 = w = lo = hi = np.zeros((0, 2))
+            cand_ptr, cand_idx = kern.cell_index(rows, cols, lo, hi, rad, float(self.radius))
+            group = np.ascontiguousarray(self.gate_group, dtype=np.int32).ravel()
+            if group.size != rows * cols or int(group.max(initial=-1)) >= len(self.gate_open):
+                raise ValueError("gate_group must give every cell a group of gate_open (or -1)")
+            sizes = [len(g) for g in self.gate_open]
+            gate_ptr = np.zeros(len(sizes) + 1, dtype=np.int64)
+            gate_ptr[1:] = np.cumsum(sizes)
+            spans = [iv for g in self.gate_open for iv in g]
+            gate = np.array(spans, dtype=np.float64).reshape(-1, 2)
+            iv_ptr, ivs = kern.safe_intervals(
+                cols,
+                cand_ptr,
+                cand_idx,
+                t0,
+                t1,
+                p0,
+                w,
+                rad,
+                float(self.radius + _SEP_MARGIN),
+                group,
+                gate_ptr,
+                np.ascontiguousarray(gate[:, 0]),
+                np.ascontiguousarray(gate[:, 1]),
+            )
+            self._tables = _Tables(cand_ptr, cand_idx, iv_ptr, ivs, (t0, t1, p0, w, rad, lo, hi))
+        return self._tables
 
     # -- safe intervals --------------------------------------------------------------------------
 
@@ -379,34 +387,9 @@ class SippSearch:
         got = self._intervals.get(cell)
         if got is not None:
             return got
-        r, c = divmod(cell, self._cols)
-        unsafe: list[tuple[float, float]] = []
-        cand = self._candidates(cell, r, c)
-        if self._arr is not None and len(cand):
-            t0, t1, p0, w, rad, _lo, _hi = self._arr
-            found = kern.cell_unsafe(
-                cand, t0, t1, p0, w, rad, self.radius + _SEP_MARGIN, float(r), float(c)
-            )
-            unsafe = [(float(a), float(b)) for a, b in found]
-        free: list[tuple[float, float]] = []
-        t = 0.0
-        for a, b in _merge(unsafe):
-            if a > t:
-                free.append((t, a))
-            t = max(t, b)
-        if t < INF:
-            free.append((t, INF))
-        g = int(self.gate_group[cell])
-        out: list[SafeInterval] = []
-        if g < 0:
-            out = [SafeInterval(a, b) for a, b in free]
-        else:
-            for ga, gb in self.gate_open[g]:
-                for a, b in free:
-                    lo_, hi_ = max(a, ga), min(b, gb)
-                    if lo_ < hi_:
-                        out.append(SafeInterval(lo_, hi_, ga, gb))
-            out.sort(key=lambda s: s.start)
+        tab = self._compiled()
+        rows = tab.ivs[tab.iv_ptr[cell] : tab.iv_ptr[cell + 1]].tolist()
+        out = [SafeInterval(a, b, ga, gb) for a, b, ga, gb in rows]
         self._intervals[cell] = out
         self._starts[cell] = [s.start for s in out]
         return out
@@ -418,59 +401,6 @@ class SippSearch:
         if k >= 0 and ivs[k].start - 1e-9 <= t < ivs[k].end:
             return k
         return -1
-
-    def _candidates(self, cell: int, r: int, c: int) -> IntArray:
-        got = self._cand.get(cell)
-        if got is None:
-            got = np.array(self._index.get((r, c), ()), dtype=np.int32)
-            self._cand[cell] = got
-        return got
-
-    # -- moves ----------------------------------------------------------------------------------
-
-    def _edge_bad(self, u: int, k: int, d: float) -> list[tuple[float, float]]:
-        key = (u, k, d)
-        got = self._edges.get(key)
-        if got is not None:
-            return got
-        out: list[tuple[float, float]] = []
-        ur, uc = divmod(u, self._cols)
-        cand = self._candidates(u, ur, uc)
-        if self._arr is not None and len(cand):
-            t0, t1, p0, w, rad, lo, hi = self._arr
-            vr, vc = ur + int(_DR[k]), uc + int(_DC[k])
-            found = kern.edge_bad(
-                cand,
-                t0,
-                t1,
-                p0,
-                w,
-                rad,
-                lo,
-                hi,
-                self.radius + _SEP_MARGIN,
-                float(ur),
-                float(uc),
-                float(vr),
-                float(vc),
-                d,
-            )
-            out = [(float(a), float(b)) for a, b in found]
-        merged = _merge(out)
-        self._edges[key] = merged
-        return merged
-
-    def _depart(self, u: int, k: int, d: float, lo: float, hi: float) -> float | None:
-        """The earliest departure in ``[lo, hi]`` of a safe move, or ``None``."""
-        tau = lo
-        for a, b in self._edge_bad(u, k, d):
-            if b < tau:
-                continue
-            if a <= tau:
-                tau = b + _EPS
-            else:
-                break
-        return tau if tau <= hi and math.isfinite(tau) else None
 
     # -- the search -----------------------------------------------------------------------------
 
@@ -516,128 +446,56 @@ class SippSearch:
             h_rest[g] = 0.0
         if not math.isfinite(h[s]):
             return None
-        i0 = self.interval_at(s, t_start)
         # a robot on a cell whose gate has just closed (the gates are sampled) may still leave
-        # at once; ``-1`` stands for that instant
-        leave_now = SafeInterval(t_start, t_start)
-        cols = m.shape[1]
-        accel = m.acceleration is not None
-        # node: cell, interval, arrival, heading (REST or the direction it arrived in), parent,
-        # departure from the parent
-        n_cell: list[int] = [s]
-        n_iv: list[int] = [i0]
-        n_t: list[float] = [t_start]
-        n_head: list[int] = [heading]
-        n_parent: list[int] = [-1]
-        n_dep: list[float] = [t_start]
-        best: dict[tuple[int, int, bool], float] = {(s, i0, heading == REST): t_start}
-        # ties on f go to the later arrival (the deeper state), as A* on grids wants
-        h0 = h_rest[s] if heading == REST else h[s]
-        heap: list[tuple[float, float, int]] = [(max(t_start + h0, min_arrival), -t_start, 0)]
-        expansions = 0
-        while heap:
-            _f, neg_t, idx = heapq.heappop(heap)
-            t = -neg_t
-            cell, iv, head = n_cell[idx], n_iv[idx], n_head[idx]
-            key = (cell, iv, head == REST)
-            if best.get(key, INF) < t - 1e-12:
-                continue
-            ivs = self.intervals(cell)
-            here = ivs[iv] if iv >= 0 else leave_now
-            if cell == g:
-                if not stop:
-                    return self._path(idx, n_cell, n_t, n_dep, n_parent, n_head, expansions)
-                if head == REST:
-                    done = max(t, min_arrival)
-                    if here.end >= done + dwell and (math.isfinite(dwell) or here.gate_end == INF):
-                        path = self._path(idx, n_cell, n_t, n_dep, n_parent, n_head, expansions)
-                        path.depart[-1] = done
-                        return path
-            expansions += 1
-            if expansions > max_expansions:
-                logger.debug("SIPP: %d expansions, giving up", expansions)
-                return None
-            r, c = divmod(cell, cols)
-            for k in range(8):
-                base = float(m.durations[cell, k])
-                if base <= 0:
-                    continue
-                nxt = (r + int(_DR[k])) * cols + (c + int(_DC[k]))
-                if not math.isfinite(h[nxt]):
-                    continue
-                v = float(m.speeds[cell, k])
-                if head == REST:
-                    d_move = base + m.start_extra(v)
-                    dep_lo = t
-                    dep_hi = here.end
-                else:
-                    v_in = float(m.speeds[n_cell[n_parent[idx]], head]) if idx else v
-                    extra = m.turn_extra(head, k, v_in, v)
-                    if not math.isfinite(extra):
-                        continue
-                    d_move = base + extra
-                    dep_lo = dep_hi = t
-                # arrive moving (pass through), or to rest (then it may wait); without an
-                # acceleration both are the same
-                variants = (
-                    ((d_move, k), (d_move + m.start_extra(v), REST)) if accel else ((d_move, REST),)
-                )
-                for d, arrive_head in variants:
-                    for j, nv in enumerate(self.intervals(nxt)):
-                        if nv.start - d > dep_hi or nv.end <= t + d:
-                            continue
-                        lo = max(dep_lo, nv.start - d, nv.gate_start)
-                        hi = min(dep_hi, nv.end - d, here.gate_end - d)
-                        if lo > hi:
-                            continue
-                        tau = self._depart(cell, k, d, lo, hi)
-                        if tau is None:
-                            continue
-                        t1 = tau + d
-                        if t1 > self.horizon_s:
-                            continue
-                        nkey = (nxt, j, arrive_head == REST)
-                        if best.get(nkey, INF) <= t1:
-                            continue
-                        best[nkey] = t1
-                        n_cell.append(nxt)
-                        n_iv.append(j)
-                        n_t.append(t1)
-                        n_head.append(arrive_head)
-                        n_parent.append(idx)
-                        n_dep.append(tau)
-                        hn = h_rest[nxt] if arrive_head == REST else h[nxt]
-                        f = max(t1 + hn, min_arrival)
-                        heapq.heappush(heap, (f, -t1, len(n_cell) - 1))
-        return None
-
-    @staticmethod
-    def _path(
-        idx: int,
-        n_cell: list[int],
-        n_t: list[float],
-        n_dep: list[float],
-        n_parent: list[int],
-        n_head: list[int],
-        expansions: int,
-    ) -> SippPath:
-        chain: list[int] = []
-        i = idx
-        while i >= 0:
-            chain.append(i)
-            i = n_parent[i]
-        chain.reverse()
-        cells = [n_cell[i] for i in chain]
-        arrive = [n_t[i] for i in chain]
-        # a waypoint's departure is the departure of the move to the next one
-        depart = [n_dep[chain[q + 1]] for q in range(len(chain) - 1)] + [n_t[idx]]
+        # at once: interval -1 stands for that instant
+        i0 = self.interval_at(s, t_start)
+        tab = self._compiled()
+        t0, t1, p0, w, rad, lo, hi = tab.segments
+        status, expansions, head, cells, arrive, depart = kern.search(
+            m.durations,
+            m.speeds,
+            np.ascontiguousarray(h, dtype=np.float64),
+            np.ascontiguousarray(h_rest, dtype=np.float64),
+            _COS,
+            _DR,
+            _DC,
+            m.shape[1],
+            0.0 if m.acceleration is None else float(m.acceleration),
+            tab.iv_ptr,
+            tab.ivs,
+            tab.cand_ptr,
+            tab.cand_idx,
+            t0,
+            t1,
+            p0,
+            w,
+            rad,
+            lo,
+            hi,
+            float(self.radius + _SEP_MARGIN),
+            s,
+            g,
+            i0,
+            float(t_start),
+            int(heading),
+            float(min_arrival),
+            float(dwell),
+            bool(stop),
+            float(self.horizon_s),
+            int(max_expansions),
+            _EPS,
+        )
+        if status < 0:
+            logger.debug("SIPP: %d expansions, giving up", expansions)
+        if status <= 0:
+            return None
         return SippPath(
-            cells,
-            arrive,
-            depart,
-            moving_at_end=n_head[idx] != REST,
-            heading=n_head[idx],
-            expansions=expansions,
+            cells.tolist(),
+            arrive.tolist(),
+            depart.tolist(),
+            moving_at_end=int(head) != REST,
+            heading=int(head),
+            expansions=int(expansions),
         )
 
 

@@ -39,6 +39,15 @@ StoreFactory = Callable[[], Store]
 def _map(req: PlanRequest, store: StoreFactory) -> GridMap:
     if req.site is not None:
         st, site = store(), req.site
+        if req.use_knowledge:
+            # the layers hold the site's map (its own obstacles): one reading of its regions
+            layers = site_layers(st, site)
+            return GridMap(
+                blocked=layers.base_blocked,
+                resolution=layers.resolution,
+                origin=layers.origin,
+                iri=layers.map_iri,
+            )
         return _per_state(st, site, "map", lambda: load_site_map(st, site))
     assert req.map is not None
     return load_map(req.map, resolution=req.resolution)

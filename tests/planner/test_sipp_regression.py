@@ -212,6 +212,36 @@ def test_site_plans_are_unchanged(case: str) -> None:
     assert _json(_site_plan(case)) == _expected()["sites"][case]
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_the_heuristic_is_scipy_s_dijkstra_to_the_bit(seed: int) -> None:
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    from planner.sipp import _DC, _DR
+
+    rng = np.random.default_rng(seed)
+    rows, cols = (int(v) for v in rng.integers(5, 50, size=2))
+    free = rng.random((rows, cols)) > 0.25
+    limit = np.where(rng.random((rows, cols)) < 0.3, rng.uniform(0.1, 1, (rows, cols)), np.inf)
+    model = motion_model(
+        free,
+        connectivity=8 if seed % 2 else 4,
+        speed=float(rng.uniform(0.3, 2.0)),
+        resolution=0.37,
+        speed_limit=limit,
+        acceleration=None if seed % 3 else 0.7,
+    )
+    goal = model.rc(int(rng.choice(np.flatnonzero(free.ravel()))))
+    src, kk = np.nonzero(model.durations > 0)
+    dst = (src // cols + _DR[kk]) * cols + (src % cols + _DC[kk])
+    n = rows * cols
+    graph = csr_matrix((model.durations[src, kk], (dst, src)), shape=(n, n))
+    expected = np.asarray(dijkstra(graph, indices=model.cell(goal)), dtype=np.float64)
+    got = model.seconds_to(goal)
+    assert np.isinf(got).any() and np.isfinite(got).sum() > 1
+    assert np.array_equal(got, expected)
+
+
 def test_the_instances_exercise_the_search() -> None:
     # the instances are not trivial: most find a path, some after waits, some do not
     found = [r for r in _expected()["searches"].values() if r is not None]
