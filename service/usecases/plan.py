@@ -5,10 +5,10 @@ from __future__ import annotations
 
 __all__ = ["MAPF_TIME_LIMIT_S", "SITE_TIME_LIMIT_S", "plan", "plan_mapf"]
 
+import datetime as dt
 import json
 import logging
 import threading
-import time
 from collections.abc import Callable
 from typing import TypeVar, cast
 
@@ -17,6 +17,7 @@ import numpy as np
 from kg.compile import CompiledLayers, compile_layers, compile_site
 from kg.grid import Cell
 from kg.gridmap import GridMap, load_map, load_site_map
+from kg.knowledge import all_assertions, current_assertions
 from kg.robots import robot_params
 from kg.store import Store
 from kg.trajectory import RobotParams
@@ -48,7 +49,7 @@ def _map(req: PlanRequest, store: StoreFactory) -> GridMap:
                 origin=layers.origin,
                 iri=layers.map_iri,
             )
-        return _per_state(st, site, "map", lambda: load_site_map(st, site))
+        return _per_state(st, site, "map", lambda _now: load_site_map(st, site))
     assert req.map is not None
     return load_map(req.map, resolution=req.resolution)
 
@@ -62,7 +63,7 @@ def _robot_params(
         return robot_params(None, ids, overrides=overrides)
     kind = "robots " + json.dumps(overrides, sort_keys=True)
     return _per_state(
-        store, site or "", kind, lambda: robot_params(store, ids, overrides=overrides)
+        store, site or "", kind, lambda _now: robot_params(store, ids, overrides=overrides)
     )
 
 
@@ -153,53 +154,58 @@ def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
 
 
 # What a /plan request reads from the store (a site's grid map, compiled layers and task space,
-# the robots' parameters: most of a request's time) is kept while the store's state is the same,
-# for at most SITE_CACHE_S seconds (facts with a validity window are read again at least that
-# often). A write changes the state (Store.state_token), so the next request reads it all again.
-# Stores that cannot tell their state are never cached.
-SITE_CACHE_S = 10.0
-_site_cache: dict[tuple[str, str, str, str], tuple[float, object]] = {}
+# the robots' parameters: most of a request's time) is kept while the store's state is the same
+# (Store.state_token: a write changes it, and the next request reads everything again) and until
+# the next instant a fact's validity window begins or ends (kg.knowledge's rule: only reified
+# facts have windows, so that instant comes from them alone). Stores that cannot tell their state
+# are never cached.
+_site_cache: dict[tuple[str, str, str, str], tuple[dt.datetime | None, object]] = {}
 _site_cache_lock = threading.Lock()
 _T = TypeVar("_T")
 
 
-def _per_state(store: Store, site: str, kind: str, load: Callable[[], _T]) -> _T:
-    """``load()``, kept per store state, site and ``kind`` for :data:`SITE_CACHE_S`."""
+def _next_change(store: Store, now: dt.datetime) -> dt.datetime | None:
+    """The next instant after ``now`` at which a fact of ``store`` begins or ends to hold."""
+    facts = all_assertions(store, facts_only=True)
+    return current_assertions(store, now, assertions=facts).next_change
+
+
+def _per_state(store: Store, site: str, kind: str, load: Callable[[dt.datetime], _T]) -> _T:
+    """``load(now)``, kept per store state, site and ``kind`` until the next fact boundary."""
     token = store.state_token()
+    now = dt.datetime.now(dt.UTC)
     if token is None:
-        return load()
+        return load(now)
     key = (store.location, token, site, kind)
-    now = time.monotonic()
     with _site_cache_lock:
         hit = _site_cache.get(key)
-    if hit is not None and now - hit[0] < SITE_CACHE_S:
+    if hit is not None and (hit[0] is None or now < hit[0]):
         return cast(_T, hit[1])
-    value = load()
-    now = time.monotonic()  # its age counts from when it was read, not from when it was asked for
+    value = load(now)
+    until = _next_change(store, now)
     with _site_cache_lock:
         for old in [
             k
-            for k, (at, _) in _site_cache.items()
-            if (k[0] == key[0] and k[1] != key[1]) or now - at > SITE_CACHE_S
+            for k, (end, _) in _site_cache.items()
+            if (k[0] == key[0] and k[1] != key[1]) or (end is not None and now >= end)
         ]:
             del _site_cache[old]  # one state per store: an older one is never asked for again
-        _site_cache[key] = (now, value)
+        _site_cache[key] = (until, value)
     return value
 
 
 def site_layers(store: Store, site: str) -> CompiledLayers:
-    """:func:`kg.compile.compile_site`, kept per store state for :data:`SITE_CACHE_S`."""
-    return _per_state(store, site, "layers", lambda: compile_site(store, site))
+    """:func:`kg.compile.compile_site`, kept per store state (see :func:`_per_state`)."""
+    return _per_state(store, site, "layers", lambda now: compile_site(store, site, now=now))
 
 
 def site_problem(store: Store, site: str) -> SiteProblem:
-    """:func:`planner.site.load_site_problem` (on :func:`site_layers`), kept per store state for
-    :data:`SITE_CACHE_S`."""
+    """:func:`planner.site.load_site_problem` (on :func:`site_layers`), kept per store state."""
     return _per_state(
         store,
         site,
         "problem",
-        lambda: load_site_problem(store, site, layers=site_layers(store, site)),
+        lambda now: load_site_problem(store, site, now=now, layers=site_layers(store, site)),
     )
 
 
