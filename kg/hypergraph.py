@@ -36,6 +36,7 @@ __all__ = [
     "from_hif",
     "hypergraph_triples",
     "load_hypergraph",
+    "load_task_space",
     "to_hif",
 ]
 
@@ -170,6 +171,10 @@ def load_hypergraph(
     StoreError
         When the store cannot answer the query.
     """
+    return build_hypergraph(_task_space_triples(store, site=site, now=now), name=name)
+
+
+def _task_space_triples(store: Store, *, site: str | None, now: dt.datetime | None) -> set[Triple]:
     if site is None:
         triples = set(store.construct(_query("task_space.rq")))
     else:
@@ -189,7 +194,26 @@ def load_hypergraph(
             t for t in triples if str(t.subject) not in withdrawn and str(t.object) not in withdrawn
         }
     logger.debug("task space: %d triples (%d from facts)", len(triples), len(added))
-    return build_hypergraph(triples, name=name)
+    return triples
+
+
+def load_task_space(
+    store: Store,
+    *,
+    site: str | None = None,
+    regions: MapRegions | None = None,
+    now: dt.datetime | None = None,
+) -> TaskSpace:
+    """``compile_task_space(load_hypergraph(store, site=site, now=now), regions)``, compiled from
+    the same records without building the HyperNetX object (nor importing HyperNetX: seconds).
+
+    Raises
+    ------
+    StoreError
+        When the store cannot answer the query, or a number in the data is not a number.
+    """
+    edges, nodes, inc = _incidence_records(_task_space_triples(store, site=site, now=now))
+    return _compile(edges, nodes, [(e, n, p) for (e, n), p in inc.items()], regions)
 
 
 def _task_facts(store: Store, now: dt.datetime) -> tuple[set[Triple], set[str]]:
@@ -207,17 +231,12 @@ def _task_facts(store: Store, now: dt.datetime) -> tuple[set[Triple], set[str]]:
     return added, named - current_objects
 
 
-def build_hypergraph(triples: Iterable[Triple], *, name: str | None = None) -> Any:
-    """A ``hypernetx.Hypergraph`` holding ``triples`` (see the module docstring for the layout).
-
-    Raises
-    ------
-    StoreError
-        When HyperNetX rejects the data (wrapped once here).
-    """
-    import hypernetx as hnx
-    import pandas as pd  # type: ignore[import-untyped]
-
+def _incidence_records(
+    triples: Iterable[Triple],
+) -> tuple[
+    dict[str, dict[str, Any]], dict[str, dict[str, Any]], dict[tuple[str, str], dict[str, Any]]
+]:
+    """The hypergraph's content as plain records: hyperedge and node properties, incidences."""
     by_subject: dict[str, list[Triple]] = {}
     for t in dict.fromkeys(triples):
         by_subject.setdefault(str(_enc(t.subject)), []).append(t)
@@ -269,6 +288,21 @@ def build_hypergraph(triples: Iterable[Triple], *, name: str | None = None) -> A
                 if str(o) in edges:
                     incidence(str(o), s, f"^{p}", derived=True)
     _derive_state(by_subject, kinds, edge_props, incidence)
+    return edge_props, node_props, inc
+
+
+def build_hypergraph(triples: Iterable[Triple], *, name: str | None = None) -> Any:
+    """A ``hypernetx.Hypergraph`` holding ``triples`` (see the module docstring for the layout).
+
+    Raises
+    ------
+    StoreError
+        When HyperNetX rejects the data (wrapped once here).
+    """
+    import hypernetx as hnx
+    import pandas as pd  # type: ignore[import-untyped]
+
+    edge_props, node_props, inc = _incidence_records(triples)
     if not inc:
         # HyperNetX needs at least one incidence: resources that relate to nothing are kept aside
         empty = hnx.Hypergraph(name=name)
@@ -599,7 +633,15 @@ def compile_task_space(hg: Any, regions: MapRegions | None = None) -> TaskSpace:
     StoreError
         When a number in the data is not a number.
     """
-    edges, nodes, incs = _records(hg)
+    return _compile(*_records(hg), regions)
+
+
+def _compile(
+    edges: dict[str, dict[str, Any]],
+    nodes: dict[str, dict[str, Any]],
+    incs: list[tuple[str, str, dict[str, Any]]],
+    regions: MapRegions | None,
+) -> TaskSpace:
     links: dict[str, dict[str, list[str]]] = {}
     for e, n, props in incs:
         for role in props.get("roles") or []:

@@ -203,13 +203,13 @@ def load_site_problem(
         When the store holds no usable grid map for ``site`` or malformed data.
     """
     from kg.compile import compile_site
-    from kg.hypergraph import compile_task_space, load_hypergraph
+    from kg.hypergraph import load_task_space
     from kg.regions import load_regions
 
     if layers is None:
         layers = compile_site(store, site, now=now)
     regions = load_regions(store, layers.map_iri, shape=layers.shape, res=layers.resolution)
-    space = compile_task_space(load_hypergraph(store, site=site, now=now), regions)
+    space = load_task_space(store, site=site, regions=regions, now=now)
     return SiteProblem(
         passable=~layers.blocked,
         resolution=layers.resolution,

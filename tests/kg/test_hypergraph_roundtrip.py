@@ -18,6 +18,7 @@ from kg.hypergraph import (
     from_hif,
     hypergraph_triples,
     load_hypergraph,
+    load_task_space,
     to_hif,
 )
 from kg.regions import load_regions
@@ -198,3 +199,18 @@ def test_facts_only_are_the_facts_of_all_assertions(site_store: OxigraphStore) -
     assert sorted(facts, key=repr) == sorted(
         (a for a in all_assertions(site_store) if a.is_fact), key=repr
     )
+
+
+def test_the_task_space_compiled_without_hypernetx_is_the_hypergraph_s(
+    site_store: OxigraphStore,
+) -> None:
+    gm = load_site_map(site_store, S + "riverside")
+    regions = load_regions(site_store, gm.iri, shape=gm.shape, res=gm.resolution)
+    for site in (None, S + "riverside"):
+        a = compile_task_space(load_hypergraph(site_store, site=site), regions)
+        b = load_task_space(site_store, site=site, regions=regions)
+        for name in ("zones", "preconditions", "tasks", "robots", "objects", "zone_order"):
+            assert getattr(a, name) == getattr(b, name), name
+        assert a.precondition_order == b.precondition_order and a.tasks
+        for name in ("zone_ids", "zone_masks", "gate_table"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
