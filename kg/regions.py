@@ -266,7 +266,7 @@ def load_regions(store: Store, map_iri: str, *, shape: tuple[int, int], res: flo
             continue
         out.masks[region] = mask
         out.boxes[region] = box
-    things = store.select(_query("region_things.rq"))
+    things = store.select(_query("region_things_map.rq"), {"map": IRI(map_iri)})
     obstacle_classes = set(_OBSTACLE_CLASSES)
     obstacle_classes.update(str(r["cls"]) for r in store.select(_query("obstacle_classes.rq")).rows)
     regions_of: dict[str, list[str]] = {}

@@ -189,6 +189,16 @@ def test_a_site_s_task_space_leaves_other_sites_zones_out(site_store: OxigraphSt
     # the whole store still has them all
     everything = {e["edge"] for e in to_hif(load_hypergraph(other))["edges"]}
     assert {o + "yard", o + "loose", S + "eastPathway"} <= everything
+    # the map's regions and the things that have them (read for that map alone) are the same
+    # with the other site in the store
+    gm = load_site_map(site_store, S + "riverside")
+    mine_r = load_regions(site_store, gm.iri, shape=gm.shape, res=gm.resolution)
+    with_other = load_regions(other, gm.iri, shape=gm.shape, res=gm.resolution)
+    assert with_other.regions_of == mine_r.regions_of and with_other.labels == mine_r.labels
+    assert S + "eastPathway" in mine_r.regions_of and o + "yard" not in with_other.regions_of
+    theirs_r = load_regions(other, o + "map", shape=(10, 10), res=1.0)
+    assert theirs_r.regions_of == {o + "yard": (o + "yardRegion",)}
+    assert int(theirs_r.mask(o + "yard").sum()) == 4
 
 
 def test_facts_only_are_the_facts_of_all_assertions(site_store: OxigraphStore) -> None:
