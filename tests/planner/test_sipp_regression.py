@@ -5,7 +5,7 @@ gates, via points, dwells, minimum arrivals), and the same site plans (the hand-
 preconditions; the service bench's two robots on the 128 x 128 site).
 
 The expected outputs in ``data/sipp_expected.json`` were produced by the pure-Python search
-(commit c38463e, ``planner/sipp.py`` before the kernel) with
+(``planner/sipp.py`` and ``planner/_sipp_kernels.py`` of main at 37ec33f, before the kernel) with
 ``python -m tests.planner.test_sipp_regression``; regenerate them only from a search whose results
 are the reference.
 """
@@ -22,11 +22,10 @@ import numpy as np
 import pytest
 
 from planner.sipp import Reservations, SippSearch, motion_model
-from planner.site import PlanOptions, RobotSpec, load_site_problem
-from planner.tasks import plan_site_robots
+from planner.site import RobotSpec, load_site_problem
+from planner.tasks import plan_site_problem
 
 DATA = Path(__file__).parent / "data" / "sipp_expected.json"
-REPO = Path(__file__).resolve().parents[2]
 RIVERSIDE = "https://example.org/site/riverside#"
 N_SEARCHES = 60
 
@@ -140,42 +139,24 @@ def _search_result(seed: int) -> dict[str, Any] | None:
     }
 
 
-def _site_store(size: tuple[int, int] | None) -> Any:
-    from kg import OxigraphStore
-
-    store = OxigraphStore()
-    for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
-        text = f.read_text(encoding="utf-8")
-        if size is not None and f.name == "site.ttl":
-            text = text.replace("intero:rows 80 ;", f"intero:rows {size[0]} ;")
-            text = text.replace("intero:cols 120 ;", f"intero:cols {size[1]} ;")
-        store.load(text.encode(), format="turtle")
-    return store
-
-
 def _site_plan(case: str) -> dict[str, Any]:
+    from tests.planner.handover import handover_store, read_robots
+
+    store = handover_store()
+    specs = read_robots()
     if case == "bench":
-        # bench/service.py's /plan request: two robots across the 128 x 128 site
-        store = _site_store((128, 128))
+        # bench/service.py's /plan request: two robots across the site grown to 128 x 128
+        store.update(
+            """PREFIX intero: <https://w3id.org/intero/ns#>
+            DELETE { ?m intero:rows ?r ; intero:cols ?c }
+            INSERT { ?m intero:rows 128 ; intero:cols 128 }
+            WHERE { ?m a intero:GridMap ; intero:rows ?r ; intero:cols ?c }"""
+        )
         specs = [
             RobotSpec("amr1", (5, 90), goal=(120, 20), radius_m=0.35, acceleration=1.0),
             RobotSpec("amr2", (120, 10), goal=(6, 100), radius_m=0.35, acceleration=1.0),
         ]
-    else:
-        from tests.planner.test_mapf_handover import ROBOTS, read_robots
-
-        store = _site_store(None)
-        specs = read_robots(ROBOTS)
-    problem = load_site_problem(store, RIVERSIDE + "riverside")
-    plan = plan_site_robots(
-        problem.passable,
-        specs,
-        resolution=problem.resolution,
-        task_space=problem.task_space,
-        speed_limit=problem.speed_limit,
-        arm_reach=problem.arm_reach,
-        options=PlanOptions(),
-    )
+    plan = plan_site_problem(load_site_problem(store, RIVERSIDE + "riverside"), specs)
     return {
         "order": plan.order,
         "makespan": plan.makespan,
