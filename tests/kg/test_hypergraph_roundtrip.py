@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kg import IRI, BNode, Literal, OxigraphStore, Triple
+from kg import IRI, BNode, Literal, OxigraphStore, Store, Triple
 from kg.gridmap import load_site_map
 from kg.hypergraph import (
     build_hypergraph,
@@ -224,3 +224,16 @@ def test_the_task_space_compiled_without_hypernetx_is_the_hypergraph_s(
         assert a.precondition_order == b.precondition_order and a.tasks
         for name in ("zone_ids", "zone_masks", "gate_table"):
             assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_both_backends_read_the_same_task_space(
+    any_store: Store, site_store: OxigraphStore
+) -> None:
+    for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
+        any_store.load(f)
+    for site in (None, S + "riverside", S + "map"):
+        got = hypergraph_triples(load_hypergraph(any_store, site=site))
+        want = hypergraph_triples(load_hypergraph(site_store, site=site))
+        # (Virtuoso writes doubles in its own lexical form: the same things, not the same text)
+        assert {t[:2] for t in got} == {t[:2] for t in want}, site
+        assert len(got) == len(want) > 100
