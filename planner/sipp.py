@@ -54,6 +54,7 @@ import bisect
 import logging
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -116,6 +117,17 @@ class MotionModel:
         """Cruise seconds from every cell to ``goal`` ignoring other robots (the heuristic)."""
         rows, cols = self.shape
         return kern.seconds_to(self.durations, _DR, _DC, rows, cols, self.cell(goal))
+
+    @cached_property
+    def start_from_rest(self) -> FloatArray:
+        """Per cell, the least seconds a start from rest there adds (through its slowest move
+        out; 0 without an acceleration or a move): part of the search's heuristic."""
+        if self.acceleration is None:
+            return np.zeros(self.free.size)
+        speeds = np.where(self.durations > 0, self.speeds, np.inf)
+        out: FloatArray = speeds.min(axis=1) / (2.0 * self.acceleration)
+        out[~np.isfinite(out)] = 0.0
+        return out
 
     def start_extra(self, speed: float) -> float:
         return 0.0 if self.acceleration is None else speed / (2.0 * self.acceleration)
@@ -427,9 +439,7 @@ class SippSearch:
         # into it), and for a robot at rest the start (through its cell's slowest move out)
         h_rest = h
         if m.acceleration is not None:
-            speeds = np.where(m.durations > 0, m.speeds, np.inf)
-            h_rest = speeds.min(axis=1) / (2.0 * m.acceleration)
-            h_rest[~np.isfinite(h_rest)] = 0.0
+            h_rest = m.start_from_rest.copy()
             if stop:
                 rows_, cols_ = m.shape
                 gr, gc = divmod(g, cols_)
