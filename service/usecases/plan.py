@@ -25,7 +25,7 @@ from ontology.errors import InputError
 from planner.knowledge import plan_path
 from planner.plan import KnowledgeState, MapRef, Plan
 from planner.site import PlanOptions, RobotSpec, SiteProblem, load_site_problem
-from planner.tasks import plan_site_robots
+from planner.tasks import plan_site_problem, plan_site_robots
 from planner.timing import timed_path
 from service.schemas.plan import PlanRequest
 
@@ -249,15 +249,7 @@ def _plan_robots(store: StoreFactory, req: PlanRequest) -> Plan:
     )
     if req.site is not None:
         problem = site_problem(store(), req.site)
-        result = plan_site_robots(
-            problem.passable,
-            specs,
-            resolution=problem.resolution,
-            task_space=problem.task_space,
-            speed_limit=problem.speed_limit,
-            options=options,
-            arm_reach=problem.arm_reach,
-        )
+        result = plan_site_problem(problem, specs, options=options)
         knowledge = KnowledgeState(used=True, store_state=store().state_token())
     else:
         result = plan_site_robots(~gm.blocked, specs, resolution=gm.resolution, options=options)
