@@ -200,6 +200,7 @@ _PREFER_VERBS = frozenset(
 )
 _PREFER_PHRASE = re.compile(
     r"\b(use|take|prefer\w*|stick(?:ing)? to|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
+    r"stay(?:ing)? on (?!(?:the )?(?:left|right))|"
     r"route|(?:better|best|quicker|safer|smoother)"
     r"(?: to go)? (?:via|through|by)|go (?:round |around )?(?:via|through|by)|(?:is|are) (?:better|"
     r"best|quicker|safer|smoother))\b"
@@ -208,7 +209,13 @@ _AVOID_PHRASE = re.compile(
     r"\b(avoid\w*|bypass\w*|stay(?:ing)? off|keep(?:ing)? off|stay(?:ing)? away from|"
     r"keep(?:ing)? away from|go(?:ing)? around|detour\w*|steer clear of|not through|never through|"
     r"don'?t use|do not use|don'?t take|do not take|not via|don'?t go (?:via|through)|"
-    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through)\b"
+    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through|give \w+ a miss|"
+    r"(?<!the )(?<!a )skip(?:ping)?(?= the | it\b| that\b)|"
+    r"(?:the )?long way round|"
+    # a motion forbidden along a route: "don't drive through X", "never cut across X"
+    r"(?:don'?t|do not|dont|never|not|no)\s+(?:\w+\s+)?(?:go(?:ing)?|driv\w*|cut\w*|head\w*|"
+    r"travel\w*|run\w*|pass\w*|cross\w*|rout\w*)\s+(?:through|thru|across|down|along|via|over|"
+    r"past|up|round|around|by|on))\b"
 )
 _KEEP_OUT = re.compile(
     r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
@@ -224,7 +231,8 @@ _SEQ_STRONG = re.compile(
     r"let (?:\w+ ){1,3}(?:through|by|past)(?: first)?|"
     r"give (?:\w+ ){1,2}(?:a minute|a min|a sec|a second|a moment|time) to|"
     r"go(?:es)? first|only (?:after|once|when)|not before|first\b.+\bthen|"
-    r"to finish\b.+\bfirst|finish(?:es|ed)? first)\b"
+    r"to finish\b.+\bfirst|finish(?:es|ed)? first|"
+    r"let (?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s?)\b"
 )
 # A robot in the way: "handover area occupied by robot 2, wait", "agv 1 still on the lane, hold".
 _NOT_YET = re.compile(
@@ -233,6 +241,84 @@ _NOT_YET = re.compile(
 )
 _OCCUPIED = re.compile(r"\b(occupied by|in use by|still (?:on|in|at|inside|blocking))\b")
 _OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s?\b")
+# An order to hold back, said on its own beside what another robot is doing ("amr1 is in the
+# workspace, hang back"; "don't go in while the panda is working"; "bot3 is unloading, go after").
+_HOLD_CMD = re.compile(
+    r"\b(wait\w*|hold(?:ing)?(?: on| off| back| up| fire| position| here| it)?|hang(?:ing)? "
+    r"(?:on|back|fire|about|off)|sit tight|stand ?by|stay put|stay here|pause|park up|"
+    r"(?:don'?t|do not|dont|can'?t|cannot|not) (?:go|move|enter|start|proceed|set off|head)\w*|"
+    r"(?:you|u|then) go(?: in)? after|go after (?:it|that|them|him|her)|your turn)\b"
+)
+# What another robot is doing, right after its name: in a place, at a task, moving through, or
+# holding the right to go first ("has priority", "needs the lane first").
+_BUSY = re.compile(
+    r"\s*(?:(?:is|'s|s|are|was)\s+(?:still\s+|currently\s+|now\s+|just\s+)?"
+    r"(?:\w+ing\b|mid[- ]?\w+|busy|in\b|on\b|at\b|inside|using|coming|first)|"
+    r"(?:still|currently) (?:in|on|at|inside|\w+ing)\b|"
+    r"(?:has|have|gets?|needs?|wants?)\s+(?:\w+\s+){0,3}(?:priority|first)\b)"
+)
+_OBJECT_THERE = (
+    r"\b(?:is|are|'s|s|gets?|has been|have been|been) (?:at|in|on|here|there|down|in place)\b"
+)
+# A state a place or an object must reach first: "workspace must be empty before entry", "the
+# glass has to arrive at the workspace first".
+_REQUIRED_FIRST = re.compile(
+    r"\b(?:must|has to|have to|needs? to|should|got to|gotta) (?:be )?(?:\w+ )?"
+    r"(?:free|empty|clear|vacant|cleared|emptied|done|finished|complete|arrived?|delivered|"
+    r"unloaded|dropped|there|here|in place)\b(?=.*\b(?:before|b4|first|then|prior)\b)"
+)
+_PREFER_OUTSIDE = re.compile(
+    r"\b(use|take|stick(?:ing)? to|keep(?:ing)? to|follow|go (?:via|by|through))\b"
+)
+# A route said to be in the way now: "market lane's jammed", "EP blocked by the delivery".
+_OBSTRUCTED = re.compile(
+    r"\s*(?:(?:is|'s|s|are|was|got|gets)\s+)?(?:\w+\s+)?(?:completely\s+|totally\s+|all\s+)?"
+    r"(blocked|jammed|rammed|chock\w*|congested|clogged|obstructed|full|packed|heaving|busy|"
+    r"gridlocked|backed up|choked|snarled)\b"
+)
+_GO_OTHER_WAY = re.compile(
+    r"\b(go(?:ing)? (?:round|around)|(?:another|other|different) (?:way|route)|detour\w*|"
+    r"divert\w*|re-?rout\w*|find a way round|use the other)\b"
+)
+_AVOID_IT = re.compile(
+    r"\b(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
+    r"steer clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b"
+)
+# Moving through a place rather than out of it: the place is a way to clear, whatever its kind
+# ("wait till robot 1 has passed the ramp").
+_TRANSIT = re.compile(
+    r"\b(pass(?:es|ed|ing)?|past|through|thru|cross(?:es|ed|ing)?|go(?:es)? first)\b"
+)
+_LET_ROBOT = re.compile(r"\s*\w+")
+_TASK_VERBS = frozenset(
+    {
+        "unload",
+        "load",
+        "work",
+        "pick",
+        "deliver",
+        "lift",
+        "charge",
+        "hand",
+        "place",
+        "drop",
+        "weld",
+        "clean",
+        "offload",
+        "stack",
+        "sort",
+        "scan",
+        "inspect",
+        "survey",
+        "fill",
+        "tip",
+        "restock",
+        "transfer",
+        "grab",
+        "assemble",
+        "install",
+    }
+)
 _SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
     r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|gets? out|move[sd]? out|cross\w*|"
@@ -855,6 +941,7 @@ class RationaleExtractor:
                     )
                 )
             facts.extend(self._sequence_facts(doc, sent, sent_mentions, ctx))
+            facts = self._preference_contrasts(doc, sent, sent_places, facts, ctx)
             until = _until_time(sent.text)
             if until is not None:
                 facts = [
@@ -1317,6 +1404,104 @@ class RationaleExtractor:
             )
         return out
 
+    def _preference_contrasts(
+        self, doc: Any, sent: Any, places: list[Mention], facts: list[Fact], ctx: Context
+    ) -> list[Fact]:
+        """Preferences a sentence states by contrast, beside its clauses' own ones:
+
+        - the other term of a comparison: "prefer A over B", "A rather than / instead of B",
+          "A is quicker than B" (B gets the opposite of A's value; in "A is quicker than B" A is
+          the preferred one);
+        - a route stated obstructed beside an order to go another way: "take A, B is jammed",
+          "B is chocka, go round" (B avoided; "closed" is a no-entry rule, not a preference);
+        - a pronoun for the sentence's place: "forklifts in the yard, avoid it";
+        and none where the preference word is a typed rule's ("the preferred lane").
+        """
+        lo, hi = sent.start_char, sent.end_char
+        here = [f for f in facts if lo <= f.span[0] < hi]
+        stext = sent.text.lower()
+        rules = [
+            f for f in here if f.category == "traffic_rule" and f.object == INTERO.PreferredLane
+        ]
+        out = list(facts)
+        if rules:
+            # "use the east pathway, it's the preferred lane": the rule says it
+            ruled = {r.subject for r in rules}
+            # a preference word inside the rule's words ("the preferred lane for robots heading
+            # to quay 3") is the rule's, not a preference for the place after it
+            own_verb = _PREFER_OUTSIDE.search(_RULE_TYPES[1][1].sub(" ", stext))
+            out = [
+                f
+                for f in out
+                if not (
+                    f.category == "path_preference"
+                    and lo <= f.span[0] < hi
+                    and (f.subject in ruled or own_verb is None)
+                )
+            ]
+        prefs = [f for f in out if f.category == "path_preference" and lo <= f.span[0] < hi]
+        said = {f.subject for f in prefs}
+        new: list[Fact] = []
+
+        def add(m: Mention, value: bool, evidence: str) -> None:
+            subject, zlabel, from_text = self._subject(doc, m, ctx)
+            if subject is None or subject in said:
+                return
+            said.add(subject)
+            new.append(
+                Fact(
+                    category="path_preference",
+                    subject=subject,
+                    predicate=INTERO.preferred,
+                    object=None,
+                    value=value,
+                    confidence=0.7,
+                    span=(doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1])),
+                    zone_label=zlabel,
+                    subject_from_text=from_text,
+                    evidence=evidence,
+                )
+            )
+
+        # comparisons: the place right after "over" / "than" / "instead of" / "rather than"
+        for m in places:
+            before = doc.text[max(lo, doc[m.start].idx - 20) : doc[m.start].idx].lower()
+            cmp = re.search(r"\b(over|than|instead of|rather than)\s+(?:the\s+|a\s+)?$", before)
+            if cmp is None:
+                continue
+            if re.search(r"\b(?:better|quicker|faster|safer|smoother|easier)\s+than\s", before):
+                # "A is quicker than B": A is the preferred one, whatever the clause rules said
+                first = next((p for p in places if p.start < m.start), None)
+                if first is not None:
+                    out = [
+                        f
+                        for f in out
+                        if not (f.category == "path_preference" and lo <= f.span[0] < hi)
+                    ]
+                    said = set()
+                    add(first, True, "better than")
+                add(m, False, cmp.group(0))
+                continue
+            if cmp.group(1) == "over" and not re.search(r"\bprefer", stext):
+                continue  # "loads over the lane": a place, not a comparison
+            values = [f.value for f in prefs if f.subject != self._subject(doc, m, ctx)[0]]
+            if values or cmp.group(1) in ("rather than", "instead of"):
+                add(m, not (values[0] if values else True), cmp.group(0))
+        # obstructed routes beside an order to go another way
+        go_other = bool(prefs) or bool(_GO_OTHER_WAY.search(stext))
+        if go_other:
+            for m in places:
+                tail = doc.text[doc[m.end - 1].idx + len(doc[m.end - 1]) : hi].lower()
+                tail = re.split(r"[,;:]| but | so ", tail + " ", maxsplit=1)[0]
+                if _OBSTRUCTED.match(tail):
+                    add(m, False, _OBSTRUCTED.match(tail).group(0).strip())  # type: ignore[union-attr]
+        # "avoid it", "go round it": the place the sentence named before the pronoun
+        for a in _AVOID_IT.finditer(stext):
+            prior = [m for m in places if doc[m.start].idx - lo < a.start()]
+            if prior and not any(f.value is False for f in prefs if f.subject == prior[-1].iri):
+                add(prior[-1], False, a.group(0))
+        return out + new
+
     def _cue_conditions(
         self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
     ) -> list[Fact]:
@@ -1542,10 +1727,18 @@ class RationaleExtractor:
                 None,
             )
         cue = strong or weak
+        busy_robot: Mention | None = None
+        if cue is None:
+            found = self._busy_cue(doc, sent, stext, mentions, ctx)
+            if found is not None:
+                cue, busy_robot = found
+        if cue is None:
+            cue = _REQUIRED_FIRST.search(stext)
         if cue is None and (
             robots_here
             or any(m.kind in ("object", "task") for m in mentions)
             or _GENERIC_OBJECT.search(stext)
+            or _TASK_NOUN.search(stext)
         ):
             cue = _NOT_YET.search(stext)  # "tiles aren't at the workspace yet": waiting for them
         if cue is None:
@@ -1563,7 +1756,9 @@ class RationaleExtractor:
         # "v1 must wait for v2": the first robot named before the cue is the one that waits
         before_cue = [r for r in others if doc[r.start].idx < cue_char]
         after_cue = [r for r in others if doc[r.start].idx >= cue_char]
-        if before_cue and after_cue:
+        if busy_robot is not None:
+            others = [busy_robot]
+        elif before_cue and after_cue:
             waiting = before_cue[0]
             others = after_cue
         zones = [m for m in mentions if m.kind in PLACE_KINDS]
@@ -1574,7 +1769,18 @@ class RationaleExtractor:
         kind: str
         pre: Precondition
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
-        if cue.re is _OCCUPIED:
+        if cue.re in (_BUSY, _LET_ROBOT):
+            kind = self._busy_kind(sent, cue)
+            tn = _TASK_NOUN.search(after)
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                task_label=(tn.group(0) if tn else None) if kind == "TaskCompleted" else None,
+                cleared_by=self._robot_iri(others[0]) if others else None,
+                cue=cue.group(0).strip(),
+            )
+        elif cue.re is _OCCUPIED:
             kind = "PathwayClearedBy"
             pre = Precondition(
                 kind,
@@ -1684,7 +1890,14 @@ class RationaleExtractor:
                 cleared_by=self._robot_iri(others[0]) if others else None,
                 cue=cue.group(0),
             )
-        if pre.kind == "PathwayClearedBy" and zones and gates and not self._is_pathway(gates):
+        transit = _TRANSIT.search(stext[cue.start() :])
+        if (
+            pre.kind == "PathwayClearedBy"
+            and zones
+            and gates
+            and not self._is_pathway(gates)
+            and transit is None
+        ):
             # leaving a zone that is no pathway frees it: the zone is the workspace to wait for
             pre = Precondition(
                 "WorkspaceFree",
@@ -1709,6 +1922,51 @@ class RationaleExtractor:
                 evidence=cue.group(0),
             )
         ]
+
+    def _busy_cue(
+        self, doc: Any, sent: Any, stext: str, mentions: list[Mention], ctx: Context
+    ) -> tuple[re.Match[str], Mention] | None:
+        """Another robot's state beside an order to hold back ("amr1 is in the workspace, hang
+        back", "don't go in while the panda is working"), or "let <robot> <verb>": the match of
+        the state (from right after the robot's name) and the robot."""
+        own = (ctx.robot_id or "").lower()
+        hold = _HOLD_CMD.search(stext)
+        for r in mentions:
+            if r.kind != "robot" or (r.robot_id or r.text).lower() == own:
+                continue
+            last = doc[r.end - 1]
+            pos = last.idx + len(last) - sent.start_char
+            head = stext[: doc[r.start].idx - sent.start_char]
+            if re.search(r"\blet (?:the )?$", head):
+                nxt = doc[r.end] if r.end < sent.end else None
+                if nxt is not None and (nxt.pos_ in ("VERB", "ADV", "ADP") or nxt.lower_ == "go"):
+                    let = _LET_ROBOT.match(stext, pos)
+                    if let is not None:
+                        return let, r
+            busy = _BUSY.match(stext, pos)
+            if busy is None or hold is None or busy.start() <= hold.start() < busy.end():
+                continue
+            return busy, r
+        return None
+
+    def _busy_kind(self, sent: Any, cue: re.Match[str]) -> str:
+        """What a robot's stated state makes the waiting robot wait for: its way clear (moving
+        through, out of, past), its task done (a task verb or noun, "mid-", "busy"), else the
+        place it is in (a pathway, or a workspace: see the caller's zone check)."""
+        stext = sent.text.lower()
+        state = re.split(r"[,;:]| but | so | then ", stext[cue.start() :] + " ", maxsplit=1)[0]
+        lo, hi = sent.start_char + cue.start(), sent.start_char + cue.start() + len(state)
+        lemmas = {t.lemma_.lower() for t in sent if lo <= t.idx < hi}
+        lemmas |= {w[:-3] for w in re.findall(r"\b\w+ing\b", state)}
+        if _PATHWAY_VERBS.search(state) or lemmas & {"come", "move", "drive", "reverse", "back"}:
+            return "PathwayClearedBy"
+        if (
+            _TASK_NOUN.search(state)
+            or lemmas & _TASK_VERBS
+            or re.search(r"\b(mid[- ]?\w*|busy|finish\w*|complet\w*|done)\b", state)
+        ):
+            return "TaskCompleted"
+        return "PathwayClearedBy"
 
     def _object_awaited(self, stext: str, others: list[Mention], doc: Any, sent_start: int) -> bool:
         """Whether the cue awaits an object named before any robot: "waiting on the pallet to
@@ -1740,6 +1998,11 @@ class RationaleExtractor:
         if not rest:
             return word == "then"
         nxt = rest[0]
+        content = next((t for t in rest if t.pos_ != "DET"), nxt)
+        if word in ("before", "b4", "after", "until", "till", "untill", "til") and (
+            content.lower_ in _TIME_WORDS or content.like_num
+        ):
+            return False  # "after the break", "before lunch", "until 5": a time, not a task
         ments_after = [
             m for m in mentions if doc[m.start].idx >= char and doc[m.start].idx - char < 40
         ]
@@ -1780,9 +2043,10 @@ class RationaleExtractor:
             or _OBJECT_VERBS.search(rest_text)
         ):
             return True
+        # "until the crate is on quay 3": an object's arrival somewhere
         return bool(
             _GENERIC_OBJECT.match(" ".join(t.lower_ for t in rest[1:3]))
-            and _OBJECT_VERBS.search(sent.text.lower())
+            and (_OBJECT_VERBS.search(sent.text.lower()) or re.search(_OBJECT_THERE, rest_text))
         )
 
     def _robot_iri(self, m: Mention) -> str:
