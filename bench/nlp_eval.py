@@ -53,10 +53,11 @@ from nlp.language import DEFAULT_SPACY_MODELS, load_language  # noqa: E402
 from nlp.lexicon import Lexicon, load_lexicon  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
-CELL_ORDER = {"dev2": "x-y"}  # how each set writes a cell: (row, col) unless named here
+CELL_ORDER = {"dev2": "x-y", "dev3": "x-y"}  # how each set writes a cell: (row, col) unless named here
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
+    "dev3": ROOT / "tests" / "data" / "rationale_blind_dev3.jsonl",  # cells as (x, y)
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -302,7 +303,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
         )
         for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
             print(place_line(name, sc))
-        if args.errors and split in ("dev", "dev2"):
+        if args.errors and split in ("dev", "dev2", "dev3"):
             for gid, text, missed, extra in s_ours.errors:
                 print(f"\n{gid}: {text}")
                 for m in missed:
@@ -323,7 +324,7 @@ def timed(fn: object, runs: int) -> tuple[list[list[Fact]], float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--split", choices=("all", "dev", "dev2", "heldout"), default="all")
+    parser.add_argument("--split", choices=("all", "dev", "dev2", "dev3", "heldout"), default="all")
     parser.add_argument("--errors", action="store_true", help="list the sentences with errors")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--model", action="append", help="spaCy model (repeatable)")
