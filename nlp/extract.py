@@ -80,6 +80,8 @@ _CUE_WORDS = (
     "running",
     "everywhere",
     "excavation",
+    "across",
+    "before",
     "cables",
     "pothole",
     "potholes",
@@ -199,7 +201,10 @@ _PREFER_VERBS = frozenset(
     {"use", "take", "prefer", "stick", "follow", "route", "go", "travel", "drive", "head", "run"}
 )
 _PREFER_PHRASE = re.compile(
-    r"\b(use|take|prefer\w*|stick(?:ing)? to|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
+    r"\b(use|take(?! (?:it|them|this|that|these|those|(?:the |a )?\w+) to\b)|prefer\w*|try|"
+    r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
+    r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
+    r"stick(?:ing)? to|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
     r"stay(?:ing)? on (?!(?:the )?(?:left|right))|"
     r"route|(?:better|best|quicker|safer|smoother)"
     r"(?: to go)? (?:via|through|by)|go (?:round |around )?(?:via|through|by)|(?:is|are) (?:better|"
@@ -213,9 +218,11 @@ _AVOID_PHRASE = re.compile(
     r"(?<!the )(?<!a )skip(?:ping)?(?= the | it\b| that\b)|"
     r"(?:the )?long way round|"
     # a motion forbidden along a route: "don't drive through X", "never cut across X"
-    r"(?:don'?t|do not|dont|never|not|no)\s+(?:\w+\s+)?(?:go(?:ing)?|driv\w*|cut\w*|head\w*|"
+    r"(?:don'?t|do not|dont|never|not)\s+(?:\w+\s+)?(?:go(?:ing)?|driv\w*|cut\w*|head\w*|"
     r"travel\w*|run\w*|pass\w*|cross\w*|rout\w*)\s+(?:through|thru|across|down|along|via|over|"
-    r"past|up|round|around|by|on))\b"
+    r"past|up|round|around|by)|"
+    r"stop (?:using|sending|taking|going|driving|routing|cutting|running)|"
+    r"keep(?:ing)? clear of|stay(?:ing)? clear of)\b"
 )
 _KEEP_OUT = re.compile(
     r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
@@ -281,8 +288,23 @@ _GO_OTHER_WAY = re.compile(
     r"divert\w*|re-?rout\w*|find a way round|use the other)\b"
 )
 _AVOID_IT = re.compile(
-    r"\b(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
-    r"steer clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b"
+    r"\b(?:(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
+    r"steer clear of|keep clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b|"
+    r"give (?:it|that|them) a miss|keep (?:it|them|em) (?:off|out of|away from) (?:it|there)|"
+    r"(?:keep|stay) (?:off|away|clear)(?=\s*(?:[,.;!]|$|and\b|or\b)))"
+)
+_PREFER_IT = re.compile(
+    r"\b(?:(?:use|take|try|follow|favou?r)\s+(?:it|that one|this one|that way|this way)|"
+    r"go (?:that|this) way)(?=\s*(?:[,.;!]|$|and\b|then\b|instead|today|now|again|please|pls|"
+    r"always|from now|for now))"
+)
+# Words that tell one place from another of its kind ("the north one", "the other one").
+_WHICH_ONE = frozenset(
+    {
+        *("north", "south", "east", "west", "northern", "southern", "eastern", "western"),
+        *("left", "right", "upper", "lower", "top", "bottom", "other", "first", "second"),
+        *("near", "far", "front", "back", "old", "new", "inner", "outer", "middle", "third"),
+    }
 )
 # Moving through a place rather than out of it: the place is a way to clear, whatever its kind
 # ("wait till robot 1 has passed the ramp").
@@ -1039,9 +1061,10 @@ class RationaleExtractor:
                 continue
             words = doc[start:end].text
             if root.lower_ == "one" and start < root.i:
-                # "the south track, the north one is closed": the north track
+                # "the south track, the north one is closed": the north track ("the preferred
+                # one" distinguishes no place: a word of which one is needed)
                 before = [m for m in out if m.kind in PLACE_KINDS and m.end <= start]
-                if not before:
+                if not before or not any(t.lower_ in _WHICH_ONE for t in doc[start : root.i]):
                     continue
                 noun = doc[before[-1].start : before[-1].end].root.text
                 words = f"{doc[start : root.i].text} {noun}"
@@ -1326,6 +1349,14 @@ class RationaleExtractor:
         places = [m for m in clause.mentions if m.kind in PLACE_KINDS]
         if places and not seq_clause:
             avoid = _AVOID_PHRASE.search(ctext)
+            if (
+                avoid is not None
+                and re.search(r"clear of|away from", avoid.group(0))
+                and any(
+                    q.kind == "length" and c_start_char <= q.start < c_end_char for q in quantities
+                )
+            ):
+                avoid = None  # "keep clear of the crane by 3 m": a margin, not a way to avoid
             prefer = _PREFER_PHRASE.search(ctext)
             negated_verb = self._negated_verb(doc, clause)
             if avoid or prefer:
@@ -1466,7 +1497,9 @@ class RationaleExtractor:
         # comparisons: the place right after "over" / "than" / "instead of" / "rather than"
         for m in places:
             before = doc.text[max(lo, doc[m.start].idx - 20) : doc[m.start].idx].lower()
-            cmp = re.search(r"\b(over|than|instead of|rather than)\s+(?:the\s+|a\s+)?$", before)
+            cmp = re.search(
+                r"\b(over|than|instead of|rather than|not|never)\s+(?:the\s+|a\s+)?$", before
+            )
             if cmp is None:
                 continue
             if re.search(r"\b(?:better|quicker|faster|safer|smoother|easier)\s+than\s", before):
@@ -1482,6 +1515,8 @@ class RationaleExtractor:
                     add(first, True, "better than")
                 add(m, False, cmp.group(0))
                 continue
+            if cmp.group(1) in ("not", "never") and not re.search(r",\s*(?:but\s+)?not", before):
+                continue  # "A, not B" contrasts; "not the X" elsewhere is the clause's business
             if cmp.group(1) == "over" and not re.search(r"\bprefer", stext):
                 continue  # "loads over the lane": a place, not a comparison
             values = [f.value for f in prefs if f.subject != self._subject(doc, m, ctx)[0]]
@@ -1495,11 +1530,12 @@ class RationaleExtractor:
                 tail = re.split(r"[,;:]| but | so ", tail + " ", maxsplit=1)[0]
                 if _OBSTRUCTED.match(tail):
                     add(m, False, _OBSTRUCTED.match(tail).group(0).strip())  # type: ignore[union-attr]
-        # "avoid it", "go round it": the place the sentence named before the pronoun
-        for a in _AVOID_IT.finditer(stext):
-            prior = [m for m in places if doc[m.start].idx - lo < a.start()]
-            if prior and not any(f.value is False for f in prefs if f.subject == prior[-1].iri):
-                add(prior[-1], False, a.group(0))
+        # "avoid it", "use it", "keep off": the place the sentence named before
+        for pattern, value in ((_AVOID_IT, False), (_PREFER_IT, True)):
+            for a in pattern.finditer(stext):
+                prior = [m for m in places if doc[m.start].idx - lo < a.start()]
+                if prior and not any(f.value is value for f in prefs if f.subject == prior[-1].iri):
+                    add(prior[-1], value, a.group(0))
         return out + new
 
     def _cue_conditions(
@@ -1768,6 +1804,7 @@ class RationaleExtractor:
         tasks = [m for m in mentions if m.kind == "task"]
         kind: str
         pre: Precondition
+        theme: Any = None
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
         if cue.re in (_BUSY, _LET_ROBOT):
             kind = self._busy_kind(sent, cue)
@@ -1789,10 +1826,22 @@ class RationaleExtractor:
                 cleared_by=self._robot_iri(others[0]) if others else None,
                 cue=cue.group(0),
             )
-        elif self._object_awaited(stext, others, doc, sent.start_char):
+        elif (
+            self._object_awaited(stext, others, doc, sent.start_char)
+            or (
+                theme := _arriving_thing(
+                    sent,
+                    mentions,
+                    sent.start_char if _ORDER_AFTER.search(cue.group(0)) else cue_char,
+                )
+            )
+            is not None
+        ):
             objects = objects or []
             kind = "ObjectAvailableAt"  # "waiting on the pallet to arrive before bot7 goes"
             g = _GENERIC_OBJECT.search(after) or _GENERIC_OBJECT.search(stext)
+            if not objects and theme is not None:
+                g = re.search(re.escape(theme.lower_), stext)
             pre = Precondition(
                 kind,
                 gates=gates,
@@ -2043,6 +2092,8 @@ class RationaleExtractor:
             or _OBJECT_VERBS.search(rest_text)
         ):
             return True
+        if _arriving_thing(sent, mentions, char) is not None:
+            return True  # "b4 the rebar's on the drop zone": an arrival awaited
         # "until the crate is on quay 3": an object's arrival somewhere
         return bool(
             _GENERIC_OBJECT.match(" ".join(t.lower_ for t in rest[1:3]))
@@ -2154,10 +2205,12 @@ class RationaleExtractor:
         return bool(
             re.search(
                 r"\b(use|take|prefer\w*|stick(?:ing)? to|keep(?:ing)? too?|via|through|follow|"
-                r"route|by)\b",
+                r"route|by|try|favou?r\w*|way to go|short ?cut|stay(?:ing)? on)\b",
                 ctext,
             )
-            or re.search(r"\b(better|best|quicker|faster|smoother|safer)\b", ctext)
+            or re.search(
+                r"\b(better|best|quicker|quickest|faster|fastest|shortest|smoother|safer)\b", ctext
+            )
         )
 
     # other
@@ -2271,6 +2324,90 @@ def _without(text: str, places: Sequence[Mention]) -> str:
     for m in places:
         text = text.replace(m.text.lower(), " ")
     return text
+
+
+# Cues that follow what must happen first ("nets need to be on berth 5 before you go").
+_ORDER_AFTER = re.compile(r"\b(before|b4|first|then|prior)\b")
+_ARRIVE = frozenset({"arrive", "land", "appear", "reach"})
+_ARRIVE_PRT = frozenset({"show", "turn", "come", "pull"})  # with "up" / "in"
+_PUT = frozenset(
+    {"deliver", "drop", "bring", "put", "place", "set", "stack", "leave", "tip", "offload"}
+)
+_NOT_A_THING = frozenset(
+    {
+        *("crew", "gang", "driver", "drivers", "worker", "workers", "people", "guys", "lads"),
+        *("truck", "trucks", "lorry", "lorries", "forklift", "forklifts", "van", "vehicle"),
+        *("delivery", "deliveries", "ship", "vessel", "boat", "crane", "dumper", "dumpers"),
+    }
+)
+
+
+def _arriving_thing(sent: Any, mentions: list[Mention], after_char: int) -> Any:
+    """The thing a waiting cue awaits the arrival of, by the parse: the subject of "arrive",
+    "show up", "turn up", of a passive "delivered" / "dropped", of "be" with a place ("the
+    rebar's on the drop zone", "nets need to be on berth five"), or the object of a robot's
+    "bring" / "deliver" ("wait for amr1 to bring the adhesive"), or "wait for the X at Y". Not a
+    robot, a place, a person or a vehicle (their arrival is traffic, or a task to finish)."""
+    taken = {
+        i
+        for m in mentions
+        if m.kind in (*PLACE_KINDS, "robot", "task")
+        for i in range(m.start, m.end)
+    }
+    places = {i for m in mentions if m.kind in PLACE_KINDS for i in range(m.start, m.end)}
+
+    def thing(tok: Any, *, moved: bool = False) -> bool:
+        # a place's name that gets delivered names a material ("once the gravel's delivered")
+        return bool(
+            tok.pos_ in ("NOUN", "PROPN")
+            and (tok.i not in taken or (moved and tok.i in places))
+            and tok.lower_ not in _NOT_A_THING
+            and tok.lower_ not in _TIME_WORDS
+            and tok.idx >= after_char
+        )
+
+    def located(verb: Any) -> bool:
+        doc = verb.doc
+        nxt = doc[verb.i + 1] if verb.i + 1 < len(doc) else None
+        if (
+            nxt is not None
+            and nxt.lower_ in ("on", "at", "in", "into", "onto")
+            and any(j in places for j in range(nxt.i + 1, min(len(doc), nxt.i + 5)))
+        ):
+            return True  # "the rebar's on the drop zone" (the parser may hang "on" elsewhere)
+        return any(
+            c.dep_ == "prep"
+            and c.lower_ in ("on", "at", "in", "into", "onto", "to")
+            and any(g.i in places for g in c.subtree)
+            for c in verb.children
+        ) or any(c.lower_ in ("here", "there") for c in verb.children)
+
+    for v in sent:
+        lemma = v.lemma_.lower()
+        subj = [c for c in v.children if c.dep_ in ("nsubj", "nsubjpass")]
+        if not subj and v.dep_ == "xcomp":
+            subj = [c for c in v.head.children if c.dep_ in ("nsubj", "nsubjpass")]
+        prt = {c.lower_ for c in v.children if c.dep_ == "prt"}
+        arrives = lemma in _ARRIVE or (lemma in _ARRIVE_PRT and prt & {"up", "in"})
+        passive = lemma in _PUT and (
+            v.tag_ == "VBN" or any(c.dep_ == "auxpass" for c in v.children)
+        )
+        is_there = lemma in ("be", "'s", "get") and located(v)
+        if arrives or passive or is_there:
+            for n in subj:
+                if thing(n, moved=not is_there):
+                    return n
+        if lemma in ("bring", "deliver", "drop", "fetch", "carry"):
+            for n in v.children:
+                if n.dep_ == "dobj" and thing(n):
+                    return n
+        if lemma in ("wait", "hold") or v.lower_.startswith("wait"):
+            for p in v.children:
+                if p.dep_ == "prep" and p.lower_ in ("for", "on"):
+                    for n in p.children:
+                        if n.dep_ == "pobj" and thing(n) and located(n):
+                            return n
+    return None
 
 
 def _gated(f: Fact) -> str:
