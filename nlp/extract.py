@@ -260,7 +260,7 @@ _HOLD_CMD = re.compile(
 # holding the right to go first ("has priority", "needs the lane first").
 _BUSY = re.compile(
     r"\s*(?:(?:is|'s|s|are|was)\s+(?:still\s+|currently\s+|now\s+|just\s+)?"
-    r"(?:\w+ing\b|mid[- ]?\w+|busy|in\b|on\b|at\b|inside|using|coming|first)|"
+    r"(?:\w+ing\b|mid[- ]?\w+|busy|(?:\w+ )?(?:in|on|at|inside)\b|there\b|using|coming|first)|"
     r"(?:still|currently) (?:in|on|at|inside|\w+ing)\b|"
     r"(?:has|have|gets?|needs?|wants?)\s+(?:\w+\s+){0,3}(?:priority|first)\b)"
 )
@@ -309,9 +309,26 @@ _WHICH_ONE = frozenset(
 # Moving through a place rather than out of it: the place is a way to clear, whatever its kind
 # ("wait till robot 1 has passed the ramp").
 _TRANSIT = re.compile(
-    r"\b(pass(?:es|ed|ing)?|past|through|thru|cross(?:es|ed|ing)?|go(?:es)? first)\b"
+    r"\b(pass(?:es|ed|ing)?|past|through|thru|cross(?:es|ed|ing)?|go(?:es)? first|off)\b"
 )
 _LET_ROBOT = re.compile(r"\s*\w+")
+# Another robot's right to go first, which needs no order to wait beside it ("bot3 first on
+# the pier road", "bot7 then you", "amr2 has right of way through the east pathway").
+_PRIORITY = re.compile(
+    r"\s*(?:first\b|then (?:you|u|me|us|amr\d|bot\d|agv\d)\b|goes first|"
+    r"(?:has|have|gets?|'s got) (?:the )?(?:priority|right of way|right-of-way)\b)"
+)
+# Someone else in a place, robot or person, that must be gone first.
+_ANYONE_ELSE = re.compile(
+    r"\b(?:no ?-?one else|nobody else|no other (?:bot|robot|amr|agv|vehicle)s?|"
+    r"while (?:an?other|the other|a second) (?:bot|robot|amr|agv|unit)(?:'s|s| is)?|"
+    r"(?:clear|free|empty) of (?:other |any )?(?:bots|robots|amrs|agvs))\b"
+)
+_PERSON_AWAITED = re.compile(
+    r"\s*(?:for|on|till|until)?\s*(?:the |a |an )?(?:\w+ )?(?:mechanic|fitter|electrician|"
+    r"engineer|foreman|supervisor|banksman|driver|manager|inspector|surveyor|sparky|sparkie|"
+    r"plumber|welder|crew|gang|team|guy|bloke|man|lads?|boss|someone|somebody)s?\b"
+)
 _TASK_VERBS = frozenset(
     {
         "unload",
@@ -343,7 +360,7 @@ _TASK_VERBS = frozenset(
 )
 _SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
-    r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|gets? out|move[sd]? out|cross\w*|"
+    r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|thru|gets? out|move[sd]? out|cross\w*|"
     r"go(?:es)? first|behind|out of|gone|past|drive[sn]? (?:by|past)|backs? out|reverse[sd]? out|"
     r"vacate\w*|comes? (?:out|down|off)|off the)\b"
 )
@@ -962,7 +979,10 @@ class RationaleExtractor:
                         doc, clauses, ci, clause, sent_places, ctx, quantities, used_q
                     )
                 )
-            facts.extend(self._sequence_facts(doc, sent, sent_mentions, ctx))
+            sequence = self._sequence_facts(doc, sent, sent_mentions, ctx)
+            if sequence:
+                facts = _explained_by_sequence(facts, doc, sent, sent_mentions)
+            facts.extend(sequence)
             facts = self._preference_contrasts(doc, sent, sent_places, facts, ctx)
             until = _until_time(sent.text)
             if until is not None:
@@ -1565,7 +1585,7 @@ class RationaleExtractor:
                         claims.append(("hazard", INTERO.LocalisationLoss, True, sensor.group(0)))
             if INTERO.WorkersPresent not in said:
                 nobody = _NOBODY.search(ctext)
-                if nobody is not None:
+                if nobody is not None and not ctext[nobody.end() :].startswith(" else"):
                     claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
             if not claims:
                 continue
@@ -1770,6 +1790,12 @@ class RationaleExtractor:
                 cue, busy_robot = found
         if cue is None:
             cue = _REQUIRED_FIRST.search(stext)
+        if (cue is None and _HOLD_CMD.search(stext)) or (cue is not None and cue.re is _SEQ_WEAK):
+            anyone = _ANYONE_ELSE.search(stext)
+            if anyone is not None and any(m.kind in PLACE_KINDS for m in mentions):
+                cue = anyone  # "don't go onto quay 3 while another bot's there"
+        elif cue is None and any(m.kind in PLACE_KINDS for m in mentions):
+            cue = _ANYONE_ELSE.search(stext)  # "no one else on q3 before you go in"
         if cue is None and (
             robots_here
             or any(m.kind in ("object", "task") for m in mentions)
@@ -1806,7 +1832,10 @@ class RationaleExtractor:
         pre: Precondition
         theme: Any = None
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
-        if cue.re in (_BUSY, _LET_ROBOT):
+        if cue.re is _ANYONE_ELSE:
+            kind = "WorkspaceFree"
+            pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
+        elif cue.re in (_BUSY, _LET_ROBOT, _PRIORITY):
             kind = self._busy_kind(sent, cue)
             tn = _TASK_NOUN.search(after)
             pre = Precondition(
@@ -1930,6 +1959,8 @@ class RationaleExtractor:
             label = (
                 tasks[0].text if tasks else (tn.group(0) if tn else _after_cue_phrase(stext, cue))
             )
+            if not (tasks or tn or others) and _PERSON_AWAITED.match(stext[cue.end() :]):
+                return []  # "waiting on a mechanic": a person to come, no task of the site's
             pre = Precondition(
                 kind,
                 gates=gates,
@@ -1988,10 +2019,19 @@ class RationaleExtractor:
             head = stext[: doc[r.start].idx - sent.start_char]
             if re.search(r"\blet (?:the )?$", head):
                 nxt = doc[r.end] if r.end < sent.end else None
-                if nxt is not None and (nxt.pos_ in ("VERB", "ADV", "ADP") or nxt.lower_ == "go"):
+                if nxt is not None and (nxt.pos_ not in ("NOUN", "PROPN") or nxt.lower_ == "go"):
                     let = _LET_ROBOT.match(stext, pos)
                     if let is not None:
                         return let, r
+            first = _PRIORITY.match(stext, pos)
+            if first is not None:
+                return first, r
+            # "bot9 is coming up the market lane, let it out first"
+            it = re.search(r"\blet (?:it|them|him|her) ", stext[pos:])
+            if it is not None:
+                let = _LET_ROBOT.match(stext, pos + it.end() - 1)
+                if let is not None:
+                    return let, r
             busy = _BUSY.match(stext, pos)
             if busy is None or hold is None or busy.start() <= hold.start() < busy.end():
                 continue
@@ -2007,8 +2047,14 @@ class RationaleExtractor:
         lo, hi = sent.start_char + cue.start(), sent.start_char + cue.start() + len(state)
         lemmas = {t.lemma_.lower() for t in sent if lo <= t.idx < hi}
         lemmas |= {w[:-3] for w in re.findall(r"\b\w+ing\b", state)}
+        if cue.re is _PRIORITY:
+            return "PathwayClearedBy"
         if _PATHWAY_VERBS.search(state) or lemmas & {"come", "move", "drive", "reverse", "back"}:
             return "PathwayClearedBy"
+        if re.search(r"\b(?:there|in there|in it|on it)\b", state) and not _DONE_WORDS.search(
+            state
+        ):
+            return "WorkspaceFree"  # "while bot9's charging there": the place is taken
         if (
             _TASK_NOUN.search(state)
             or lemmas & _TASK_VERBS
@@ -2397,7 +2443,10 @@ def _arriving_thing(sent: Any, mentions: list[Mention], after_char: int) -> Any:
             for n in subj:
                 if thing(n, moved=not is_there):
                     return n
-        if lemma in ("bring", "deliver", "drop", "fetch", "carry"):
+        robots = {i for m in mentions if m.kind == "robot" for i in range(m.start, m.end)}
+        if lemma in ("bring", "deliver", "drop", "fetch", "carry") and any(
+            c.dep_ == "nsubj" and c.i in robots for c in v.children
+        ):
             for n in v.children:
                 if n.dep_ == "dobj" and thing(n):
                     return n
@@ -2408,6 +2457,39 @@ def _arriving_thing(sent: Any, mentions: list[Mention], after_char: int) -> Any:
                         if n.dep_ == "pobj" and thing(n) and located(n):
                             return n
     return None
+
+
+def _explained_by_sequence(
+    facts: list[Fact], doc: Any, sent: Any, mentions: list[Mention]
+) -> list[Fact]:
+    """The sentence's facts without those its precondition explains: "don't enter berth 5
+    while bot9's charging there" forbids entry only for a while (no standing no-entry rule);
+    "amr2 has right of way through the east pathway" between robots orders them (no give-way
+    rule); "nobody else on q3" speaks of robots, not of workers."""
+    lo, hi = sent.start_char, sent.end_char
+    stext = sent.text.lower()
+    conditional = re.search(r"\b(while|until|till|til|once|before|b4)\b", stext)
+    robot_priority = any(
+        m.kind == "robot"
+        and re.match(
+            r"\s*(?:has|have|gets?|'s got) (?:the )?(?:priority|right of way)",
+            stext[doc[m.end - 1].idx + len(doc[m.end - 1]) - lo :],
+        )
+        for m in mentions
+    )
+    out = []
+    for f in facts:
+        if lo <= f.span[0] < hi:
+            if (
+                f.predicate == INTERO.keepOut
+                and conditional
+                and re.search(r"\b(?:don'?t|do not|dont|never) (?:enter|go in)", stext)
+            ):
+                continue
+            if f.object == INTERO.GiveWay and robot_priority:
+                continue
+        out.append(f)
+    return out
 
 
 def _gated(f: Fact) -> str:
