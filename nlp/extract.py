@@ -80,6 +80,7 @@ _CUE_WORDS = (
     "running",
     "everywhere",
     "excavation",
+    "expires",
     "across",
     "before",
     "cables",
@@ -701,8 +702,22 @@ _NOTE_CUES = re.compile(
     r"wednesday|thursday|friday|saturday|sunday|due|scheduled|expected|arriv\w+|"
     r"at \d{1,2}(?:[:.]\d{2})?\s*(?:am|pm)?|\d{1,2}:\d{2}|\d{1,2}\s*(?:am|pm)|around \d{1,2}|"
     r"\d+\s*%|battery|charger|broken|out of order|not working|(?:gets?|getting|being|is) "
-    r"(?:moved|swapped|replaced|emptied|collected|serviced)|drill|inspection)\b",
+    r"(?:moved|swapped|replaced|emptied|collected|serviced)|drill|inspection|"
+    # days and times of day people schedule by
+    r"mon|tues?|weds?|thurs?|fri|weekend|dusk|dawn|overnight|all week|this [ap]m|"
+    # permits and notices of the site's authorities
+    r"permits?|booked|booking|closes|opens|police|security|audit|survey\w*|"
+    # the state and upkeep of equipment
+    r"replaced|swapped|calibrat\w*|servic\w*|repaired|cracked|faulty|fault|sticking|"
+    r"broken down|puncture\w*|flat tyre|maintenance|mechanic|firmware|padlocked|locked up|"
+    r"expir\w*)\b",
     re.IGNORECASE,
+)
+# A clause about what is planned rather than what is: its conditions are not there yet ("concrete
+# pour booked for thurs", "new banksman on the yard from monday", "permit for the excavation").
+_SCHEDULED = re.compile(
+    r"\b(booked|scheduled|planned|due|from (?:mon|tue|wed|thu|fri|sat|sun)\w*|"
+    r"next (?:week|month)|will need|expir\w*)\b"
 )
 
 # Localisation stated as what a sensor does: a positioning word with a word of trouble ("lidar
@@ -996,6 +1011,13 @@ class RationaleExtractor:
             yield [t[2] for t in self._proposal_todo(doc, mentions, facts)]
             self._doc = doc  # other docs of the batch ran meanwhile
         facts.extend(self._proposals(doc, mentions, facts, ctx))
+        if (
+            facts
+            and self.keep_other
+            and _SCHEDULED.search(text.lower())
+            and all(f.category in ("terrain", "hazard") for f in facts)
+        ):
+            facts = []  # what is planned, not what is: a note, below
         if not facts and self.keep_other:
             facts.extend(self._other_facts(doc, mentions, ctx))
         facts = [
