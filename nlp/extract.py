@@ -319,6 +319,7 @@ _PRIORITY = re.compile(
     r"\s*(?:first\b|then (?:you|u|me|us|amr\d|bot\d|agv\d)\b|goes first|"
     r"(?:has|have|gets?|'s got) (?:the )?(?:priority|right of way|right-of-way)\b)"
 )
+_FORBIDDEN_MOTION = re.compile(r"(?:don'?t|do not|dont|never|not)\s")
 # Someone else in a place, robot or person, that must be gone first.
 _ANYONE_ELSE = re.compile(
     r"\b(?:no ?-?one else|nobody else|no other (?:bot|robot|amr|agv|vehicle)s?|"
@@ -717,7 +718,7 @@ _NOTE_CUES = re.compile(
 # pour booked for thurs", "new banksman on the yard from monday", "permit for the excavation").
 _SCHEDULED = re.compile(
     r"\b(booked|scheduled|planned|due|from (?:mon|tue|wed|thu|fri|sat|sun)\w*|"
-    r"next (?:week|month)|will need|expir\w*)\b"
+    r"next (?:week|month)|will need|expir\w*|runs? out (?:on|at|by|this|next))\b"
 )
 
 # Localisation stated as what a sensor does: a positioning word with a word of trouble ("lidar
@@ -1405,6 +1406,18 @@ class RationaleExtractor:
                 cue = avoid or prefer
                 assert cue is not None
                 target = _first_after(doc, places, clause, cue.end())
+                if (
+                    avoid is not None
+                    and _FORBIDDEN_MOTION.match(avoid.group(0))
+                    and target is not None
+                    and any(
+                        m.kind in ("terrain", "hazard")
+                        and doc[clause.start].idx + cue.end() <= doc[m.start].idx
+                        and m.start < target.start
+                        for m in clause.mentions
+                    )
+                ):
+                    target = None  # "don't drive over the wet concrete near X": the concrete
                 value = avoid is None and not negated_verb
                 if prefer and avoid is None and not self._prefer_verb_ok(doc, clause, target):
                     target = None
