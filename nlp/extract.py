@@ -181,6 +181,11 @@ _CLEARING = frozenset(
         "collected",
         "shifted",
         "isolated",
+        "washed",
+        "hosed",
+        "brushed",
+        "wiped",
+        "mopped",
     }
 )
 _SLOW_CUES = re.compile(
@@ -734,8 +739,8 @@ _POSITION_TROUBLE = re.compile(
     r"mess\w* up|playing up|acting up|not working|down|out)\b"
 )
 _POSITION_RECOVERY = re.compile(
-    r"\b(back|solid|restored|recovered|fine|good|ok|okay|stable|locked|returned|fixed|"
-    r"working again|sorted)\b"
+    r"\b(back|solid|restored|recovered|fine|good|great|perfect|spot on|ok|okay|stable|locked|"
+    r"returned|fixed|working again|sorted)\b"
 )
 # The robot not knowing where it is, without naming a sensor.
 _LOST_ITSELF = re.compile(
@@ -997,7 +1002,7 @@ class RationaleExtractor:
                 )
             sequence = self._sequence_facts(doc, sent, sent_mentions, ctx)
             if sequence:
-                facts = _explained_by_sequence(facts, doc, sent, sent_mentions)
+                facts = _explained_by_sequence(facts, sequence, doc, sent, sent_mentions)
             facts.extend(sequence)
             facts = self._preference_contrasts(doc, sent, sent_places, facts, ctx)
             until = _until_time(sent.text)
@@ -1324,9 +1329,13 @@ class RationaleExtractor:
                 )
             ):
                 continue  # "ruts from the dumper", "right side for trucks": no one there now
+            if _COVERED.search(doc.text[doc[clause.start].idx : doc[m.start].idx].lower()):
+                continue  # "steel plates over the trench": the trench is covered, not open
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             polarity = not self._negated(doc, clause, m)
+            if not polarity and _in_since_clause(root):
+                continue  # "rubble everywhere since the crew left": when, not a state now
             cat, predicate = condition_claim(m.kind, m.iri)
             span = (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1]))
             out.append(
@@ -1614,13 +1623,26 @@ class RationaleExtractor:
                     claims.append(("hazard", INTERO.LocalisationLoss, True, lost.group(0)))
                 elif sensor is not None:
                     rest = ctext[: sensor.start()] + " " + ctext[sensor.end() :]
-                    if _POSITION_RECOVERY.search(rest):
+                    if _POSITION_RECOVERY.search(rest) or re.search(
+                        r"\b(no more|no longer|not any ?more|any ?more|no (?:drop ?-?outs?|"
+                        r"problems?|issues?|trouble|jumps?))\b",
+                        rest,
+                    ):
                         claims.append(("hazard", INTERO.LocalisationLoss, False, sensor.group(0)))
                     elif _POSITION_TROUBLE.search(rest) or re.search(r"(n'?t|not|no)", rest):
                         claims.append(("hazard", INTERO.LocalisationLoss, True, sensor.group(0)))
             if INTERO.WorkersPresent not in said:
                 nobody = _NOBODY.search(ctext)
-                if nobody is not None and not ctext[nobody.end() :].startswith(" else"):
+                after = ctext[nobody.end() :] if nobody is not None else ""
+                moves = re.match(r"\s+(\w+)", after)
+                if (
+                    nobody is not None
+                    and not after.startswith(" else")
+                    and not (
+                        moves is not None
+                        and re.sub(r"(?:es|s)$", "", moves.group(1)) in _MOTION_LEMMAS
+                    )
+                ):
                     claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
             if not claims:
                 continue
@@ -2198,6 +2220,8 @@ class RationaleExtractor:
                     return True  # "crane not working": a phrase read around its negation
                 continue
             low = tok.lower_
+            if tok.dep_ == "neg" and tok.head.i in ent_idx and not self._negative_name(m):
+                return True  # "the road isn't flooded any more": the condition is negated
             if tok.i < m.start:
                 if low in _NEG_WORDS or tok.dep_ == "neg":
                     if (
@@ -2494,8 +2518,30 @@ def _arriving_thing(sent: Any, mentions: list[Mention], after_char: int) -> Any:
     return None
 
 
+# A covering laid over a condition: "road plates over the trench", "boards across the hole".
+_COVERED = re.compile(
+    r"\b(?:plates?|plated|covers?|covered|boards?|boarded|sheets?|mats?|lids?|decking)\b"
+    r"[^,;]{0,30}\b(?:over|across|on top of)\s+(?:the\s+|a\s+|an\s+)?(?:[\w-]+\s+){0,2}$"
+)
+_MOTION_LEMMAS = frozenset(
+    {"go", "walk", "pass", "enter", "stand", "drive", "cross", "come", "get", "step"}
+)
+
+
+def _in_since_clause(tok: Any) -> bool:
+    """Whether ``tok`` stands in a clause introduced by "since" (a time reference)."""
+    node = tok
+    for _ in range(6):
+        if any(c.dep_ == "mark" and c.lower_ == "since" for c in node.children):
+            return True
+        if node.head.i == node.i:
+            return False
+        node = node.head
+    return False
+
+
 def _explained_by_sequence(
-    facts: list[Fact], doc: Any, sent: Any, mentions: list[Mention]
+    facts: list[Fact], sequence: list[Fact], doc: Any, sent: Any, mentions: list[Mention]
 ) -> list[Fact]:
     """The sentence's facts without those its precondition explains: "don't enter berth 5
     while bot9's charging there" forbids entry only for a while (no standing no-entry rule);
@@ -2512,9 +2558,21 @@ def _explained_by_sequence(
         )
         for m in mentions
     )
+    awaited_work = any(
+        f.object in (INTERO.TaskCompleted, INTERO.ObjectAvailableAt) for f in sequence
+    )
+    labels = {
+        (f.precondition.object_label or "").lower()
+        for f in sequence
+        if f.precondition is not None and f.precondition.object_label
+    }
     out = []
     for f in facts:
         if lo <= f.span[0] < hi:
+            if awaited_work and f.object in (INTERO.VehicleTraffic, INTERO.WorkersPresent):
+                continue  # "lorry unloading at the weighbridge, wait till it's done"
+            if f.category == "terrain" and (f.evidence or "").lower() in labels:
+                continue  # "b4 the rebar's on the drop zone": the rebar awaited, no ground
             if (
                 f.predicate == INTERO.keepOut
                 and conditional
@@ -2615,7 +2673,9 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
     if low in ("over", "done", "finished", "stopped") and tok.i > clause.start:
         # "... until the pour is done": the condition itself is not what is done
         return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))
-    return False
+    # "avoid the lane till the mud's been scraped off": a clearing still to come
+    before = doc[clause.start : tok.i].text.lower()
+    return bool(re.search(r"\b(until|till|til|untill|before|b4|unless|once)\b", before))
 
 
 def _quantity_fact(
