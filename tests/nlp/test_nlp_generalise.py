@@ -286,3 +286,49 @@ def test_a_condition_planned_for_later_is_a_note_not_a_condition() -> None:
     facts = _facts("concrete pour scheduled for the ramp next week")
     assert [f.category for f in facts] == ["other"], facts
     assert facts[0].subject == SITE + "ramp"
+
+
+# --- conditions: scope of clearings and negations -------------------------------------------
+
+
+def _conditions(text: str, site: str = "riverside") -> set[tuple[str, bool]]:
+    return {
+        (str(f.object).rsplit("#", 1)[-1], f.polarity)
+        for f in _facts(text, site)
+        if f.category in ("terrain", "hazard", "localization")
+    }
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        # a clearing still to come leaves the condition there
+        ("stay off the ramp until the debris has been swept", {("Debris", True)}),
+        ("keep off the haul road till the mud is hosed off", {("Mud", True)}),
+        # a clearing that happened
+        ("the mud on the ramp was hosed off this morning", {("Mud", False)}),
+        # a negation of the condition word itself
+        ("the yard isn't flooded now", {("Puddle", False)}),
+        # localisation back
+        ("lidar fine on the haul road now, no more dropouts", {("LocalisationLoss", False)}),
+        # covered, so not open
+        ("boards laid over the pothole by the north gate", set()),
+        # "since" tells when: the crew leaving is no state of the place
+        ("loose gravel all over since the roofers left", {("LooseGravel", True)}),
+    ],
+)
+def test_conditions_within_the_scope_that_states_them(
+    text: str, expected: set[tuple[str, bool]]
+) -> None:
+    assert _conditions(text) == expected, text
+
+
+def test_nobody_doing_something_is_a_prohibition_not_an_absence() -> None:
+    assert ("WorkersPresent", False) not in _conditions("crane lifting, nobody walks under it")
+    assert ("WorkersPresent", False) in _conditions("nobody in the laydown yard now")
+
+
+def test_the_vehicle_doing_the_awaited_task_is_no_traffic_hazard() -> None:
+    facts = _facts("forklift stacking in the laydown yard, wait until it has finished")
+    assert [f.category for f in facts] == ["task_sequence"], facts
+    assert facts[0].object == INTERO.TaskCompleted
