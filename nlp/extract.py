@@ -418,17 +418,23 @@ _RULE_TYPES: tuple[tuple[str, re.Pattern[str]], ...] = (
     (
         "GiveWay",
         re.compile(
-            r"\b(give[sn]? way|giving way|yield(?:s|ing)?(?: to)?|right of way|give priority)\b"
+            r"\b(give[sn]? way|giving way|yield(?:s|ing)?(?: to)?|right of way|give priority|"
+            r"let (?:the |any )?(?:\w+ )?(?:trucks?|lorr(?:y|ies)|dumpers?|vehicles?|forklifts?|"
+            r"traffic|cars?|vans?|people|pedestrians|workers|stackers?|plant) "
+            r"(?:pass|go|through|by|past))\b"
         ),
     ),
     (
         "KeepLeft",
-        re.compile(r"\b((?:keep|stay|drive|hold|stick)(?: to)?(?: the)? left(?:-hand side)?)\b"),
+        re.compile(
+            r"\b((?:keep|stay|drive|hold|stick)(?: to| on)?(?: the)? left(?:-hand side)?)\b"
+        ),
     ),
     (
         "KeepRight",
         re.compile(
-            r"\b((?:keep|stay|drive|hold|stick)(?: to)?(?: the)? (?:right|rite)(?:-hand side)?)\b"
+            r"\b((?:keep|stay|drive|hold|stick)(?: to| on)?(?: the)? (?:right|rite)"
+            r"(?:-hand side)?)\b"
         ),
     ),
     (
@@ -1399,8 +1405,15 @@ class RationaleExtractor:
                             break
         # path preference
         places = [m for m in clause.mentions if m.kind in PLACE_KINDS]
-        if places and not seq_clause:
-            avoid = _AVOID_PHRASE.search(ctext)
+        then = re.search(r"\bthen\b(?!.*\bthen\b)", ctext) if seq_clause else None
+        pref_places = places
+        if then is not None:
+            # "wait till it's done then take customs lane": the part after "then" is a route
+            pref_places = [m for m in places if doc[m.start].idx - c_start_char >= then.end()]
+        if pref_places and (not seq_clause or then is not None):
+            # after "then" only (the same length, so offsets stay those of the clause)
+            ptext = " " * then.end() + ctext[then.end() :] if then is not None else ctext
+            avoid = _AVOID_PHRASE.search(ptext)
             if (
                 avoid is not None
                 and re.search(r"clear of|away from", avoid.group(0))
@@ -1409,12 +1422,12 @@ class RationaleExtractor:
                 )
             ):
                 avoid = None  # "keep clear of the crane by 3 m": a margin, not a way to avoid
-            prefer = _PREFER_PHRASE.search(ctext)
+            prefer = _PREFER_PHRASE.search(ptext)
             negated_verb = self._negated_verb(doc, clause)
             if avoid or prefer:
                 cue = avoid or prefer
                 assert cue is not None
-                target = _first_after(doc, places, clause, cue.end())
+                target = _first_after(doc, pref_places, clause, cue.end())
                 if (
                     avoid is not None
                     and _FORBIDDEN_MOTION.match(avoid.group(0))
@@ -1430,7 +1443,7 @@ class RationaleExtractor:
                 value = avoid is None and not negated_verb
                 if prefer and avoid is None and not self._prefer_verb_ok(doc, clause, target):
                     target = None
-                if target is not None and not _KEEP_OUT.search(ctext):
+                if target is not None and not _KEEP_OUT.search(ptext):
                     subject, zlabel, from_text = self._subject(doc, target, ctx)
                     out.append(
                         Fact(
@@ -1773,7 +1786,21 @@ class RationaleExtractor:
         """Speed limits written without a unit ("limit 0.3", "max 5"): m/s up to 3, else km/h;
         and a bare decimal ("pier road 0.6") when the text states no other limit."""
         out: list[Fact] = []
-        found = [*_SPEED_WORD_LIMIT.finditer(doc.text), *self._NUMBER_THEN_MAX.finditer(doc.text)]
+        # "quay 3 limit back up to 1.2": the 3 names the quay
+        named = [
+            (doc[x.start].idx, doc[x.end - 1].idx + len(doc[x.end - 1]))
+            for _, _, ms in clauses
+            for x in ms
+            if x.kind in ("zone", "obstacle")
+        ]
+        found = [
+            m
+            for m in (
+                *_SPEED_WORD_LIMIT.finditer(doc.text),
+                *self._NUMBER_THEN_MAX.finditer(doc.text),
+            )
+            if not any(a <= m.start("num") < b for a, b in named)
+        ]
         if (
             not found
             and not any(q.kind == "speed" for q in quantities)
@@ -1783,6 +1810,7 @@ class RationaleExtractor:
                 m
                 for m in _BARE_SPEED.finditer(doc.text)
                 if not any(q.start <= m.start() < q.end for q in quantities)
+                and not any(a <= m.start("num") < b for a, b in named)
             ]
         for m in found:
             start, end = m.start("num"), m.end("num")

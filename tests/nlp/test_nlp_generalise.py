@@ -332,3 +332,31 @@ def test_the_vehicle_doing_the_awaited_task_is_no_traffic_hazard() -> None:
     facts = _facts("forklift stacking in the laydown yard, wait until it has finished")
     assert [f.category for f in facts] == ["task_sequence"], facts
     assert facts[0].object == INTERO.TaskCompleted
+
+
+def test_a_route_after_then_in_a_sequence_is_a_preference() -> None:
+    facts = _facts("wait till amr2 has finished the delivery, then use the east lane")
+    assert {f.category for f in facts} == {"task_sequence", "path_preference"}, facts
+    (pref,) = [f for f in facts if f.category == "path_preference"]
+    assert pref.subject == SITE + "eastPathway" and pref.value is True
+
+
+@pytest.mark.parametrize(
+    ("text", "rule"),
+    [
+        ("let the lorries go by at the north gate", "GiveWay"),  # letting traffic pass
+        ("drive on the right through the laydown yard", "KeepRight"),
+    ],
+)
+def test_rules_in_other_words(text: str, rule: str) -> None:
+    rules = [f.object for f in _facts(text) if f.category == "traffic_rule"]
+    assert rules == [INTERO[rule]], (text, rules)
+
+
+def test_a_number_in_a_place_name_is_no_speed() -> None:
+    speeds = [
+        f.value
+        for f in _facts("berth 5 limit is now 0.8", "harbour")
+        if f.category == "speed_limit"
+    ]
+    assert speeds == [0.8], speeds
