@@ -1605,6 +1605,9 @@ class RationaleExtractor:
             for m in places:
                 tail = doc.text[doc[m.end - 1].idx + len(doc[m.end - 1]) : hi].lower()
                 tail = re.split(r"[,;:]| but | so ", tail + " ", maxsplit=1)[0]
+                lead = doc.text[max(lo, doc[m.start].idx - 12) : doc[m.start].idx].lower()
+                if re.search(r"\b(when|whenever|if|in case|unless)\s+(?:the\s+)?$", lead):
+                    continue  # "prefer the west lane when the east lane is busy": a condition
                 if _OBSTRUCTED.match(tail):
                     add(m, False, _OBSTRUCTED.match(tail).group(0).strip())  # type: ignore[union-attr]
         # "avoid it", "use it", "keep off": the place the sentence named before

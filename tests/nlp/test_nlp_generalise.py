@@ -360,3 +360,7 @@ def test_a_number_in_a_place_name_is_no_speed() -> None:
         if f.category == "speed_limit"
     ]
     assert speeds == [0.8], speeds
+
+
+def test_a_route_obstructed_only_sometimes_is_no_avoidance() -> None:
+    assert _preferences("use the haul road if the east lane is busy") == {"westPathway": True}
