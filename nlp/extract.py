@@ -735,7 +735,7 @@ _SCHEDULED = re.compile(
 # Localisation stated as what a sensor does: a positioning word with a word of trouble ("lidar
 # blinded by the dust", "scanner can't find the walls") or of recovery ("pose is solid again").
 _POSITIONING = re.compile(
-    r"\b(gps|gnss|rtk|lidar|lidars|laser|scanner|scanners|slam|locali[sz]\w*|"
+    r"\b(gps|gnss|rtk|lidar|lidars|laser|scanner|scanners|slam|amcl|locali[sz]\w*|"
     r"pose|position(?:ing)?|odom\w*|map match\w*|scan match\w*|nav(?:igation)?)\b"
 )
 _POSITION_TROUBLE = re.compile(
@@ -754,7 +754,12 @@ _LOST_ITSELF = re.compile(
     r"(?:know|sure|idea)? ?where (?:it|she|he|we) (?:is|are)|"
     r"thinks (?:it'?s|it is|its) (?:somewhere|elsewhere|some ?where else)|"
     r"(?:robot|bot|it)(?: is|'s|s)? (?:completely |totally )?lost\b(?! (?:time|the load))|"
-    r"lost (?:itself|its way|its bearings))"
+    r"(?:lost|los(?:es|ing)) (?:itself|its way|its bearings)|"
+    # a position fix, or the positioning signal, lost
+    r"(?:lost|los(?:es|ing)|no|can'?t get|cannot get|won'?t get|couldn'?t get|without|drops?) "
+    r"(?:the |its |a |any |her )?(?:gps |gnss |rtk )?fix\b|"
+    r"\bno (?:gps |gnss )?signal\b|\bsignal(?: is|'s)? (?:all over|lost|dropp\w*|weak|patchy|"
+    r"bad|poor|rubbish|useless|jumping))"
 )
 # Nobody at a place: the absence of workers ("nobody left in the yard", "no one on the lane").
 _NOBODY = re.compile(

@@ -364,3 +364,20 @@ def test_a_number_in_a_place_name_is_no_speed() -> None:
 
 def test_a_route_obstructed_only_sometimes_is_no_avoidance() -> None:
     assert _preferences("use the haul road if the east lane is busy") == {"westPathway": True}
+
+
+@pytest.mark.parametrize(
+    ("text", "site"),
+    [
+        ("keeps losing its fix next to the site office", "riverside"),
+        ("can't get a gps fix on the haul road", "riverside"),
+        ("amcl confused by the laydown yard", "riverside"),
+        ("no signal round the back of stack B", "harbour"),
+    ],
+)
+def test_localisation_lost_in_other_words(text: str, site: str) -> None:
+    assert ("LocalisationLoss", True) in _conditions(text, site), text
+
+
+def test_a_fix_of_the_ground_is_no_position_fix() -> None:
+    assert not [f for f in _facts("fix the pothole on the ramp") if f.category == "localization"]
