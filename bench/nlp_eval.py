@@ -1,6 +1,6 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
-    .venv/bin/python bench/nlp_eval.py [--split all|dev|heldout] [--errors] [--runs N]
+    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|heldout] [--errors] [--runs N]
         [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -12,8 +12,9 @@ The labelled set is ``tests/data/rationale_gold.jsonl``; zone names come from
 The blind set (``--set blind``) was written by people who saw only the category definitions and
 the two sites: its dev split is ``tests/data/rationale_blind_dev.jsonl``, its frozen held-out
 split ``bench/data/rationale_blind_heldout.jsonl`` (scored, never printed: ``--errors`` lists dev
-errors only). Besides P/R/F1 it reports how many matched facts are attached to the right place:
-the zone (by label), an unresolved place (its label shares a word with the gold words) or, with
+errors only); two more dev splits by other writers, ``rationale_blind_dev2.jsonl`` and
+``rationale_blind_dev3.jsonl``, give cells as (x, y). Besides P/R/F1 it reports how many matched
+facts are attached to the right place: the zone (by label), an unresolved place (its label shares a word with the gold words) or, with
 no place named, the zone holding the record's cell (else the cell's region). ``--no-model`` runs
 the rules alone (no sentence-embedding layer). ``--set speed`` times ingestion's way of reading
 (one record at a time) with the model on and off.
@@ -53,7 +54,8 @@ from nlp.language import DEFAULT_SPACY_MODELS, load_language  # noqa: E402
 from nlp.lexicon import Lexicon, load_lexicon  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
-CELL_ORDER = {"dev2": "x-y", "dev3": "x-y"}  # how each set writes a cell: (row, col) unless named here
+# how each set writes a cell: (row, col) unless named here
+CELL_ORDER = {"dev2": "x-y", "dev3": "x-y"}
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
