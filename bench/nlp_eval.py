@@ -14,10 +14,11 @@ the two sites: its dev split is ``tests/data/rationale_blind_dev.jsonl``, its fr
 split ``bench/data/rationale_blind_heldout.jsonl`` (scored, never printed: ``--errors`` lists dev
 errors only); two more dev splits by other writers, ``rationale_blind_dev2.jsonl`` and
 ``rationale_blind_dev3.jsonl``, give cells as (x, y). Besides P/R/F1 it reports how many matched
-facts are attached to the right place: the zone (by label), an unresolved place (its label shares a word with the gold words) or, with
-no place named, the zone holding the record's cell (else the cell's region). ``--no-model`` runs
-the rules alone (no sentence-embedding layer). ``--set speed`` times ingestion's way of reading
-(one record at a time) with the model on and off.
+facts are attached to the right place: the zone (by label), an unresolved place (its label
+shares a word with the gold words) or, with no place named, the zone holding the record's cell
+(else the cell's region). ``--no-model`` runs the rules alone (no sentence-embedding layer).
+``--set speed`` times ingestion's way of reading (one record at a time) with the model on and
+off.
 """
 
 from __future__ import annotations
