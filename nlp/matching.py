@@ -9,6 +9,7 @@ from __future__ import annotations
 __all__ = ["DomainMatcher", "Mention", "known_words"]
 
 import re
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -58,18 +59,40 @@ def _fuzzy_op(word: str) -> str | None:
     return None
 
 
+# Per language object (a matcher is rebuilt whenever the store's names change; what depends on
+# the model alone is computed once): its known words, and the lemma bag of each phrase.
+_KNOWN: weakref.WeakKeyDictionary[Any, frozenset[str]] = weakref.WeakKeyDictionary()
+_BAGS: weakref.WeakKeyDictionary[Any, dict[str, frozenset[str]]] = weakref.WeakKeyDictionary()
+
+
 def known_words(nlp: Any) -> frozenset[str]:
     """English words the model's lemmatizer knows (WordNet index): never fuzzy-matched."""
+    if nlp in _KNOWN:
+        return _KNOWN[nlp]
     try:
         tables = nlp.get_pipe("lemmatizer").lookups
         index = tables.get_table("lemma_index")
     except (KeyError, ValueError):
-        return frozenset()
-    return frozenset(w for key in index for w in index[key])
+        words: frozenset[str] = frozenset()
+    else:
+        words = frozenset(w for key in index for w in index[key])
+    _KNOWN[nlp] = words
+    return words
 
 
 _BAG_WINDOW = 5
 _BAG_STOP = frozenset({"the", "a", "an", "of", "on", "in", "to", "up", "down", "is", "are"})
+
+
+def _lemma_bags(nlp: Any, phrases: list[str]) -> list[frozenset[str]]:
+    """The bag of lemmas of each phrase (stop words and punctuation left out)."""
+    cached = _BAGS.setdefault(nlp, {})
+    todo = list(dict.fromkeys(p for p in phrases if p not in cached))
+    for phrase, d in zip(todo, nlp.pipe(todo), strict=True):
+        cached[phrase] = frozenset(
+            t.lemma_.lower() for t in d if t.lower_ not in _BAG_STOP and not t.is_punct
+        )
+    return [cached[p] for p in phrases]
 
 
 class DomainMatcher:
@@ -86,13 +109,9 @@ class DomainMatcher:
         self._bags: list[tuple[frozenset[str], LexEntry]] = []
         conditions = [e for e in lexicon.entries if e.kind in ("terrain", "hazard")]
         multi = [(e, p) for e in conditions for p in e.phrases if " " in p]
-        if multi:
-            for (e, _), d in zip(multi, nlp.pipe(p for _, p in multi), strict=True):
-                bag = frozenset(
-                    t.lemma_.lower() for t in d if t.lower_ not in _BAG_STOP and not t.is_punct
-                )
-                if len(bag) >= 2:
-                    self._bags.append((bag, e))
+        for (e, _), bag in zip(multi, _lemma_bags(nlp, [p for _, p in multi]), strict=True):
+            if len(bag) >= 2:
+                self._bags.append((bag, e))
         self._bag_words = frozenset(w for b, _ in self._bags for w in b)
         self._phrases = PhraseMatcher(nlp.vocab, attr="LOWER")
         self._fuzzy = Matcher(nlp.vocab)

@@ -23,6 +23,7 @@ __all__ = [
     "INTERVENTION_BASE",
     "PERSON_BASE",
     "PLACE_BASE",
+    "RecordToStore",
     "StoredRecord",
     "current_facts",
     "fact_quads",
@@ -35,6 +36,7 @@ __all__ = [
     "source_graph",
     "store_derived_facts",
     "store_extraction",
+    "store_extractions",
 ]
 
 import datetime as dt
@@ -42,14 +44,15 @@ import logging
 import re
 import unicodedata
 import urllib.parse
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, partial
 from pathlib import Path
 from typing import Any
 
-from kg import IRI, BNode, Literal, Quad, SelectResult, Store, literal
+from kg import IRI, BNode, Literal, Quad, SelectResult, Store, StoreError, literal
 from kg.knowledge import current_assertions
+from kg.terms import Term, n3
 from nlp.facts import CATEGORY_CLASS, Extraction, Fact
 from nlp.records import RationaleRecord
 from ontology.namespaces import GRAPH_MAPS, GRAPH_SOURCE, INTERO, PROV, RDF, RDFS, TIME, UNIT, XSD
@@ -263,15 +266,15 @@ def _contradicts(new: Fact, new_object: Any, old_polarity: bool, old_object: Any
     """
     if new.category in ("task_sequence", "other"):
         return False
-    same = old_object == new_object and old_polarity == new.polarity
-    if same:
+    same_object = _term_key(old_object) == _term_key(new_object)
+    if same_object and old_polarity == new.polarity:
         return False
     if new.predicate in _VALUED:
         return True  # a new limit, margin or preference replaces the old one
     if new.object is None and new.category == "terrain" and not new.polarity:
         # "dry now" (no object): the wet conditions are over
         return old_polarity and str(old_object) in incompatible_with(INTERO.DryGround)
-    if old_object == new_object:
+    if same_object:
         return old_polarity != new.polarity
     return (
         new.polarity
@@ -279,6 +282,24 @@ def _contradicts(new: Fact, new_object: Any, old_polarity: bool, old_object: Any
         and new.object is not None
         and str(old_object) in incompatible_with(new.object)
     )
+
+
+def _term_key(term: Any) -> Any:
+    """A term as its value, for comparing a term read from the store with one built here: the
+    store gives literals back in its canonical form (``"1"`` for ``"1.0"^^xsd:double``,
+    ``xsd:dateTime`` for ``xsd:dateTimeStamp``, ``xsd:string`` for a plain literal)."""
+    if not isinstance(term, Literal):
+        return term
+    if term.lang:
+        return ("lang", term.value, term.lang.lower())
+    value = term.to_python()
+    if isinstance(value, bool):
+        return ("bool", value)
+    if isinstance(value, int | float):
+        return ("number", float(value))
+    if isinstance(value, dt.datetime):
+        return ("time", value)
+    return ("text", term.value, term.datatype or XSD.string)
 
 
 @cache
@@ -318,6 +339,20 @@ def _to_dt(term: Any) -> dt.datetime | None:
     return None
 
 
+@dataclass(frozen=True, slots=True)
+class RecordToStore:
+    """One record for :func:`store_extractions`: its extraction, and where and for which robot.
+
+    ``extra_quads`` are written in the same transaction (the record's cell region).
+    """
+
+    record: RationaleRecord
+    extraction: Extraction
+    location: str | None = None
+    robot: str | None = None
+    extra_quads: tuple[Quad, ...] = ()
+
+
 def store_extraction(
     store: Store,
     record: RationaleRecord,
@@ -345,26 +380,96 @@ def store_extraction(
     The earlier version of the record (everything :func:`_stored_record_quads` finds) is removed
     and the new one added by one :meth:`kg.Store.replace`: when it fails, the earlier version is
     still there, whole. The contradiction check looks at the store as it will be, without the
-    earlier version.
+    earlier version (one query per fact; :func:`store_extractions` stores many records with one
+    query for all of them).
 
     Raises
     ------
     kg.StoreError
         When the store refuses a query or the write (the store is then unchanged).
     """
+    item = RecordToStore(record, extraction, location, robot, tuple(extra_quads))
+    earlier = _stored_record_quads(store, record_iri(record.record_id()))
+    lookup = partial(_facts_about, store)
+    stored, _ = _store_record(store, item, earlier=earlier, lookup=lookup, source=source, now=now)
+    return stored
+
+
+def store_extractions(
+    store: Store,
+    items: Sequence[RecordToStore],
+    *,
+    source: str,
+    now: dt.datetime | None = None,
+) -> list[StoredRecord]:
+    """Store ``items`` in order, each as :func:`store_extraction` stores it, with fewer queries.
+
+    Each record is still written in its own transaction (a failure leaves the records before it
+    stored and the failed one as it was), and each sees the store as the records before it left
+    it: the facts about every subject and predicate the records name, and which records are
+    stored already, are read in one query each up front and then kept up to date with what each
+    record writes (read again when something else wrote to the store in between, or when the
+    store cannot tell: :meth:`kg.Store.state_token` ``None``).
+
+    Raises
+    ------
+    kg.StoreError
+        When the store refuses a query or a write.
+    """
+    facts = _FactIndex(store)
+    facts.fetch([p for item in items for p in _pairs(item.extraction)])
+    known = _known_records(store, [record_iri(item.record.record_id()) for item in items])
+    token = store.state_token()
+    out: list[StoredRecord] = []
+    for item in items:
+        if token is None or store.state_token() != token:
+            facts.clear()  # written to by something else: read again what this record needs
+        facts.fetch(_pairs(item.extraction))
+        rec = record_iri(item.record.record_id())
+        earlier = _stored_record_quads(store, rec) if rec in known else []
+        stored, written = _store_record(
+            store, item, earlier=earlier, lookup=facts.rows, source=source, now=now
+        )
+        token = store.state_token()
+        facts.written(rec, removed=bool(earlier), added=written)
+        known.add(rec)
+        out.append(stored)
+    return out
+
+
+def _store_record(
+    store: Store,
+    item: RecordToStore,
+    *,
+    earlier: Sequence[Quad],
+    lookup: _Lookup,
+    source: str,
+    now: dt.datetime | None,
+) -> tuple[StoredRecord, list[Quad]]:
+    """Write one record (replacing ``earlier``, its stored version); returns what was written."""
+    record = item.record
     rec = record_iri(record.record_id())
-    earlier = _stored_record_quads(store, rec)
     # A record ingested again without a time keeps the time it was first stored with: the same
     # record gives the same quads, and no other record's validity moves.
     moment = record.time or _stored_time(earlier, rec) or now or dt.datetime.now(dt.UTC)
     graph = source_graph(source)
     rec, facts, quads = record_quads(
-        record, extraction, graph=graph, moment=moment, location=location, robot=robot
+        record,
+        item.extraction,
+        graph=graph,
+        moment=moment,
+        location=item.location,
+        robot=item.robot,
     )
-    extra = list(extra_quads)
-    quads += place_quads(facts, anchor=_anchor(extra, location), graph=graph)
-    closing, closed = _closing_quads(store, rec, facts, moment=moment, graph=graph, replacing=True)
-    removed, added = store.replace(earlier, [*extra, *quads, *closing])
+    extra = list(item.extra_quads)
+    quads += place_quads(facts, anchor=_anchor(extra, item.location), graph=graph)
+    closing, closed = _closing_quads(lookup, rec, facts, moment=moment, graph=graph, replacing=True)
+    written = [*extra, *quads, *closing]
+    if earlier or any(isinstance(q.subject, BNode) or isinstance(q.object, BNode) for q in written):
+        removed, added = store.replace(earlier, written)
+    else:
+        # Nothing to remove: an insert is one transaction too, without an update to parse.
+        removed, added = 0, store.insert(written)
     logger.info(
         "stored record %s: %d facts, %d closed, %d triples (%d of an earlier version replaced)",
         rec,
@@ -373,7 +478,7 @@ def store_extraction(
         added,
         removed,
     )
-    return StoredRecord(rec, graph, tuple(facts), tuple(closed), added)
+    return StoredRecord(rec, graph, tuple(facts), tuple(closed), added), written
 
 
 def _stored_time(quads: Sequence[Quad], rec: IRI) -> dt.datetime | None:
@@ -444,8 +549,221 @@ def _stored_record_quads(store: Store, rec: IRI) -> list[Quad]:
     return quads
 
 
+_Lookup = Callable[[IRI, IRI], list[dict[str, Any]]]
+"""The stored facts about a subject and predicate, as rows of ``facts_about.rq``."""
+_ROW_ORDER = ("fact", "g", "iv", "e", "end", "object", "polarity", "begin", "record")
+_CHUNK = 256  # VALUES rows per query
+
+
+def _facts_about(store: Store, subject: IRI, predicate: IRI) -> list[dict[str, Any]]:
+    rows = store.select(_query("facts_about.rq"), {"subject": subject, "predicate": predicate})
+    return list(rows.rows)
+
+
+def _row_order(row: dict[str, Any]) -> tuple[str, ...]:
+    # The store returns rows in no set order; the closing instants are numbered in this one.
+    return tuple(repr(_term_key(row.get(k))) for k in _ROW_ORDER)
+
+
+def _pairs(extraction: Extraction) -> list[tuple[IRI, IRI]]:
+    """The (subject, predicate) pairs whose stored facts :func:`_closing_quads` looks at."""
+    return [
+        (IRI(f.subject), IRI(f.predicate))
+        for f in extraction.facts
+        if f.category not in ("task_sequence", "other") and f.subject
+    ]
+
+
+def _with_values(query: str, variables: Sequence[str], rows: Iterable[Sequence[Term]]) -> str:
+    """``query`` with ``rows`` in its empty ``VALUES (?v ...) { }`` block, each term serialised
+    by :func:`kg.terms.n3` (no text can change the query).
+
+    Raises
+    ------
+    kg.StoreError
+        For a term :func:`kg.terms.n3` refuses.
+    """
+    head = "VALUES (" + " ".join(f"?{v}" for v in variables) + ")"
+    slot = head + " { }"
+    if slot not in query:
+        raise StoreError(f"the query has no empty {slot} block to fill")
+    try:
+        data = " ".join("(" + " ".join(n3(t) for t in row) + ")" for row in rows)
+    except ValueError as exc:
+        raise StoreError(str(exc)) from exc
+    return query.replace(slot, f"{head} {{ {data} }}", 1)
+
+
+def _known_records(store: Store, records: Sequence[IRI]) -> set[IRI]:
+    """Those of ``records`` that are stored (:func:`_stored_record_quads` has something to find)."""
+    todo = list(dict.fromkeys(records))
+    known: set[IRI] = set()
+    for k in range(0, len(todo), _CHUNK):
+        chunk = [(r,) for r in todo[k : k + _CHUNK]]
+        query = _with_values(_query("records_known.rq"), ["record"], chunk)
+        known.update(IRI(str(row["record"])) for row in store.select(query).rows)
+    return known
+
+
+def _about_record(q: Quad, rec: IRI) -> bool:
+    """Whether an earlier ingestion of ``rec`` wrote ``q`` (the filter of ``record_quads.rq``;
+    quads holding a blank node are never removed)."""
+    if isinstance(q.subject, BNode) or isinstance(q.object, BNode):
+        return False
+    prefix = f"{rec}/"
+    if q.subject == rec or q.subject.startswith(prefix):
+        return True
+    return isinstance(q.object, IRI) and (q.object == rec or q.object.startswith(prefix))
+
+
+_ANY = object()
+_FACT_PARTS = frozenset(
+    {
+        RDF.subject,
+        RDF.predicate,
+        RDF.type,
+        RDF.object,
+        INTERO.polarity,
+        INTERO.validDuring,
+        PROV.wasDerivedFrom,
+        TIME.hasBeginning,
+        TIME.hasEnd,
+        TIME.inXSDDateTimeStamp,
+    }
+)
+
+
+class _FactIndex:
+    """The quads ``facts_about.rq`` reads for some (subject, predicate) pairs: read from the store
+    in one query (``facts_about_many.rq``) and kept as each record written leaves the store, so
+    that the contradiction check of the next record is answered here as ``facts_about.rq`` would
+    answer it from the store.
+
+    The quads of a fact's own graph keep it; its object and the ends of its interval are read
+    over all graphs (as the query reads them), so they are kept with graph ``None``.
+    """
+
+    def __init__(self, store: Store) -> None:
+        self._store = store
+        self._pairs: set[tuple[str, str]] = set()
+        self._quads: set[Quad] = set()
+        self._objects: dict[tuple[Any, str], set[tuple[Any, IRI | None]]] = {}
+        self._facts: dict[Any, set[tuple[Any, IRI | None]]] = {}  # rdf:subject -> (fact, graph)
+
+    def clear(self) -> None:
+        self._pairs.clear()
+        self._quads.clear()
+        self._objects.clear()
+        self._facts.clear()
+
+    def fetch(self, pairs: Iterable[tuple[IRI, IRI]]) -> None:
+        """Read the stored facts about those of ``pairs`` not read yet.
+
+        Raises
+        ------
+        kg.StoreError
+            When the query fails.
+        """
+        todo = [p for p in dict.fromkeys(pairs) if p not in self._pairs]
+        for k in range(0, len(todo), _CHUNK):
+            chunk = todo[k : k + _CHUNK]
+            query = _with_values(_query("facts_about_many.rq"), ["subject", "predicate"], chunk)
+            for row in self._store.select(query).rows:
+                self._add_row(row)
+            self._pairs.update(chunk)
+
+    def _add_row(self, row: dict[str, Any]) -> None:
+        fact, g, iv, b = row["fact"], IRI(str(row["g"])), row["iv"], row["b"]
+        quads = [
+            Quad(fact, IRI(RDF.subject), row["subject"], g),
+            Quad(fact, IRI(RDF.predicate), row["predicate"], g),
+            Quad(fact, IRI(RDF.type), IRI(INTERO.Fact), g),
+            Quad(fact, IRI(INTERO.polarity), row["polarity"], g),
+            Quad(fact, IRI(INTERO.validDuring), iv, g),
+            Quad(fact, IRI(PROV.wasDerivedFrom), row["record"], g),
+            Quad(iv, IRI(TIME.hasBeginning), b, g),
+            Quad(b, IRI(TIME.inXSDDateTimeStamp), row["begin"], g),
+        ]
+        if row.get("object") is not None:
+            quads.append(Quad(fact, IRI(RDF.object), row["object"], None))
+        if row.get("e") is not None:
+            quads.append(Quad(iv, IRI(TIME.hasEnd), row["e"], None))
+            quads.append(Quad(row["e"], IRI(TIME.inXSDDateTimeStamp), row["end"], None))
+        for q in quads:
+            self._add(q)
+
+    def _add(self, q: Quad) -> None:
+        if q in self._quads:
+            return
+        self._quads.add(q)
+        self._objects.setdefault((q.subject, q.predicate), set()).add((q.object, q.graph))
+        if q.predicate == RDF.subject:
+            self._facts.setdefault(q.object, set()).add((q.subject, q.graph))
+
+    def written(self, rec: IRI, *, removed: bool, added: Iterable[Quad]) -> None:
+        """Record that the store now holds ``added`` and, when ``removed``, no longer holds what
+        an earlier ingestion of ``rec`` wrote."""
+        if removed:
+            kept = [q for q in self._quads if not _about_record(q, rec)]
+            if len(kept) < len(self._quads):
+                self._quads.clear()
+                self._objects.clear()
+                self._facts.clear()
+                for q in kept:
+                    self._add(q)
+        for q in added:
+            if q.predicate in _FACT_PARTS and (q.predicate != RDF.type or q.object == INTERO.Fact):
+                self._add(q)
+
+    def _values(self, subject: Any, predicate: str, graph: Any = _ANY) -> list[Any]:
+        found = self._objects.get((subject, predicate), ())
+        return list(dict.fromkeys(o for o, g in found if graph is _ANY or g == graph))
+
+    def rows(self, subject: IRI, predicate: IRI) -> list[dict[str, Any]]:
+        """The rows ``facts_about.rq`` gives for ``subject`` and ``predicate`` (in no set order).
+
+        Raises
+        ------
+        kg.StoreError
+            When the pair was not read yet and the query fails.
+        """
+        self.fetch([(subject, predicate)])
+        out: list[dict[str, Any]] = []
+        for fact, g in list(self._facts.get(subject, ())):
+            if g is None or predicate not in self._values(fact, RDF.predicate, g):
+                continue
+            if INTERO.Fact not in self._values(fact, RDF.type, g):
+                continue
+            objects = self._values(fact, RDF.object) or [None]
+            for polarity in self._values(fact, INTERO.polarity, g):
+                for record in self._values(fact, PROV.wasDerivedFrom, g):
+                    for iv in self._values(fact, INTERO.validDuring, g):
+                        ends = [
+                            (e, end)
+                            for e in self._values(iv, TIME.hasEnd)
+                            for end in self._values(e, TIME.inXSDDateTimeStamp)
+                        ] or [(None, None)]
+                        for b in self._values(iv, TIME.hasBeginning, g):
+                            for begin in self._values(b, TIME.inXSDDateTimeStamp, g):
+                                for obj in objects:
+                                    for e, end in ends:
+                                        row = {
+                                            "fact": fact,
+                                            "g": g,
+                                            "polarity": polarity,
+                                            "iv": iv,
+                                            "begin": begin,
+                                            "record": record,
+                                            "object": obj,
+                                            "e": e,
+                                            "end": end,
+                                        }
+                                        out.append({k: v for k, v in row.items() if v is not None})
+        return out
+
+
 def _closing_quads(
-    store: Store,
+    lookup: _Lookup,
     rec: IRI,
     facts: Sequence[tuple[IRI, Fact]],
     *,
@@ -455,8 +773,9 @@ def _closing_quads(
 ) -> tuple[list[Quad], list[IRI]]:
     """Ends for the earlier facts the new ones contradict, and for the new ones already over.
 
-    ``replacing``: ``rec``'s own earlier version is about to be removed, so its facts and the
-    ends it put on other facts' intervals are ignored (as if it were gone already).
+    ``lookup`` gives the stored facts about a subject and predicate. ``replacing``: ``rec``'s own
+    earlier version is about to be removed, so its facts and the ends it put on other facts'
+    intervals are ignored (as if it were gone already).
     """
     own = f"{rec}/" if replacing else None
 
@@ -474,9 +793,7 @@ def _closing_quads(
         if f.category in ("task_sequence", "other") or not f.subject:
             continue
         new_obj = _object_term(f)
-        rows = store.select(
-            _query("facts_about.rq"), {"subject": IRI(f.subject), "predicate": IRI(f.predicate)}
-        ).rows
+        rows = sorted(lookup(IRI(f.subject), IRI(f.predicate)), key=_row_order)
         ended = {
             str(r["fact"]) for r in rows if r.get("end") is not None and not is_own(r.get("e"))
         }
@@ -552,7 +869,8 @@ def store_derived_facts(
     rec = IRI(intervention)
     graph = source_graph(source)
     facts, quads = fact_quads(rec, extraction, graph=graph, moment=moment)
-    closing, closed = _closing_quads(store, rec, facts, moment=moment, graph=graph)
+    lookup = partial(_facts_about, store)
+    closing, closed = _closing_quads(lookup, rec, facts, moment=moment, graph=graph)
     marker = IRI(f"{rec}/extraction")
     quads += [
         *closing,

@@ -25,7 +25,14 @@ from nlp.lexicon import Lexicon, load_lexicon
 from nlp.pending import DEFAULT_SOURCE, PendingResult, ingest_pending
 from nlp.records import RationaleRecord
 from nlp.semantic import DEFAULT_PROPOSAL_THRESHOLD
-from nlp.storage import record_iri, record_quads, source_graph, store_extraction
+from nlp.storage import (
+    RecordToStore,
+    StoredRecord,
+    record_iri,
+    record_quads,
+    source_graph,
+    store_extractions,
+)
 from ontology.errors import InputError
 from service.schemas.rationale import IngestedRecord
 
@@ -97,7 +104,13 @@ class Ingestor:
         token = self._names_token()
         cached = self._lexicons.get(site)
         if cached is None or cached[0] != token:
-            cached = (token, load_lexicon(self._store(), site=site), None)
+            lexicon = load_lexicon(self._store(), site=site)
+            if cached is not None and cached[1] == lexicon:
+                # New names that are none of the site's (a person's, another site's zone): the
+                # extractor built for the same lexicon stays, with its warm caches.
+                cached = (token, cached[1], cached[2])
+            else:
+                cached = (token, lexicon, None)
             self._lexicons[site] = cached
         return cached[1]
 
@@ -180,8 +193,23 @@ class Ingestor:
                     prepared += self._extract_batch(batch, by_id)
                     batch = []
             prepared += self._extract_batch(batch, by_id)
+            stored: list[StoredRecord] = []
+            if not dry_run:
+                # Each map once, before the records on it (later plans see the facts).
+                for gm in {id(g.grid_map): g.grid_map for _, g, _ in prepared}.values():
+                    if gm is not None:
+                        register_map(store, gm)
+                stored = store_extractions(
+                    store,
+                    [
+                        RecordToStore(rec, extraction, g.location, g.robot, tuple(g.quads))
+                        for rec, g, extraction in prepared
+                    ],
+                    source=source,
+                    now=moment,
+                )
             out = []
-            for rec, grounding, extraction in prepared:
+            for i, (rec, grounding, extraction) in enumerate(prepared):
                 _, _, quads = record_quads(
                     rec,
                     extraction,
@@ -190,21 +218,7 @@ class Ingestor:
                     location=grounding.location,
                     robot=grounding.robot,
                 )
-                iri = str(record_iri(rec.record_id()))
-                if not dry_run:
-                    if grounding.grid_map is not None:
-                        register_map(store, grounding.grid_map)  # later plans see the facts
-                    stored = store_extraction(
-                        store,
-                        rec,
-                        extraction,
-                        source=source,
-                        location=grounding.location,
-                        robot=grounding.robot,
-                        extra_quads=grounding.quads,
-                        now=moment,
-                    )
-                    iri = str(stored.record)
+                iri = str(record_iri(rec.record_id()) if dry_run else stored[i].record)
                 result = IngestedRecord(
                     record=iri,
                     facts=[f.to_json() for f in extraction.facts],
