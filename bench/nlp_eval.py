@@ -24,12 +24,15 @@ off.
 from __future__ import annotations
 
 import argparse
+import datetime as dt
 import functools
+import os
 import platform
 import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -37,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 from kg import IRI, OxigraphStore  # noqa: E402
 from kg.regions import load_regions  # noqa: E402
 from nlp.baseline import StanfordOpenIEBaseline, SvoBaseline  # noqa: E402
+from nlp.errors import ModelUnavailableError  # noqa: E402
 from nlp.evaluate import (  # noqa: E402
     BlindScore,
     BlindSentence,
@@ -53,6 +57,8 @@ from nlp.extract import Context, RationaleExtractor  # noqa: E402
 from nlp.facts import CATEGORIES, Fact  # noqa: E402
 from nlp.language import DEFAULT_SPACY_MODELS, load_language  # noqa: E402
 from nlp.lexicon import Lexicon, load_lexicon  # noqa: E402
+from nlp.records import RationaleRecord  # noqa: E402
+from nlp.semantic import SemanticModel, load_semantic_model  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
 # how each set writes a cell: (row, col) unless named here
@@ -185,31 +191,69 @@ def run_baseline_blind(nlp: object, gold: list[BlindSentence], kind: str) -> lis
     return out
 
 
+_COLD: list[Any] = []  # the sentence-embedding cache before any bench sentence
+
+
+def keep_cold_model_cache() -> None:
+    """Remember the sentence-embedding cache as it is before any bench sentence is embedded: each
+    timed speed run starts from it, so that no sentence of an earlier section is embedded for free
+    (what an extractor embeds when it is built, its prototypes, is embedded again untimed)."""
+    model = _embedding_model()
+    if model is not None:
+        _COLD[:] = [model.snapshot()]
+
+
+def _cold_model() -> None:
+    model = _embedding_model()
+    if model is not None and _COLD:
+        model.restore(_COLD[0])
+
+
+def _embedding_model() -> SemanticModel | None:
+    try:
+        return load_semantic_model()
+    except ModelUnavailableError:
+        return None
+
+
+def _load() -> str:
+    return "/".join(f"{x:.1f}" for x in os.getloadavg())
+
+
 def ingest_speed(nlp: object, runs: int) -> None:
     """Sentences per second the way ingestion reads them (``service.usecases.ingest``: batches
     of 64 records, parsed and embedded together), the model on and off, median of ``runs``.
-    Every run starts with the model's cache of sentence embeddings emptied (the prototypes'
-    vectors, built once per extractor, stay): no sentence is embedded for free."""
+    Every run starts with the model's cache of sentence embeddings as it was before any bench
+    sentence was embedded (the prototypes' vectors, built once per extractor, stay): no sentence
+    is embedded for free."""
     gold = [*load_blind(BLIND["dev"]), *load_blind(BLIND["dev2"], cell_order="x-y")]
     site = site_models()["riverside"]
     items = [(g.text, Context(subject=site.record_place(g.cell))) for g in gold]
     rows = []
+    load_before = _load()
     for label, semantic in (("model on", "default"), ("rules only", None)):
+        _cold_model()
         ex = RationaleExtractor(nlp, site.lexicon, semantic=semantic)
         ex.extract("warm up: mud on the ramp")
         kept = ex.semantic.snapshot() if ex.semantic is not None else None
-        times = []
+        times, cpu = [], []
         for _ in range(runs):
             if ex.semantic is not None and kept is not None:
                 ex.semantic.restore(kept)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for k in range(0, len(items), 64):
                 ex.extract_many(items[k : k + 64])
             times.append(time.perf_counter() - t0)
-        rows.append((label, len(items) / statistics.median(times)))
-    print(f"\n== ingest speed (batches of 64, {len(items)} dev and dev2 sentences) ==")
-    for label, rate in rows:
-        print(f"  {label:<12} {rate:8.0f} sentences/s")
+            cpu.append(time.process_time() - c0)
+        rows.append(
+            (label, len(items) / statistics.median(times), len(items) / statistics.median(cpu))
+        )
+    print(
+        f"\n== ingest speed (extraction only, batches of 64, {len(items)} dev and dev2 "
+        f"sentences; load average {load_before} -> {_load()}) =="
+    )
+    for label, rate, cpu_rate in rows:
+        print(f"  {label:<12} {rate:8.0f} sentences/s ({cpu_rate:.0f} per CPU second)")
     print(f"  model on / rules only: {rows[0][1] / rows[1][1]:.2f}x")
 
 
@@ -217,47 +261,55 @@ def _same(store: OxigraphStore) -> OxigraphStore:
     return store
 
 
+def _bench_store(tmp: str) -> OxigraphStore:
+    store = OxigraphStore(Path(tmp) / "store")
+    store.load(ROOT / "ontology" / "intero.ttl")
+    for f in SITES["riverside"]:
+        store.load(f)
+    return store
+
+
+_RIVERSIDE = "https://example.org/site/riverside#riverside"
+
+
+def _records(gold: list[BlindSentence], prefix: str) -> list[RationaleRecord]:
+    return [
+        RationaleRecord(text=g.text, id=f"{prefix}-{i}", site=_RIVERSIDE, cell=g.cell)
+        for i, g in enumerate(gold)
+    ]
+
+
 def stored_ingest_speed(runs: int) -> None:
     """Sentences per second end to end, the way ``intero ingest --file`` runs them: grounded at
     their cell of the riverside site, extracted with the model on, and stored with their
     provenance and contradiction check in a fresh on-disk store holding the ontology and the
     site and the facts of 3 x the riverside dev2 sentences (the language model and the lexicon
-    loaded before the clock starts). Median of
-    ``runs``, each into a new store."""
+    loaded before the clock starts; the lexicon is read again inside it, as the history named new
+    places). Each run starts with the sentence-embedding cache cold (:func:`_cold_model`), into
+    a new store; wall-clock and CPU time, median of ``runs``."""
     import tempfile
 
-    from nlp.records import RationaleRecord
     from service.usecases.ingest import Ingestor
 
     gold = [g for g in load_blind(BLIND["dev"]) if g.site == "riverside"]
     history = [g for g in load_blind(BLIND["dev2"], cell_order="x-y") if g.site == "riverside"] * 3
-    site = "https://example.org/site/riverside#riverside"
-    times = []
+    times, cpu, loads = [], [], []
     for run in range(runs):
+        _cold_model()
         with tempfile.TemporaryDirectory() as tmp:
-            store = OxigraphStore(Path(tmp) / "store")
+            store = _bench_store(tmp)
             try:
-                store.load(ROOT / "ontology" / "intero.ttl")
-                for f in SITES["riverside"]:
-                    store.load(f)
                 ing = Ingestor(functools.partial(_same, store), spacy_models=DEFAULT_SPACY_MODELS)
-                warm = RationaleRecord(text="mud on the ramp", id=f"warm{run}", site=site)
+                warm = RationaleRecord(text="mud on the ramp", id=f"warm{run}", site=_RIVERSIDE)
                 ing.ingest([warm], source="bench")
                 # a store with a history: the contradiction check then has facts to look through
-                ing.ingest(
-                    [
-                        RationaleRecord(text=g.text, id=f"h{run}-{i}", site=site, cell=g.cell)
-                        for i, g in enumerate(history)
-                    ],
-                    source="history",
-                )
-                records = [
-                    RationaleRecord(text=g.text, id=f"r{run}-{i}", site=site, cell=g.cell)
-                    for i, g in enumerate(gold)
-                ]
-                t0 = time.perf_counter()
+                ing.ingest(_records(history, f"h{run}"), source="history")
+                records = _records(gold, f"r{run}")
+                loads.append(os.getloadavg()[0])
+                t0, c0 = time.perf_counter(), time.process_time()
                 ing.ingest(records, source="bench")
                 times.append(time.perf_counter() - t0)
+                cpu.append(time.process_time() - c0)
             finally:
                 store.close()
     rate = len(gold) / statistics.median(times)
@@ -265,7 +317,79 @@ def stored_ingest_speed(runs: int) -> None:
         f"\n== stored ingest ({len(gold)} riverside dev sentences, on-disk store holding "
         f"{len(history)} earlier records, model on) =="
     )
-    print(f"  {rate:8.0f} sentences/s (median of {runs} runs; goal >= 100)")
+    print(
+        f"  {rate:8.0f} sentences/s (median of {runs} runs; goal >= 100), "
+        f"{len(gold) / statistics.median(cpu):.0f} per CPU second; runs: "
+        + ", ".join(f"{len(gold) / t:.0f}/s" for t in times)
+        + f"; 1-min load average {statistics.median(loads):.1f} (2 cores)"
+    )
+
+
+def storage_speed(nlp: object, runs: int) -> None:
+    """The storing alone, on the same grounded extractions as :func:`stored_ingest_speed`:
+    :func:`nlp.storage.store_extractions` (one query for the whole call) against the peer,
+    :func:`nlp.storage.store_extraction` record by record (one query per fact); each run into a
+    new on-disk store holding the same history. Medians of ``runs``; both must store the same
+    quads (checked)."""
+    import tempfile
+
+    from nlp.grounding import ground_record
+    from nlp.storage import RecordToStore, store_extraction, store_extractions
+
+    gold = [g for g in load_blind(BLIND["dev"]) if g.site == "riverside"]
+    history = [g for g in load_blind(BLIND["dev2"], cell_order="x-y") if g.site == "riverside"] * 3
+    lexicon = site_models()["riverside"].lexicon
+    ex = RationaleExtractor(nlp, lexicon, semantic="default" if USE_MODEL else None)
+
+    def prepared(store: OxigraphStore, records: list[RationaleRecord]) -> list[RecordToStore]:
+        grounded = [ground_record(r, lexicon, store=store, maps={}) for r in records]
+        items = [
+            (r.text, ex.context_for(r, subject=g.location))
+            for r, g in zip(records, grounded, strict=True)
+        ]
+        return [
+            RecordToStore(r, e, g.location, g.robot, g.quads)
+            for r, g, e in zip(records, grounded, ex.extract_many(items), strict=True)
+        ]
+
+    times: dict[str, list[float]] = {"one call": [], "record by record": []}
+    dumps: dict[str, bytes] = {}
+    for _ in range(runs):
+        for label in times:
+            with tempfile.TemporaryDirectory() as tmp:
+                store = _bench_store(tmp)
+                try:
+                    history_items = prepared(store, _records(history, "h"))
+                    store_extractions(store, history_items, source="h", now=_T_BENCH)
+                    items = prepared(store, _records(gold, "r"))
+                    t0 = time.perf_counter()
+                    if label == "one call":
+                        store_extractions(store, items, source="bench", now=_T_BENCH)
+                    else:
+                        for it in items:
+                            store_extraction(
+                                store,
+                                it.record,
+                                it.extraction,
+                                source="bench",
+                                location=it.location,
+                                robot=it.robot,
+                                extra_quads=it.extra_quads,
+                                now=_T_BENCH,
+                            )
+                    times[label].append(time.perf_counter() - t0)
+                    dumps[label] = b"\n".join(sorted(store.export(format="nquads").splitlines()))
+                finally:
+                    store.close()
+    same = dumps["one call"] == dumps["record by record"]
+    fast, slow = (len(gold) / statistics.median(times[k]) for k in times)
+    print(f"\n== storing alone ({len(gold)} records, the same extractions; {_load()} load) ==")
+    print(f"  store_extractions (one call)      {fast:8.0f} records/s")
+    print(f"  store_extraction record by record {slow:8.0f} records/s")
+    print(f"  ratio {fast / slow:.2f}x; same quads stored: {'yes' if same else 'NO'}")
+
+
+_T_BENCH = dt.datetime(2026, 3, 3, 12, 0, tzinfo=dt.UTC)
 
 
 def place_line(name: str, s: BlindScore) -> str:
@@ -340,6 +464,7 @@ def main(argv: list[str] | None = None) -> int:
     import spacy
 
     nlp = load_language(tuple(args.model) if args.model else DEFAULT_SPACY_MODELS)
+    keep_cold_model_cache()  # before any section embeds a bench sentence
     lexicons = site_lexicons()
     gold_all = load_gold(GOLD)
     splits = ["all", "dev", "heldout"] if args.split == "all" else [args.split]
@@ -356,6 +481,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.set in ("speed", "both"):
         ingest_speed(nlp, args.runs)
         stored_ingest_speed(args.runs)
+        storage_speed(nlp, args.runs)
     if args.set == "speed":
         return 0
     if args.set == "blind":
