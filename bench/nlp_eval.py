@@ -352,6 +352,13 @@ def storage_speed(nlp: object, runs: int) -> None:
             for r, g, e in zip(records, grounded, ex.extract_many(items), strict=True)
         ]
 
+    with tempfile.TemporaryDirectory() as tmp:
+        store = _bench_store(tmp)
+        try:
+            earlier = prepared(store, _records(history, "h"))
+            items = prepared(store, _records(gold, "r"))
+        finally:
+            store.close()
     times: dict[str, list[float]] = {"one call": [], "record by record": []}
     dumps: dict[str, bytes] = {}
     for _ in range(runs):
@@ -359,9 +366,7 @@ def storage_speed(nlp: object, runs: int) -> None:
             with tempfile.TemporaryDirectory() as tmp:
                 store = _bench_store(tmp)
                 try:
-                    history_items = prepared(store, _records(history, "h"))
-                    store_extractions(store, history_items, source="h", now=_T_BENCH)
-                    items = prepared(store, _records(gold, "r"))
+                    store_extractions(store, earlier, source="history", now=_T_BENCH)
                     t0 = time.perf_counter()
                     if label == "one call":
                         store_extractions(store, items, source="bench", now=_T_BENCH)
@@ -378,7 +383,9 @@ def storage_speed(nlp: object, runs: int) -> None:
                                 now=_T_BENCH,
                             )
                     times[label].append(time.perf_counter() - t0)
-                    dumps[label] = b"\n".join(sorted(store.export(format="nquads").splitlines()))
+                    # (the site data's blank nodes get new labels in every store: left out)
+                    lines = store.export(format="nquads").splitlines()
+                    dumps[label] = b"\n".join(sorted(ln for ln in lines if b"_:" not in ln))
                 finally:
                     store.close()
     same = dumps["one call"] == dumps["record by record"]

@@ -422,11 +422,15 @@ def store_extractions(
     token = store.state_token()
     out: list[StoredRecord] = []
     for item in items:
-        if token is None or store.state_token() != token:
+        current = token is not None and store.state_token() == token
+        if not current:
             facts.clear()  # written to by something else: read again what this record needs
         facts.fetch(_pairs(item.extraction))
         rec = record_iri(item.record.record_id())
-        earlier = _stored_record_quads(store, rec) if rec in known else []
+        if current and rec not in known:
+            earlier: list[Quad] = []
+        else:
+            earlier = _stored_record_quads(store, rec)  # asks the store whether it is there
         stored, written = _store_record(
             store, item, earlier=earlier, lookup=facts.rows, source=source, now=now
         )
