@@ -63,7 +63,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kg.gridmap import GridMap, map_header
-from kg.knowledge import categories, current_assertions
+from kg.knowledge import categories, current_assertions, map_assertions
 from kg.regions import Box, MapRegions, load_regions
 from kg.store import Store
 from kg.terms import IRI, Literal, Term
@@ -181,11 +181,14 @@ _COMPILED = frozenset(
 
 
 def _current_assertions(
-    store: Store, now: dt.datetime
+    store: Store, map_iri: str, now: dt.datetime
 ) -> tuple[list[_Assertion], dt.datetime | None]:
-    """The assertions in force at ``now`` that shape a layer (the rule is
-    :mod:`kg.knowledge`'s), and the next instant at which that set may change."""
-    known = current_assertions(store, now)
+    """The assertions in force at ``now`` that shape a layer of map ``map_iri`` (the rule is
+    :mod:`kg.knowledge`'s), and the next instant at which that set may change.
+
+    Only the map's own assertions are read (:func:`kg.knowledge.map_assertions`): a negation
+    withdraws the same subject's statement, so the rest of the store cannot change the answer."""
+    known = current_assertions(store, now, assertions=map_assertions(store, map_iri))
     out: list[_Assertion] = []
     for a in known.assertions:
         if a.predicate not in _COMPILED or a.subject is None:
@@ -531,7 +534,7 @@ def compile_layers(
         return prior.layers
     if regions is None:
         regions = load_regions(store, gm.iri, shape=gm.shape, res=gm.resolution)
-    assertions, next_change = _current_assertions(store, when)
+    assertions, next_change = _current_assertions(store, gm.iri, when)
     keep_out = [str(r["thing"]) for r in store.select(_query("keep_out_things.rq")).rows]
     # Reading the terrain and hazard numbers may parse the ontology: only when something needs it.
     needs_types = any(

@@ -25,11 +25,12 @@ __all__ = [
     "all_assertions",
     "categories",
     "current_assertions",
+    "map_assertions",
 ]
 
 import datetime as dt
 import logging
-from collections.abc import Collection, Iterable
+from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -174,10 +175,28 @@ def all_assertions(store: Store, *, facts_only: bool = False) -> list[Assertion]
     StoreError
         When the store fails.
     """
+    query = "fact_assertions.rq" if facts_only else "assertions.rq"
+    return _assertions(store, store.select(_query(query)).rows)
+
+
+def map_assertions(store: Store, map_iri: str) -> list[Assertion]:
+    """The assertions :func:`all_assertions` holds that shape the layers of map ``map_iri``: those
+    with a layer predicate (``kg/queries/map_assertions.rq``) about the map, a region on it or a
+    thing with such a region (a resolved place included), read without the rest of the store.
+
+    Raises
+    ------
+    StoreError
+        When the store fails.
+    """
+    rows = store.select(_query("map_assertions.rq"), {"map": IRI(map_iri)}).rows
+    return _assertions(store, rows)
+
+
+def _assertions(store: Store, rows: Iterable[Mapping[str, Term]]) -> list[Assertion]:
     cats = categories(store)
     found: dict[tuple[str, tuple[str | None, str, str]], Assertion] = {}
-    query = "fact_assertions.rq" if facts_only else "assertions.rq"
-    for row in store.select(_query(query)).rows:
+    for row in rows:
         pred, obj = str(row["p"]), row["o"]
         thing = row.get("thing")
         subject = str(thing) if isinstance(thing, IRI) else None
