@@ -176,3 +176,82 @@ def test_virtuoso_compiles_the_same_layers(
                 assert np.array_equal(getattr(got, name), getattr(want, name)), (site, now, name)
             assert {e.source for e in got.effects} == {e.source for e in want.effects}
             _same(got, _whole_store(monkeypatch, virtuoso_store, site, now))
+
+
+# region_extents.rq before its regions came first (the extents as OPTIONALs after the parts): the
+# reference the current shape must read the same regions from.
+REGION_EXTENTS_BEFORE = """
+PREFIX intero: <https://w3id.org/intero/ns#>
+PREFIX bot: <https://w3id.org/bot#>
+SELECT DISTINCT ?region ?part ?rowMin ?rowMax ?colMin ?colMax ?centerRow ?centerCol ?radius WHERE {
+  {
+    ?region intero:onMap $map .
+  } UNION {
+    ?site intero:hasGridMap $map ;
+          (bot:containsZone|bot:containsElement|bot:hasElement|bot:hasSpace)+ ?thing .
+    ?thing intero:hasRegion ?region .
+    FILTER NOT EXISTS { ?region intero:onMap ?other . FILTER(?other != $map) }
+  }
+  ?region intero:hasPart* ?part .
+  OPTIONAL {
+    ?part intero:rowMin ?rowMin ; intero:rowMax ?rowMax ;
+          intero:colMin ?colMin ; intero:colMax ?colMax .
+  }
+  OPTIONAL {
+    ?part intero:centerRow ?centerRow ; intero:centerCol ?centerCol ; intero:radius ?radius .
+  }
+}
+"""
+
+PARTS = f"""
+@prefix site: <{S}> . @prefix o: <{OTHER}> . @prefix intero: <https://w3id.org/intero/ns#> .
+@prefix bot: <https://w3id.org/bot#> .
+site:riverside bot:containsZone site:composite, site:bare, site:both .
+site:composite a intero:Zone ; intero:hasRegion site:compositeRegion .
+site:compositeRegion intero:hasPart site:partA, site:partB .
+site:partA intero:rowMin 1 ; intero:rowMax 2 ; intero:colMin 1 ; intero:colMax 2 ;
+    intero:hasPart site:partC .
+site:partB intero:centerRow 10 ; intero:centerCol 10 ; intero:radius 1.0e0 .
+site:partC intero:rowMin 5 ; intero:rowMax 5 ; intero:colMin 7 ; intero:colMax 9 .
+site:bare a intero:Zone ; intero:hasRegion site:bareRegion .
+site:both a intero:Zone ; intero:hasRegion site:bothRegion, o:yardRegion .
+site:bothRegion intero:rowMin 20 ; intero:rowMax 21 ; intero:colMin 3 ; intero:colMax 4 ;
+    intero:centerRow 30 ; intero:centerCol 30 ; intero:radius 0.5e0 .
+"""
+
+
+def test_region_extents_reads_the_regions_it_read_before(
+    store: OxigraphStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import kg.regions
+    from kg.gridmap import map_header
+
+    st = OxigraphStore()
+    _fill(st, 3_000)
+    st.load(PARTS.encode(), format="turtle")
+    for subject in (S + "riverside", OTHER + "site"):
+        h = map_header(st, subject)
+        new = kg.regions.load_regions(st, h.iri, shape=(h.rows, h.cols), res=h.resolution)
+        with monkeypatch.context() as m:
+            real = kg.regions._query
+            m.setattr(
+                kg.regions,
+                "_query",
+                lambda name: REGION_EXTENTS_BEFORE if name == "region_extents.rq" else real(name),
+            )
+            old = kg.regions.load_regions(st, h.iri, shape=(h.rows, h.cols), res=h.resolution)
+        assert new.masks.keys() == old.masks.keys()
+        assert all(np.array_equal(new.masks[k], old.masks[k]) for k in new.masks)
+        assert new.boxes == old.boxes and new.regions_of == old.regions_of
+        assert new.labels == old.labels and new.obstacle_iris == old.obstacle_iris
+    # the parts' union (rectangle, disc, a part's part) and a region without cells
+    assert new.masks  # the other site's yard
+    riverside = map_header(st, S + "riverside")
+    got = kg.regions.load_regions(
+        st, riverside.iri, shape=(riverside.rows, riverside.cols), res=riverside.resolution
+    )
+    assert riverside.resolution == 0.5  # a 1 m disc: 13 cells; a 0.5 m disc: 5
+    assert int(got.mask(S + "compositeRegion").sum()) == 4 + 13 + 3
+    assert S + "bareRegion" not in got.masks and got.regions_of[S + "bare"] == (S + "bareRegion",)
+    # a region both a rectangle and a disc; the other map's region stays off this one
+    assert int(got.mask(S + "both").sum()) == 4 + 5
