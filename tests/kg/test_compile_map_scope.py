@@ -229,16 +229,16 @@ def test_region_extents_reads_the_regions_it_read_before(
     st = OxigraphStore()
     _fill(st, 3_000)
     st.load(PARTS.encode(), format="turtle")
+    real = kg.regions._query
+
+    def before(name: str) -> str:
+        return REGION_EXTENTS_BEFORE if name == "region_extents.rq" else real(name)
+
     for subject in (S + "riverside", OTHER + "site"):
         h = map_header(st, subject)
         new = kg.regions.load_regions(st, h.iri, shape=(h.rows, h.cols), res=h.resolution)
         with monkeypatch.context() as m:
-            real = kg.regions._query
-            m.setattr(
-                kg.regions,
-                "_query",
-                lambda name: REGION_EXTENTS_BEFORE if name == "region_extents.rq" else real(name),
-            )
+            m.setattr(kg.regions, "_query", before)
             old = kg.regions.load_regions(st, h.iri, shape=(h.rows, h.cols), res=h.resolution)
         assert new.masks.keys() == old.masks.keys()
         assert all(np.array_equal(new.masks[k], old.masks[k]) for k in new.masks)
