@@ -1,6 +1,7 @@
 """Compile what the store knows about a map into numpy layers the planner searches on.
 
-Inputs, read by the SPARQL queries in ``kg/queries/`` (one UNION covers site data and facts):
+Inputs, read by the SPARQL queries in ``kg/queries/`` for the compiled map alone
+(``map_assertions.rq``, the map bound; one UNION covers site data and facts):
 
 - **direct assertions** on zones, regions and obstacles (site data): ``intero:hasTerrain``,
   ``intero:hasHazard``, ``intero:speedLimit``, ``intero:safetyMargin``, ``intero:preferred``,
