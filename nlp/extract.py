@@ -1770,7 +1770,7 @@ class RationaleExtractor:
                     predicate=predicate,
                     object=prop.iri,
                     polarity=not negated,
-                    confidence=round(min(0.7, prop.similarity), 3),
+                    confidence=round(min(0.7, prop.confidence), 3),
                     span=(cs, ce),
                     zone_label=zlabel,
                     subject_from_text=from_text,
