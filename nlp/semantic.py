@@ -223,11 +223,13 @@ class ConditionProposer:
         self._kind = {iri: kind for kind, iri, _ in self._protos if iri}
         labels = [iri or _NONE for _, iri, _ in self._protos]
         self._vectors: Vectors | None = None
-        self._classifier: Any = None
         if len(set(labels)) >= 2:
             self._vectors = model.encode([t for *_, t in self._protos])
-            self._classifier = _fit(self._vectors, labels)
-            self._classes: list[str] = [str(c) for c in self._classifier.classes_]
+            classifier = _fit(self._vectors, labels)
+            self._classes: list[str] = [str(c) for c in classifier.classes_]
+            # applied with numpy: sklearn's predict_proba costs ~5 ms a call in input checks
+            self._coef = np.asarray(classifier.coef_, dtype=np.float32)
+            self._intercept = np.asarray(classifier.intercept_, dtype=np.float32)
             self._members = {
                 c: np.array([j for j, lab in enumerate(labels) if lab == c]) for c in self._classes
             }
@@ -237,8 +239,11 @@ class ConditionProposer:
         if self._vectors is None or not clauses:
             return [None] * len(clauses)
         vecs = self.model.encode(list(clauses))
-        sims = vecs @ self._vectors.T
-        probs = self._classifier.predict_proba(vecs)
+        sims, logits = _single_thread_products(vecs, self._vectors, self._coef)
+        logits += self._intercept
+        logits -= logits.max(axis=1, keepdims=True)
+        probs = np.exp(logits)
+        probs /= probs.sum(axis=1, keepdims=True)
         out: list[Proposal | None] = []
         for sim, prob in zip(sims, probs, strict=True):
             k = int(np.argmax(prob))
@@ -257,11 +262,26 @@ class ConditionProposer:
         return out
 
 
+def _single_thread_products(vecs: Vectors, *matrices: Vectors) -> list[Vectors]:
+    """``vecs @ m.T`` for each matrix, on one thread: numpy's BLAS spreads these small products
+    over both cores and then waits for them (~2-8 ms a call on a shared machine, against ~0.1 ms
+    for torch on one thread)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        x = torch.from_numpy(np.ascontiguousarray(vecs, dtype=np.float32))
+        return [(x @ torch.from_numpy(m).T).numpy() for m in matrices]
+    finally:
+        torch.set_num_threads(threads)
+
+
 def _fit(vectors: Vectors, labels: Sequence[str]) -> Any:
     """A multinomial logistic regression of ``labels`` on unit ``vectors`` (sklearn)."""
     from sklearn.linear_model import LogisticRegression
 
     # C chosen on the dev splits (flat between 3 and 30); lbfgs converges well within max_iter
-    classifier = LogisticRegression(C=10.0, max_iter=2000)
+    classifier = LogisticRegression(C=10.0, max_iter=300, tol=1e-3)
     classifier.fit(vectors, list(labels))
     return classifier
