@@ -327,6 +327,58 @@ def load_test(server: Server, regions: int, args: argparse.Namespace) -> Measure
     )
 
 
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages (other work on the machine skews every server)."""
+    one, five, fifteen = os.getloadavg()
+    return f"load {one:.2f} {five:.2f} {fifteen:.2f}"
+
+
+def bench_sparql(servers: list[Server], regions: int, args: argparse.Namespace) -> None:
+    """Interleaved rounds (the order reversed every other round), medians, ratios per round."""
+    results: dict[tuple[str, str], list[Measured]] = {}
+    for r in range(args.rounds):
+        order = servers if r % 2 == 0 else servers[::-1]
+        for qname, query in QUERIES.items():
+            for s in order:
+                results.setdefault((qname, s.name), []).append(measure(s, query, regions, args))
+        line = "  ".join(
+            f"{qname} "
+            + " ".join(
+                f"{s.name.split()[0]}{s.name[6:] if s.name.startswith('intero') else ''}="
+                f"{results[(qname, s.name)][-1].rps:.0f}"
+                for s in servers
+            )
+            for qname in QUERIES
+        )
+        print(f"# round {r + 1}: {line}; {_load()}", flush=True)
+    print()
+    peers = [s for s in servers if not s.name.startswith("intero")]
+    head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
+    print(
+        f"{'query':<12} {'server':<18} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
+        f"{'errors':>6}{head}   (ratio: median over rounds of same-round ratios [min-max])"
+    )
+    for qname in QUERIES:
+        for s in servers:
+            runs = results[(qname, s.name)]
+            rps = statistics.median(m.rps for m in runs)
+            p50 = statistics.median(m.pct(0.5) for m in runs) * 1000
+            p99 = statistics.median(m.pct(0.99) for m in runs) * 1000
+            errors = sum(m.errors for m in runs)
+            ratios = ""
+            if s.name.startswith("intero"):
+                for p in peers:
+                    each = [
+                        a.rps / b.rps for a, b in zip(runs, results[(qname, p.name)], strict=True)
+                    ]
+                    ratios += (
+                        f" {statistics.median(each):>11.2f}x [{min(each):.2f}-{max(each):.2f}]"
+                    )
+            print(
+                f"{qname:<12} {s.name:<18} {rps:>9.1f} {p50:>8.2f} {p99:>8.2f} {errors:>6}{ratios}"
+            )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--triples", type=int, default=100_000)
@@ -337,7 +389,20 @@ def main() -> int:
     parser.add_argument("--load-requests", type=int, default=3000)
     parser.add_argument("--plan-requests", type=int, default=20)
     parser.add_argument("--no-virtuoso", action="store_true")
+    parser.add_argument(
+        "--parts",
+        default="sparql,plan,load",
+        help="comma-separated: sparql (the /sparql ratios), plan (/plan), load (the load test)",
+    )
+    parser.add_argument(
+        "--isolation",
+        default="process,thread",
+        help="intero's INTERO_QUERY_ISOLATION modes to measure (the first is used for /plan "
+        "and the load test)",
+    )
     args = parser.parse_args()
+    parts = set(args.parts.split(","))
+    modes = args.isolation.split(",")
 
     data = _site_ntriples(args.triples)
     regions = sum(1 for line in data.splitlines() if line.endswith(b"CellRegion> ."))
@@ -346,15 +411,16 @@ def main() -> int:
     nt.write_bytes(data)
     servers: list[Server] = []
     try:
-        servers.append(start_intero(folder, nt, "process"))  # the default configuration
-        servers.append(start_intero(folder, nt, "thread"))
-        servers.append(start_oxigraph(folder, nt))
-        if not args.no_virtuoso and shutil.which("virtuoso-t"):
-            servers.append(start_virtuoso(folder, data))
+        for mode in modes:  # the first: the default configuration
+            servers.append(start_intero(folder, nt, mode))
+        if "sparql" in parts:
+            servers.append(start_oxigraph(folder, nt))
+            if not args.no_virtuoso and shutil.which("virtuoso-t"):
+                servers.append(start_virtuoso(folder, data))
         print(f"# {platform.platform()}, Python {platform.python_version()}, {os.cpu_count()} cpus")
         print(
             f"# {args.triples} triples, {regions} regions; httpx {version('httpx')}, "
-            f"concurrency {args.concurrency}, {args.rounds} rounds"
+            f"concurrency {args.concurrency}, {args.rounds} rounds; {_load()}"
         )
         print(
             f"# intero in its default configuration unless named: INTERO_QUERY_ISOLATION=process, "
@@ -363,49 +429,25 @@ def main() -> int:
         )
         for s in servers:
             print(f"#   {s.name}: {s.version} at {s.url}")
-        results: dict[tuple[str, str], list[Measured]] = {}
-        for _ in range(args.rounds):
-            for qname, query in QUERIES.items():
-                for s in servers:
-                    results.setdefault((qname, s.name), []).append(measure(s, query, regions, args))
-        print()
-        peers = [s for s in servers if not s.name.startswith("intero")]
-        head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
-        print(
-            f"{'query':<12} {'server':<18} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
-            f"{'errors':>6}{head}"
-        )
-        for qname in QUERIES:
-            rps = {
-                s.name: statistics.median(m.rps for m in results[(qname, s.name)]) for s in servers
-            }
-            for s in servers:
-                runs = results[(qname, s.name)]
-                p50 = statistics.median(m.pct(0.5) for m in runs) * 1000
-                p99 = statistics.median(m.pct(0.99) for m in runs) * 1000
-                errors = sum(m.errors for m in runs)
-                ratios = "".join(
-                    f" {rps[s.name] / rps[p.name]:>11.2f}x" if s.name.startswith("intero") else ""
-                    for p in peers
-                )
-                print(
-                    f"{qname:<12} {s.name:<18} {rps[s.name]:>9.1f} {p50:>8.2f} {p99:>8.2f} "
-                    f"{errors:>6}{ratios}"
-                )
-        plan = measure_plan(servers[0], args)
-        print(
-            f"{'/plan':<12} {servers[0].name:<18} {plan.rps:>9.1f} {plan.pct(0.5) * 1000:>8.2f} "
-            f"{plan.pct(0.99) * 1000:>8.2f} {plan.errors:>6}   (128 x 128 site, 2 robots, "
-            f"knowledge; goal p50 < 100 ms; {plan.requests} requests one at a time)"
-        )
-        print()
-        m = load_test(servers[0], regions, args)
-        print(
-            f"load test (intero, {m.requests} mixed requests: 60% point, 20% join, "
-            f"10% /health, 10% /graphs; concurrency {args.concurrency}): "
-            f"{m.rps:.1f} req/s, p50 {m.pct(0.5) * 1000:.2f} ms, "
-            f"p99 {m.pct(0.99) * 1000:.2f} ms, {m.errors} errors"
-        )
+        if "sparql" in parts:
+            bench_sparql(servers, regions, args)
+        if "plan" in parts:
+            plan = measure_plan(servers[0], args)
+            print(
+                f"{'/plan':<12} {servers[0].name:<18} {plan.rps:>9.1f} "
+                f"{plan.pct(0.5) * 1000:>8.2f} {plan.pct(0.99) * 1000:>8.2f} {plan.errors:>6}   "
+                f"(128 x 128 site, 2 robots, knowledge; goal p50 < 100 ms; {plan.requests} "
+                f"requests one at a time)"
+            )
+        if "load" in parts:
+            print()
+            m = load_test(servers[0], regions, args)
+            print(
+                f"load test ({servers[0].name}, {m.requests} mixed requests: 60% point, 20% join, "
+                f"10% /health, 10% /graphs; concurrency {args.concurrency}): "
+                f"{m.rps:.1f} req/s, p50 {m.pct(0.5) * 1000:.2f} ms, "
+                f"p99 {m.pct(0.99) * 1000:.2f} ms, {m.errors} errors; {_load()}"
+            )
     finally:
         for s in servers:
             s.close()

@@ -39,10 +39,13 @@ import faulthandler
 import gc
 import json
 import logging
+import marshal
+import math
 import multiprocessing
 import os
 import queue
 import resource
+import select
 import signal
 import struct
 import subprocess
@@ -51,7 +54,7 @@ import tempfile
 import threading
 import time
 from collections.abc import Awaitable, Callable, Mapping
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any, BinaryIO, cast
@@ -82,6 +85,9 @@ _DATA = b"D"
 _END = b"E"
 _OPENED = b"O"
 _OPEN_ATTEMPTS = 5
+_SIZE = struct.Struct("!I")  # of the status in an ``E`` message
+# A worker sets its memory cap again when its peak size grew by this much since it last did.
+_RECAP_GROWTH = 16 << 20
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,16 +135,10 @@ def _evaluate(db: ox.Store, job: QueryJob, sink: Sink) -> tuple[ResultKind, int]
     )
 
 
-class _ReadFailed(Exception):  # noqa: N818 -- a store read failed before any byte went out
-    pass
-
-
 def _answer(
     db_of: Callable[[bool], ox.Store], job: QueryJob, emit: Callable[[bytes], None]
 ) -> dict[str, Any]:
     """Evaluate ``job`` on ``db_of(reopen)``, stream its answer to ``emit``; the status."""
-    if job.memory_bytes is not None:
-        _cap_memory(job.memory_bytes)
     sent = False
 
     def send(chunk: bytes) -> None:
@@ -189,17 +189,63 @@ def _status_kib(field: str) -> int:
         return next(int(ln.split()[1]) for ln in status if ln.startswith(field))
 
 
+def _peak_rss() -> int:
+    """This process's peak resident size in bytes (a system call; /proc/self/status costs a
+    file read, measured at a third of a worker's time per point query)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss << 10
+
+
 def _child_setup() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C stops the child at once, too
     faulthandler.disable()  # an abort at the memory limit is reported by the parent
 
 
-def _send_status(conn: Connection, status: Mapping[str, Any]) -> bool:
-    try:
-        conn.send_bytes(_END + json.dumps(status).encode("utf-8"))
-    except OSError:
-        return False  # the parent is gone or stopped reading
-    return True
+class _Answer:
+    """A child's side of one answer: ``D`` chunks, then one ``E`` message with the status.
+
+    The last chunk is held back and travels in the ``E`` message, so a small answer is one
+    write and one wake-up of the parent.
+    """
+
+    def __init__(self, conn: Connection) -> None:
+        self._conn = conn
+        self._last = b""
+
+    def emit(self, chunk: bytes) -> None:
+        if self._last:
+            self._conn.send_bytes(_DATA + self._last)
+        self._last = chunk
+
+    def end(self, status: Mapping[str, Any]) -> bool:
+        """Send the status and the held chunk; ``False`` when the parent is gone."""
+        text = json.dumps(status).encode("utf-8")
+        try:
+            self._conn.send_bytes(b"".join((_END, _SIZE.pack(len(text)), text, self._last)))
+        except OSError:
+            return False  # the parent is gone or stopped reading
+        return True
+
+
+def _ending(message: bytes) -> tuple[Mapping[str, Any], memoryview]:
+    """The status of an ``E`` message and the last chunk of the answer it carries."""
+    (size,) = _SIZE.unpack_from(message, 1)
+    head = 1 + _SIZE.size
+    return json.loads(message[head : head + size]), memoryview(message)[head + size :]
+
+
+def _take(
+    message: bytes, write: Callable[[memoryview], object], location: str
+) -> Mapping[str, Any] | None:
+    """Pass a ``D`` or ``E`` message's bytes to ``write``; the status once the answer ended."""
+    if message[:1] == _DATA:
+        write(memoryview(message)[1:])
+        return None
+    if message[:1] != _END:
+        raise StoreError(f"{location}: the query process answered out of turn")
+    status, last = _ending(message)
+    if last:
+        write(last)
+    return status
 
 
 # -- in-memory store: a fork per query ----------------------------------------------------------
@@ -208,11 +254,14 @@ def _send_status(conn: Connection, status: Mapping[str, Any]) -> bool:
 def _fork_child(conn: Connection, job: QueryJob, inherited: ox.Store) -> None:
     """A forked child's whole life: evaluate, stream ``D`` chunks, end with one ``E`` status."""
     _child_setup()
+    if job.memory_bytes is not None:
+        _cap_memory(job.memory_bytes)
+    answer = _Answer(conn)
     try:
-        status = _answer(lambda _reopen: inherited, job, lambda c: conn.send_bytes(_DATA + c))
+        status = _answer(lambda _reopen: inherited, job, answer.emit)
     except OSError:
         return  # the parent stopped reading
-    _send_status(conn, status)
+    answer.end(status)
     conn.close()
 
 
@@ -228,40 +277,54 @@ _BOOT = (
 )
 
 
-_JOB_FIELDS = tuple(f.name for f in fields(QueryJob))
-
-
 def _payload(job: QueryJob) -> bytes:
-    # Shallow: dataclasses.asdict deep-copies every tuple (measured: a third of the service's
-    # time per point query).
-    return json.dumps({name: getattr(job, name) for name in _JOB_FIELDS}).encode("utf-8")
+    # marshal: the fields are strings, numbers and tuples of them, and it keeps tuples (JSON's
+    # lists had to be turned back, a tenth of a worker's time per point query). It takes no str
+    # subclass (an IRI), hence the str() of each.
+    def strs(items: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        return None if items is None else tuple(map(str, items))
+
+    return marshal.dumps(
+        (
+            None if job.path is None else str(job.path),
+            str(job.query),
+            str(job.format),
+            job.max_rows,
+            strs(job.default_graphs),
+            strs(job.named_graphs),
+            tuple((str(k), str(v)) for k, v in job.prefixes),
+            job.memory_bytes,
+            None if job.version is None else str(job.version),
+        )
+    )
 
 
-def _job_from_json(data: bytes) -> QueryJob:
-    spec = json.loads(data)
-    for key in ("default_graphs", "named_graphs", "prefixes"):
-        if spec[key] is not None:
-            spec[key] = tuple(tuple(x) if isinstance(x, list) else x for x in spec[key])
-    return QueryJob(**spec)
+def _job_from_payload(data: bytes) -> QueryJob:
+    return QueryJob(*marshal.loads(data))  # noqa: S302 -- from our own parent, over a private pipe
 
 
 def worker_main(path: str, jobs_fd: int, answers_fd: int) -> None:
-    """Entry of a worker interpreter: jobs (JSON) from ``jobs_fd``, answers on ``answers_fd``.
+    """Entry of a worker interpreter: jobs from ``jobs_fd``, answers on ``answers_fd``.
 
     Per job: reopen the store when its version changed (then send ``O``), stream ``D`` chunks,
     end with one ``E`` status (``"retire": true`` when this worker stops after it).
+
+    The memory cap (the size then plus ``memory_bytes``) is set again after a reopen, for a new
+    ``memory_bytes``, and when the worker's peak size grew by :data:`_RECAP_GROWTH` since it was
+    last set; a worker whose peak grew by :data:`RETIRE_GROWTH` over its life retires.
     """
     _child_setup()
     jobs = Connection(jobs_fd, writable=False)
     answers = Connection(answers_fd, readable=False)
     db: ox.Store | None = None
     version: str | None = None
-    start_rss: int | None = None  # after the first open: the size of a worker at rest
+    start_peak: int | None = None  # after the first open: the size of a worker at rest
+    capped: tuple[int, int] | None = None  # (peak size, memory_bytes) when the cap was set
 
     def open_db(reopen: bool) -> ox.Store:
-        nonlocal db
+        nonlocal db, capped
         if db is None or reopen:
-            db = None
+            db, capped = None, None
             gc.collect()
             for attempt in range(_OPEN_ATTEMPTS):
                 try:
@@ -277,35 +340,139 @@ def worker_main(path: str, jobs_fd: int, answers_fd: int) -> None:
 
     while True:
         try:
-            job = _job_from_json(jobs.recv_bytes())
+            job = _job_from_payload(jobs.recv_bytes())
         except (EOFError, OSError):
             return  # the parent closed the pool, or is gone
+        answer = _Answer(answers)
         try:
             if db is None or job.version != version:
                 try:
                     open_db(True)
                     version = job.version
-                    if start_rss is None:
-                        start_rss = _status_kib("VmRSS:") << 10
+                    if start_peak is None:
+                        start_peak = _peak_rss()
                     answers.send_bytes(_OPENED)
                 except (OSError, RuntimeError) as exc:
                     db, version = None, None
                     answers.send_bytes(_OPENED)
-                    _send_status(answers, {"error": "store", "message": f"cannot open: {exc}"})
+                    answer.end({"error": "store", "message": f"cannot open: {exc}"})
                     continue
-            status = _answer(open_db, job, lambda c: answers.send_bytes(_DATA + c))
+            if job.memory_bytes is not None:
+                peak = _peak_rss()
+                if (
+                    capped is None
+                    or capped[1] != job.memory_bytes
+                    or peak > capped[0] + _RECAP_GROWTH
+                ):
+                    _cap_memory(job.memory_bytes)
+                    capped = (peak, job.memory_bytes)
+            status = _answer(open_db, job, answer.emit)
         except OSError:
             return  # the parent stopped reading this answer: it kills us, or will
-        grown = (_status_kib("VmRSS:") << 10) - (start_rss or 0)
-        retire = status.get("error") == "memory" or grown > RETIRE_GROWTH
+        retire = status.get("error") == "memory" or _peak_rss() - (start_peak or 0) > RETIRE_GROWTH
         if retire:
             status = {**status, "retire": True}
-        if not _send_status(answers, status) or retire:
+        if not answer.end(status) or retire:
             return
 
 
+class _Frames:
+    """The messages of a :class:`multiprocessing.connection.Connection` pipe, read with a
+    deadline, blocking (:meth:`recv`) or on the event loop (:meth:`recv_async`).
+
+    The framing is the one ``Connection.send_bytes`` writes: a 4-byte big-endian length (-1 then
+    an 8-byte length for huge messages), then the bytes. The descriptor stays non-blocking.
+    """
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+        self._buffer = bytearray()
+        self._eof = False
+        os.set_blocking(fd, False)
+        self._poll = select.poll()
+        self._poll.register(fd, select.POLLIN)
+
+    def _frame(self) -> bytes | None:
+        buf = self._buffer
+        if len(buf) < 4:
+            return None
+        (size,) = struct.unpack_from("!i", buf)
+        head = 4
+        if size == -1:
+            if len(buf) < 12:
+                return None
+            (size,) = struct.unpack_from("!Q", buf, 4)
+            head = 12
+        if len(buf) < head + size:
+            return None
+        message = bytes(buf[head : head + size])
+        del buf[: head + size]
+        return message
+
+    def _read(self) -> bool:
+        """Read what the pipe holds; ``False`` when it holds nothing yet."""
+        try:
+            data = os.read(self.fd, 1 << 16)
+        except BlockingIOError:
+            return False
+        if data:
+            self._buffer += data
+        else:
+            self._eof = True
+        return True
+
+    def recv(self, deadline: float | None) -> bytes | None:
+        """The next message; ``None`` at the end of the pipe.
+
+        Raises ``TimeoutError`` when none came by ``deadline`` (``time.monotonic()``).
+        """
+        while True:
+            message = self._frame()
+            if message is not None:
+                return message
+            if self._eof:
+                return None
+            if self._read():
+                continue
+            wait = None if deadline is None else deadline - time.monotonic()
+            if wait is not None and wait <= 0:
+                raise TimeoutError
+            self._poll.poll(None if wait is None else max(1, math.ceil(wait * 1000)))
+
+    async def recv_async(self, deadline: float | None) -> bytes | None:
+        """:meth:`recv` on the running event loop (no thread waits)."""
+        loop = asyncio.get_running_loop()
+        while True:
+            message = self._frame()
+            if message is not None:
+                return message
+            if self._eof:
+                return None
+            if self._read():
+                continue
+            wait = None if deadline is None else deadline - time.monotonic()
+            if wait is not None and wait <= 0:
+                raise TimeoutError
+            ready: asyncio.Future[bool] = loop.create_future()
+            loop.add_reader(self.fd, _settle, ready, True)
+            timer = None if wait is None else loop.call_later(wait, _settle, ready, False)
+            try:
+                readable = await ready
+            finally:
+                loop.remove_reader(self.fd)
+                if timer is not None:
+                    timer.cancel()
+            if not readable:
+                raise TimeoutError
+
+
+def _settle(future: asyncio.Future[bool], value: bool) -> None:
+    if not future.done():
+        future.set_result(value)
+
+
 class _Worker:
-    """One warm worker process and its two pipes (jobs in, answers out)."""
+    """One warm worker process, its job pipe and the frames of its answers."""
 
     def __init__(self, path: str) -> None:
         err_fd, self.err_path = tempfile.mkstemp(prefix="intero-query-", suffix=".err")
@@ -335,7 +502,7 @@ class _Worker:
             for fd in (err_fd, jobs_read, answers_write):
                 os.close(fd)
         self.jobs = Connection(jobs_write, readable=False)
-        self.answers = Connection(answers_read, writable=False)
+        self.frames = _Frames(answers_read)
         self.version: str | None = None
 
     @property
@@ -350,7 +517,7 @@ class _Worker:
             self.popen.kill()
         self.popen.wait()
         with contextlib.suppress(OSError):
-            self.answers.close()
+            os.close(self.frames.fd)
         Path(self.err_path).unlink(missing_ok=True)
 
 
@@ -435,6 +602,113 @@ class _Seats:
                 self._free.append(seat)
 
 
+class _Call:
+    """One query on a :class:`QueryPool`: everything :meth:`QueryPool.run` and
+    :meth:`QueryPool.run_async` share (the deadline, the seat and its worker, the answer's
+    messages, what becomes of the worker), so the two differ only in how they wait."""
+
+    def __init__(self, pool: QueryPool, job: QueryJob, limits: QueryLimits, location: str) -> None:
+        self.pool = pool
+        self.start = time.monotonic()
+        self.limit = limits.timeout_s
+        self.deadline = None if self.limit is None else self.start + self.limit
+        self.job = job if job.memory_bytes else replace(job, memory_bytes=QUERY_MEMORY)
+        self.location = location
+        self.seat: _Seat = [None]
+        self.status: Mapping[str, Any] = {}
+
+    def remaining(self) -> float | None:
+        return None if self.deadline is None else max(0.0, self.deadline - time.monotonic())
+
+    def timed_out(self, what: str = "") -> QueryTimeoutError:
+        return QueryTimeoutError(
+            f"{self.location}: the query was stopped at its time limit of {self.limit:g} s{what}",
+            limit_s=cast("float", self.limit),
+        )
+
+    def busy(self) -> QueryTimeoutError:
+        return self.timed_out(f" (all {self.pool.size} query workers were busy)")
+
+    def seated(self, seat: _Seat) -> _Worker | None:
+        """Take ``seat``; its live worker, or ``None`` when one must be started (``spawned``)."""
+        self.seat = seat
+        worker = seat[0]
+        if worker is not None and worker.exitcode is not None:
+            self.pool._discard(worker)
+            seat[0] = worker = None
+        return worker
+
+    def spawned(self, worker: _Worker) -> _Worker:
+        self.seat[0] = worker
+        return worker
+
+    @property
+    def worker(self) -> _Worker:
+        worker = self.seat[0]
+        assert worker is not None
+        return worker
+
+    def reopens(self) -> bool:
+        """Whether the worker reopens the store first (no write of ours may run meanwhile)."""
+        return self.worker.version != self.job.version
+
+    def send(self) -> None:
+        try:
+            self.worker.jobs.send_bytes(_payload(self.job))
+        except OSError as exc:
+            raise StoreError(f"{self.location}: the query process is gone: {exc}") from exc
+
+    def opened(self, message: bytes | None) -> None:
+        """The worker's first message after a reopen."""
+        if message is None:
+            raise self.lost()
+        if message != _OPENED:
+            raise StoreError(f"{self.location}: the query process answered out of turn")
+        self.worker.version = self.job.version
+
+    def take(self, message: bytes | None, write: Callable[[memoryview], object]) -> bool:
+        """Hand ``message``'s bytes to ``write``; whether the answer ended (then ``status``)."""
+        if message is None:
+            raise self.lost()
+        status = _take(message, write, self.location)
+        if status is None:
+            return False
+        if status.get("error") == "store":
+            self.worker.version = None  # reopen before the next query
+        self.status = status
+        return True
+
+    def lost(self) -> QueryMemoryError | StoreError:
+        """Why the worker's pipe ended without an answer (call once it is reaped)."""
+        worker = self.worker
+        worker.popen.wait()
+        if worker.exitcode == -signal.SIGABRT or _ran_out_of_memory(worker.err_path):
+            return _memory_error(self.location, self.job)
+        return StoreError(
+            f"{self.location}: the query process ended without an answer "
+            f"(exit code {worker.exitcode}): {_tail(worker.err_path)}"
+        )
+
+    def release(self, *, clean: bool, interrupted: bool) -> None:
+        """Give the seat back: its worker if the answer ended well, else a replacement."""
+        seat = self.seat
+        if clean and not self.status.get("retire"):
+            self.pool._seats.put(seat)
+            return
+        if seat[0] is not None:
+            self.pool._discard(seat[0])
+        seat[0] = None
+        if interrupted:
+            # Ctrl-C or exit: no replacement is started while the process ends (its start
+            # could outlive the interpreter); the next query starts one if any
+            self.pool._seats.put(seat)
+        else:
+            self.pool._refill(seat)
+
+    def outcome(self) -> QueryOutcome:
+        return _outcome(self.status, self.job, self.location, time.monotonic() - self.start)
+
+
 class QueryPool:
     """Up to ``size`` warm query workers for the on-disk store at ``path``.
 
@@ -483,112 +757,37 @@ class QueryPool:
         self, out: BinaryIO, job: QueryJob, *, limits: QueryLimits, location: str
     ) -> QueryOutcome:
         """As :func:`run_bounded`, on a warm worker."""
-        start = time.monotonic()
-        deadline = None if limits.timeout_s is None else start + limits.timeout_s
-        job = replace(job, memory_bytes=job.memory_bytes or QUERY_MEMORY)
-
-        def remaining() -> float | None:
-            return None if deadline is None else max(0.0, deadline - time.monotonic())
-
-        def timed_out(what: str) -> QueryTimeoutError:
-            return QueryTimeoutError(
-                f"{location}: the query was stopped at its time limit of "
-                f"{limits.timeout_s:g} s{what}",
-                limit_s=cast("float", limits.timeout_s),
-            )
-
+        call = _Call(self, job, limits, location)
         try:
-            seat = self._seats.get(timeout=remaining())
+            seat = self._seats.get(timeout=call.remaining())
         except queue.Empty:
-            raise timed_out(f" (all {self.size} query workers were busy)") from None
-        worker = seat[0]
-        clean = False
-        interrupted = False
-        status: Mapping[str, Any] = {}
+            raise call.busy() from None
+        clean = interrupted = False
         try:
-            if worker is None or worker.exitcode is not None:
-                if worker is not None:
-                    self._discard(worker)
-                seat[0] = worker = self._spawn()
-            status = self._exchange(worker, out, job, remaining, timed_out, location)
+            worker = call.seated(seat) or call.spawned(self._spawn())
+            try:
+                if call.reopens():
+                    left = call.remaining()
+                    if not self._guard.acquire(timeout=-1 if left is None else left):
+                        raise call.timed_out(" (waiting for a write to end)")
+                    try:
+                        call.send()
+                        call.opened(worker.frames.recv(call.deadline))
+                    finally:
+                        self._guard.release()
+                else:
+                    call.send()
+                while not call.take(worker.frames.recv(call.deadline), out.write):
+                    pass
+            except TimeoutError:
+                raise call.timed_out() from None
             clean = True
         except (KeyboardInterrupt, SystemExit):
             interrupted = True
             raise
         finally:
-            if clean and not status.get("retire"):
-                self._seats.put(seat)
-            else:
-                if worker is not None:
-                    self._discard(worker)
-                seat[0] = None
-                if interrupted:
-                    # Ctrl-C or exit: no replacement is started while the process ends (its
-                    # start could outlive the interpreter); the next query starts one if any
-                    self._seats.put(seat)
-                else:
-                    self._refill(seat)
-        return _outcome(status, job, location, time.monotonic() - start)
-
-    def _exchange(
-        self,
-        worker: _Worker,
-        out: BinaryIO,
-        job: QueryJob,
-        remaining: Callable[[], float | None],
-        timed_out: Callable[[str], QueryTimeoutError],
-        location: str,
-    ) -> Mapping[str, Any]:
-        """Send ``job`` to ``worker`` and copy its answer to ``out``; the final status."""
-        receiver = worker.answers
-
-        def receive() -> bytes:
-            left = remaining()
-            if left is not None and (left <= 0 or not receiver.poll(left)):
-                raise timed_out("")
-            try:
-                return receiver.recv_bytes()
-            except EOFError:
-                worker.popen.wait()
-                if worker.exitcode == -signal.SIGABRT or _ran_out_of_memory(worker.err_path):
-                    raise _memory_error(location, job) from None
-                raise StoreError(
-                    f"{location}: the query process ended without an answer "
-                    f"(exit code {worker.exitcode}): {_tail(worker.err_path)}"
-                ) from None
-
-        payload = _payload(job)
-
-        def send() -> None:
-            try:
-                worker.jobs.send_bytes(payload)
-            except OSError as exc:
-                raise StoreError(f"{location}: the query process is gone: {exc}") from exc
-
-        if worker.version != job.version:
-            # The worker reopens before it evaluates: no write of ours may run meanwhile.
-            left = remaining()
-            if not self._guard.acquire(timeout=-1 if left is None else left):
-                raise timed_out(" (waiting for a write to end)")
-            try:
-                send()
-                message = receive()
-            finally:
-                self._guard.release()
-            if message != _OPENED:
-                raise StoreError(f"{location}: the query process answered out of turn")
-            worker.version = job.version
-        else:
-            send()
-        while True:
-            message = receive()
-            if message[:1] == _DATA:
-                out.write(memoryview(message)[1:])
-            elif message[:1] == _END:
-                status: Mapping[str, Any] = json.loads(message[1:])
-                if status.get("error") == "store":
-                    worker.version = None  # reopen before the next query
-                return status
+            call.release(clean=clean, interrupted=interrupted)
+        return call.outcome()
 
     async def run_async(
         self,
@@ -603,104 +802,54 @@ class QueryPool:
         No thread is involved while a worker is free: the job is written to the worker's pipe and
         its answer read as the pipe becomes readable. Cancelling the task kills the worker.
         """
-        loop = asyncio.get_running_loop()
-        start = time.monotonic()
-        deadline = None if limits.timeout_s is None else start + limits.timeout_s
-        job = replace(job, memory_bytes=job.memory_bytes or QUERY_MEMORY)
-
-        def remaining() -> float | None:
-            return None if deadline is None else max(0.0, deadline - time.monotonic())
-
-        def timed_out(what: str) -> QueryTimeoutError:
-            return QueryTimeoutError(
-                f"{location}: the query was stopped at its time limit of "
-                f"{limits.timeout_s:g} s{what}",
-                limit_s=cast("float", limits.timeout_s),
-            )
-
+        call = _Call(self, job, limits, location)
         try:
-            seat = await self._seats.get_async(remaining())
+            seat = await self._seats.get_async(call.remaining())
         except queue.Empty:
-            raise timed_out(f" (all {self.size} query workers were busy)") from None
-        worker = seat[0]
+            raise call.busy() from None
+        chunks: list[bytes] = []
         clean = False
-        status: Mapping[str, Any] = {}
         try:
-            if worker is None or worker.exitcode is not None:
-                if worker is not None:
-                    self._discard(worker)
-                seat[0] = worker = await loop.run_in_executor(None, self._spawn)
+            worker = call.seated(seat)
+            if worker is None:
+                loop = asyncio.get_running_loop()
+                worker = call.spawned(await loop.run_in_executor(None, self._spawn))
             try:
-                status = await asyncio.wait_for(
-                    self._exchange_async(worker, write, job, location), remaining()
-                )
+                if call.reopens():
+                    while not self._guard.acquire(blocking=False):
+                        if call.remaining() == 0:
+                            raise call.timed_out(" (waiting for a write to end)")
+                        await asyncio.sleep(
+                            0.002
+                        )  # writes are short; polling keeps this cancellable
+                    try:
+                        call.send()
+                        call.opened(await self._received(worker, call))
+                    finally:
+                        self._guard.release()
+                else:
+                    call.send()
+                while True:
+                    message = await self._received(worker, call)
+                    done = call.take(message, lambda view: chunks.append(bytes(view)))
+                    for chunk in chunks:
+                        await write(chunk)
+                    chunks.clear()
+                    if done:
+                        break
             except TimeoutError:
-                raise timed_out("") from None
+                raise call.timed_out() from None
             clean = True
         finally:
-            if clean and not status.get("retire"):
-                self._seats.put(seat)
-            else:
-                if worker is not None:
-                    self._discard(worker)
-                seat[0] = None
-                self._refill(seat)
-        return _outcome(status, job, location, time.monotonic() - start)
+            call.release(clean=clean, interrupted=False)
+        return call.outcome()
 
-    async def _exchange_async(
-        self,
-        worker: _Worker,
-        write: Callable[[bytes], Awaitable[None]],
-        job: QueryJob,
-        location: str,
-    ) -> Mapping[str, Any]:
-        frames = _Frames(worker.answers.fileno())
-        payload = _payload(job)
-
-        async def receive() -> bytes:
-            message = await frames.recv()
-            if message is not None:
-                return message
+    @staticmethod
+    async def _received(worker: _Worker, call: _Call) -> bytes | None:
+        message = await worker.frames.recv_async(call.deadline)
+        if message is None:  # reap it off the loop: lost() then reads its exit code
             await asyncio.get_running_loop().run_in_executor(None, worker.popen.wait)
-            if worker.exitcode == -signal.SIGABRT or _ran_out_of_memory(worker.err_path):
-                raise _memory_error(location, job)
-            raise StoreError(
-                f"{location}: the query process ended without an answer "
-                f"(exit code {worker.exitcode}): {_tail(worker.err_path)}"
-            )
-
-        def send() -> None:
-            try:
-                worker.jobs.send_bytes(payload)
-            except OSError as exc:
-                raise StoreError(f"{location}: the query process is gone: {exc}") from exc
-
-        try:
-            if worker.version != job.version:
-                # The worker reopens before it evaluates: no write of ours may run meanwhile.
-                while not self._guard.acquire(blocking=False):
-                    await asyncio.sleep(0.002)  # writes are short; polling keeps this cancellable
-                try:
-                    send()
-                    message = await receive()
-                finally:
-                    self._guard.release()
-                if message != _OPENED:
-                    raise StoreError(f"{location}: the query process answered out of turn")
-                worker.version = job.version
-            else:
-                send()
-            while True:
-                message = await receive()
-                if message[:1] == _DATA:
-                    await write(message[1:])
-                elif message[:1] == _END:
-                    status: Mapping[str, Any] = json.loads(message[1:])
-                    if status.get("error") == "store":
-                        worker.version = None  # reopen before the next query
-                    return status
-        finally:
-            frames.close()
+        return message
 
     def close(self) -> None:
         """End every worker (those answering a query are killed); idempotent."""
@@ -710,71 +859,6 @@ class QueryPool:
             self._live.clear()
         for worker in live:
             worker.stop()
-
-
-class _Frames:
-    """Messages of a :class:`multiprocessing.connection.Connection` pipe, read on the event loop.
-
-    The framing is the one ``Connection.send_bytes`` writes: a 4-byte big-endian length (-1 then
-    an 8-byte length for huge messages), then the bytes. The descriptor is non-blocking while
-    this reads it, and blocking again afterwards (for :meth:`QueryPool.run`).
-    """
-
-    def __init__(self, fd: int) -> None:
-        self._fd = fd
-        self._buffer = bytearray()
-        self._eof = False
-        os.set_blocking(fd, False)
-
-    def _frame(self) -> bytes | None:
-        buf = self._buffer
-        if len(buf) < 4:
-            return None
-        (size,) = struct.unpack_from("!i", buf)
-        head = 4
-        if size == -1:
-            if len(buf) < 12:
-                return None
-            (size,) = struct.unpack_from("!Q", buf, 4)
-            head = 12
-        if len(buf) < head + size:
-            return None
-        message = bytes(buf[head : head + size])
-        del buf[: head + size]
-        return message
-
-    async def recv(self) -> bytes | None:
-        """The next message; ``None`` at the end of the pipe."""
-        loop = asyncio.get_running_loop()
-        while True:
-            message = self._frame()
-            if message is not None:
-                return message
-            if self._eof:
-                return None
-            try:
-                data = os.read(self._fd, 1 << 16)
-            except BlockingIOError:
-                ready: asyncio.Future[None] = loop.create_future()
-
-                def wake(fut: asyncio.Future[None] = ready) -> None:
-                    if not fut.done():
-                        fut.set_result(None)
-
-                loop.add_reader(self._fd, wake)
-                try:
-                    await ready
-                finally:
-                    loop.remove_reader(self._fd)
-                continue
-            if data:
-                self._buffer += data
-            else:
-                self._eof = True
-
-    def close(self) -> None:
-        with contextlib.suppress(OSError):
-            os.set_blocking(self._fd, True)
 
 
 def run_bounded(
@@ -811,30 +895,27 @@ def run_bounded(
     )
     child.start()
     sender.close()
+    frames = _Frames(receiver.fileno())
     status: Mapping[str, Any] | None = None
     try:
         while status is None:
-            remaining = None if deadline is None else deadline - time.monotonic()
-            if remaining is not None and (remaining <= 0 or not receiver.poll(remaining)):
+            try:
+                message = frames.recv(deadline)
+            except TimeoutError:
                 raise QueryTimeoutError(
                     f"{location}: the query was stopped at its time limit of "
                     f"{limits.timeout_s:g} s",
                     limit_s=cast("float", limits.timeout_s),
-                )
-            try:
-                message = receiver.recv_bytes()
-            except EOFError:
+                ) from None
+            if message is None:
                 child.join()
                 if child.exitcode == -signal.SIGABRT:  # how an allocation failure ends it
-                    raise _memory_error(location, job) from None
+                    raise _memory_error(location, job)
                 raise StoreError(
                     f"{location}: the query process ended without an answer "
                     f"(exit code {child.exitcode})"
-                ) from None
-            if message[:1] == _DATA:
-                out.write(memoryview(message)[1:])
-            else:
-                status = json.loads(message[1:])
+                )
+            status = _take(message, out.write, location)
     finally:
         if child.is_alive():
             child.kill()
