@@ -36,6 +36,7 @@ import asyncio
 import collections
 import contextlib
 import faulthandler
+import functools
 import gc
 import json
 import logging
@@ -292,11 +293,16 @@ def _payload(job: QueryJob) -> bytes:
             job.max_rows,
             strs(job.default_graphs),
             strs(job.named_graphs),
-            tuple((str(k), str(v)) for k, v in job.prefixes),
+            _plain_pairs(job.prefixes),
             job.memory_bytes,
             None if job.version is None else str(job.version),
         )
     )
+
+
+@functools.lru_cache(maxsize=8)
+def _plain_pairs(pairs: tuple[tuple[str, str], ...]) -> tuple[tuple[str, str], ...]:
+    return tuple((str(k), str(v)) for k, v in pairs)  # the same few prefix tables every time
 
 
 def _job_from_payload(data: bytes) -> QueryJob:

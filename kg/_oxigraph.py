@@ -39,6 +39,7 @@ from typing import BinaryIO
 
 import pyoxigraph as ox
 
+from kg import _bounded
 from kg._bounded import QueryJob, QueryPool, run_bounded
 from kg._forms import query_form, syntax_error
 from kg._results import check_format
@@ -817,6 +818,7 @@ class OxigraphStore:
             default_graphs=tuple(default_graphs) if default_graphs is not None else None,
             named_graphs=tuple(named_graphs) if named_graphs is not None else None,
             prefixes=_PREFIX_ITEMS,
+            memory_bytes=_bounded.QUERY_MEMORY,  # read now: tests lower it
             version=self.state_token(),
         )
 

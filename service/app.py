@@ -12,6 +12,7 @@ __all__ = ["app_from_env", "create_app"]
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
@@ -20,7 +21,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from kg import Store
 from ontology.errors import InteroError
-from service.api import ROUTERS
+from service.api import ROUTERS, sparql
 from service.api.gui import STATIC
 from service.api.reports import router as reports_router
 from service.api.state import ServiceState
@@ -102,6 +103,25 @@ class BodyLimit:
         await response(scope, receive, send)
 
 
+class FastPath:
+    """Serve ``path`` by ``endpoint`` (a plain ASGI app) ahead of FastAPI's routing, its domain
+    errors mapped as the app maps them (other exceptions reach the app's 500 handler)."""
+
+    def __init__(self, app: ASGIApp, path: str, endpoint: ASGIApp) -> None:
+        self.app = app
+        self.path = path
+        self.endpoint = endpoint
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope["path"] != scope.get("root_path", "") + self.path:
+            await self.app(scope, receive, send)
+            return
+        try:
+            await self.endpoint(scope, receive, send)
+        except InteroError as exc:
+            await _error_response(exc)(scope, receive, send)
+
+
 def _error_response(exc: InteroError) -> JSONResponse:
     status = http_status(exc)
     headers = {"WWW-Authenticate": 'Bearer realm="intero"'} if status == 401 else None
@@ -153,13 +173,25 @@ def create_app(
         version="0.1.0",
         description=_DESCRIPTION,
         lifespan=lifespan,
+        # No OpenTelemetry here: FastAPI's check for a configured provider on every request
+        # cost 4% of a point query's time in this process.
+        telemetry={"tracing": False, "metrics": False, "logs": False},
     )
     for router in ROUTERS:
         app.include_router(router)
+    described = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        spec = described()  # built once, then cached by FastAPI: the addition is kept
+        spec["paths"].setdefault("/sparql", sparql.OPENAPI)
+        return spec
+
+    app.openapi = openapi  # type: ignore[method-assign]
     app.include_router(reports_router)
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     app.add_exception_handler(InteroError, _domain_error)
     app.add_exception_handler(Exception, _internal_error)
+    app.add_middleware(FastPath, path="/sparql", endpoint=sparql.endpoint)  # inside BodyLimit
     app.add_middleware(BodyLimit, limit=http_settings.max_body_bytes)
     return app
 

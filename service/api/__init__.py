@@ -1,4 +1,5 @@
-"""The HTTP API: one router per resource, assembled by :func:`service.app.create_app`."""
+"""The HTTP API: one router per resource, assembled by :func:`service.app.create_app`
+(``/sparql`` is a plain ASGI endpoint, :mod:`service.api.sparql`, served ahead of them)."""
 
 from __future__ import annotations
 
@@ -16,12 +17,10 @@ from service.api import (
     rationale,
     runs,
     sites,
-    sparql,
 )
 
 ROUTERS: tuple[APIRouter, ...] = (
     health.router,
-    sparql.router,
     graphs.router,
     ontologies.router,
     rationale.router,

@@ -16,18 +16,20 @@ format (406), a malformed query (400, with line and column). ``LOAD`` and ``SERV
 
 from __future__ import annotations
 
-__all__ = ["router"]
+__all__ = ["OPENAPI", "endpoint"]
 
 import urllib.parse
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from fastapi import APIRouter, Request, Response
 from starlette.concurrency import run_in_threadpool
+from starlette.requests import Request
+from starlette.responses import JSONResponse, Response
+from starlette.types import Receive, Scope, Send
 
 from kg import IRI, QuerySyntaxError, n3, query_form
-from service.api.deps import bearer, get_state_now, require_write
+from service.api.deps import bearer, require_write
 from service.api.sparql_results import stream_answer
 from service.api.sparql_text import (
     Token,
@@ -35,14 +37,13 @@ from service.api.sparql_text import (
     has_relative_iri,
     host_of,
     keywords,
+    plain,
     tokens,
     with_base,
     with_using,
 )
 from service.api.state import ServiceState
 from service.errors import FetchRefusedError, ProtocolError, UnsupportedMediaTypeError
-
-router = APIRouter(prefix="/sparql", tags=["sparql"])
 
 FORM = "application/x-www-form-urlencoded"
 QUERY = "application/sparql-query"
@@ -281,14 +282,16 @@ def _run_update(state: ServiceState, op: Operation, base: str) -> None:
 
 
 async def _execute(request: Request, state: ServiceState, op: Operation) -> Response:
-    toks = tokens(op.text)  # once: for LOAD/SERVICE, and for relative IRIs
-    _check_fetches(toks, state.http.fetch_hosts)
-    base = _base_iri(request, state)
     if op.kind == "update":
+        _check_fetches(tokens(op.text), state.http.fetch_hosts)
         require_write(state, await bearer(request))
-        await run_in_threadpool(_run_update, state, op, base)
+        await run_in_threadpool(_run_update, state, op, _base_iri(request, state))
         return Response(status_code=204)
-    text, shift = _based(op.text, base, toks)
+    text, shift = op.text, 0
+    if not plain(op.text):
+        toks = tokens(op.text)  # once: for LOAD/SERVICE, and for relative IRIs
+        _check_fetches(toks, state.http.fetch_hosts)
+        text, shift = _based(op.text, _base_iri(request, state), toks)
     dataset = bool(op.default_graphs or op.named_graphs)
     try:
         return await stream_answer(
@@ -303,22 +306,24 @@ async def _execute(request: Request, state: ServiceState, op: Operation) -> Resp
         raise _unshift(exc, shift) from exc
 
 
-@router.get(
-    "",
-    summary="SPARQL query by GET",
-    openapi_extra={"parameters": _PARAMETERS, "responses": _ANSWERS},
-)
-async def sparql_get(request: Request) -> Response:
-    """A query in ``?query=`` with its dataset in ``default-graph-uri``/``named-graph-uri``."""
-    # The state straight from the app, not as a dependency: FastAPI's dependency solving cost
-    # about a third of the service's own time per point query.
-    return await _execute(request, get_state_now(request), parse_get(request.url.query))
-
-
-@router.post(
-    "",
-    summary="SPARQL query or update by POST",
-    openapi_extra={
+# The OpenAPI description of /sparql (a plain ASGI endpoint: FastAPI does not see it), merged
+# into the app's spec by service.app.
+OPENAPI: dict[str, Any] = {
+    "get": {
+        "tags": ["sparql"],
+        "summary": "SPARQL query by GET",
+        "description": "A query in `?query=` with its dataset in `default-graph-uri`/"
+        "`named-graph-uri`.",
+        "operationId": "sparql_get",
+        "parameters": _PARAMETERS,
+        "responses": _ANSWERS,
+    },
+    "post": {
+        "tags": ["sparql"],
+        "summary": "SPARQL query or update by POST",
+        "description": "A query or an update, by form or as the body; updates need the bearer "
+        "token.",
+        "operationId": "sparql_post",
         "parameters": _PARAMETERS,
         "responses": _ANSWERS,
         "requestBody": {
@@ -338,10 +343,35 @@ async def sparql_get(request: Request) -> Response:
             },
         },
     },
-)
-async def sparql_post(request: Request) -> Response:
-    """A query or an update, by form or as the body; updates need the bearer token."""
-    media, options = _media_type(request)
-    body = await request.body()
-    op = parse_post(request.url.query, media, options, body)
-    return await _execute(request, get_state_now(request), op)
+}
+
+
+async def endpoint(scope: Scope, receive: Receive, send: Send) -> None:
+    """``/sparql`` as a plain ASGI app, served ahead of FastAPI's routing (its route and
+    dependency machinery cost about as much as the rest of a point query's request).
+
+    Raises the domain errors (:class:`ontology.errors.InteroError`) for the app to map.
+    """
+    request = Request(scope, receive)
+    state: ServiceState = scope["app"].state.intero
+    method = scope["method"]
+    if method == "GET":
+        op = parse_get(scope["query_string"].decode("latin-1"))
+    elif method == "POST":
+        media, options = _media_type(request)
+        body = await request.body()
+        op = parse_post(scope["query_string"].decode("latin-1"), media, options, body)
+    else:
+        response: Response = JSONResponse(
+            {
+                "error": "MethodNotAllowed",
+                "message": f"/sparql takes GET (a query) or POST (a query or an update), "
+                f"not {method}",
+            },
+            status_code=405,
+            headers={"Allow": "GET, POST"},
+        )
+        await response(scope, receive, send)
+        return
+    response = await _execute(request, state, op)
+    await response(scope, receive, send)

@@ -15,6 +15,7 @@ __all__ = [
     "has_relative_iri",
     "host_of",
     "keywords",
+    "plain",
     "tokens",
     "with_base",
     "with_using",
@@ -93,6 +94,22 @@ def host_of(iri: str) -> str | None:
     if parts.scheme.lower() not in ("http", "https"):
         return None
     return parts.hostname.lower() if parts.hostname else None
+
+
+_MAY_FETCH = re.compile(r"load|service", re.IGNORECASE)
+# Every IRI token, and more (text in strings and comments, ``?a<?b>``): over-estimates only.
+_ANY_IRI = re.compile(r'<([^<>"{}|^`\x00-\x20]*)>')
+
+
+def plain(text: str) -> bool:
+    """Whether ``text`` surely has no ``LOAD``/``SERVICE`` and no relative IRI, so the
+    tokenizer need not look at it (most queries; a regex search costs a tenth of tokenizing).
+
+    ``False`` says only that it may have one of them.
+    """
+    if _MAY_FETCH.search(text):
+        return False
+    return all(_SCHEME.match(m.group(1)) for m in _ANY_IRI.finditer(text))
 
 
 def has_relative_iri(text: str | list[Token]) -> bool:
