@@ -11,10 +11,15 @@ concurrency), same run, each server in its own process on 127.0.0.1:
 
 Queries (a fresh random subject per request, JSON results): a point query (all properties of one
 region) and a join (the terrain of one zone's regions). Each measurement runs ``--requests``
-requests or ``--budget`` seconds, whichever ends first, after a warm-up; ``--rounds`` rounds are
-interleaved across servers and the medians reported. Ratios: intero's requests per second / the
-peer's (> 1: intero is faster), for intero in both query isolation modes (``thread``: evaluated in
-the server process; ``process``: a child process per query, stopped at its deadline).
+requests or ``--budget`` seconds, whichever ends first, after a warm-up. ``--rounds`` short rounds
+are interleaved across servers (the order reversed every other round), so each ratio compares
+measurements seconds apart under the same load from the rest of the machine (the load average
+is printed per round). Ratios: intero's requests per second / the peer's in the same round
+(> 1: intero is faster), their median over rounds (and the range), for intero in the query
+isolation modes of ``--isolation`` (``process``, the default: a warm worker process per query,
+stopped at its deadline; ``thread``: evaluated in the server process).
+
+Only some parts: ``--parts sparql`` (the ratios), ``--parts plan``, ``--parts load``.
 
 ``/plan`` (intero alone: no peer plans): the example site (``examples/site``) on a 128 x 128 grid,
 two robots crossing it, with the store's knowledge (zones, hazards, interventions, tasks), sent
@@ -336,21 +341,20 @@ def _load() -> str:
 def bench_sparql(servers: list[Server], regions: int, args: argparse.Namespace) -> None:
     """Interleaved rounds (the order reversed every other round), medians, ratios per round."""
     results: dict[tuple[str, str], list[Measured]] = {}
+    ox = "Oxigraph server"
     for r in range(args.rounds):
         order = servers if r % 2 == 0 else servers[::-1]
         for qname, query in QUERIES.items():
             for s in order:
                 results.setdefault((qname, s.name), []).append(measure(s, query, regions, args))
-        line = "  ".join(
-            f"{qname} "
-            + " ".join(
-                f"{s.name.split()[0]}{s.name[6:] if s.name.startswith('intero') else ''}="
-                f"{results[(qname, s.name)][-1].rps:.0f}"
-                for s in servers
-            )
-            for qname in QUERIES
-        )
-        print(f"# round {r + 1}: {line}; {_load()}", flush=True)
+        parts = []
+        for qname in QUERIES:
+            last = {s.name: results[(qname, s.name)][-1].rps for s in servers}
+            each = " ".join(f"{name.split(' (')[0]}={v:.0f}" for name, v in last.items())
+            if ox in last:
+                each += f" ({servers[0].name} / Oxigraph {last[servers[0].name] / last[ox]:.2f}x)"
+            parts.append(f"{qname}: {each}")
+        print(f"# round {r + 1}: {'; '.join(parts)}; {_load()}", flush=True)
     print()
     peers = [s for s in servers if not s.name.startswith("intero")]
     head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
@@ -383,8 +387,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--triples", type=int, default=100_000)
     parser.add_argument("--requests", type=int, default=2000, help="per measurement, at most")
-    parser.add_argument("--budget", type=float, default=15.0, help="seconds per measurement")
-    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--budget", type=float, default=3.0, help="seconds per measurement")
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=7,
+        help="/sparql rounds: many short ones, the servers' order reversed every other round, so "
+        "each ratio compares measurements seconds apart (the machine's load drifts)",
+    )
     parser.add_argument("--concurrency", type=int, default=4)
     parser.add_argument("--load-requests", type=int, default=3000)
     parser.add_argument("--plan-requests", type=int, default=20)

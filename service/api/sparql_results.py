@@ -111,7 +111,23 @@ def _quality(media: str, ranges: Sequence[tuple[str, float]]) -> float:
     return best
 
 
+_CHOSEN: dict[tuple[QueryForm | None, str | None], str] = {}  # clients send a few Accept headers
+_CHOSEN_MAX = 256
+
+
 def negotiate(form: QueryForm | None, accept: str | None) -> str:
+    """:func:`choose`, remembered for the last few hundred (form, Accept) pairs."""
+    key = (form, accept)
+    fmt = _CHOSEN.get(key)
+    if fmt is None:
+        fmt = choose(form, accept)
+        if len(_CHOSEN) >= _CHOSEN_MAX:
+            _CHOSEN.clear()
+        _CHOSEN[key] = fmt
+    return fmt
+
+
+def choose(form: QueryForm | None, accept: str | None) -> str:
     """The store format for ``form``'s answer that ``accept`` likes best (ours first on ties).
 
     Raises
@@ -295,18 +311,19 @@ async def _answer_async(
     """
     loop = asyncio.get_running_loop()
     started: asyncio.Future[BaseException | None] = loop.create_future()
-    chunks: asyncio.Queue[bytes | None] = asyncio.Queue(maxsize=64)
+    chunks: asyncio.Queue[bytes | None] | None = None  # made once the answer streams
     held = bytearray()
     streaming = False
 
     async def write(chunk: bytes) -> None:
-        nonlocal streaming
-        if streaming:
+        nonlocal streaming, chunks
+        if chunks is not None:
             await chunks.put(chunk)
             return
         held.extend(chunk)
         if len(held) >= HOLD_BYTES:
             streaming = True
+            chunks = asyncio.Queue(maxsize=64)
             await chunks.put(bytes(held))
             held.clear()
             started.set_result(None)
@@ -325,13 +342,13 @@ async def _answer_async(
             raise
         except Exception as exc:  # handed over: raised in the request, or logged
             logger.debug("query ended with %s", type(exc).__name__, exc_info=True)
-            if streaming:
+            if chunks is not None:
                 logger.warning("answer cut after streaming began: %s", exc)
                 await chunks.put(None)
             elif not started.done():
                 started.set_result(exc)
             return
-        if streaming:
+        if chunks is not None:
             await chunks.put(None)
         elif not started.done():
             started.set_result(None)
@@ -348,9 +365,12 @@ async def _answer_async(
             raise error
         return Response(bytes(held), media_type=_LABEL[fmt], headers=headers)
 
+    queued = chunks
+    assert queued is not None
+
     async def drain() -> AsyncIterator[bytes]:
         try:
-            while (item := await chunks.get()) is not None:
+            while (item := await queued.get()) is not None:
                 yield item
         finally:
             task.cancel()  # the client went away, or the answer is done (then a no-op)
