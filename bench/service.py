@@ -245,54 +245,88 @@ class Measured:
         return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
+def _client(concurrency: int) -> httpx.AsyncClient:
+    limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
+    headers = {"Accept": "application/sparql-results+json"}
+    return httpx.AsyncClient(limits=limits, timeout=60, headers=headers)
+
+
 async def _drive(
     make: Callable[[int], tuple[str, str, dict[str, str]]],
     *,
     requests: int,
     budget: float,
     concurrency: int,
+    client: httpx.AsyncClient | None = None,
 ) -> Measured:
-    """``make(i)`` gives (method, url, params) of request ``i``; ``concurrency`` in flight."""
+    """``make(i)`` gives (method, url, params) of request ``i``; ``concurrency`` in flight (on
+    ``client``, kept open between measurements, or a new one)."""
+    if client is None:
+        async with _client(concurrency) as fresh:
+            return await _drive(
+                make, requests=requests, budget=budget, concurrency=concurrency, client=fresh
+            )
     latencies: list[float] = []
     errors = 0
     next_i = 0
     start = time.perf_counter()
-    limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
-    headers = {"Accept": "application/sparql-results+json"}
-    async with httpx.AsyncClient(limits=limits, timeout=60, headers=headers) as client:
 
-        async def worker() -> None:
-            nonlocal next_i, errors
-            while next_i < requests and time.perf_counter() - start < budget:
-                i = next_i
-                next_i += 1
-                method, url, params = make(i)
-                t0 = time.perf_counter()
-                r = await client.request(method, url, params=params)
-                await r.aread()
-                latencies.append(time.perf_counter() - t0)
-                if r.status_code != 200:
-                    errors += 1
+    async def worker() -> None:
+        nonlocal next_i, errors
+        while next_i < requests and time.perf_counter() - start < budget:
+            i = next_i
+            next_i += 1
+            method, url, params = make(i)
+            t0 = time.perf_counter()
+            r = await client.request(method, url, params=params)
+            await r.aread()
+            latencies.append(time.perf_counter() - t0)
+            if r.status_code != 200:
+                errors += 1
 
-        await asyncio.gather(*(worker() for _ in range(concurrency)))
+    await asyncio.gather(*(worker() for _ in range(concurrency)))
     return Measured(len(latencies), time.perf_counter() - start, latencies, errors)
 
 
-def measure(
-    server: Server,
+async def measure_rounds(
+    servers: list[Server],
     query: Callable[[random.Random, int], str],
     regions: int,
     args: argparse.Namespace,
-) -> Measured:
+) -> dict[str, list[Measured]]:
+    """``args.rounds`` measurements of ``query`` per server, interleaved (the order reversed
+    every other round), each server on its own client kept open (warm connections)."""
     rng = random.Random(11)
+    clients = {s.name: _client(args.concurrency) for s in servers}
+    out: dict[str, list[Measured]] = {s.name: [] for s in servers}
+    try:
+        for s in servers:
 
-    def make(_i: int) -> tuple[str, str, dict[str, str]]:
-        return "GET", server.url, {"query": query(rng, regions)}
+            def make(_i: int, url: str = s.url) -> tuple[str, str, dict[str, str]]:
+                return "GET", url, {"query": query(rng, regions)}
 
-    asyncio.run(_drive(make, requests=8, budget=10, concurrency=args.concurrency))  # warm-up
-    return asyncio.run(
-        _drive(make, requests=args.requests, budget=args.budget, concurrency=args.concurrency)
-    )
+            await _drive(  # warm-up
+                make, requests=20, budget=10, concurrency=args.concurrency, client=clients[s.name]
+            )
+        for r in range(args.rounds):
+            for s in servers if r % 2 == 0 else servers[::-1]:
+
+                def make(_i: int, url: str = s.url) -> tuple[str, str, dict[str, str]]:
+                    return "GET", url, {"query": query(rng, regions)}
+
+                out[s.name].append(
+                    await _drive(
+                        make,
+                        requests=args.requests,
+                        budget=args.budget,
+                        concurrency=args.concurrency,
+                        client=clients[s.name],
+                    )
+                )
+    finally:
+        for c in clients.values():
+            await c.aclose()
+    return out
 
 
 def measure_plan(server: Server, args: argparse.Namespace) -> Measured:
@@ -339,47 +373,50 @@ def _load() -> str:
 
 
 def bench_sparql(servers: list[Server], regions: int, args: argparse.Namespace) -> None:
-    """Interleaved rounds (the order reversed every other round), medians, ratios per round."""
-    results: dict[tuple[str, str], list[Measured]] = {}
+    """Interleaved short rounds per query; ratios of the pooled rates (all requests / all
+    seconds of each server) and the median and range of the same-round ratios."""
     ox = "Oxigraph server"
-    for r in range(args.rounds):
-        order = servers if r % 2 == 0 else servers[::-1]
-        for qname, query in QUERIES.items():
-            for s in order:
-                results.setdefault((qname, s.name), []).append(measure(s, query, regions, args))
-        parts = []
-        for qname in QUERIES:
-            last = {s.name: results[(qname, s.name)][-1].rps for s in servers}
-            each = " ".join(f"{name.split(' (')[0]}={v:.0f}" for name, v in last.items())
-            if ox in last:
-                each += f" ({servers[0].name} / Oxigraph {last[servers[0].name] / last[ox]:.2f}x)"
-            parts.append(f"{qname}: {each}")
-        print(f"# round {r + 1}: {'; '.join(parts)}; {_load()}", flush=True)
-    print()
     peers = [s for s in servers if not s.name.startswith("intero")]
+    rows = []
+    for qname, query in QUERIES.items():
+        runs = asyncio.run(measure_rounds(servers, query, regions, args))
+        if ox in runs:
+            each = [a.rps / b.rps for a, b in zip(runs[servers[0].name], runs[ox], strict=True)]
+            print(
+                f"# {qname}: {servers[0].name} / Oxigraph per round: "
+                + " ".join(f"{x:.2f}" for x in each)
+                + f"; {_load()}",
+                flush=True,
+            )
+        rows.append((qname, runs))
+    print()
     head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
     print(
         f"{'query':<12} {'server':<18} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
-        f"{'errors':>6}{head}   (ratio: median over rounds of same-round ratios [min-max])"
+        f"{'errors':>6}{head}   (pooled over rounds [median of same-round ratios; range])"
     )
-    for qname in QUERIES:
+
+    def pooled(ms: list[Measured]) -> float:
+        return sum(m.requests for m in ms) / sum(m.seconds for m in ms)
+
+    for qname, runs in rows:
         for s in servers:
-            runs = results[(qname, s.name)]
-            rps = statistics.median(m.rps for m in runs)
-            p50 = statistics.median(m.pct(0.5) for m in runs) * 1000
-            p99 = statistics.median(m.pct(0.99) for m in runs) * 1000
-            errors = sum(m.errors for m in runs)
+            ms = runs[s.name]
+            p50 = statistics.median(m.pct(0.5) for m in ms) * 1000
+            p99 = statistics.median(m.pct(0.99) for m in ms) * 1000
+            errors = sum(m.errors for m in ms)
             ratios = ""
             if s.name.startswith("intero"):
                 for p in peers:
-                    each = [
-                        a.rps / b.rps for a, b in zip(runs, results[(qname, p.name)], strict=True)
-                    ]
+                    each = [a.rps / b.rps for a, b in zip(ms, runs[p.name], strict=True)]
+                    ratio = pooled(ms) / pooled(runs[p.name])
                     ratios += (
-                        f" {statistics.median(each):>11.2f}x [{min(each):.2f}-{max(each):.2f}]"
+                        f" {ratio:>11.2f}x [{statistics.median(each):.2f};"
+                        f" {min(each):.2f}-{max(each):.2f}]"
                     )
             print(
-                f"{qname:<12} {s.name:<18} {rps:>9.1f} {p50:>8.2f} {p99:>8.2f} {errors:>6}{ratios}"
+                f"{qname:<12} {s.name:<18} {pooled(ms):>9.1f} {p50:>8.2f} {p99:>8.2f} "
+                f"{errors:>6}{ratios}"
             )
 
 
@@ -387,11 +424,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--triples", type=int, default=100_000)
     parser.add_argument("--requests", type=int, default=2000, help="per measurement, at most")
-    parser.add_argument("--budget", type=float, default=3.0, help="seconds per measurement")
+    parser.add_argument("--budget", type=float, default=1.0, help="seconds per measurement")
     parser.add_argument(
         "--rounds",
         type=int,
-        default=7,
+        default=20,
         help="/sparql rounds: many short ones, the servers' order reversed every other round, so "
         "each ratio compares measurements seconds apart (the machine's load drifts)",
     )

@@ -25,7 +25,8 @@ tests/kg/test_query_limits.py).
 
 The row limit is enforced by the worker's writer (it stops after ``max_rows`` rows, closes the
 document and reports it), so a large answer never crosses the pipe. The memory cap
-(:data:`QUERY_MEMORY`) is set before each query as the worker's size then plus the cap.
+(:data:`QUERY_MEMORY`) is the worker's size when it was set plus the cap, set again after a reopen
+and whenever the worker grew (:func:`worker_main`).
 """
 
 from __future__ import annotations

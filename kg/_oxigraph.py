@@ -42,7 +42,7 @@ import pyoxigraph as ox
 from kg import _bounded
 from kg._bounded import QueryJob, QueryPool, run_bounded
 from kg._forms import query_form, syntax_error
-from kg._results import check_format
+from kg._results import Sink, check_format
 from kg.errors import (
     RdfParseError,
     ResultFormatError,
@@ -73,6 +73,16 @@ _FORMATS: dict[str, ox.RdfFormat] = {
 }
 _QUAD_FORMATS = frozenset(DATASET_FORMATS)
 _PREFIX_ITEMS = tuple(PREFIXES.items())
+# A lookup (OxigraphStore.query_lookup): SELECT over one triple pattern with an IRI subject.
+_IRI = r'<[^<>"{}|^`\\\x00-\x20]*>'
+_VAR = r"[?$][A-Za-z_][A-Za-z0-9_]*"
+_LOOKUP = re.compile(
+    rf"\s*SELECT\s+(?:\*|(?:{_VAR}\s*)+?)\s*WHERE\s*\{{\s*{_IRI}\s*(?:{_IRI}|{_VAR})\s*"
+    rf"(?:{_IRI}|{_VAR})\s*\.?\s*\}}\s*",
+    re.IGNORECASE,
+)
+LOOKUP_ROWS = 1024
+"""Rows a lookup may have to be answered in the calling thread."""
 # Oxigraph's messages: "at line 3 between columns 9 and 13", "line 1 column 36", "error at 1:25".
 _POSITION = re.compile(r"(?:at |line )(\d+)(?::(\d+)| between columns (\d+)| column (\d+))?")
 
@@ -795,6 +805,40 @@ class OxigraphStore:
         return await self._pool.run_async(
             write, job, limits=limits or QueryLimits(), location=self.location
         )
+
+    def query_lookup(
+        self,
+        query: str,
+        *,
+        format: str,
+        default_graphs: Sequence[str] | None = None,
+        named_graphs: Sequence[str] | None = None,
+    ) -> bytes | None:
+        """The answer of a lookup, evaluated here in this thread; ``None`` for any other query.
+
+        A lookup is ``SELECT vars WHERE { <s> ?p ?o }`` (or ``<s> <p> ?o``, or ``<s> ?p <o>``):
+        one triple pattern with an IRI subject, no modifier, absolute IRIs. Its evaluation is one
+        scan of the subject's triples, stopped here after :data:`LOOKUP_ROWS` rows, so it needs
+        no worker process to bound its time or memory (the round trip to one costs more than
+        the lookup). ``None`` too when its answer has more rows than that, or anything fails:
+        the caller then asks :meth:`query_to_async`, which reports errors.
+        """
+        if not _LOOKUP.fullmatch(query):
+            return None
+        job = QueryJob(
+            path=None,
+            query=query,
+            format=format,
+            max_rows=LOOKUP_ROWS,
+            default_graphs=tuple(default_graphs) if default_graphs is not None else None,
+            named_graphs=tuple(named_graphs) if named_graphs is not None else None,
+        )
+        parts: list[bytes] = []
+        try:
+            _bounded._evaluate(self._db, job, Sink(parts.append))
+        except Exception:  # noqa: BLE001 -- the worker's path answers it, errors included
+            return None
+        return b"".join(parts)
 
     def _job(
         self,

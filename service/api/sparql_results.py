@@ -5,6 +5,10 @@ a :class:`_Relay`. Small answers (under :data:`HOLD_BYTES`) are held until the q
 error or a limit still becomes a proper 4xx/503 response; larger ones stream as they are written
 (a limit hit after that cuts the stream, and the log says so).
 
+With the default ``INTERO_QUERY_ISOLATION=process`` an on-disk store's query is awaited from a
+warm worker process (:meth:`kg.OxigraphStore.query_to_async`), except a lookup (one triple pattern
+with an IRI subject), answered here by :meth:`kg.OxigraphStore.query_lookup`.
+
 With ``INTERO_QUERY_ISOLATION=thread`` an embedded store's query is evaluated in that thread
 (:func:`kg._inline.query_inline`) instead of a child process: the deadline is kept here (422, and
 the relay refuses further output, which stops a query that is producing rows; one stuck before its
@@ -232,6 +236,11 @@ async def stream_answer(
         and isinstance(store, OxigraphStore)
         and store.queries_async
     ):
+        answer = store.query_lookup(
+            query, format=fmt, default_graphs=default_graphs, named_graphs=named_graphs
+        )
+        if answer is not None:  # a lookup, answered here: bounded by its shape (see there)
+            return Response(answer, media_type=_LABEL[fmt], headers={"Vary": "Accept"})
         return await _answer_async(store, state, query, fmt, default_graphs, named_graphs)
     inline = state.http.query_isolation == "thread" and isinstance(state.store, OxigraphStore)
     limit = state.limits.timeout_s
