@@ -129,6 +129,21 @@ def _wait(url: str, proc: subprocess.Popen[bytes] | None, timeout: float = 120) 
     raise RuntimeError(f"{url} did not answer within {timeout} s")
 
 
+_TICK = os.sysconf("SC_CLK_TCK")
+
+
+def _cpu_tree(pid: int) -> float:
+    """User + system CPU seconds of ``pid`` and its living descendants (from /proc)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        own = (int(fields[11]) + int(fields[12])) / _TICK
+        tasks = Path(f"/proc/{pid}/task")
+        kids = [int(k) for t in tasks.iterdir() for k in (t / "children").read_text().split()]
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    return own + sum(_cpu_tree(k) for k in kids)
+
+
 @dataclass
 class Server:
     name: str
@@ -136,6 +151,12 @@ class Server:
     url: str
     proc: subprocess.Popen[bytes] | None = None
     stop: Callable[[], None] | None = None
+    pid: int | None = None  # whose CPU time (and its children's) is the server's
+
+    def cpu_seconds(self) -> float | None:
+        """CPU time of the server's process and its children so far (``None``: unknown)."""
+        pid = self.pid if self.pid is not None else (self.proc.pid if self.proc else None)
+        return None if pid is None else _cpu_tree(pid)
 
     def close(self) -> None:
         if self.proc is not None:
@@ -226,7 +247,14 @@ def start_virtuoso(folder: Path, data: bytes) -> Server:
     store = SparqlEndpointStore(server.sparql_url, timeout=600.0)
     store.load(data, format="ntriples", graph=GRAPH)
     store.close()
-    return Server("Virtuoso", f"Virtuoso {dbms}", server.sparql_url, stop=server.stop)
+    proc = server._proc  # only its pid, for the CPU column
+    return Server(
+        "Virtuoso",
+        f"Virtuoso {dbms}",
+        server.sparql_url,
+        stop=server.stop,
+        pid=proc.pid if proc is not None else None,
+    )
 
 
 @dataclass
@@ -235,6 +263,7 @@ class Measured:
     seconds: float
     latencies: list[float]
     errors: int
+    cpu: float | None = None  # the server's CPU seconds over the measurement
 
     @property
     def rps(self) -> float:
@@ -314,15 +343,18 @@ async def measure_rounds(
                 def make(_i: int, url: str = s.url) -> tuple[str, str, dict[str, str]]:
                     return "GET", url, {"query": query(rng, regions)}
 
-                out[s.name].append(
-                    await _drive(
-                        make,
-                        requests=args.requests,
-                        budget=args.budget,
-                        concurrency=args.concurrency,
-                        client=clients[s.name],
-                    )
+                cpu0 = s.cpu_seconds()
+                m = await _drive(
+                    make,
+                    requests=args.requests,
+                    budget=args.budget,
+                    concurrency=args.concurrency,
+                    client=clients[s.name],
                 )
+                cpu1 = s.cpu_seconds()
+                if cpu0 is not None and cpu1 is not None:
+                    m.cpu = cpu1 - cpu0
+                out[s.name].append(m)
     finally:
         for c in clients.values():
             await c.aclose()
@@ -393,7 +425,8 @@ def bench_sparql(servers: list[Server], regions: int, args: argparse.Namespace) 
     head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
     print(
         f"{'query':<12} {'server':<18} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
-        f"{'errors':>6}{head}   (pooled over rounds [median of same-round ratios; range])"
+        f"{'errors':>6} {'cpu ms':>7}{head}   (pooled over rounds [median of same-round "
+        "ratios; range]; cpu ms: the server's CPU per request, its worker processes included)"
     )
 
     def pooled(ms: list[Measured]) -> float:
@@ -414,9 +447,12 @@ def bench_sparql(servers: list[Server], regions: int, args: argparse.Namespace) 
                         f" {ratio:>11.2f}x [{statistics.median(each):.2f};"
                         f" {min(each):.2f}-{max(each):.2f}]"
                     )
+            used = [m.cpu for m in ms if m.cpu is not None]
+            per = sum(used) / sum(m.requests for m in ms) * 1000
+            cpu = f"{per:>7.3f}" if len(used) == len(ms) else f"{'-':>7}"
             print(
                 f"{qname:<12} {s.name:<18} {pooled(ms):>9.1f} {p50:>8.2f} {p99:>8.2f} "
-                f"{errors:>6}{ratios}"
+                f"{errors:>6} {cpu}{ratios}"
             )
 
 
