@@ -136,11 +136,16 @@ def _cpu_tree(pid: int) -> float:
     """User + system CPU seconds of ``pid`` and its living descendants (from /proc)."""
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        own = (int(fields[11]) + int(fields[12])) / _TICK
-        tasks = Path(f"/proc/{pid}/task")
-        kids = [int(k) for t in tasks.iterdir() for k in (t / "children").read_text().split()]
+        own = (int(fields[11]) + int(fields[12])) / _TICK  # all its threads, ended ones too
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
     except (OSError, ValueError, IndexError):
-        return 0.0
+        return 0.0  # it ended
+    kids: list[int] = []
+    for task in tasks:
+        try:
+            kids += [int(k) for k in (task / "children").read_text().split()]
+        except OSError:
+            continue  # a thread that ended meanwhile (a server's per-request threads)
     return own + sum(_cpu_tree(k) for k in kids)
 
 
