@@ -11,10 +11,15 @@ concurrency), same run, each server in its own process on 127.0.0.1:
 
 Queries (a fresh random subject per request, JSON results): a point query (all properties of one
 region) and a join (the terrain of one zone's regions). Each measurement runs ``--requests``
-requests or ``--budget`` seconds, whichever ends first, after a warm-up; ``--rounds`` rounds are
-interleaved across servers and the medians reported. Ratios: intero's requests per second / the
-peer's (> 1: intero is faster), for intero in both query isolation modes (``thread``: evaluated in
-the server process; ``process``: a child process per query, stopped at its deadline).
+requests or ``--budget`` seconds, whichever ends first, after a warm-up. ``--rounds`` short rounds
+are interleaved across servers (the order reversed every other round), so each ratio compares
+measurements seconds apart under the same load from the rest of the machine (the load average
+is printed per round). Ratios: intero's requests per second / the peer's in the same round
+(> 1: intero is faster), their median over rounds (and the range), for intero in the query
+isolation modes of ``--isolation`` (``process``, the default: a warm worker process per query,
+stopped at its deadline; ``thread``: evaluated in the server process).
+
+Only some parts: ``--parts sparql`` (the ratios), ``--parts plan``, ``--parts load``.
 
 ``/plan`` (intero alone: no peer plans): the example site (``examples/site``) on a 128 x 128 grid,
 two robots crossing it, with the store's knowledge (zones, hazards, interventions, tasks), sent
@@ -124,6 +129,26 @@ def _wait(url: str, proc: subprocess.Popen[bytes] | None, timeout: float = 120) 
     raise RuntimeError(f"{url} did not answer within {timeout} s")
 
 
+_TICK = os.sysconf("SC_CLK_TCK")
+
+
+def _cpu_tree(pid: int) -> float:
+    """User + system CPU seconds of ``pid`` and its living descendants (from /proc)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        own = (int(fields[11]) + int(fields[12])) / _TICK  # all its threads, ended ones too
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
+    except (OSError, ValueError, IndexError):
+        return 0.0  # it ended
+    kids: list[int] = []
+    for task in tasks:
+        try:
+            kids += [int(k) for k in (task / "children").read_text().split()]
+        except OSError:
+            continue  # a thread that ended meanwhile (a server's per-request threads)
+    return own + sum(_cpu_tree(k) for k in kids)
+
+
 @dataclass
 class Server:
     name: str
@@ -131,6 +156,12 @@ class Server:
     url: str
     proc: subprocess.Popen[bytes] | None = None
     stop: Callable[[], None] | None = None
+    pid: int | None = None  # whose CPU time (and its children's) is the server's
+
+    def cpu_seconds(self) -> float | None:
+        """CPU time of the server's process and its children so far (``None``: unknown)."""
+        pid = self.pid if self.pid is not None else (self.proc.pid if self.proc else None)
+        return None if pid is None else _cpu_tree(pid)
 
     def close(self) -> None:
         if self.proc is not None:
@@ -221,7 +252,14 @@ def start_virtuoso(folder: Path, data: bytes) -> Server:
     store = SparqlEndpointStore(server.sparql_url, timeout=600.0)
     store.load(data, format="ntriples", graph=GRAPH)
     store.close()
-    return Server("Virtuoso", f"Virtuoso {dbms}", server.sparql_url, stop=server.stop)
+    proc = server._proc  # only its pid, for the CPU column
+    return Server(
+        "Virtuoso",
+        f"Virtuoso {dbms}",
+        server.sparql_url,
+        stop=server.stop,
+        pid=proc.pid if proc is not None else None,
+    )
 
 
 @dataclass
@@ -230,6 +268,7 @@ class Measured:
     seconds: float
     latencies: list[float]
     errors: int
+    cpu: float | None = None  # the server's CPU seconds over the measurement
 
     @property
     def rps(self) -> float:
@@ -240,54 +279,91 @@ class Measured:
         return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
+def _client(concurrency: int) -> httpx.AsyncClient:
+    limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
+    headers = {"Accept": "application/sparql-results+json"}
+    return httpx.AsyncClient(limits=limits, timeout=60, headers=headers)
+
+
 async def _drive(
     make: Callable[[int], tuple[str, str, dict[str, str]]],
     *,
     requests: int,
     budget: float,
     concurrency: int,
+    client: httpx.AsyncClient | None = None,
 ) -> Measured:
-    """``make(i)`` gives (method, url, params) of request ``i``; ``concurrency`` in flight."""
+    """``make(i)`` gives (method, url, params) of request ``i``; ``concurrency`` in flight (on
+    ``client``, kept open between measurements, or a new one)."""
+    if client is None:
+        async with _client(concurrency) as fresh:
+            return await _drive(
+                make, requests=requests, budget=budget, concurrency=concurrency, client=fresh
+            )
     latencies: list[float] = []
     errors = 0
     next_i = 0
     start = time.perf_counter()
-    limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
-    headers = {"Accept": "application/sparql-results+json"}
-    async with httpx.AsyncClient(limits=limits, timeout=60, headers=headers) as client:
 
-        async def worker() -> None:
-            nonlocal next_i, errors
-            while next_i < requests and time.perf_counter() - start < budget:
-                i = next_i
-                next_i += 1
-                method, url, params = make(i)
-                t0 = time.perf_counter()
-                r = await client.request(method, url, params=params)
-                await r.aread()
-                latencies.append(time.perf_counter() - t0)
-                if r.status_code != 200:
-                    errors += 1
+    async def worker() -> None:
+        nonlocal next_i, errors
+        while next_i < requests and time.perf_counter() - start < budget:
+            i = next_i
+            next_i += 1
+            method, url, params = make(i)
+            t0 = time.perf_counter()
+            r = await client.request(method, url, params=params)
+            await r.aread()
+            latencies.append(time.perf_counter() - t0)
+            if r.status_code != 200:
+                errors += 1
 
-        await asyncio.gather(*(worker() for _ in range(concurrency)))
+    await asyncio.gather(*(worker() for _ in range(concurrency)))
     return Measured(len(latencies), time.perf_counter() - start, latencies, errors)
 
 
-def measure(
-    server: Server,
+async def measure_rounds(
+    servers: list[Server],
     query: Callable[[random.Random, int], str],
     regions: int,
     args: argparse.Namespace,
-) -> Measured:
+) -> dict[str, list[Measured]]:
+    """``args.rounds`` measurements of ``query`` per server, interleaved (the order reversed
+    every other round), each server on its own client kept open (warm connections)."""
     rng = random.Random(11)
+    clients = {s.name: _client(args.concurrency) for s in servers}
+    out: dict[str, list[Measured]] = {s.name: [] for s in servers}
+    try:
+        for s in servers:
 
-    def make(_i: int) -> tuple[str, str, dict[str, str]]:
-        return "GET", server.url, {"query": query(rng, regions)}
+            def make(_i: int, url: str = s.url) -> tuple[str, str, dict[str, str]]:
+                return "GET", url, {"query": query(rng, regions)}
 
-    asyncio.run(_drive(make, requests=8, budget=10, concurrency=args.concurrency))  # warm-up
-    return asyncio.run(
-        _drive(make, requests=args.requests, budget=args.budget, concurrency=args.concurrency)
-    )
+            await _drive(  # warm-up
+                make, requests=20, budget=10, concurrency=args.concurrency, client=clients[s.name]
+            )
+        for r in range(args.rounds):
+            for s in servers if r % 2 == 0 else servers[::-1]:
+
+                def make(_i: int, url: str = s.url) -> tuple[str, str, dict[str, str]]:
+                    return "GET", url, {"query": query(rng, regions)}
+
+                cpu0 = s.cpu_seconds()
+                m = await _drive(
+                    make,
+                    requests=args.requests,
+                    budget=args.budget,
+                    concurrency=args.concurrency,
+                    client=clients[s.name],
+                )
+                cpu1 = s.cpu_seconds()
+                if cpu0 is not None and cpu1 is not None:
+                    m.cpu = cpu1 - cpu0
+                out[s.name].append(m)
+    finally:
+        for c in clients.values():
+            await c.aclose()
+    return out
 
 
 def measure_plan(server: Server, args: argparse.Namespace) -> Measured:
@@ -327,17 +403,94 @@ def load_test(server: Server, regions: int, args: argparse.Namespace) -> Measure
     )
 
 
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages (other work on the machine skews every server)."""
+    one, five, fifteen = os.getloadavg()
+    return f"load {one:.2f} {five:.2f} {fifteen:.2f}"
+
+
+def bench_sparql(servers: list[Server], regions: int, args: argparse.Namespace) -> None:
+    """Interleaved short rounds per query; ratios of the pooled rates (all requests / all
+    seconds of each server) and the median and range of the same-round ratios."""
+    ox = "Oxigraph server"
+    peers = [s for s in servers if not s.name.startswith("intero")]
+    rows = []
+    for qname, query in QUERIES.items():
+        runs = asyncio.run(measure_rounds(servers, query, regions, args))
+        if ox in runs:
+            each = [a.rps / b.rps for a, b in zip(runs[servers[0].name], runs[ox], strict=True)]
+            print(
+                f"# {qname}: {servers[0].name} / Oxigraph per round: "
+                + " ".join(f"{x:.2f}" for x in each)
+                + f"; {_load()}",
+                flush=True,
+            )
+        rows.append((qname, runs))
+    print()
+    head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
+    print(
+        f"{'query':<12} {'server':<18} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
+        f"{'errors':>6} {'cpu ms':>7}{head}   (pooled over rounds [median of same-round "
+        "ratios; range]; cpu ms: the server's CPU per request, its worker processes included)"
+    )
+
+    def pooled(ms: list[Measured]) -> float:
+        return sum(m.requests for m in ms) / sum(m.seconds for m in ms)
+
+    for qname, runs in rows:
+        for s in servers:
+            ms = runs[s.name]
+            p50 = statistics.median(m.pct(0.5) for m in ms) * 1000
+            p99 = statistics.median(m.pct(0.99) for m in ms) * 1000
+            errors = sum(m.errors for m in ms)
+            ratios = ""
+            if s.name.startswith("intero"):
+                for p in peers:
+                    each = [a.rps / b.rps for a, b in zip(ms, runs[p.name], strict=True)]
+                    ratio = pooled(ms) / pooled(runs[p.name])
+                    ratios += (
+                        f" {ratio:>11.2f}x [{statistics.median(each):.2f};"
+                        f" {min(each):.2f}-{max(each):.2f}]"
+                    )
+            used = [m.cpu for m in ms if m.cpu is not None]
+            per = sum(used) / sum(m.requests for m in ms) * 1000
+            cpu = f"{per:>7.3f}" if len(used) == len(ms) else f"{'-':>7}"
+            print(
+                f"{qname:<12} {s.name:<18} {pooled(ms):>9.1f} {p50:>8.2f} {p99:>8.2f} "
+                f"{errors:>6} {cpu}{ratios}"
+            )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--triples", type=int, default=100_000)
     parser.add_argument("--requests", type=int, default=2000, help="per measurement, at most")
-    parser.add_argument("--budget", type=float, default=15.0, help="seconds per measurement")
-    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--budget", type=float, default=1.0, help="seconds per measurement")
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=20,
+        help="/sparql rounds: many short ones, the servers' order reversed every other round, so "
+        "each ratio compares measurements seconds apart (the machine's load drifts)",
+    )
     parser.add_argument("--concurrency", type=int, default=4)
     parser.add_argument("--load-requests", type=int, default=3000)
     parser.add_argument("--plan-requests", type=int, default=20)
     parser.add_argument("--no-virtuoso", action="store_true")
+    parser.add_argument(
+        "--parts",
+        default="sparql,plan,load",
+        help="comma-separated: sparql (the /sparql ratios), plan (/plan), load (the load test)",
+    )
+    parser.add_argument(
+        "--isolation",
+        default="process,thread",
+        help="intero's INTERO_QUERY_ISOLATION modes to measure (the first is used for /plan "
+        "and the load test)",
+    )
     args = parser.parse_args()
+    parts = set(args.parts.split(","))
+    modes = args.isolation.split(",")
 
     data = _site_ntriples(args.triples)
     regions = sum(1 for line in data.splitlines() if line.endswith(b"CellRegion> ."))
@@ -346,15 +499,16 @@ def main() -> int:
     nt.write_bytes(data)
     servers: list[Server] = []
     try:
-        servers.append(start_intero(folder, nt, "process"))  # the default configuration
-        servers.append(start_intero(folder, nt, "thread"))
-        servers.append(start_oxigraph(folder, nt))
-        if not args.no_virtuoso and shutil.which("virtuoso-t"):
-            servers.append(start_virtuoso(folder, data))
+        for mode in modes:  # the first: the default configuration
+            servers.append(start_intero(folder, nt, mode))
+        if "sparql" in parts:
+            servers.append(start_oxigraph(folder, nt))
+            if not args.no_virtuoso and shutil.which("virtuoso-t"):
+                servers.append(start_virtuoso(folder, data))
         print(f"# {platform.platform()}, Python {platform.python_version()}, {os.cpu_count()} cpus")
         print(
             f"# {args.triples} triples, {regions} regions; httpx {version('httpx')}, "
-            f"concurrency {args.concurrency}, {args.rounds} rounds"
+            f"concurrency {args.concurrency}, {args.rounds} rounds; {_load()}"
         )
         print(
             f"# intero in its default configuration unless named: INTERO_QUERY_ISOLATION=process, "
@@ -363,49 +517,25 @@ def main() -> int:
         )
         for s in servers:
             print(f"#   {s.name}: {s.version} at {s.url}")
-        results: dict[tuple[str, str], list[Measured]] = {}
-        for _ in range(args.rounds):
-            for qname, query in QUERIES.items():
-                for s in servers:
-                    results.setdefault((qname, s.name), []).append(measure(s, query, regions, args))
-        print()
-        peers = [s for s in servers if not s.name.startswith("intero")]
-        head = "".join(f" {'/ ' + p.name.split()[0]:>12}" for p in peers)
-        print(
-            f"{'query':<12} {'server':<18} {'req/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
-            f"{'errors':>6}{head}"
-        )
-        for qname in QUERIES:
-            rps = {
-                s.name: statistics.median(m.rps for m in results[(qname, s.name)]) for s in servers
-            }
-            for s in servers:
-                runs = results[(qname, s.name)]
-                p50 = statistics.median(m.pct(0.5) for m in runs) * 1000
-                p99 = statistics.median(m.pct(0.99) for m in runs) * 1000
-                errors = sum(m.errors for m in runs)
-                ratios = "".join(
-                    f" {rps[s.name] / rps[p.name]:>11.2f}x" if s.name.startswith("intero") else ""
-                    for p in peers
-                )
-                print(
-                    f"{qname:<12} {s.name:<18} {rps[s.name]:>9.1f} {p50:>8.2f} {p99:>8.2f} "
-                    f"{errors:>6}{ratios}"
-                )
-        plan = measure_plan(servers[0], args)
-        print(
-            f"{'/plan':<12} {servers[0].name:<18} {plan.rps:>9.1f} {plan.pct(0.5) * 1000:>8.2f} "
-            f"{plan.pct(0.99) * 1000:>8.2f} {plan.errors:>6}   (128 x 128 site, 2 robots, "
-            f"knowledge; goal p50 < 100 ms; {plan.requests} requests one at a time)"
-        )
-        print()
-        m = load_test(servers[0], regions, args)
-        print(
-            f"load test (intero, {m.requests} mixed requests: 60% point, 20% join, "
-            f"10% /health, 10% /graphs; concurrency {args.concurrency}): "
-            f"{m.rps:.1f} req/s, p50 {m.pct(0.5) * 1000:.2f} ms, "
-            f"p99 {m.pct(0.99) * 1000:.2f} ms, {m.errors} errors"
-        )
+        if "sparql" in parts:
+            bench_sparql(servers, regions, args)
+        if "plan" in parts:
+            plan = measure_plan(servers[0], args)
+            print(
+                f"{'/plan':<12} {servers[0].name:<18} {plan.rps:>9.1f} "
+                f"{plan.pct(0.5) * 1000:>8.2f} {plan.pct(0.99) * 1000:>8.2f} {plan.errors:>6}   "
+                f"(128 x 128 site, 2 robots, knowledge; goal p50 < 100 ms; {plan.requests} "
+                f"requests one at a time)"
+            )
+        if "load" in parts:
+            print()
+            m = load_test(servers[0], regions, args)
+            print(
+                f"load test ({servers[0].name}, {m.requests} mixed requests: 60% point, 20% join, "
+                f"10% /health, 10% /graphs; concurrency {args.concurrency}): "
+                f"{m.rps:.1f} req/s, p50 {m.pct(0.5) * 1000:.2f} ms, "
+                f"p99 {m.pct(0.99) * 1000:.2f} ms, {m.errors} errors; {_load()}"
+            )
     finally:
         for s in servers:
             s.close()

@@ -5,6 +5,10 @@ a :class:`_Relay`. Small answers (under :data:`HOLD_BYTES`) are held until the q
 error or a limit still becomes a proper 4xx/503 response; larger ones stream as they are written
 (a limit hit after that cuts the stream, and the log says so).
 
+With the default ``INTERO_QUERY_ISOLATION=process`` an on-disk store's query is awaited from a
+warm worker process (:meth:`kg.OxigraphStore.query_to_async`), except a lookup (one triple pattern
+with an IRI subject), answered here by :meth:`kg.OxigraphStore.query_lookup`.
+
 With ``INTERO_QUERY_ISOLATION=thread`` an embedded store's query is evaluated in that thread
 (:func:`kg._inline.query_inline`) instead of a child process: the deadline is kept here (422, and
 the relay refuses further output, which stops a query that is producing rows; one stuck before its
@@ -111,7 +115,23 @@ def _quality(media: str, ranges: Sequence[tuple[str, float]]) -> float:
     return best
 
 
+_CHOSEN: dict[tuple[QueryForm | None, str | None], str] = {}  # clients send a few Accept headers
+_CHOSEN_MAX = 256
+
+
 def negotiate(form: QueryForm | None, accept: str | None) -> str:
+    """:func:`choose`, remembered for the last few hundred (form, Accept) pairs."""
+    key = (form, accept)
+    fmt = _CHOSEN.get(key)
+    if fmt is None:
+        fmt = choose(form, accept)
+        if len(_CHOSEN) >= _CHOSEN_MAX:
+            _CHOSEN.clear()
+        _CHOSEN[key] = fmt
+    return fmt
+
+
+def choose(form: QueryForm | None, accept: str | None) -> str:
     """The store format for ``form``'s answer that ``accept`` likes best (ours first on ties).
 
     Raises
@@ -216,6 +236,11 @@ async def stream_answer(
         and isinstance(store, OxigraphStore)
         and store.queries_async
     ):
+        answer = store.query_lookup(
+            query, format=fmt, default_graphs=default_graphs, named_graphs=named_graphs
+        )
+        if answer is not None:  # a lookup, answered here: bounded by its shape (see there)
+            return Response(answer, media_type=_LABEL[fmt], headers={"Vary": "Accept"})
         return await _answer_async(store, state, query, fmt, default_graphs, named_graphs)
     inline = state.http.query_isolation == "thread" and isinstance(state.store, OxigraphStore)
     limit = state.limits.timeout_s
@@ -295,18 +320,19 @@ async def _answer_async(
     """
     loop = asyncio.get_running_loop()
     started: asyncio.Future[BaseException | None] = loop.create_future()
-    chunks: asyncio.Queue[bytes | None] = asyncio.Queue(maxsize=64)
+    chunks: asyncio.Queue[bytes | None] | None = None  # made once the answer streams
     held = bytearray()
     streaming = False
 
     async def write(chunk: bytes) -> None:
-        nonlocal streaming
-        if streaming:
+        nonlocal streaming, chunks
+        if chunks is not None:
             await chunks.put(chunk)
             return
         held.extend(chunk)
         if len(held) >= HOLD_BYTES:
             streaming = True
+            chunks = asyncio.Queue(maxsize=64)
             await chunks.put(bytes(held))
             held.clear()
             started.set_result(None)
@@ -325,13 +351,13 @@ async def _answer_async(
             raise
         except Exception as exc:  # handed over: raised in the request, or logged
             logger.debug("query ended with %s", type(exc).__name__, exc_info=True)
-            if streaming:
+            if chunks is not None:
                 logger.warning("answer cut after streaming began: %s", exc)
                 await chunks.put(None)
             elif not started.done():
                 started.set_result(exc)
             return
-        if streaming:
+        if chunks is not None:
             await chunks.put(None)
         elif not started.done():
             started.set_result(None)
@@ -348,9 +374,12 @@ async def _answer_async(
             raise error
         return Response(bytes(held), media_type=_LABEL[fmt], headers=headers)
 
+    queued = chunks
+    assert queued is not None
+
     async def drain() -> AsyncIterator[bytes]:
         try:
-            while (item := await chunks.get()) is not None:
+            while (item := await queued.get()) is not None:
                 yield item
         finally:
             task.cancel()  # the client went away, or the answer is done (then a no-op)
