@@ -161,6 +161,9 @@ def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
 # are never cached.
 _site_cache: dict[tuple[str, str, str, str], tuple[dt.datetime | None, object]] = {}
 _site_cache_lock = threading.Lock()
+# the next fact boundary of each store's current state: one reading of its facts per state,
+# shared by every kind of entry (each kind used to read all facts again)
+_boundaries: dict[tuple[str, str], dt.datetime | None] = {}
 _T = TypeVar("_T")
 
 
@@ -168,6 +171,22 @@ def _next_change(store: Store, now: dt.datetime) -> dt.datetime | None:
     """The next instant after ``now`` at which a fact of ``store`` begins or ends to hold."""
     facts = all_assertions(store, facts_only=True)
     return current_assertions(store, now, assertions=facts).next_change
+
+
+def _state_boundary(store: Store, state: tuple[str, str], now: dt.datetime) -> dt.datetime | None:
+    """:func:`_next_change` of the store ``state`` (location, token), read once per state while
+    ``now`` is before it."""
+    with _site_cache_lock:
+        known = state in _boundaries
+        until = _boundaries.get(state)
+    if known and (until is None or now < until):
+        return until
+    until = _next_change(store, now)
+    with _site_cache_lock:
+        for old in [s for s in _boundaries if s[0] == state[0]]:
+            del _boundaries[old]
+        _boundaries[state] = until
+    return until
 
 
 def _per_state(store: Store, site: str, kind: str, load: Callable[[dt.datetime], _T]) -> _T:
@@ -182,7 +201,7 @@ def _per_state(store: Store, site: str, kind: str, load: Callable[[dt.datetime],
     if hit is not None and (hit[0] is None or now < hit[0]):
         return cast(_T, hit[1])
     value = load(now)
-    until = _next_change(store, now)
+    until = _state_boundary(store, (key[0], key[1]), now)
     with _site_cache_lock:
         for old in [
             k
