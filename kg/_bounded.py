@@ -428,38 +428,39 @@ class _Frames:
             self._eof = True
         return True
 
+    def _next(self, deadline: float | None) -> tuple[bool, bytes | None, float | None]:
+        """What :meth:`recv` can tell without waiting: ``(True, message, None)`` with the next
+        message (``None`` at the end of the pipe), else ``(False, None, wait)``: the seconds left
+        to wait for the pipe (``None``: no deadline). Raises ``TimeoutError`` past ``deadline``."""
+        while True:
+            message = self._frame()
+            if message is not None or self._eof:
+                return True, message, None
+            if self._read():
+                continue
+            wait = None if deadline is None else deadline - time.monotonic()
+            if wait is not None and wait <= 0:
+                raise TimeoutError
+            return False, None, wait
+
     def recv(self, deadline: float | None) -> bytes | None:
         """The next message; ``None`` at the end of the pipe.
 
         Raises ``TimeoutError`` when none came by ``deadline`` (``time.monotonic()``).
         """
         while True:
-            message = self._frame()
-            if message is not None:
+            done, message, wait = self._next(deadline)
+            if done:
                 return message
-            if self._eof:
-                return None
-            if self._read():
-                continue
-            wait = None if deadline is None else deadline - time.monotonic()
-            if wait is not None and wait <= 0:
-                raise TimeoutError
             self._poll.poll(None if wait is None else max(1, math.ceil(wait * 1000)))
 
     async def recv_async(self, deadline: float | None) -> bytes | None:
         """:meth:`recv` on the running event loop (no thread waits)."""
         loop = asyncio.get_running_loop()
         while True:
-            message = self._frame()
-            if message is not None:
+            done, message, wait = self._next(deadline)
+            if done:
                 return message
-            if self._eof:
-                return None
-            if self._read():
-                continue
-            wait = None if deadline is None else deadline - time.monotonic()
-            if wait is not None and wait <= 0:
-                raise TimeoutError
             ready: asyncio.Future[bool] = loop.create_future()
             loop.add_reader(self.fd, _settle, ready, True)
             timer = None if wait is None else loop.call_later(wait, _settle, ready, False)
