@@ -14,15 +14,17 @@ __all__ = ["query_inline"]
 
 import time
 from collections.abc import Sequence
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
 from kg._bounded import QueryJob, _evaluate
 from kg._forms import query_form, syntax_error
-from kg._oxigraph import OxigraphStore
 from kg._results import RowLimitReached, Sink, check_format
 from kg.errors import ResultLimitError, StoreError
 from kg.store import QueryOutcome
 from ontology.namespaces import PREFIXES
+
+if TYPE_CHECKING:  # kg._oxigraph answers its lookups here
+    from kg._oxigraph import OxigraphStore
 
 
 def query_inline(

@@ -27,6 +27,7 @@ __all__ = [
     "to_ox",
 ]
 
+import io
 import logging
 import os
 import re
@@ -42,7 +43,8 @@ import pyoxigraph as ox
 from kg import _bounded
 from kg._bounded import QueryJob, QueryPool, run_bounded
 from kg._forms import query_form, syntax_error
-from kg._results import Sink, check_format
+from kg._inline import query_inline
+from kg._results import check_format
 from kg.errors import (
     RdfParseError,
     ResultFormatError,
@@ -825,20 +827,20 @@ class OxigraphStore:
         """
         if not _LOOKUP.fullmatch(query):
             return None
-        job = QueryJob(
-            path=None,
-            query=query,
-            format=format,
-            max_rows=LOOKUP_ROWS,
-            default_graphs=tuple(default_graphs) if default_graphs is not None else None,
-            named_graphs=tuple(named_graphs) if named_graphs is not None else None,
-        )
-        parts: list[bytes] = []
+        answer = io.BytesIO()
         try:
-            _bounded._evaluate(self._db, job, Sink(parts.append))
-        except Exception:  # noqa: BLE001 -- the worker's path answers it, errors included
+            query_inline(
+                self,
+                answer,
+                query,
+                format=format,
+                max_rows=LOOKUP_ROWS,
+                default_graphs=default_graphs,
+                named_graphs=named_graphs,
+            )
+        except StoreError:  # the worker's path answers it, and reports its errors
             return None
-        return b"".join(parts)
+        return answer.getvalue()
 
     def _job(
         self,
