@@ -29,6 +29,7 @@ import json
 import logging
 import os
 import re
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
@@ -225,11 +226,9 @@ class ConditionProposer:
         self._vectors: Vectors | None = None
         if len(set(labels)) >= 2:
             self._vectors = model.encode([t for *_, t in self._protos])
-            classifier = _fit(self._vectors, labels)
-            self._classes: list[str] = [str(c) for c in classifier.classes_]
-            # applied with numpy: sklearn's predict_proba costs ~5 ms a call in input checks
-            self._coef = np.asarray(classifier.coef_, dtype=np.float32)
-            self._intercept = np.asarray(classifier.intercept_, dtype=np.float32)
+            self._classes, self._coef, self._intercept = _fitted(
+                model.name, tuple(self._protos), self._vectors, labels
+            )
             self._members = {
                 c: np.array([j for j, lab in enumerate(labels) if lab == c]) for c in self._classes
             }
@@ -275,6 +274,39 @@ def _single_thread_products(vecs: Vectors, *matrices: Vectors) -> list[Vectors]:
         return [(x @ torch.from_numpy(m).T).numpy() for m in matrices]
     finally:
         torch.set_num_threads(threads)
+
+
+# Fitted classifiers by model and prototypes: an extractor rebuilt after new place names (the
+# ingest use case does so) has the same terrain and hazard prototypes, and a fit takes ~1 s.
+_FITS: dict[tuple[str, tuple[tuple[str, str, str], ...]], tuple[list[str], Vectors, Vectors]] = {}
+_FITS_LOCK = threading.Lock()
+
+
+def _fitted(
+    model: str,
+    protos: tuple[tuple[str, str, str], ...],
+    vectors: Vectors,
+    labels: Sequence[str],
+) -> tuple[list[str], Vectors, Vectors]:
+    """The classes, coefficients and intercepts of :func:`_fit` on ``vectors`` (the embeddings
+    of ``protos`` by ``model``), fitted once per model and prototypes."""
+    key = (model, protos)
+    with _FITS_LOCK:
+        hit = _FITS.get(key)
+    if hit is not None:
+        return hit
+    classifier = _fit(vectors, labels)
+    # applied with numpy: sklearn's predict_proba costs ~5 ms a call in input checks
+    fitted = (
+        [str(c) for c in classifier.classes_],
+        np.asarray(classifier.coef_, dtype=np.float32),
+        np.asarray(classifier.intercept_, dtype=np.float32),
+    )
+    with _FITS_LOCK:
+        if len(_FITS) >= 8:
+            _FITS.clear()
+        _FITS[key] = fitted
+    return fitted
 
 
 def _fit(vectors: Vectors, labels: Sequence[str]) -> Any:
