@@ -387,6 +387,9 @@ class CompiledLayers:
         The compiled layers (see the module docs).
     effects
         Every contribution, with its source and cells.
+    regions
+        The map's rasterised regions they were compiled on (so that a caller needing them, e.g.
+        the task space, does not read them again).
     state_token
         The store state they were compiled from (None: not cacheable).
     recompiled_cells
@@ -403,6 +406,7 @@ class CompiledLayers:
     cost: FloatGrid
     speed_limit: FloatGrid
     effects: tuple[Effect, ...]
+    regions: MapRegions
     state_token: str | None
     recompiled_cells: int
     labels: Mapping[str, str] = field(default_factory=dict)
@@ -590,6 +594,7 @@ def compile_layers(
         cost=cost,
         speed_limit=speed,
         effects=tuple(effects),
+        regions=regions,
         state_token=token,
         recompiled_cells=recompiled,
         labels=labels,

@@ -204,12 +204,10 @@ def load_site_problem(
     """
     from kg.compile import compile_site
     from kg.hypergraph import load_task_space
-    from kg.regions import load_regions
 
     if layers is None:
         layers = compile_site(store, site, now=now)
-    regions = load_regions(store, layers.map_iri, shape=layers.shape, res=layers.resolution)
-    space = load_task_space(store, site=site, regions=regions, now=now)
+    space = load_task_space(store, site=site, regions=layers.regions, now=now)
     return SiteProblem(
         passable=~layers.blocked,
         resolution=layers.resolution,
