@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
-    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|heldout] [--errors] [--runs N]
-        [--set gold|blind|speed|both] [--no-model]
+    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|heldout] [--errors]
+        [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
 baseline (:mod:`nlp.baseline`: triples from the same spaCy parse, typed by the same lexicon),
@@ -13,7 +13,9 @@ The blind set (``--set blind``) was written by people who saw only the category 
 the two sites: its dev split is ``tests/data/rationale_blind_dev.jsonl``, its frozen held-out
 split ``bench/data/rationale_blind_heldout.jsonl`` (scored, never printed: ``--errors`` lists dev
 errors only); two more dev splits by other writers, ``rationale_blind_dev2.jsonl`` and
-``rationale_blind_dev3.jsonl``, give cells as (x, y). Besides P/R/F1 it reports how many matched
+``rationale_blind_dev3.jsonl``, give cells as (x, y), and so do ``rationale_blind_dev4.jsonl``
+and ``rationale_blind_dev5.jsonl`` (written from a rewritten copy of the definitions; dev4 is
+scored only, its errors are never listed). Besides P/R/F1 it reports how many matched
 facts are attached to the right place: the zone (by label), an unresolved place (its label
 shares a word with the gold words) or, with no place named, the zone holding the record's cell
 (else the cell's region). ``--no-model`` runs the rules alone (no sentence-embedding layer).
@@ -62,11 +64,15 @@ from nlp.semantic import SemanticModel, load_semantic_model  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
 # how each set writes a cell: (row, col) unless named here
-CELL_ORDER = {"dev2": "x-y", "dev3": "x-y"}
+CELL_ORDER = {"dev2": "x-y", "dev3": "x-y", "dev4": "x-y", "dev5": "x-y"}
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
     "dev3": ROOT / "tests" / "data" / "rationale_blind_dev3.jsonl",  # cells as (x, y)
+    # written blind on 2026-12-24 from a rewritten copy of the category definitions: dev5 used
+    # for development, dev4 scored only (its errors not read) as a check beside the held-out
+    "dev4": ROOT / "tests" / "data" / "rationale_blind_dev4.jsonl",  # cells as (x, y)
+    "dev5": ROOT / "tests" / "data" / "rationale_blind_dev5.jsonl",  # cells as (x, y)
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -437,7 +443,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
         )
         for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
             print(place_line(name, sc))
-        if args.errors and split in ("dev", "dev2", "dev3"):
+        if args.errors and split in ("dev", "dev2", "dev3", "dev5"):  # never dev4, held-out
             for gid, text, missed, extra in s_ours.errors:
                 print(f"\n{gid}: {text}")
                 for m in missed:
@@ -458,7 +464,7 @@ def timed(fn: object, runs: int) -> tuple[list[list[Fact]], float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--split", choices=("all", "dev", "dev2", "dev3", "heldout"), default="all")
+    parser.add_argument("--split", choices=("all", *BLIND), default="all")
     parser.add_argument("--errors", action="store_true", help="list the sentences with errors")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--model", action="append", help="spaCy model (repeatable)")

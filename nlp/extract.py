@@ -47,7 +47,7 @@ from nlp.semantic import (
     SemanticModel,
     load_semantic_model,
 )
-from nlp.storage import incompatible_with, place_iri
+from nlp.storage import accounted_for_by, incompatible_with, place_iri
 from nlp.typos import Corrected, TypoCorrector
 from ontology.namespaces import INTERO, RDFS
 
@@ -293,11 +293,18 @@ _GO_OTHER_WAY = re.compile(
     r"\b(go(?:ing)? (?:round|around)|(?:another|other|different) (?:way|route)|detour\w*|"
     r"divert\w*|re-?rout\w*|find a way round|use the other)\b"
 )
+_ROBOT_WORDS = r"(?:it|them|em|(?:the\s+)?(?:robots?|bots?|amrs?)|(?:amr|bot|robot)\s?\d+)"
 _AVOID_IT = re.compile(
     r"\b(?:(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
     r"steer clear of|keep clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b|"
     r"give (?:it|that|them) a miss|keep (?:it|them|em) (?:off|out of|away from) (?:it|there)|"
-    r"(?:keep|stay) (?:off|away|clear)(?=\s*(?:[,.;!]|$|and\b|or\b)))"
+    # "keep well away", "keep amr2 away", "best keep bot3 away from it", "stay well back",
+    # "keep the robots out from under it", "don't let it near": the place the sentence named
+    r"(?:keep|stay)\s+(?:" + _ROBOT_WORDS + r"\s+)?(?:well\s+|right\s+|way\s+)?"
+    r"(?:off|away|clear|back|out from under)(?:\s+(?:from|of)\s+(?:it|them|there|that))?"
+    r"(?=\s*(?:[,.;!]|$|and\b|or\b|please\b|pls\b|today\b|for now\b))|"
+    r"(?:don'?t|do not|dont|never)\s+let\s+(?:" + _ROBOT_WORDS + r")\s+(?:go\s+|get\s+)?"
+    r"(?:near|close)(?:\s+(?:it|them|there|that))?\b)"
 )
 _PREFER_IT = re.compile(
     r"\b(?:(?:use|take|try|follow|favou?r)\s+(?:it|that one|this one|that way|this way)|"
@@ -369,7 +376,8 @@ _SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|wh
 _PATHWAY_VERBS = re.compile(
     r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|thru|gets? out|move[sd]? out|cross\w*|"
     r"go(?:es)? first|behind|out of|gone|past|drive[sn]? (?:by|past)|backs? out|reverse[sd]? out|"
-    r"vacate\w*|comes? (?:out|down|off)|off the)\b"
+    r"vacate\w*|comes? (?:out|down|off)|off the|off (?:it|there)|pull\w* (?:out|off|away)|"
+    r"moved? off|out of the way)\b"
 )
 _OBJECT_VERBS = re.compile(
     r"\b(unload\w*|offload\w*|deliver\w*|drop\w*|arriv\w*|brought|bring\w*|dump\w*|restock\w*|"
@@ -725,6 +733,18 @@ _NOTE_CUES = re.compile(
     r"expir\w*)\b",
     re.IGNORECASE,
 )
+# Equipment out of use: a note of its own, whatever else the text says.
+_FAULT = re.compile(
+    r"\b(?:out of (?:action|service|order|use|commission)|broken ?down|(?:has|have) (?:failed|"
+    r"packed up|gone down)|(?:is|are|'s|s) (?:down|kaput|bust|u/s)\b(?! (?:to|by|"
+    r"on|at|of|there|here|the|in)\b)|won't start|(?:is|are) faulty)"
+    # "crane not working", "cables are dead now": the activity or the danger is not there (a
+    # negated fact), not a note; "the lights are out": it is dark (limited visibility)
+)
+# Hazards that are something working: a machine out of use is not doing them.
+_ACTIVITIES = frozenset(
+    {INTERO.CraneOperation, INTERO.VehicleTraffic, INTERO.HotWork, INTERO.OverheadLoad}
+)
 # A clause about what is planned rather than what is: its conditions are not there yet ("concrete
 # pour booked for thurs", "new banksman on the yard from monday", "permit for the excavation").
 _SCHEDULED = re.compile(
@@ -1022,6 +1042,7 @@ class RationaleExtractor:
                     replace(f, until=until) if sent.start_char <= f.span[0] < sent.end_char else f
                     for f in facts
                 ]
+        facts = _fine_now(doc, mentions, facts)
         facts.extend(self._speed_words(doc, ctx, clauses_of(doc, mentions), quantities, facts))
         facts.extend(self._cue_conditions(doc, mentions, facts, ctx))
         if self._proposer is not None:
@@ -1037,6 +1058,8 @@ class RationaleExtractor:
             facts = []  # what is planned, not what is: a note, below
         if not facts and self.keep_other:
             facts.extend(self._other_facts(doc, mentions, ctx))
+        elif self.keep_other:
+            facts = self._faults_beside(doc, mentions, facts, ctx)
         facts = [
             replace(
                 f,
@@ -1050,7 +1073,7 @@ class RationaleExtractor:
             else f
             for f in facts
         ]
-        facts = _dedupe([self._evidence(f, ctx, text) for f in facts])
+        facts = _dedupe([self._evidence(f, ctx, text) for f in _accounted(facts)])
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
 
@@ -1075,6 +1098,10 @@ class RationaleExtractor:
             span = doc.char_span(q.start, q.end, alignment_mode="expand")
             if span is not None:
                 taken.update(range(span.start, span.end))  # "1 m clearance" is no place
+        for fault in _FAULT.finditer(doc.text.lower()):
+            span = doc.char_span(fault.start(), fault.end(), alignment_mode="expand")
+            if span is not None:
+                taken.update(range(span.start, span.end))  # "out of service" is no place
         out = list(mentions)
         unresolved: dict[str, tuple[str, ...]] = {}
         chunks = list(doc.noun_chunks)
@@ -1709,6 +1736,8 @@ class RationaleExtractor:
             if any(cs <= a < ce or a <= cs < b for a, b in covered):
                 continue
             ctext = doc.text[cs:ce]
+            if _FINE_NOW.search(ctext.lower()):
+                continue  # "the ramp is fine now" states no condition
             in_place = {
                 i
                 for m in ms
@@ -1998,6 +2027,15 @@ class RationaleExtractor:
         elif not others and _OTHER_ROBOT.search(stext) and _PATHWAY_VERBS.search(after):
             kind = "PathwayClearedBy"  # "wait for the other bot to leave ...": a robot, unnamed
             pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
+        elif (
+            not others
+            and _PATHWAY_VERBS.search(after)
+            and _leaving_traffic(doc, mentions, cue_char)
+        ):
+            # "once the lashing gang are off it", "till the artic has pulled out": people or
+            # vehicles leaving the place, which must then be free
+            kind = "WorkspaceFree"
+            pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
         elif objects or (
             _GENERIC_OBJECT.search(stext)
             and (
@@ -2221,6 +2259,12 @@ class RationaleExtractor:
             return False  # "until it dries out", "until eleven": how long the condition lasts
         if robot_after or obj_after or _TASK_NOUN.search(rest_text):
             return True
+        if (
+            word in ("until", "till", "untill", "til", "once", "when")
+            and _PATHWAY_VERBS.search(sent.text.lower()[cue.end() :])
+            and _leaving_traffic(doc, mentions, char)
+        ):
+            return True  # "once the lashing gang are off it": people or plant leaving
         if _DONE_WORDS.search(rest_text):
             return True
         if nxt.tag_ == "VBG" or nxt.pos_ in ("VERB", "PRON"):
@@ -2381,6 +2425,41 @@ class RationaleExtractor:
                 evidence=f"{c.subject} | {c.relation} | {c.object}" if c else doc.text,
             )
         ]
+
+    def _faults_beside(
+        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
+    ) -> list[Fact]:
+        """A clause saying equipment is out of use ("the weighbridge is down", "floodlights are
+        out", "crane out of service") is a note of its own beside the other facts, and no
+        activity of that equipment is happening in it (no crane operation from a crane that is
+        out of service)."""
+        out = list(facts)
+        for cs, ce, ms in clauses_of(doc, mentions):
+            fault = _FAULT.search(doc.text[cs:ce].lower())
+            if fault is None:
+                continue
+            inside = [f for f in out if cs <= f.span[0] < ce]
+            out = [f for f in out if f not in inside or f.object not in _ACTIVITIES]
+            if any(f.category == "other" for f in inside):
+                continue
+            places = [m for m in ms if m.kind in PLACE_KINDS]
+            subject, zlabel, from_text = self._subject(doc, places[0] if places else None, ctx)
+            out.append(
+                Fact(
+                    category="other",
+                    subject=subject,
+                    predicate=RDFS.comment,
+                    object=None,
+                    value=None,
+                    polarity=True,
+                    confidence=0.3,
+                    span=(cs, ce),
+                    zone_label=zlabel,
+                    subject_from_text=from_text,
+                    evidence=fault.group(0),
+                )
+            )
+        return out
 
     # evidence from the override direction
     def _evidence(self, f: Fact, ctx: Context, text: str) -> Fact:
@@ -2576,6 +2655,63 @@ def _in_since_clause(tok: Any) -> bool:
     return False
 
 
+# A later clause saying it is all right now: "was slippy this am, fine now", "the electrician has
+# isolated the cables; they are safe now".
+_FINE_NOW = re.compile(
+    r"\b(?:fine|ok|okay|alright|all right|safe|sorted|good|grand)\s+(?:now|again)\b|"
+    r"\b(?:now|again)\s+(?:fine|ok|okay|safe|sorted)\b|\bmade safe\b"
+)
+
+
+def _fine_now(doc: Any, mentions: list[Mention], facts: list[Fact]) -> list[Fact]:
+    """Conditions a later clause of the sentence calls all right now are negated, when that
+    clause names no other place and states no condition of its own."""
+    out = list(facts)
+    for cs, ce, ms in clauses_of(doc, mentions):
+        ok = _FINE_NOW.search(doc.text[cs:ce].lower())
+        if ok is None or any(
+            f.category in ("terrain", "hazard") and cs <= f.span[0] < ce for f in out
+        ):
+            continue
+        places = {m.iri for m in ms if m.kind in PLACE_KINDS}
+        sent = doc[doc.char_span(cs, ce, alignment_mode="expand").start].sent
+        for i, f in enumerate(out):
+            if (
+                f.category in ("terrain", "hazard")
+                and f.polarity
+                and sent.start_char <= f.span[0] < cs
+                and (not places or f.subject in places)
+            ):
+                out[i] = replace(f, polarity=False)
+    return out
+
+
+def _leaving_traffic(doc: Any, mentions: list[Mention], after_char: int) -> bool:
+    """Whether people or vehicles are named after ``after_char`` (as what is to leave)."""
+    return any(
+        m.kind == "hazard"
+        and m.iri in (INTERO.WorkersPresent, INTERO.VehicleTraffic)
+        and doc[m.start].idx >= after_char
+        for m in mentions
+    )
+
+
+def _accounted(facts: list[Fact]) -> list[Fact]:
+    """Without the conditions another stated condition explains (``intero:accountsFor``): "mud
+    on the ramp, no grip" is mud on the ramp, not also a slippery ramp. Both must be stated, about
+    one subject, neither negated."""
+    stated = [f for f in facts if f.polarity and f.object]
+
+    def explains(a: Fact, b: Fact) -> bool:
+        # one subject, or one of them about no place the text named (the place of the note)
+        same = a.subject == b.subject or not (a.subject_from_text and b.subject_from_text)
+        return same and a.object in accounted_for_by(str(b.object))
+
+    return [
+        f for f in facts if not (f.polarity and f.object and any(explains(a, f) for a in stated))
+    ]
+
+
 def _explained_by_sequence(
     facts: list[Fact], sequence: list[Fact], doc: Any, sent: Any, mentions: list[Mention]
 ) -> list[Fact]:
@@ -2602,11 +2738,26 @@ def _explained_by_sequence(
         for f in sequence
         if f.precondition is not None and f.precondition.object_label
     }
+    # where the awaited event is told: after a cue of time ("once the gang are off it")
+    awaited_from = min(
+        (
+            lo + c.end()
+            for f in sequence
+            if f.precondition is not None
+            for c in [re.search(r"\b(until|till|til|untill|once|before|b4)\b", stext)]
+            if c is not None
+        ),
+        default=hi,
+    )
     out = []
     for f in facts:
         if lo <= f.span[0] < hi:
             if awaited_work and f.object in (INTERO.VehicleTraffic, INTERO.WorkersPresent):
                 continue  # "lorry unloading at the weighbridge, wait till it's done"
+            if f.span[0] >= awaited_from and (
+                f.object in _ACTIVITIES or f.object == INTERO.WorkersPresent or not f.polarity
+            ):
+                continue  # "once the gang are off it", "before the pour is done": awaited
             if f.category == "terrain" and (f.evidence or "").lower() in labels:
                 continue  # "b4 the rebar's on the drop zone": the rebar awaited, no ground
             if (
@@ -2704,8 +2855,16 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         return True
     if low in ("away",) and prev in ("stay", "keep", "far", "metres", "meters", "m"):
         return True
-    if low == "over" and (nxt in ("the", "it", "them", "there") or prev == "all"):
-        return True  # "over the ramp", "rubble all over"
+    if low == "over" and (tok.i == 0 or doc[tok.i - 1].lemma_.lower() != "be"):
+        return True  # "over the ramp", "swinging over berth 5", "rubble all over": only "is over"
+    if low == "left" and any(
+        c.dep_ in ("dobj", "attr", "oprd")
+        and not any(m.start <= c.i < m.end and m.kind in PLACE_KINDS for m in clause.mentions)
+        for c in tok.children
+    ):
+        return True  # "the welders left sparks everywhere": left behind ("left the yard": gone)
+    if low == "packed" and nxt not in ("up", "away", "off", "in"):
+        return True  # "hard packed": firm, not "packed up"
     if low in ("over", "done", "finished", "stopped") and tok.i > clause.start:
         # "... until the pour is done": the condition itself is not what is done
         return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))

@@ -25,6 +25,7 @@ __all__ = [
     "PLACE_BASE",
     "RecordToStore",
     "StoredRecord",
+    "accounted_for_by",
     "current_facts",
     "fact_quads",
     "incompatible_with",
@@ -312,6 +313,22 @@ def _incompatibilities() -> dict[str, frozenset[str]]:
         pairs.setdefault(a, set()).add(b)
         pairs.setdefault(b, set()).add(a)  # intero:incompatibleWith is symmetric
     return {k: frozenset(v) for k, v in pairs.items()}
+
+
+@cache
+def _accounts() -> dict[str, frozenset[str]]:
+    from nlp.lexicon import ontology_store
+
+    pairs: dict[str, set[str]] = {}
+    for row in ontology_store().select(_query("accounts_for.rq")).rows:
+        pairs.setdefault(str(row["b"]), set()).add(str(row["a"]))
+    return {k: frozenset(v) for k, v in pairs.items()}
+
+
+def accounted_for_by(condition: str) -> frozenset[str]:
+    """The conditions that explain ``condition`` when stated beside it (``intero:accountsFor``):
+    snow, mud, puddles... for a slippery surface."""
+    return _accounts().get(str(condition), frozenset())
 
 
 def incompatible_with(condition: str) -> frozenset[str]:

@@ -1,0 +1,200 @@
+"""Mechanisms of issue 16's fourth pass, each in sentences written for these tests (none is from
+a gold or blind set), with near misses: negation and clearing scope ("over", "left", "packed"),
+a later clause calling a condition all right now, conditions that account for another
+(``intero:accountsFor``), equipment out of use as a note beside other facts, keeping a robot
+away from a place named before, and people or plant leaving as a free workspace.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+from kg import OxigraphStore
+from nlp.extract import Context, RationaleExtractor
+from nlp.facts import Fact
+from nlp.language import load_language
+from nlp.lexicon import Lexicon, load_lexicon
+from nlp.storage import accounted_for_by
+from ontology.namespaces import INTERO
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@cache
+def _lexicon(site: str) -> Lexicon:
+    store = OxigraphStore()
+    if site == "riverside":
+        for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
+            store.load(f)
+    else:
+        store.load(REPO / "tests" / "data" / "harbour_site.ttl")
+    return load_lexicon(store)
+
+
+@cache
+def _extractor(site: str) -> RationaleExtractor:
+    return RationaleExtractor(load_language(), _lexicon(site), semantic="default")
+
+
+def _facts(text: str, site: str = "riverside", robot: str = "amr1") -> list[Fact]:
+    ex = _extractor(site)
+    base = ex.context_for_robot(robot)
+    ctx = Context(subject="urn:rec", robot=base.robot, robot_id=robot)
+    return list(ex.extract(text, ctx).facts)
+
+
+def _conditions(text: str, site: str = "riverside") -> set[tuple[str, bool]]:
+    return {
+        (str(f.object).rsplit("#", 1)[-1], f.polarity)
+        for f in _facts(text, site)
+        if f.category in ("terrain", "hazard") and f.object
+    }
+
+
+# --- clearing words in their scope ------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "condition"),
+    [
+        ("the mobile crane is slewing over the laydown yard", "CraneOperation"),
+        ("a pallet of blocks on the hook over the drop zone", "OverheadLoad"),
+        ("the ramp is gravel over a steep bit", "Gravel"),
+        ("the painters left paint tins and rubble by the skip", "Debris"),
+        ("the access track is hard packed earth", "CompactedSoil"),
+    ],
+)
+def test_a_word_that_can_clear_does_not_negate_outside_its_sense(text: str, condition: str) -> None:
+    found = _conditions(text)
+    assert (condition, True) in found, found
+    assert (condition, False) not in found, found
+
+
+@pytest.mark.parametrize(
+    ("text", "condition", "site"),
+    [
+        ("the welders have left the laydown yard", "HotWork", "riverside"),
+        ("the hot works on quay 3 are over", "HotWork", "harbour"),
+        ("the rubble has been cleared off the east pathway", "Debris", "riverside"),
+    ],
+)
+def test_a_clearing_still_negates(text: str, condition: str, site: str) -> None:
+    assert (condition, False) in _conditions(text, site)
+
+
+@pytest.mark.parametrize(
+    ("text", "condition"),
+    [
+        ("the east pathway was icy first thing, fine now", "Ice"),
+        (
+            "the sparky made the temp cables on the laydown yard safe, all ok now",
+            "ElectricalHazard",
+        ),
+    ],
+)
+def test_a_later_clause_calling_it_all_right_now_negates(text: str, condition: str) -> None:
+    found = _conditions(text)
+    assert (condition, False) in found, found
+    assert (condition, True) not in found, found
+
+
+def test_all_right_now_about_another_place_negates_nothing() -> None:
+    found = _conditions("puddles on the west pathway, the ramp is fine now")
+    assert ("Puddle", True) in found, found
+
+
+# --- one condition accounting for another -----------------------------------------------------
+
+
+def test_the_ontology_says_which_conditions_account_for_others() -> None:
+    assert INTERO.Mud in accounted_for_by(INTERO.Slippery)
+    assert INTERO.LooseGravel in accounted_for_by(INTERO.Gravel)
+    assert accounted_for_by(INTERO.Mud) == frozenset()
+
+
+def test_a_condition_explained_by_another_is_not_stated_twice() -> None:
+    found = _conditions("thick mud on the west pathway, no grip at all")
+    assert ("Mud", True) in found and ("Slippery", True) not in found, found
+
+
+def test_an_explained_condition_about_another_place_stays() -> None:
+    found = _conditions("mud on the west pathway and the steel plates on the ramp are slippery")
+    assert ("Mud", True) in found and ("Slippery", True) in found, found
+
+
+# --- equipment out of use -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site"),
+    [
+        ("the wheel wash is out of action, so lorries are queuing at the north gate", "riverside"),
+        ("gantry crane broken down, fitter on his way", "harbour"),
+    ],
+)
+def test_equipment_out_of_use_is_a_note_beside_other_facts(text: str, site: str) -> None:
+    facts = _facts(text, site)
+    assert any(f.category == "other" for f in facts), facts
+
+
+def test_a_crane_out_of_service_is_no_crane_operation() -> None:
+    facts = _facts("the tower crane is out of service all day")
+    assert not any(f.object == INTERO.CraneOperation and f.polarity for f in facts), facts
+    others = [f for f in facts if f.category == "other"]
+    assert others and others[0].zone_label != "service", others  # "out of service" is no place
+
+
+@pytest.mark.parametrize(
+    "text", ["the floodlights are out on quay 3, pitch dark", "crane not working today"]
+)
+def test_lights_out_or_a_machine_not_working_is_no_note(text: str) -> None:
+    assert not any(f.category == "other" for f in _facts(text, "harbour"))
+
+
+# --- keeping a robot away -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "sparks flying by the brick stack, keep amr1 well away",
+        "a telehandler is working round the waste skip, keep clear",
+        "the ramp is steep and greasy, best keep the robots away from it",
+        "the edge of the dig is crumbling, don't let it near",
+    ],
+)
+def test_keeping_a_robot_away_avoids_the_place_named_before(text: str) -> None:
+    prefs = [f for f in _facts(text) if f.category == "path_preference"]
+    assert prefs and prefs[0].value is False and prefs[0].subject_from_text, prefs
+
+
+def test_keeping_clear_by_a_distance_is_a_margin_not_an_avoidance() -> None:
+    facts = _facts("keep clear of the waste skip by 2 m")
+    assert [f.category for f in facts] == ["safety_margin"], facts
+
+
+# --- people or plant leaving ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "go onto quay 3 only once the dockers are off it",
+        "hold at the gate until the tipper has pulled out of the drop zone",
+    ],
+)
+def test_people_or_plant_leaving_is_a_free_workspace(text: str) -> None:
+    site = "harbour" if "quay" in text else "riverside"
+    facts = _facts(text, site, "bot7" if site == "harbour" else "amr1")
+    kinds = [str(f.object).rsplit("#", 1)[-1] for f in facts if f.category == "task_sequence"]
+    assert kinds == ["WorkspaceFree"], facts
+    # what is to leave is awaited, not a hazard standing there
+    assert not any(f.category == "hazard" and f.polarity for f in facts), facts
+
+
+def test_plant_working_there_now_is_a_hazard() -> None:
+    found = _conditions("two tippers and a loading shovel working the drop zone")
+    assert ("VehicleTraffic", True) in found, found
