@@ -47,7 +47,7 @@ from nlp.semantic import (
     SemanticModel,
     load_semantic_model,
 )
-from nlp.storage import accounted_for_by, incompatible_with, place_iri
+from nlp.storage import accounted_for_by, ends, incompatible_with, place_iri
 from nlp.typos import Corrected, TypoCorrector
 from ontology.namespaces import INTERO, RDFS
 
@@ -2344,6 +2344,7 @@ class RationaleExtractor:
                     return True  # "gravel free", "ice-free"
                 if (
                     low in _CLEARING
+                    and ends(low, m.iri)
                     and not _clearing_exempt(doc, tok, clause)
                     and not any(c.dep_ == "neg" for c in tok.children)
                     and not (tok.i > 0 and _NOT.match(doc[tok.i - 1].lower_))

@@ -27,6 +27,7 @@ __all__ = [
     "StoredRecord",
     "accounted_for_by",
     "current_facts",
+    "ends",
     "fact_quads",
     "incompatible_with",
     "place_iri",
@@ -329,6 +330,23 @@ def accounted_for_by(condition: str) -> frozenset[str]:
     """The conditions that explain ``condition`` when stated beside it (``intero:accountsFor``):
     snow, mud, puddles... for a slippery surface."""
     return _accounts().get(str(condition), frozenset())
+
+
+@cache
+def _ended_by() -> dict[str, frozenset[str]]:
+    from nlp.lexicon import ontology_store
+
+    words: dict[str, set[str]] = {}
+    for row in ontology_store().select(_query("ended_by.rq")).python_rows():
+        words.setdefault(str(row["word"]).lower(), set()).add(str(row["condition"]))
+    return {k: frozenset(v) for k, v in words.items()}
+
+
+def ends(word: str, condition: str | None) -> bool:
+    """Whether a word of clearing ends ``condition``: a word some conditions list
+    (``intero:endedBy``: "settled" for dust) ends only those, any other ends all."""
+    only = _ended_by().get(word.lower())
+    return only is None or (condition is not None and str(condition) in only)
 
 
 def incompatible_with(condition: str) -> frozenset[str]:

@@ -17,7 +17,7 @@ from nlp.extract import Context, RationaleExtractor
 from nlp.facts import Fact
 from nlp.language import load_language
 from nlp.lexicon import Lexicon, load_lexicon
-from nlp.storage import accounted_for_by
+from nlp.storage import accounted_for_by, ends
 from ontology.namespaces import INTERO
 
 REPO = Path(__file__).resolve().parents[2]
@@ -198,3 +198,26 @@ def test_people_or_plant_leaving_is_a_free_workspace(text: str) -> None:
 def test_plant_working_there_now_is_a_hazard() -> None:
     found = _conditions("two tippers and a loading shovel working the drop zone")
     assert ("VehicleTraffic", True) in found, found
+
+
+# --- words that end only some conditions (intero:endedBy) ---------------------------------------
+
+
+def test_the_ontology_says_which_words_end_which_conditions() -> None:
+    assert ends("settled", INTERO.Dust) and not ends("settled", INTERO.Snow)
+    assert ends("cleared", INTERO.Snow)  # a word no condition lists ends any
+
+
+@pytest.mark.parametrize(
+    ("text", "condition", "polarity"),
+    [
+        ("the snow has settled on the west pathway", "Snow", True),
+        ("the dust has settled by the waste skip", "Dust", False),
+        ("the ice on the ramp has melted", "Ice", False),
+    ],
+)
+def test_a_word_of_ending_ends_only_what_it_can_end(
+    text: str, condition: str, polarity: bool
+) -> None:
+    found = _conditions(text)
+    assert (condition, polarity) in found and (condition, not polarity) not in found, found
