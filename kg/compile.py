@@ -31,7 +31,8 @@ thing asserting it) and its cells: that is the provenance explanations use.
 
 Compiled layers are cached per store and map, keyed by ``store.state_token()`` (None: no caching)
 and by the next instant at which a fact begins or ends. When the token changes, only the windows
-covered by effects that appeared or disappeared are recomputed.
+covered by effects that appeared or disappeared are recomputed. :func:`compile_site` also
+remembers, per store state, which map a site names, so that a hit reads nothing from the store.
 """
 
 from __future__ import annotations
@@ -59,6 +60,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -497,6 +499,55 @@ def _remember(store: Store, map_iri: str, entry: _CacheEntry) -> None:
             return
 
 
+def _fresh(
+    entry: _CacheEntry | None, token: str | None, when: dt.datetime, shape: tuple[int, int]
+) -> CompiledLayers | None:
+    """The cached layers, if they were compiled on store state ``token`` for a map of ``shape``
+    and still hold at ``when``."""
+    if (
+        entry is not None
+        and token is not None
+        and entry.layers.state_token == token
+        and (entry.valid_until is None or when < entry.valid_until)
+        and entry.layers.shape == shape
+    ):
+        return entry.layers
+    return None
+
+
+class _SiteMap(NamedTuple):
+    """The grid map a site (or map) IRI named on one store state (its header cannot change
+    without a write, which changes the state token)."""
+
+    state_token: str
+    map_iri: str
+    shape: tuple[int, int]
+
+
+_SITE_MAPS: weakref.WeakKeyDictionary[Store, dict[str, _SiteMap]] = weakref.WeakKeyDictionary()
+
+
+def _site_map(store: Store, iri: str) -> _SiteMap | None:
+    with _CACHE_LOCK:
+        try:
+            return _SITE_MAPS.get(store, {}).get(iri)
+        except TypeError:
+            return None
+
+
+def _remember_site_map(store: Store, iri: str, site_map: _SiteMap) -> None:
+    with _CACHE_LOCK:
+        try:
+            _SITE_MAPS.setdefault(store, {})[iri] = site_map
+        except TypeError:
+            return
+
+
+def _utc(now: dt.datetime | None) -> dt.datetime:
+    when = now or dt.datetime.now(dt.UTC)
+    return when if when.tzinfo is not None else when.replace(tzinfo=dt.UTC)
+
+
 def compile_layers(
     store: Store,
     gm: GridMap,
@@ -525,18 +576,12 @@ def compile_layers(
     StoreError
         When the store fails or holds malformed region data.
     """
-    when = now or dt.datetime.now(dt.UTC)
-    if when.tzinfo is None:
-        when = when.replace(tzinfo=dt.UTC)
+    when = _utc(now)
     token = store.state_token() if use_cache else None
     prior = _cached(store, gm.iri) if token is not None else None
-    if (
-        prior is not None
-        and prior.layers.state_token == token
-        and (prior.valid_until is None or when < prior.valid_until)
-        and prior.layers.shape == gm.shape
-    ):
-        return prior.layers
+    hit = _fresh(prior, token, when, gm.shape)
+    if hit is not None:
+        return hit
     if regions is None:
         regions = load_regions(store, gm.iri, shape=gm.shape, res=gm.resolution)
     assertions, next_change = _current_assertions(store, gm.iri, when)
@@ -609,11 +654,21 @@ def compile_site(
 ) -> CompiledLayers:
     """Compile the grid map of a site (or a map) held in the store.
 
+    With ``use_cache``, layers cached for the map ``iri`` named on the same store state are
+    returned before anything is read (not even the map header or its regions).
+
     Raises
     ------
     StoreError
         When the store holds no usable ``intero:GridMap`` for ``iri``.
     """
+    when = _utc(now)
+    token = store.state_token() if use_cache else None
+    known = _site_map(store, iri) if token is not None else None
+    if known is not None and known.state_token == token:
+        hit = _fresh(_cached(store, known.map_iri), token, when, known.shape)
+        if hit is not None:
+            return hit
     header = map_header(store, iri)
     shape = (header.rows, header.cols)
     regions = load_regions(store, header.iri, shape=shape, res=header.resolution)
@@ -623,7 +678,10 @@ def compile_site(
         origin=header.origin,
         iri=header.iri,
     )
-    return compile_layers(store, gm, now=now, regions=regions, use_cache=use_cache)
+    layers = compile_layers(store, gm, now=when, regions=regions, use_cache=use_cache)
+    if token is not None and layers.state_token == token:
+        _remember_site_map(store, iri, _SiteMap(token, header.iri, shape))
+    return layers
 
 
 # -- explanations ----------------------------------------------------------------------------------

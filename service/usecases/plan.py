@@ -153,12 +153,12 @@ def _overrides(speed: float | None, radius: float | None) -> dict[str, float]:
     return out
 
 
-# What a /plan request reads from the store (a site's grid map, compiled layers and task space,
-# the robots' parameters: most of a request's time) is kept while the store's state is the same
-# (Store.state_token: a write changes it, and the next request reads everything again) and until
-# the next instant a fact's validity window begins or ends (kg.knowledge's rule: only reified
-# facts have windows, so that instant comes from them alone). Stores that cannot tell their state
-# are never cached.
+# What a /plan request reads from the store (a site's grid map and task space, the robots'
+# parameters: most of a request's time; kg.compile keeps the compiled layers itself) is kept while
+# the store's state is the same (Store.state_token: a write changes it, and the next request reads
+# everything again) and until the next instant a fact's validity window begins or ends
+# (kg.knowledge's rule: only reified facts have windows, so that instant comes from them alone).
+# Stores that cannot tell their state are never cached.
 _site_cache: dict[tuple[str, str, str, str], tuple[dt.datetime | None, object]] = {}
 _site_cache_lock = threading.Lock()
 # the next fact boundary of each store's current state: one reading of its facts per state,
@@ -214,8 +214,9 @@ def _per_state(store: Store, site: str, kind: str, load: Callable[[dt.datetime],
 
 
 def site_layers(store: Store, site: str) -> CompiledLayers:
-    """:func:`kg.compile.compile_site`, kept per store state (see :func:`_per_state`)."""
-    return _per_state(store, site, "layers", lambda now: compile_site(store, site, now=now))
+    """:func:`kg.compile.compile_site`: it keeps the layers per store state itself, and a hit
+    reads nothing from the store."""
+    return compile_site(store, site)
 
 
 def site_problem(store: Store, site: str) -> SiteProblem:

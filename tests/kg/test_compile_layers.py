@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import datetime as dt
+from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from kg import IRI, Literal, OxigraphStore, Quad
+import kg.regions
+from kg import IRI, Literal, OxigraphStore, Quad, SelectResult, Term
 from kg.compile import DEFAULT_PREFERENCE_FACTOR, compile_layers, compile_site, condition_types
 from kg.gridmap import GridMap, register_map
 from ontology.namespaces import INTERO, RDF, TIME, XSD
@@ -139,6 +142,42 @@ def test_cache_and_incremental_recompilation(store: OxigraphStore) -> None:
     for name in ("blocked", "cost", "speed_limit"):
         assert np.array_equal(getattr(second, name), getattr(full, name))
     assert first.speed_limit[0, 0] == 0.25  # earlier results are not changed in place
+
+
+REGIONS_QUERY = (Path(kg.regions.__file__).parent / "queries" / "region_extents.rq").read_text(
+    encoding="utf-8"
+)
+
+
+class _CountingStore(OxigraphStore):
+    """A real store that records the SELECT queries it answers."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.selects: list[str] = []
+
+    def select(self, query: str, bindings: Mapping[str, Term] | None = None) -> SelectResult:
+        self.selects.append(query)
+        return super().select(query, bindings)
+
+
+def test_a_cache_hit_reads_nothing_and_a_write_invalidates() -> None:
+    s = _CountingStore()
+    s.load(SITE, format="turtle")
+    first = compile_site(s, EX + "site", now=NOW)
+    assert REGIONS_QUERY in s.selects  # the miss read the map's regions
+    s.selects.clear()
+    assert compile_site(s, EX + "site", now=NOW) is first
+    assert s.selects == []  # neither the map header nor the regions again
+    s.update(f"PREFIX intero: <{INTERO}> INSERT DATA {{ <{EX}A> intero:speedLimit 0.05e0 }}")
+    second = compile_site(s, EX + "site", now=NOW)
+    assert second is not first and second.speed_limit[0, 0] == 0.05
+    assert REGIONS_QUERY in s.selects  # the new state is read again
+    full = compile_site(s, EX + "site", now=NOW, use_cache=False)
+    for name in ("blocked", "cost", "speed_limit"):
+        assert np.array_equal(getattr(second, name), getattr(full, name))
+    s.selects.clear()
+    assert compile_site(s, EX + "site", now=NOW) is second and s.selects == []
 
 
 def test_time_passing_invalidates_the_cache(store: OxigraphStore) -> None:
