@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Any, TextIO
 import numpy as np
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from kg.store import Store
     from service.usecases.episodes import EpisodesResult
 
@@ -62,14 +64,29 @@ def _details(result: EpisodesResult) -> dict[str, Any]:
     }
 
 
-def _plot_dissonance(result: EpisodesResult, path: Path) -> Path:
+def _figure(nrows: int = 1, ncols: int = 1, **kw: Any) -> tuple[Figure, Any]:
+    """``plt.subplots`` drawing off screen (the report is written without a display)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt.subplots(nrows, ncols, **kw)
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    """Write ``fig`` to ``path`` and close it (pyplot keeps every open figure alive)."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _plot_dissonance(result: EpisodesResult, path: Path) -> Path:
     eps = [r.episode for r in result.rows]
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = _figure(figsize=(7, 4))
     ax.bar(eps, [r.interventions for r in result.rows], color="#c8d6e5", label="interventions")
     ax.set_xlabel("episode")
     ax.set_ylabel("interventions")
@@ -83,23 +100,16 @@ def _plot_dissonance(result: EpisodesResult, path: Path) -> Path:
     lines2 = ax2.get_legend_handles_labels()
     ax2.legend(lines[0] + lines2[0], lines[1] + lines2[1], loc="upper right")
     ax.set_title(f"dissonance per episode ({result.site.key}, {result.backend})")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _plot_paths(result: EpisodesResult, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
     first_model = result.models[0]
     ran = [i for i, r in enumerate(result.runs) if r is not None]
     picks = [(ran[0], "episode 1 (site model only)" if ran[0] == 0 else ""), (ran[-1], "")]
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
+    fig, axes = _figure(1, 2, figsize=(13, 5.5))
     for ax, (i, title) in zip(axes, picks, strict=True):
         run = result.runs[i]
         assert run is not None
@@ -149,21 +159,13 @@ def _plot_paths(result: EpisodesResult, path: Path) -> Path:
         "red: learned keep-out)",
         fontsize=9,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _plot_distances(result: EpisodesResult, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     ran = [i for i, r in enumerate(result.runs) if r is not None]
     picks = sorted({ran[0], ran[-1]})
-    fig, axes = plt.subplots(len(picks), 1, figsize=(8, 2.8 * len(picks)), squeeze=False)
+    fig, axes = _figure(len(picks), 1, figsize=(8, 2.8 * len(picks)), squeeze=False)
     for ax, i in zip(axes[:, 0], picks, strict=True):
         run = result.runs[i]
         assert run is not None
@@ -183,10 +185,7 @@ def _plot_distances(result: EpisodesResult, path: Path) -> Path:
         )
         ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("t (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _plot_tsne(result: EpisodesResult, path: Path) -> Path | None:
