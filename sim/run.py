@@ -138,15 +138,16 @@ class ControlParams:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> ControlParams:
+        default = cls()  # a key left out takes the field's own default
         return cls(
             profile=ProfileParams(**d.get("profile", {})),
             control=SharedControlParams(**d.get("control", {})),
             dissonance=DissonanceParams(**d.get("dissonance", {})),
-            threshold_m=float(d.get("threshold_m", 1.0)),
-            hysteresis_m=float(d.get("hysteresis_m", 0.25)),
-            monte_carlo_samples=int(d.get("monte_carlo_samples", 0)),
-            speed_sigma=float(d.get("speed_sigma", 0.1)),
-            seed=int(d.get("seed", 0)),
+            threshold_m=float(d.get("threshold_m", default.threshold_m)),
+            hysteresis_m=float(d.get("hysteresis_m", default.hysteresis_m)),
+            monte_carlo_samples=int(d.get("monte_carlo_samples", default.monte_carlo_samples)),
+            speed_sigma=float(d.get("speed_sigma", default.speed_sigma)),
+            seed=int(d.get("seed", default.seed)),
         )
 
 

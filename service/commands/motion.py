@@ -24,6 +24,7 @@ import argparse
 import datetime as dt
 import logging
 from pathlib import Path
+from typing import Any
 
 from ontology.errors import InputError
 from planner.plan import Plan
@@ -48,6 +49,11 @@ def _timestamp(text: str) -> dt.datetime:
     return value
 
 
+def _default(name: str) -> Any:
+    """The run request's default for ``name``: ControlParams' own (see SimulateRequest)."""
+    return SimulateRequest.model_fields[name].default
+
+
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``simulate-control`` and ``plot`` to the ``intero`` parser."""
     p = subparsers.add_parser(
@@ -59,10 +65,18 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--plan", required=True, type=Path, metavar="PLAN.json", help="plan JSON")
     p.add_argument("--human", type=Path, metavar="INPUT.json", help="human inputs JSON")
     p.add_argument(
-        "--threshold-m", type=float, default=1.0, metavar="D", help="alert distance (default 1.0)"
+        "--threshold-m",
+        type=float,
+        default=_default("threshold_m"),
+        metavar="D",
+        help="alert distance (default %(default)s)",
     )
     p.add_argument(
-        "--hysteresis-m", type=float, default=0.25, metavar="H", help="alert hysteresis (0.25)"
+        "--hysteresis-m",
+        type=float,
+        default=_default("hysteresis_m"),
+        metavar="H",
+        help="alert hysteresis (%(default)s)",
     )
     p.add_argument(
         "--out", type=Path, default=Path("control-run"), metavar="DIR", help="output directory"
@@ -76,21 +90,61 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default="kinematic",
         help="where the robots move (default: kinematic)",
     )
-    p.add_argument("--rate", type=float, default=10.0, metavar="HZ", help="sampling rate (10)")
-    p.add_argument("--robot-weight", type=float, default=0.5, help="pooling weight w_r (0.5)")
-    p.add_argument("--human-weight", type=float, default=0.5, help="pooling weight w_h (0.5)")
-    p.add_argument("--gain", type=float, default=1.0, help="m/s per human input unit (1.0)")
     p.add_argument(
-        "--dissonance-threshold", type=float, default=0.1, metavar="D", help="event level (0.1)"
+        "--rate",
+        type=float,
+        default=_default("rate_hz"),
+        metavar="HZ",
+        help="sampling rate (%(default)g)",
     )
     p.add_argument(
-        "--min-event-s", type=float, default=0.5, metavar="S", help="shortest event (0.5 s)"
+        "--robot-weight",
+        type=float,
+        default=_default("robot_weight"),
+        help="pooling weight w_r (%(default)s)",
     )
     p.add_argument(
-        "--monte-carlo", type=int, default=0, metavar="N", help="Monte Carlo draws (0: off)"
+        "--human-weight",
+        type=float,
+        default=_default("human_weight"),
+        help="pooling weight w_h (%(default)s)",
     )
-    p.add_argument("--speed-sigma", type=float, default=0.1, help="speed uncertainty (0.1)")
-    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (0)")
+    p.add_argument(
+        "--gain",
+        type=float,
+        default=_default("gain"),
+        help="m/s per human input unit (%(default)s)",
+    )
+    p.add_argument(
+        "--dissonance-threshold",
+        type=float,
+        default=_default("dissonance_threshold"),
+        metavar="D",
+        help="event level (%(default)s)",
+    )
+    p.add_argument(
+        "--min-event-s",
+        type=float,
+        default=_default("min_event_s"),
+        metavar="S",
+        help="shortest event (%(default)s s)",
+    )
+    p.add_argument(
+        "--monte-carlo",
+        type=int,
+        default=_default("monte_carlo"),
+        metavar="N",
+        help="Monte Carlo draws (0: off)",
+    )
+    p.add_argument(
+        "--speed-sigma",
+        type=float,
+        default=_default("speed_sigma"),
+        help="speed uncertainty (%(default)s)",
+    )
+    p.add_argument(
+        "--seed", type=int, default=_default("seed"), help="Monte Carlo seed (%(default)s)"
+    )
     p.add_argument("--run-id", metavar="ID", help="run id for the stored events (default: new)")
     p.add_argument(
         "--start-time",

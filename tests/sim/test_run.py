@@ -57,6 +57,14 @@ def test_summary_has_the_issue_fields() -> None:
     json.dumps(s)  # JSON-ready
 
 
+def test_control_params_read_back_with_their_own_defaults() -> None:
+    assert ControlParams.from_dict({}) == ControlParams()
+    odd = ControlParams(threshold_m=1.5, hysteresis_m=0.1, monte_carlo_samples=5, seed=7)
+    assert ControlParams.from_dict(odd.to_dict()) == odd
+    # a document that names one knob keeps the dataclass's value of the others
+    assert ControlParams.from_dict({"speed_sigma": 0.3}) == ControlParams(speed_sigma=0.3)
+
+
 def test_save_load_round_trip_and_plots(tmp_path: Path) -> None:
     run = simulate_control(
         PLAN, human_inputs=HUMAN, params=ControlParams(monte_carlo_samples=4, seed=3)
