@@ -14,6 +14,7 @@ from planner.mapf import solve_mapf
 from planner.site import PlanOptions, RobotSpec
 from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts
+from tests.planner.crossing import RESOLUTION, crossing
 from tests.planner.site_checks import site_conflicts
 
 
@@ -137,17 +138,12 @@ def test_robots_starting_too_close_for_their_footprints_are_named() -> None:
 
 
 def test_a_wait_for_another_robot_names_it() -> None:
-    # a plus-shaped crossing: b must let a pass the centre cell first
-    free = np.zeros((5, 5), dtype=bool)
-    free[2, :] = True
-    free[:, 2] = True
-    # 0.35 m footprints fit the one-cell corridors of 0.75 m (a 0.5 m corridor they would not)
-    robots = [
-        RobotSpec("a", (2, 0), goal=(2, 4), radius_m=0.35),
-        RobotSpec("b", (0, 2), goal=(4, 2), radius_m=0.35),
-    ]
-    plan = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
-    assert site_conflicts(plan, free, 0.75, connectivity=4) == []
+    # b must let a pass the centre cell first
+    free, robots = crossing()
+    plan = plan_site_robots(
+        free, robots, resolution=RESOLUTION, options=PlanOptions(connectivity=4)
+    )
+    assert site_conflicts(plan, free, RESOLUTION, connectivity=4) == []
     waits = plan.plan("b").waits
     assert waits and all(w.robot == "a" and w.reason.startswith("robot a") for w in waits)
     assert plan.plan("a").waits == []

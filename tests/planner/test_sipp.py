@@ -31,6 +31,7 @@ from planner.tasks import plan_site_robots
 from planner.validate_plan import plan_conflicts, separation_conflicts
 from service.cli import main
 from service.errors import EXIT_INPUT, EXIT_NO_PLAN, exit_code
+from tests.planner.crossing import RESOLUTION, crossing
 from tests.planner.handover import ROBOTS, SITE, handover_store, plan_handover
 from tests.planner.site_checks import site_conflicts, site_document
 
@@ -181,46 +182,37 @@ def test_a_robot_is_in_a_gated_cell_only_while_the_gate_is_open() -> None:
 # -- waits in continuous time -------------------------------------------------------------------
 
 
-def _crossing() -> tuple[np.ndarray, list[RobotSpec]]:
-    free = np.zeros((5, 5), dtype=bool)
-    free[2, :] = True
-    free[:, 2] = True
-    robots = [
-        RobotSpec("a", (2, 0), goal=(2, 4), radius_m=0.35),
-        RobotSpec("b", (0, 2), goal=(4, 2), radius_m=0.35),
-    ]
-    return free, robots
-
-
 def test_a_wait_lasts_as_long_as_the_other_robot_needs() -> None:
-    free, robots = _crossing()
+    free, robots = crossing()
     exact = PlanOptions(connectivity=4, robot_margin_m=0.0)  # the footprints alone
-    plan = plan_site_robots(free, robots, resolution=0.75, options=exact)
-    assert site_conflicts(plan, free, 0.75, connectivity=4) == []
+    plan = plan_site_robots(free, robots, resolution=RESOLUTION, options=exact)
+    assert site_conflicts(plan, free, RESOLUTION, connectivity=4) == []
     (wait,) = plan.plan("b").waits
     assert wait.robot == "a"
     # b leaves as soon as its whole move keeps 0.7 m from a at every instant: not on a tick
     assert min(abs(wait.end / plan.tick_s - k) for k in range(40)) > 1e-3
-    doc = site_document(plan, free, 0.75)
+    doc = site_document(plan, free, RESOLUTION)
     # tight: a millimetre more separation and the same plan conflicts
     assert separation_conflicts(doc) == []
     assert separation_conflicts(doc, margin_m=0.001) != []
 
 
 def test_the_robot_margin_keeps_robots_further_apart() -> None:
-    free, robots = _crossing()
-    plan = plan_site_robots(free, robots, resolution=0.75, options=PlanOptions(connectivity=4))
-    doc = site_document(plan, free, 0.75)
+    free, robots = crossing()
+    plan = plan_site_robots(
+        free, robots, resolution=RESOLUTION, options=PlanOptions(connectivity=4)
+    )
+    doc = site_document(plan, free, RESOLUTION)
     margin = PlanOptions().robot_margin_m
     assert separation_conflicts(doc, margin_m=margin - 1e-6) == []
 
 
 def test_the_tick_search_waits_longer() -> None:
-    free, robots = _crossing()
+    free, robots = crossing()
     exact = PlanOptions(connectivity=4, robot_margin_m=0.0)  # as the tick search: footprints
-    sipp = plan_site_robots(free, robots, resolution=0.75, options=exact)
+    sipp = plan_site_robots(free, robots, resolution=RESOLUTION, options=exact)
     ticks = plan_site_robots(
-        free, robots, resolution=0.75, options=PlanOptions(connectivity=4, search="ticks")
+        free, robots, resolution=RESOLUTION, options=PlanOptions(connectivity=4, search="ticks")
     )
     assert sipp.plan("b").arrival_s < ticks.plan("b").arrival_s
     assert sipp.makespan < ticks.makespan
