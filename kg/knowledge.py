@@ -190,7 +190,13 @@ def map_assertions(store: Store, map_iri: str) -> list[Assertion]:
         When the store fails.
     """
     rows = store.select(_query("map_assertions.rq"), {"map": IRI(map_iri)}).rows
-    return _assertions(store, rows)
+    # Virtuoso 7.2, once it has evaluated this query on a store without facts, also pairs each
+    # later fact with the lone BIND($map AS ?thing) branch: a fact about a small region came back
+    # about the whole map too. ?about is the fact's rdf:subject read a second time; on a correct
+    # engine it always equals ?thing, so dropping the rows where it does not changes nothing else.
+    return _assertions(
+        store, [r for r in rows if r.get("fact") is None or r.get("about") == r.get("thing")]
+    )
 
 
 def _assertions(store: Store, rows: Iterable[Mapping[str, Term]]) -> list[Assertion]:
