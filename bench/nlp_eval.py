@@ -1,6 +1,6 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
-    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|heldout] [--errors]
+    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|heldout] [--errors]
         [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -64,7 +64,7 @@ from nlp.semantic import SemanticModel, load_semantic_model  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
 # how each set writes a cell: (row, col) unless named here
-CELL_ORDER = {"dev2": "x-y", "dev3": "x-y", "dev4": "x-y", "dev5": "x-y"}
+CELL_ORDER = {"dev2": "x-y", "dev3": "x-y", "dev4": "x-y", "dev5": "x-y", "para": "x-y"}
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
@@ -73,6 +73,10 @@ BLIND = {
     # for development, dev4 scored only (its errors not read) as a check beside the held-out
     "dev4": ROOT / "tests" / "data" / "rationale_blind_dev4.jsonl",  # cells as (x, y)
     "dev5": ROOT / "tests" / "data" / "rationale_blind_dev5.jsonl",  # cells as (x, y)
+    # two paraphrases of each dev, dev2 and dev3 sentence with a hazard, sequence or note, by a
+    # writer who saw those sentences but not the extractor: do the rules fit the words or the
+    # meaning? (development data; cells as (x, y))
+    "para": ROOT / "tests" / "data" / "rationale_paraphrase_dev.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -443,7 +447,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
         )
         for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
             print(place_line(name, sc))
-        if args.errors and split in ("dev", "dev2", "dev3", "dev5"):  # never dev4, held-out
+        if args.errors and split in ("dev", "dev2", "dev3", "dev5", "para"):  # never dev4, held-out
             for gid, text, missed, extra in s_ours.errors:
                 print(f"\n{gid}: {text}")
                 for m in missed:

@@ -57,6 +57,7 @@ ROBOT_BASE = "https://w3id.org/intero/robot/"
 PLACE_KINDS = ("zone", "obstacle", "place")
 """Mention kinds that name a place: modelled zones and obstacles, and unresolved places."""
 # Words the rules read that a typo may hide ("cloesd", "rihgt", "reverseing").
+_DAYS = ("monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday")
 _CUE_WORDS = (
     "closed",
     "right",
@@ -335,7 +336,10 @@ _FORBIDDEN_MOTION = re.compile(r"(?:don'?t|do not|dont|never|not)\s")
 # Someone else in a place, robot or person, that must be gone first.
 _ANYONE_ELSE = re.compile(
     r"\b(?:no ?-?one else|nobody else|no other (?:bot|robot|amr|agv|vehicle)s?|"
-    r"while (?:an?other|the other|a second) (?:bot|robot|amr|agv|unit)(?:'s|s| is)?|"
+    r"(?:while|as long as|if|when|whenever) (?:there'?s |there is )?(?:an?other|the other|a "
+    r"second) (?:bot|robot|amr|agv|unit)(?:'s|s| is)?|"
+    r"(?:an?other|the other|other) (?:bot|robot|amr|agv|unit)(?:'s| is) (?:still )?"
+    r"(?:in|on|at|inside)|"
     r"(?:clear|free|empty) of (?:other |any )?(?:bots|robots|amrs|agvs))\b"
 )
 _PERSON_AWAITED = re.compile(
@@ -379,9 +383,14 @@ _PATHWAY_VERBS = re.compile(
     r"vacate\w*|comes? (?:out|down|off)|off the|off (?:it|there)|pull\w* (?:out|off|away)|"
     r"moved? off|out of the way)\b"
 )
+# An object coming to a place. Unloading is a task (a truck, a delivery, a ship is unloaded)
+# unless what is unloaded is named as material ("the pallets are unloaded at the drop zone").
 _OBJECT_VERBS = re.compile(
-    r"\b(unload\w*|offload\w*|deliver\w*|drop\w*|arriv\w*|brought|bring\w*|dump\w*|restock\w*|"
-    r"supply|supplied|stack(?:ed|ing)|lands?|landed|set down|put down)\b"
+    r"\b(deliver\w*|drop\w*|arriv\w*|brought|bring\w*|dump\w*|restock\w*|supply|supplied|"
+    r"stack(?:ed|ing)|lands?|landed|set down|put down|(?:got|gets?|getting) (?:to|here|there)|"
+    r"turn(?:s|ed)? up|show(?:s|ed)? up|(?:pallets?|blocks?|bricks?|panels?|bundles?|tiles?|"
+    r"boards?|pipes?|beams?|bags?|crates?|boxes|box|parts|supplies|timber|steel|glass|goods)"
+    r"\b[^,;.]*\b(?:unload\w*|offload\w*))\b"
 )
 _FREE_WORDS = re.compile(
     r"\b(free|empty|vacant|available|clear|cleared|unoccupied|quiet|nobody|no one|no-one)\b"
@@ -397,7 +406,8 @@ _TASK_NOUN = re.compile(
 _GENERIC_OBJECT = re.compile(
     r"\b(materials?|pallets?|loads?|deliver(?:y|ies)|blocks?|bricks?|panels?|bundles?|tiles?|"
     r"boards?|pipes?|beams?|bags?|crates?|boxes|box|parts|supplies|formwork|cement|timber|"
-    r"steel|glass|rebar bundles?|containers?|stock|goods|skips?)\b"
+    r"steel|glass|rebar bundles?|containers?|stock|goods|skips?|batter(?:y|ies)|spares?|"
+    r"tyres?|tires?|adhesive|glue|fuel|kit|equipment|tools?|sheets?|reels?|drums?)\b"
 )
 
 # Typed traffic rules: the phrase that states each (the individuals are in ontology/intero.ttl).
@@ -718,10 +728,13 @@ _BARE_SPEED = re.compile(
 
 # A note about when or what state something is in: schedules, times, equipment status.
 _NOTE_CUES = re.compile(
-    r"\b(tomorrow|tonight|later today|this (?:afternoon|evening)|next week|monday|tuesday|"
-    r"wednesday|thursday|friday|saturday|sunday|due|scheduled|expected|arriv\w+|"
-    r"at \d{1,2}(?:[:.]\d{2})?\s*(?:am|pm)?|\d{1,2}:\d{2}|\d{1,2}\s*(?:am|pm)|around \d{1,2}|"
-    r"\d+\s*%|battery|charger|broken|out of order|not working|(?:gets?|getting|being|is) "
+    r"\b(tomorrow|tonight|later today|this (?:afternoon|evening)|next week|mondays?|tuesdays?|"
+    r"wednesdays?|thursdays?|fridays?|saturdays?|sundays?|due|scheduled|expect\w*|arriv\w+|"
+    r"at \d{1,2}(?:[:.]\d{2})?\s*(?:am|pm)?|\d{1,2}[:.]\d{2}|\d{1,2}\s*(?:am|pm)|"
+    r"(?:around|about) \d{1,2}|half past|quarter (?:past|to)|o'?clock|noon|midday|tides?|"
+    r"\d+\s*(?:%|percent|per cent)|charge|charging|toolbox talk|briefing|meeting|sensor|"
+    r"(?:is|are|isn't|aren't|not|doesn't|don't|won't) work(?:ing)?|"
+    r"battery|charger|broken|out of order|not working|(?:gets?|getting|being|is) "
     r"(?:moved|swapped|replaced|emptied|collected|serviced)|drill|inspection|"
     # days and times of day people schedule by
     r"mon|tues?|weds?|thurs?|fri|weekend|dusk|dawn|overnight|all week|this [ap]m|"
@@ -741,6 +754,30 @@ _FAULT = re.compile(
     # "crane not working", "cables are dead now": the activity or the danger is not there (a
     # negated fact), not a note; "the lights are out": it is dark (limited visibility)
 )
+# What is happening, for hazards told that way (see RationaleExtractor._activity_claims).
+_LIFTED_OVER = re.compile(
+    r"\b(?:lift(?:ed|ing)?|hoisted|hoisting|swung|swing(?:ing)?|hang(?:ing)?|craned|craning|flown|flying|"
+    r"going up|held|holding|slung)\b[^,;.]{0,40}?\b(?:over|above|across|overhead)\b"
+)
+_PASS_UNDER = re.compile(
+    r"\b(?:go|get|pass|drive|walk|be|stop|park)\w*\s+(?:right\s+)?(?:under(?:neath)?|below|beneath)"
+    r"(?:\s+(?:a|the|that|any|it|them)\b(?:\s+(?:\w+\s+)?(?:load|box|container|reefer|lift|pallet|"
+    r"bundle|boxes|loads|crane|hook))?|(?=\s*(?:[,.;!]|$)))"
+)
+# "keep 5 m from the reach stacker while it's lifting": when the rule applies, not what happens
+_WHILE_IT = re.compile(r"\b(?:while|when|whenever|if)\s+(?:it'?s|it is|they'?re|they are)\b")
+_MACHINE_LIFTS = re.compile(r"\b(lift\w*|hoist\w*|doing lifts|picking up boxes|slew\w*|swing\w*)\b")
+_MACHINE_MOVES = re.compile(
+    r"\b(operat\w*|working|moving|travel\w*|running|driv\w*|revers\w*|backing|shunting|"
+    r"going round|coming and going|in and out|busy|in use)\b"
+)
+_CORNER_BLIND = re.compile(
+    r"\bcorner\b[^,;.]{0,40}?\b(?:is|'s|are|gets)\s+(?:\w+\s+)?blind\b|"
+    r"\bblind\s+(?:round|around)\b"
+)
+_NOT_HAPPENING = re.compile(
+    r"\b(?:not|no|n't|never|stopped|finished|done|over for|parked up|off for)\b"
+)
 # Hazards that are something working: a machine out of use is not doing them.
 _ACTIVITIES = frozenset(
     {INTERO.CraneOperation, INTERO.VehicleTraffic, INTERO.HotWork, INTERO.OverheadLoad}
@@ -748,7 +785,7 @@ _ACTIVITIES = frozenset(
 # A clause about what is planned rather than what is: its conditions are not there yet ("concrete
 # pour booked for thurs", "new banksman on the yard from monday", "permit for the excavation").
 _SCHEDULED = re.compile(
-    r"\b(booked|scheduled|planned|due|from (?:mon|tue|wed|thu|fri|sat|sun)\w*|"
+    r"\b(booked|scheduled|planned|due|(?:from|starting) (?:mon|tue|wed|thu|fri|sat|sun)\w*|"
     r"next (?:week|month)|will need|expir\w*|runs? out (?:on|at|by|this|next))\b"
 )
 
@@ -896,8 +933,11 @@ class RationaleExtractor:
         sites = [e.site for e in lexicon.entries if e.site]
         self.scope = scope or (max(set(sites), key=sites.count) if sites else None)
         vocab = {w for e in lexicon.entries for p in e.phrases for w in p.split()}
-        vocab |= set(_CUE_WORDS)
-        alone = {p for e in lexicon.entries for p in e.phrases if " " not in p} | set(_CUE_WORDS)
+        # words that end a condition are cues too ("fog's cleaerd"); short ones ("set", "over")
+        # would correct too much
+        cues = set(_CUE_WORDS) | {w for w in _CLEARING if len(w) >= 5} | set(_DAYS)
+        vocab |= cues
+        alone = {p for e in lexicon.entries for p in e.phrases if " " not in p} | cues
         self._typos = TypoCorrector(vocab, known_words(nlp), standalone=alone)
 
     # -- public --------------------------------------------------------------------------------
@@ -1692,6 +1732,7 @@ class RationaleExtractor:
                     )
                 ):
                     claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
+            claims.extend(self._activity_claims(ctext, ms, said | {c[1] for c in claims}))
             if not claims:
                 continue
             places = sorted(
@@ -1715,6 +1756,46 @@ class RationaleExtractor:
                         evidence=evidence,
                     )
                 )
+        return out
+
+    def _activity_claims(
+        self, ctext: str, mentions: list[Mention], said: set[str | None]
+    ) -> list[tuple[str, str, bool, str]]:
+        """Hazards told by what is happening rather than named: a load lifted over a place or a
+        warning not to pass under one (overhead load), a crane or a machine of the site at work
+        (crane operation, plant traffic, a lift), a corner said to be blind."""
+        out: list[tuple[str, str, bool, str]] = []
+        negated = bool(_NOT_HAPPENING.search(ctext)) or bool(_WHILE_IT.search(ctext))
+        if INTERO.OverheadLoad not in said:
+            under = _PASS_UNDER.search(ctext)
+            # a crane said to work over a place is crane operation, not also a load overhead
+            over = None if negated or INTERO.CraneOperation in said else _LIFTED_OVER.search(ctext)
+            if under or over:
+                out.append(("hazard", INTERO.OverheadLoad, True, (under or over).group(0)))  # type: ignore[union-attr]
+        if not negated:
+            for m in mentions:
+                entry = self.lexicon.get(m.iri) if m.iri else None
+                if entry is None or m.kind not in PLACE_KINDS:
+                    continue
+                crane = bool(
+                    re.search(r"\b(crane|gantry)\b", entry.label.lower())
+                    or any(c.endswith("#CraneBase") for c in entry.classes)
+                )
+                machine = any(c.endswith("#ParkedMachinery") for c in entry.classes)
+                lifting = _MACHINE_LIFTS.search(ctext)
+                moving = _MACHINE_MOVES.search(ctext)
+                if crane and (lifting or moving) and INTERO.CraneOperation not in said:
+                    out.append(
+                        ("hazard", INTERO.CraneOperation, True, (lifting or moving).group(0))
+                    )  # type: ignore[union-attr]
+                elif machine and lifting and not out and INTERO.OverheadLoad not in said:
+                    out.append(("hazard", INTERO.OverheadLoad, True, lifting.group(0)))
+                elif machine and moving and INTERO.VehicleTraffic not in said:
+                    out.append(("hazard", INTERO.VehicleTraffic, True, moving.group(0)))
+        if INTERO.BlindCorner not in said:
+            blind = _CORNER_BLIND.search(ctext)
+            if blind is not None:
+                out.append(("hazard", INTERO.BlindCorner, not negated, blind.group(0)))
         return out
 
     def _says_words_of(self, text: str, iri: str) -> bool:
@@ -1954,7 +2035,8 @@ class RationaleExtractor:
         pre: Precondition
         theme: Any = None
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
-        if cue.re is _ANYONE_ELSE:
+        if cue.re is _ANYONE_ELSE or (not others and _ANYONE_ELSE.search(stext)):
+            # "hold until no other robots are on berth 5", "other bot's still in the yard, wait"
             kind = "WorkspaceFree"
             pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
         elif cue.re in (_BUSY, _LET_ROBOT, _PRIORITY):
@@ -2418,7 +2500,7 @@ class RationaleExtractor:
                 predicate=RDFS.comment,
                 object=None,
                 value=None,
-                polarity=not (c.negated if c else False),
+                polarity=True,  # a note is kept as said: "the charger doesn't work" is no absence
                 confidence=0.3,
                 span=(0, len(doc.text)),
                 zone_label=zlabel,
@@ -2739,6 +2821,13 @@ def _explained_by_sequence(
         for f in sequence
         if f.precondition is not None and f.precondition.object_label
     }
+    occupancy = {
+        f.precondition.gates
+        for f in sequence
+        if f.precondition is not None
+        and f.precondition.kind in ("WorkspaceFree", "PathwayClearedBy")
+        and f.precondition.gates
+    }
     # where the awaited event is told: after a cue of time ("once the gang are off it")
     awaited_from = min(
         (
@@ -2769,6 +2858,13 @@ def _explained_by_sequence(
                 continue
             if f.object == INTERO.GiveWay and robot_priority:
                 continue
+            if (
+                f.category == "path_preference"
+                and f.value is False
+                and occupancy
+                and f.subject in occupancy
+            ):
+                continue  # "keep off quay 3 as long as another robot is on it": only meanwhile
         out.append(f)
     return out
 
@@ -2860,6 +2956,7 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         return True  # "over the ramp", "swinging over berth 5", "rubble all over": only "is over"
     if low == "left" and any(
         c.dep_ in ("dobj", "attr", "oprd")
+        and not any(t.is_punct for t in doc[tok.i : c.i])  # "left, normal speed": a misparse
         and not any(m.start <= c.i < m.end and m.kind in PLACE_KINDS for m in clause.mentions)
         for c in tok.children
     ):

@@ -221,3 +221,89 @@ def test_a_word_of_ending_ends_only_what_it_can_end(
 ) -> None:
     found = _conditions(text)
     assert (condition, polarity) in found and (condition, not polarity) not in found, found
+
+
+# --- hazards told by what is happening ----------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site", "condition"),
+    [
+        ("steel beams being lifted above the laydown yard", "riverside", "OverheadLoad"),
+        ("never walk under the pallet on the hook", "riverside", "OverheadLoad"),
+        ("the gantry crane is working along quay 3 tonight", "harbour", "CraneOperation"),
+        ("the reach stacker keeps reversing out across berth 5", "harbour", "VehicleTraffic"),
+        ("the corner of the brick stack is totally blind", "riverside", "BlindCorner"),
+    ],
+)
+def test_a_hazard_told_by_what_is_happening(text: str, site: str, condition: str) -> None:
+    assert (condition, True) in _conditions(text, site)
+
+
+@pytest.mark.parametrize(
+    ("text", "site"),
+    [
+        ("keep 4 m from the reach stacker while it's lifting", "harbour"),  # when the margin holds
+        ("the gantry is parked up, not moving", "harbour"),
+        ("snow on the car park by the hoist, all white over", "riverside"),  # a hoist, no lift
+    ],
+)
+def test_no_activity_hazard_where_nothing_is_happening(text: str, site: str) -> None:
+    found = {c for c, p in _conditions(text, site) if p}
+    assert not found & {"OverheadLoad", "CraneOperation", "VehicleTraffic"}, found
+
+
+def test_a_crane_working_over_a_place_is_crane_operation_alone() -> None:
+    found = _conditions("the crane is swinging bundles over the formwork stack")
+    assert ("CraneOperation", True) in found and ("OverheadLoad", True) not in found, found
+
+
+# --- what a robot waits for ---------------------------------------------------------------------
+
+
+def _kinds(text: str, site: str = "harbour", robot: str = "bot7") -> list[str]:
+    return [
+        str(f.object).rsplit("#", 1)[-1]
+        for f in _facts(text, site, robot)
+        if f.category == "task_sequence"
+    ]
+
+
+@pytest.mark.parametrize(
+    ("text", "kind"),
+    [
+        ("hold here until the spare tyres get to quay 3", "ObjectAvailableAt"),
+        ("wait for the drums to turn up at berth 5", "ObjectAvailableAt"),
+        ("wait until the lorry has been unloaded on quay 3", "TaskCompleted"),  # a task
+        ("hold until the crates are unloaded at berth 5", "ObjectAvailableAt"),  # material there
+        ("stay off berth 5 as long as another robot is on it", "WorkspaceFree"),
+        ("hold until no other robots are left on quay 3", "WorkspaceFree"),
+        ("other bot's still in berth 5, wait for it", "WorkspaceFree"),
+    ],
+)
+def test_what_is_awaited_decides_the_kind(text: str, kind: str) -> None:
+    assert _kinds(text) == [kind]
+
+
+def test_keeping_off_only_while_another_robot_is_there_is_no_standing_avoidance() -> None:
+    facts = _facts("stay off berth 5 as long as another robot is on it", "harbour", "bot7")
+    assert not any(f.category == "path_preference" for f in facts), facts
+
+
+# --- notes ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "amr1 is down to 12 percent charge",
+        "the skip gets swapped on wensday",  # a day, misspelt
+        "toolbox talk at 7.45 in the site office",
+        "the charger in the security hut doesn't work",
+        "high tide at half past two",
+    ],
+)
+def test_notes_by_time_charge_and_upkeep(text: str) -> None:
+    facts = _facts(text)
+    notes = [f for f in facts if f.category == "other"]
+    assert notes and all(f.polarity for f in notes), facts
