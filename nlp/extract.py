@@ -182,6 +182,7 @@ _CLEARING = frozenset(
         "collected",
         "shifted",
         "isolated",
+        "dead",
         "washed",
         "hosed",
         "brushed",
@@ -1113,7 +1114,7 @@ class RationaleExtractor:
             else f
             for f in facts
         ]
-        facts = _dedupe([self._evidence(f, ctx, text) for f in _accounted(facts)])
+        facts = _dedupe([self._evidence(f, ctx, text) for f in _accounted(_agents(doc, facts))])
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
 
@@ -2384,6 +2385,16 @@ class RationaleExtractor:
             low = tok.lower_
             if tok.dep_ == "neg" and tok.head.i in ent_idx and not self._negative_name(m):
                 return True  # "the road isn't flooded any more": the condition is negated
+            if (
+                tok.dep_ == "neg"
+                and tok.i > m.start
+                and tok.head.lemma_.lower() == "be"
+                and any(
+                    c.dep_ in ("nsubj", "nsubjpass") and c.i in ent_idx for c in tok.head.children
+                )
+                and not self._negative_name(m)
+            ):
+                return True  # "the cables aren't live any more": the condition is not so
             if tok.i < m.start:
                 if low in _NEG_WORDS or tok.dep_ == "neg":
                     if (
@@ -2777,6 +2788,34 @@ def _leaving_traffic(doc: Any, mentions: list[Mention], after_char: int) -> bool
         and doc[m.start].idx >= after_char
         for m in mentions
     )
+
+
+_PEOPLE_ABOUT = re.compile(
+    r"^\W*(?:\w+\s+){0,2}?(?:are\s+|is\s+)?(?:about|around|everywhere|all over|on foot|walking|"
+    r"milling|wandering|present|in the way)\b"
+)
+
+
+def _agents(doc: Any, facts: list[Fact]) -> list[Fact]:
+    """Without the people named as those doing what makes another hazard of the sentence: "the
+    electricians have the panel open, live terminals" is the electrical hazard, "dockers step
+    round the corner without seeing us" the blind corner; people said to be about ("loads of
+    chippies about") stay."""
+    out: list[Fact] = []
+    for f in facts:
+        if f.object == INTERO.WorkersPresent and f.polarity:
+            sent = doc.char_span(f.span[0], max(f.span[0] + 1, f.span[1]), alignment_mode="expand")
+            lo, hi = (sent.sent.start_char, sent.sent.end_char) if sent is not None else (0, 10**9)
+            other = any(
+                g.category == "hazard"
+                and g.object not in (INTERO.WorkersPresent, INTERO.LocalisationLoss)
+                and lo <= g.span[0] < hi
+                for g in facts
+            )  # negated too: "the electricians isolated the board, cables are dead now"
+            if other and not _PEOPLE_ABOUT.match(doc.text[f.span[1] : f.span[1] + 40].lower()):
+                continue
+        out.append(f)
+    return out
 
 
 def _accounted(facts: list[Fact]) -> list[Fact]:

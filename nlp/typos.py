@@ -21,6 +21,7 @@ from rapidfuzz.distance import OSA
 
 _WORD = re.compile(r"[A-Za-z]+")
 _RUN = re.compile(r"(\w)\1{2,}")
+_CONTRACTED = re.compile(r"['\u2019]t\b")  # "aren't" ("mudd's" is still corrected)
 _SUFFIXES = ("ing", "es", "s", "ed", "d", "er", "est", "ly")
 
 
@@ -134,6 +135,8 @@ class TypoCorrector:
             word = m.group(0)
             if word.lower() in self._standalone or word.lower() in self._known:
                 continue
+            if _CONTRACTED.match(text, m.end()):
+                continue  # "aren't": the stem of a contraction is no word to correct
             fixed = self._best(word)
             if fixed is None:
                 continue

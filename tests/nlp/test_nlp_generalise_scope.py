@@ -307,3 +307,34 @@ def test_notes_by_time_charge_and_upkeep(text: str) -> None:
     facts = _facts(text)
     notes = [f for f in facts if f.category == "other"]
     assert notes and all(f.polarity for f in notes), facts
+
+
+# --- people as the agents of another hazard -----------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "condition"),
+    [
+        (
+            "the sparkies have a distribution board open by the south gate, live terminals",
+            "ElectricalHazard",
+        ),
+        ("stevedores walk round the corner of stack B without seeing us", "BlindCorner"),
+    ],
+)
+def test_people_doing_what_makes_another_hazard_are_not_a_hazard_of_their_own(
+    text: str, condition: str
+) -> None:
+    site = "harbour" if "stack B" in text else "riverside"
+    found = _conditions(text, site)
+    assert (condition, True) in found and ("WorkersPresent", True) not in found, found
+
+
+def test_people_said_to_be_about_stay_beside_another_hazard() -> None:
+    found = _conditions("dust from the cutting by the brick stack and labourers everywhere")
+    assert ("Dust", True) in found and ("WorkersPresent", True) in found, found
+
+
+def test_a_condition_said_not_to_be_so_is_negated() -> None:
+    found = _conditions("the cables on the laydown yard aren't live any more")
+    assert ("ElectricalHazard", False) in found and ("ElectricalHazard", True) not in found, found

@@ -218,6 +218,13 @@ def test_typo_correction_keeps_spans_in_the_typed_text() -> None:
     assert corrector.correct("road closed").text == "road closed"  # nothing to do
 
 
+def test_the_stem_of_a_contraction_is_not_corrected() -> None:
+    # "aren" is one letter from "area": "the cables aren't live" must keep its negation
+    corrector = TypoCorrector(["area", "gravel"], known=["cables", "live"])
+    assert corrector.correct("the cables aren't live").text == "the cables aren't live"
+    assert corrector.correct("the gravle isn't loose").text == "the gravel isn't loose"
+
+
 # --- typed traffic rules ------------------------------------------------------------------------
 
 
