@@ -1771,8 +1771,9 @@ class RationaleExtractor:
             under = _PASS_UNDER.search(ctext)
             # a crane said to work over a place is crane operation, not also a load overhead
             over = None if negated or INTERO.CraneOperation in said else _LIFTED_OVER.search(ctext)
-            if under or over:
-                out.append(("hazard", INTERO.OverheadLoad, True, (under or over).group(0)))  # type: ignore[union-attr]
+            told = under or over
+            if told is not None:
+                out.append(("hazard", INTERO.OverheadLoad, True, told.group(0)))
         if not negated:
             for m in mentions:
                 entry = self.lexicon.get(m.iri) if m.iri else None
@@ -1785,10 +1786,9 @@ class RationaleExtractor:
                 machine = any(c.endswith("#ParkedMachinery") for c in entry.classes)
                 lifting = _MACHINE_LIFTS.search(ctext)
                 moving = _MACHINE_MOVES.search(ctext)
-                if crane and (lifting or moving) and INTERO.CraneOperation not in said:
-                    out.append(
-                        ("hazard", INTERO.CraneOperation, True, (lifting or moving).group(0))
-                    )  # type: ignore[union-attr]
+                at_work = lifting or moving
+                if crane and at_work is not None and INTERO.CraneOperation not in said:
+                    out.append(("hazard", INTERO.CraneOperation, True, at_work.group(0)))
                 elif machine and lifting and not out and INTERO.OverheadLoad not in said:
                     out.append(("hazard", INTERO.OverheadLoad, True, lifting.group(0)))
                 elif machine and moving and INTERO.VehicleTraffic not in said:
