@@ -57,6 +57,8 @@ ROBOT_BASE = "https://w3id.org/intero/robot/"
 PLACE_KINDS = ("zone", "obstacle", "place")
 """Mention kinds that name a place: modelled zones and obstacles, and unresolved places."""
 # Words the rules read that a typo may hide ("cloesd", "rihgt", "reverseing").
+_Clauses = list[tuple[int, int, list[Mention]]]
+"""Clauses as ``(start char, end char, mentions in it)`` (:func:`clauses_of`)."""
 _DAYS = ("monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday")
 _CUE_WORDS = (
     "closed",
@@ -1083,13 +1085,15 @@ class RationaleExtractor:
                     replace(f, until=until) if sent.start_char <= f.span[0] < sent.end_char else f
                     for f in facts
                 ]
-        facts = _fine_now(doc, mentions, facts)
-        facts.extend(self._speed_words(doc, ctx, clauses_of(doc, mentions), quantities, facts))
-        facts.extend(self._cue_conditions(doc, mentions, facts, ctx))
+        spans = clauses_of(doc, mentions)  # read once: every pass below walks them
+        facts = _fine_now(doc, spans, facts)
+        facts.extend(self._speed_words(doc, ctx, spans, quantities, facts))
+        facts.extend(self._cue_conditions(doc, spans, facts, ctx))
         if self._proposer is not None:
-            yield [t[2] for t in self._proposal_todo(doc, mentions, facts)]
+            todo = self._proposal_todo(doc, spans, facts)
+            yield [t[2] for t in todo]
             self._doc = doc  # other docs of the batch ran meanwhile
-        facts.extend(self._proposals(doc, mentions, facts, ctx))
+            facts.extend(self._proposals(doc, todo, facts, ctx))
         if (
             facts
             and self.keep_other
@@ -1100,7 +1104,7 @@ class RationaleExtractor:
         if not facts and self.keep_other:
             facts.extend(self._other_facts(doc, mentions, ctx))
         elif self.keep_other:
-            facts = self._faults_beside(doc, mentions, facts, ctx)
+            facts = self._faults_beside(doc, spans, facts, ctx)
         facts = [
             replace(
                 f,
@@ -1692,12 +1696,12 @@ class RationaleExtractor:
         return out + new
 
     def _cue_conditions(
-        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
+        self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
     ) -> list[Fact]:
         """Conditions stated by what happens rather than named: localisation from a sensor's
         trouble or recovery, the absence of workers from "nobody"."""
         out: list[Fact] = []
-        for cs, ce, ms in clauses_of(doc, mentions):
+        for cs, ce, ms in clauses:
             ctext = doc.text[cs:ce].lower()
             claims: list[tuple[str, str, bool, str]] = []
             said = {
@@ -1808,13 +1812,13 @@ class RationaleExtractor:
         return any(w[:4] in words for p in entry.phrases for w in p.split() if len(w) >= 3)
 
     def _proposal_todo(
-        self, doc: Any, mentions: list[Mention], facts: list[Fact]
+        self, doc: Any, clauses: _Clauses, facts: list[Fact]
     ) -> list[tuple[int, int, str, Mention | None]]:
         """The clauses no rule gave a fact for that say something besides a place's name:
         ``(start, end, text, place)``."""
         covered = [f.span for f in facts]
         todo: list[tuple[int, int, str, Mention | None]] = []
-        for cs, ce, ms in clauses_of(doc, mentions):
+        for cs, ce, ms in clauses:
             if any(cs <= a < ce or a <= cs < b for a, b in covered):
                 continue
             ctext = doc.text[cs:ce]
@@ -1848,12 +1852,16 @@ class RationaleExtractor:
         return todo
 
     def _proposals(
-        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
+        self,
+        doc: Any,
+        todo: list[tuple[int, int, str, Mention | None]],
+        facts: list[Fact],
+        ctx: Context,
     ) -> list[Fact]:
-        """Conditions the embedding model proposes for clauses no rule gave a fact for."""
+        """Conditions the embedding model proposes for the clauses no rule gave a fact for
+        (``todo``, from :meth:`_proposal_todo`)."""
         if self._proposer is None:
             return []
-        todo = self._proposal_todo(doc, mentions, facts)
         out: list[Fact] = []
         for (cs, ce, ctext, place), prop in zip(
             todo, self._proposer.propose([t[2] for t in todo]), strict=True
@@ -2504,31 +2512,18 @@ class RationaleExtractor:
         subject, zlabel, from_text = self._subject(doc, place, ctx)
         clauses = extract_clauses(doc)
         c = clauses[0] if clauses else None
-        return [
-            Fact(
-                category="other",
-                subject=subject,
-                predicate=RDFS.comment,
-                object=None,
-                value=None,
-                polarity=True,  # a note is kept as said: "the charger doesn't work" is no absence
-                confidence=0.3,
-                span=(0, len(doc.text)),
-                zone_label=zlabel,
-                subject_from_text=from_text,
-                evidence=f"{c.subject} | {c.relation} | {c.object}" if c else doc.text,
-            )
-        ]
+        evidence = f"{c.subject} | {c.relation} | {c.object}" if c else doc.text
+        return [_note((subject, zlabel, from_text), (0, len(doc.text)), evidence)]
 
     def _faults_beside(
-        self, doc: Any, mentions: list[Mention], facts: list[Fact], ctx: Context
+        self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
     ) -> list[Fact]:
         """A clause saying equipment is out of use ("the weighbridge is down", "floodlights are
         out", "crane out of service") is a note of its own beside the other facts, and no
         activity of that equipment is happening in it (no crane operation from a crane that is
         out of service)."""
         out = list(facts)
-        for cs, ce, ms in clauses_of(doc, mentions):
+        for cs, ce, ms in clauses:
             fault = _FAULT.search(doc.text[cs:ce].lower())
             if fault is None:
                 continue
@@ -2537,22 +2532,8 @@ class RationaleExtractor:
             if any(f.category == "other" for f in inside):
                 continue
             places = [m for m in ms if m.kind in PLACE_KINDS]
-            subject, zlabel, from_text = self._subject(doc, places[0] if places else None, ctx)
-            out.append(
-                Fact(
-                    category="other",
-                    subject=subject,
-                    predicate=RDFS.comment,
-                    object=None,
-                    value=None,
-                    polarity=True,
-                    confidence=0.3,
-                    span=(cs, ce),
-                    zone_label=zlabel,
-                    subject_from_text=from_text,
-                    evidence=fault.group(0),
-                )
-            )
+            where = self._subject(doc, places[0] if places else None, ctx)
+            out.append(_note(where, (cs, ce), fault.group(0)))
         return out
 
     # evidence from the override direction
@@ -2757,11 +2738,11 @@ _FINE_NOW = re.compile(
 )
 
 
-def _fine_now(doc: Any, mentions: list[Mention], facts: list[Fact]) -> list[Fact]:
+def _fine_now(doc: Any, clauses: _Clauses, facts: list[Fact]) -> list[Fact]:
     """Conditions a later clause of the sentence calls all right now are negated, when that
     clause names no other place and states no condition of its own."""
     out = list(facts)
-    for cs, ce, ms in clauses_of(doc, mentions):
+    for cs, ce, ms in clauses:
         ok = _FINE_NOW.search(doc.text[cs:ce].lower())
         if ok is None or any(
             f.category in ("terrain", "hazard") and cs <= f.span[0] < ce for f in out
@@ -2778,6 +2759,25 @@ def _fine_now(doc: Any, mentions: list[Mention], facts: list[Fact]) -> list[Fact
             ):
                 out[i] = replace(f, polarity=False)
     return out
+
+
+def _note(where: tuple[str | None, str | None, bool], span: tuple[int, int], evidence: str) -> Fact:
+    """An ``other`` fact (a note) about ``where`` (subject, zone label, named in the text). A
+    note is kept as said: "the charger doesn't work" is no absence, so its polarity is true."""
+    subject, zlabel, from_text = where
+    return Fact(
+        category="other",
+        subject=subject,
+        predicate=RDFS.comment,
+        object=None,
+        value=None,
+        polarity=True,
+        confidence=0.3,
+        span=span,
+        zone_label=zlabel,
+        subject_from_text=from_text,
+        evidence=evidence,
+    )
 
 
 def _leaving_traffic(doc: Any, mentions: list[Mention], after_char: int) -> bool:
