@@ -60,7 +60,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -483,18 +483,25 @@ _CACHE: weakref.WeakKeyDictionary[Store, dict[str, _CacheEntry]] = weakref.WeakK
 _CACHE_LOCK = threading.Lock()
 
 
-def _cached(store: Store, map_iri: str) -> _CacheEntry | None:
+_V = TypeVar("_V")
+
+
+def _per_store_get(
+    table: weakref.WeakKeyDictionary[Store, dict[str, _V]], store: Store, key: str
+) -> _V | None:
     with _CACHE_LOCK:
         try:
-            return _CACHE.get(store, {}).get(map_iri)
+            return table.get(store, {}).get(key)
         except TypeError:  # a store that cannot be weakly referenced is never cached
             return None
 
 
-def _remember(store: Store, map_iri: str, entry: _CacheEntry) -> None:
+def _per_store_put(
+    table: weakref.WeakKeyDictionary[Store, dict[str, _V]], store: Store, key: str, value: _V
+) -> None:
     with _CACHE_LOCK:
         try:
-            _CACHE.setdefault(store, {})[map_iri] = entry
+            table.setdefault(store, {})[key] = value
         except TypeError:
             return
 
@@ -525,22 +532,6 @@ class _SiteMap(NamedTuple):
 
 
 _SITE_MAPS: weakref.WeakKeyDictionary[Store, dict[str, _SiteMap]] = weakref.WeakKeyDictionary()
-
-
-def _site_map(store: Store, iri: str) -> _SiteMap | None:
-    with _CACHE_LOCK:
-        try:
-            return _SITE_MAPS.get(store, {}).get(iri)
-        except TypeError:
-            return None
-
-
-def _remember_site_map(store: Store, iri: str, site_map: _SiteMap) -> None:
-    with _CACHE_LOCK:
-        try:
-            _SITE_MAPS.setdefault(store, {})[iri] = site_map
-        except TypeError:
-            return
 
 
 def _utc(now: dt.datetime | None) -> dt.datetime:
@@ -578,7 +569,7 @@ def compile_layers(
     """
     when = _utc(now)
     token = store.state_token() if use_cache else None
-    prior = _cached(store, gm.iri) if token is not None else None
+    prior = _per_store_get(_CACHE, store, gm.iri) if token is not None else None
     hit = _fresh(prior, token, when, gm.shape)
     if hit is not None:
         return hit
@@ -645,7 +636,7 @@ def compile_layers(
         labels=labels,
     )
     if token is not None:
-        _remember(store, gm.iri, _CacheEntry(layers, next_change))
+        _per_store_put(_CACHE, store, gm.iri, _CacheEntry(layers, next_change))
     return layers
 
 
@@ -664,9 +655,9 @@ def compile_site(
     """
     when = _utc(now)
     token = store.state_token() if use_cache else None
-    known = _site_map(store, iri) if token is not None else None
+    known = _per_store_get(_SITE_MAPS, store, iri) if token is not None else None
     if known is not None and known.state_token == token:
-        hit = _fresh(_cached(store, known.map_iri), token, when, known.shape)
+        hit = _fresh(_per_store_get(_CACHE, store, known.map_iri), token, when, known.shape)
         if hit is not None:
             return hit
     header = map_header(store, iri)
@@ -680,7 +671,7 @@ def compile_site(
     )
     layers = compile_layers(store, gm, now=when, regions=regions, use_cache=use_cache)
     if token is not None and layers.state_token == token:
-        _remember_site_map(store, iri, _SiteMap(token, header.iri, shape))
+        _per_store_put(_SITE_MAPS, store, iri, _SiteMap(token, header.iri, shape))
     return layers
 
 
