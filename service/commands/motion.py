@@ -165,15 +165,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.set_defaults(func=_plot)
 
 
-def _simulate(args: argparse.Namespace, ctx: CliContext) -> int:
-    plan = load_model(Plan, args.plan)
-    human = load_model(HumanInputs, args.human) if args.human else HumanInputs()
-    fields = {
-        "plan": plan,
-        "human": human,
-        "site": args.site,
-        "map": str(args.map) if args.map is not None else None,
-        "backend": args.backend,
+def control_fields(args: argparse.Namespace) -> dict[str, object]:
+    """The run parameters of ``simulate-control``'s flags, by their :class:`SimulateRequest`
+    field names."""
+    return {
         "rate_hz": args.rate,
         "robot_weight": args.robot_weight,
         "human_weight": args.human_weight,
@@ -185,6 +180,19 @@ def _simulate(args: argparse.Namespace, ctx: CliContext) -> int:
         "monte_carlo": args.monte_carlo,
         "speed_sigma": args.speed_sigma,
         "seed": args.seed,
+    }
+
+
+def _simulate(args: argparse.Namespace, ctx: CliContext) -> int:
+    plan = load_model(Plan, args.plan)
+    human = load_model(HumanInputs, args.human) if args.human else HumanInputs()
+    fields = {
+        "plan": plan,
+        "human": human,
+        "site": args.site,
+        "map": str(args.map) if args.map is not None else None,
+        "backend": args.backend,
+        **control_fields(args),
         "store_events": not args.no_store,
         "run_id": args.run_id,
         "start_time": args.start_time,

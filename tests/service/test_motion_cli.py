@@ -11,6 +11,7 @@ from kg import OxigraphStore
 from kg.events import dissonance_events, proximity_alerts
 from kg.gridmap import load_map
 from service.cli import build_parser, main
+from service.commands.motion import control_fields
 from service.schemas.simulate import SimulateRequest
 from sim.run import ControlParams
 from tests.sim.plandoc import handover_plan, plan_json, plan_of
@@ -34,19 +35,7 @@ def _handover_plan(store: Path, out: Path) -> Path:
 
 def test_the_flags_default_to_the_run_parameters_own_defaults() -> None:
     args = build_parser().parse_args(["simulate-control", "--plan", "plan.json"])
-    flat = {
-        "rate_hz": args.rate,
-        "robot_weight": args.robot_weight,
-        "human_weight": args.human_weight,
-        "gain": args.gain,
-        "threshold_m": args.threshold_m,
-        "hysteresis_m": args.hysteresis_m,
-        "dissonance_threshold": args.dissonance_threshold,
-        "min_event_s": args.min_event_s,
-        "monte_carlo": args.monte_carlo,
-        "speed_sigma": args.speed_sigma,
-        "seed": args.seed,
-    }
+    flat = control_fields(args)
     plan = plan_of({"robots": [{"id": "amr1", "path": [[0, 0], [0, 1]], "times": [0.0, 1.0]}]})
     assert SimulateRequest(plan=plan, **flat).control_params() == ControlParams()
 
