@@ -5,44 +5,20 @@ blind set), with near misses that must give nothing of the kind.
 
 from __future__ import annotations
 
-from functools import cache
 from pathlib import Path
 
 import pytest
 
-from kg import OxigraphStore
-from nlp.extract import Context, RationaleExtractor
 from nlp.facts import Fact
-from nlp.language import load_language
-from nlp.lexicon import Lexicon, load_lexicon
 from ontology.namespaces import INTERO
+from tests.nlp.sites import site_facts
 
 REPO = Path(__file__).resolve().parents[2]
 SITE = "https://example.org/site/riverside#"
 HB = "https://example.org/site/harbour#"
 
 
-@cache
-def _lexicon(site: str) -> Lexicon:
-    store = OxigraphStore()
-    if site == "riverside":
-        for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
-            store.load(f)
-    else:
-        store.load(REPO / "tests" / "data" / "harbour_site.ttl")
-    return load_lexicon(store)
-
-
-@cache
-def _extractor(site: str) -> RationaleExtractor:
-    return RationaleExtractor(load_language(), _lexicon(site), semantic="default")
-
-
-def _facts(text: str, site: str = "riverside", robot: str = "amr1") -> list[Fact]:
-    ex = _extractor(site)
-    base = ex.context_for_robot(robot)
-    ctx = Context(subject="urn:rec", robot=base.robot, robot_id=robot)
-    return list(ex.extract(text, ctx).facts)
+_facts = site_facts
 
 
 def _sequence(text: str, site: str = "riverside", robot: str = "amr1") -> Fact | None:

@@ -7,43 +7,18 @@ away from a place named before, and people or plant leaving as a free workspace.
 
 from __future__ import annotations
 
-from functools import cache
 from pathlib import Path
 
 import pytest
 
-from kg import OxigraphStore
-from nlp.extract import Context, RationaleExtractor
-from nlp.facts import Fact
-from nlp.language import load_language
-from nlp.lexicon import Lexicon, load_lexicon
 from nlp.storage import accounted_for_by, ends
 from ontology.namespaces import INTERO
+from tests.nlp.sites import site_facts
 
 REPO = Path(__file__).resolve().parents[2]
 
 
-@cache
-def _lexicon(site: str) -> Lexicon:
-    store = OxigraphStore()
-    if site == "riverside":
-        for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
-            store.load(f)
-    else:
-        store.load(REPO / "tests" / "data" / "harbour_site.ttl")
-    return load_lexicon(store)
-
-
-@cache
-def _extractor(site: str) -> RationaleExtractor:
-    return RationaleExtractor(load_language(), _lexicon(site), semantic="default")
-
-
-def _facts(text: str, site: str = "riverside", robot: str = "amr1") -> list[Fact]:
-    ex = _extractor(site)
-    base = ex.context_for_robot(robot)
-    ctx = Context(subject="urn:rec", robot=base.robot, robot_id=robot)
-    return list(ex.extract(text, ctx).facts)
+_facts = site_facts
 
 
 def _conditions(text: str, site: str = "riverside") -> set[tuple[str, bool]]:

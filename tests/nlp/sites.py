@@ -1,0 +1,39 @@
+"""The two example sites' extractors, shared by the NLP tests that read sentences of their own."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+from kg import OxigraphStore
+from nlp.extract import Context, RationaleExtractor
+from nlp.facts import Fact
+from nlp.language import load_language
+from nlp.lexicon import Lexicon, load_lexicon
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@cache
+def site_lexicon(site: str) -> Lexicon:
+    """The lexicon of "riverside" (examples/site) or "harbour" (tests/data/harbour_site.ttl)."""
+    store = OxigraphStore()
+    if site == "riverside":
+        for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
+            store.load(f)
+    else:
+        store.load(REPO / "tests" / "data" / "harbour_site.ttl")
+    return load_lexicon(store)
+
+
+@cache
+def site_extractor(site: str) -> RationaleExtractor:
+    return RationaleExtractor(load_language(), site_lexicon(site), semantic="default")
+
+
+def site_facts(text: str, site: str = "riverside", robot: str = "amr1") -> list[Fact]:
+    """The facts of ``text`` typed by ``robot``'s supervisor, about the record ``urn:rec``."""
+    ex = site_extractor(site)
+    base = ex.context_for_robot(robot)
+    ctx = Context(subject="urn:rec", robot=base.robot, robot_id=robot)
+    return list(ex.extract(text, ctx).facts)
