@@ -386,14 +386,19 @@ _PATHWAY_VERBS = re.compile(
     r"vacate\w*|comes? (?:out|down|off)|off the|off (?:it|there)|pull\w* (?:out|off|away)|"
     r"moved? off|out of the way)\b"
 )
+# Material named as such: what is unloaded from a vehicle, and an object awaited (below).
+_MATERIAL = (
+    r"pallets?|blocks?|bricks?|panels?|bundles?|tiles?|boards?|pipes?|beams?|bags?|crates?|"
+    r"boxes|box|parts|supplies|timber|steel|glass|goods"
+)
 # An object coming to a place. Unloading is a task (a truck, a delivery, a ship is unloaded)
 # unless what is unloaded is named as material ("the pallets are unloaded at the drop zone").
 _OBJECT_VERBS = re.compile(
     r"\b(deliver\w*|drop\w*|arriv\w*|brought|bring\w*|dump\w*|restock\w*|supply|supplied|"
     r"stack(?:ed|ing)|lands?|landed|set down|put down|(?:got|gets?|getting) (?:to|here|there)|"
-    r"turn(?:s|ed)? up|show(?:s|ed)? up|(?:pallets?|blocks?|bricks?|panels?|bundles?|tiles?|"
-    r"boards?|pipes?|beams?|bags?|crates?|boxes|box|parts|supplies|timber|steel|glass|goods)"
-    r"\b[^,;.]*\b(?:unload\w*|offload\w*))\b"
+    r"turn(?:s|ed)? up|show(?:s|ed)? up|(?:"
+    + _MATERIAL
+    + r")\b[^,;.]*\b(?:unload\w*|offload\w*))\b"
 )
 _FREE_WORDS = re.compile(
     r"\b(free|empty|vacant|available|clear|cleared|unoccupied|quiet|nobody|no one|no-one)\b"
@@ -407,10 +412,9 @@ _TASK_NOUN = re.compile(
     r"transfer|cleaning|welding|survey\w*|shift change|break)\b"
 )
 _GENERIC_OBJECT = re.compile(
-    r"\b(materials?|pallets?|loads?|deliver(?:y|ies)|blocks?|bricks?|panels?|bundles?|tiles?|"
-    r"boards?|pipes?|beams?|bags?|crates?|boxes|box|parts|supplies|formwork|cement|timber|"
-    r"steel|glass|rebar bundles?|containers?|stock|goods|skips?|batter(?:y|ies)|spares?|"
-    r"tyres?|tires?|adhesive|glue|fuel|kit|equipment|tools?|sheets?|reels?|drums?)\b"
+    r"\b(materials?|loads?|deliver(?:y|ies)|formwork|cement|rebar bundles?|containers?|stock|"
+    r"skips?|batter(?:y|ies)|spares?|tyres?|tires?|adhesive|glue|fuel|kit|equipment|tools?|"
+    r"sheets?|reels?|drums?|" + _MATERIAL + r")\b"
 )
 
 # Typed traffic rules: the phrase that states each (the individuals are in ontology/intero.ttl).
