@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
-    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|heldout] [--errors]
-        [--runs N] [--set gold|blind|speed|both] [--no-model]
+    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|heldout]
+        [--errors] [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
 baseline (:mod:`nlp.baseline`: triples from the same spaCy parse, typed by the same lexicon),
@@ -64,7 +64,14 @@ from nlp.semantic import SemanticModel, load_semantic_model  # noqa: E402
 
 GOLD = ROOT / "tests" / "data" / "rationale_gold.jsonl"
 # how each set writes a cell: (row, col) unless named here
-CELL_ORDER = {"dev2": "x-y", "dev3": "x-y", "dev4": "x-y", "dev5": "x-y", "para": "x-y"}
+CELL_ORDER = {
+    "dev2": "x-y",
+    "dev3": "x-y",
+    "dev4": "x-y",
+    "dev5": "x-y",
+    "para": "x-y",
+    "para2": "x-y",
+}
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
@@ -77,6 +84,10 @@ BLIND = {
     # writer who saw those sentences but not the extractor: do the rules fit the words or the
     # meaning? (development data; cells as (x, y))
     "para": ROOT / "tests" / "data" / "rationale_paraphrase_dev.jsonl",
+    # one paraphrase of each other dev, dev2 and dev3 sentence (terrain, places, margins, rules,
+    # speeds, preferences) and of each dev5 sentence with a hazard, sequence or note, by two
+    # writers who saw those sentences and facts but not the extractor
+    "para2": ROOT / "tests" / "data" / "rationale_paraphrase_dev2.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -447,7 +458,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
         )
         for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
             print(place_line(name, sc))
-        if args.errors and split in ("dev", "dev2", "dev3", "dev5", "para"):  # never dev4, held-out
+        if args.errors and split not in ("dev4", "heldout"):  # never dev4, held-out
             for gid, text, missed, extra in s_ours.errors:
                 print(f"\n{gid}: {text}")
                 for m in missed:

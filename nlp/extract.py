@@ -109,6 +109,15 @@ _CUE_WORDS = (
     "amrs",
     "agvs",
     "nobody",
+    # prepositions that say where ("thorugh the gate", "towrads the wall")
+    "through",
+    "towards",
+    "toward",
+    "behind",
+    "between",
+    "beside",
+    "along",
+    "outside",
 )
 
 # --- grammar cues (English function words and phrases, not domain vocabulary) -------------------
@@ -207,6 +216,10 @@ _SPEED_WORD_LIMIT = re.compile(
     r"(?!\s*(?:%|x|times|robots?|min|s\b|sec|seconds|m\b|cm|mm|ft|metre|meter))",
     re.IGNORECASE,
 )
+# the robot a supervisor sends or keeps: "send it via", "keep the robots off"
+_ROBOT_WORDS = (
+    r"(?:it|them|em|(?:the\s+)?(?:robots?|bots?|amrs?|agvs?)|(?:amr|bot|agv|robot)\s?\d+)"
+)
 _PREFER_VERBS = frozenset(
     {"use", "take", "prefer", "stick", "follow", "route", "go", "travel", "drive", "head", "run"}
 )
@@ -214,7 +227,9 @@ _PREFER_PHRASE = re.compile(
     r"\b(use|take(?! (?:it|them|this|that|these|those|(?:the |a )?\w+) to\b)|prefer\w*|try|"
     r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
     r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
-    r"stick(?:ing)? to|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
+    r"stick(?:ing)? (?:to|with)|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
+    r"send (?:" + _ROBOT_WORDS + r" )?(?:via|down|through|along|up|by)|"
+    r"go (?:down|along)|"
     r"stay(?:ing)? on (?!(?:the )?(?:left|right))|"
     r"route|(?:better|best|quicker|safer|smoother)"
     r"(?: to go)? (?:via|through|by)|go (?:round |around )?(?:via|through|by)|(?:is|are) (?:better|"
@@ -224,7 +239,10 @@ _AVOID_PHRASE = re.compile(
     r"\b(avoid\w*|bypass\w*|stay(?:ing)? off|keep(?:ing)? off|stay(?:ing)? away from|"
     r"keep(?:ing)? away from|go(?:ing)? around|detour\w*|steer clear of|not through|never through|"
     r"don'?t use|do not use|don'?t take|do not take|not via|don'?t go (?:via|through)|"
-    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through|give \w+ a miss|"
+    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through|give (?:\S+ ){1,4}a miss|"
+    r"(?:keep|stay)(?:ing)? (?:well |right )?away from|"
+    r"(?:route|send|take) (?:(?:it|them|em) )?(?:round|around)(?! by)|"
+    r"keep(?:ing)? (?:" + _ROBOT_WORDS + r") (?:off|away from|clear of)|"
     r"(?<!the )(?<!a )skip(?:ping)?(?= the | it\b| that\b)|"
     r"(?:the )?long way round|"
     # a motion forbidden along a route: "don't drive through X", "never cut across X"
@@ -297,11 +315,15 @@ _GO_OTHER_WAY = re.compile(
     r"\b(go(?:ing)? (?:round|around)|(?:another|other|different) (?:way|route)|detour\w*|"
     r"divert\w*|re-?rout\w*|find a way round|use the other)\b"
 )
-_ROBOT_WORDS = r"(?:it|them|em|(?:the\s+)?(?:robots?|bots?|amrs?)|(?:amr|bot|robot)\s?\d+)"
 _AVOID_IT = re.compile(
     r"\b(?:(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
     r"steer clear of|keep clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b|"
-    r"give (?:it|that|them) a miss|keep (?:it|them|em) (?:off|out of|away from) (?:it|there)|"
+    r"give (?:it|that|them) a miss|keep "
+    + _ROBOT_WORDS
+    + r" (?:off|out of|away from) (?:it|there)|"
+    # "don't use it", "never take that route": a preference word said not to
+    r"(?:don'?t|do not|dont|never)\s+(?:use|take|follow)\s+(?:it|that(?: one| way| route| road)?|"
+    r"this(?: one| way| route| road)?)\b|"
     # "keep well away", "keep amr2 away", "best keep bot3 away from it", "stay well back",
     # "keep the robots out from under it", "don't let it near": the place the sentence named
     r"(?:keep|stay)\s+(?:" + _ROBOT_WORDS + r"\s+)?(?:well\s+|right\s+|way\s+)?"
@@ -311,7 +333,8 @@ _AVOID_IT = re.compile(
     r"(?:near|close)(?:\s+(?:it|them|there|that))?\b)"
 )
 _PREFER_IT = re.compile(
-    r"\b(?:(?:use|take|try|follow|favou?r)\s+(?:it|that one|this one|that way|this way)|"
+    r"\b(?<!don't )(?<!dont )(?<!not )(?<!never )(?:(?:use|take|try|follow|favou?r)\s+"
+    r"(?:it|that one|this one|(?:that|this) (?:way|route|road|lane|path))|"
     r"go (?:that|this) way)(?=\s*(?:[,.;!]|$|and\b|then\b|instead|today|now|again|please|pls|"
     r"always|from now|for now))"
 )
@@ -473,6 +496,18 @@ _RULE_TYPES: tuple[tuple[str, re.Pattern[str]], ...] = (
             r"no overtake)\b"
         ),
     ),
+)
+# A manoeuvre named, and forbidden somewhere in its clause: "overtaking not allowed on the ramp",
+# "robots mustn't pass each other", "too narrow for overtaking", "reversing is banned here".
+_MANOEUVRES: tuple[tuple[str, re.Pattern[str]], ...] = (
+    ("NoOvertaking", re.compile(r"\b(overtak\w*|pass(?:ing|es)? (?:each other|one another))\b")),
+    ("NoReversing", re.compile(r"\b(revers\w*|back(?:ing)? up)\b")),
+    ("OneWay", re.compile(r"\b(?:only )?one direction(?: only| allowed)?\b")),
+)
+_FORBIDDING = re.compile(
+    r"\b(?:not (?:allowed|permitted)|forbidden|banned|prohibited|must ?not|mustn'?t|never|"
+    r"no|not|don'?t|dont|do not|can'?t|cannot|too (?:narrow|tight|tigth) (?:for|to)|only)\b|"
+    r"n't\b"
 )
 _ONE_WAY_DETAIL = re.compile(
     r"\b((?:from )?(?:north|south|east|west|the \w+)\s+to\s+(?:the )?\w+|"
@@ -657,6 +692,8 @@ _GENERIC_PLACE = frozenset(
     }
 )
 # Parts of a place: "the edge of the hole" is about the hole.
+# Prepositions of containment: "the hose on quay 3" is a thing of the quay.
+_CONTAINING = frozenset({"on", "at", "of", "in", "inside", "along", "across", "within"})
 _PART_WORDS = frozenset(
     {
         "edge",
@@ -1147,10 +1184,17 @@ class RationaleExtractor:
             span = doc.char_span(q.start, q.end, alignment_mode="expand")
             if span is not None:
                 taken.update(range(span.start, span.end))  # "1 m clearance" is no place
-        for fault in _FAULT.finditer(doc.text.lower()):
-            span = doc.char_span(fault.start(), fault.end(), alignment_mode="expand")
+        lowered = doc.text.lower()
+        said = [
+            *_FAULT.finditer(lowered),  # "out of service"
+            *(m for _, p in (*_RULE_TYPES, *_MANOEUVRES) for m in p.finditer(lowered)),
+            *_SPEED_WORD_LIMIT.finditer(doc.text),  # "speed 0.5 on pier road", "max 0.3"
+            *self._NUMBER_THEN_MAX.finditer(doc.text),  # "0.3 limit"
+        ]
+        for cue in said:
+            span = doc.char_span(cue.start(), cue.end(), alignment_mode="expand")
             if span is not None:
-                taken.update(range(span.start, span.end))  # "out of service" is no place
+                taken.update(range(span.start, span.end))  # a rule's or a limit's words: no place
         out = list(mentions)
         unresolved: dict[str, tuple[str, ...]] = {}
         chunks = list(doc.noun_chunks)
@@ -1286,7 +1330,8 @@ class RationaleExtractor:
                         m.kind in ("terrain", "hazard")
                         and n_start <= m.start < n_end
                         and all(
-                            doc[i].head.i == n_root.i and i != n_root.i
+                            i != n_root.i
+                            and (doc[i].head.i == n_root.i or doc[i].dep_ in ("compound", "amod"))
                             for i in range(m.start, m.end)
                         )
                     )
@@ -1299,6 +1344,17 @@ class RationaleExtractor:
                 continue
             used.update(range(start, end))
         out.sort(key=lambda m: m.start)
+        # "the bunker hose on quay 3", "the doorway of the new build", "the kerb on customs lane":
+        # a thing no zone matched, inside a zone named right after it, is a feature of that zone
+        # (not "the path by the welfare cabin": a way named by a landmark is a place of its own)
+        for m in [m for m in out if m.kind == "place"]:
+            if m.end >= len(doc) or doc[m.end].lower_ not in _CONTAINING:
+                continue
+            if doc[m.start : m.end].root.lower_ in _PATH_HEADS:
+                continue
+            if any(z.kind in ("zone", "obstacle") and m.end < z.start <= m.end + 3 for z in out):
+                out.remove(m)
+                unresolved.pop(m.iri or "", None)
         return out, unresolved
 
     def _place_like(self, doc: Any, start: int, end: int, conditions: set[int]) -> bool:
@@ -1460,8 +1516,19 @@ class RationaleExtractor:
                 window = doc.text[
                     max(c_start_char, q.start - 40) : min(c_end_char, q.end + 25)
                 ].lower()
-                is_margin = bool(_MARGIN_CUES.search(window)) or bool(
-                    re.search(r"\bwithin\b", window) and re.search(r"\b(not|n't|never|no)\b", ctext)
+                is_margin = (
+                    bool(_MARGIN_CUES.search(window))
+                    or bool(
+                        re.search(r"\bwithin\b", window)
+                        and re.search(r"\b(?:not|never|no|dont)\b|n't\b", ctext)
+                    )
+                    # "50 cm off the brick stack"; "2 ft from the fence" as a fragment (not
+                    # "the hole is 2 m from the fence", which says where)
+                    or bool(re.match(r"\s*(?:off|clear)\b", doc.text[q.end : c_end_char]))
+                    or bool(
+                        re.match(r"\s*(?:from|of)\b", doc.text[q.end : c_end_char])
+                        and not doc.text[c_start_char : q.start].strip(" ,:;-")
+                    )
                 )
                 dimension = re.search(
                     r"\b(deep|wide|long|high|tall|across|diameter|depth|width)\b",
@@ -1524,6 +1591,17 @@ class RationaleExtractor:
                 value = avoid is None and not negated_verb
                 if prefer and avoid is None and not self._prefer_verb_ok(doc, clause, target):
                     target = None
+                if (
+                    prefer
+                    and avoid is None
+                    and re.match(r"send|go", prefer.group(0))
+                    and re.search(
+                        r"\b(once|until|till|til|before|b4|first|after)\b",
+                        doc[clause.start].sent.text.lower(),
+                    )
+                    and not re.search(r"\bthen\b", doc[clause.start].sent.text.lower())
+                ):
+                    target = None  # "let bot7 go down market lane first": the way it waits for
                 if target is not None and not _KEEP_OUT.search(ptext):
                     subject, zlabel, from_text = self._subject(doc, target, ctx)
                     out.append(
@@ -2495,7 +2573,8 @@ class RationaleExtractor:
         # "use/take/stick to/via/through X" or "X is better/quicker"
         return bool(
             re.search(
-                r"\b(use|take|prefer\w*|stick(?:ing)? to|keep(?:ing)? too?|via|through|follow|"
+                r"\b(use|take|prefer\w*|stick(?:ing)? (?:to|with)|keep(?:ing)? too?|via|through|"
+                r"follow|send|go (?:down|along)|"
                 r"route|by|try|favou?r\w*|way to go|short ?cut|stay(?:ing)? on)\b",
                 ctext,
             )
@@ -2944,6 +3023,17 @@ def _typed_rules(ctext: str, sent_text: str = "") -> list[tuple[str, str, bool, 
             d = _GIVE_WAY_DETAIL.search(ctext)
             detail = d.group("what").strip() if d else None
         out.append((rule_type, m.group(0), polarity, detail))
+    for rule_type, pattern in _MANOEUVRES:
+        m = pattern.search(ctext)
+        if m is None or any(r[0] == rule_type for r in out) or not _FORBIDDING.search(ctext):
+            continue
+        if rule_type != "OneWay" and re.search(r"\b(?:allowed|ok|fine) (?:again|now)\b", ctext):
+            continue  # "overtaking's allowed again": no rule now
+        detail = None
+        if rule_type == "OneWay":
+            d = _ONE_WAY_DETAIL.search(ctext) or _ONE_WAY_DETAIL.search(sent_text)
+            detail = d.group(0) if d else None
+        out.append((rule_type, m.group(0), True, detail))
     return out
 
 
@@ -2953,6 +3043,10 @@ def _place_span(doc: Any, chunk: Any) -> tuple[int, int]:
     start, end = chunk.start, chunk.end
     while start < end and doc[start].pos_ in ("DET", "PRON") and doc[start].dep_ in ("det", "poss"):
         start += 1
+    for i in range(start + 1, end):
+        # "the ice plant - route round it": a dash standing alone ends a name the parse ran on
+        if doc[i].is_punct and doc[i - 1].whitespace_ and doc[i].text in ("-", "–", "—", ":", ";"):
+            return start, i
     while end < len(doc) and (
         doc[end].pos_ in ("NUM", "PROPN")
         or (

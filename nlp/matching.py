@@ -66,16 +66,20 @@ _BAGS: weakref.WeakKeyDictionary[Any, dict[str, frozenset[str]]] = weakref.WeakK
 
 
 def known_words(nlp: Any) -> frozenset[str]:
-    """English words the model's lemmatizer knows (WordNet index): never fuzzy-matched."""
+    """English words the model's lemmatizer knows (WordNet index, and the irregular forms of
+    its exceptions: "feet", "geese"): never fuzzy-matched."""
     if nlp in _KNOWN:
         return _KNOWN[nlp]
     try:
         tables = nlp.get_pipe("lemmatizer").lookups
         index = tables.get_table("lemma_index")
+        exceptions = tables.get_table("lemma_exc")
     except (KeyError, ValueError):
         words: frozenset[str] = frozenset()
     else:
-        words = frozenset(w for key in index for w in index[key])
+        words = frozenset(w for key in index for w in index[key]) | frozenset(
+            form for key in exceptions for form in exceptions[key]
+        )
     _KNOWN[nlp] = words
     return words
 
@@ -93,6 +97,22 @@ def _lemma_bags(nlp: Any, phrases: list[str]) -> list[frozenset[str]]:
             t.lemma_.lower() for t in d if t.lower_ not in _BAG_STOP and not t.is_punct
         )
     return [cached[p] for p in phrases]
+
+
+def _hyphen_variants(entry: LexEntry) -> list[str]:
+    """The entry's phrases written the other way round, hyphen or space ("drop-off area" for
+    "drop off area", "one way" for "one-way"): people type either."""
+    have = set(entry.phrases)
+    out: list[str] = []
+    for p in entry.phrases:
+        words = p.split(" ")
+        options = [p.replace("-", " ")] if "-" in p else []
+        if 2 <= len(words) <= 3:
+            options += [
+                " ".join(words[:i]) + "-" + " ".join(words[i:]) for i in range(1, len(words))
+            ]
+        out += [o for o in options if o not in have and o not in out]
+    return out
 
 
 class DomainMatcher:
@@ -120,7 +140,7 @@ class DomainMatcher:
         for entry in lexicon.entries:
             key = f"{entry.kind}|{entry.iri}"
             docs = [nlp.make_doc(p) for p in entry.phrases]
-            self._phrases.add(key, docs)
+            self._phrases.add(key, docs + [nlp.make_doc(v) for v in _hyphen_variants(entry)])
             fuzzy_patterns = []
             for d in docs:
                 words = [t.lower_ for t in d]

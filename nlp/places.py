@@ -141,6 +141,11 @@ _GENERIC = frozenset(
         "one",
     }
 )
+# Prepositions that end a name's head phrase ("ramp to the yard", "lane past the stalls").
+_NAME_PREPOSITIONS = frozenset(
+    {"to", "by", "at", "on", "in", "of", "for", "from", "near", "behind", "beside", "along"}
+    | {"past", "outside", "inside", "next", "off", "round", "around", "between", "under"}
+)
 _STOP = frozenset({"the", "a", "an", "of", "to", "by", "at", "on", "in", "this", "that", "our"})
 _TOKEN = re.compile(r"[a-z0-9]+")
 _CAMEL = re.compile(r"(?<!^)(?=[A-Z])")
@@ -208,24 +213,24 @@ class PlaceResolver:
         self.semantic = semantic
         self._entries = [e for e in lexicon.entries if e.kind in ("zone", "obstacle")]
         self._kind = {e.iri: e.kind for e in self._entries}
-        self._names: list[tuple[LexEntry, str]] = []
+        self._names: list[tuple[LexEntry, str, str]] = []  # entry, name, its head noun
         self._initials: dict[str, set[str]] = {}
         self._heads: dict[str, set[str]] = {}
         for e in self._entries:
             for p in e.phrases:
                 n = normalise_place(p)
                 if n:
-                    self._names.append((e, n))
+                    self._names.append((e, n, _head_noun(p)))
                 ini = _initials(n)
                 if ini:
                     self._initials.setdefault(ini, set()).add(e.iri)
             for cw in _class_words(e):
-                self._names.append((e, f"{normalise_place(e.label)} {cw}"))
+                self._names.append((e, f"{normalise_place(e.label)} {cw}", cw.split()[-1]))
         self._fuzzy_cache: dict[str, dict[str, float]] = {}
         self._literal_cache: dict[str, dict[str, float]] = {}
         self._vectors = None
         if semantic is not None and self._names:
-            self._vectors = semantic.encode([n for _, n in self._names])
+            self._vectors = semantic.encode([n for _, n, _ in self._names])
 
     def embedding_query(self, words: str) -> str | None:
         """The text :meth:`resolve` would embed for ``words`` (names alone leave it in doubt),
@@ -242,10 +247,10 @@ class PlaceResolver:
         if found is None:
             found = {}
             words = query.split()
-            for e, name in self._names:
+            for e, name, head in self._names:
                 if not any(_word_is_in(w, name.split()) for w in words):
                     continue
-                s = _similarity(query, name)
+                s = _similarity(query, name, head)
                 if s > found.get(e.iri, 0.0):
                     found[e.iri] = s
             if len(self._literal_cache) > 20_000:
@@ -258,8 +263,8 @@ class PlaceResolver:
         found = self._fuzzy_cache.get(query)
         if found is None:
             found = {}
-            for e, name in self._names:
-                s = _similarity(query, name)
+            for e, name, head in self._names:
+                s = _similarity(query, name, head)
                 if s > found.get(e.iri, 0.0):
                     found[e.iri] = s
             if len(self._fuzzy_cache) > 20_000:
@@ -296,7 +301,7 @@ class PlaceResolver:
             q = self.semantic.encode([query])[0]
             sims = self._vectors @ q
             qd = {w for w in query.split() if w.isdigit()}
-            for (e, name), sim in zip(self._names, sims, strict=True):
+            for (e, name, _), sim in zip(self._names, sims, strict=True):
                 if qd != {w for w in name.split() if w.isdigit()}:
                     continue
                 s = 0.5 * best.get(e.iri, 0.0) + 0.5 * float(sim)
@@ -343,8 +348,21 @@ def _word_is_in(w: str, nw: list[str]) -> bool:
     )
 
 
-def _similarity(query: str, name: str) -> float:
-    """In [0, 1]: the whole names, and every query word found (fuzzily) among the name's."""
+def _head_noun(phrase: str) -> str:
+    """The head noun of a name: its last word before a preposition ("ramp to the yard" is a
+    ramp, "pathway by the office" a pathway), normalised like the name."""
+    words = _TOKEN.findall(phrase.lower().replace("'s", ""))
+    for k, w in enumerate(words):
+        if k and w in _NAME_PREPOSITIONS:
+            words = words[:k]
+            break
+    kept = normalise_place(" ".join(words)).split()
+    return kept[-1] if kept else ""
+
+
+def _similarity(query: str, name: str, head: str) -> float:
+    """In [0, 1]: the whole names, and every query word found (fuzzily) among the name's;
+    ``head`` is the name's head noun (:func:`_head_noun`)."""
     whole = fuzz.ratio(query, name) / 100.0
     if whole < 0.88:
         whole = 0.0  # whole-name likeness counts only for near-identical names ("blok a")
@@ -360,9 +378,9 @@ def _similarity(query: str, name: str) -> float:
         return whole * 0.8
     precision = sum(per_word) / len(qw)  # the query says nothing the name does not
     recall = covered / len(nw)  # how much of the name the query says
-    if len(nw) >= 2 and any(_word_likeness(w, nw[-1]) >= 0.8 for w in qw):
+    if len(nw) >= 2 and head in nw and any(_word_likeness(w, head) >= 0.8 for w in qw):
         # the name's head noun said counts double: "the hole" is the "basement dig"
-        head_said = 2 + sum(1 for n in nw[:-1] if any(_word_likeness(w, n) >= 0.8 for w in qw))
+        head_said = 1 + sum(1 for n in nw if any(_word_likeness(w, n) >= 0.8 for w in qw))
         recall = max(recall, head_said / (len(nw) + 1))
     # a number must agree exactly: "berth 4" is not "berth 5"
     qd = {w for w in qw if w.isdigit()}

@@ -1,0 +1,163 @@
+"""Mechanisms of issue 16's fifth pass, each in sentences written for these tests (none is from a
+gold, blind or paraphrase set), with near misses: a name's head noun before its preposition,
+irregular English forms never "corrected", prepositions as typo targets, a distance right before
+"off", forbidden manoeuvres, the words of a rule or a limit as no place, names typed with a hyphen
+or a space, preference phrases with the robot or more words inside, and things inside a zone.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from nlp.places import PlaceResolver
+from tests.nlp.sites import site_extractor, site_facts, site_lexicon
+
+
+def _summary(text: str, site: str = "riverside") -> set[tuple[str, str, object, str | None]]:
+    return {
+        (f.category, str(f.object or "").rsplit("#", 1)[-1], f.value, f.subject.rsplit("#", 1)[-1])
+        for f in site_facts(text, site)
+    }
+
+
+# --- a name's head noun -----------------------------------------------------------------------
+
+
+def test_a_lone_head_noun_means_the_one_place_of_that_kind() -> None:
+    # riverside's ramp is also "ramp to the yard": a ramp, not a yard
+    resolver = PlaceResolver(site_lexicon("riverside"))
+    assert resolver.resolve("the yard").iri == "https://example.org/site/riverside#laydownYard"
+    # two gates: still an ambiguity, reported
+    gate = resolver.resolve("the gate")
+    assert gate.iri is None and len(gate.candidates) == 2
+
+
+# --- typos ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("word", ["feet", "geese", "mice"])
+def test_an_irregular_english_form_is_never_corrected(word: str) -> None:
+    fixed = site_extractor("riverside")._typos.correct(f"keep 3 {word} away")
+    assert fixed.changes == ()
+
+
+@pytest.mark.parametrize(("typed", "meant"), [("thruogh", "through"), ("behnid", "behind")])
+def test_a_misspelt_preposition_is_corrected(typed: str, meant: str) -> None:
+    fixed = site_extractor("riverside")._typos.correct(f"go {typed} the north gate")
+    assert (typed, meant) in fixed.changes
+
+
+def test_a_distance_in_feet_is_a_margin_in_metres() -> None:
+    margins = [f for f in site_facts("keep ten feet off the skip") if f.category == "safety_margin"]
+    assert [round(f.value, 3) for f in margins] == [3.048]  # type: ignore[arg-type]
+
+
+# --- margins ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "40 cm off the formwork stack, boards sticking out",
+        "don't get within 2 metres of the tower crane base",
+        "3 m from the skip please",
+    ],
+)
+def test_a_distance_kept_from_a_place_is_a_margin(text: str) -> None:
+    assert any(f.category == "safety_margin" for f in site_facts(text)), text
+
+
+def test_a_distance_that_says_where_is_no_margin() -> None:
+    facts = site_facts("the pothole is 2 m from the skip")
+    assert not any(f.category == "safety_margin" for f in facts)
+
+
+# --- forbidden manoeuvres ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "rule"),
+    [
+        ("robots must not pass each other on the ramp", "NoOvertaking"),
+        ("overtaking is banned on the west pathway", "NoOvertaking"),
+        ("the east pathway is too tight for overtaking", "NoOvertaking"),
+        ("reversing isn't permitted in the laydown yard", "NoReversing"),
+        ("only one direction allowed on the ramp", "OneWay"),
+    ],
+)
+def test_a_forbidden_manoeuvre_is_a_typed_rule(text: str, rule: str) -> None:
+    rules = {(o, s) for c, o, _, s in _summary(text) if c == "traffic_rule"}
+    assert any(o == rule for o, _ in rules), rules
+    # and the rule's words are no place of their own
+    assert all("#" not in s and s in _ZONES for _, s in rules), rules
+
+
+_ZONES = {"ramp", "westPathway", "eastPathway", "laydownYard"}
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["overtaking the dumper was fine, it pulled over", "reversing out of the bay now, wait"],
+)
+def test_a_manoeuvre_not_forbidden_is_no_rule(text: str) -> None:
+    assert not any(c == "traffic_rule" for c, *_ in _summary(text))
+
+
+def test_a_limit_written_without_a_unit_is_about_the_place_not_its_words() -> None:
+    limits = {s for c, _, _, s in _summary("max 0.4 on the ramp") if c == "speed_limit"}
+    assert limits == {"ramp"}
+
+
+# --- names typed with a hyphen or a space -----------------------------------------------------
+
+
+def test_a_name_typed_with_a_hyphen_or_a_space_is_the_same_place() -> None:
+    for text in ("the drop-off area is muddy", "the drop off zone is muddy"):
+        assert ("terrain", "Mud", None, "dropZone") in _summary(text), text
+
+
+# --- preferences ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site", "place", "value"),
+    [
+        ("stick with the west pathway today", "riverside", "westPathway", True),
+        ("send amr2 down the east pathway", "riverside", "eastPathway", True),
+        ("give the loose gravel patch a miss", "riverside", "looseGravelPatch", False),
+        ("keep well away from the laydown yard this morning", "riverside", "laydownYard", False),
+        ("the laydown yard is flooded, keep the robots off it", "riverside", "laydownYard", False),
+        ("customs lane is icy, don't use it", "harbour", "customsLane", False),
+    ],
+)
+def test_a_preference_said_in_more_words(text: str, site: str, place: str, value: bool) -> None:
+    prefs = {(s, v) for c, _, v, s in _summary(text, site) if c == "path_preference"}
+    assert (place, value) in prefs, prefs
+
+
+def test_going_down_a_way_another_robot_takes_first_is_no_preference() -> None:
+    facts = _summary("let amr2 go down the east pathway first", "riverside")
+    assert not any(c == "path_preference" for c, *_ in facts), facts
+    assert any(c == "task_sequence" for c, *_ in facts), facts
+
+
+# --- things inside a zone ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site", "zone"),
+    [
+        ("fuel leak from the pump on quay 3, slippery", "harbour", "quay3"),
+        ("keep 1 m off the kerb along pier road", "harbour", "pierRoad"),
+        ("ice on the handrail of the ramp", "riverside", "ramp"),
+    ],
+)
+def test_a_thing_inside_a_zone_gives_the_zone(text: str, site: str, zone: str) -> None:
+    subjects = {s for *_, s in _summary(text, site)}
+    assert subjects == {zone}, subjects
+
+
+def test_a_thing_beside_a_zone_stays_a_place_of_its_own() -> None:
+    # "by" says near, not inside: the pump is not the quay's
+    facts = site_facts("fuel leak from the pump by quay 3, slippery", "harbour")
+    assert {f.subject.rsplit("/", 1)[-1] for f in facts} == {"pump"}, facts
