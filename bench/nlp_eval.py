@@ -409,6 +409,101 @@ def storage_speed(nlp: object, runs: int) -> None:
 _T_BENCH = dt.datetime(2026, 3, 3, 12, 0, tzinfo=dt.UTC)
 
 
+def _pending_store(tmp: str, gold: list[BlindSentence]) -> OxigraphStore:
+    """A fresh on-disk store holding the ontology, the site and ``gold`` as the interventions of
+    one simulated run, each at its cell a minute after the one before, as ``intero
+    simulate-control`` leaves them (nothing derived from them yet)."""
+    from kg.events import CellBox, InterventionRecord, write_control_events
+
+    store = _bench_store(tmp)
+    start = _T_BENCH - dt.timedelta(minutes=len(gold))
+    inputs = [
+        InterventionRecord(
+            key=f"i{i}",
+            robot=g.robot or "amr1",
+            started_at=start + dt.timedelta(minutes=i),
+            duration_s=2.0,
+            increment_mps=-0.4,
+            text=g.text,
+            region=None if g.cell is None else CellBox(g.cell[0], g.cell[0], g.cell[1], g.cell[1]),
+        )
+        for i, g in enumerate(gold)
+    ]
+    write_control_events(
+        store, run_id="bench", started_at=start, interventions=inputs, map_iri=MAPS["riverside"]
+    )
+    return store
+
+
+def pending_speed(nlp: object, runs: int) -> None:
+    """Sentences per second of ``intero ingest --pending`` (:func:`nlp.pending.ingest_pending`:
+    parsed and embedded in batches of 64, the facts stored with one query for all contradiction
+    checks) against the peer, the path before batching: each pending intervention extracted
+    (:meth:`RationaleExtractor.extract`) and stored (:func:`nlp.storage.store_derived_facts`,
+    one query per fact) alone. The riverside dev sentences, as :func:`_pending_store` writes
+    them, into a new store every run; the model's embedding cache restored before each timed run
+    to what the extractor's warm-up left. Medians of ``runs``, the two paths alternating; both
+    must store the same quads (checked)."""
+    import tempfile
+
+    from nlp.pending import DEFAULT_SOURCE, ingest_pending, pending_interventions
+    from nlp.storage import store_derived_facts
+
+    gold = [g for g in load_blind(BLIND["dev"]) if g.site == "riverside"]
+    _cold_model()
+    ex = RationaleExtractor(
+        nlp, site_models()["riverside"].lexicon, semantic="default" if USE_MODEL else None
+    )
+    ex.extract("warm up: mud on the ramp")
+    kept = ex.semantic.snapshot() if ex.semantic is not None else None
+
+    def one_at_a_time(store: OxigraphStore) -> None:
+        for p in pending_interventions(store):
+            extraction = p.refused() or ex.extract(p.text, p.context())
+            moment = p.begins(_T_BENCH)
+            store_derived_facts(
+                store, p.iri, extraction, source=DEFAULT_SOURCE, moment=moment, now=_T_BENCH
+            )
+
+    paths = {
+        "batched": lambda store: ingest_pending(store, ex, now=_T_BENCH),
+        "one at a time": one_at_a_time,
+    }
+    times: dict[str, list[float]] = {k: [] for k in paths}
+    dumps: dict[str, bytes] = {}
+    load_before = _load()
+    for run in range(runs):
+        for label in sorted(paths, reverse=run % 2 == 1):
+            with tempfile.TemporaryDirectory() as tmp:
+                store = _pending_store(tmp, gold)
+                try:
+                    if ex.semantic is not None and kept is not None:
+                        ex.semantic.restore(kept)
+                    t0 = time.perf_counter()
+                    paths[label](store)
+                    times[label].append(time.perf_counter() - t0)
+                    # (the site data's blank nodes get new labels in every store: left out)
+                    lines = store.export(format="nquads").splitlines()
+                    dumps[label] = b"\n".join(sorted(ln for ln in lines if b"_:" not in ln))
+                finally:
+                    store.close()
+    rates = {k: len(gold) / statistics.median(v) for k, v in times.items()}
+    print(
+        f"\n== ingest --pending ({len(gold)} riverside dev sentences as stored interventions, "
+        f"model {'on' if USE_MODEL else 'off'}; load average {load_before} -> {_load()}) =="
+    )
+    for label, rate in rates.items():
+        print(
+            f"  {label:<14} {rate:8.0f} sentences/s; runs: "
+            + ", ".join(f"{len(gold) / t:.0f}/s" for t in times[label])
+        )
+    same = dumps["batched"] == dumps["one at a time"]
+    print(
+        f"  batched / one at a time: {rates['batched'] / rates['one at a time']:.2f}x; "
+        f"same quads stored: {'yes' if same else 'NO'}"
+    )
+
+
 def place_line(name: str, s: BlindScore) -> str:
     kinds = ", ".join(
         f"{k} {s.place_ok.get(k, 0)}/{s.place_n[k]}"
@@ -499,6 +594,7 @@ def main(argv: list[str] | None = None) -> int:
         ingest_speed(nlp, args.runs)
         stored_ingest_speed(args.runs)
         storage_speed(nlp, args.runs)
+        pending_speed(nlp, args.runs)
     if args.set == "speed":
         return 0
     if args.set == "blind":

@@ -25,6 +25,7 @@ from nlp.storage import (
     record_iri,
     source_graph,
     store_derived_facts,
+    store_derived_facts_many,
     store_extraction,
 )
 
@@ -55,5 +56,6 @@ __all__ = [
     "robot_iri",
     "source_graph",
     "store_derived_facts",
+    "store_derived_facts_many",
     "store_extraction",
 ]

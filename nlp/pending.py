@@ -6,8 +6,12 @@ module finds those interventions that have no ``prov:wasDerivedFrom`` successor 
 from each text in the intervention's own context (its robot, author, time, override and
 ``prov:atLocation`` place: a zone, or a cell region on a map, which the facts are then about unless
 the text names another place) and stores the facts as derived from that same intervention IRI
-(:func:`nlp.storage.store_derived_facts`: no second intervention is made). An intervention whose
-text yields no fact gets an extraction marker, so a second run finds nothing to do.
+(:func:`nlp.storage.store_derived_facts_many`: no second intervention is made). An intervention
+whose text yields no fact gets an extraction marker, so a second run finds nothing to do.
+
+The texts are parsed and embedded in batches and the facts stored with one query for all the
+contradiction checks; what is stored is what reading and storing them one at a time stores
+(:meth:`RationaleExtractor.extract`, :func:`nlp.storage.store_derived_facts`).
 """
 
 from __future__ import annotations
@@ -24,8 +28,9 @@ from typing import Any
 from kg import Store
 from nlp.errors import RationaleInputError
 from nlp.extract import Context, RationaleExtractor
+from nlp.extract import _check_text as check_text  # the extractor's own check, not a copy
 from nlp.facts import Extraction
-from nlp.storage import StoredRecord, store_derived_facts
+from nlp.storage import DerivedToStore, StoredRecord, store_derived_facts_many
 
 logger = logging.getLogger(__name__)
 
@@ -73,6 +78,30 @@ class PendingIntervention:
             slowing=slowing,
             v_robot=self.v_robot,
         )
+
+    def refused(self) -> Extraction | None:
+        """The extraction of a text the extractor refuses (too long, only whitespace): no facts
+        and the reason; ``None`` for a text it reads."""
+        try:
+            check_text(self.text)
+        except RationaleInputError as exc:
+            # A bad text in the store must not block the others (nor be retried forever).
+            logger.warning("intervention %s: %s", self.iri, exc)
+            return Extraction(text=self.text, facts=(), reason=str(exc))
+        return None
+
+    def begins(self, now: dt.datetime) -> dt.datetime:
+        """When its facts begin: its time, or ``now`` when it has none or lies after ``now``."""
+        moment = self.started_at or now
+        if moment > now:
+            logger.info(
+                "intervention %s is stamped %s, after now (%s): its facts begin now",
+                self.iri,
+                moment.isoformat(),
+                now.isoformat(),
+            )
+            return now
+        return moment
 
 
 @dataclass(frozen=True, slots=True)
@@ -178,6 +207,7 @@ def ingest_pending(
     source: str = DEFAULT_SOURCE,
     dry_run: bool = False,
     now: dt.datetime | None = None,
+    batch_size: int = 64,
 ) -> list[PendingResult]:
     """Extract and store the facts of every pending intervention (see the module docstring).
 
@@ -199,6 +229,8 @@ def ingest_pending(
     now
         The current time (default: the clock), for the facts' beginning as above and the
         extraction marker.
+    batch_size
+        How many texts are parsed and embedded together.
 
     Returns
     -------
@@ -211,30 +243,40 @@ def ingest_pending(
     ------
     kg.StoreError
         When the store fails (the interventions before the failing one stay stored).
+    ValueError
+        When ``batch_size`` is less than 1.
     """
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be at least 1, not {batch_size}")
     moment_now = now or dt.datetime.now(dt.UTC)
-    results: list[PendingResult] = []
-    for pending in pending_interventions(store, site=site):
-        try:
-            extraction = extractor.extract(pending.text, pending.context())
-        except RationaleInputError as exc:
-            # A bad text in the store must not block the others (nor be retried forever).
-            logger.warning("intervention %s: %s", pending.iri, exc)
-            extraction = Extraction(text=pending.text, facts=(), reason=str(exc))
-        moment = pending.started_at or moment_now
-        if moment > moment_now:
-            logger.info(
-                "intervention %s is stamped %s, after now (%s): its facts begin now",
-                pending.iri,
-                moment.isoformat(),
-                moment_now.isoformat(),
-            )
-            moment = moment_now
-        stored = None
-        if not dry_run:
-            stored = store_derived_facts(
-                store, pending.iri, extraction, source=source, moment=moment, now=moment_now
-            )
-        results.append(PendingResult(pending, extraction, moment, stored))
+    todo = pending_interventions(store, site=site)
+    extractions = _extract_all(extractor, todo, batch_size=batch_size)
+    moments = [p.begins(moment_now) for p in todo]
+    stored: list[StoredRecord | None] = [None] * len(todo)
+    if not dry_run:
+        items = [
+            DerivedToStore(p.iri, e, m) for p, e, m in zip(todo, extractions, moments, strict=True)
+        ]
+        stored = [*store_derived_facts_many(store, items, source=source, now=moment_now)]
+    results = [
+        PendingResult(p, e, m, s)
+        for p, e, m, s in zip(todo, extractions, moments, stored, strict=True)
+    ]
     logger.info("%d pending interventions read", len(results))
     return results
+
+
+def _extract_all(
+    extractor: RationaleExtractor, todo: list[PendingIntervention], *, batch_size: int
+) -> list[Extraction]:
+    """The extraction of each of ``todo``, in its order; the texts the extractor reads in
+    batches of ``batch_size`` (:meth:`RationaleExtractor.extract_many` refuses a whole batch for
+    one bad text, so those are set aside first)."""
+    out = [p.refused() for p in todo]
+    readable = [p for p, e in zip(todo, out, strict=True) if e is None]
+    read: list[Extraction] = []
+    for k in range(0, len(readable), batch_size):
+        batch = [(p.text, p.context()) for p in readable[k : k + batch_size]]
+        read += extractor.extract_many(batch, batch_size=batch_size)
+    found = iter(read)
+    return [e if e is not None else next(found) for e in out]

@@ -23,6 +23,7 @@ __all__ = [
     "INTERVENTION_BASE",
     "PERSON_BASE",
     "PLACE_BASE",
+    "DerivedToStore",
     "RecordToStore",
     "StoredRecord",
     "accounted_for_by",
@@ -37,6 +38,7 @@ __all__ = [
     "region_quads",
     "source_graph",
     "store_derived_facts",
+    "store_derived_facts_many",
     "store_extraction",
     "store_extractions",
 ]
@@ -46,11 +48,11 @@ import logging
 import re
 import unicodedata
 import urllib.parse
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import cache, partial
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol, TypeVar
 
 from kg import IRI, BNode, Literal, Quad, SelectResult, Store, StoreError, literal
 from kg.knowledge import current_assertions
@@ -452,15 +454,9 @@ def store_extractions(
         When the store refuses a query or a write.
     """
     facts = _FactIndex(store)
-    facts.fetch([p for item in items for p in _pairs(item.extraction)])
     known = _known_records(store, [record_iri(item.record.record_id()) for item in items])
-    token = store.state_token()
     out: list[StoredRecord] = []
-    for item in items:
-        current = token is not None and store.state_token() == token
-        if not current:
-            facts.clear()  # written to by something else: read again what this record needs
-        facts.fetch(_pairs(item.extraction))
+    for item, current in facts.in_turn(items):
         rec = record_iri(item.record.record_id())
         if current and rec not in known:
             earlier: list[Quad] = []
@@ -469,7 +465,6 @@ def store_extractions(
         stored, written = _store_record(
             store, item, earlier=earlier, lookup=facts.rows, source=source, now=now
         )
-        token = store.state_token()
         facts.written(rec, removed=bool(earlier), added=written)
         known.add(rec)
         out.append(stored)
@@ -655,6 +650,12 @@ def _about_record(q: Quad, rec: IRI) -> bool:
     return isinstance(q.object, IRI) and (q.object == rec or q.object.startswith(prefix))
 
 
+class _Extracted(Protocol):
+    @property
+    def extraction(self) -> Extraction: ...
+
+
+_Item = TypeVar("_Item", bound=_Extracted)
 _ANY = object()
 _FACT_PARTS = frozenset(
     {
@@ -710,6 +711,29 @@ class _FactIndex:
             for row in self._store.select(query).rows:
                 self._add_row(row)
             self._pairs.update(chunk)
+
+    def in_turn(self, items: Sequence[_Item]) -> Iterator[tuple[_Item, bool]]:
+        """``items`` in order, each with whether the store is as the items before it left it.
+
+        The facts about every pair the items name are read in one query up front; before each
+        item, those it needs are read again if something else wrote to the store in between
+        (or the store cannot tell: :meth:`kg.Store.state_token` ``None``). The caller writes the
+        item and tells :meth:`written` before asking for the next.
+
+        Raises
+        ------
+        kg.StoreError
+            When a query fails.
+        """
+        self.fetch([p for item in items for p in _pairs(item.extraction)])
+        token = self._store.state_token()
+        for item in items:
+            current = token is not None and self._store.state_token() == token
+            if not current:
+                self.clear()  # written to by something else: read again what this item needs
+            self.fetch(_pairs(item.extraction))
+            yield item, current
+            token = self._store.state_token()
 
     def _add_row(self, row: dict[str, Any]) -> None:
         fact, g, iv, b = row["fact"], IRI(str(row["g"])), row["iv"], row["b"]
@@ -905,10 +929,59 @@ def store_derived_facts(
     kg.StoreError
         When the store refuses the query or the insert.
     """
-    rec = IRI(intervention)
+    item = DerivedToStore(intervention, extraction, moment)
+    lookup = partial(_facts_about, store)
+    stored, _ = _store_derived(store, item, lookup=lookup, source=source, now=now)
+    return stored
+
+
+@dataclass(frozen=True, slots=True)
+class DerivedToStore:
+    """One intervention for :func:`store_derived_facts_many`: its extraction, and when its facts
+    begin to hold."""
+
+    intervention: str
+    extraction: Extraction
+    moment: dt.datetime
+
+
+def store_derived_facts_many(
+    store: Store, items: Sequence[DerivedToStore], *, source: str, now: dt.datetime | None = None
+) -> list[StoredRecord]:
+    """What :func:`store_derived_facts` stores for each of ``items``, in order, with one query
+    for all the contradiction checks (as :func:`store_extractions` does for records).
+
+    One insert per intervention: a failure leaves those before it stored and the failed one as
+    it was. Each sees the store as those before it left it (a later one's fact closes an
+    earlier one's): the facts about every subject and predicate the items name are read up
+    front and kept up to date as each is written.
+
+    Raises
+    ------
+    kg.StoreError
+        When the store refuses a query or an insert.
+    """
+    facts = _FactIndex(store)
+    out: list[StoredRecord] = []
+    for item, _ in facts.in_turn(items):
+        stored, written = _store_derived(store, item, lookup=facts.rows, source=source, now=now)
+        facts.written(stored.record, removed=False, added=written)
+        out.append(stored)
+    return out
+
+
+def _store_derived(
+    store: Store,
+    item: DerivedToStore,
+    *,
+    lookup: _Lookup,
+    source: str,
+    now: dt.datetime | None,
+) -> tuple[StoredRecord, list[Quad]]:
+    """Insert one intervention's facts and extraction marker; returns what was written."""
+    rec, extraction, moment = IRI(item.intervention), item.extraction, item.moment
     graph = source_graph(source)
     facts, quads = fact_quads(rec, extraction, graph=graph, moment=moment)
-    lookup = partial(_facts_about, store)
     closing, closed = _closing_quads(lookup, rec, facts, moment=moment, graph=graph)
     marker = IRI(f"{rec}/extraction")
     quads += [
@@ -927,7 +1000,7 @@ def store_derived_facts(
         len(closed),
         added,
     )
-    return StoredRecord(rec, graph, tuple(facts), tuple(closed), added)
+    return StoredRecord(rec, graph, tuple(facts), tuple(closed), added), quads
 
 
 def _until_moment(moment: dt.datetime, until: tuple[int, int]) -> dt.datetime:

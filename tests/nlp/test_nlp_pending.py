@@ -1,24 +1,40 @@
 """Closing the loop: stored interventions -> facts -> plans; and cells on a site's grid map.
 
 All real parts: an on-disk Oxigraph store driven through ``service.cli.main`` (load,
-simulate-control, ingest --pending, plan), or an in-memory one through the Python API.
+simulate-control, ingest --pending, plan), or an in-memory one through the Python API. The
+batched reading and storing of :func:`nlp.ingest_pending` is held against reading and storing
+each intervention alone (:meth:`RationaleExtractor.extract`, :func:`nlp.store_derived_facts`).
 """
 
 from __future__ import annotations
 
 import datetime as dt
 import json
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
+import hypothesis.strategies as st
 import pytest
+from hypothesis import HealthCheck, given, settings
 
-from kg import IRI, Literal, OxigraphStore, Quad, Store, literal
+from kg import IRI, Literal, OxigraphStore, Quad, Store, StoreError, literal
 from kg.events import CellBox, InterventionRecord, write_control_events
-from nlp import Context, RationaleExtractor, ingest_pending, load_language, load_lexicon
+from nlp import (
+    Context,
+    Extraction,
+    PendingResult,
+    RationaleExtractor,
+    RationaleInputError,
+    ingest_pending,
+    load_language,
+    load_lexicon,
+    pending_interventions,
+    store_derived_facts,
+)
 from nlp.extract import robot_iri
+from nlp.storage import StoredRecord
 from ontology.namespaces import GRAPH_EVENTS, INTERO, PROV, RDF, RDFS
 from service.cli import main
 
@@ -209,7 +225,13 @@ NOW = dt.datetime(2026, 5, 4, 12, 0, tzinfo=dt.UTC)
 
 
 def _zone_intervention(
-    store: OxigraphStore, iri: str, text: str, zone: str, *, robot: str = "amr1"
+    store: Store,
+    iri: str,
+    text: str,
+    zone: str,
+    *,
+    robot: str = "amr1",
+    started: dt.datetime | None = NOW - dt.timedelta(hours=1),
 ) -> None:
     g = IRI(GRAPH_EVENTS)
     node = IRI(iri)
@@ -219,9 +241,13 @@ def _zone_intervention(
             Quad(node, IRI(INTERO.rationaleText), literal(text), g),
             Quad(node, IRI(INTERO.robot), IRI(NS + robot), g),
             Quad(node, IRI(PROV.atLocation), IRI(zone), g),
-            Quad(node, IRI(PROV.startedAtTime), literal(NOW - dt.timedelta(hours=1)), g),
             Quad(node, IRI(PROV.wasAssociatedWith), IRI(NS + "tomOkafor"), g),
             Quad(node, IRI(INTERO.humanIncrement), literal(-0.4), g),
+            *(
+                []
+                if started is None
+                else [Quad(node, IRI(PROV.startedAtTime), literal(started), g)]
+            ),
         ]
     )
 
@@ -460,3 +486,233 @@ def test_pending_on_both_backends(any_store: Store) -> None:
     )
     assert not any_store.ask("ASK { <a:b> ?p ?o }")
     assert ingest_pending(any_store, ex, site=RIVERSIDE, now=NOW) == []
+
+
+# -- batched against one at a time -----------------------------------------------------------------
+
+IV = "https://example.org/test/iv-"
+TOO_LONG = "mud " * 3000  # over MAX_TEXT_CHARS: refused by the extractor
+
+
+class Step(NamedTuple):
+    """A pending intervention to write: key, text, zone (None: a cell region, as simulate-control
+    writes it) and hours before NOW (None: no time; negative: after NOW)."""
+
+    key: str
+    text: str
+    zone: str | None
+    hours: float | None
+
+
+def _write(store: Store, steps: list[Step]) -> None:
+    for s in steps:
+        started = None if s.hours is None else NOW - dt.timedelta(hours=s.hours)
+        if s.zone is not None:
+            _zone_intervention(store, IV + s.key, s.text, NS + s.zone, started=started)
+            continue
+        write_control_events(
+            store,
+            run_id=f"batch-{s.key}",
+            started_at=started or NOW,
+            interventions=[
+                InterventionRecord(
+                    key=s.key,
+                    robot="amr2",
+                    started_at=started or NOW,
+                    duration_s=2.0,
+                    increment_mps=-0.5,
+                    text=s.text,
+                    region=CellBox(62, 62, 61, 61),
+                )
+            ],
+            map_iri=SITE_MAP,
+        )
+
+
+# The site without the example interventions, whose facts' intervals are blank nodes (labelled
+# anew in every store): two stores of it are then compared whole, quad for quad.
+SITE_FILES = [p for p in sorted(SITE_DIR.glob("*.ttl")) if p.name != "interventions.ttl"]
+
+
+def _site_store(steps: list[Step], store: OxigraphStore | None = None) -> OxigraphStore:
+    store = store or OxigraphStore()
+    for p in SITE_FILES:
+        store.load(p)
+    _write(store, steps)
+    return store
+
+
+@cache
+def _site_extractor() -> RationaleExtractor:
+    site = OxigraphStore()
+    for p in sorted(SITE_DIR.glob("*.ttl")):
+        site.load(p)
+    return extractor(site)
+
+
+def _one_at_a_time(store: Store) -> list[StoredRecord]:
+    """The reference: each pending intervention read and stored alone, as before batching."""
+    ex = _site_extractor()
+    out = []
+    for p in pending_interventions(store):
+        try:
+            extraction = ex.extract(p.text, p.context())
+        except RationaleInputError as exc:
+            extraction = Extraction(text=p.text, facts=(), reason=str(exc))
+        moment = p.begins(NOW)
+        out.append(
+            store_derived_facts(store, p.iri, extraction, source="iv", moment=moment, now=NOW)
+        )
+    return out
+
+
+def _batched(store: Store, batch_size: int) -> list[PendingResult]:
+    return ingest_pending(store, _site_extractor(), source="iv", now=NOW, batch_size=batch_size)
+
+
+def _dump(store: Store) -> tuple[int, list[str]]:
+    return store.count(), sorted(store.export(format="nquads").decode().splitlines())
+
+
+HISTORY = [
+    Step("h1", "prefer the west pathway", "westPathway", 30),
+    Step("h2", "0.3 m/s on the ramp", "westPathway", 30),
+]
+BATCH = [
+    Step("b1", "The ramp is muddy", "westPathway", 10),
+    Step("b2", "   ", "westPathway", 9.5),  # only whitespace: refused
+    Step("b3", "ramp is no longer muddy", "westPathway", 9),  # ends b1's mud (this batch)
+    Step("b4", "ramp limit is 0.5 m/s now", "westPathway", 8),  # ends h2's limit (stored)
+    Step("b5", "puddles everywhere, go slow", "westPathway", 7),
+    Step("b6", TOO_LONG, None, 6.5),  # too long: refused
+    Step("b7", "1 m/s on the ramp", "westPathway", 6),  # ends b4's limit (this batch)
+    Step("b8", "the west pathway is dry now", "westPathway", 5),  # ends b5's puddles
+    Step("b9", "Loose gravel on the ramp, take it slow.", None, 4),
+    Step("b10", "avoid the west pathway", "westPathway", 3),  # ends h1's preference
+    Step("b11", "The ramp is muddy", "westPathway", None),  # no time: NOW
+    Step("b12", "no loose gravel on the ramp any more", None, -0.1),  # after NOW: NOW; ends b9
+    Step("b13", "ok, carry on", "westPathway", 2),  # no fact
+]
+
+
+def _fact(key: str, i: int = 0) -> str:
+    return f"{IV}{key}/fact/{i}"
+
+
+@pytest.mark.parametrize("batch_size", [1, 3, 64])
+def test_batched_stores_what_one_at_a_time_stores(batch_size: int) -> None:
+    one, many = _site_store(HISTORY), _site_store(HISTORY)
+    try:
+        for store in (one, many):
+            _one_at_a_time(store)  # the history, stored before either path runs
+            _write(store, BATCH)
+        expected = _one_at_a_time(one)
+        got = _batched(many, batch_size)
+        assert [r.stored for r in got] == expected
+        assert _dump(many) == _dump(one)
+        # and what both store is what the texts say (so the comparison is not of two empties)
+        closed = {str(s.record): {str(c) for c in s.closed} for s in expected}
+        assert closed[IV + "b3"] == {_fact("b1")}
+        assert closed[IV + "b4"] == {_fact("h2")}
+        assert closed[IV + "b7"] == {_fact("b4")}
+        assert _fact("b5") in closed[IV + "b8"]
+        assert closed[IV + "b10"] == {_fact("h1")}
+        b9 = next(r for r in got if r.intervention.text.startswith("Loose gravel"))
+        late = next(r for r in got if r.intervention.text.startswith("no loose gravel"))
+        assert b9.stored is not None and late.stored is not None
+        assert {str(n) for n, _ in b9.stored.facts} <= set(map(str, late.stored.closed))
+        assert late.moment == NOW
+        refused = {r.intervention.iri: r.extraction for r in got if not r.extraction.facts}
+        assert "text is empty" in refused[IV + "b2"].reason
+        (long_one,) = [e for e in refused.values() if e.text == TOO_LONG]
+        assert "limit" in long_one.reason
+        assert pending_interventions(many) == []  # the refused ones are marked read too
+    finally:
+        one.close()
+        many.close()
+
+
+_TEXTS = [
+    "The ramp is muddy",
+    "ramp is no longer muddy",
+    "the ramp is dry now",
+    "0.3 m/s on the ramp",
+    "ramp limit is 0.5 m/s now",
+    "prefer the west pathway",
+    "avoid the west pathway",
+    "Loose gravel here, take it slow.",
+    "no loose gravel here any more",
+    TOO_LONG,  # (simulate-control writes no text of only whitespace: the table test has one)
+    "nothing to report",
+]
+_steps = st.lists(
+    st.builds(
+        Step,
+        st.just(""),
+        st.sampled_from(_TEXTS),
+        st.sampled_from(["westPathway", None]),
+        st.one_of(st.none(), st.integers(-1, 12).map(float)),
+    ),
+    min_size=1,
+    max_size=7,
+).map(lambda steps: [s._replace(key=f"p{i}") for i, s in enumerate(steps)])
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(steps=_steps, batch_size=st.integers(1, 4))
+def test_any_batch_stores_the_same_quads(steps: list[Step], batch_size: int) -> None:
+    one, many = _site_store(steps), _site_store(steps)
+    try:
+        assert [r.stored for r in _batched(many, batch_size)] == _one_at_a_time(one)
+        assert _dump(many) == _dump(one)
+    finally:
+        one.close()
+        many.close()
+
+
+class FaultyStore(OxigraphStore):
+    """The real in-memory store with one injected fault: the ``fail_at``-th insert after
+    :meth:`arm` raises :class:`kg.StoreError` (and writes nothing, as a failed insert does)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._left: int | None = None
+
+    def arm(self, fail_at: int | None) -> None:
+        self._left = fail_at
+
+    def insert(self, quads: Iterable[Quad]) -> int:
+        if self._left is not None:
+            self._left -= 1
+            if self._left == 0:
+                raise StoreError("injected fault")
+        return super().insert(quads)
+
+
+def test_a_store_failure_mid_batch_leaves_the_earlier_ones_stored() -> None:
+    steps = BATCH[:4]  # b1 mud, b2 refused, b3 ends b1's mud, b4 a limit
+    store, reference = FaultyStore(), _site_store(steps)
+    _site_store(steps, store)
+    try:
+        before = _dump(store)
+        store.arm(3)  # b1 and b2 are written, b3 fails
+        with pytest.raises(StoreError, match="injected fault"):
+            _batched(store, 64)
+        assert [p.iri for p in pending_interventions(store)] == [IV + "b3", IV + "b4"]
+        # b3 left as it was: nothing of it, nor its closing of b1's mud, was written
+        written = set(_dump(store)[1]) - set(before[1])
+        assert written and all(IV + "b1" in q or IV + "b2" in q for q in written)
+        assert not [q for q in written if "wasInvalidatedBy" in q or "/closes/" in q]
+        # a second run stores the rest as one run at a time stores all of them
+        store.arm(None)
+        assert [str(r.intervention.iri) for r in _batched(store, 64)] == [IV + "b3", IV + "b4"]
+        _one_at_a_time(reference)
+        assert _dump(store) == _dump(reference)
+    finally:
+        store.close()
+        reference.close()
+
+
+def test_batch_size_below_one_is_refused(mem_store: OxigraphStore) -> None:
+    with pytest.raises(ValueError, match="batch_size"):
+        ingest_pending(mem_store, _site_extractor(), batch_size=0)
