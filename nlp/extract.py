@@ -24,7 +24,7 @@ raises or lowers each fact's confidence.
 
 from __future__ import annotations
 
-__all__ = ["PLACE_KINDS", "Context", "RationaleExtractor"]
+__all__ = ["PLACE_KINDS", "Context", "RationaleExtractor", "check_text"]
 
 import logging
 import re
@@ -1018,7 +1018,7 @@ class RationaleExtractor:
         nlp.errors.RationaleInputError
             When ``text`` is empty or longer than :data:`~nlp.records.MAX_TEXT_CHARS`.
         """
-        _check_text(text)
+        check_text(text)
         fixed = self._typos.correct(text)
         return self._finish(fixed, self._extract_doc(self.nlp(fixed.text), context or Context()))
 
@@ -1028,7 +1028,7 @@ class RationaleExtractor:
         """Like :meth:`extract` for many texts, parsed in batches (faster)."""
         pairs = list(items)
         for text, _ in pairs:
-            _check_text(text)
+            check_text(text)
         fixed = [self._typos.correct(t) for t, _ in pairs]
         docs = list(self.nlp.pipe((f.text for f in fixed), batch_size=batch_size))
         self._prewarm(docs)
@@ -3262,7 +3262,9 @@ def _dedupe(facts: Sequence[Fact]) -> list[Fact]:
     return out
 
 
-def _check_text(text: str) -> None:
+def check_text(text: str) -> None:
+    """Raise :class:`~nlp.errors.RationaleInputError` for a text the extractor refuses: empty,
+    only whitespace, or longer than :data:`~nlp.records.MAX_TEXT_CHARS`."""
     from nlp.errors import RationaleInputError
 
     if not isinstance(text, str) or not text.strip():

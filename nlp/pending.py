@@ -27,8 +27,7 @@ from typing import Any
 
 from kg import Store
 from nlp.errors import RationaleInputError
-from nlp.extract import Context, RationaleExtractor
-from nlp.extract import _check_text as check_text  # the extractor's own check, not a copy
+from nlp.extract import Context, RationaleExtractor, check_text
 from nlp.facts import Extraction
 from nlp.storage import DerivedToStore, StoredRecord, store_derived_facts_many
 
