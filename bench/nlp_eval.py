@@ -1,6 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
-    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|heldout]
+    .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|persona|
+        heldout]
         [--errors] [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -88,6 +89,10 @@ BLIND = {
     # speeds, preferences) and of each dev5 sentence with a hazard, sequence or note, by two
     # writers who saw those sentences and facts but not the extractor
     "para2": ROOT / "tests" / "data" / "rationale_paraphrase_dev2.jsonl",
+    # every dev, dev2, dev3 and dev5 sentence with a fact, rewritten as six kinds of writer
+    # would type it (terse, chatty, British, American, non-native, formal) by three writers who
+    # saw those sentences and facts but not the extractor
+    "persona": ROOT / "tests" / "data" / "rationale_persona_dev.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {

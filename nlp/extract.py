@@ -142,6 +142,9 @@ _STATE_VERBS = frozenset(
         "stay",
     }
 )
+# Clearing words whose sense depends on their scope ("swinging over", "left sparks", "keep
+# clear"): read in context by the rules, never as a bare word.
+_SCOPED_CLEARING = frozenset({"over", "left", "packed", "away", "moved", "clear", "done", "fill"})
 _CLEARING = frozenset(
     {
         "gone",
@@ -983,6 +986,7 @@ class RationaleExtractor:
         vocab |= cues
         alone = {p for e in lexicon.entries for p in e.phrases if " " not in p} | cues
         self._typos = TypoCorrector(vocab, known_words(nlp), standalone=alone)
+        self._note_places: list[Mention] = []  # the places the note being read names
 
     # -- public --------------------------------------------------------------------------------
 
@@ -1098,7 +1102,10 @@ class RationaleExtractor:
         will embed (so that a batch embeds all of its texts in one call)."""
         self._doc = doc
         text = doc.text
-        mentions, unresolved = self._with_places(doc, self._matcher.mentions(doc))
+        mentions, unresolved = self._with_places(
+            doc, [m for m in self._matcher.mentions(doc) if not _vocative(doc, m)]
+        )
+        self._note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         facts: list[Fact] = []
         quantities = find_quantities(text)
         used_q: set[int] = set()
@@ -1134,6 +1141,7 @@ class RationaleExtractor:
             todo = self._proposal_todo(doc, spans, facts)
             yield [t[2] for t in todo]
             self._doc = doc  # other docs of the batch ran meanwhile
+            self._note_places = [m for m in mentions if m.kind in PLACE_KINDS]
             facts.extend(self._proposals(doc, todo, facts, ctx))
         if (
             facts
@@ -1425,6 +1433,17 @@ class RationaleExtractor:
             prev = [m for m in clauses[j].mentions if m.kind in PLACE_KINDS]
             if prev:
                 return prev[-1]
+        # A sentence naming no place in a note that names one ("Quay 3 is wet. Max 0.4 m/s."),
+        # unless it says it is about where the robot is
+        if (
+            not sent_places
+            and len({m.iri for m in self._note_places}) == 1
+            and not re.search(
+                r"\b(here|this spot|this bit|where (?:it|i|we) (?:is|am|are))\b",
+                self._doc[clause.start].sent.text.lower(),
+            )
+        ):
+            return self._note_places[0]
         return None
 
     def _subject(
@@ -1954,11 +1973,17 @@ class RationaleExtractor:
                 continue  # embeddings confuse opposites ("still wet" near "dry"): words decide
             category, predicate = condition_claim(prop.kind, prop.iri)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
+            low = ctext.lower()
             negated = bool(
                 re.search(
                     r"\b(no longer|no more|anymore|any more|gone|cleared|nothing|nobody|"
-                    r"finished)\b",
-                    ctext.lower(),
+                    r"finished|stopped|halted|stood down|shut down|switched off)\b|^\s*no\b",
+                    low,
+                )
+                # a word of ending that can end what was proposed ("the dust has settled")
+                or any(
+                    w in _CLEARING and w not in _SCOPED_CLEARING and ends(w, prop.iri)
+                    for w in re.findall(r"[a-z]+", low)
                 )
             ) or (
                 prop.iri == INTERO.LocalisationLoss
@@ -3035,6 +3060,27 @@ def _typed_rules(ctext: str, sent_text: str = "") -> list[tuple[str, str, bool, 
             detail = d.group(0) if d else None
         out.append((rule_type, m.group(0), True, detail))
     return out
+
+
+# Words people use to address a crew ("cheers, lads"), not "workers" or "people", which a terse
+# note lists as what is there ("ramp: mud, workers").
+_ADDRESS_WORDS = frozenset(
+    {"lads", "guys", "folks", "mate", "mates", "boys", "gents", "chaps", "fellas", "team"}
+    | {"everyone", "everybody", "y'all", "yall", "all"}
+)
+
+
+def _vocative(doc: Any, m: Mention) -> bool:
+    """Whether a mention of people is whom the note speaks to, not who is there: one word set off
+    by a comma at either end of its sentence ("southbound only, lads"; "folks, slow down")."""
+    if m.kind != "hazard" or m.end - m.start != 1 or doc[m.start].lower_ not in _ADDRESS_WORDS:
+        return False
+    sent = doc[m.start].sent
+    before = doc[m.start - 1] if m.start > sent.start else None
+    after = doc[m.end] if m.end < sent.end else None
+    at_end = before is not None and before.text == "," and (after is None or after.is_punct)
+    at_start = m.start == sent.start and after is not None and after.text == ","
+    return at_end or at_start
 
 
 def _place_span(doc: Any, chunk: Any) -> tuple[int, int]:

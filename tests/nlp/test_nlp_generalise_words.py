@@ -161,3 +161,44 @@ def test_a_thing_beside_a_zone_stays_a_place_of_its_own() -> None:
     # "by" says near, not inside: the pump is not the quay's
     facts = site_facts("fuel leak from the pump by quay 3, slippery", "harbour")
     assert {f.subject.rsplit("/", 1)[-1] for f in facts} == {"pump"}, facts
+
+
+# --- whom a note speaks to, the place a note is about, a proposal said to have stopped ------------
+
+
+@pytest.mark.parametrize(
+    "text", ["slow on the ramp, lads", "folks, the ramp is slippery", "ramp's icy, cheers all"]
+)
+def test_the_crew_a_note_speaks_to_is_not_there(text: str) -> None:
+    assert not any(o == "WorkersPresent" for _, o, _, _ in _summary(text)), _summary(text)
+
+
+@pytest.mark.parametrize("text", ["ramp: mud, workers", "lads working on the ramp"])
+def test_people_listed_or_at_work_are_there(text: str) -> None:
+    assert any(o == "WorkersPresent" for _, o, _, _ in _summary(text)), _summary(text)
+
+
+def test_a_sentence_naming_no_place_is_about_the_place_the_note_names() -> None:
+    facts = _summary("Quay 3 is wet and slippery. Maximum speed 0.4 m/s.", "harbour")
+    assert ("speed_limit", "", 0.4, "quay3") in facts, facts
+
+
+def test_a_sentence_about_here_stays_the_records() -> None:
+    facts = site_facts("The ramp is icy. Here it's fine, 0.4 m/s.")
+    limits = [f for f in facts if f.category == "speed_limit"]
+    assert [f.subject for f in limits] == ["urn:rec"], limits
+
+
+@pytest.mark.parametrize(
+    "text", ["the gantry has stopped for the wind", "no gantry crane today, too windy"]
+)
+def test_a_machine_said_to_have_stopped_is_no_operation_now(text: str) -> None:
+    crane = {p for _, o, p, _ in _polarities(text, "harbour") if o == "CraneOperation"}
+    assert crane <= {False}, crane
+
+
+def _polarities(text: str, site: str) -> set[tuple[str, str, bool, str]]:
+    return {
+        (f.category, str(f.object or "").rsplit("#", 1)[-1], f.polarity, f.subject)
+        for f in site_facts(text, site)
+    }
