@@ -227,7 +227,8 @@ _PREFER_VERBS = frozenset(
     {"use", "take", "prefer", "stick", "follow", "route", "go", "travel", "drive", "head", "run"}
 )
 _PREFER_PHRASE = re.compile(
-    r"\b(use|take(?! (?:it|them|this|that|these|those|(?:the |a )?\w+) to\b)|prefer\w*|try|"
+    r"\b(use|take(?! (?:it|them|this|that|these|those|(?:the |a )?\w+) to\b)(?! care\b)|prefer\w*|"
+    r"pref|try|keep " + _ROBOT_WORDS + r" (?:on|to)(?! (?:the )?(?:left|right)\b)(?! \d)|"
     r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
     r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
     r"stick(?:ing)? (?:to|with)|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
@@ -257,6 +258,7 @@ _AVOID_PHRASE = re.compile(
 )
 _KEEP_OUT = re.compile(
     r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
+    r"keep " + _ROBOT_WORDS + r" out(?! from under)|"
     r"off[- ]limits|no[- ]go|out of bounds|restricted|barricaded|fenced off|cordoned off|"
     r"taped off|shut|blocked off|not allowed (?:in|on|into)|"
     r"no\s+(?:robots|amrs|agvs|bots|vehicles)\s+(?:in|on|into|inside)|"
@@ -324,6 +326,8 @@ _AVOID_IT = re.compile(
     r"give (?:it|that|them) a miss|keep "
     + _ROBOT_WORDS
     + r" (?:off|out of|away from) (?:it|there)|"
+    # "forklifts all over the laydown today, avoid": the place named before
+    r"(?<![\w'])avoid(?=\s*(?:[,.;!]|$|please\b|pls\b|today\b|for now\b))|"
     # "don't use it", "never take that route": a preference word said not to
     r"(?:don'?t|do not|dont|never)\s+(?:use|take|follow)\s+(?:it|that(?: one| way| route| road)?|"
     r"this(?: one| way| route| road)?)\b|"
@@ -695,6 +699,10 @@ _GENERIC_PLACE = frozenset(
     }
 )
 # Parts of a place: "the edge of the hole" is about the hole.
+# What a route verb takes in an idiom, not a way: "take care", "take your time", "take a look".
+_IDIOM_OBJECTS = frozenset(
+    {"care", "time", "look", "note", "break", "turn", "photo", "picture", "pictures", "chance"}
+)
 # Prepositions of containment: "the hose on quay 3" is a thing of the quay.
 _CONTAINING = frozenset({"on", "at", "of", "in", "inside", "along", "across", "within"})
 _PART_WORDS = frozenset(
@@ -1386,7 +1394,7 @@ class RationaleExtractor:
         if root.dep_ == "pobj" and head.lower_ in _LOCATIVE | {"to"}:
             return head.lower_ != "to" or head.head.lemma_.lower() in _TO_PLACE
         if root.dep_ in ("dobj",) and head.lemma_.lower() in _ROUTE_VERBS:
-            return True
+            return root.lower_ not in _IDIOM_OBJECTS  # "take care", "take a break"
         if root.dep_ in ("nsubj", "nsubjpass", "ROOT", "compound"):
             if tagged:
                 return True  # "berth 4 is one way", "stack A closed off"
@@ -1753,7 +1761,9 @@ class RationaleExtractor:
         for m in places:
             before = doc.text[max(lo, doc[m.start].idx - 20) : doc[m.start].idx].lower()
             cmp = re.search(
-                r"\b(over|than|instead of|rather than|not|never)\s+(?:the\s+|a\s+)?$", before
+                r"\b(over|than|instead of|rather than|in preference to|not|never)\s+"
+                r"(?:the\s+|a\s+)?$",
+                before,
             )
             if cmp is None:
                 continue
@@ -1775,7 +1785,7 @@ class RationaleExtractor:
             if cmp.group(1) == "over" and not re.search(r"\bprefer", stext):
                 continue  # "loads over the lane": a place, not a comparison
             values = [f.value for f in prefs if f.subject != self._subject(doc, m, ctx)[0]]
-            if values or cmp.group(1) in ("rather than", "instead of"):
+            if values or cmp.group(1) in ("rather than", "instead of", "in preference to"):
                 add(m, not (values[0] if values else True), cmp.group(0))
         # obstructed routes beside an order to go another way
         go_other = bool(prefs) or bool(_GO_OTHER_WAY.search(stext))
@@ -2598,7 +2608,8 @@ class RationaleExtractor:
         # "use/take/stick to/via/through X" or "X is better/quicker"
         return bool(
             re.search(
-                r"\b(use|take|prefer\w*|stick(?:ing)? (?:to|with)|keep(?:ing)? too?|via|through|"
+                r"\b(use|take|prefer\w*|pref|stick(?:ing)? (?:to|with)|keep(?:ing)? too?|via|"
+                r"keep \w+ (?:on|to)(?! \d)|through|"
                 r"follow|send|go (?:down|along)|"
                 r"route|by|try|favou?r\w*|way to go|short ?cut|stay(?:ing)? on)\b",
                 ctext,

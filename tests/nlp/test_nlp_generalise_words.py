@@ -128,6 +128,10 @@ def test_a_name_typed_with_a_hyphen_or_a_space_is_the_same_place() -> None:
         ("keep well away from the laydown yard this morning", "riverside", "laydownYard", False),
         ("the laydown yard is flooded, keep the robots off it", "riverside", "laydownYard", False),
         ("customs lane is icy, don't use it", "harbour", "customsLane", False),
+        ("could you keep it on the pier road please", "harbour", "pierRoad", True),
+        ("when loaded pref customs lane", "harbour", "customsLane", True),
+        ("lorries queueing on pier road, avoid", "harbour", "pierRoad", False),
+        ("use customs lane in preference to pier road", "harbour", "pierRoad", False),
     ],
 )
 def test_a_preference_said_in_more_words(text: str, site: str, place: str, value: bool) -> None:
@@ -202,3 +206,24 @@ def _polarities(text: str, site: str) -> set[tuple[str, str, bool, str]]:
         (f.category, str(f.object or "").rsplit("#", 1)[-1], f.polarity, f.subject)
         for f in site_facts(text, site)
     }
+
+
+@pytest.mark.parametrize(
+    "text", ["keep it to 2 km/h past the skip", "keep it to the left on the ramp"]
+)
+def test_keeping_it_to_a_speed_or_a_side_is_no_preference(text: str) -> None:
+    assert not any(c == "path_preference" for c, *_ in _summary(text)), _summary(text)
+
+
+def test_keeping_the_robot_out_of_a_place_is_no_entry() -> None:
+    rules = {
+        s
+        for c, _, _, s in _summary("keep the robots out of the laydown yard")
+        if c == "traffic_rule"
+    }
+    assert rules == {"laydownYard"}, rules
+
+
+def test_take_care_names_no_place() -> None:
+    facts = site_facts("the ramp is slippery, so take care")
+    assert {f.subject.rsplit("#", 1)[-1] for f in facts} == {"ramp"}, facts
