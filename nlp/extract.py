@@ -699,6 +699,11 @@ _GENERIC_PLACE = frozenset(
     }
 )
 # Parts of a place: "the edge of the hole" is about the hole.
+# Nouns of a state or a time after a locating word, never a place: "operations in progress",
+# "at the moment", "in use", "in general".
+_STATE_NOUNS = frozenset(
+    {"progress", "moment", "use", "service", "operation", "general", "case", "future", "advance"}
+)
 # What a route verb takes in an idiom, not a way: "take care", "take your time", "take a look".
 _IDIOM_OBJECTS = frozenset(
     {"care", "time", "look", "note", "break", "turn", "photo", "picture", "pictures", "chance"}
@@ -722,6 +727,10 @@ _PART_WORDS = frozenset(
         "floor",
         "level",
         "entrance",
+        "door",
+        "doorway",
+        "face",
+        "vicinity",
         "base",
         "foot",
         "far",
@@ -1246,6 +1255,12 @@ class RationaleExtractor:
             root = chunk.root if start <= chunk.root.i < end else doc[start:end].root
             if root.i in conditions or root.pos_ == "PRON" or root.lower_ in _TIME_WORDS:
                 continue
+            if root.lower_ in _STATE_NOUNS:
+                continue  # "in progress", "at the moment", "in use": a state or a time
+            if root.lower_ in _PART_WORDS and any(
+                m.kind in ("zone", "obstacle") and m.end in (start, chunk.start) for m in out
+            ):
+                continue  # "block A entrance" (parsed "block" + "A entrance"): the zone's part
             if root.lower_ != "one" and (
                 root.like_num or all(t.like_num or t.is_punct for t in doc[start:end])
             ):

@@ -4,7 +4,8 @@ A word is corrected only when it is not an English word the language model knows
 word already, and exactly one lexicon word (or rule cue) lies within a small optimal-string-
 alignment distance of it (rapidfuzz; a swap of two letters counts one edit): one edit for words
 of up to seven letters, two for longer ones, and the first letter must agree. Runs of three or
-more equal letters are squeezed first ("muddd"). Offsets of the corrected text map back to the
+more equal letters are squeezed first ("muddd"), and shorthand is written out ("@" "at", "w/"
+"with", "outta" "out of"). Offsets of the corrected text map back to the
 original, so that the spans of facts point into what the person typed.
 """
 
@@ -19,7 +20,29 @@ from dataclasses import dataclass
 
 from rapidfuzz.distance import OSA
 
-_WORD = re.compile(r"[A-Za-z]+")
+# Shorthand people type for English words (not site vocabulary): written out before parsing.
+_SHORTHAND = {
+    "@": "at",
+    "w/": "with",
+    "b/c": "because",
+    "&": "and",
+    "outta": "out of",
+    "gonna": "going to",
+    "gotta": "got to",
+    "wanna": "want to",
+    "tho": "though",
+    "thru": "through",
+    "cuz": "because",
+    "coz": "because",
+    "tmrw": "tomorrow",
+    "tmr": "tomorrow",
+}
+_TOKEN = re.compile(
+    r"(?<!\S)(?:@|w/|b/c|&)(?!\S)|(?<![\w'])(?:"
+    + "|".join(k for k in _SHORTHAND if k.isalpha())
+    + r")(?![\w'])|[A-Za-z]+",
+    re.IGNORECASE,
+)
 _RUN = re.compile(r"(\w)\1{2,}")
 _CONTRACTED = re.compile(r"['\u2019]t\b")  # "aren't" ("mudd's" is still corrected)
 _SUFFIXES = ("ing", "es", "s", "ed", "d", "er", "est", "ly")
@@ -131,13 +154,15 @@ class TypoCorrector:
         changes: list[tuple[str, str]] = []
         last = 0
         new_len = 0
-        for m in _WORD.finditer(text):
+        for m in _TOKEN.finditer(text):
             word = m.group(0)
-            if word.lower() in self._standalone or word.lower() in self._known:
-                continue
-            if _CONTRACTED.match(text, m.end()):
-                continue  # "aren't": the stem of a contraction is no word to correct
-            fixed = self._best(word)
+            fixed = _SHORTHAND.get(word.lower())
+            if fixed is None:
+                if word.lower() in self._standalone or word.lower() in self._known:
+                    continue
+                if _CONTRACTED.match(text, m.end()):
+                    continue  # "aren't": the stem of a contraction is no word to correct
+                fixed = self._best(word)
             if fixed is None:
                 continue
             if word[0].isupper():

@@ -227,3 +227,39 @@ def test_keeping_the_robot_out_of_a_place_is_no_entry() -> None:
 def test_take_care_names_no_place() -> None:
     facts = site_facts("the ramp is slippery, so take care")
     assert {f.subject.rsplit("#", 1)[-1] for f in facts} == {"ramp"}, facts
+
+
+# --- shorthand, a zone's part, nouns of a state ----------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("typed", "meant"),
+    [("@", "at"), ("w/", "with"), ("outta", "out of"), ("thru", "through"), ("&", "and")],
+)
+def test_shorthand_is_written_out(typed: str, meant: str) -> None:
+    fixed = site_extractor("riverside")._typos.correct(f"mud {typed} the ramp")
+    assert fixed.text == f"mud {meant} the ramp"
+    assert fixed.to_original(len(f"mud {meant} ")) == len(f"mud {typed} ")  # spans map back
+
+
+def test_shorthand_inside_a_word_is_left_alone() -> None:
+    fixed = site_extractor("riverside")._typos.correct("email amr1@site or R&D, the thruway")
+    assert all(old not in ("@", "&") for old, _ in fixed.changes)
+    assert "thruway" in fixed.text
+
+
+def test_a_zone_and_its_part_typed_together_give_the_zone() -> None:
+    facts = _summary("wet concrete @ block A entrance, stay off")
+    assert {s for *_, s in facts} == {"blockA"}, facts
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "mooring operations in progress at berth 4, crew on the quay",
+        "berth 4 is in use at the moment",
+    ],
+)
+def test_a_state_or_a_time_is_no_place(text: str) -> None:
+    places = {f.subject.rsplit("/", 1)[-1] for f in site_facts(text, "harbour")}
+    assert places and not places & {"progress", "moment", "use", "the-moment"}, places
