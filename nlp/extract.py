@@ -1434,11 +1434,20 @@ class RationaleExtractor:
         places = [m for m in clause.mentions if m.kind in PLACE_KINDS]
         if places:
             # a place after a locating word ("over the formwork stack") before one that is part
-            # of what is said ("crane swinging loads"), then the nearest
-            return min(
+            # of what is said ("crane swinging loads"), then the nearest; a place the site does
+            # not know, after a word of origin, last ("glare off the water at berth 5")
+            best = min(
                 places,
-                key=lambda m: (not _after_locative(self._doc, m.start), abs(m.start - anchor)),
+                key=lambda m: (
+                    m.kind == "place" and _after_source(self._doc, m.start),
+                    not _after_locative(self._doc, m.start),
+                    abs(m.start - anchor),
+                ),
             )
+            zones = [m for m in sent_places if m.kind in ("zone", "obstacle")]
+            if best.kind == "place" and _after_source(self._doc, best.start) and zones:
+                return zones[0]  # "poor visibility at berth 5, glare off the water": berth 5
+            return best
         # A fragment like "ramp: mud" or "mud, north gate" names the place in a neighbour clause
         # that has no condition of its own.
         for j in (ci - 1, ci + 1):
@@ -1454,8 +1463,11 @@ class RationaleExtractor:
         # south gate, 0.2 m/s max").
         for j in range(ci - 1, -1, -1):
             prev = [m for m in clauses[j].mentions if m.kind in PLACE_KINDS]
-            if prev:
-                return prev[-1]
+            known = [
+                m for m in prev if not (m.kind == "place" and _after_source(self._doc, m.start))
+            ]
+            if known or (prev and not any(m.kind in ("zone", "obstacle") for m in sent_places)):
+                return (known or prev)[-1]
         # A sentence naming no place in a note that names one ("Quay 3 is wet. Max 0.4 m/s."),
         # unless it says it is about where the robot is
         if (
@@ -2082,12 +2094,20 @@ class RationaleExtractor:
             place = None
             last_place: Mention | None = None
             for cs, ce, ms in clauses:
-                places = [x for x in ms if x.kind in PLACE_KINDS]
+                places = [
+                    x
+                    for x in ms
+                    if x.kind in PLACE_KINDS
+                    and not (x.kind == "place" and _after_source(doc, x.start))
+                ]
                 if cs <= start < ce:
                     place = places[0] if places else last_place
                     break
                 if places:
                     last_place = places[-1]
+                elif any(x.kind in PLACE_KINDS for x in ms) and last_place is None:
+                    # only where something comes from ("dust off the hoppers, 0.5 max"): that
+                    last_place = next(x for x in ms if x.kind in PLACE_KINDS)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             out.append(
                 Fact(
@@ -2720,6 +2740,18 @@ def _semantic_model(spec: SemanticModel | str | None) -> SemanticModel | None:
             raise  # a model asked for by name must be there
         logger.warning("no embedding model (%s): extracting with the rules alone", exc)
         return None
+
+
+def _after_source(doc: Any, start: int) -> bool:
+    """Whether a word of origin ("from", "off", "out of") stands right before token ``start``:
+    where something comes from, not where it is."""
+    i = start - 1
+    while i >= 0 and (doc[i].pos_ == "DET" or doc[i].lower_ in ("the", "a", "an")):
+        i -= 1
+    return i >= 0 and (
+        doc[i].lower_ in ("from", "off")
+        or (doc[i].lower_ == "of" and i > 0 and doc[i - 1].lower_ == "out")
+    )
 
 
 def _after_locative(doc: Any, start: int) -> bool:

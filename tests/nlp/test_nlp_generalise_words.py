@@ -263,3 +263,16 @@ def test_a_zone_and_its_part_typed_together_give_the_zone() -> None:
 def test_a_state_or_a_time_is_no_place(text: str) -> None:
     places = {f.subject.rsplit("/", 1)[-1] for f in site_facts(text, "harbour")}
     assert places and not places & {"progress", "moment", "use", "the-moment"}, places
+
+
+# --- where something comes from is not where it is --------------------------------------------
+
+
+def test_where_a_condition_comes_from_is_not_its_place() -> None:
+    facts = _summary("visibility is poor at berth 5, glare off the water, slow to 0.6", "harbour")
+    assert {s for *_, s in facts} == {"berth5"}, facts
+
+
+def test_a_source_alone_is_still_the_place() -> None:
+    facts = site_facts("dust blowing off the grain hoppers, 0.5 max", "harbour")
+    assert {f.subject.rsplit("/", 1)[-1] for f in facts} == {"grain-hoppers"}, facts
