@@ -558,6 +558,7 @@ _LOCATIVE = frozenset(
         "next",
         "underneath",
         "beneath",
+        "above",
         "within",
         "out",
     }
@@ -704,6 +705,9 @@ _GENERIC_PLACE = frozenset(
 _STATE_NOUNS = frozenset(
     {"progress", "moment", "use", "service", "operation", "general", "case", "future", "advance"}
 )
+_ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
+# Nouns that, with "this" or "its current", say where the robot is ("at this location").
+_HERE_NOUNS = frozenset({"location", "spot", "point", "position", "place", "site", "posiiton"})
 # What a route verb takes in an idiom, not a way: "take care", "take your time", "take a look".
 _IDIOM_OBJECTS = frozenset(
     {"care", "time", "look", "note", "break", "turn", "photo", "picture", "pictures", "chance"}
@@ -1257,6 +1261,12 @@ class RationaleExtractor:
                 continue
             if root.lower_ in _STATE_NOUNS:
                 continue  # "in progress", "at the moment", "in use": a state or a time
+            if root.lemma_.lower() in _ROBOT_NOUNS:
+                continue  # "too narrow for two robots", "clear of other bots": robots, no place
+            if root.lower_ in _HERE_NOUNS and any(
+                t.lower_ in ("this", "its", "current", "present") for t in chunk
+            ):
+                continue  # "at this location", "at its current position": the record's place
             if root.lower_ in _PART_WORDS and any(
                 m.kind in ("zone", "obstacle") and m.end in (start, chunk.start) for m in out
             ):

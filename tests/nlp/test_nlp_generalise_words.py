@@ -276,3 +276,28 @@ def test_where_a_condition_comes_from_is_not_its_place() -> None:
 def test_a_source_alone_is_still_the_place() -> None:
     facts = site_facts("dust blowing off the grain hoppers, 0.5 max", "harbour")
     assert {f.subject.rsplit("/", 1)[-1] for f in facts} == {"grain-hoppers"}, facts
+
+
+# --- above, this location, robots -------------------------------------------------------------
+
+
+def test_a_crane_working_above_a_place_is_about_that_place() -> None:
+    facts = _summary("the gantry crane is hoisting containers above quay 3", "harbour")
+    assert {s for c, _, _, s in facts if c == "hazard"} == {"quay3"}, facts
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "narrow gap between the boxes at this location",
+        "sliding on loose gravel at its current position",
+    ],
+)
+def test_this_location_is_the_records_place(text: str) -> None:
+    assert {f.subject for f in site_facts(text, "harbour")} == {"urn:rec"}
+
+
+def test_robots_are_no_place() -> None:
+    facts = site_facts("wait till berth 5 is clear of other robots", "harbour")
+    gates = [f.precondition.gates for f in facts if f.precondition is not None]
+    assert gates == ["https://example.org/site/harbour#berth5"], facts
