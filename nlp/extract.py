@@ -1143,7 +1143,9 @@ class RationaleExtractor:
                         doc, clauses, ci, clause, sent_places, ctx, quantities, used_q
                     )
                 )
-            sequence = self._sequence_facts(doc, sent, sent_mentions, ctx)
+            sequence = _bounded_rule(
+                facts, self._sequence_facts(doc, sent, sent_mentions, ctx), sent
+            )
             if sequence:
                 facts = _explained_by_sequence(facts, sequence, doc, sent, sent_mentions)
             facts.extend(sequence)
@@ -3008,6 +3010,28 @@ def _accounted(facts: list[Fact]) -> list[Fact]:
     return [
         f for f in facts if not (f.polarity and f.object and any(explains(a, f) for a in stated))
     ]
+
+
+def _bounded_rule(facts: list[Fact], sequence: list[Fact], sent: Any) -> list[Fact]:
+    """The sequence facts left when the sentence states a standing rule until some work is done
+    ("stay out of customs lane till the inspection is done", "avoid pier road til the
+    resurfacing's finished"): the rule, bounded, is what is said, not a wait for the work."""
+    lo, hi = sent.start_char, sent.end_char
+    stext = sent.text.lower()
+    ruled = [
+        f
+        for f in facts
+        if lo <= f.span[0] < hi
+        and (
+            (f.predicate == INTERO.keepOut and f.polarity)
+            or (f.category == "path_preference" and f.value is False)
+        )
+    ]
+    if not ruled or not re.search(r"\b(until|till|til|untill)\b", stext):
+        return sequence
+    if re.search(r"\b(?:don'?t|do not|dont|never|not) (?:enter|go|take|send|move|head)\b", stext):
+        return sequence  # "don't go in till it's done": a wait (the caller drops the rule)
+    return [f for f in sequence if f.object != INTERO.TaskCompleted]
 
 
 def _explained_by_sequence(

@@ -301,3 +301,23 @@ def test_robots_are_no_place() -> None:
     facts = site_facts("wait till berth 5 is clear of other robots", "harbour")
     gates = [f.precondition.gates for f in facts if f.precondition is not None]
     assert gates == ["https://example.org/site/harbour#berth5"], facts
+
+
+# --- a standing rule until some work is done ----------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "robots stay out of customs lane till the inspection is done",
+        "avoid pier road until the resurfacing is finished",
+    ],
+)
+def test_a_rule_until_work_is_done_is_the_rule_alone(text: str) -> None:
+    cats = {c for c, *_ in _summary(text, "harbour")}
+    assert cats and "task_sequence" not in cats, cats
+
+
+def test_not_going_in_until_work_is_done_is_a_wait() -> None:
+    facts = _summary("don't enter berth 5 until the lashing is done", "harbour")
+    assert ("task_sequence", "TaskCompleted") in {(c, o) for c, o, *_ in facts}, facts
