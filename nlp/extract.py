@@ -1124,7 +1124,12 @@ class RationaleExtractor:
         self._doc = doc
         text = doc.text
         mentions, unresolved = self._with_places(
-            doc, [m for m in self._matcher.mentions(doc) if not _vocative(doc, m)]
+            doc,
+            [
+                m
+                for m in self._matcher.mentions(doc)
+                if not _vocative(doc, m) and not _dropping_not_falling(doc, m)
+            ],
         )
         self._note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         facts: list[Fact] = []
@@ -3160,6 +3165,21 @@ _ADDRESS_WORDS = frozenset(
     {"lads", "guys", "folks", "mate", "mates", "boys", "gents", "chaps", "fellas", "team"}
     | {"everyone", "everybody", "y'all", "yall", "all"}
 )
+
+
+def _dropping_not_falling(doc: Any, m: Mention) -> bool:
+    """Whether a "drop" read as falling debris means a delivery or a signal instead: "pallets
+    dropped off at berth 5", "taxis dropping off for the ferry", "the GPS keeps dropping out",
+    "the ground drops away"."""
+    if m.iri != INTERO.FallingDebris:
+        return False
+    drops = [t for t in doc[m.start : m.end] if t.lemma_.lower() == "drop"]
+    if not drops:
+        return False
+    nxt = [t.lower_ for t in doc[drops[-1].i + 1 : drops[-1].i + 3]]
+    if nxt[:1] in (["out"], ["away"]):
+        return True
+    return nxt[:1] == ["off"] and (len(nxt) < 2 or nxt[1] in ("at", "for", "to", "outside", "by"))
 
 
 def _vocative(doc: Any, m: Mention) -> bool:

@@ -321,3 +321,21 @@ def test_a_rule_until_work_is_done_is_the_rule_alone(text: str) -> None:
 def test_not_going_in_until_work_is_done_is_a_wait() -> None:
     facts = _summary("don't enter berth 5 until the lashing is done", "harbour")
     assert ("task_sequence", "TaskCompleted") in {(c, o) for c, o, *_ in facts}, facts
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "taxis dropping off for the ferry on pier road",
+        "the pallets get dropped off at berth 5 at noon",
+        "the gps keeps dropping out on quay 3",
+    ],
+)
+def test_dropping_off_a_delivery_or_a_signal_is_no_falling_debris(text: str) -> None:
+    assert "FallingDebris" not in {o for _, o, _, _ in _summary(text, "harbour")}
+
+
+def test_things_dropping_off_something_still_fall() -> None:
+    assert "FallingDebris" in {
+        o for _, o, _, _ in _summary("bits keep dropping off the gantry", "harbour")
+    }
