@@ -846,6 +846,8 @@ _CORNER_BLIND = re.compile(
 _NOT_HAPPENING = re.compile(
     r"\b(?:not|no|n't|never|stopped|finished|done|over for|parked up|off for)\b"
 )
+# A machine or a work said to have stopped, inside the words that name it.
+_STOPPED = re.compile(r"\b(stopped|finished|halted|ceased|idle|stood down|packed up)\b")
 # Hazards that are something working: a machine out of use is not doing them.
 _ACTIVITIES = frozenset(
     {INTERO.CraneOperation, INTERO.VehicleTraffic, INTERO.HotWork, INTERO.OverheadLoad}
@@ -1547,7 +1549,9 @@ class RationaleExtractor:
                 continue  # "steel plates over the trench": the trench is covered, not open
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
-            polarity = not self._negated(doc, clause, m)
+            polarity = not self._negated(doc, clause, m) and not (
+                m.iri in _ACTIVITIES and _STOPPED.search(m.text.lower())
+            )  # "the cranes have stopped working": the stop inside the words matched
             if not polarity and _in_since_clause(root):
                 continue  # "rubble everywhere since the crew left": when, not a state now
             cat, predicate = condition_claim(m.kind, m.iri)
@@ -2031,7 +2035,8 @@ class RationaleExtractor:
             negated = bool(
                 re.search(
                     r"\b(no longer|no more|anymore|any more|gone|cleared|nothing|nobody|"
-                    r"finished|stopped|halted|stood down|shut down|switched off)\b|^\s*no\b",
+                    r"finished|stopped|halted|stood down|shut down|switched off|idle|"
+                    r"not (?:running|working|operating|lifting|moving))\b|^\s*no\b",
                     low,
                 )
                 # a word of ending that can end what was proposed ("the dust has settled")

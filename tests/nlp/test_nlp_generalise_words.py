@@ -339,3 +339,11 @@ def test_things_dropping_off_something_still_fall() -> None:
     assert "FallingDebris" in {
         o for _, o, _, _ in _summary("bits keep dropping off the gantry", "harbour")
     }
+
+
+@pytest.mark.parametrize(
+    "text", ["the cranes have stopped working berth 5", "the gantry crane is idle tonight"]
+)
+def test_a_machine_stopped_or_idle_is_no_operation(text: str) -> None:
+    crane = {p for _, o, p, _ in _polarities(text, "harbour") if o == "CraneOperation"}
+    assert crane <= {False}, crane
