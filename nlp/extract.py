@@ -890,7 +890,10 @@ _LOST_ITSELF = re.compile(
 )
 # Nobody at a place: the absence of workers ("nobody left in the yard", "no one on the lane").
 _NOBODY = re.compile(
-    r"\b(nobody|no ?-?one|no people|no workers|no-body|deserted|empty of people)\b"
+    r"\b(nobody|no ?-?one|no people|no workers|no-body|deserted|empty of people|"
+    # "everybody's cleared out", "everyone has gone home": all of them left
+    r"(?:everybody|everyone|all the (?:lads|crew|workers|men|people))(?:'s| is| are| has| have)?"
+    r" (?:\w+ )?(?:cleared out|cleared off|gone|left|knocked off|clocked off))\b"
 )
 # A negation as one token: "not", "n't", "never", "hasnt", "didnt".
 _NOT = re.compile(
@@ -2602,7 +2605,18 @@ class RationaleExtractor:
                         continue
                     return True
                 if (
-                    low in ("free", "cleared", "clear", "rid", "emptied", "cleaned")
+                    low
+                    in (
+                        "free",
+                        "cleared",
+                        "clear",
+                        "rid",
+                        "emptied",
+                        "cleaned",
+                        "empty",
+                        "void",
+                        "devoid",
+                    )
                     and tok.i + 1 < len(doc)
                     and doc[tok.i + 1].lower_ in ("of", "from")
                     and all(doc[j].pos_ in ("DET", "ADP", "ADJ") for j in range(tok.i + 1, m.start))

@@ -347,3 +347,12 @@ def test_things_dropping_off_something_still_fall() -> None:
 def test_a_machine_stopped_or_idle_is_no_operation(text: str) -> None:
     crane = {p for _, o, p, _ in _polarities(text, "harbour") if o == "CraneOperation"}
     assert crane <= {False}, crane
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["the fish market lane is empty of people now", "everybody's cleared out of quay 3, go ahead"],
+)
+def test_everyone_gone_is_nobody_there(text: str) -> None:
+    people = {p for _, o, p, _ in _polarities(text, "harbour") if o == "WorkersPresent"}
+    assert people == {False}, people
