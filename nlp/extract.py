@@ -873,7 +873,8 @@ _POSITION_TROUBLE = re.compile(
 )
 _POSITION_RECOVERY = re.compile(
     r"\b(back|solid|restored|recovered|fine|good|great|perfect|spot on|ok|okay|stable|locked|"
-    r"returned|fixed|working again|sorted)\b"
+    r"returned|fixed|working again|sorted|normal\w*|reliable|"
+    r"working (?:well|fine|ok|properly|really well|perfectly))\b"
 )
 # The robot not knowing where it is, without naming a sensor.
 _LOST_ITSELF = re.compile(
@@ -882,6 +883,7 @@ _LOST_ITSELF = re.compile(
     r"thinks (?:it'?s|it is|its) (?:somewhere|elsewhere|some ?where else)|"
     r"(?:robot|bot|it)(?: is|'s|s)? (?:completely |totally )?lost\b(?! (?:time|the load))|"
     r"(?:lost|los(?:es|ing)) (?:itself|its way|its bearings)|"
+    r"(?:keeps? |kept )?(?:getting|gets|got) lost\b|"
     # a position fix, or the positioning signal, lost
     r"(?:lost|los(?:es|ing)|no|can'?t get|cannot get|won'?t get|couldn'?t get|without|drops?) "
     r"(?:the |its |a |any |her )?(?:gps |gnss |rtk )?fix\b|"

@@ -356,3 +356,16 @@ def test_a_machine_stopped_or_idle_is_no_operation(text: str) -> None:
 def test_everyone_gone_is_nobody_there(text: str) -> None:
     people = {p for _, o, p, _ in _polarities(text, "harbour") if o == "WorkersPresent"}
     assert people == {False}, people
+
+
+@pytest.mark.parametrize(
+    ("text", "polarity"),
+    [
+        ("localisation on the ramp is functioning normally again", False),
+        ("the gps is working really well on the ramp", False),
+        ("keeps getting lost on the ramp", True),
+    ],
+)
+def test_positioning_said_in_other_words(text: str, polarity: bool) -> None:
+    loss = {p for c, _, p, _ in _polarities(text, "riverside") if c == "localization"}
+    assert loss == {polarity}, loss
