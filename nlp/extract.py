@@ -1133,7 +1133,7 @@ class RationaleExtractor:
         mentions, unresolved = self._with_places(
             doc,
             [
-                m
+                _cured_is_ended_wet(m)
                 for m in self._matcher.mentions(doc)
                 if not _vocative(doc, m) and not _dropping_not_falling(doc, m)
             ],
@@ -1554,9 +1554,7 @@ class RationaleExtractor:
                 continue  # "steel plates over the trench": the trench is covered, not open
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
-            polarity = not self._negated(doc, clause, m) and not (
-                m.iri in _ACTIVITIES and _STOPPED.search(m.text.lower())
-            )  # "the cranes have stopped working": the stop inside the words matched
+            polarity = not self._negated(doc, clause, m) and not _ended_inside(m)
             if not polarity and _in_since_clause(root):
                 continue  # "rubble everywhere since the crew left": when, not a state now
             cat, predicate = condition_claim(m.kind, m.iri)
@@ -3186,6 +3184,29 @@ _ADDRESS_WORDS = frozenset(
     {"lads", "guys", "folks", "mate", "mates", "boys", "gents", "chaps", "fellas", "team"}
     | {"everyone", "everybody", "y'all", "yall", "all"}
 )
+
+
+_CURED_EVENT = re.compile(
+    r"\b(?:concrete|slab|screed|pour)\b(?:\s+\w+){0,2}?\s+(?:has |have |'s |is |now )*"
+    r"(?:cured|set|hardened|gone off)\b"
+)
+
+
+def _ended_inside(m: Mention) -> bool:
+    """Whether the words matched themselves say the condition ended: "the cranes have stopped
+    working", "the concrete has cured"."""
+    low = m.text.lower()
+    if m.iri in _ACTIVITIES and _STOPPED.search(low):
+        return True
+    return m.iri == INTERO.WetConcrete and _CURED_EVENT.search(low) is not None
+
+
+def _cured_is_ended_wet(m: Mention) -> Mention:
+    """ "The concrete has cured" tells wet concrete ended (read so by the clearing word), not
+    paved ground that "cured concrete" would name."""
+    if m.iri == INTERO.PavedGround and _CURED_EVENT.search(m.text.lower()):
+        return replace(m, iri=INTERO.WetConcrete)
+    return m
 
 
 def _dropping_not_falling(doc: Any, m: Mention) -> bool:

@@ -369,3 +369,17 @@ def test_everyone_gone_is_nobody_there(text: str) -> None:
 def test_positioning_said_in_other_words(text: str, polarity: bool) -> None:
     loss = {p for c, _, p, _ in _polarities(text, "riverside") if c == "localization"}
     assert loss == {polarity}, loss
+
+
+def test_concrete_that_has_cured_is_wet_concrete_ended() -> None:
+    facts = _polarities("berth 5 concrete has cured now", "harbour")
+    assert ("terrain", "WetConcrete", False, "https://example.org/site/harbour#berth5") in facts
+    assert not any(o == "PavedGround" for _, o, _, _ in facts), facts
+
+
+def test_cured_concrete_as_a_surface_is_paved_ground() -> None:
+    assert ("terrain", "PavedGround", True, "quay3") in _summary_polar("quay 3 is cured concrete")
+
+
+def _summary_polar(text: str) -> set[tuple[str, str, bool, str]]:
+    return {(c, o, p, s.rsplit("#", 1)[-1]) for c, o, p, s in _polarities(text, "harbour")}
