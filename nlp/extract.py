@@ -704,6 +704,7 @@ _GENERIC_PLACE = frozenset(
 # "at the moment", "in use", "in general".
 _STATE_NOUNS = frozenset(
     {"progress", "moment", "use", "service", "operation", "general", "case", "future", "advance"}
+    | {"motion", "action", "charge"}
 )
 _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
 # Nouns that, with "this" or "its current", say where the robot is ("at this location").

@@ -383,3 +383,8 @@ def test_cured_concrete_as_a_surface_is_paved_ground() -> None:
 
 def _summary_polar(text: str) -> set[tuple[str, str, bool, str]]:
     return {(c, o, p, s.rsplit("#", 1)[-1]) for c, o, p, s in _polarities(text, "harbour")}
+
+
+def test_in_motion_is_no_place() -> None:
+    facts = site_facts("the gantry crane is in motion, keep 4 m clear", "harbour")
+    assert not any(f.subject.endswith("/motion") for f in facts), facts
