@@ -797,8 +797,9 @@ _BARE_SPEED = re.compile(
 
 # A note about when or what state something is in: schedules, times, equipment status.
 _NOTE_CUES = re.compile(
-    r"\b(tomorrow|tonight|later today|this (?:afternoon|evening)|next week|mondays?|tuesdays?|"
-    r"wednesdays?|thursdays?|fridays?|saturdays?|sundays?|due|scheduled|expect\w*|arriv\w+|"
+    r"\b(tomorrow|tonight|later today|this (?:afternoon|evening)|next week|"
+    + "".join(f"{d}s?|" for d in _DAYS)
+    + r"due|scheduled|expect\w*|arriv\w+|"
     r"at \d{1,2}(?:[:.]\d{2})?\s*(?:am|pm)?|\d{1,2}[:.]\d{2}|\d{1,2}\s*(?:am|pm)|"
     r"(?:around|about) \d{1,2}|half past|quarter (?:past|to)|o'?clock|noon|midday|tides?|"
     r"\d+\s*(?:%|percent|per cent)|charge|charging|toolbox talk|briefing|meeting|sensor|"
@@ -848,7 +849,9 @@ _NOT_HAPPENING = re.compile(
     r"\b(?:not|no|n't|never|stopped|finished|done|over for|parked up|off for)\b"
 )
 # A machine or a work said to have stopped, inside the words that name it.
-_STOPPED = re.compile(r"\b(stopped|finished|halted|ceased|idle|stood down|packed up)\b")
+_STOPPED = re.compile(
+    r"\b(stopped|finished|halted|ceased|idle|stood down|packed up|shut down|switched off)\b"
+)
 # Hazards that are something working: a machine out of use is not doing them.
 _ACTIVITIES = frozenset(
     {INTERO.CraneOperation, INTERO.VehicleTraffic, INTERO.HotWork, INTERO.OverheadLoad}
@@ -1131,15 +1134,9 @@ class RationaleExtractor:
         will embed (so that a batch embeds all of its texts in one call)."""
         self._doc = doc
         text = doc.text
-        mentions, unresolved = self._with_places(
-            doc,
-            [
-                _cured_is_ended_wet(m)
-                for m in self._matcher.mentions(doc)
-                if not _vocative(doc, m) and not _dropping_not_falling(doc, m)
-            ],
-        )
-        self._note_places = [m for m in mentions if m.kind in PLACE_KINDS]
+        mentions, unresolved = self._with_places(doc, _in_context(doc, self._matcher.mentions(doc)))
+        note_places = [m for m in mentions if m.kind in PLACE_KINDS]
+        self._note_places = note_places
         facts: list[Fact] = []
         quantities = find_quantities(text)
         used_q: set[int] = set()
@@ -1177,7 +1174,7 @@ class RationaleExtractor:
             todo = self._proposal_todo(doc, spans, facts)
             yield [t[2] for t in todo]
             self._doc = doc  # other docs of the batch ran meanwhile
-            self._note_places = [m for m in mentions if m.kind in PLACE_KINDS]
+            self._note_places = note_places
             facts.extend(self._proposals(doc, todo, facts, ctx))
         if (
             facts
@@ -1464,13 +1461,13 @@ class RationaleExtractor:
             best = min(
                 places,
                 key=lambda m: (
-                    m.kind == "place" and _after_source(self._doc, m.start),
+                    _from_source(self._doc, m),
                     not _after_locative(self._doc, m.start),
                     abs(m.start - anchor),
                 ),
             )
             zones = [m for m in sent_places if m.kind in ("zone", "obstacle")]
-            if best.kind == "place" and _after_source(self._doc, best.start) and zones:
+            if _from_source(self._doc, best) and zones:
                 return zones[0]  # "poor visibility at berth 5, glare off the water": berth 5
             return best
         # A fragment like "ramp: mud" or "mud, north gate" names the place in a neighbour clause
@@ -1488,9 +1485,7 @@ class RationaleExtractor:
         # south gate, 0.2 m/s max").
         for j in range(ci - 1, -1, -1):
             prev = [m for m in clauses[j].mentions if m.kind in PLACE_KINDS]
-            known = [
-                m for m in prev if not (m.kind == "place" and _after_source(self._doc, m.start))
-            ]
+            known = [m for m in prev if not _from_source(self._doc, m)]
             if known or (prev and not any(m.kind in ("zone", "obstacle") for m in sent_places)):
                 return (known or prev)[-1]
         # A sentence naming no place in a note that names one ("Quay 3 is wet. Max 0.4 m/s."),
@@ -1670,15 +1665,13 @@ class RationaleExtractor:
                 value = avoid is None and not negated_verb
                 if prefer and avoid is None and not self._prefer_verb_ok(doc, clause, target):
                     target = None
+                sent_low = doc[clause.start].sent.text.lower()
                 if (
                     prefer
                     and avoid is None
                     and re.match(r"send|go", prefer.group(0))
-                    and re.search(
-                        r"\b(once|until|till|til|before|b4|first|after)\b",
-                        doc[clause.start].sent.text.lower(),
-                    )
-                    and not re.search(r"\bthen\b", doc[clause.start].sent.text.lower())
+                    and re.search(r"\b(once|until|till|til|before|b4|first|after)\b", sent_low)
+                    and not re.search(r"\bthen\b", sent_low)
                 ):
                     target = None  # "let bot7 go down market lane first": the way it waits for
                 if target is not None and not _KEEP_OUT.search(ptext):
@@ -2039,10 +2032,10 @@ class RationaleExtractor:
             negated = bool(
                 re.search(
                     r"\b(no longer|no more|anymore|any more|gone|cleared|nothing|nobody|"
-                    r"finished|stopped|halted|stood down|shut down|switched off|idle|"
-                    r"not (?:running|working|operating|lifting|moving))\b|^\s*no\b",
+                    r"finished|not (?:running|working|operating|lifting|moving))\b|^\s*no\b",
                     low,
                 )
+                or _STOPPED.search(low)
                 # a word of ending that can end what was proposed ("the dust has settled")
                 or any(
                     w in _CLEARING and w not in _SCOPED_CLEARING and ends(w, prop.iri)
@@ -2120,12 +2113,7 @@ class RationaleExtractor:
             place = None
             last_place: Mention | None = None
             for cs, ce, ms in clauses:
-                places = [
-                    x
-                    for x in ms
-                    if x.kind in PLACE_KINDS
-                    and not (x.kind == "place" and _after_source(doc, x.start))
-                ]
+                places = [x for x in ms if x.kind in PLACE_KINDS and not _from_source(doc, x)]
                 if cs <= start < ce:
                     place = places[0] if places else last_place
                     break
@@ -2779,10 +2767,12 @@ def _semantic_model(spec: SemanticModel | str | None) -> SemanticModel | None:
         return None
 
 
-def _after_source(doc: Any, start: int) -> bool:
-    """Whether a word of origin ("from", "off", "out of") stands right before token ``start``:
-    where something comes from, not where it is."""
-    i = start - 1
+def _from_source(doc: Any, m: Mention) -> bool:
+    """Whether ``m`` is a place the site does not know named after a word of origin ("from",
+    "off", "out of"): where something comes from, not where it is ("glare off the water")."""
+    if m.kind != "place":
+        return False
+    i = m.start - 1
     while i >= 0 and (doc[i].pos_ == "DET" or doc[i].lower_ in ("the", "a", "an")):
         i -= 1
     return i >= 0 and (
@@ -3202,12 +3192,17 @@ def _ended_inside(m: Mention) -> bool:
     return m.iri == INTERO.WetConcrete and _CURED_EVENT.search(low) is not None
 
 
-def _cured_is_ended_wet(m: Mention) -> Mention:
-    """ "The concrete has cured" tells wet concrete ended (read so by the clearing word), not
-    paved ground that "cured concrete" would name."""
-    if m.iri == INTERO.PavedGround and _CURED_EVENT.search(m.text.lower()):
-        return replace(m, iri=INTERO.WetConcrete)
-    return m
+def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
+    """The lexicon's mentions as their sentence reads them: without the crew a note speaks to
+    and a "drop" that is a delivery or a signal; "the concrete has cured" as wet concrete (ended,
+    see :func:`_ended_inside`), not the paved ground "cured concrete" would name."""
+    return [
+        replace(m, iri=INTERO.WetConcrete)
+        if m.iri == INTERO.PavedGround and _CURED_EVENT.search(m.text.lower())
+        else m
+        for m in mentions
+        if not _vocative(doc, m) and not _dropping_not_falling(doc, m)
+    ]
 
 
 def _dropping_not_falling(doc: Any, m: Mention) -> bool:

@@ -37,8 +37,11 @@ _SHORTHAND = {
     "tmrw": "tomorrow",
     "tmr": "tomorrow",
 }
+# a word, or a shorthand standing alone: symbols between spaces, words not inside a longer one
 _TOKEN = re.compile(
-    r"(?<!\S)(?:@|w/|b/c|&)(?!\S)|(?<![\w'])(?:"
+    r"(?<!\S)(?:"
+    + "|".join(re.escape(k) for k in _SHORTHAND if not k.isalpha())
+    + r")(?!\S)|(?<![\w'])(?:"
     + "|".join(k for k in _SHORTHAND if k.isalpha())
     + r")(?![\w'])|[A-Za-z]+",
     re.IGNORECASE,
