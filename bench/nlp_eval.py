@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
     .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|persona|
-        heldout]
+        dev6|dev7|heldout]
         [--errors] [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -72,6 +72,8 @@ CELL_ORDER = {
     "dev5": "x-y",
     "para": "x-y",
     "para2": "x-y",
+    "dev6": "x-y",
+    "dev7": "x-y",
 }
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
@@ -93,6 +95,11 @@ BLIND = {
     # would type it (terse, chatty, British, American, non-native, formal) by three writers who
     # saw those sentences and facts but not the extractor
     "persona": ROOT / "tests" / "data" / "rationale_persona_dev.jsonl",
+    # written blind on 2026-12-24 (evening) from the definitions alone, by three writers given
+    # a focus each (sequences and notes; hazards; ground and localisation); alternate notes
+    # split into dev6 (development) and dev7 (scored only, its errors never listed)
+    "dev6": ROOT / "tests" / "data" / "rationale_blind_dev6.jsonl",
+    "dev7": ROOT / "tests" / "data" / "rationale_blind_dev7.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -558,7 +565,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
         )
         for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
             print(place_line(name, sc))
-        if args.errors and split not in ("dev4", "heldout"):  # never dev4, held-out
+        if args.errors and split not in ("dev4", "dev7", "heldout"):  # scored only
             for gid, text, missed, extra in s_ours.errors:
                 print(f"\n{gid}: {text}")
                 for m in missed:

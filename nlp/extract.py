@@ -431,7 +431,9 @@ _OBJECT_VERBS = re.compile(
     + r")\b[^,;.]*\b(?:unload\w*|offload\w*))\b"
 )
 _FREE_WORDS = re.compile(
-    r"\b(free|empty|vacant|available|clear|cleared|unoccupied|quiet|nobody|no one|no-one)\b"
+    r"\b(free|empty|vacant|available|clear|cleared|unoccupied|quiet|nobody|no one|no-one|"
+    r"no (?:people|persons?|workers|staff|crew|one|body|bots|robots|amrs|agvs)|"
+    r"emptied|empties)\b"
 )
 _DONE_WORDS = re.compile(r"\b(done|finish\w*|complet\w*|over|ends?|ended)\b")
 _TASK_NOUN = re.compile(
@@ -1200,7 +1202,14 @@ class RationaleExtractor:
             else f
             for f in facts
         ]
-        facts = _dedupe([self._evidence(f, ctx, text) for f in _accounted(_agents(doc, facts))])
+        facts = _dedupe(
+            [
+                self._evidence(f, ctx, text)
+                for f in _awaited_absence(
+                    _incidental_vehicles(doc, _accounted(_agents(doc, facts)))
+                )
+            ]
+        )
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
 
@@ -2201,7 +2210,7 @@ class RationaleExtractor:
         elif before_cue and after_cue:
             waiting = before_cue[0]
             others = after_cue
-        zones = [m for m in mentions if m.kind in PLACE_KINDS]
+        zones = _gated_places(doc, sent, [m for m in mentions if m.kind in PLACE_KINDS], cue_char)
         gates = zones[-1].iri if zones else (ctx.zone or ctx.subject)
         applies = self._robot_iri(waiting) if waiting else ctx.robot
         objects = [m for m in mentions if m.kind == "object"]
@@ -2323,11 +2332,12 @@ class RationaleExtractor:
             (
                 _FREE_WORDS.search(after)
                 or (
-                    weak is not None and re.search(r"\b(?:be|is|are) (?:free|empty|clear)\b", stext)
+                    weak is not None
+                    and re.search(r"\b(?:be|is|are|'s) (?:\w+ly )?(?:free|empty|clear)\b", stext)
                 )
             )
             and not _TASK_NOUN.search(_without(after, zones))
-            and not others
+            and (not others or _place_required_free(doc, sent, stext, mentions))
         ):
             kind = "WorkspaceFree"
             pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
@@ -2501,7 +2511,8 @@ class RationaleExtractor:
         if word == "when":
             place_after = any(m.kind in PLACE_KINDS for m in ments_after)
             if place_after and re.search(
-                r"\b(?:is|are|'s)\s+(?:\w+\s+)?(?:free|empty|clear)\b",
+                r"\b(?:is|are|'s)\s+(?:\w+\s+)?(?:free|empty|clear)\b|\b(?:has|have|with) no "
+                r"(?:people|persons?|workers|staff|crew|one|body|bots|robots)\b",
                 rest_text + " " + sent.text.lower()[cue.end() :],
             ):
                 return True  # "go when the handover area is free"
@@ -2510,6 +2521,15 @@ class RationaleExtractor:
                 or _PATHWAY_VERBS.search(rest_text)
                 or _FREE_WORDS.search(rest_text)
             )
+        if (
+            word in ("until", "till", "untill", "til")
+            and any(m.kind in PLACE_KINDS for m in mentions)
+            and re.match(
+                r"(?:it|they)(?:'s|'re| is| are) (?:\w+ly )?(?:clear|empty|free)\b",
+                rest_text.replace(" '", "'"),
+            )
+        ):
+            return True  # "don't enter the workspace until it's clear": the place, free
         if word in ("until", "till", "untill", "til") and (
             nxt.lower_ in ("it", "they", "this", "that") or _until_time(f"until {rest_text}")
         ):
@@ -2807,6 +2827,41 @@ def _through_preposition(tok: Any, head: Any) -> bool:
     return False
 
 
+# Where the waiting robot waits, or where it goes next: not the place it waits to enter, when
+# the sentence names another ("wait at the drop zone till amr2's through the east pathway",
+# "till the lorry at the weighbridge is unloaded, then take customs lane").
+_WAIT_AT = re.compile(
+    r"\b(?:wait\w*|hold\w*|stop\w*|stay\w*|park\w*|sit tight|queue\w*)(?: \w+){0,2}? "
+    r"(?:at|by|in|on|near)(?: the)? $"
+)
+_NEXT_STEP = re.compile(r"(?:,|\band|\.)?\s*\bthen\b|\bafter that\b|\bafterwards\b")
+
+
+def _place_required_free(doc: Any, sent: Any, stext: str, mentions: list[Mention]) -> bool:
+    """Whether a place is what must be free first ("the workspace has to be completely empty
+    before the arm swings round"), not a robot ("amr1 has to be clear of the skip ...")."""
+    req = _REQUIRED_FIRST.search(stext)
+    if req is None or not _FREE_WORDS.search(req.group(0)):
+        return False
+    before = [m for m in mentions if doc[m.start].idx < sent.start_char + req.start()]
+    return bool(before) and before[-1].kind in PLACE_KINDS
+
+
+def _gated_places(doc: Any, sent: Any, places: list[Mention], cue_char: int) -> list[Mention]:
+    """The places a sequence fact may gate: those named, less where the robot waits and what it
+    does next after the awaited event, unless nothing else is named."""
+    tail = _NEXT_STEP.search(sent.text.lower(), max(0, cue_char - sent.start_char))
+    tail_char = sent.start_char + tail.start() if tail is not None else None
+    kept = []
+    for m in places:
+        at = doc[m.start].idx
+        head = sent.text[: at - sent.start_char].lower()
+        if _WAIT_AT.search(head[-40:]) or (tail_char is not None and at >= tail_char):
+            continue
+        kept.append(m)
+    return kept or places
+
+
 def _without(text: str, places: Sequence[Mention]) -> str:
     """``text`` without the words of ``places`` ("the handover area is free" names no task)."""
     for m in places:
@@ -3027,6 +3082,78 @@ def _accounted(facts: list[Fact]) -> list[Fact]:
     ]
 
 
+# Nouns a vehicle word may modify and still mean vehicles moving ("forklift traffic", "dumper
+# route"); other heads make it a thing of its own ("the lorry park", "the truck driver").
+_TRAFFIC_HEADS = frozenset(
+    {
+        *("traffic", "movement", "movements", "route", "routes", "lane", "lanes", "road", "run"),
+        *("runs", "activity", "operations", "convoy", "queue", "crossing", "deliveries"),
+    }
+)
+# Vehicles moving, said in the past: traffic reported, not a single past event.
+_MOTION_LEMMAS = frozenset(
+    {
+        *("come", "drive", "fly", "reverse", "race", "speed", "zoom", "go", "pass", "cut"),
+        *("back", "pull", "swing", "turn", "move", "charge", "tear", "barrel", "shoot"),
+    }
+)
+
+
+def _incidental_vehicles(doc: Any, facts: list[Fact]) -> list[Fact]:
+    """Without the vehicle traffic of a vehicle named only in passing: a part of another noun
+    ("the lorry park"), the agent of a passive ("cleared by the telehandler") or a single vehicle
+    in a past event ("rebar fell off the truck", "close one with a forklift")."""
+    out: list[Fact] = []
+    for f in facts:
+        if f.object == INTERO.VehicleTraffic and f.polarity:
+            tok = _evidence_token(doc, f)
+            if tok is not None and _in_passing(tok):
+                continue
+        out.append(f)
+    return out
+
+
+def _evidence_token(doc: Any, f: Fact) -> Any:
+    """The token of the fact's evidence word (its last word) inside the fact's span."""
+    words = re.findall(r"\w+", (f.evidence or "").lower())
+    if not words:
+        return None
+    return next((t for t in doc if f.span[0] <= t.idx < f.span[1] and t.lower_ == words[-1]), None)
+
+
+def _in_passing(tok: Any) -> bool:
+    if tok.dep_ == "compound" and tok.head.pos_ in ("NOUN", "PROPN"):
+        return tok.head.lemma_.lower() not in _TRAFFIC_HEADS
+    if tok.dep_ == "pobj" and tok.head.dep_ == "agent":
+        return True
+    if tok.tag_ != "NN":
+        return False  # "trucks went through all morning": traffic
+    verb = tok.head
+    while verb.pos_ not in ("VERB", "AUX") and verb.head.i != verb.i:
+        verb = verb.head
+    if verb.tag_ != "VBD" or verb.lemma_.lower() in _MOTION_LEMMAS:
+        return False
+    return not any(c.lower_ in ("still", "now") for c in verb.children)
+
+
+def _awaited_absence(facts: list[Fact]) -> list[Fact]:
+    """Without the people or traffic said to be gone in a sentence that waits for a place to be
+    free ("hold until nobody's left in the drop off area"): their absence is what is awaited,
+    not a report that the place has none now."""
+    free = [
+        f.span
+        for f in facts
+        if f.precondition is not None and f.precondition.kind == "WorkspaceFree"
+    ]
+    return [
+        f
+        for f in facts
+        if f.polarity
+        or f.object not in (INTERO.WorkersPresent, INTERO.VehicleTraffic)
+        or not any(lo <= f.span[0] < hi for lo, hi in free)
+    ]
+
+
 def _bounded_rule(facts: list[Fact], sequence: list[Fact], sent: Any) -> list[Fact]:
     """The sequence facts left when the sentence states a standing rule until some work is done
     ("stay out of customs lane till the inspection is done", "avoid pier road til the
@@ -3088,7 +3215,7 @@ def _explained_by_sequence(
             lo + c.end()
             for f in sequence
             if f.precondition is not None
-            for c in [re.search(r"\b(until|till|til|untill|once|before|b4)\b", stext)]
+            for c in [re.search(r"\b(until|till|til|untill|once|before|b4|when)\b", stext)]
             if c is not None
         ),
         default=hi,
@@ -3201,8 +3328,25 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
         if m.iri == INTERO.PavedGround and _CURED_EVENT.search(m.text.lower())
         else m
         for m in mentions
-        if not _vocative(doc, m) and not _dropping_not_falling(doc, m)
+        if not _vocative(doc, m)
+        and not _dropping_not_falling(doc, m)
+        and not _across_place(m, mentions)
     ]
+
+
+def _across_place(m: Mention, mentions: list[Mention]) -> bool:
+    """Whether a condition's words reach into a place's name without holding it: "snow cleared
+    off the drop zone" names the drop zone, not anything "off the drop"."""
+    if m.kind not in ("terrain", "hazard"):
+        return False
+    return any(
+        p.kind in ("zone", "obstacle")
+        and m.start < p.end
+        and p.start < m.end
+        and not (m.start <= p.start and p.end <= m.end)
+        and not (p.start <= m.start and m.end <= p.end)
+        for p in mentions
+    )
 
 
 def _dropping_not_falling(doc: Any, m: Mention) -> bool:
@@ -3353,13 +3497,13 @@ def _between_bound(doc: Any, place: Mention) -> bool:
     misses it, by the words right before the place but for articles.
     """
     tok = doc[place.start : place.end].root
-    while tok.dep_ == "conj" and tok.head is not tok:
+    while tok.dep_ == "conj" and tok.head.i != tok.i:
         tok = tok.head
     if tok.dep_ == "pobj":
         prep = tok.head
         if prep.lower_ == "between" or prep.lower_ in _BEYOND:
             return True
-        if prep.lower_ == "of" and prep.head is not prep and prep.head.lower_ in _DIRECTIONS:
+        if prep.lower_ == "of" and prep.head.i != prep.i and prep.head.lower_ in _DIRECTIONS:
             return True
     i = place.start - 1
     sent_start = doc[place.start].sent.start
