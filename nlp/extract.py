@@ -430,6 +430,14 @@ _OBJECT_VERBS = re.compile(
     + _MATERIAL
     + r")\b[^,;.]*\b(?:unload\w*|offload\w*))\b"
 )
+# A thing arriving, whatever it is: "till the tubes turn up", "until it's here", "the pallet
+# comes down to the yard".
+_ARRIVAL = re.compile(
+    r"\b(arriv\w*|turn(?:s|ed|ing)? up|show(?:s|ed|ing)? up|(?:comes?|coming|came) (?:in|down|over|"
+    r"across|through the gate)|(?:is|are|it'?s|they'?re|be|been) (?:here|there|in place|on site)|"
+    r"(?:gets?|got|getting) (?:here|there|delivered)|(?:been |is |are |be |being )delivered|"
+    r"lands?|landed|due in)\b"
+)
 _FREE_WORDS = re.compile(
     r"\b(free|empty|vacant|available|clear|cleared|unoccupied|quiet|nobody|no one|no-one|"
     r"no (?:people|persons?|workers|staff|crew|one|body|bots|robots|amrs|agvs)|"
@@ -1296,10 +1304,10 @@ class RationaleExtractor:
                 root.like_num or all(t.like_num or t.is_punct for t in doc[start:end])
             ):
                 continue
-            if root.lower_ == "one" and not any(
-                m.kind in PLACE_KINDS and m.end <= start for m in out
+            if root.lower_ == "one" and (
+                start == root.i or not any(m.kind in PLACE_KINDS and m.end <= start for m in out)
             ):
-                continue
+                continue  # "send this one down": which one is not said, no place
             words = doc[start:end].text
             if root.lower_ == "one" and start < root.i:
                 # "the south track, the north one is closed": the north track ("the preferred
@@ -2198,6 +2206,12 @@ class RationaleExtractor:
         cue_char = sent.start_char + cue.start()
         # what the cue governs: up to the next clause break
         after = re.split(r"[,;:]| but | so | then ", stext[cue.start() :] + " ", maxsplit=1)[0]
+        if after.strip() == cue.group(0).strip():
+            # "hold on, waiting for the tubes to turn up": the cue alone, what it awaits next
+            rest = stext[cue.end() :].lstrip(" ,;:-")
+            after = (
+                cue.group(0) + " " + re.split(r"[,;:]| but | so | then ", rest + " ", maxsplit=1)[0]
+            )
         robots = [m for m in mentions if m.kind == "robot"]
         own = (ctx.robot_id or "").lower()
         others = [r for r in robots if (r.robot_id or r.text).lower() != own]
@@ -2241,6 +2255,38 @@ class RationaleExtractor:
                 gates=gates,
                 applies_to=applies,
                 cleared_by=self._robot_iri(others[0]) if others else None,
+                cue=cue.group(0),
+            )
+        elif (
+            not others
+            and _DONE_WORDS.search(after)
+            and not _OBJECT_VERBS.search(after)
+            and not _ARRIVAL.search(after)
+            and not _FREE_WORDS.search(after)
+        ):
+            # "hold until the lift's finished": the work awaited, whatever it moves
+            tn = _TASK_NOUN.search(after) or _TASK_NOUN.search(stext)
+            kind = "TaskCompleted"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_task=tasks[0].iri if tasks else None,
+                task_label=tasks[0].text if tasks else (tn.group(0) if tn else None),
+                cue=cue.group(0),
+            )
+        elif not others and (arrival := _ARRIVAL.search(after)) is not None:
+            # "waiting for the scaffold tubes to turn up", "load of sand due in, wait till it's
+            # here": a thing coming, named or not
+            thing = objects[0].text if objects else _thing_before(sent, cue_char, arrival, after)
+            kind = "ObjectAvailableAt"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_object=objects[0].iri if objects else None,
+                object_label=thing,
+                at_zone=gates,
                 cue=cue.group(0),
             )
         elif (
@@ -2357,7 +2403,11 @@ class RationaleExtractor:
             label = (
                 tasks[0].text if tasks else (tn.group(0) if tn else _after_cue_phrase(stext, cue))
             )
-            if not (tasks or tn or others) and _PERSON_AWAITED.match(stext[cue.end() :]):
+            if (
+                not (tasks or tn or others)
+                and _PERSON_AWAITED.match(stext[cue.end() :])
+                and not _DONE_WORDS.search(after)
+            ):
                 return []  # "waiting on a mechanic": a person to come, no task of the site's
             pre = Precondition(
                 kind,
@@ -2521,6 +2571,10 @@ class RationaleExtractor:
                 or _PATHWAY_VERBS.search(rest_text)
                 or _FREE_WORDS.search(rest_text)
             )
+        if word in ("until", "till", "untill", "til", "once", "when") and _ARRIVAL.search(
+            re.split(r"[,;:]| but | so | then ", sent.text.lower()[cue.end() :], maxsplit=1)[0]
+        ):
+            return True  # "till the pallet of blocks comes down to the yard": an arrival
         if (
             word in ("until", "till", "untill", "til")
             and any(m.kind in PLACE_KINDS for m in mentions)
@@ -2847,6 +2901,22 @@ def _place_required_free(doc: Any, sent: Any, stext: str, mentions: list[Mention
     return bool(before) and before[-1].kind in PLACE_KINDS
 
 
+def _thing_before(sent: Any, cue_char: int, arrival: re.Match[str], after: str) -> str | None:
+    """The noun said to arrive: the last noun chunk before the arrival words, after the cue if
+    there is one there ("waiting for the scaffold tubes to turn up"), else in the sentence."""
+    at = cue_char + arrival.start() - (len(after) - len(after.lstrip()))
+    chunks = [
+        c
+        for c in sent.noun_chunks
+        if c.end_char <= at and c.root.pos_ in ("NOUN", "PROPN") and c.root.lemma_ != "robot"
+    ]
+    after_cue = [c for c in chunks if c.start_char >= cue_char]
+    pick = (after_cue or chunks or [None])[-1]
+    if pick is None:
+        return None
+    return re.sub(r"^(?:the|a|an)\s+", "", pick.text, flags=re.IGNORECASE)
+
+
 def _gated_places(doc: Any, sent: Any, places: list[Mention], cue_char: int) -> list[Mention]:
     """The places a sequence fact may gate: those named, less where the robot waits and what it
     does next after the awaited event, unless nothing else is named."""
@@ -3035,6 +3105,8 @@ def _leaving_traffic(doc: Any, mentions: list[Mention], after_char: int) -> bool
         and m.iri in (INTERO.WorkersPresent, INTERO.VehicleTraffic)
         and doc[m.start].idx >= after_char
         for m in mentions
+    ) or bool(
+        re.search(r"\b(?:everyone|everybody|every1|all of them)\b", doc.text[after_char:].lower())
     )
 
 
