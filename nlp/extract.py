@@ -42,8 +42,10 @@ from nlp.quantities import Quantity, find_quantities
 from nlp.records import MAX_TEXT_CHARS, RationaleRecord
 from nlp.semantic import (
     DEFAULT_EMBEDDING_MODEL,
+    DEFAULT_NOTE_PROBABILITY,
     DEFAULT_PROPOSAL_THRESHOLD,
     ConditionProposer,
+    NoteClassifier,
     SemanticModel,
     load_semantic_model,
 )
@@ -267,7 +269,9 @@ _KEEP_OUT = re.compile(
 _REOPEN = re.compile(r"\b(re-?opened|open again|back open|open now|is open|reopen\w*)\b")
 _SEQ_STRONG = re.compile(
     r"\b(wait(?:ing|ed|s)? (?:for|till|until|on|til)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
-    r"in sync with|hold(?:ing)? (?:for|until|till|on)|let (?:\w+ ){1,3}(?:go|pass) first|"
+    r"in sync with|hold(?:ing)? (?:for|until|till|on)|"
+    r"hang(?:ing)? (?:on |about |fire |back )?(?:for|until|till|til)|"
+    r"let (?:\w+ ){1,3}(?:go|pass) first|"
     r"let (?:\w+ ){1,3}(?:through|by|past)(?: first)?|"
     r"give (?:\w+ ){1,2}(?:a minute|a min|a sec|a second|a moment|time) to|"
     r"go(?:es)? first|only (?:after|once|when)|not before|first\b.+\bthen|"
@@ -375,10 +379,16 @@ _ANYONE_ELSE = re.compile(
     r"(?:in|on|at|inside)|"
     r"(?:clear|free|empty) of (?:other |any )?(?:bots|robots|amrs|agvs))\b"
 )
+# People a note may wait for or speak of: no place, and no task by themselves.
+_PERSON_NOUNS = (
+    *("mechanic", "fitter", "electrician", "engineer", "foreman", "supervisor", "banksman"),
+    *("driver", "manager", "inspector", "surveyor", "sparky", "sparkie", "plumber", "welder"),
+    *("crew", "gang", "team", "guy", "bloke", "man", "lad", "lads", "boss"),
+)
 _PERSON_AWAITED = re.compile(
-    r"\s*(?:for|on|till|until)?\s*(?:the |a |an )?(?:\w+ )?(?:mechanic|fitter|electrician|"
-    r"engineer|foreman|supervisor|banksman|driver|manager|inspector|surveyor|sparky|sparkie|"
-    r"plumber|welder|crew|gang|team|guy|bloke|man|lads?|boss|someone|somebody)s?\b"
+    r"\s*(?:for|on|till|until)?\s*(?:the |a |an )?(?:\w+ )?(?:"
+    + "|".join(_PERSON_NOUNS)
+    + r"|someone|somebody)s?\b"
 )
 _TASK_VERBS = frozenset(
     {
@@ -449,7 +459,7 @@ _TASK_NOUN = re.compile(
     r"offloaded|delivers|delivered|pours|poured|"
     r"loading|unloading|offloading|delivery|deliveries|pour(?:ing)?|"
     r"lift(?:ing|s)?|inspection|install\w*|pick-?up|picking|placing|placement|drop-?off|"
-    r"transfer|cleaning|welding|survey\w*|shift change|break)\b"
+    r"transfer|cleaning|welding|survey(?:s|ing|ed)?|shift change|break)\b"
 )
 _GENERIC_OBJECT = re.compile(
     r"\b(materials?|loads?|deliver(?:y|ies)|formwork|cement|rebar bundles?|containers?|stock|"
@@ -714,7 +724,7 @@ _GENERIC_PLACE = frozenset(
 # "at the moment", "in use", "in general".
 _STATE_NOUNS = frozenset(
     {"progress", "moment", "use", "service", "operation", "general", "case", "future", "advance"}
-    | {"motion", "action", "charge"}
+    | {"motion", "action", "charge", "circles", "circle", "vain"}
 )
 _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
 # Nouns that, with "this" or "its current", say where the robot is ("at this location").
@@ -1006,6 +1016,7 @@ class RationaleExtractor:
         keep_other: bool = True,
         semantic: SemanticModel | str | None = "default",
         proposal_threshold: float = DEFAULT_PROPOSAL_THRESHOLD,
+        note_probability: float = DEFAULT_NOTE_PROBABILITY,
         scope: str | None = None,
     ) -> None:
         self.nlp = nlp
@@ -1016,6 +1027,11 @@ class RationaleExtractor:
         self._resolver = PlaceResolver(lexicon, semantic=self.semantic)
         self._proposer = (
             ConditionProposer(self.semantic, lexicon, threshold=proposal_threshold)
+            if self.semantic is not None
+            else None
+        )
+        self._notes = (
+            NoteClassifier(self.semantic, min_probability=note_probability)
             if self.semantic is not None
             else None
         )
@@ -1180,9 +1196,16 @@ class RationaleExtractor:
         facts = _fine_now(doc, spans, facts)
         facts.extend(self._speed_words(doc, ctx, spans, quantities, facts))
         facts.extend(self._cue_conditions(doc, spans, facts, ctx))
+        # a note no rule read, without a word of the notes' rules: the learned layer decides
+        ask_note = bool(
+            self._notes is not None
+            and self.keep_other
+            and not facts
+            and not _NOTE_CUES.search(text)
+        )
         if self._proposer is not None:
             todo = self._proposal_todo(doc, spans, facts)
-            yield [t[2] for t in todo]
+            yield [t[2] for t in todo] + ([text.lower()] if ask_note else [])
             self._doc = doc  # other docs of the batch ran meanwhile
             self._note_places = note_places
             facts.extend(self._proposals(doc, todo, facts, ctx))
@@ -1194,7 +1217,8 @@ class RationaleExtractor:
         ):
             facts = []  # what is planned, not what is: a note, below
         if not facts and self.keep_other:
-            facts.extend(self._other_facts(doc, mentions, ctx))
+            learned = self._notes.keeps(text) if ask_note and self._notes is not None else None
+            facts.extend(self._other_facts(doc, mentions, ctx, learned=learned))
         elif self.keep_other:
             facts = self._faults_beside(doc, spans, facts, ctx)
         facts = [
@@ -1292,6 +1316,8 @@ class RationaleExtractor:
                 continue  # "in progress", "at the moment", "in use": a state or a time
             if root.lemma_.lower() in _ROBOT_NOUNS:
                 continue  # "too narrow for two robots", "clear of other bots": robots, no place
+            if root.lemma_.lower() in _PERSON_NOUNS and start == root.i:
+                continue  # "waiting on the surveyor": a person, no place
             if root.lower_ in _HERE_NOUNS and any(
                 t.lower_ in ("this", "its", "current", "present") for t in chunk
             ):
@@ -1950,7 +1976,11 @@ class RationaleExtractor:
             over = None if negated or INTERO.CraneOperation in said else _LIFTED_OVER.search(ctext)
             told = under or over
             if told is not None:
-                out.append(("hazard", INTERO.OverheadLoad, True, told.group(0)))
+                # "nothing hanging over the handover area now": no load overhead any more
+                none_over = re.search(
+                    r"\b(?:nothing|none|no (?:loads?|lifts?))\s+(?:\w+\s+)?$", ctext[: told.start()]
+                )
+                out.append(("hazard", INTERO.OverheadLoad, none_over is None, told.group(0)))
         if not negated:
             for m in mentions:
                 entry = self.lexicon.get(m.iri) if m.iri else None
@@ -2559,7 +2589,9 @@ class RationaleExtractor:
         if word == "then":
             return bool(re.search(r"\bfirst\b", sent.text.lower()[: cue.start()]))
         if word == "when":
-            place_after = any(m.kind in PLACE_KINDS for m in ments_after)
+            place_after = any(m.kind in PLACE_KINDS for m in ments_after) or (
+                nxt.lower_ in ("it", "there") and any(m.kind in PLACE_KINDS for m in mentions)
+            )
             if place_after and re.search(
                 r"\b(?:is|are|'s)\s+(?:\w+\s+)?(?:free|empty|clear)\b|\b(?:has|have|with) no "
                 r"(?:people|persons?|workers|staff|crew|one|body|bots|robots)\b",
@@ -2754,11 +2786,14 @@ class RationaleExtractor:
         )
 
     # other
-    def _other_facts(self, doc: Any, mentions: list[Mention], ctx: Context) -> list[Fact]:
+    def _other_facts(
+        self, doc: Any, mentions: list[Mention], ctx: Context, *, learned: float | None = None
+    ) -> list[Fact]:
         """A note with nothing to compile ("the skip is swapped on thursday", "ship due at 14:00")
         is kept as an ``other`` fact about the place it names, else the record's place; text
-        without such a cue (a greeting, "see email") gives nothing."""
-        if not _NOTE_CUES.search(doc.text):
+        without such a cue (a greeting, "see email") gives nothing, unless the learned layer
+        reads it as a note (``learned``: its probability), kept with a lower confidence."""
+        if not _NOTE_CUES.search(doc.text) and learned is None:
             return []
         places = [m for m in mentions if m.kind in PLACE_KINDS and m.iri]
         place = places[0] if places else None
@@ -2766,7 +2801,10 @@ class RationaleExtractor:
         clauses = extract_clauses(doc)
         c = clauses[0] if clauses else None
         evidence = f"{c.subject} | {c.relation} | {c.object}" if c else doc.text
-        return [_note((subject, zlabel, from_text), (0, len(doc.text)), evidence)]
+        note = _note((subject, zlabel, from_text), (0, len(doc.text)), evidence)
+        if learned is not None and not _NOTE_CUES.search(doc.text):
+            note = replace(note, confidence=round(0.3 * learned, 3))
+        return [note]
 
     def _faults_beside(
         self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
@@ -3163,7 +3201,7 @@ _TRAFFIC_HEADS = frozenset(
     }
 )
 # Vehicles moving, said in the past: traffic reported, not a single past event.
-_MOTION_LEMMAS = frozenset(
+_VEHICLE_MOTION = frozenset(
     {
         *("come", "drive", "fly", "reverse", "race", "speed", "zoom", "go", "pass", "cut"),
         *("back", "pull", "swing", "turn", "move", "charge", "tear", "barrel", "shoot"),
@@ -3203,7 +3241,7 @@ def _in_passing(tok: Any) -> bool:
     verb = tok.head
     while verb.pos_ not in ("VERB", "AUX") and verb.head.i != verb.i:
         verb = verb.head
-    if verb.tag_ != "VBD" or verb.lemma_.lower() in _MOTION_LEMMAS:
+    if verb.tag_ != "VBD" or verb.lemma_.lower() in _VEHICLE_MOTION:
         return False
     return not any(c.lower_ in ("still", "now") for c in verb.children)
 

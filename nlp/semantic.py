@@ -17,8 +17,10 @@ from __future__ import annotations
 __all__ = [
     "DEFAULT_EMBEDDING_MODEL",
     "DEFAULT_MIN_PROBABILITY",
+    "DEFAULT_NOTE_PROBABILITY",
     "DEFAULT_PROPOSAL_THRESHOLD",
     "ConditionProposer",
+    "NoteClassifier",
     "Proposal",
     "SemanticModel",
     "load_semantic_model",
@@ -49,6 +51,8 @@ DEFAULT_PROPOSAL_THRESHOLD = 0.62
 """Least cosine similarity of a clause to the nearest prototype of the type proposed for it."""
 DEFAULT_MIN_PROBABILITY = 0.50
 """Least probability the classifier gives the type proposed for a clause."""
+DEFAULT_NOTE_PROBABILITY = 0.90
+"""Least probability :class:`NoteClassifier` gives a note for it to be kept as an ``other`` fact."""
 
 Vectors = npt.NDArray[np.float32]
 
@@ -259,6 +263,67 @@ class ConditionProposer:
                 Proposal(self._kind[iri], iri, float(prob[k]), float(sim[j]), self._protos[j][2])
             )
         return out
+
+
+@cache
+def note_examples() -> tuple[tuple[str, str, str], ...]:
+    """``(kind, "", text)`` from ``nlp/data/note_examples.json``: notes written from the
+    definitions of the ``other`` category (schedules, permits, faults, deliveries planned,
+    instructions) and of a note with nothing to store, not taken from any evaluation set."""
+    path = Path(__file__).parent / "data" / "note_examples.json"
+    if not path.exists():
+        return ()
+    rows = json.loads(path.read_text(encoding="utf-8"))
+    return tuple((r["kind"], "", r["text"].lower()) for r in rows)
+
+
+_NOTE = "other"
+_CONDITION = "condition"
+
+
+class NoteClassifier:
+    """Whether a note in which no rule found a fact is still worth keeping, as an ``other``
+    fact: a logistic regression over sentence embeddings of notes of that kind, notes with
+    nothing to store and (as a third class) notes stating a terrain or hazard condition. A note
+    is kept when "other" is the most probable class, with at least ``min_probability``."""
+
+    def __init__(
+        self,
+        model: SemanticModel,
+        *,
+        min_probability: float = DEFAULT_NOTE_PROBABILITY,
+        examples: Sequence[tuple[str, str, str]] | None = None,
+    ) -> None:
+        self.model = model
+        self.min_probability = min_probability
+        rows = list(note_examples() if examples is None else examples)
+        rows += [(_NONE, "", t) for k, _, t in labelled_examples() if k == _NONE]
+        rows += [(_CONDITION, "", t) for k, _, t in labelled_examples() if k != _NONE]
+        self._protos = tuple(dict.fromkeys(rows))
+        labels = [k for k, _, _ in self._protos]
+        self._fitted: tuple[list[str], Vectors, Vectors] | None = None
+        if _NOTE in labels and len(set(labels)) >= 2:
+            vectors = model.encode([t for *_, t in self._protos])
+            self._fitted = _fitted(model.name, self._protos, vectors, labels)
+
+    def probabilities(self, texts: Sequence[str]) -> list[float]:
+        """The probability of "other" for each text, 0 where another class is more probable."""
+        if self._fitted is None or not texts:
+            return [0.0] * len(texts)
+        classes, coef, intercept = self._fitted
+        vecs = self.model.encode([t.lower() for t in texts])
+        (logits,) = _single_thread_products(vecs, coef)
+        logits += intercept
+        logits -= logits.max(axis=1, keepdims=True)
+        probs = np.exp(logits)
+        probs /= probs.sum(axis=1, keepdims=True)
+        k = classes.index(_NOTE)
+        return [float(p[k]) if int(np.argmax(p)) == k else 0.0 for p in probs]
+
+    def keeps(self, text: str) -> float | None:
+        """The probability of "other" for ``text`` when it is kept as a note, else ``None``."""
+        (p,) = self.probabilities([text])
+        return p if p >= self.min_probability else None
 
 
 def _single_thread_products(vecs: Vectors, *matrices: Vectors) -> list[Vectors]:

@@ -161,6 +161,7 @@ def _ingestor(ctx: CliContext) -> Ingestor:
         stanza_dir=s.stanza_dir,
         embedding_model=s.embedding_model,
         embedding_threshold=s.embedding_threshold,
+        note_probability=s.note_probability,
     )
 
 

@@ -24,7 +24,7 @@ from nlp.language import load_language
 from nlp.lexicon import Lexicon, load_lexicon
 from nlp.pending import DEFAULT_SOURCE, PendingResult, ingest_pending
 from nlp.records import RationaleRecord
-from nlp.semantic import DEFAULT_PROPOSAL_THRESHOLD
+from nlp.semantic import DEFAULT_NOTE_PROBABILITY, DEFAULT_PROPOSAL_THRESHOLD
 from nlp.storage import (
     RecordToStore,
     StoredRecord,
@@ -59,7 +59,7 @@ class Ingestor:
     ----------
     store
         Opens the store on first use.
-    spacy_models, backend, stanza_dir, embedding_model, embedding_threshold
+    spacy_models, backend, stanza_dir, embedding_model, embedding_threshold, note_probability
         The NLP settings (:class:`service.settings.Settings`).
     """
 
@@ -72,9 +72,11 @@ class Ingestor:
         stanza_dir: Path | None = None,
         embedding_model: str | None = "default",
         embedding_threshold: float = DEFAULT_PROPOSAL_THRESHOLD,
+        note_probability: float = DEFAULT_NOTE_PROBABILITY,
     ) -> None:
         self._store = store
         self._embedding = (embedding_model, embedding_threshold)
+        self._note_probability = note_probability
         self._models = tuple(spacy_models)
         self._backend = backend
         self._stanza_dir = stanza_dir
@@ -123,6 +125,7 @@ class Ingestor:
                 lexicon,
                 semantic=self._embedding[0],
                 proposal_threshold=self._embedding[1],
+                note_probability=self._note_probability,
             )
             self._lexicons[site] = (token, lexicon, ex)
         return ex

@@ -15,9 +15,11 @@ from nlp.errors import ModelUnavailableError
 from nlp.lexicon import Lexicon, load_lexicon
 from nlp.semantic import (
     ConditionProposer,
+    NoteClassifier,
     SemanticModel,
     labelled_examples,
     load_semantic_model,
+    note_examples,
 )
 from ontology.namespaces import INTERO
 
@@ -57,8 +59,8 @@ def test_no_example_is_a_sentence_of_an_evaluation_set() -> None:
         for line in path.read_text(encoding="utf-8").splitlines()
         if line.strip()
     }
-    examples = {_norm(text) for _, _, text in labelled_examples()}
-    assert len(examples) >= 300
+    examples = {_norm(text) for _, _, text in (*labelled_examples(), *note_examples())}
+    assert len(examples) >= 600
     clash = examples & scored
     assert not clash, f"{len(clash)} labelled examples are evaluation sentences"
 
@@ -124,3 +126,53 @@ def test_own_examples_teach_a_type(lexicon: Lexicon) -> None:
 
 def test_no_clauses_no_proposals(proposer: ConditionProposer) -> None:
     assert proposer.propose([]) == []
+
+
+# --- notes no rule reads ------------------------------------------------------------------------
+
+
+def test_note_examples_have_both_kinds() -> None:
+    kinds = [kind for kind, _, _ in note_examples()]
+    assert kinds.count("other") >= 150
+    assert kinds.count("none") >= 100
+
+
+@pytest.fixture(scope="module")
+def notes() -> NoteClassifier:
+    return NoteClassifier(_model())
+
+
+_NOTES = (
+    "the compressor on bot3 keeps cutting out, vendor informed",
+    "client walkround with the directors, keep the yard presentable",
+    "hoarding panel blown over by the gate, told the site manager",
+)
+_CHATTER = ("cheers, all sorted", "oops pressed it by accident", "ta, carrying on")
+
+
+def test_notes_worth_keeping_rank_above_chatter(notes: NoteClassifier) -> None:
+    kept, chatter = notes.probabilities(_NOTES), notes.probabilities(_CHATTER)
+    assert min(kept) > 0.5 > max(chatter), (kept, chatter)
+    assert all(notes.keeps(text) is None for text in _CHATTER)
+    assert notes.keeps(_NOTES[2]) is not None
+
+
+def test_a_condition_is_no_note(notes: NoteClassifier) -> None:
+    # the third class: what the proposer's types describe is not an ``other`` note
+    assert notes.keeps("thick mud everywhere, wheels spinning") is None
+
+
+def test_a_note_kept_by_the_model_is_less_sure_than_one_the_rules_read(lexicon: Lexicon) -> None:
+    from nlp.extract import RationaleExtractor
+    from nlp.language import DEFAULT_SPACY_MODELS, load_language
+
+    ex = RationaleExtractor(load_language(DEFAULT_SPACY_MODELS), lexicon, semantic=_model())
+    learned = ex.extract(_NOTES[2]).facts
+    ruled = ex.extract("the compressor on bot3 is getting serviced tomorrow").facts
+    assert [f.category for f in learned] == ["other"]
+    assert [f.category for f in ruled] == ["other"]
+    assert learned[0].confidence < ruled[0].confidence
+    rules_only = RationaleExtractor(load_language(DEFAULT_SPACY_MODELS), lexicon, semantic=None)
+    assert (
+        rules_only.extract("the compressor on bot3 keeps cutting out, vendor informed").facts == ()
+    )

@@ -57,6 +57,7 @@ def _ingestor(store: Store) -> Ingestor:
         backend=s.nlp_backend,
         embedding_model=s.embedding_model,
         embedding_threshold=s.embedding_threshold,
+        note_probability=s.note_probability,
     )
 
 

@@ -1,0 +1,178 @@
+"""Mechanisms of issue 16's sixth pass, in sentences written for these tests (none is from a gold,
+blind or paraphrase set), with near misses: which place a wait gates, what kind of thing is
+awaited, absence that is awaited rather than reported, vehicles named only in passing, and a
+condition's words that reach into a place's name.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from nlp.places import PlaceResolver
+from ontology.namespaces import INTERO
+from tests.nlp.sites import site_facts, site_lexicon
+
+
+def _waits(text: str, site: str = "riverside") -> set[tuple[str, str | None]]:
+    """``(kind, label of the gated place)`` of every wait the text states."""
+    lexicon = site_lexicon(site)
+    out = set()
+    for f in site_facts(text, site):
+        if f.precondition is None:
+            continue
+        entry = lexicon.get(f.precondition.gates or "")
+        out.add((f.precondition.kind, entry.label if entry is not None else None))
+    return out
+
+
+def _zone(label: str, site: str = "riverside") -> str:
+    iri = PlaceResolver(site_lexicon(site)).resolve(label).iri
+    assert iri is not None
+    return iri
+
+
+# --- the place a wait gates ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "kind", "place"),
+    [
+        # where the robot waits is not what it waits to enter
+        (
+            "park at the workspace until amr2 is through the west pathway",
+            "PathwayClearedBy",
+            "west pathway",
+        ),
+        # what it does next is not where the awaited work is
+        (
+            "wait till the dumper at the laydown yard has finished tipping, then go to the ramp",
+            "TaskCompleted",
+            "laydown yard",
+        ),
+    ],
+)
+def test_a_wait_gates_the_place_of_what_it_awaits(text: str, kind: str, place: str) -> None:
+    assert (kind, place) in _waits(text), _waits(text)
+
+
+def test_where_the_robot_waits_is_the_place_when_nothing_else_is_named() -> None:
+    assert _waits("hold at the north gate till the pour is finished") == {
+        ("TaskCompleted", "north gate")
+    }
+
+
+# --- what is awaited ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "kind"),
+    [
+        ("keep it back until the west pathway is clear", "WorkspaceFree"),
+        ("go into the laydown yard when it has no people in it", "WorkspaceFree"),
+        ("the laydown yard must be totally empty before the arm starts", "WorkspaceFree"),
+        ("don't go past the skip until everybody is out of the way", "WorkspaceFree"),
+        ("hold off until the concrete gang are finished", "TaskCompleted"),
+        ("stay put until the hoist lift is finished", "TaskCompleted"),
+        ("hang on for the timber joists to turn up at the laydown yard", "ObjectAvailableAt"),
+        (
+            "stop at the ramp till the crate of fixings comes down to the workspace",
+            "ObjectAvailableAt",
+        ),
+    ],
+)
+def test_what_a_wait_awaits(text: str, kind: str) -> None:
+    assert kind in {k for k, _ in _waits(text)}, _waits(text)
+
+
+def test_a_robot_that_must_be_clear_is_not_a_free_place() -> None:
+    # the robot is what must go, not the place that must be empty of anyone
+    kinds = {k for k, _ in _waits("amr2 has to be clear of the west pathway before the run starts")}
+    assert "PathwayClearedBy" in kinds or "WorkspaceFree" in kinds
+    assert "TaskCompleted" not in kinds
+
+
+def test_a_person_awaited_without_work_gives_no_wait() -> None:
+    assert _waits("waiting on the surveyor") == set()
+
+
+def test_which_one_unsaid_is_no_place() -> None:
+    waits = _waits("wait till amr2 has cleared the west pathway before you send that one up")
+    assert waits == {("PathwayClearedBy", "west pathway")}
+
+
+# --- absence awaited, not reported --------------------------------------------------------------
+
+
+def test_people_gone_as_the_awaited_state_is_no_hazard() -> None:
+    facts = site_facts("wait at the ramp until nobody is left on the laydown yard")
+    assert not any(f.object == INTERO.WorkersPresent for f in facts)
+    assert any(f.object == INTERO.WorkspaceFree for f in facts)
+
+
+def test_people_gone_as_a_report_is_a_hazard_ended() -> None:
+    facts = site_facts("nobody working on the laydown yard any more")
+    assert any(f.object == INTERO.WorkersPresent and not f.polarity for f in facts)
+
+
+# --- vehicles named in passing ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the lorry park behind the skip is full of puddles",
+        "the puddles at the ramp were pumped out by the telehandler",
+        "a pallet fell off the forklift at the laydown yard",
+    ],
+)
+def test_a_vehicle_named_in_passing_is_no_traffic(text: str) -> None:
+    assert not any(f.object == INTERO.VehicleTraffic for f in site_facts(text)), text
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "dumpers running back and forth on the west pathway",
+        "forklift traffic at the laydown yard",
+        "a telehandler is working at the material drop zone",
+    ],
+)
+def test_vehicles_moving_or_working_are_traffic(text: str) -> None:
+    assert any(f.object == INTERO.VehicleTraffic for f in site_facts(text)), text
+
+
+# --- a condition's words that reach into a place's name -----------------------------------------
+
+
+def test_a_condition_reaching_into_a_places_name_is_none() -> None:
+    facts = site_facts("the ice has been scraped off the drop zone")
+    assert not any(f.object == INTERO.FallingDebris for f in facts)
+    assert {f.subject for f in facts if f.object == INTERO.Ice} == {_zone("material drop zone")}
+
+
+# --- nothing overhead, a robot that cannot find itself ------------------------------------------
+
+
+def test_nothing_hanging_over_a_place_is_no_load_overhead() -> None:
+    facts = site_facts("the lift is done, nothing swinging over the laydown yard now")
+    loads = {f.polarity for f in facts if f.object == INTERO.OverheadLoad}
+    assert loads == {False}
+    assert {
+        f.polarity
+        for f in site_facts("bundle swinging over the laydown yard")
+        if f.object == INTERO.OverheadLoad
+    } == {True}
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "amr1 was confused about where it was by the brick stack",
+        "bot keeps going in circles trying to find itself",
+        "the position drifting badly along the hoarding",
+    ],
+)
+def test_a_robot_that_cannot_place_itself_has_lost_localisation(text: str) -> None:
+    facts = site_facts(text)
+    assert any(f.category == "localization" and f.polarity for f in facts), text
+    assert not any(f.zone_label == "circles" for f in facts)
