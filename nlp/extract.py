@@ -264,7 +264,11 @@ _KEEP_OUT = re.compile(
     r"off[- ]limits|no[- ]go|out of bounds|restricted|barricaded|fenced off|cordoned off|"
     r"taped off|shut|blocked off|not allowed (?:in|on|into)|"
     r"no\s+(?:robots|amrs|agvs|bots|vehicles)\s+(?:in|on|into|inside)|"
-    r"closed to (?:robots|amrs|agvs))\b"
+    r"closed to (?:robots|amrs|agvs)|"
+    # "entry to berth 5 is prohibited", "access to the dig is forbidden for robots"
+    r"(?:entry|access|entering|going in)\b[^,;.]{0,40}?\b(?:is|are)?\s*(?:strictly\s+)?"
+    r"(?:prohibited|forbidden|banned|not (?:permitted|allowed))|"
+    r"(?:prohibited|forbidden|banned) (?:to|for) (?:robots|amrs|agvs|bots))\b"
 )
 _REOPEN = re.compile(r"\b(re-?opened|open again|back open|open now|is open|reopen\w*)\b")
 _SEQ_STRONG = re.compile(
@@ -419,6 +423,8 @@ _TASK_VERBS = frozenset(
         "install",
     }
 )
+# Words before a "then" that make it a time, not the next step ("heaving from then").
+_SINCE_WORDS = frozenset({"from", "since", "till", "until", "til", "by", "before", "after", "till"})
 _SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
     r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|thru|gets? out|move[sd]? out|cross\w*|"
@@ -445,6 +451,7 @@ _OBJECT_VERBS = re.compile(
 _ARRIVAL = re.compile(
     r"\b(arriv\w*|turn(?:s|ed|ing)? up|show(?:s|ed|ing)? up|(?:comes?|coming|came) (?:in|down|over|"
     r"across|through the gate)|(?:is|are|it'?s|they'?re|be|been) (?:here|there|in place|on site)|"
+    r"(?:'s|is|are|'re) (?:on|in) there|"
     r"(?:gets?|got|getting) (?:here|there|delivered)|(?:been |is |are |be |being )delivered|"
     r"lands?|landed|due in)\b"
 )
@@ -1182,6 +1189,8 @@ class RationaleExtractor:
             sequence = _bounded_rule(
                 facts, self._sequence_facts(doc, sent, sent_mentions, ctx), sent
             )
+            if sequence and not sent_mentions and any(f.precondition for f in facts):
+                sequence = []  # "... amr1 is still in the corridor. After it's out you can go."
             if sequence:
                 facts = _explained_by_sequence(facts, sequence, doc, sent, sent_mentions)
             facts.extend(sequence)
@@ -1277,6 +1286,11 @@ class RationaleExtractor:
             span = doc.char_span(cue.start(), cue.end(), alignment_mode="expand")
             if span is not None:
                 taken.update(range(span.start, span.end))  # a rule's or a limit's words: no place
+        for cue in _KEEP_OUT.finditer(lowered):
+            word = re.match(r"(?:no )?(?:entry|access|entering|going in)\b", cue.group(0))
+            span = doc.char_span(cue.start(), cue.start() + word.end()) if word else None
+            if span is not None:
+                taken.update(range(span.start, span.end))  # "access to the dig is forbidden"
         out = list(mentions)
         unresolved: dict[str, tuple[str, ...]] = {}
         chunks = list(doc.noun_chunks)
@@ -1312,8 +1326,13 @@ class RationaleExtractor:
             root = chunk.root if start <= chunk.root.i < end else doc[start:end].root
             if root.i in conditions or root.pos_ == "PRON" or root.lower_ in _TIME_WORDS:
                 continue
-            if root.lower_ in _STATE_NOUNS:
-                continue  # "in progress", "at the moment", "in use": a state or a time
+            if root.lower_ in _STATE_NOUNS or (
+                root.lower_ == "hold"
+                and start == root.i
+                and start > 0
+                and doc[start - 1].lower_ == "on"
+            ):
+                continue  # "in progress", "at the moment", "in use", "on hold": a state or a time
             if root.lemma_.lower() in _ROBOT_NOUNS:
                 continue  # "too narrow for two robots", "clear of other bots": robots, no place
             if root.lemma_.lower() in _PERSON_NOUNS and start == root.i:
@@ -2193,6 +2212,9 @@ class RationaleExtractor:
     ) -> list[Fact]:
         stext = sent.text.lower()
         strong = _SEQ_STRONG.search(stext)
+        if strong is not None and re.search(r"\b(?:until|till|til)$", strong.group(0)):
+            if _UNTIL.match("until " + stext[strong.end() :].lstrip()):
+                strong = None  # "on hold till 8": a time, no event awaited (a note, if any)
         weak = None
         if not strong:
             for w in _SEQ_WEAK.finditer(stext):
@@ -2569,13 +2591,23 @@ class RationaleExtractor:
         char = sent.start_char + cue.end()
         rest = [t for t in sent if t.idx >= char][:6]
         if not rest:
-            return word == "then"
+            before = sent.text.lower()[: cue.start()].split()
+            return word == "then" and (not before or before[-1] not in _SINCE_WORDS)
         nxt = rest[0]
         content = next((t for t in rest if t.pos_ != "DET"), nxt)
         if word in ("before", "b4", "after", "until", "till", "untill", "til") and (
             content.lower_ in _TIME_WORDS or content.like_num
         ):
             return False  # "after the break", "before lunch", "until 5": a time, not a task
+        verb = next((t for t in rest if t.pos_ in ("VERB", "AUX")), None)
+        if (
+            word in ("before", "b4", "after", "once", "when")
+            and verb is not None
+            and verb.tag_ == "VBD"
+            and verb.lower_ != verb.lemma_.lower()  # "before you set off": present, too
+            and not any(t.tag_ == "MD" for t in rest)
+        ):
+            return False  # "before it stopped", "after it rained": what happened, no order
         ments_after = [
             m for m in mentions if doc[m.start].idx >= char and doc[m.start].idx - char < 40
         ]
