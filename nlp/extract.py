@@ -424,7 +424,7 @@ _TASK_VERBS = frozenset(
     }
 )
 # Words before a "then" that make it a time, not the next step ("heaving from then").
-_SINCE_WORDS = frozenset({"from", "since", "till", "until", "til", "by", "before", "after", "till"})
+_SINCE_WORDS = frozenset({"from", "since", "till", "until", "til", "by", "before", "after"})
 _SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
     r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|thru|gets? out|move[sd]? out|cross\w*|"
@@ -2212,9 +2212,12 @@ class RationaleExtractor:
     ) -> list[Fact]:
         stext = sent.text.lower()
         strong = _SEQ_STRONG.search(stext)
-        if strong is not None and re.search(r"\b(?:until|till|til)$", strong.group(0)):
-            if _UNTIL.match("until " + stext[strong.end() :].lstrip()):
-                strong = None  # "on hold till 8": a time, no event awaited (a note, if any)
+        if (
+            strong is not None
+            and re.search(r"\b(?:until|till|til)$", strong.group(0))
+            and _UNTIL.match("until " + stext[strong.end() :].lstrip())
+        ):
+            strong = None  # "on hold till 8": a time, no event awaited (a note, if any)
         weak = None
         if not strong:
             for w in _SEQ_WEAK.finditer(stext):
