@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
     .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|persona|
-        dev6|dev7|heldout]
+        dev6|dev7|dev8|heldout]
         [--errors] [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -74,6 +74,7 @@ CELL_ORDER = {
     "para2": "x-y",
     "dev6": "x-y",
     "dev7": "x-y",
+    "dev8": "x-y",
 }
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
@@ -100,6 +101,9 @@ BLIND = {
     # split into dev6 (development) and dev7 (scored only, its errors never listed)
     "dev6": ROOT / "tests" / "data" / "rationale_blind_dev6.jsonl",
     "dev7": ROOT / "tests" / "data" / "rationale_blind_dev7.jsonl",
+    # written blind the same evening from the definitions alone by two more writers: hazards and
+    # ground said the way people talk; a week's shift log with follow-ups (development data)
+    "dev8": ROOT / "tests" / "data" / "rationale_blind_dev8.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {

@@ -3245,9 +3245,9 @@ _VEHICLE_MOTION = frozenset(
 
 
 def _incidental_vehicles(doc: Any, facts: list[Fact]) -> list[Fact]:
-    """Without the vehicle traffic of a vehicle named only in passing: a part of another noun
-    ("the lorry park"), the agent of a passive ("cleared by the telehandler") or a single vehicle
-    in a past event ("rebar fell off the truck", "close one with a forklift")."""
+    """Without the vehicle traffic of a vehicle named only in passing: parked, a part of another
+    noun ("the lorry park"), the agent of a passive ("cleared by the telehandler") or a single
+    vehicle in a past event ("rebar fell off the truck", "close one with a forklift")."""
     out: list[Fact] = []
     for f in facts:
         if f.object == INTERO.VehicleTraffic and f.polarity:
@@ -3267,6 +3267,11 @@ def _evidence_token(doc: Any, f: Fact) -> Any:
 
 
 def _in_passing(tok: Any) -> bool:
+    near = [tok.head, *tok.children]
+    if any(t.lemma_.lower() in ("park", "parked", "abandon") for t in near) and not any(
+        t.lower_ in ("parking", "unparking") for t in near
+    ):
+        return True  # "lorries parked where the map has open space": standing, not traffic
     if tok.dep_ == "compound" and tok.head.pos_ in ("NOUN", "PROPN"):
         return tok.head.lemma_.lower() not in _TRAFFIC_HEADS
     if tok.dep_ == "pobj" and tok.head.dep_ == "agent":
@@ -3733,14 +3738,19 @@ def _until_time(text: str) -> tuple[int, int] | None:
 
 
 def _dedupe(facts: Sequence[Fact]) -> list[Fact]:
+    """One fact per claim: a condition said twice ("sea mist on quay 3, you can barely see 20 m")
+    is one, with the extent one of its mentions gave."""
     seen: dict[tuple[Any, ...], int] = {}
     out: list[Fact] = []
     for f in facts:
-        key = (f.category, f.subject, f.predicate, f.object, f.value, f.polarity)
+        condition = f.category in ("terrain", "hazard", "localization") and f.object is not None
+        value = None if condition else f.value
+        key = (f.category, f.subject, f.predicate, f.object, value, f.polarity)
         if key in seen:
             k = seen[key]
-            if f.confidence > out[k].confidence:
-                out[k] = f
+            best = f if f.confidence > out[k].confidence else out[k]
+            extent = out[k].value if out[k].value is not None else f.value
+            out[k] = replace(best, value=extent) if condition else best
             continue
         seen[key] = len(out)
         out.append(f)

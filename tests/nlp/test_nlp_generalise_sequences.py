@@ -176,3 +176,43 @@ def test_a_robot_that_cannot_place_itself_has_lost_localisation(text: str) -> No
     facts = site_facts(text)
     assert any(f.category == "localization" and f.polarity for f in facts), text
     assert not any(f.zone_label == "circles" for f in facts)
+
+
+# --- what is no wait ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "amr1 brushed the skip before it stopped, keep it 1 m off",
+        "puddle by the ramp, I halted it before it drove through",
+        "all robots on hold till 9, briefing in the site office",
+        "the laydown yard gets busy at 7 and stays rammed from then",
+    ],
+)
+def test_what_happened_or_a_time_is_no_wait(text: str) -> None:
+    assert _waits(text) == set(), _waits(text)
+
+
+def test_a_present_verb_after_before_is_still_a_wait() -> None:
+    waits = _waits("the brick pallets must be on the workspace before you set off")
+    assert {k for k, _ in waits} == {"ObjectAvailableAt"}
+
+
+def test_a_wait_restated_without_names_is_one_wait() -> None:
+    waits = _waits("Hold on, amr2 is still in the west pathway. Once it's out you can go.")
+    assert len(waits) == 1
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "entry to the laydown yard is prohibited today",
+        "entering the workspace is not permitted while the arm runs",
+        "the ramp is banned for robots",
+    ],
+)
+def test_entry_forbidden_is_no_entry(text: str) -> None:
+    facts = site_facts(text)
+    assert any(f.predicate == INTERO.keepOut and f.polarity for f in facts), text
+    assert not any(f.zone_label in ("entry", "entering") for f in facts)
