@@ -2602,6 +2602,16 @@ class RationaleExtractor:
             content.lower_ in _TIME_WORDS or content.like_num
         ):
             return False  # "after the break", "before lunch", "until 5": a time, not a task
+        if (
+            word in ("once", "when", "until", "till", "til", "untill")
+            and nxt.lower_ in ("it", "its", "it's")
+            and re.match(
+                r"it(?:'s| is|s)? (?:\w+ )?(?:dark|light|daylight|night|raining|windy|foggy|"
+                r"misty|sunny|cold|hot|wet|dry|late|early)\b",
+                " ".join(t.lower_ for t in rest).replace(" '", "'"),
+            )
+        ):
+            return False  # "can't see a thing once it's dark": the time of day, no order
         verb = next((t for t in rest if t.pos_ in ("VERB", "AUX")), None)
         if (
             word in ("before", "b4", "after", "once", "when")
@@ -3172,7 +3182,18 @@ def _note(where: tuple[str | None, str | None, bool], span: tuple[int, int], evi
 
 
 def _leaving_traffic(doc: Any, mentions: list[Mention], after_char: int) -> bool:
-    """Whether people or vehicles are named after ``after_char`` (as what is to leave)."""
+    """Whether people or vehicles are named after ``after_char`` (as what is to leave), or named
+    before it and then referred to ("porters all round it, waiting till they've gone")."""
+    traffic = [
+        m
+        for m in mentions
+        if m.kind == "hazard" and m.iri in (INTERO.WorkersPresent, INTERO.VehicleTraffic)
+    ]
+    if any(doc[m.start].idx < after_char for m in traffic) and re.match(
+        r"\W*(?:\w+\W+){0,3}?(?:they|them|they'?ve|they'?re|theyve|theyre)\b",
+        doc.text[after_char:].lower(),
+    ):
+        return True
     return any(
         m.kind == "hazard"
         and m.iri in (INTERO.WorkersPresent, INTERO.VehicleTraffic)
@@ -3569,6 +3590,13 @@ def clauses_of(doc: Any, mentions: list[Mention]) -> list[tuple[int, int, list[M
     return out
 
 
+# Words of a supervisor's own act on the robot ("stopped it here", "I've halted the bot").
+_SUPERVISOR_WORDS = frozenset(
+    {"it", "her", "him", "the", "robot", "bot", "here", "i", "we", "so", "and", "have", "has"}
+    | {"had", "'ve", "ve", "just", "now", "short", "dead", "there", "amr", "agv", "unit"}
+)
+
+
 def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
     low = tok.lower_
     nxt = doc[tok.i + 1].lower_ if tok.i + 1 < len(doc) else ""
@@ -3590,6 +3618,18 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         return True  # "the welders left sparks everywhere": left behind ("left the yard": gone)
     if low == "packed" and nxt not in ("up", "away", "off", "in"):
         return True  # "hard packed": firm, not "packed up"
+    stop = max(
+        [t.i + 1 for t in doc[clause.start : tok.i] if t.text in (".", "!", "-", ";", ":")],
+        default=clause.start,
+    )
+    if low in ("stopped", "halted", "paused") and all(
+        t.i == tok.i
+        or not t.is_alpha
+        or t.lower_ in _SUPERVISOR_WORDS
+        or any(m.kind == "robot" and m.start <= t.i < m.end for m in clause.mentions)
+        for t in doc[stop : clause.end]
+    ):
+        return True  # "live cable on the deck. stopped.": the supervisor stopped the robot
     if low in ("over", "done", "finished", "stopped") and tok.i > clause.start:
         # "... until the pour is done": the condition itself is not what is done
         return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))

@@ -216,3 +216,43 @@ def test_entry_forbidden_is_no_entry(text: str) -> None:
     facts = site_facts(text)
     assert any(f.predicate == INTERO.keepOut and f.polarity for f in facts), text
     assert not any(f.zone_label in ("entry", "entering") for f in facts)
+
+
+# --- the supervisor's own act, a time of day, people referred back to ---------------------------
+
+
+def test_stopped_on_its_own_is_the_supervisors_act() -> None:
+    facts = site_facts("loose cable across the west pathway. stopped.")
+    assert {f.polarity for f in facts if f.object == INTERO.ElectricalHazard} == {True}
+
+
+def test_stopped_said_of_a_machine_ends_its_work() -> None:
+    facts = site_facts("the tower crane has stopped lifting")
+    assert not any(f.object == INTERO.CraneOperation and f.polarity for f in facts)
+
+
+def test_once_it_is_dark_is_a_time_not_a_wait() -> None:
+    assert _waits("hard to see round the brick stack once it's dark") == set()
+
+
+def test_people_referred_back_to_must_leave_first() -> None:
+    waits = _waits("scaffolders all over the laydown yard, hold till they've gone")
+    assert {k for k, _ in waits} == {"WorkspaceFree"}
+
+
+@pytest.mark.parametrize("trade", ["plasterers", "steel fixers", "glaziers", "joiners"])
+def test_a_trade_at_work_is_workers_present(trade: str) -> None:
+    facts = site_facts(f"{trade} in the workspace this morning")
+    assert any(f.object == INTERO.WorkersPresent and f.polarity for f in facts), trade
+
+
+def test_a_parked_vehicle_is_no_traffic() -> None:
+    assert not any(
+        f.object == INTERO.VehicleTraffic for f in site_facts("a dumper parked on the ramp")
+    )
+
+
+def test_a_condition_said_twice_is_one_fact() -> None:
+    facts = site_facts("thick fog at the north gate, you can barely see 10 m")
+    fog = [f for f in facts if f.object == INTERO.LimitedVisibility]
+    assert len(fog) == 1
