@@ -247,7 +247,8 @@ _AVOID_PHRASE = re.compile(
     r"don'?t use|do not use|don'?t take|do not take|not via|don'?t go (?:via|through)|"
     r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through|give (?:\S+ ){1,4}a miss|"
     r"(?:keep|stay)(?:ing)? (?:well |right )?away from|"
-    r"(?:route|send|take) (?:(?:it|them|em) )?(?:round|around)(?! by)|"
+    r"(?:route|send|take|steer|drive) (?:(?:it|them|em|[a-z]+ ?\d+|" + _ROBOT_WORDS + r") )?"
+    r"(?:round|around)(?! by)|"
     r"keep(?:ing)? (?:" + _ROBOT_WORDS + r") (?:off|away from|clear of)|"
     r"(?<!the )(?<!a )skip(?:ping)?(?= the | it\b| that\b)|"
     r"(?:the )?long way round|"
@@ -1203,6 +1204,7 @@ class RationaleExtractor:
                 ]
         spans = clauses_of(doc, mentions)  # read once: every pass below walks them
         facts = _fine_now(doc, spans, facts)
+        facts = _another_way(doc, facts)
         facts.extend(self._speed_words(doc, ctx, spans, quantities, facts))
         facts.extend(self._cue_conditions(doc, spans, facts, ctx))
         # a note no rule read, without a word of the notes' rules: the learned layer decides
@@ -1873,6 +1875,15 @@ class RationaleExtractor:
                 before,
             )
             if cmp is None:
+                continue
+            first = next((p for p in places if p.start < m.start), None)
+            if (
+                cmp.group(1) == "than"
+                and first is not None
+                and re.search(r"\b(?:rather|sooner|prefer\w*)\b", stext[: doc[m.start].idx - lo])
+            ):
+                add(first, True, "rather ... than")  # "rather it used the west lane than the yard"
+                add(m, False, cmp.group(0))
                 continue
             if re.search(r"\b(?:better|quicker|faster|safer|smoother|easier)\s+than\s", before):
                 # "A is quicker than B": A is the preferred one, whatever the clause rules said
@@ -2926,14 +2937,15 @@ def _semantic_model(spec: SemanticModel | str | None) -> SemanticModel | None:
 
 def _from_source(doc: Any, m: Mention) -> bool:
     """Whether ``m`` is a place the site does not know named after a word of origin ("from",
-    "off", "out of"): where something comes from, not where it is ("glare off the water")."""
+    "off", "out of") or of direction ("towards"): where something comes from or leads, not
+    where it is ("glare off the water", "pier road drops down towards the slipway")."""
     if m.kind != "place":
         return False
     i = m.start - 1
     while i >= 0 and (doc[i].pos_ == "DET" or doc[i].lower_ in ("the", "a", "an")):
         i -= 1
     return i >= 0 and (
-        doc[i].lower_ in ("from", "off")
+        doc[i].lower_ in ("from", "off", "towards", "toward")
         or (doc[i].lower_ == "of" and i > 0 and doc[i - 1].lower_ == "out")
     )
 
@@ -3137,6 +3149,56 @@ _FINE_NOW = re.compile(
     r"\b(?:fine|ok|okay|alright|all right|safe|sorted|good|grand)\s+(?:now|again)\b|"
     r"\b(?:now|again)\s+(?:fine|ok|okay|safe|sorted)\b|\bmade safe\b"
 )
+
+
+def _another_way(doc: Any, facts: list[Fact]) -> list[Fact]:
+    """An order to go another way, said beside a condition at a named place, avoids that place:
+    "labourers loading out rubbish by the skip, send amr2 another way"; "amr2 got stuck in the
+    muddy area again. Route it some other way." (the sentence before, when its own names none)."""
+    out = list(facts)
+    sents = list(doc.sents)
+    for k, sent in enumerate(sents):
+        cue = _GO_OTHER_WAY.search(sent.text.lower())
+        if cue is None or not re.search(
+            r"\b(?:another|other|different) (?:way|route)\b", cue.group(0)
+        ):
+            continue
+
+        def conditions(s: Any) -> list[Fact]:
+            return [
+                f
+                for f in out
+                if s.start_char <= f.span[0] < s.end_char
+                and f.category in ("terrain", "hazard", "localization")
+                and f.polarity
+                and f.subject_from_text
+            ]
+
+        said = [
+            f
+            for f in out
+            if sent.start_char <= f.span[0] < sent.end_char and f.category == "path_preference"
+        ]
+        if said:
+            continue
+        named = conditions(sent) or (conditions(sents[k - 1]) if k > 0 else [])
+        for subject in dict.fromkeys(f.subject for f in named):
+            first = next(f for f in named if f.subject == subject)
+            out.append(
+                Fact(
+                    category="path_preference",
+                    subject=subject,
+                    predicate=INTERO.preferred,
+                    object=None,
+                    value=False,
+                    confidence=0.6,
+                    span=(sent.start_char, sent.end_char),
+                    zone_label=first.zone_label,
+                    subject_from_text=True,
+                    evidence=cue.group(0),
+                )
+            )
+    return out
 
 
 def _fine_now(doc: Any, clauses: _Clauses, facts: list[Fact]) -> list[Fact]:
@@ -3599,6 +3661,8 @@ _SUPERVISOR_WORDS = frozenset(
 
 def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
     low = tok.lower_
+    if tok.dep_ == "compound" or (tok.pos_ == "NOUN" and tok.dep_ not in ("ROOT", "conj")):
+        return True  # "the repair patch", "the fill area": a name, nothing ended
     nxt = doc[tok.i + 1].lower_ if tok.i + 1 < len(doc) else ""
     prev = doc[tok.i - 1].lower_ if tok.i > 0 else ""
     if low == "clear" and (nxt in ("of", "from") or prev in ("keep", "stay", "steer")):

@@ -256,3 +256,53 @@ def test_a_condition_said_twice_is_one_fact() -> None:
     facts = site_facts("thick fog at the north gate, you can barely see 10 m")
     fog = [f for f in facts if f.object == INTERO.LimitedVisibility]
     assert len(fog) == 1
+
+
+# --- ways round, other ways, rather than --------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text", ["route amr2 round the laydown yard today", "send the bot around the waste skip"]
+)
+def test_routing_a_robot_round_a_place_avoids_it(text: str) -> None:
+    prefs = [f for f in site_facts(text) if f.category == "path_preference"]
+    assert [f.value for f in prefs] == [False], text
+
+
+def test_another_way_beside_a_condition_avoids_its_place() -> None:
+    facts = site_facts("puddles all over the west pathway, send it another way")
+    prefs = [(f.subject, f.value) for f in facts if f.category == "path_preference"]
+    assert prefs == [(_zone("west pathway"), False)]
+
+
+def test_another_way_with_no_condition_named_avoids_nothing() -> None:
+    assert not [f for f in site_facts("take another way today") if f.category == "path_preference"]
+
+
+def test_rather_one_than_another_prefers_the_first() -> None:
+    facts = site_facts("I'd rather it took the west pathway than the ramp")
+    prefs = {f.subject: f.value for f in facts if f.category == "path_preference"}
+    assert prefs == {_zone("west pathway"): True, _zone("ramp"): False}
+
+
+def test_where_a_slope_leads_is_not_its_place() -> None:
+    facts = site_facts("the west pathway drops down steeply towards the canal")
+    assert {f.subject for f in facts if f.object == INTERO.Slope} == {_zone("west pathway")}
+
+
+def test_a_clearing_word_inside_a_name_ends_nothing() -> None:
+    facts = site_facts("wet concrete on the repair strip by the ramp")
+    assert {f.polarity for f in facts if f.object == INTERO.WetConcrete} == {True}
+
+
+@pytest.mark.parametrize(
+    ("text", "condition"),
+    [
+        ("sea fret coming in over the laydown yard", "LimitedVisibility"),
+        ("low vis at the north gate", "LimitedVisibility"),
+        ("the steel plates at the ramp are like glass", "Slippery"),
+        ("water sitting in the ruts on the west pathway", "Puddle"),
+    ],
+)
+def test_conditions_in_the_words_people_use(text: str, condition: str) -> None:
+    assert any(f.object == INTERO[condition] and f.polarity for f in site_facts(text)), text
