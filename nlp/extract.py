@@ -2806,10 +2806,13 @@ class RationaleExtractor:
         return False
 
     def _negative_name(self, m: Mention) -> bool:
-        """Whether the condition has a name with a negation in it ("can't see")."""
+        """Whether the words matched are a name of the condition with a negation in it ("can't
+        see"), not a negation of another of its names ("the gravel patch isn't loose")."""
         entry = self.lexicon.get(m.iri) if m.iri else None
+        said = _negations_spelt_out(m.text)
         return entry is not None and any(
-            re.search(r"n't|\bnot\b|cannot|\bno\b", p) for p in entry.phrases
+            re.search(r"n't|\bnot\b|cannot|\bno\b", p) and _negations_spelt_out(p) in said
+            for p in entry.phrases
         )
 
     def _negated_verb(self, doc: Any, clause: _Clause) -> bool:
@@ -2933,6 +2936,17 @@ def _semantic_model(spec: SemanticModel | str | None) -> SemanticModel | None:
             raise  # a model asked for by name must be there
         logger.warning("no embedding model (%s): extracting with the rules alone", exc)
         return None
+
+
+def _negations_spelt_out(text: str) -> str:
+    """``text`` with its negations written one way: "cant see", "can't see", "can not see" and
+    "cannot see" are all "cannot see"; "isnt", "isn't" are "is not"."""
+    low = " ".join(text.lower().replace("\u2019", "'").split())
+    low = re.sub(r"\b(?:can'?t|can not|ca n'?t)\b", "cannot", low)
+    low = re.sub(
+        r"\b(is|was|are|were|does|do|did|could|would|should|has|have|had|wo)n'?t\b", r"\1 not", low
+    )
+    return re.sub(r"n't\b", " not", low)
 
 
 def _from_source(doc: Any, m: Mention) -> bool:

@@ -306,3 +306,20 @@ def test_a_clearing_word_inside_a_name_ends_nothing() -> None:
 )
 def test_conditions_in_the_words_people_use(text: str, condition: str) -> None:
     assert any(f.object == INTERO[condition] and f.polarity for f in site_facts(text)), text
+
+
+# --- a negation of a condition whose other names hold a negation --------------------------------
+
+
+@pytest.mark.parametrize(
+    "text", ["the gravel patch isnt loose any more", "loose-gravel patch is not loose now"]
+)
+def test_a_condition_negated_is_negated_whatever_its_other_names(text: str) -> None:
+    facts = site_facts(text)
+    assert {f.polarity for f in facts if f.object == INTERO.LooseGravel} == {False}, text
+
+
+@pytest.mark.parametrize("text", ["cant see a thing at the north gate", "can not see the skip"])
+def test_a_name_with_a_negation_in_it_stays_the_condition(text: str) -> None:
+    facts = site_facts(text)
+    assert {f.polarity for f in facts if f.object == INTERO.LimitedVisibility} == {True}, text
