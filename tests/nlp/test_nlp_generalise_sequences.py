@@ -312,7 +312,7 @@ def test_conditions_in_the_words_people_use(text: str, condition: str) -> None:
 
 
 @pytest.mark.parametrize(
-    "text", ["the gravel patch isnt loose any more", "the gravel patch is not loose now"]
+    "text", ["gravel patch isnt loose any more", "gravel patch is not loose any more"]
 )
 def test_a_condition_negated_is_negated_whatever_its_other_names(text: str) -> None:
     facts = site_facts(text)
