@@ -2106,21 +2106,25 @@ class RationaleExtractor:
             category, predicate = condition_claim(prop.kind, prop.iri)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             low = ctext.lower()
-            negated = bool(
-                re.search(
-                    r"\b(no longer|no more|anymore|any more|gone|cleared|nothing|nobody|"
-                    r"finished|not (?:running|working|operating|lifting|moving))\b|^\s*no\b",
-                    low,
+            negated = (
+                bool(
+                    re.search(
+                        r"\b(no longer|no more|anymore|any more|gone|cleared|nothing|nobody|"
+                        r"finished|not (?:running|working|operating|lifting|moving))\b|^\s*no\b",
+                        low,
+                    )
+                    or _STOPPED.search(low)
+                    # a word of ending that can end what was proposed ("the dust has settled")
+                    or any(
+                        w in _CLEARING and w not in _SCOPED_CLEARING and ends(w, prop.iri)
+                        for w in re.findall(r"[a-z]+", low)
+                    )
                 )
-                or _STOPPED.search(low)
-                # a word of ending that can end what was proposed ("the dust has settled")
-                or any(
-                    w in _CLEARING and w not in _SCOPED_CLEARING and ends(w, prop.iri)
-                    for w in re.findall(r"[a-z]+", low)
+                or (
+                    prop.iri == INTERO.LocalisationLoss
+                    and bool(re.search(r"\b(back|restored|solid|recovered)\b", ctext.lower()))
                 )
-            ) or (
-                prop.iri == INTERO.LocalisationLoss
-                and bool(re.search(r"\b(back|restored|solid|recovered)\b", ctext.lower()))
+                or _state_denied(doc.char_span(cs, ce, alignment_mode="expand"))
             )
             out.append(
                 Fact(
@@ -2639,8 +2643,12 @@ class RationaleExtractor:
         obj_after = any(m.kind in ("object", "task") for m in ments_after)
         rest_text = " ".join(t.lower_ for t in rest)
         if word == "behind":
-            return robot_after and not any(
-                m.kind in PLACE_KINDS and m.start == nxt.i for m in mentions
+            # "stay behind amr2", not "reversing right up behind it, stopped amr2"
+            return any(
+                m.kind == "robot"
+                and m.start in (nxt.i, nxt.i + 1)
+                and all(t.pos_ == "DET" for t in doc[nxt.i : m.start])
+                for m in mentions
             )
         if word == "then":
             return bool(re.search(r"\bfirst\b", sent.text.lower()[: cue.start()]))
@@ -2936,6 +2944,17 @@ def _semantic_model(spec: SemanticModel | str | None) -> SemanticModel | None:
             raise  # a model asked for by name must be there
         logger.warning("no embedding model (%s): extracting with the rules alone", exc)
         return None
+
+
+def _state_denied(span: Any) -> bool:
+    """Whether a clause denies a state: a negated "be", "look", "seem" or "feel" with an
+    adjective or noun after it ("the gravel patch is not loose now", "ramp doesn't look icy")."""
+    for tok in span or []:
+        if tok.dep_ != "neg" or tok.head.lemma_.lower() not in ("be", "look", "seem", "feel"):
+            continue
+        if any(c.dep_ in ("acomp", "attr", "oprd") for c in tok.head.children):
+            return True
+    return False
 
 
 def _negations_spelt_out(text: str) -> str:
@@ -3373,8 +3392,8 @@ def _in_passing(tok: Any) -> bool:
         return tok.head.lemma_.lower() not in _TRAFFIC_HEADS
     if tok.dep_ == "pobj" and tok.head.dep_ == "agent":
         return True
-    if tok.tag_ != "NN":
-        return False  # "trucks went through all morning": traffic
+    if tok.tag_ != "NN" or any(c.tag_ == "VBG" for c in tok.children):
+        return False  # "trucks went through all morning", "wagon reversing at us": traffic
     verb = tok.head
     while verb.pos_ not in ("VERB", "AUX") and verb.head.i != verb.i:
         verb = verb.head

@@ -323,3 +323,19 @@ def test_a_condition_negated_is_negated_whatever_its_other_names(text: str) -> N
 def test_a_name_with_a_negation_in_it_stays_the_condition(text: str) -> None:
     facts = site_facts(text)
     assert {f.polarity for f in facts if f.object == INTERO.LimitedVisibility} == {True}, text
+
+
+def test_behind_a_thing_is_no_wait_behind_a_robot_is() -> None:
+    assert _waits("a dumper backing up behind it, stopped amr2") == set()
+    assert {k for k, _ in _waits("keep behind amr2 along the west pathway")} == {"PathwayClearedBy"}
+
+
+def test_a_vehicle_moving_in_a_past_sentence_is_traffic() -> None:
+    facts = site_facts("Tipper reversing right up to it, stopped amr2.")
+    assert any(f.object == INTERO.VehicleTraffic and f.polarity for f in facts)
+
+
+def test_a_state_denied_is_a_condition_negated() -> None:
+    # the learned layer proposes loose gravel; the denied "be" makes it ended
+    facts = site_facts("the gravel patch is not loose now")
+    assert {f.polarity for f in facts if f.object == INTERO.LooseGravel} == {False}
