@@ -816,6 +816,12 @@ _TIME_WORDS = frozenset(
         "am",
         "noon",
         "midday",
+        "weekend",
+        "fortnight",
+        "month",
+        "night shift",
+        "nights",
+        "overnight",
     }
 )
 _RECOVERY = frozenset({"back", "restored", "solid", "returned", "fixed", "recovered"})
@@ -1245,14 +1251,10 @@ class RationaleExtractor:
             else f
             for f in facts
         ]
-        facts = _dedupe(
-            [
-                self._evidence(f, ctx, text)
-                for f in _awaited_absence(
-                    _incidental_vehicles(doc, _accounted(_agents(doc, facts)))
-                )
-            ]
-        )
+        # without what another fact of the note explains
+        facts = _incidental_vehicles(doc, _accounted(_agents(doc, facts)))
+        facts = _dry_beside_ended_wet(_awaited_absence(facts))
+        facts = _dedupe([self._evidence(f, ctx, text) for f in facts])
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
 
@@ -1966,7 +1968,7 @@ class RationaleExtractor:
                     )
                 ):
                     claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
-            claims.extend(self._activity_claims(ctext, ms, said | {c[1] for c in claims}))
+            claims.extend(self._activity_claims(ctext, ms, said | {c[1] for c in claims}, start=cs))
             if not claims:
                 continue
             places = sorted(
@@ -1993,7 +1995,7 @@ class RationaleExtractor:
         return out
 
     def _activity_claims(
-        self, ctext: str, mentions: list[Mention], said: set[str | None]
+        self, ctext: str, mentions: list[Mention], said: set[str | None], *, start: int = 0
     ) -> list[tuple[str, str, bool, str]]:
         """Hazards told by what is happening rather than named: a load lifted over a place or a
         warning not to pass under one (overhead load), a crane or a machine of the site at work
@@ -2021,8 +2023,12 @@ class RationaleExtractor:
                     or any(c.endswith("#CraneBase") for c in entry.classes)
                 )
                 machine = any(c.endswith("#ParkedMachinery") for c in entry.classes)
-                lifting = _MACHINE_LIFTS.search(ctext)
-                moving = _MACHINE_MOVES.search(ctext)
+                # what the machine itself does: said right after its name ("the crane's lifting"),
+                # not what passes it ("going round past the crane", "lorries turning near it")
+                last = self._doc[m.end - 1]
+                after = max(0, last.idx + len(last) - start)
+                lifting = _MACHINE_LIFTS.search(ctext, after, after + 40)
+                moving = _MACHINE_MOVES.search(ctext, after, after + 40)
                 at_work = lifting or moving
                 if crane and at_work is not None and INTERO.CraneOperation not in said:
                     out.append(("hazard", INTERO.CraneOperation, True, at_work.group(0)))
@@ -3400,6 +3406,23 @@ def _in_passing(tok: Any) -> bool:
     if verb.tag_ != "VBD" or verb.lemma_.lower() in _VEHICLE_MOTION:
         return False
     return not any(c.lower_ in ("still", "now") for c in verb.children)
+
+
+def _dry_beside_ended_wet(facts: list[Fact]) -> list[Fact]:
+    """Without a "dry" said beside a wet condition said ended on the same place ("puddles gone off
+    the west pathway, it's dry"): the ended condition is the claim, dry ground adds nothing."""
+    wet_ended = {
+        f.subject
+        for f in facts
+        if not f.polarity
+        and f.object is not None
+        and str(f.object) in incompatible_with(INTERO.DryGround)
+    }
+    return [
+        f
+        for f in facts
+        if not (f.object == INTERO.DryGround and f.polarity and f.subject in wet_ended)
+    ]
 
 
 def _awaited_absence(facts: list[Fact]) -> list[Fact]:

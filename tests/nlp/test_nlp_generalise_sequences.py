@@ -339,3 +339,24 @@ def test_a_state_denied_is_a_condition_negated() -> None:
     # the learned layer proposes loose gravel; the denied "be" makes it ended
     facts = site_facts("the gravel patch is not loose now")
     assert {f.polarity for f in facts if f.object == INTERO.LooseGravel} == {False}
+
+
+def test_dry_beside_a_wet_condition_ended_is_that_condition_ended() -> None:
+    facts = site_facts("the puddles have gone off the ramp, it's dry")
+    assert {(str(f.object).rsplit("#")[-1], f.polarity) for f in facts if f.object} == {
+        ("Puddle", False)
+    }
+    assert any(f.object == INTERO.DryGround for f in site_facts("the ramp is dry now"))
+
+
+def test_a_time_of_the_week_is_no_place() -> None:
+    facts = site_facts("mud on the ramp dried out over the weekend")
+    assert not any(f.zone_label == "weekend" for f in facts)
+
+
+def test_a_machine_passed_by_is_not_at_work() -> None:
+    facts = site_facts("lorries keep turning near the tower crane base, use the west pathway")
+    assert not any(
+        f.object == INTERO.CraneOperation and f.evidence and "turning" in f.evidence for f in facts
+    )
+    assert any(f.object == INTERO.CraneOperation for f in site_facts("the tower crane is lifting"))
