@@ -1253,7 +1253,7 @@ class RationaleExtractor:
         ]
         # without what another fact of the note explains
         facts = _incidental_vehicles(doc, _accounted(_agents(doc, facts)))
-        facts = _dry_beside_ended_wet(_awaited_absence(facts))
+        facts = _placed_once(_dry_beside_ended_wet(_awaited_absence(facts)))
         facts = _dedupe([self._evidence(f, ctx, text) for f in facts])
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
@@ -3406,6 +3406,23 @@ def _in_passing(tok: Any) -> bool:
     if verb.tag_ != "VBD" or verb.lemma_.lower() in _VEHICLE_MOTION:
         return False
     return not any(c.lower_ in ("still", "now") for c in verb.children)
+
+
+def _placed_once(facts: list[Fact]) -> list[Fact]:
+    """Without a condition about the record's place when the note states the same condition at
+    a place it names ("box hanging off the gantry over berth 5, never pass under it")."""
+    named = {
+        (f.object, f.polarity)
+        for f in facts
+        if f.subject_from_text and f.object is not None and f.category != "task_sequence"
+    }
+    return [
+        f
+        for f in facts
+        if f.subject_from_text
+        or f.category not in ("terrain", "hazard", "localization")
+        or (f.object, f.polarity) not in named
+    ]
 
 
 def _dry_beside_ended_wet(facts: list[Fact]) -> list[Fact]:

@@ -360,3 +360,9 @@ def test_a_machine_passed_by_is_not_at_work() -> None:
         f.object == INTERO.CraneOperation and f.evidence and "turning" in f.evidence for f in facts
     )
     assert any(f.object == INTERO.CraneOperation for f in site_facts("the tower crane is lifting"))
+
+
+def test_a_condition_at_a_named_place_is_not_also_the_records() -> None:
+    facts = site_facts("a load swinging over the laydown yard, never go under it")
+    loads = [f for f in facts if f.object == INTERO.OverheadLoad]
+    assert [f.subject for f in loads] == [_zone("laydown yard")]
