@@ -3637,7 +3637,46 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
         if not _vocative(doc, m)
         and not _dropping_not_falling(doc, m)
         and not _across_place(m, mentions)
+        and not _a_time_of_day(doc, m)
+        and not _landmark(doc, m, mentions)
     ]
+
+
+def _a_time_of_day(doc: Any, m: Mention) -> bool:
+    """Whether darkness is named as a time ("a slow zone after dark", "until dark")."""
+    return (
+        m.iri == INTERO.LimitedVisibility
+        and doc[m.start].lower_ == "dark"
+        and m.start > 0
+        and doc[m.start - 1].lower_ in ("after", "before", "till", "until", "til", "by", "at")
+    )
+
+
+# Words that put a thing as where something else is or what to keep from.
+_LANDMARK_BEFORE = re.compile(
+    r"(?:\b(?:by|near|round|around|beside|next to|past|behind|outside)|"
+    r"\b(?:keep|stay)(?:ing)? (?:\w+ )?(?:out of|away from|clear of|off)|\bfrom)"
+    r"\s+(?:the |a |an |that |this )?(?:\w+ )?$"
+)
+
+
+def _landmark(doc: Any, m: Mention, mentions: list[Mention]) -> bool:
+    """Whether a hazard is named only as where something else is or what to keep from: "muddy
+    as hell by the drainage pit", "nails all over the floor round the lift pit", "keep out of
+    the basement dig" (the other condition, or the rule, is what is said)."""
+    if m.kind != "hazard" or m.iri not in (INTERO.Excavation, INTERO.UnfinishedStructure):
+        return False
+    sent = doc[m.start].sent
+    before = doc.text[max(sent.start_char, doc[m.start].idx - 40) : doc[m.start].idx].lower()
+    lead = _LANDMARK_BEFORE.search(before)
+    if lead is None:
+        return False
+    if re.search(r"\b(?:keep|stay)", lead.group(0)):
+        return True
+    return any(
+        o is not m and o.kind in ("terrain", "hazard") and sent.start <= o.start < sent.end
+        for o in mentions
+    )
 
 
 def _across_place(m: Mention, mentions: list[Mention]) -> bool:

@@ -366,3 +366,22 @@ def test_a_condition_at_a_named_place_is_not_also_the_records() -> None:
     facts = site_facts("a load swinging over the laydown yard, never go under it")
     loads = [f for f in facts if f.object == INTERO.OverheadLoad]
     assert [f.subject for f in loads] == [_zone("laydown yard")]
+
+
+def test_dust_that_blinds_is_dust() -> None:
+    facts = site_facts("dust cloud by the skip, cameras cant see a thing")
+    assert {str(f.object).rsplit("#")[-1] for f in facts if f.category == "hazard"} == {"Dust"}
+
+
+def test_after_dark_is_a_time() -> None:
+    facts = site_facts("the west pathway is a slow zone after dark")
+    assert not any(f.object == INTERO.LimitedVisibility for f in facts)
+    assert any(
+        f.object == INTERO.LimitedVisibility for f in site_facts("very dark at the west pathway")
+    )
+
+
+def test_a_hole_named_as_where_the_mud_is_is_a_landmark() -> None:
+    facts = site_facts("really muddy by the drainage pit")
+    assert not any(f.object == INTERO.Excavation for f in facts)
+    assert any(f.object == INTERO.Excavation for f in site_facts("open drainage pit by the skip"))
