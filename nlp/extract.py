@@ -3653,10 +3653,11 @@ def _a_time_of_day(doc: Any, m: Mention) -> bool:
 
 
 # Words that put a thing as where something else is or what to keep from.
+# (a named one: "by the drainage pit", not "near unfinished structures", which is the hazard)
 _LANDMARK_BEFORE = re.compile(
-    r"(?:\b(?:by|near|round|around|beside|next to|past|behind|outside)|"
-    r"\b(?:keep|stay)(?:ing)? (?:\w+ )?(?:out of|away from|clear of|off)|\bfrom)"
-    r"\s+(?:the |a |an |that |this )?(?:\w+ )?$"
+    r"(?:\b(?:by|near|round|around|beside|next to|past|behind|outside|from)\s+(?:the|that|this)|"
+    r"\b(?:keep|stay)(?:ing)? (?:\w+ )?(?:out of|away from|clear of|off)\s+(?:the |a |an |that "
+    r"|this )?)\s*(?:\w+ )?$"
 )
 
 
