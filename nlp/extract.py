@@ -850,9 +850,21 @@ _NOTE_CUES = re.compile(
     r"expir\w*)\b",
     re.IGNORECASE,
 )
+# A permit, or what someone in charge said: a note of its own beside the facts it comes with
+# ("hot works permit issued for the ice plant till 4", "the foreman says the west pathway is
+# open again from monday", "per the manager, ...").
+_AUTHORITY = re.compile(
+    r"\b(?:(?:hot ?works?|dig|excavation|lifting|work) permit|permit (?:to|for)\b|"
+    r"(?:foreman|site manager|manager|supervisor|harbour master|harbor master|gaffer|boss|client|"
+    r"mgmt|management|security|customs|officers?|office|engineer|banksman)(?:'s)?\s+"
+    r"(?:says?|said|asked|wants?|wanted|okayed|ok'd|approved|reckons?|told|orders?|instructions?)|"
+    r"per the (?:manager|foreman|site manager|harbour master|boss|office)|"
+    r"(?:asked|told|instructed) by\b)"
+)
 # Equipment out of use: a note of its own, whatever else the text says.
 _FAULT = re.compile(
-    r"\b(?:out of (?:action|service|order|use|commission)|broken ?down|(?:has|have) (?:failed|"
+    r"\b(?:out of (?:action|service|order|use|commission)|broken ?down|broke down|packed in|"
+    r"playing up|acting up|(?:has|have) (?:failed|"
     r"packed up|gone down)|(?:is|are|'s|s) (?:down|kaput|bust|u/s)\b(?! (?:to|by|"
     r"on|at|of|there|here|the|in)\b)|won't start|(?:is|are) faulty)"
     # "crane not working", "cables are dead now": the activity or the danger is not there (a
@@ -2888,7 +2900,8 @@ class RationaleExtractor:
         out of service)."""
         out = list(facts)
         for cs, ce, ms in clauses:
-            fault = _FAULT.search(doc.text[cs:ce].lower())
+            low = doc.text[cs:ce].lower()
+            fault = _FAULT.search(low) or _AUTHORITY.search(low)
             if fault is None:
                 continue
             inside = [f for f in out if cs <= f.span[0] < ce]

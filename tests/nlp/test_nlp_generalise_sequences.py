@@ -385,3 +385,24 @@ def test_a_hole_named_as_where_the_mud_is_is_a_landmark() -> None:
     facts = site_facts("really muddy by the drainage pit")
     assert not any(f.object == INTERO.Excavation for f in facts)
     assert any(f.object == INTERO.Excavation for f in site_facts("open drainage pit by the skip"))
+
+
+# --- notes beside the facts ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "hot works permit for the workspace until noon, sparks everywhere",
+        "site manager says keep amr1 off the ramp",
+        "the hoist broke down by block A, keep clear of it",
+    ],
+)
+def test_a_permit_an_order_or_a_breakdown_is_a_note_beside_the_facts(text: str) -> None:
+    facts = site_facts(text)
+    assert any(f.category == "other" for f in facts), text
+    assert any(f.category != "other" for f in facts), text
+
+
+def test_a_plain_condition_has_no_note() -> None:
+    assert not any(f.category == "other" for f in site_facts("sparks everywhere at the workspace"))
