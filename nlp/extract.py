@@ -3666,6 +3666,10 @@ def _a_time_of_day(doc: Any, m: Mention) -> bool:
 
 
 # Words that put a thing as where something else is or what to keep from.
+# Rules of movement said in a sentence: a ground named in it is where the rule holds.
+_RULE_CUES = re.compile(
+    r"\b(?:keep (?:left|right)|give way|yield|no reversing|one[- ]way|stay off)\b"
+)
 # (a named one: "by the drainage pit", not "near unfinished structures", which is the hazard)
 _LANDMARK_BEFORE = re.compile(
     r"(?:\b(?:by|near|round|around|beside|next to|past|behind|outside|from)\s+(?:the|that|this)|"
@@ -3678,9 +3682,24 @@ def _landmark(doc: Any, m: Mention, mentions: list[Mention]) -> bool:
     """Whether a hazard is named only as where something else is or what to keep from: "muddy
     as hell by the drainage pit", "nails all over the floor round the lift pit", "keep out of
     the basement dig" (the other condition, or the rule, is what is said)."""
+    sent = doc[m.start].sent
+    if m.kind == "terrain" and m.iri in (INTERO.Ramp, INTERO.PavedGround):
+        # "deck plates at the ferry ramp are slippery", "keep left going down the ramp": a
+        # ground that names where another condition or a rule is
+        head = doc.text[max(sent.start_char, doc[m.start].idx - 30) : doc[m.start].idx].lower()
+        if not re.search(
+            r"\b(?:at|on|down|up|of|to|onto|off|by|near|round|past)\s+(?:the|that|this)\s+"
+            r"(?:[\w-]+ )?$",
+            head,
+        ):
+            return False
+        low = sent.text.lower()
+        return any(
+            o is not m and o.kind in ("terrain", "hazard") and sent.start <= o.start < sent.end
+            for o in mentions
+        ) or bool(_RULE_CUES.search(low))
     if m.kind != "hazard" or m.iri not in (INTERO.Excavation, INTERO.UnfinishedStructure):
         return False
-    sent = doc[m.start].sent
     before = doc.text[max(sent.start_char, doc[m.start].idx - 40) : doc[m.start].idx].lower()
     lead = _LANDMARK_BEFORE.search(before)
     if lead is None:

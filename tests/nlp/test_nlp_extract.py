@@ -248,13 +248,11 @@ def test_new_site_names_are_recognised_without_code_changes() -> None:
     got = facts("mud on quay 3, keep 2 m from the reach stacker", site="harbour")
     assert ("terrain", "Mud", HB + "quay3", None, True) in got
     assert ("safety_margin", None, HB + "reachStacker", 2.0, True) in got
-    # and the other site's names mean nothing there
-    assert all(
-        s is None
-        for *_, s, _v, _p in [
-            (f[0], f[2], f[3], f[4]) for f in facts("mud on the ramp", site="harbour")
-        ]
-    )
+    # and the other site's names mean nothing there: "the ramp" is at most a place harbour
+    # does not know (an unresolved place), never riverside's ramp
+    got = facts("mud on the ramp", site="harbour")
+    assert ("terrain", "Mud") in {(f[0], f[1]) for f in got}
+    assert not any(str(f[2] or "").startswith(SITE) for f in got)
 
 
 def test_batch_extraction_equals_one_by_one() -> None:

@@ -406,3 +406,9 @@ def test_a_permit_an_order_or_a_breakdown_is_a_note_beside_the_facts(text: str) 
 
 def test_a_plain_condition_has_no_note() -> None:
     assert not any(f.category == "other" for f in site_facts("sparks everywhere at the workspace"))
+
+
+def test_a_ground_that_names_where_another_condition_is_is_the_place() -> None:
+    facts = site_facts("oil on the plates at the top of the ramp, very slippy", "harbour")
+    assert not any(f.object == INTERO.Ramp for f in facts)
+    assert any(f.object == INTERO.Ramp for f in site_facts("steep ramp at berth 5", "harbour"))

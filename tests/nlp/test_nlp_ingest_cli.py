@@ -244,4 +244,6 @@ def test_site_option_leaves_out_other_sites_zones(
     assert code == 0
     got = json.loads(out)["facts"]
     assert any(f["object"].endswith("#Mud") for f in got)
-    assert all(f["subject"] is None for f in got)  # the ramp zone belongs to Riverside
+    # the ramp zone belongs to Riverside: here "the ramp" is at most a place harbour does not know
+    riverside = "https://example.org/site/riverside#"
+    assert not any((f["subject"] or "").startswith(riverside) for f in got)
