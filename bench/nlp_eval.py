@@ -16,7 +16,9 @@ split ``bench/data/rationale_blind_heldout.jsonl`` (scored, never printed: ``--e
 errors only); two more dev splits by other writers, ``rationale_blind_dev2.jsonl`` and
 ``rationale_blind_dev3.jsonl``, give cells as (x, y), and so do ``rationale_blind_dev4.jsonl``
 and ``rationale_blind_dev5.jsonl`` (written from a rewritten copy of the definitions; dev4 is
-scored only, its errors are never listed). Besides P/R/F1 it reports how many matched
+scored only, its errors are never listed); ``rationale_blind_dev6.jsonl``/``dev7`` (one set
+written blind from the definitions alone, alternate notes; dev7 scored only) and
+``rationale_blind_dev8.jsonl`` came later. Besides P/R/F1 it reports how many matched
 facts are attached to the right place: the zone (by label), an unresolved place (its label
 shares a word with the gold words) or, with no place named, the zone holding the record's cell
 (else the cell's region). ``--no-model`` runs the rules alone (no sentence-embedding layer).
