@@ -138,9 +138,12 @@ def test_row_limit_is_a_clear_413(url: str) -> None:
 
 
 def test_timeout_is_a_clear_422(url: str) -> None:
+    # 50^5 rows to count: past the 2 s limit (about 40 s here), yet short enough that the
+    # thread mode's query, which runs on to its end after the 422, does not hold up the suite
+    # (40^6 ran for 9 minutes in the background and kept pytest from exiting)
     slow = (
         "SELECT (COUNT(*) AS ?n) WHERE { "
-        + " ".join(f"VALUES ?v{i} {{ {' '.join(str(j) for j in range(40))} }}" for i in range(6))
+        + " ".join(f"VALUES ?v{i} {{ {' '.join(str(j) for j in range(50))} }}" for i in range(5))
         + " }"
     )
     r = _get(url, slow)
