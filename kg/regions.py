@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+from scipy import ndimage
 
 from kg.errors import StoreError
 from kg.store import Store
@@ -181,6 +182,21 @@ class MapRegions:
             if m is not None:
                 out |= m
         return out
+
+    def touching(self, iris: Iterable[str], *, cells: int = 1) -> frozenset[tuple[str, str]]:
+        """The pairs of ``iris`` whose masks come within ``cells`` cells of each other (in
+        either direction, 8-connected; overlapping masks touch), both orders of each pair."""
+        names = [i for i in dict.fromkeys(iris) if i in self.masks and self.masks[i].any()]
+        grown = {
+            i: ndimage.binary_dilation(self.masks[i], structure=np.ones((3, 3)), iterations=cells)
+            for i in names
+        }
+        out: set[tuple[str, str]] = set()
+        for k, a in enumerate(names):
+            for b in names[k + 1 :]:
+                if (grown[a] & self.masks[b]).any():
+                    out.update(((a, b), (b, a)))
+        return frozenset(out)
 
     def region_ids(self, iris: Iterable[str]) -> tuple[npt.NDArray[np.int32], list[str]]:
         """A ``[rows, cols]`` int32 label grid: index+1 into the returned IRI list, 0 = none.

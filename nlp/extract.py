@@ -781,6 +781,10 @@ _PART_WORDS = frozenset(
         "rim",
     }
 )
+# "the lane by the bricks": what puts a place beside a landmark
+_BESIDE = frozenset(
+    {"by", "beside", "next", "alongside", "along", "behind", "past", "near", "outside"}
+)
 _PATH_HEADS = frozenset(
     {"road", "route", "lane", "track", "path", "way", "side", "corridor", "strip", "end"}
 )
@@ -1439,8 +1443,10 @@ class RationaleExtractor:
                 root.lower_ in _PATH_HEADS
                 and not (start > 0 and doc[start - 1].lemma_.lower() in ("give", "of", "one"))
                 and nxt is not None
-                and nxt.start == end + 1
-                and doc[end].lower_ in _LOCATIVE | {"to"}
+                and (
+                    (nxt.start == end + 1 and doc[end].lower_ in _LOCATIVE | {"to"})
+                    or (nxt.start == end + 2 and doc[end : end + 2].text.lower() == "next to")
+                )
             )
             if not (
                 anaphor
@@ -1486,7 +1492,63 @@ class RationaleExtractor:
             if any(z.kind in ("zone", "obstacle") and m.end < z.start <= m.end + 3 for z in out):
                 out.remove(m)
                 unresolved.pop(m.iri or "", None)
-        return out, unresolved
+        return self._beside_landmarks(doc, out, unresolved), unresolved
+
+    def _beside_landmarks(
+        self, doc: Any, mentions: list[Mention], unresolved: dict[str, tuple[str, ...]]
+    ) -> list[Mention]:
+        """ "the lane by the bricks", "the corridor next to the office": a way (or gate) named by
+        its kind alone and a landmark beside it is the one zone of that kind whose region touches
+        the landmark's (the site's geometry); two that touch it are an ambiguity, none leaves the
+        mention as it was."""
+        if not self.lexicon.touching:
+            return mentions
+        out = list(mentions)
+        for m in [m for m in mentions if m.kind in ("zone", "place")]:
+            span = doc[m.start : m.end]
+            head = span.root
+            if m.kind == "place":
+                head = doc[m.start]
+                while head.i + 1 < m.end and doc[head.i + 1].lower_ not in _BESIDE:
+                    head = doc[head.i + 1]
+            said = [t for t in doc[m.start : head.i + 1] if t.dep_ != "det" and not t.is_punct]
+            kind_of = self._resolver.of_kind(head.text) if len(said) == 1 else set()
+            if not kind_of:
+                continue  # "the east lane by the office": named already; "the van by the gate"
+            k = head.i + 1
+            if k < len(doc) and doc[k].lower_ == "next" and k + 1 < len(doc):
+                k += 1  # "next to"
+            if k >= len(doc) or doc[k].lower_ not in _BESIDE | {"to"}:
+                continue
+            if doc[k].lower_ == "to" and doc[k - 1].lower_ != "next":
+                continue
+            after = [
+                z
+                for z in out
+                if z is not m and z.kind in ("zone", "obstacle") and k < z.start <= k + 3
+            ]
+            if after:
+                landmark: Mention | None = after[0]
+                mark = landmark.iri if landmark is not None else None
+                last = max(m.end, after[0].end)
+            elif m.kind == "place" and k + 1 < m.end:
+                found = self._resolver.resolve(doc[k + 1 : m.end].text)
+                landmark, mark, last = None, found.iri, m.end
+            else:
+                continue
+            if mark is None:
+                continue
+            fits = sorted(z for z in self.lexicon.neighbours(mark) if z in kind_of and z != mark)
+            if len(fits) > 1 and m.kind == "place":
+                unresolved[m.iri or ""] = tuple(fits)  # reported, never guessed
+            if len(fits) != 1:
+                continue
+            out = [z for z in out if z is not m and z is not landmark]
+            out.append(Mention(m.start, last, "zone", fits[0], doc[m.start : last].text, True))
+            if m.kind == "place":
+                unresolved.pop(m.iri or "", None)
+        out.sort(key=lambda z: z.start)
+        return out
 
     def _place_like(self, doc: Any, start: int, end: int, conditions: set[int]) -> bool:
         """Whether words no zone matched still name a place: the object of a locating

@@ -10,6 +10,7 @@ from __future__ import annotations
 __all__ = ["KINDS", "LexEntry", "Lexicon", "load_lexicon", "normalise_phrase", "ontology_store"]
 
 import logging
+import math
 import re
 from collections import defaultdict
 from collections.abc import Iterable
@@ -18,6 +19,7 @@ from functools import cache
 from pathlib import Path
 
 from kg import IRI, Literal, OxigraphStore, Store
+from kg.regions import load_regions
 from ontology.loader import ontology_turtle
 from ontology.namespaces import INTERO
 
@@ -45,6 +47,8 @@ _KIND_RANK = {
     "object": 4,
     "task": 5,
 }
+# Places whose regions come this close (metres) are each other's neighbours.
+TOUCHING_M = 1.0
 _SPACES = re.compile(r"\s+")
 _ARTICLE = re.compile(r"^(?:the|a|an)\s+")
 
@@ -78,6 +82,9 @@ class Lexicon:
     """All entries, with lookups by IRI and by phrase."""
 
     entries: tuple[LexEntry, ...]
+    # pairs of zones or obstacles whose regions touch on a grid map (both orders): "the lane by
+    # the bricks" is the lane beside the brick stack
+    touching: frozenset[tuple[str, str]] = frozenset()
     _by_iri: dict[str, LexEntry] = field(default_factory=dict, repr=False, compare=False)
     _by_phrase: dict[str, list[LexEntry]] = field(default_factory=dict, repr=False, compare=False)
 
@@ -121,8 +128,12 @@ class Lexicon:
         found = self.lookup(robot_id, "robot")
         return found[0] if found else None
 
+    def neighbours(self, iri: str) -> set[str]:
+        """The zones and obstacles whose regions touch the region of ``iri``."""
+        return {b for a, b in self.touching if a == iri}
+
     def with_entries(self, extra: Iterable[LexEntry]) -> Lexicon:
-        return Lexicon((*self.entries, *extra))
+        return Lexicon((*self.entries, *extra), self.touching)
 
 
 @cache
@@ -227,9 +238,25 @@ def load_lexicon(
             )
         )
     entries.sort(key=lambda e: (KINDS.index(e.kind), e.iri))
-    lex = Lexicon(tuple(entries))
+    places = [e.iri for e in entries if e.kind in ("zone", "obstacle")]
+    lex = Lexicon(tuple(entries), _touching(store, places) if store is not None else frozenset())
     logger.debug("lexicon: %d entries", len(lex))
     return lex
+
+
+def _touching(store: Store, places: list[str]) -> frozenset[tuple[str, str]]:
+    """The pairs of ``places`` whose regions come within a metre of each other on a grid map."""
+    out: set[tuple[str, str]] = set()
+    for row in store.select(_query("grid_maps.rq")).python_rows():
+        try:
+            shape, res = (int(row["rows"]), int(row["cols"])), float(row["res"])
+        except (TypeError, ValueError):
+            continue  # a malformed map header is reported where the map is used
+        if shape[0] <= 0 or shape[1] <= 0 or res <= 0:
+            continue
+        regions = load_regions(store, str(row["map"]), shape=shape, res=res)
+        out |= regions.touching(places, cells=max(1, math.ceil(TOUCHING_M / res)))
+    return frozenset(out)
 
 
 def entry_iri(entry: LexEntry) -> IRI:

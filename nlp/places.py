@@ -232,6 +232,15 @@ class PlaceResolver:
         if semantic is not None and self._names:
             self._vectors = semantic.encode([n for _, n, _ in self._names])
 
+    def of_kind(self, noun: str) -> set[str]:
+        """The zones whose names have ``noun`` (or a synonym: "lane", "path") as head noun."""
+        word = normalise_place(noun)
+        return {
+            e.iri
+            for e, _, head in self._names
+            if e.kind == "zone" and word and _word_likeness(word, head) >= 0.9
+        }
+
     def embedding_query(self, words: str) -> str | None:
         """The text :meth:`resolve` would embed for ``words`` (names alone leave it in doubt),
         else ``None``: lets a batch embed all such texts in one call."""
@@ -338,13 +347,18 @@ def _word_likeness(w: str, n: str) -> float:
         return 0.9
     if w.isdigit() or n.isdigit():
         return 0.0
+    if w in _SYNONYM_OF:
+        # a kind of place spelt right is no typo of another word ("path", "patch"); a plural is
+        # the same word
+        return 0.95 if n.rstrip("s") == w.rstrip("s") else 0.0
     return fuzz.ratio(w, n) / 100.0
 
 
 def _word_is_in(w: str, nw: list[str]) -> bool:
     """Whether the content word ``w`` is one of ``nw``, as it is or misspelt (not a synonym)."""
     return w not in _GENERIC and any(
-        w == n or (not w.isdigit() and fuzz.ratio(w, n) >= 80.0) for n in nw
+        w == n or (not w.isdigit() and w not in _SYNONYM_OF and fuzz.ratio(w, n) >= 80.0)
+        for n in nw
     )
 
 

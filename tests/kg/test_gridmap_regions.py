@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from kg import OxigraphStore
 from kg.errors import StoreError
 from kg.gridmap import GridMap, load_site_map, map_header, register_map
-from kg.regions import disc_mask, load_regions, rect_mask, region_masks
+from kg.regions import MapRegions, disc_mask, load_regions, rect_mask, region_masks
 
 TTL = """
 @prefix intero: <https://w3id.org/intero/ns#> .
@@ -87,3 +87,35 @@ def test_register_map_round_trip() -> None:
     assert register_map(s, gm) == iri and s.count() == n
     header = map_header(s, iri)
     assert (header.rows, header.cols, header.resolution, header.origin) == (3, 3, 0.25, (1.0, 2.0))
+
+
+@given(
+    st.lists(
+        st.tuples(st.integers(0, 9), st.integers(0, 9), st.integers(0, 3), st.integers(0, 3)),
+        min_size=2,
+        max_size=4,
+    ),
+    st.integers(1, 3),
+)
+def test_touching_is_chebyshev_distance_within_cells(
+    rects: list[tuple[int, int, int, int]], cells: int
+) -> None:
+    masks = {
+        f"r{k}": rect_mask((12, 12), r, r + h, c, c + w) for k, (r, c, h, w) in enumerate(rects)
+    }
+    regions = MapRegions("urn:map", (12, 12), masks=masks)
+    pairs = regions.touching(masks, cells=cells)
+    for a, ma in masks.items():
+        for b, mb in masks.items():
+            if a == b:
+                continue
+            pa, pb = np.argwhere(ma), np.argwhere(mb)
+            gap = np.abs(pa[:, None, :] - pb[None, :, :]).max(axis=2).min()
+            assert ((a, b) in pairs) == (gap <= cells), (a, b, gap)
+
+
+def test_touching_leaves_out_things_without_cells() -> None:
+
+    full = rect_mask((4, 4), 0, 1, 0, 1)
+    regions = MapRegions("urn:map", (4, 4), masks={"a": full, "b": np.zeros((4, 4), dtype=bool)})
+    assert regions.touching(["a", "b", "c"]) == frozenset()

@@ -1,0 +1,110 @@
+"""A way named by its kind and a landmark beside it ("the lane by the bricks") is the zone of that
+kind whose region touches the landmark's: the site's geometry decides, in sentences written for
+these tests (none is from a gold, blind or paraphrase set), with near misses."""
+
+from __future__ import annotations
+
+import pytest
+
+from kg import OxigraphStore
+from nlp.extract import Context, RationaleExtractor
+from nlp.language import load_language
+from nlp.lexicon import load_lexicon
+from tests.nlp.sites import site_facts, site_lexicon
+
+R = "https://example.org/site/riverside#"
+
+
+def _places(text: str, site: str = "riverside") -> set[str | None]:
+    return {f.subject for f in site_facts(text, site) if f.category in ("terrain", "hazard")}
+
+
+def test_the_site_lexicon_knows_which_places_touch() -> None:
+    lex = site_lexicon("riverside")
+    assert R + "eastPathway" in lex.neighbours(R + "brickStack")
+    assert R + "westPathway" not in lex.neighbours(R + "brickStack")
+    assert R + "southGate" in lex.neighbours(R + "laydownYard")
+    # the harbour site has no grid map: nothing is known to touch
+    assert not site_lexicon("harbour").touching
+
+
+@pytest.mark.parametrize(
+    ("text", "zone"),
+    [
+        ("rubble all over the lane by the bricks", "eastPathway"),
+        # "corridor" alone is an altLabel of the west pathway: the landmark says which one
+        ("electricians are working in the corridor next to the brick stack", "eastPathway"),
+        ("standing water on the track beside the site office", "eastPathway"),
+        ("the path along the perimeter fence is rutted", "westPathway"),
+        ("the gate by the laydown yard is flooded", "southGate"),
+    ],
+)
+def test_a_way_beside_a_landmark_is_the_zone_that_touches_it(text: str, zone: str) -> None:
+    assert _places(text) == {R + zone}, _places(text)
+
+
+@pytest.mark.parametrize(
+    ("text", "zone"),
+    [
+        # named already: the landmark only says where along it
+        ("mud on the west lane by the fence", "westPathway"),
+        # a landmark that is no place of the site: an unresolved place, not a guess
+        ("mud on the lane by the welfare cabin", None),
+    ],
+)
+def test_a_way_named_already_or_by_an_unknown_landmark_stays(text: str, zone: str | None) -> None:
+    facts = [f for f in site_facts(text) if f.category == "terrain"]
+    assert facts, text
+    if zone is None:
+        assert all(f.place_unresolved for f in facts), facts
+    else:
+        assert {f.subject for f in facts} == {R + zone}
+
+
+def test_a_kind_of_place_is_no_typo_of_another_word() -> None:
+    # "path" is one edit from "patch" (the loose-gravel patch): a pathway, never that patch
+    assert R + "looseGravelPatch" not in _places("deep ruts on the path along the fence")
+
+
+TWO_LANES = """
+@prefix intero: <https://w3id.org/intero/ns#> .
+@prefix bot: <https://w3id.org/bot#> .
+@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+@prefix t: <https://example.org/t#> .
+t:site a intero:Site ; intero:hasGridMap t:map ; bot:containsZone t:north, t:south .
+t:map a intero:GridMap ; intero:rows 20 ; intero:cols 20 ; intero:resolution 0.5e0 .
+t:north a intero:Pathway ; rdfs:label "north lane"@en ; intero:hasRegion t:nr .
+t:nr a intero:CellRegion ; intero:rowMin 0 ; intero:rowMax 3 ; intero:colMin 0 ; intero:colMax 19 .
+t:south a intero:Pathway ; rdfs:label "south lane"@en ; intero:hasRegion t:sr .
+t:sr a intero:CellRegion ;
+    intero:rowMin 12 ; intero:rowMax 15 ; intero:colMin 0 ; intero:colMax 19 .
+t:silo a intero:Obstacle ; rdfs:label "silo"@en ; intero:hasRegion t:or .
+t:or a intero:CellRegion ; intero:onMap t:map ;
+    intero:rowMin 4 ; intero:rowMax 11 ; intero:colMin 8 ; intero:colMax 11 .
+t:skip a intero:Obstacle ; rdfs:label "skip"@en ; intero:hasRegion t:kr .
+t:kr a intero:CellRegion ; intero:onMap t:map ;
+    intero:rowMin 16 ; intero:rowMax 19 ; intero:colMin 0 ; intero:colMax 3 .
+"""
+
+
+def _two_lanes() -> RationaleExtractor:
+    store = OxigraphStore()
+    store.load(TWO_LANES, format="turtle")
+    return RationaleExtractor(load_language(), load_lexicon(store), semantic=None)
+
+
+def test_two_ways_touching_the_landmark_are_an_ambiguity_not_a_guess() -> None:
+    ex = _two_lanes()
+    (fact,) = [
+        f
+        for f in ex.extract("mud on the lane by the silo", Context(subject="urn:rec")).facts
+        if f.category == "terrain"
+    ]
+    assert fact.place_unresolved
+    assert set(fact.candidates) == {"https://example.org/t#north", "https://example.org/t#south"}
+    (one,) = [
+        f
+        for f in ex.extract("mud on the lane by the skip", Context(subject="urn:rec")).facts
+        if f.category == "terrain"
+    ]
+    assert one.subject == "https://example.org/t#south" and not one.place_unresolved
