@@ -735,6 +735,10 @@ _STATE_NOUNS = frozenset(
     | {"motion", "action", "charge", "circles", "circle", "vain"}
 )
 _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
+# A robot's own parts: "low sun into the cameras", "one went under the wheel" say no place.
+_ROBOT_PARTS = frozenset(
+    {"camera", "sensor", "lidar", "scanner", "lens", "wheel", "tyre", "tire", "bumper", "chassis"}
+)
 # Nouns that, with "this" or "its current", say where the robot is ("at this location").
 _HERE_NOUNS = frozenset({"location", "spot", "point", "position", "place", "site", "posiiton"})
 # What a route verb takes in an idiom, not a way: "take care", "take your time", "take a look".
@@ -1355,6 +1359,8 @@ class RationaleExtractor:
                 continue  # "in progress", "at the moment", "in use", "on hold": a state or a time
             if root.lemma_.lower() in _ROBOT_NOUNS:
                 continue  # "too narrow for two robots", "clear of other bots": robots, no place
+            if root.lemma_.lower() in _ROBOT_PARTS and start == root.i:
+                continue  # "straight into the cameras", "under the wheel": the robot's own parts
             if root.lemma_.lower() in _PERSON_NOUNS and start == root.i:
                 continue  # "waiting on the surveyor": a person, no place
             if root.lower_ in _HERE_NOUNS and any(
@@ -1500,9 +1506,9 @@ class RationaleExtractor:
         """ "the lane by the bricks", "the corridor next to the office": a way (or gate) named by
         its kind alone and a landmark beside it is the one zone of that kind whose region touches
         the landmark's (the site's geometry); two that touch it are an ambiguity, none leaves the
-        mention as it was."""
-        if not self.lexicon.touching:
-            return mentions
+        mention as it was. A way the site has one of ("the road"), named by a landmark the site
+        does not know or one it does not touch, is a place of its own with that way as its
+        candidate: which way is meant is not certain."""
         out = list(mentions)
         for m in [m for m in mentions if m.kind in ("zone", "place")]:
             span = doc[m.start : m.end]
@@ -1525,8 +1531,13 @@ class RationaleExtractor:
             after = [
                 z
                 for z in out
-                if z is not m and z.kind in ("zone", "obstacle") and k < z.start <= k + 3
+                if z is not m and z.kind in ("zone", "obstacle", "place") and k < z.start <= k + 3
             ]
+            if after and after[0].kind == "place":
+                if m.kind == "zone" and head.lower_ in _PATH_HEADS:
+                    # "the road outside the ice plant": a road, but not surely the one known
+                    out = self._own_place(doc, m, after[0], out, unresolved)
+                continue
             if after:
                 landmark: Mention | None = after[0]
                 mark = landmark.iri if landmark is not None else None
@@ -1536,11 +1547,19 @@ class RationaleExtractor:
                 landmark, mark, last = None, found.iri, m.end
             else:
                 continue
-            if mark is None:
+            if mark is None or not self.lexicon.touching:
                 continue
             fits = sorted(z for z in self.lexicon.neighbours(mark) if z in kind_of and z != mark)
             if len(fits) > 1 and m.kind == "place":
                 unresolved[m.iri or ""] = tuple(fits)  # reported, never guessed
+            if (
+                not fits
+                and landmark is not None
+                and m.kind == "zone"
+                and head.lower_ in _PATH_HEADS
+                and m.iri not in self.lexicon.neighbours(mark)
+            ):
+                out = self._own_place(doc, m, landmark, out, unresolved)  # it does not touch
             if len(fits) != 1:
                 continue
             out = [z for z in out if z is not m and z is not landmark]
@@ -1549,6 +1568,23 @@ class RationaleExtractor:
                 unresolved.pop(m.iri or "", None)
         out.sort(key=lambda z: z.start)
         return out
+
+    def _own_place(
+        self,
+        doc: Any,
+        way: Mention,
+        landmark: Mention,
+        out: list[Mention],
+        unresolved: dict[str, tuple[str, ...]],
+    ) -> list[Mention]:
+        """``way`` and its ``landmark`` as one unresolved place, ``way``'s zone its candidate."""
+        last = max(way.end, landmark.end)
+        words = _place_words(doc[way.start : last].text)
+        iri = str(place_iri(words, scope=self.scope))
+        unresolved.pop(landmark.iri or "", None)
+        unresolved[iri] = (way.iri,) if way.iri else ()
+        kept = [z for z in out if z is not way and z is not landmark]
+        return [*kept, Mention(way.start, last, "place", iri, words)]
 
     def _place_like(self, doc: Any, start: int, end: int, conditions: set[int]) -> bool:
         """Whether words no zone matched still name a place: the object of a locating
@@ -1598,10 +1634,12 @@ class RationaleExtractor:
             # a place after a locating word ("over the formwork stack") before one that is part
             # of what is said ("crane swinging loads"), then the nearest; a place the site does
             # not know, after a word of origin, last ("glare off the water at berth 5")
+            said_of = _subject_places(self._doc, clause.mentions, anchor)
             best = min(
                 places,
                 key=lambda m: (
                     _from_source(self._doc, m),
+                    m not in said_of,
                     not _after_locative(self._doc, m.start),
                     abs(m.start - anchor),
                 ),
@@ -1688,6 +1726,14 @@ class RationaleExtractor:
                 continue  # "ruts from the dumper", "right side for trucks": no one there now
             if _COVERED.search(doc.text[doc[clause.start].idx : doc[m.start].idx].lower()):
                 continue  # "steel plates over the trench": the trench is covered, not open
+            if m.kind == "terrain" and (
+                (root.dep_ == "dobj" and root.head.lemma_.lower() in _WORKING_VERBS)
+                or any(
+                    c.dep_ == "amod" and c.tag_ == "VBG" and c.lemma_.lower() in _WORKING_VERBS
+                    for c in root.children
+                )
+            ):
+                continue  # "torch-cutting rebar", "lifting steel": what is worked, not the ground
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             polarity = not self._negated(doc, clause, m) and not _ended_inside(m)
@@ -3738,6 +3784,45 @@ _LANDMARK_BEFORE = re.compile(
     r"\b(?:keep|stay)(?:ing)? (?:\w+ )?(?:out of|away from|clear of|off)\s+(?:the |a |an |that "
     r"|this )?)\s*(?:\w+ )?$"
 )
+
+
+# Verbs of working a material (its object is no ground condition): "cutting rebar".
+_WORKING_VERBS = frozenset(
+    {"cut", "weld", "bend", "grind", "saw", "drill", "lift", "hoist", "carry", "lug", "load"}
+    | {"unload", "stack", "sort", "fix", "tie", "install", "fetch", "move", "shift", "bag"}
+)
+# Verbs that say what a thing is or has become: "the road is / looks / has turned to mud".
+_STATE_VERBS = frozenset({"be", "look", "seem", "get", "become", "turn", "stay", "remain", "feel"})
+
+
+def _subject_places(doc: Any, mentions: list[Mention], anchor: int) -> list[Mention]:
+    """The first place inside the subject of what the condition at ``anchor`` is said to be
+    ("the haul road is pure mud from the top strip down to the yard": the road, not the yard;
+    "top of the haul road by the fence is all ruts": the road); none when the subject is an
+    agent ("the crane is hoisting containers above quay 3") or holds a condition ("mud on the
+    ramp by the gate is deep")."""
+    tok = doc[anchor]
+    for _ in range(4):
+        subj = [c for c in tok.children if c.dep_ in ("nsubj", "nsubjpass")]
+        if subj:
+            if subj[0].dep_ == "nsubj" and tok.lemma_ not in _STATE_VERBS:
+                return []
+            inside = {t.i for t in subj[0].subtree}
+            if (
+                any(m.kind in ("terrain", "hazard") and m.start in inside for m in mentions)
+                or anchor in inside
+            ):
+                return []
+            found = [
+                m
+                for m in mentions
+                if m.kind in PLACE_KINDS and doc[m.start : m.end].root.i in inside
+            ]
+            return found[:1]
+        if tok.head.i == tok.i:
+            break
+        tok = tok.head
+    return []
 
 
 def _landmark(doc: Any, m: Mention, mentions: list[Mention]) -> bool:

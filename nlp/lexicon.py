@@ -47,8 +47,8 @@ _KIND_RANK = {
     "object": 4,
     "task": 5,
 }
-# Places whose regions come this close (metres) are each other's neighbours.
-TOUCHING_M = 1.0
+# Places whose regions come this close (metres) are each other's neighbours ("by", "next to").
+TOUCHING_M = 2.0
 _SPACES = re.compile(r"\s+")
 _ARTICLE = re.compile(r"^(?:the|a|an)\s+")
 
@@ -245,7 +245,8 @@ def load_lexicon(
 
 
 def _touching(store: Store, places: list[str]) -> frozenset[tuple[str, str]]:
-    """The pairs of ``places`` whose regions come within a metre of each other on a grid map."""
+    """The pairs of ``places`` whose regions come within :data:`TOUCHING_M` of each other on a
+    grid map."""
     out: set[tuple[str, str]] = set()
     for row in store.select(_query("grid_maps.rq")).python_rows():
         try:

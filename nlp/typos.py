@@ -36,6 +36,12 @@ _SHORTHAND = {
     "coz": "because",
     "tmrw": "tomorrow",
     "tmr": "tomorrow",
+    "ppl": "people",
+    "pple": "people",
+    "peeps": "people",
+    "susp": "suspended",
+    "approx": "approximately",
+    "asap": "as soon as possible",
 }
 # a word, or a shorthand standing alone: symbols between spaces, words not inside a longer one
 _TOKEN = re.compile(
@@ -43,7 +49,7 @@ _TOKEN = re.compile(
     + "|".join(re.escape(k) for k in _SHORTHAND if not k.isalpha())
     + r")(?!\S)|(?<![\w'])(?:"
     + "|".join(k for k in _SHORTHAND if k.isalpha())
-    + r")(?![\w'])|[A-Za-z]+",
+    + r")(?:\.(?=\s+[a-z]))?(?![\w'])|[A-Za-z]+",
     re.IGNORECASE,
 )
 _RUN = re.compile(r"(\w)\1{2,}")
@@ -159,7 +165,7 @@ class TypoCorrector:
         new_len = 0
         for m in _TOKEN.finditer(text):
             word = m.group(0)
-            fixed = _SHORTHAND.get(word.lower())
+            fixed = _SHORTHAND.get(word.lower().rstrip("."))  # "susp. load"
             if fixed is None:
                 if word.lower() in self._standalone or word.lower() in self._known:
                     continue

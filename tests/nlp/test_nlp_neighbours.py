@@ -108,3 +108,26 @@ def test_two_ways_touching_the_landmark_are_an_ambiguity_not_a_guess() -> None:
         if f.category == "terrain"
     ]
     assert one.subject == "https://example.org/t#south" and not one.place_unresolved
+
+
+def test_the_one_way_of_its_kind_by_an_unknown_landmark_is_a_candidate_not_a_certainty() -> None:
+    (fact,) = [
+        f
+        for f in site_facts("standing water on the road outside the net loft", "harbour", "agv1")
+        if f.category == "terrain"
+    ]
+    assert fact.place_unresolved and fact.candidates == (
+        "https://example.org/site/harbour#pierRoad",
+    )
+    # named alone, it is that way
+    (alone,) = [
+        f
+        for f in site_facts("standing water on the road", "harbour", "agv1")
+        if f.category == "terrain"
+    ]
+    assert alone.subject == "https://example.org/site/harbour#pierRoad"
+    # a landmark the riverside haul road does not touch: not surely the haul road
+    (far,) = [
+        f for f in site_facts("ruts on the road behind the site office") if f.category == "terrain"
+    ]
+    assert far.place_unresolved
