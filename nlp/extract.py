@@ -332,7 +332,10 @@ _GO_OTHER_WAY = re.compile(
 _AVOID_IT = re.compile(
     r"\b(?:(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
     r"steer clear of|keep clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b|"
-    r"give (?:it|that|them) a miss|keep "
+    r"give (?:it|that|them) a miss|"
+    # "route round it if you can", "steer the bots clear of it"
+    r"(?:route|send|take|steer|drive)\s+(?:(?:it|them|em|" + _ROBOT_WORDS + r")\s+)?"
+    r"(?:round|around|clear of|away from)\s+(?:it|that|there)\b|keep "
     + _ROBOT_WORDS
     + r" (?:off|out of|away from) (?:it|there)|"
     # "forklifts all over the laydown today, avoid": the place named before
@@ -1305,6 +1308,7 @@ class RationaleExtractor:
             *(m for _, p in (*_RULE_TYPES, *_MANOEUVRES) for m in p.finditer(lowered)),
             *_SPEED_WORD_LIMIT.finditer(doc.text),  # "speed 0.5 on pier road", "max 0.3"
             *self._NUMBER_THEN_MAX.finditer(doc.text),  # "0.3 limit"
+            *_AVOID_IT.finditer(lowered),  # "route round it": the place is the one named before
         ]
         for cue in said:
             span = doc.char_span(cue.start(), cue.end(), alignment_mode="expand")
@@ -1939,7 +1943,8 @@ class RationaleExtractor:
           the preferred one);
         - a route stated obstructed beside an order to go another way: "take A, B is jammed",
           "B is chocka, go round" (B avoided; "closed" is a no-entry rule, not a preference);
-        - a pronoun for the sentence's place: "forklifts in the yard, avoid it";
+        - a pronoun for the sentence's place, or for the last place of the note when the
+          sentence names none: "forklifts in the yard, avoid it", "ice on q3. Route round it";
         and none where the preference word is a typed rule's ("the preferred lane").
         """
         lo, hi = sent.start_char, sent.end_char
@@ -2042,6 +2047,9 @@ class RationaleExtractor:
         for pattern, value in ((_AVOID_IT, False), (_PREFER_IT, True)):
             for a in pattern.finditer(stext):
                 prior = [m for m in places if doc[m.start].idx - lo < a.start()]
+                if not places and re.search(r"\b(it|that|there)$", a.group(0)):
+                    # "ice on the yard. Route round it": the place the sentence before named
+                    prior = [m for m in self._note_places if m.end <= sent.start][-1:]
                 if prior and not any(f.value is value for f in prefs if f.subject == prior[-1].iri):
                     add(prior[-1], value, a.group(0))
         return out + new
@@ -3787,9 +3795,10 @@ _LANDMARK_BEFORE = re.compile(
 
 
 # Verbs of working a material (its object is no ground condition): "cutting rebar".
+# (not "tie", "fix", "lay": rebar tied on a slab stays there, the ground it makes)
 _WORKING_VERBS = frozenset(
     {"cut", "weld", "bend", "grind", "saw", "drill", "lift", "hoist", "carry", "lug", "load"}
-    | {"unload", "stack", "sort", "fix", "tie", "install", "fetch", "move", "shift", "bag"}
+    | {"unload", "sort", "fetch", "move", "shift", "bag"}
 )
 # Verbs that say what a thing is or has become: "the road is / looks / has turned to mud".
 _STATE_VERBS = frozenset({"be", "look", "seem", "get", "become", "turn", "stay", "remain", "feel"})
@@ -3805,9 +3814,9 @@ def _subject_places(doc: Any, mentions: list[Mention], anchor: int) -> list[Ment
     for _ in range(4):
         subj = [c for c in tok.children if c.dep_ in ("nsubj", "nsubjpass")]
         if subj:
-            if subj[0].dep_ == "nsubj" and tok.lemma_ not in _STATE_VERBS:
+            if subj[-1].dep_ == "nsubj" and tok.lemma_ not in _STATE_VERBS:
                 return []
-            inside = {t.i for t in subj[0].subtree}
+            inside = {t.i for t in subj[-1].subtree}  # of two, the one next to the verb
             if (
                 any(m.kind in ("terrain", "hazard") and m.start in inside for m in mentions)
                 or anchor in inside
@@ -3818,6 +3827,8 @@ def _subject_places(doc: Any, mentions: list[Mention], anchor: int) -> list[Ment
                 for m in mentions
                 if m.kind in PLACE_KINDS and doc[m.start : m.end].root.i in inside
             ]
+            # a place the site knows before one it does not ("the last stretch near the skip")
+            found.sort(key=lambda m: (m.kind == "place", m.start))
             return found[:1]
         if tok.head.i == tok.i:
             break

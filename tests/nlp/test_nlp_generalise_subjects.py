@@ -71,3 +71,24 @@ def test_a_material_being_worked_is_no_ground_condition(
 )
 def test_shorthand_is_read_as_the_words(text: str, condition: str) -> None:
     assert condition in _conditions(text), _conditions(text)
+
+
+def _avoided(text: str) -> set[str | None]:
+    return {f.subject for f in site_facts(text) if f.category == "path_preference" and not f.value}
+
+
+@pytest.mark.parametrize(
+    ("text", "zone"),
+    [
+        ("fresh screed on the ramp, still soft - steer the bots clear of it", "ramp"),
+        # the pronoun stands for the place of the sentence before
+        ("black ice across the laydown yard. Route round it if you can.", "laydownYard"),
+    ],
+)
+def test_an_order_to_go_round_it_avoids_the_place_named_before(text: str, zone: str) -> None:
+    assert _avoided(text) == {R + zone}, _avoided(text)
+
+
+def test_route_round_it_is_no_place_of_its_own() -> None:
+    facts = site_facts("black ice across the laydown yard. Route round it if you can.")
+    assert all(not f.place_unresolved for f in facts), facts
