@@ -17,6 +17,7 @@ __all__ = [
     "load_regions",
     "rect_mask",
     "region_masks",
+    "thing_regions",
 ]
 
 import logging
@@ -315,6 +316,43 @@ def load_regions(store: Store, map_iri: str, *, shape: tuple[int, int], res: flo
         assert box is not None
         out.boxes[thing] = box
     out.obstacle_iris = frozenset(obstacles)
+    return out
+
+
+def thing_regions(store: Store, map_iri: str, *, shape: tuple[int, int], res: float) -> MapRegions:
+    """The masks of the things with regions on ``map_iri`` (zones, obstacles, places drawn
+    later) alone: not the regions that only mark records' cells, which :func:`load_regions` also
+    reads (hundreds on a store of rationale). ``masks`` holds things, ``regions_of`` is empty.
+
+    Raises
+    ------
+    StoreError
+        When an extent value is not a number.
+    """
+    out = MapRegions(map_iri=map_iri, shape=shape)
+    for row in store.select(_query("thing_extents.rq"), {"map": IRI(map_iri)}).rows:
+        thing = str(row["thing"])
+        if "rowMin" in row:
+            ext = Extent(
+                "rect",
+                _int(row["rowMin"], "rowMin", thing),
+                _int(row["rowMax"], "rowMax", thing),
+                _int(row["colMin"], "colMin", thing),
+                _int(row["colMax"], "colMax", thing),
+            )
+        else:
+            ext = Extent(
+                "disc",
+                _int(row["centerRow"], "centerRow", thing),
+                _int(row["centerCol"], "centerCol", thing),
+                radius_m=_float(row["radius"], "radius", thing),
+            )
+        mask = out.masks.setdefault(thing, np.zeros(shape, dtype=np.bool_))
+        box = _merge(out.boxes.get(thing), _paint(mask, ext, res))
+        if box is not None:
+            out.boxes[thing] = box
+    for thing in [t for t in out.masks if t not in out.boxes]:
+        del out.masks[thing]  # no cell on this map
     return out
 
 

@@ -19,7 +19,7 @@ from functools import cache
 from pathlib import Path
 
 from kg import IRI, Literal, OxigraphStore, Store
-from kg.regions import load_regions
+from kg.regions import thing_regions
 from ontology.loader import ontology_turtle
 from ontology.namespaces import INTERO
 
@@ -255,7 +255,7 @@ def _touching(store: Store, places: list[str]) -> frozenset[tuple[str, str]]:
             continue  # a malformed map header is reported where the map is used
         if shape[0] <= 0 or shape[1] <= 0 or res <= 0:
             continue
-        regions = load_regions(store, str(row["map"]), shape=shape, res=res)
+        regions = thing_regions(store, str(row["map"]), shape=shape, res=res)
         out |= regions.touching(places, cells=max(1, math.ceil(TOUCHING_M / res)))
     return frozenset(out)
 

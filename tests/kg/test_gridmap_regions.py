@@ -10,7 +10,14 @@ from hypothesis import strategies as st
 from kg import OxigraphStore
 from kg.errors import StoreError
 from kg.gridmap import GridMap, load_site_map, map_header, register_map
-from kg.regions import MapRegions, disc_mask, load_regions, rect_mask, region_masks
+from kg.regions import (
+    MapRegions,
+    disc_mask,
+    load_regions,
+    rect_mask,
+    region_masks,
+    thing_regions,
+)
 
 TTL = """
 @prefix intero: <https://w3id.org/intero/ns#> .
@@ -119,3 +126,24 @@ def test_touching_leaves_out_things_without_cells() -> None:
     full = rect_mask((4, 4), 0, 1, 0, 1)
     regions = MapRegions("urn:map", (4, 4), masks={"a": full, "b": np.zeros((4, 4), dtype=bool)})
     assert regions.touching(["a", "b", "c"]) == frozenset()
+
+
+def test_thing_regions_are_the_things_masks_without_record_cells() -> None:
+    s = OxigraphStore()
+    s.load(TTL, format="turtle")
+    ex = "https://example.org/r#"
+    # a record's cell region on the map: no thing has it
+    s.load(
+        f"<{ex}cell-2-2> a <https://w3id.org/intero/ns#CellRegion> ; "
+        f"<https://w3id.org/intero/ns#onMap> <{ex}map> ; "
+        "<https://w3id.org/intero/ns#rowMin> 2 ; <https://w3id.org/intero/ns#rowMax> 2 ; "
+        "<https://w3id.org/intero/ns#colMin> 2 ; <https://w3id.org/intero/ns#colMax> 2 .",
+        format="turtle",
+    )
+    full = load_regions(s, ex + "map", shape=(8, 10), res=0.5)
+    things = thing_regions(s, ex + "map", shape=(8, 10), res=0.5)
+    assert set(things.masks) == {ex + "zone", ex + "fence"}
+    assert ex + "cell-2-2" in full.masks
+    for t in things.masks:
+        assert np.array_equal(things.masks[t], full.masks[t])
+        assert things.boxes[t] == full.boxes[t]
