@@ -1522,7 +1522,7 @@ class RationaleExtractor:
                 while head.i + 1 < m.end and doc[head.i + 1].lower_ not in _BESIDE:
                     head = doc[head.i + 1]
             said = [t for t in doc[m.start : head.i + 1] if t.dep_ != "det" and not t.is_punct]
-            kind_of = self._resolver.of_kind(head.text) if len(said) == 1 else set()
+            kind_of = self._resolver.of_kind(head.text) if len(said) == 1 else frozenset()
             if not kind_of:
                 continue  # "the east lane by the office": named already; "the van by the gate"
             k = head.i + 1
@@ -1542,13 +1542,12 @@ class RationaleExtractor:
                     # "the road outside the ice plant": a road, but not surely the one known
                     out = self._own_place(doc, m, after[0], out, unresolved)
                 continue
-            if after:
-                landmark: Mention | None = after[0]
-                mark = landmark.iri if landmark is not None else None
-                last = max(m.end, after[0].end)
+            landmark = after[0] if after else None
+            if landmark is not None:
+                mark, last = landmark.iri, max(m.end, landmark.end)
             elif m.kind == "place" and k + 1 < m.end:
-                found = self._resolver.resolve(doc[k + 1 : m.end].text)
-                landmark, mark, last = None, found.iri, m.end
+                # the landmark is inside the place's own words ("lane by the bricks")
+                mark, last = self._resolver.resolve(doc[k + 1 : m.end].text).iri, m.end
             else:
                 continue
             if mark is None or not self.lexicon.touching:
@@ -1867,17 +1866,14 @@ class RationaleExtractor:
                 if target is not None and not _KEEP_OUT.search(ptext):
                     subject, zlabel, from_text = self._subject(doc, target, ctx)
                     out.append(
-                        Fact(
-                            category="path_preference",
-                            subject=subject,
-                            predicate=INTERO.preferred,
-                            object=None,
-                            value=value,
-                            confidence=0.75,
-                            span=(c_start_char, c_end_char),
-                            zone_label=zlabel,
-                            subject_from_text=from_text,
-                            evidence=ctext,
+                        _preference(
+                            subject,
+                            value,
+                            0.75,
+                            (c_start_char, c_end_char),
+                            zlabel,
+                            from_text,
+                            ctext,
                         )
                     )
         # traffic rules
@@ -1978,20 +1974,8 @@ class RationaleExtractor:
             if subject is None or subject in said:
                 return
             said.add(subject)
-            new.append(
-                Fact(
-                    category="path_preference",
-                    subject=subject,
-                    predicate=INTERO.preferred,
-                    object=None,
-                    value=value,
-                    confidence=0.7,
-                    span=(doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1])),
-                    zone_label=zlabel,
-                    subject_from_text=from_text,
-                    evidence=evidence,
-                )
-            )
+            span = (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1]))
+            new.append(_preference(subject, value, 0.7, span, zlabel, from_text, evidence))
 
         # comparisons: the place right after "over" / "than" / "instead of" / "rather than"
         for m in places:
@@ -3319,6 +3303,30 @@ _FINE_NOW = re.compile(
 )
 
 
+def _preference(
+    subject: str | None,
+    value: bool,
+    confidence: float,
+    span: tuple[int, int],
+    zone_label: str | None,
+    from_text: bool,
+    evidence: str,
+) -> Fact:
+    """A path preference (``value`` False: avoid) for ``subject``."""
+    return Fact(
+        category="path_preference",
+        subject=subject,
+        predicate=INTERO.preferred,
+        object=None,
+        value=value,
+        confidence=confidence,
+        span=span,
+        zone_label=zone_label,
+        subject_from_text=from_text,
+        evidence=evidence,
+    )
+
+
 def _another_way(doc: Any, facts: list[Fact]) -> list[Fact]:
     """An order to go another way, said beside a condition at a named place, avoids that place:
     "labourers loading out rubbish by the skip, send amr2 another way"; "amr2 got stuck in the
@@ -3352,20 +3360,8 @@ def _another_way(doc: Any, facts: list[Fact]) -> list[Fact]:
         named = conditions(sent) or (conditions(sents[k - 1]) if k > 0 else [])
         for subject in dict.fromkeys(f.subject for f in named):
             first = next(f for f in named if f.subject == subject)
-            out.append(
-                Fact(
-                    category="path_preference",
-                    subject=subject,
-                    predicate=INTERO.preferred,
-                    object=None,
-                    value=False,
-                    confidence=0.6,
-                    span=(sent.start_char, sent.end_char),
-                    zone_label=first.zone_label,
-                    subject_from_text=True,
-                    evidence=cue.group(0),
-                )
-            )
+            span = (sent.start_char, sent.end_char)
+            out.append(_preference(subject, False, 0.6, span, first.zone_label, True, cue.group(0)))
     return out
 
 

@@ -227,19 +227,26 @@ class PlaceResolver:
             for cw in _class_words(e):
                 self._names.append((e, f"{normalise_place(e.label)} {cw}", cw.split()[-1]))
         self._fuzzy_cache: dict[str, dict[str, float]] = {}
+        self._kind_cache: dict[str, frozenset[str]] = {}
         self._literal_cache: dict[str, dict[str, float]] = {}
         self._vectors = None
         if semantic is not None and self._names:
             self._vectors = semantic.encode([n for _, n, _ in self._names])
 
-    def of_kind(self, noun: str) -> set[str]:
+    def of_kind(self, noun: str) -> frozenset[str]:
         """The zones whose names have ``noun`` (or a synonym: "lane", "path") as head noun."""
         word = normalise_place(noun)
-        return {
-            e.iri
-            for e, _, head in self._names
-            if e.kind == "zone" and word and _word_likeness(word, head) >= 0.9
-        }
+        found = self._kind_cache.get(word)
+        if found is None:
+            found = frozenset(
+                e.iri
+                for e, _, head in self._names
+                if e.kind == "zone" and word and _word_likeness(word, head) >= 0.9
+            )
+            if len(self._kind_cache) > 20_000:
+                self._kind_cache.clear()
+            self._kind_cache[word] = found
+        return found
 
     def embedding_query(self, words: str) -> str | None:
         """The text :meth:`resolve` would embed for ``words`` (names alone leave it in doubt),
@@ -348,18 +355,21 @@ def _word_likeness(w: str, n: str) -> float:
     if w.isdigit() or n.isdigit():
         return 0.0
     if w in _SYNONYM_OF:
-        # a kind of place spelt right is no typo of another word ("path", "patch"); a plural is
-        # the same word
-        return 0.95 if n.rstrip("s") == w.rstrip("s") else 0.0
+        return 0.95 if n.rstrip("s") == w.rstrip("s") else 0.0  # a plural is the same word
+    return _typo_likeness(w, n)
+
+
+def _typo_likeness(w: str, n: str) -> float:
+    """How alike ``w`` is to ``n`` as a misspelling of it; a number, or a kind of place spelt
+    right ("path" is no typo of "patch"), is no misspelling of another word."""
+    if w.isdigit() or w in _SYNONYM_OF:
+        return 0.0
     return fuzz.ratio(w, n) / 100.0
 
 
 def _word_is_in(w: str, nw: list[str]) -> bool:
     """Whether the content word ``w`` is one of ``nw``, as it is or misspelt (not a synonym)."""
-    return w not in _GENERIC and any(
-        w == n or (not w.isdigit() and w not in _SYNONYM_OF and fuzz.ratio(w, n) >= 80.0)
-        for n in nw
-    )
+    return w not in _GENERIC and any(w == n or _typo_likeness(w, n) >= 0.8 for n in nw)
 
 
 def _head_noun(phrase: str) -> str:

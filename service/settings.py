@@ -217,28 +217,23 @@ def _embedding_model(value: str | None, base: Settings) -> str | None:
 def _probability(text: str | None, base: Settings) -> float:
     if text is None:
         return base.note_probability
-    try:
-        value = float(text)
-    except ValueError as exc:
-        raise InputError(f"{text!r} is not a number", source="INTERO_NOTE_PROBABILITY") from exc
-    if not 0.0 <= value <= 1.0:
-        raise InputError(
-            f"{text!r}: a probability lies in [0, 1]", source="INTERO_NOTE_PROBABILITY"
-        )
-    return value
+    return _number_in(text, 0.0, 1.0, "a probability", "INTERO_NOTE_PROBABILITY")
 
 
 def _similarity(text: str | None, base: Settings) -> float:
     if text is None:
         return base.embedding_threshold
+    return _number_in(text, -1.0, 1.0, "a cosine similarity", "INTERO_EMBEDDING_THRESHOLD")
+
+
+def _number_in(text: str, low: float, high: float, what: str, source: str) -> float:
+    """``text`` as a number in ``[low, high]`` (``what`` it is), else :class:`InputError`."""
     try:
         value = float(text)
     except ValueError as exc:
-        raise InputError(f"{text!r} is not a number", source="INTERO_EMBEDDING_THRESHOLD") from exc
-    if not -1.0 <= value <= 1.0:
-        raise InputError(
-            f"{text!r}: a cosine similarity lies in [-1, 1]", source="INTERO_EMBEDDING_THRESHOLD"
-        )
+        raise InputError(f"{text!r} is not a number", source=source) from exc
+    if not low <= value <= high:
+        raise InputError(f"{text!r}: {what} lies in [{low:g}, {high:g}]", source=source)
     return value
 
 

@@ -10,7 +10,7 @@ from kg import OxigraphStore
 from nlp.extract import Context, RationaleExtractor
 from nlp.language import load_language
 from nlp.lexicon import load_lexicon
-from tests.nlp.sites import site_facts, site_lexicon
+from tests.nlp.sites import REPO, site_facts, site_lexicon
 
 R = "https://example.org/site/riverside#"
 
@@ -66,30 +66,14 @@ def test_a_kind_of_place_is_no_typo_of_another_word() -> None:
     assert R + "looseGravelPatch" not in _places("deep ruts on the path along the fence")
 
 
-TWO_LANES = """
-@prefix intero: <https://w3id.org/intero/ns#> .
-@prefix bot: <https://w3id.org/bot#> .
-@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
-@prefix t: <https://example.org/t#> .
-t:site a intero:Site ; intero:hasGridMap t:map ; bot:containsZone t:north, t:south .
-t:map a intero:GridMap ; intero:rows 20 ; intero:cols 20 ; intero:resolution 0.5e0 .
-t:north a intero:Pathway ; rdfs:label "north lane"@en ; intero:hasRegion t:nr .
-t:nr a intero:CellRegion ; intero:rowMin 0 ; intero:rowMax 3 ; intero:colMin 0 ; intero:colMax 19 .
-t:south a intero:Pathway ; rdfs:label "south lane"@en ; intero:hasRegion t:sr .
-t:sr a intero:CellRegion ;
-    intero:rowMin 12 ; intero:rowMax 15 ; intero:colMin 0 ; intero:colMax 19 .
-t:silo a intero:Obstacle ; rdfs:label "silo"@en ; intero:hasRegion t:or .
-t:or a intero:CellRegion ; intero:onMap t:map ;
-    intero:rowMin 4 ; intero:rowMax 11 ; intero:colMin 8 ; intero:colMax 11 .
-t:skip a intero:Obstacle ; rdfs:label "skip"@en ; intero:hasRegion t:kr .
-t:kr a intero:CellRegion ; intero:onMap t:map ;
-    intero:rowMin 16 ; intero:rowMax 19 ; intero:colMin 0 ; intero:colMax 3 .
-"""
+TWO_LANES = REPO / "tests" / "data" / "two_lanes_site.ttl"
+SKIP_REGION = REPO / "tests" / "data" / "two_lanes_skip.ttl"
 
 
 def _two_lanes() -> RationaleExtractor:
     store = OxigraphStore()
-    store.load(TWO_LANES, format="turtle")
+    store.load(TWO_LANES)
+    store.load(SKIP_REGION)
     return RationaleExtractor(load_language(), load_lexicon(store), semantic=None)
 
 
