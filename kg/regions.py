@@ -29,7 +29,6 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
-from scipy import ndimage
 
 from kg.errors import StoreError
 from kg.store import Store
@@ -188,10 +187,7 @@ class MapRegions:
         """The pairs of ``iris`` whose masks come within ``cells`` cells of each other (in
         either direction, 8-connected; overlapping masks touch), both orders of each pair."""
         names = [i for i in dict.fromkeys(iris) if i in self.masks and self.masks[i].any()]
-        grown = {
-            i: ndimage.binary_dilation(self.masks[i], structure=np.ones((3, 3)), iterations=cells)
-            for i in names
-        }
+        grown = {i: _grown(self.masks[i], cells) for i in names}
         out: set[tuple[str, str]] = set()
         for k, a in enumerate(names):
             for b in names[k + 1 :]:
@@ -209,6 +205,22 @@ class MapRegions:
         for k, iri in enumerate(names, 1):
             ids[self.masks[iri]] = k
         return ids, names
+
+
+def _grown(mask: BoolGrid, cells: int) -> BoolGrid:
+    """``mask`` grown by ``cells`` in every direction (a square: Chebyshev distance), one axis
+    at a time (numpy alone: scipy.ndimage tripled the import time of this module)."""
+    out = mask.copy()
+    for axis in (0, 1):
+        src = out.copy()
+        n = src.shape[axis]
+        for d in range(1, min(cells, n - 1) + 1):
+            lo = [slice(None), slice(None)]
+            hi = [slice(None), slice(None)]
+            lo[axis], hi[axis] = slice(d, None), slice(None, n - d)
+            out[tuple(lo)] |= src[tuple(hi)]
+            out[tuple(hi)] |= src[tuple(lo)]
+    return out
 
 
 def _int(term: object, what: str, region: str) -> int:
