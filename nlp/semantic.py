@@ -243,10 +243,7 @@ class ConditionProposer:
             return [None] * len(clauses)
         vecs = self.model.encode(list(clauses))
         sims, logits = _single_thread_products(vecs, self._vectors, self._coef)
-        logits += self._intercept
-        logits -= logits.max(axis=1, keepdims=True)
-        probs = np.exp(logits)
-        probs /= probs.sum(axis=1, keepdims=True)
+        probs = _softmax(logits + self._intercept)
         out: list[Proposal | None] = []
         for sim, prob in zip(sims, probs, strict=True):
             k = int(np.argmax(prob))
@@ -313,10 +310,7 @@ class NoteClassifier:
         classes, coef, intercept = self._fitted
         vecs = self.model.encode([t.lower() for t in texts])
         (logits,) = _single_thread_products(vecs, coef)
-        logits += intercept
-        logits -= logits.max(axis=1, keepdims=True)
-        probs = np.exp(logits)
-        probs /= probs.sum(axis=1, keepdims=True)
+        probs = _softmax(logits + intercept)
         k = classes.index(_NOTE)
         return [float(p[k]) if int(np.argmax(p)) == k else 0.0 for p in probs]
 
@@ -324,6 +318,14 @@ class NoteClassifier:
         """The probability of "other" for ``text`` when it is kept as a note, else ``None``."""
         (p,) = self.probabilities([text])
         return p if p >= self.min_probability else None
+
+
+def _softmax(logits: Vectors) -> Vectors:
+    """Row-wise class probabilities of a logistic regression's scores."""
+    shifted = logits - logits.max(axis=1, keepdims=True)
+    probs: Vectors = np.exp(shifted)
+    probs /= probs.sum(axis=1, keepdims=True)
+    return probs
 
 
 def _single_thread_products(vecs: Vectors, *matrices: Vectors) -> list[Vectors]:
