@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
     .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|persona|
-        dev6|dev7|dev8|heldout]
+        dev6|dev7|dev8|dev9|dev10|heldout]
         [--errors] [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -18,7 +18,9 @@ errors only); two more dev splits by other writers, ``rationale_blind_dev2.jsonl
 and ``rationale_blind_dev5.jsonl`` (written from a rewritten copy of the definitions; dev4 is
 scored only, its errors are never listed); ``rationale_blind_dev6.jsonl``/``dev7`` (one set
 written blind from the definitions alone, alternate notes; dev7 scored only) and
-``rationale_blind_dev8.jsonl`` came later. Besides P/R/F1 it reports how many matched
+``rationale_blind_dev8.jsonl`` came later, then ``dev9``/``dev10`` (alternate notes of one
+set of 390 by three writers: sequences, notes and nothing, a two-week log; dev10 scored only).
+Besides P/R/F1 it reports how many matched
 facts are attached to the right place: the zone (by label), an unresolved place (its label
 shares a word with the gold words) or, with no place named, the zone holding the record's cell
 (else the cell's region). ``--no-model`` runs the rules alone (no sentence-embedding layer).
@@ -77,7 +79,11 @@ CELL_ORDER = {
     "dev6": "x-y",
     "dev7": "x-y",
     "dev8": "x-y",
+    "dev9": "x-y",
+    "dev10": "x-y",
 }
+# scored, their errors never listed: checks on text the rules were not tuned on
+SCORED_ONLY = ("dev4", "dev7", "dev10", "heldout")
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
@@ -106,6 +112,12 @@ BLIND = {
     # written blind the same evening from the definitions alone by two more writers: hazards and
     # ground said the way people talk; a week's shift log with follow-ups (development data)
     "dev8": ROOT / "tests" / "data" / "rationale_blind_dev8.jsonl",
+    # written blind on 2026-12-24 (late evening) from a fresh copy of the definitions (the
+    # ontology's types with their comments, no altLabels) by three writers: waits and orderings;
+    # notes, nothing and things gone; a two-week log by three supervisors. Alternate notes split
+    # into dev9 (development) and dev10 (scored only)
+    "dev9": ROOT / "tests" / "data" / "rationale_blind_dev9.jsonl",
+    "dev10": ROOT / "tests" / "data" / "rationale_blind_dev10.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {
@@ -571,7 +583,7 @@ def run_blind(nlp: object, args: argparse.Namespace) -> None:
         )
         for name, sc in (("intero", s_ours), ("SVO baseline", s_base), ("OpenIE", s_oie)):
             print(place_line(name, sc))
-        if args.errors and split not in ("dev4", "dev7", "heldout"):  # scored only
+        if args.errors and split not in SCORED_ONLY:
             for gid, text, missed, extra in s_ours.errors:
                 print(f"\n{gid}: {text}")
                 for m in missed:
