@@ -303,8 +303,12 @@ _HOLD_CMD = re.compile(
 _BUSY = re.compile(
     r"\s*(?:(?:is|'s|s|are|was)\s+(?:still\s+|currently\s+|now\s+|just\s+)?"
     r"(?:\w+ing\b|mid[- ]?\w+|busy|(?:\w+ )?(?:in|on|at|inside)\b|there\b|using|coming|first)|"
-    r"(?:still|currently) (?:in|on|at|inside|\w+ing)\b|"
+    r"(?:still|currently|now) (?:in|on|at|inside|\w+ing|mid[- ]?\w+|busy)\b|\w{3,}ing\b|"
     r"(?:has|have|gets?|needs?|wants?)\s+(?:\w+\s+){0,3}(?:priority|first)\b)"
+)
+# A place said not yet free, beside an order to hold: "hold, the drop zone isn't empty".
+_NOT_FREE = re.compile(
+    r"(?:\bnot|n'?t|\bnever)(?: \w+)? (?:free|empty|clear|vacant|emptied|cleared)\b"
 )
 _OBJECT_THERE = (
     r"\b(?:is|are|'s|s|gets?|has been|have been|been) (?:at|in|on|here|there|down|in place)\b"
@@ -368,7 +372,8 @@ _WHICH_ONE = frozenset(
 # Moving through a place rather than out of it: the place is a way to clear, whatever its kind
 # ("wait till robot 1 has passed the ramp").
 _TRANSIT = re.compile(
-    r"\b(pass(?:es|ed|ing)?|past|through|thru|cross(?:es|ed|ing)?|go(?:es)? first|off)\b"
+    r"\b(pass(?:es|ed|ing)?|past|through|thru|cross(?:es|ed|ing)?|go(?:es)? first|off|"
+    r"(?:coming|going|driving|heading|climbing|moving) (?:up|down|along) (?:it|the)\b)\b"
 )
 _LET_ROBOT = re.compile(r"\s*\w+")
 # Another robot's right to go first, which needs no order to wait beside it ("bot3 first on
@@ -463,6 +468,32 @@ _FREE_WORDS = re.compile(
     r"\b(free|empty|vacant|available|clear|cleared|unoccupied|quiet|nobody|no one|no-one|"
     r"no (?:people|persons?|workers|staff|crew|one|body|bots|robots|amrs|agvs)|"
     r"emptied|empties)\b"
+)
+# A wait called off or said over: "no need to wait for amr2", "cancel the hold on bot7", "scrap
+# the hold for the lift", "stop waiting for the tiles", "amr2 released". What was awaited is the
+# precondition, negated: it no longer holds the robot back.
+_WAIT_OVER = re.compile(
+    r"\b(?:(?:cancel\w*|scrap\w*|drop(?:ped)?|lift(?:ed)?|ignore|forget(?: about)?|call(?:ed)? off|"
+    r"remove\w*|end(?:ed)?|release\w*)(?: the| that| this| my| your| its| his| her| their)?"
+    r"(?: previous| last| earlier| current)? (?:hold|wait|pause)s?|"
+    r"(?:stop|quit|no more|no longer|no need (?:to|for)|needn'?t|need not) (?:need to )?"
+    r"(?:wait|hold)(?:ing)?|"
+    r"(?:no|don'?t|do not|dont) (?:need to |have to )?(?:wait|hold)(?:ing)?"
+    r"(?= (?:for|on|till|until|til|untill|any ?more)\b|\s*[,;.!-]|\s*$)|"
+    r"(?:hold|wait|pause)(?:'s| is| has been| was| now)? (?:over|lifted|cancel+ed|released|"
+    r"scrapped|ended)|"
+    r"releas(?:e|ed|ing)(?! (?:agent|oil|valve|lever|catch|brake)))\b"
+)
+# Another robot said out of the way beside a go-ahead: "bot7 is out of customs lane, bot3 can
+# go" (the wait for it is over).
+_ROBOT_OUT = re.compile(
+    r"\s*(?:is |'s |has |have |now )*(?:now )?(?:out of|clear of|off|gone from|left|cleared|"
+    r"moved out of|backed out of|out|through|past)\b"
+)
+_GO_AHEAD = re.compile(
+    r"\b(?:can|may|could) (?:go|proceed|move|enter|carry on|continue|set off)|go ahead|"
+    r"carry on|off (?:you|it|he|she) goes?|good to go|clear to go|free to go|proceed|resume|"
+    r"releas(?:e|ed)|your turn|on you go|send (?:it|him|her|them|\w+) (?:in|down|through|on)"
 )
 _DONE_WORDS = re.compile(r"\b(done|finish\w*|complet\w*|over|ends?|ended)\b")
 _TASK_NOUN = re.compile(
@@ -924,7 +955,7 @@ _SCHEDULED = re.compile(
 # blinded by the dust", "scanner can't find the walls") or of recovery ("pose is solid again").
 _POSITIONING = re.compile(
     r"\b(gps|gnss|rtk|lidar|lidars|laser|scanner|scanners|slam|amcl|locali[sz]\w*|"
-    r"pose|position(?:ing)?|odom\w*|map match\w*|scan match\w*|nav(?:igation)?)\b"
+    r"pose|position(?:ing)?|odom\w*|map match\w*|scan match\w*|nav(?:igation)?|loc|locn)\b"
 )
 _POSITION_TROUBLE = re.compile(
     r"\b(lost|los(?:es|ing)|strug+l\w*|blind\w*|jump\w*|drift\w*|fail\w*|can'?t|cannot|"
@@ -1201,8 +1232,9 @@ class RationaleExtractor:
         note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         self._note_places = note_places
         facts: list[Fact] = []
-        quantities = find_quantities(text)
+        quantities = _with_bare_clearances(text, find_quantities(text))
         used_q: set[int] = set()
+        called_off: list[tuple[int, int]] = []  # the words calling a wait off
         for sent in doc.sents:
             sent_mentions = [m for m in mentions if sent.start <= m.start < sent.end]
             clauses = [
@@ -1221,6 +1253,9 @@ class RationaleExtractor:
             )
             if sequence and not sent_mentions and any(f.precondition for f in facts):
                 sequence = []  # "... amr1 is still in the corridor. After it's out you can go."
+            sequence, cue = self._wait_over(doc, sent, sent_mentions, ctx, sequence)
+            if cue is not None:
+                called_off.append(cue)
             if sequence:
                 facts = _explained_by_sequence(facts, sequence, doc, sent, sent_mentions)
             facts.extend(sequence)
@@ -1273,6 +1308,12 @@ class RationaleExtractor:
             if _gated(f) in unresolved
             else f
             for f in facts
+        ]
+        # the words calling a wait off name nothing ("hold lifted" is no load)
+        facts = [
+            f
+            for f in facts
+            if f.category == "task_sequence" or not any(a <= f.span[0] < b for a, b in called_off)
         ]
         # without what another fact of the note explains
         facts = _incidental_vehicles(doc, _accounted(_agents(doc, facts)))
@@ -2059,7 +2100,14 @@ class RationaleExtractor:
                     claims.append(("hazard", INTERO.LocalisationLoss, True, lost.group(0)))
                 elif sensor is not None:
                     rest = ctext[: sensor.start()] + " " + ctext[sensor.end() :]
-                    if _POSITION_RECOVERY.search(rest) or re.search(
+                    good = _POSITION_RECOVERY.search(rest)
+                    if good is not None and re.search(
+                        r"(?:\bnot|n'?t|\bnever|\bhardly|\bfar from|\banything but)(?: \w+)?\s*$",
+                        rest[: good.start()],
+                    ):
+                        # "gps not reliable", "pose isn't stable": the recovery word negated
+                        claims.append(("hazard", INTERO.LocalisationLoss, True, sensor.group(0)))
+                    elif good is not None or re.search(
                         r"\b(no more|no longer|not any ?more|any ?more|no (?:drop ?-?outs?|"
                         r"problems?|issues?|trouble|jumps?))\b",
                         rest,
@@ -2373,6 +2421,13 @@ class RationaleExtractor:
                 cue, busy_robot = found
         if cue is None:
             cue = _REQUIRED_FIRST.search(stext)
+        if cue is None and _HOLD_CMD.search(stext):
+            cue = _NOT_FREE.search(stext)  # "wait, the workspace is not free yet"
+            if cue is not None and not any(
+                m.kind in PLACE_KINDS and doc[m.start].idx - sent.start_char < cue.start()
+                for m in mentions
+            ):
+                cue = None  # no place said not free
         if (cue is None and _HOLD_CMD.search(stext)) or (cue is not None and cue.re is _SEQ_WEAK):
             anyone = _ANYONE_ELSE.search(stext)
             if anyone is not None and any(m.kind in PLACE_KINDS for m in mentions):
@@ -2421,7 +2476,7 @@ class RationaleExtractor:
         pre: Precondition
         theme: Any = None
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
-        if cue.re is _ANYONE_ELSE or (not others and _ANYONE_ELSE.search(stext)):
+        if cue.re in (_ANYONE_ELSE, _NOT_FREE) or (not others and _ANYONE_ELSE.search(stext)):
             # "hold until no other robots are on berth 5", "other bot's still in the yard, wait"
             kind = "WorkspaceFree"
             pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
@@ -2638,6 +2693,143 @@ class RationaleExtractor:
                 evidence=cue.group(0),
             )
         ]
+
+    def _wait_over(
+        self,
+        doc: Any,
+        sent: Any,
+        mentions: list[Mention],
+        ctx: Context,
+        sequence: list[Fact],
+    ) -> tuple[list[Fact], tuple[int, int] | None]:
+        """A wait called off ("no need to wait for amr2", "scrap the hold for the lift") or over
+        ("bot7 is out of customs lane, bot3 can go"): the sentence's sequence facts negated, or,
+        when no wait was read, the awaited robot's way clear, negated; and the character span of
+        the words calling the wait off, which name nothing ("hold lifted" is no load, "scrap the
+        hold" no debris)."""
+        stext = sent.text.lower()
+        lo = sent.start_char
+        own = (ctx.robot_id or "").lower()
+        robots = [m for m in mentions if m.kind == "robot"]
+        over = _WAIT_OVER.search(stext)
+        if (
+            over is not None
+            and over.group(0).startswith("releas")
+            and not (robots or re.match(r" (?:it|him|her|them)\b", stext[over.end() :]))
+        ):
+            over = None  # "releasing the strap": no robot is let go
+        out: tuple[Mention, re.Match[str]] | None = None
+        if over is None and not sequence:
+            go = _GO_AHEAD.search(stext)
+            for r in robots if go is not None else []:
+                last = doc[r.end - 1]
+                moved = _ROBOT_OUT.match(stext, last.idx + len(last) - lo)
+                if moved is not None and (r.robot_id or r.text).lower() != own:
+                    out = (r, moved)
+                    break
+        if over is None and out is None:
+            return sequence, None
+        span = (lo + over.start(), lo + over.end()) if over is not None else None
+        # the robot held back, when the cue names it: "the hold on bot7", "release amr2",
+        # "amr2 released"; else the record's
+        held: Mention | None = None
+        for r in robots:
+            at, end = doc[r.start].idx - lo, doc[r.end - 1].idx + len(doc[r.end - 1]) - lo
+            if (
+                over is not None
+                and (
+                    re.search(r"\b(?:hold|wait|pause)s? (?:on|of) (?:the )?$", stext[:at])
+                    or re.search(r"\breleas(?:e|ing) (?:the )?$", stext[:at])
+                    or re.match(r"\s*(?:is |'s |now |been )*released\b", stext[end:])
+                )
+            ) or (
+                out is not None
+                and r is not out[0]
+                and re.match(r"\s*(?:can|may|could|is|'s|good|clear|free)\b", stext[end:])
+            ):
+                held = r
+        applies = self._robot_iri(held) if held is not None else ctx.robot
+        if sequence:
+            return [
+                replace(
+                    f,
+                    polarity=False,
+                    subject=applies or f.subject,
+                    precondition=replace(
+                        f.precondition,
+                        applies_to=applies or f.precondition.applies_to,
+                        cleared_by=None
+                        if held is not None and f.precondition.cleared_by == applies
+                        else f.precondition.cleared_by,
+                    )
+                    if f.precondition is not None
+                    else None,
+                )
+                for f in sequence
+            ], span
+        awaited = (
+            out[0]
+            if out is not None
+            else next(
+                (r for r in robots if r is not held and (r.robot_id or r.text).lower() != own), None
+            )
+        )
+        places = [m for m in mentions if m.kind in PLACE_KINDS]
+        gates = places[0].iri if places else (ctx.zone or ctx.subject)
+        cue = out[1] if out is not None else over
+        assert cue is not None
+        task = _TASK_NOUN.search(stext)
+        objects = [m for m in mentions if m.kind == "object"]
+        if awaited is not None:
+            kind = (
+                "PathwayClearedBy"
+                if gates is None or self._is_pathway(gates) or not places
+                else "WorkspaceFree"
+            )
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                cleared_by=self._robot_iri(awaited),
+                cue=cue.group(0).strip(),
+            )
+        elif task is not None or _DONE_WORDS.search(stext[cue.end() :]):
+            # "cancel the hold, the pour is finished": the awaited work
+            kind = "TaskCompleted"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                task_label=task.group(0) if task else _after_cue_phrase(stext, cue),
+                cue=cue.group(0).strip(),
+            )
+        elif objects:
+            kind = "ObjectAvailableAt"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_object=objects[0].iri,
+                object_label=objects[0].text,
+                at_zone=gates,
+                cue=cue.group(0).strip(),
+            )
+        else:
+            return [], span  # called off, but nothing says what was awaited
+        fact = Fact(
+            category="task_sequence",
+            subject=applies or ctx.subject,
+            predicate=INTERO.hasPrecondition,
+            object=INTERO[kind],
+            polarity=False,
+            confidence=0.7,
+            span=(sent.start_char, sent.end_char),
+            zone_label=places[0].text if places else None,
+            subject_from_text=held is not None,
+            precondition=pre,
+            evidence=cue.group(0).strip(),
+        )
+        return [fact], span
 
     def _busy_cue(
         self, doc: Any, sent: Any, stext: str, mentions: list[Mention], ctx: Context
@@ -4076,6 +4268,27 @@ def _first_after(
     base = doc[clause.start].idx
     after = [m for m in places if doc[m.start].idx - base >= char_in_clause - 1]
     return after[0] if after else places[0]
+
+
+# A clearance written without a unit: "keep 2 off the gantry legs", "stay 3 away from it", "give
+# it 2 clearance" (metres, as on every site plan; up to 10, beyond that it is no clearance).
+_BARE_CLEARANCE = re.compile(
+    r"\b(?:keep|stay|give (?:it|them|him|her|the \w+)|leave)"
+    r"(?: (?:at least|a good|a min(?:imum)? of))? (?P<num>\d+(?:[.,]\d+)?) "
+    r"(?:off|away|clear|back|from|of (?:clearance|space|room)|clearance|berth|min)\b",
+    re.IGNORECASE,
+)
+
+
+def _with_bare_clearances(text: str, quantities: list[Quantity]) -> list[Quantity]:
+    """``quantities`` plus the clearances written without a unit, in metres, in text order."""
+    bare = [
+        Quantity(value, "length", value, "", m.start("num"), m.end("num"))
+        for m in _BARE_CLEARANCE.finditer(text)
+        for value in [float(m.group("num").replace(",", "."))]
+        if 0 < value <= 10 and not any(q.start <= m.start("num") < q.end for q in quantities)
+    ]
+    return sorted([*quantities, *bare], key=lambda q: q.start) if bare else quantities
 
 
 def _after_cue_phrase(stext: str, cue: re.Match[str]) -> str | None:

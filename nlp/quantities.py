@@ -2,7 +2,8 @@
 
 Handles decimal points and commas ("0.3", "1,5"), leading-dot decimals (".5"), number words
 ("two metres", "half a metre"), glued units ("5kmh", "2m"), ranges ("2-3 km/h": the first number)
-and the usual spellings of each unit ("m/s", "mps", "km/h", "kph", "mph", "metres", "cm", "ft").
+and the usual spellings of each unit ("m/s", "mps", "km/h", "kph", "mph", "metres", "cm", "ft",
+"yards").
 """
 
 from __future__ import annotations
@@ -82,6 +83,8 @@ _add("length", 0.01, "cm", "cms", "centimeter", "centimeters", "centimetre", "ce
 _add("length", 0.001, "mm", "millimeter", "millimeters", "millimetre", "millimetres")
 _add("length", 1000.0, "km", "kilometer", "kilometers", "kilometre", "kilometres")
 _add("length", 0.3048, "ft", "feet", "foot")
+# not "yard" alone: "a yard", "the 2 yard" name places far more often than a length
+_add("length", 0.9144, "yd", "yds", "yards")
 _add("length", 0.0254, "inch", "inches", "in")
 
 # "k" as km/h only right after a number ("5k"), never "in" as inch unless preceded by a number

@@ -497,7 +497,9 @@ def _store_record(
     )
     extra = list(item.extra_quads)
     quads += place_quads(facts, anchor=_anchor(extra, item.location), graph=graph)
-    closing, closed = _closing_quads(lookup, rec, facts, moment=moment, graph=graph, replacing=True)
+    closing, closed = _closing_quads(
+        lookup, rec, facts, moment=moment, graph=graph, replacing=True, store=store
+    )
     written = [*extra, *quads, *closing]
     if earlier or any(isinstance(q.subject, BNode) or isinstance(q.object, BNode) for q in written):
         removed, added = store.replace(earlier, written)
@@ -833,12 +835,14 @@ def _closing_quads(
     moment: dt.datetime,
     graph: IRI,
     replacing: bool = False,
+    store: Store | None = None,
 ) -> tuple[list[Quad], list[IRI]]:
     """Ends for the earlier facts the new ones contradict, and for the new ones already over.
 
     ``lookup`` gives the stored facts about a subject and predicate. ``replacing``: ``rec``'s own
     earlier version is about to be removed, so its facts and the ends it put on other facts'
-    intervals are ignored (as if it were gone already).
+    intervals are ignored (as if it were gone already). ``store`` tells what the preconditions
+    of earlier waits are, which a wait called off (a negated task-sequence fact) ends.
     """
     own = f"{rec}/" if replacing else None
 
@@ -853,10 +857,15 @@ def _closing_quads(
     for node, f in facts:
         if f.until is not None:
             ends.setdefault(node, []).append(_until_moment(moment, f.until))
-        if f.category in ("task_sequence", "other") or not f.subject:
+        if f.category == "task_sequence" and not f.polarity and f.subject and store is not None:
+            rows = sorted(lookup(IRI(f.subject), IRI(f.predicate)), key=_row_order)
+            rows = _waits_called_off(store, f, [r for r in rows if not is_own(r["fact"])])
+            new_obj = None
+        elif f.category in ("task_sequence", "other") or not f.subject:
             continue
-        new_obj = _object_term(f)
-        rows = sorted(lookup(IRI(f.subject), IRI(f.predicate)), key=_row_order)
+        else:
+            new_obj = _object_term(f)
+            rows = sorted(lookup(IRI(f.subject), IRI(f.predicate)), key=_row_order)
         ended = {
             str(r["fact"]) for r in rows if r.get("end") is not None and not is_own(r.get("e"))
         }
@@ -865,7 +874,10 @@ def _closing_quads(
                 continue
             polarity = row["polarity"]
             old_pol = isinstance(polarity, Literal) and polarity.value in ("true", "1")
-            if not _contradicts(f, new_obj, old_pol, row.get("object")):
+            if f.category == "task_sequence":
+                if not old_pol:
+                    continue
+            elif not _contradicts(f, new_obj, old_pol, row.get("object")):
                 continue
             begin = _to_dt(row["begin"])
             if begin is None:
@@ -893,6 +905,36 @@ def _closing_quads(
     for node, times in ends.items():
         quads += _end_quads(node, min(times), graph)
     return quads, closed
+
+
+def _waits_called_off(store: Store, f: Fact, rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Those of ``rows`` (stored waits of ``f``'s subject) that the wait called off in ``f`` ends:
+    the same kind of precondition, for the same awaited robot and, when the text named a place,
+    at the same place, wherever both say.
+
+    Raises
+    ------
+    kg.StoreError
+        When the store refuses the query.
+    """
+    pre = f.precondition
+    nodes = [r["object"] for r in rows if isinstance(r.get("object"), IRI)]
+    if pre is None or not nodes:
+        return []
+    query = _with_values(_query("precondition_details.rq"), ["pre"], [(n,) for n in nodes])
+    details: dict[str, list[dict[str, Any]]] = {}
+    for d in store.select(query).rows:
+        details.setdefault(str(d["pre"]), []).append(d)
+
+    def fits(d: dict[str, Any]) -> bool:
+        if str(d["kind"]) != INTERO[pre.kind]:
+            return False
+        by, gates = d.get("by"), d.get("gates")
+        if pre.cleared_by and by is not None and str(by) != pre.cleared_by:
+            return False
+        return not (f.zone_label and pre.gates and gates is not None and str(gates) != pre.gates)
+
+    return [r for r in rows if any(fits(d) for d in details.get(str(r.get("object")), ()))]
 
 
 def store_derived_facts(
@@ -982,7 +1024,7 @@ def _store_derived(
     rec, extraction, moment = IRI(item.intervention), item.extraction, item.moment
     graph = source_graph(source)
     facts, quads = fact_quads(rec, extraction, graph=graph, moment=moment)
-    closing, closed = _closing_quads(lookup, rec, facts, moment=moment, graph=graph)
+    closing, closed = _closing_quads(lookup, rec, facts, moment=moment, graph=graph, store=store)
     marker = IRI(f"{rec}/extraction")
     quads += [
         *closing,

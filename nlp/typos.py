@@ -42,10 +42,19 @@ _SHORTHAND = {
     "susp": "suspended",
     "approx": "approximately",
     "asap": "as soon as possible",
+    "mkt": "market",
+    "conc": "concrete",
 }
+# A compass point as its letter before a way or a side: "W lane", "e lane", "N gate", "S. end".
+_COMPASS = {"n": "north", "s": "south", "e": "east", "w": "west"}
+_COMPASS_LETTER = (
+    r"(?<![\w'])[nsew]\.?(?=\s+(?:lane|pathway|path|walkway|footpath|gate|entrance|exit|end|side|"
+    r"track|road|corridor|route|quay|fence|wall|corner|edge|berth|stack|yard)s?\b)"
+)
 # a word, or a shorthand standing alone: symbols between spaces, words not inside a longer one
 _TOKEN = re.compile(
-    r"(?<!\S)(?:"
+    f"(?P<compass>{_COMPASS_LETTER})"
+    + r"|(?<!\S)(?:"
     + "|".join(re.escape(k) for k in _SHORTHAND if not k.isalpha())
     + r")(?!\S)|(?<![\w'])(?:"
     + "|".join(k for k in _SHORTHAND if k.isalpha())
@@ -165,7 +174,8 @@ class TypoCorrector:
         new_len = 0
         for m in _TOKEN.finditer(text):
             word = m.group(0)
-            fixed = _SHORTHAND.get(word.lower().rstrip("."))  # "susp. load"
+            key = word.lower().rstrip(".")
+            fixed = _COMPASS[key] if m.group("compass") else _SHORTHAND.get(key)  # "susp. load"
             if fixed is None:
                 if word.lower() in self._standalone or word.lower() in self._known:
                     continue
