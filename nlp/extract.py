@@ -229,7 +229,10 @@ _PREFER_VERBS = frozenset(
     {"use", "take", "prefer", "stick", "follow", "route", "go", "travel", "drive", "head", "run"}
 )
 _PREFER_PHRASE = re.compile(
-    r"\b(use|take(?! (?:it|them|this|that|these|those|(?:the |a )?\w+) to\b)(?! care\b)|prefer\w*|"
+    r"\b(use|take(?! (?:it|them|this|that|these|those|(?:the |a )?\w+) to\b)(?! care\b)"
+    # "take the ramp at 0.35", "take it slow": how to drive it, no choice of way
+    r"(?! (?:(?:the |a )?\w+ )?(?:at \d|at [.,]\d|slow\w*|easy|gently|careful\w*|steady))|"
+    r"prefer\w*|"
     r"pref|try|keep " + _ROBOT_WORDS + r" (?:on|to)(?! (?:the )?(?:left|right)\b)(?! \d)|"
     r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
     r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
@@ -271,7 +274,15 @@ _KEEP_OUT = re.compile(
     r"(?:prohibited|forbidden|banned|not (?:permitted|allowed))|"
     r"(?:prohibited|forbidden|banned) (?:to|for) (?:robots|amrs|agvs|bots))\b"
 )
-_REOPEN = re.compile(r"\b(re-?opened|open again|back open|open now|is open|reopen\w*)\b")
+_REOPEN = re.compile(
+    r"\b(re-?opened|open again|back open|open now|is open|reopen\w*|"
+    # a rule of keeping out taken away: "keep-out on berth 5 is lifted", "the no entry's gone"
+    r"(?:keep[- ]?out|no[- ]?entry|no[- ]go|exclusion|closure|cordon|ban)\b"
+    r"(?:(?!\b(?:till|until|untill|til|once|when|before|unless)\b)[^,.;]){0,30}?\b"
+    r"(?:lifted|removed|cancel+ed|ended|over|off|gone|taken down|scrapped|withdrawn)|"
+    r"(?:may|can|allowed to|free to|ok to|okay to) (?:enter|go in|go back in|use it)\b"
+    r"[^,.;]{0,12}\bagain)\b"
+)
 _SEQ_STRONG = re.compile(
     r"\b(wait(?:ing|ed|s)? (?:for|till|until|on|til)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
     r"in sync with|hold(?:ing)? (?:for|until|till|on)|"
@@ -398,6 +409,8 @@ _PERSON_NOUNS = (
     *("driver", "manager", "inspector", "surveyor", "sparky", "sparkie", "plumber", "welder"),
     *("crew", "gang", "team", "guy", "bloke", "man", "lad", "lads", "boss"),
 )
+# A group at work: its work is what a wait for it awaits ("hold for the lashing gang").
+_CREW = re.compile(r"(?:\w+ )?(?:crew|gang|team|squad|lads)\b")
 _PERSON_AWAITED = re.compile(
     r"\s*(?:for|on|till|until)?\s*(?:the |a |an )?(?:\w+ )?(?:"
     + "|".join(_PERSON_NOUNS)
@@ -767,6 +780,8 @@ _GENERIC_PLACE = frozenset(
 _STATE_NOUNS = frozenset(
     {"progress", "moment", "use", "service", "operation", "general", "case", "future", "advance"}
     | {"motion", "action", "charge", "circles", "circle", "vain"}
+    # a manner or a speed: "unloading by hand", "back to a crawl", "at walking pace"
+    | {"hand", "crawl", "pace", "standstill", "halt"}
 )
 _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
 # A robot's own parts: "low sun into the cameras", "one went under the wheel" say no place.
@@ -908,7 +923,8 @@ _FAULT = re.compile(
     r"\b(?:out of (?:action|service|order|use|commission)|broken ?down|broke down|packed in|"
     r"playing up|acting up|(?:has|have) (?:failed|"
     r"packed up|gone down)|(?:is|are|'s|s) (?:down|kaput|bust|u/s)\b(?! (?:to|by|"
-    r"on|at|of|there|here|the|in)\b)|won't start|(?:is|are) faulty)"
+    r"on|at|of|there|here|the|in)\b)|won't start|(?:is|are) faulty|"
+    r"(?:is |are |'s |s |gone |went )?off-?line\b)"
     # "crane not working", "cables are dead now": the activity or the danger is not there (a
     # negated fact), not a note; "the lights are out": it is dark (limited visibility)
 )
@@ -1284,13 +1300,8 @@ class RationaleExtractor:
             self._doc = doc  # other docs of the batch ran meanwhile
             self._note_places = note_places
             facts.extend(self._proposals(doc, todo, facts, ctx))
-        if (
-            facts
-            and self.keep_other
-            and _SCHEDULED.search(text.lower())
-            and all(f.category in ("terrain", "hazard") for f in facts)
-        ):
-            facts = []  # what is planned, not what is: a note, below
+        if facts and self.keep_other:
+            facts = _without_planned(doc, facts)  # what is planned, not what is: a note, below
         if not facts and self.keep_other:
             learned = self._notes.keeps(text) if ask_note and self._notes is not None else None
             facts.extend(self._other_facts(doc, mentions, ctx, learned=learned))
@@ -1920,6 +1931,11 @@ class RationaleExtractor:
         # traffic rules
         keep_out = _KEEP_OUT.search(ctext)
         reopen = _REOPEN.search(ctext)
+        if reopen is not None and re.search(
+            r"\b(?:till|until|untill|til|once|when|before|b4|unless)\b[^,.;]*$",
+            ctext[: reopen.start()],
+        ):
+            reopen = None  # "keep out till the ban is lifted": the rule holds until then
         if keep_out or reopen:
             place = (
                 places[0]
@@ -2468,6 +2484,9 @@ class RationaleExtractor:
             waiting = before_cue[0]
             others = after_cue
         zones = _gated_places(doc, sent, [m for m in mentions if m.kind in PLACE_KINDS], cue_char)
+        # a place in what the cue governs before one elsewhere in the sentence ("hold until the
+        # pallet's at the workspace, and keep 1 m off the brick stack")
+        zones = [m for m in zones if 0 <= doc[m.start].idx - cue_char < len(after)] or zones
         gates = zones[-1].iri if zones else (ctx.zone or ctx.subject)
         applies = self._robot_iri(waiting) if waiting else ctx.robot
         objects = [m for m in mentions if m.kind == "object"]
@@ -2517,6 +2536,12 @@ class RationaleExtractor:
                 requires_task=tasks[0].iri if tasks else None,
                 task_label=tasks[0].text if tasks else (tn.group(0) if tn else None),
                 cue=cue.group(0),
+            )
+        elif (crew := self._awaited_crew(doc, sent, cue, mentions)) is not None:
+            # "hold for the mooring gang at the bollards": the work they are doing there
+            kind = "TaskCompleted"
+            pre = Precondition(
+                kind, gates=gates, applies_to=applies, task_label=crew, cue=cue.group(0)
             )
         elif not others and (arrival := _ARRIVAL.search(after)) is not None:
             # "waiting for the scaffold tubes to turn up", "load of sand due in, wait till it's
@@ -2597,7 +2622,8 @@ class RationaleExtractor:
                 _OBJECT_VERBS.search(stext)
                 or cue.re is _NOT_YET
                 or re.search(
-                    r"\b(?:is|are|gets?|has been|have been) (?:at|in|on|here|there)\b", after
+                    r"(?:\bis|\bare|'s|\bgets?|\bhas been|\bhave been) (?:at|in|on|here|there)\b",
+                    after,
                 )
             )
         ):
@@ -2831,6 +2857,40 @@ class RationaleExtractor:
         )
         return [fact], span
 
+    def _awaited_crew(
+        self, doc: Any, sent: Any, cue: re.Match[str], mentions: list[Mention]
+    ) -> str | None:
+        """The words of a crew or trade the cue waits for, said right after it ("wait for the
+        lashing gang", "hold for the tilers"), unless they are said to come or arrive."""
+        rest = sent.text.lower()[cue.end() :]
+        head = re.match(r"\s*(?:for|on)?\s*(?:the |a |an |those |these )?", rest)
+        at = sent.start_char + cue.end() + (head.end() if head else 0)
+        group = _CREW.match(rest, head.end() if head else 0)
+        workers = next(
+            (
+                m
+                for m in mentions
+                if m.kind == "hazard"
+                and m.iri == INTERO.WorkersPresent
+                and doc[m.start].idx >= at
+                # right after the cue, at most one word before: "hold for the (mooring) gang"
+                and re.fullmatch(r"(?:[\w-]+ )?", doc.text[at : doc[m.start].idx].lower())
+            ),
+            None,
+        )
+        if group is not None:
+            words = group.group(0).strip()
+        elif workers is not None:
+            words = doc[workers.start : workers.end].text.lower()
+        else:
+            return None
+        tail = rest[(head.end() if head else 0) + len(words) :]
+        if re.match(r"\s*(?:\w+ )?(?:to )?(?:come|arrive|turn up|show up|get here)", tail):
+            return None  # "waiting on the fitters to turn up": people to come
+        if _PATHWAY_VERBS.search(re.split(r"[,;:]| but | so | then ", tail, maxsplit=1)[0]):
+            return None  # "once the lashing gang are off it": the place, free of them
+        return words
+
     def _busy_cue(
         self, doc: Any, sent: Any, stext: str, mentions: list[Mention], ctx: Context
     ) -> tuple[re.Match[str], Mention] | None:
@@ -2972,10 +3032,16 @@ class RationaleExtractor:
                 rest_text + " " + sent.text.lower()[cue.end() :],
             ):
                 return True  # "go when the handover area is free"
-            return (robot_after or obj_after) and bool(
+            if (robot_after or obj_after) and (
                 _DONE_WORDS.search(rest_text)
                 or _PATHWAY_VERBS.search(rest_text)
                 or _FREE_WORDS.search(rest_text)
+            ):
+                return True
+            # "when the truck's gone from the drop zone, send it in": plant or people leaving
+            return bool(
+                _PATHWAY_VERBS.search(sent.text.lower()[cue.end() :])
+                and _leaving_traffic(doc, mentions, char)
             )
         if word in ("until", "till", "untill", "til", "once", "when") and _ARRIVAL.search(
             re.split(r"[,;:]| but | so | then ", sent.text.lower()[cue.end() :], maxsplit=1)[0]
@@ -3327,7 +3393,12 @@ _WAIT_AT = re.compile(
     r"\b(?:wait\w*|hold\w*|stop\w*|stay\w*|park\w*|sit tight|queue\w*)(?: \w+){0,2}? "
     r"(?:at|by|in|on|near)(?: the)? $"
 )
-_NEXT_STEP = re.compile(r"(?:,|\band|\.)?\s*\bthen\b|\bafter that\b|\bafterwards\b")
+_NEXT_STEP = re.compile(
+    r"(?:,|\band|\.)?\s*\bthen\b|\bafter that\b|\bafterwards\b|"
+    # where the robot is sent once the wait is over: "... send it to the workspace"
+    r"\b(?:send|move|drive|bring|head|go|proceed)\b(?: (?:it|them|him|her|the \w+|\w*\d))?"
+    r"(?: on| back| over| down| up| across)? (?:to|into|in to|onto)\b"
+)
 
 
 def _place_required_free(doc: Any, sent: Any, stext: str, mentions: list[Mention]) -> bool:
@@ -4289,6 +4360,23 @@ def _with_bare_clearances(text: str, quantities: list[Quantity]) -> list[Quantit
         if 0 < value <= 10 and not any(q.start <= m.start("num") < q.end for q in quantities)
     ]
     return sorted([*quantities, *bare], key=lambda q: q.start) if bare else quantities
+
+
+def _without_planned(doc: Any, facts: list[Fact]) -> list[Fact]:
+    """``facts`` less the conditions of sentences that tell what is planned ("grader booked
+    thursday", "pour due at 6"), when such a sentence states nothing else: another sentence of
+    the note can still state what is ("haul road rutted to bits. grader booked thursday")."""
+    planned = [
+        (sent.start_char, sent.end_char)
+        for sent in doc.sents
+        if _SCHEDULED.search(sent.text.lower())
+        and all(
+            f.category in ("terrain", "hazard")
+            for f in facts
+            if sent.start_char <= f.span[0] < sent.end_char
+        )
+    ]
+    return [f for f in facts if not any(a <= f.span[0] < b for a, b in planned)]
 
 
 def _after_cue_phrase(stext: str, cue: re.Match[str]) -> str | None:

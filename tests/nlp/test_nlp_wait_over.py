@@ -136,3 +136,35 @@ def test_a_hold_beside_a_place_not_free_or_a_robot_busy_is_a_wait(text: str, kin
 
 def test_a_place_not_clear_without_a_hold_is_no_wait() -> None:
     assert _sequence("the lane is not clear, mud everywhere") == []
+
+
+def _gates(text: str) -> list[tuple[str | None, str | None]]:
+    return [
+        (f.object_name, f.precondition.gates if f.precondition else None) for f in _sequence(text)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("text", "kind", "zone"),
+    [
+        ("hold for the lashing gang at the workspace", "TaskCompleted", "workspace"),
+        ("hold for the tilers in the workspace", "TaskCompleted", "workspace"),
+        ("once the gang are off the ramp, go", "WorkspaceFree", "ramp"),
+        (
+            "when the truck's gone from the drop zone send it to the workspace",
+            "WorkspaceFree",
+            "dropZone",
+        ),
+        (
+            "hold until the pallet's at the workspace, and keep 1 m off the brick stack",
+            "ObjectAvailableAt",
+            "workspace",
+        ),
+    ],
+)
+def test_what_a_wait_awaits_and_where(text: str, kind: str, zone: str) -> None:
+    assert _gates(text) == [(kind, SITE + zone)]
+
+
+def test_people_to_come_are_no_work_awaited() -> None:
+    assert all(k != "TaskCompleted" for k, _ in _gates("waiting on the fitters to turn up"))

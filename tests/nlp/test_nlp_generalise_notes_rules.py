@@ -1,0 +1,64 @@
+"""Rules lifted, plans beside what is, manners that name no place, equipment offline."""
+
+from __future__ import annotations
+
+import pytest
+
+from nlp.facts import Fact
+from tests.nlp.sites import site_facts
+
+RIVERSIDE = "https://example.org/site/riverside#"
+HARBOUR = "https://example.org/site/harbour#"
+
+
+def _keep_out(facts: list[Fact]) -> list[tuple[bool, str | None]]:
+    return [(f.polarity, f.subject) for f in facts if f.predicate.endswith("#keepOut")]
+
+
+@pytest.mark.parametrize(
+    ("text", "held"),
+    [
+        ("Keep-out on berth 5 is lifted, robots may enter again.", False),
+        ("the no entry on quay 3 has been removed", False),
+        ("keep out of quay 3 till the ban is lifted", True),
+    ],
+)
+def test_a_keep_out_lifted_ends_it_and_one_until_then_holds(text: str, held: bool) -> None:
+    facts = _keep_out(site_facts(text, "harbour", "bot3"))
+    assert [p for p, _ in facts] == [held]
+
+
+def test_a_plan_in_one_sentence_leaves_what_another_states() -> None:
+    facts = site_facts("haul road rutted to bits by the dumpers. grader booked thursday")
+    assert [(f.object_name, f.subject) for f in facts] == [
+        ("UnevenGround", RIVERSIDE + "westPathway")
+    ]
+
+
+def test_a_plan_alone_is_a_note() -> None:
+    facts = site_facts("concrete pour booked for the workspace tomorrow")
+    assert [(f.category, f.subject) for f in facts] == [("other", RIVERSIDE + "workspace")]
+
+
+def test_how_to_drive_a_place_is_no_choice_of_it() -> None:
+    facts = site_facts("take the ramp at 0.35, surface is slick after the shower")
+    assert "path_preference" not in {f.category for f in facts}
+    assert ("speed_limit", RIVERSIDE + "ramp") in {(f.category, f.subject) for f in facts}
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "Lots of blokes in the laydown yard unloading by hand, keep 2m off them",
+        "blind corner at the brick stack, knocked amr2 back to a crawl past there",
+    ],
+)
+def test_a_manner_or_a_speed_is_no_place(text: str) -> None:
+    assert all(not f.place_unresolved for f in site_facts(text))
+
+
+def test_equipment_offline_is_a_note_beside_the_facts() -> None:
+    facts = site_facts(
+        "Weighbridge offline, trucks queueing back along pier road.", "harbour", "bot3"
+    )
+    assert {f.category for f in facts} == {"hazard", "other"}
