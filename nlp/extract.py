@@ -883,7 +883,9 @@ _TIME_WORDS = frozenset(
 )
 _RECOVERY = frozenset({"back", "restored", "solid", "returned", "fixed", "recovered"})
 _BARE_SPEED = re.compile(
-    r"(?<![\w.:/])(?P<num>[0-3]?\.\d{1,2}|[.]\d{1,2})(?![\w.:/%]|\s*(?:x\b|%|m\b|cm|mm|ft|km|mph|kph|s\b))"
+    # a full stop after the number ends the sentence ("slowed bot3 to 0.3."), "0.3.1" no number
+    r"(?<![\w.:/])(?P<num>[0-3]?\.\d{1,2}|[.]\d{1,2})"
+    r"(?![\w:/%]|\.\w|\s*(?:x\b|%|m\b|cm|mm|ft|km|mph|kph|s\b))"
 )
 
 # A note about when or what state something is in: schedules, times, equipment status.
@@ -1307,6 +1309,7 @@ class RationaleExtractor:
             facts.extend(self._other_facts(doc, mentions, ctx, learned=learned))
         elif self.keep_other:
             facts = self._faults_beside(doc, spans, facts, ctx)
+        facts = _carried_places(doc, facts, note_places, ctx)
         facts = [
             replace(
                 f,
@@ -3794,6 +3797,40 @@ def _in_passing(tok: Any) -> bool:
     if verb.tag_ != "VBD" or verb.lemma_.lower() in _VEHICLE_MOTION:
         return False
     return not any(c.lower_ in ("still", "now") for c in verb.children)
+
+
+def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Context) -> list[Fact]:
+    """A sentence that names no place goes on about the one the sentence before named ("The
+    gantry is moving boxes above berth 5. Robots shall not pass under the load."): its facts
+    put on the record's own place go on that place, when that sentence named one place only."""
+    sents = list(doc.sents)
+    carried: dict[int, Mention] = {}
+    for i, sent in enumerate(sents[1:], 1):
+        if any(sent.start <= m.start < sent.end for m in places):
+            continue
+        before = [m for m in places if sents[i - 1].start <= m.start < sents[i - 1].end and m.iri]
+        # of a zone and a thing in it ("the gantry ... above berth 5"), the zone
+        before = [m for m in before if m.kind == "zone"] or before
+        if len({m.iri for m in before}) == 1:
+            carried[i] = before[-1]
+        elif not before and i - 1 in carried:
+            carried[i] = carried[i - 1]  # "Mud on the ramp. Slowed it. Ruts too."
+    if not carried:
+        return facts
+    out = []
+    for f in facts:
+        at = next((i for i, s in enumerate(sents) if s.start_char <= f.span[0] < s.end_char), None)
+        place = carried.get(at) if at is not None else None
+        if (
+            place is None
+            or f.category in ("task_sequence", "other", "path_preference", "traffic_rule")
+            or f.subject_from_text
+            or f.subject != ctx.subject
+        ):
+            out.append(f)
+        else:
+            out.append(replace(f, subject=place.iri, zone_label=place.text, subject_from_text=True))
+    return out
 
 
 def _placed_once(facts: list[Fact]) -> list[Fact]:

@@ -62,3 +62,28 @@ def test_equipment_offline_is_a_note_beside_the_facts() -> None:
         "Weighbridge offline, trucks queueing back along pier road.", "harbour", "bot3"
     )
     assert {f.category for f in facts} == {"hazard", "other"}
+
+
+def test_a_sentence_naming_no_place_goes_on_about_the_one_before() -> None:
+    facts = site_facts(
+        "The gantry crane is moving boxes above berth 5. Robots shall not pass under the load.",
+        "harbour",
+        "bot3",
+    )
+    assert {(f.object_name, f.subject) for f in facts} >= {
+        ("CraneOperation", HARBOUR + "berth5"),
+        ("OverheadLoad", HARBOUR + "berth5"),
+    }
+
+
+def test_a_sentence_after_one_naming_two_places_stays_on_the_record() -> None:
+    facts = site_facts("Mud on the ramp and on the east pathway. Rubble everywhere too.")
+    assert ("Debris", "urn:rec") in {(f.object_name, f.subject) for f in facts}
+
+
+def test_a_bare_speed_at_the_end_of_a_sentence_is_a_limit() -> None:
+    facts = site_facts("Fog on quay 3. Slowed bot3 to 0.3.", "harbour", "bot3")
+    assert [(f.value, f.subject) for f in facts if f.category == "speed_limit"] == [
+        (0.3, HARBOUR + "quay3")
+    ]
+    assert not [f for f in site_facts("firmware 0.3.1 installed") if f.category == "speed_limit"]
