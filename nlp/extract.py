@@ -285,7 +285,7 @@ _REOPEN = re.compile(
 )
 _SEQ_STRONG = re.compile(
     r"\b(wait(?:ing|ed|s)? (?:for|till|until|on|til)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
-    r"in sync with|hold(?:ing)? (?:for|until|till|on)|"
+    r"in sync with|hold(?:ing)? (?:for|until|till|til|untill|on)|"
     r"hang(?:ing)? (?:on |about |fire |back )?(?:for|until|till|til)|"
     r"let (?:\w+ ){1,3}(?:go|pass) first|"
     r"let (?:\w+ ){1,3}(?:through|by|past)(?: first)?|"
@@ -321,6 +321,7 @@ _BUSY = re.compile(
 _NOT_FREE = re.compile(
     r"(?:\bnot|n'?t|\bnever)(?: \w+)? (?:free|empty|clear|vacant|emptied|cleared)\b"
 )
+_PERMISSION = re.compile(r"\b(?:permits?|permission|approval|sign[- ]?off|authori[sz]ation)\b")
 _OBJECT_THERE = (
     r"\b(?:is|are|'s|s|gets?|has been|have been|been) (?:at|in|on|here|there|down|in place)\b"
 )
@@ -2465,6 +2466,10 @@ class RationaleExtractor:
             if occupied is None or not robots_here:
                 return []
             cue = occupied
+        if _PERMISSION.search(stext):
+            # "need a permit from the site manager before driving the haul road": a permission
+            # awaited is no precondition the site models (a note, with the other notes)
+            return []
         cue_char = sent.start_char + cue.start()
         # what the cue governs: up to the next clause break
         after = re.split(r"[,;:]| but | so | then ", stext[cue.start() :] + " ", maxsplit=1)[0]
@@ -2625,7 +2630,8 @@ class RationaleExtractor:
                 _OBJECT_VERBS.search(stext)
                 or cue.re is _NOT_YET
                 or re.search(
-                    r"(?:\bis|\bare|'s|\bgets?|\bhas been|\bhave been) (?:at|in|on|here|there)\b",
+                    r"(?:\bis|\bare|'s|\bgets?|\bhas been|\bhave been)(?: down| back| over)? "
+                    r"(?:at|in|on|here|there)\b",
                     after,
                 )
             )
@@ -2987,9 +2993,17 @@ class RationaleExtractor:
         nxt = rest[0]
         content = next((t for t in rest if t.pos_ != "DET"), nxt)
         if word in ("before", "b4", "after", "until", "till", "untill", "til") and (
-            content.lower_ in _TIME_WORDS or content.like_num
+            content.lower_ in _TIME_WORDS
+            or content.like_num
+            or re.match(
+                r"(?:the )?(?:end|close|start|beginning|rest) of (?:the |this |next |today'?s )?"
+                r"(?:day|week|month|shift|year|play|job|morning|afternoon)",
+                sent.text.lower()[cue.end() :].lstrip(),
+            )
         ):
-            return False  # "after the break", "before lunch", "until 5": a time, not a task
+            # "after the break", "before lunch", "until 5", "until the end of the month": a
+            # time, not a task
+            return False
         if (
             word in ("once", "when", "until", "till", "til", "untill")
             and nxt.lower_ in ("it", "its", "it's")

@@ -12,6 +12,9 @@
   value for a speed limit, margin or preference) closes the earlier interval at the new fact's
   beginning (``time:hasEnd``, ``prov:wasInvalidatedBy``); nothing is deleted. An earlier record
   ingested late is closed by the later facts already in the store.
+- A wait called off (a negated task-sequence fact: "no need to wait for amr1") closes the same
+  way the current waits of its robot with the same kind of precondition, for the same awaited
+  robot and place where both say.
 
 Only :class:`kg.terms` values reach the store (``store.insert`` and bound ``.rq`` queries), so
 the text of a record can never change the store other than as a literal.

@@ -17,7 +17,7 @@ from kg.hypergraph import load_task_space
 from nlp.facts import Fact
 from nlp.records import RationaleRecord
 from nlp.storage import store_extraction
-from tests.nlp.sites import site_extractor
+from tests.nlp.sites import site_extractor, site_facts
 
 REPO = Path(__file__).resolve().parents[2]
 SITE = "https://example.org/site/riverside#"
@@ -168,3 +168,21 @@ def test_what_a_wait_awaits_and_where(text: str, kind: str, zone: str) -> None:
 
 def test_people_to_come_are_no_work_awaited() -> None:
     assert all(k != "TaskCompleted" for k, _ in _gates("waiting on the fitters to turn up"))
+
+
+def test_a_hold_til_an_object_is_down_somewhere_awaits_it() -> None:
+    facts = site_facts("bot3 hold til the reefer boxes are down on berth5", "harbour", "bot3")
+    assert [(f.object_name, f.precondition.gates if f.precondition else None) for f in facts] == [
+        ("ObjectAvailableAt", "https://example.org/site/harbour#berth5")
+    ]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "mud on the east pathway until the end of the week",
+        "need a permit from the site manager before driving the haul road",
+    ],
+)
+def test_a_time_or_a_permission_is_no_wait(text: str) -> None:
+    assert _sequence(text) == []
