@@ -3820,8 +3820,10 @@ def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Con
     sents = list(doc.sents)
     carried: dict[int, Mention] = {}
     for i, sent in enumerate(sents[1:], 1):
-        if any(sent.start <= m.start < sent.end for m in places):
-            continue
+        if any(sent.start <= m.start < sent.end for m in places) or re.search(
+            r"\b(?:here|this (?:spot|bit|place|point|location|end|side))\b", sent.text.lower()
+        ):
+            continue  # "The ramp is icy. Here it's fine": the record's own place
         before = [m for m in places if sents[i - 1].start <= m.start < sents[i - 1].end and m.iri]
         # of a zone and a thing in it ("the gantry ... above berth 5"), the zone
         before = [m for m in before if m.kind == "zone"] or before
