@@ -924,10 +924,11 @@ def _waits_called_off(store: Store, f: Fact, rows: list[dict[str, Any]]) -> list
     nodes = [r["object"] for r in rows if isinstance(r.get("object"), IRI)]
     if pre is None or not nodes:
         return []
-    query = _with_values(_query("precondition_details.rq"), ["pre"], [(n,) for n in nodes])
     details: dict[str, list[dict[str, Any]]] = {}
-    for d in store.select(query).rows:
-        details.setdefault(str(d["pre"]), []).append(d)
+    for k in range(0, len(nodes), _CHUNK):
+        chunk = [(n,) for n in nodes[k : k + _CHUNK]]
+        for d in store.select(_with_values(_query("precondition_details.rq"), ["pre"], chunk)).rows:
+            details.setdefault(str(d["pre"]), []).append(d)
 
     def fits(d: dict[str, Any]) -> bool:
         if str(d["kind"]) != INTERO[pre.kind]:
