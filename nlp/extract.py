@@ -492,7 +492,8 @@ _WAIT_OVER = re.compile(
     r"(?: previous| last| earlier| current)? (?:hold|wait|pause)s?|"
     r"(?:stop|quit|no more|no longer|no need (?:to|for)|needn'?t|need not) (?:need to )?"
     r"(?:wait|hold)(?:ing)?|"
-    r"(?:no|don'?t|do not|dont) (?:need to |have to )?(?:wait|hold)(?:ing)?"
+    r"(?:no|don'?t|do not|dont|doesn'?t|does not|doesnt) (?:need to |have to )?"
+    r"(?:wait|hold)(?:ing)?"
     r"(?= (?:for|on|till|until|til|untill|any ?more)\b|\s*[,;.!-]|\s*$)|"
     r"(?:hold|wait|pause)(?:'s| is| has been| was| now)? (?:over|lifted|cancel+ed|released|"
     r"scrapped|ended)|"
@@ -2785,16 +2786,19 @@ class RationaleExtractor:
                 held = r
         applies = self._robot_iri(held) if held is not None else ctx.robot
         if sequence:
+            if held is None:  # the wait as read (its waiting robot, if the text named one)
+                return [replace(f, polarity=False) for f in sequence], span
             return [
                 replace(
                     f,
                     polarity=False,
-                    subject=applies or f.subject,
+                    subject=applies,
+                    subject_from_text=True,
                     precondition=replace(
                         f.precondition,
-                        applies_to=applies or f.precondition.applies_to,
+                        applies_to=applies,
                         cleared_by=None
-                        if held is not None and f.precondition.cleared_by == applies
+                        if f.precondition.cleared_by == applies
                         else f.precondition.cleared_by,
                     )
                     if f.precondition is not None

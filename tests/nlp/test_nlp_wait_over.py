@@ -186,3 +186,16 @@ def test_a_hold_til_an_object_is_down_somewhere_awaits_it() -> None:
 )
 def test_a_time_or_a_permission_is_no_wait(text: str) -> None:
     assert _sequence(text) == []
+
+
+def test_a_wait_called_off_keeps_the_waiting_robot_the_text_names() -> None:
+    # typed by amr3's supervisor about amr1
+    facts = [
+        f
+        for f in site_facts("amr1 doesnt need to wait for amr2 any more", "riverside", "amr3")
+        if f.category == "task_sequence"
+    ]
+    assert [
+        (f.polarity, f.subject, f.precondition.cleared_by if f.precondition else None)
+        for f in facts
+    ] == [(False, SITE + "amr1", SITE + "amr2")]
