@@ -14,16 +14,22 @@ from nlp.lexicon import Lexicon, load_lexicon
 REPO = Path(__file__).resolve().parents[2]
 
 
-@cache
-def site_lexicon(site: str) -> Lexicon:
-    """The lexicon of "riverside" (examples/site) or "harbour" (tests/data/harbour_site.ttl)."""
+def site_store(site: str = "riverside") -> OxigraphStore:
+    """A new in-memory store holding "riverside" (examples/site) or "harbour"
+    (tests/data/harbour_site.ttl)."""
     store = OxigraphStore()
     if site == "riverside":
         for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
             store.load(f)
     else:
         store.load(REPO / "tests" / "data" / "harbour_site.ttl")
-    return load_lexicon(store)
+    return store
+
+
+@cache
+def site_lexicon(site: str) -> Lexicon:
+    """The lexicon of :func:`site_store`'s ``site``."""
+    return load_lexicon(site_store(site))
 
 
 @cache

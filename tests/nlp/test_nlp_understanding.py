@@ -6,51 +6,33 @@ from __future__ import annotations
 
 import datetime as dt
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 import pytest
 
-from kg import OxigraphStore, Store
+from kg import Store
 from kg.compile import compile_site
 from kg.regions import load_regions
 from nlp.extract import Context, RationaleExtractor
 from nlp.facts import Fact
 from nlp.grounding import ground_record
 from nlp.language import load_language
-from nlp.lexicon import Lexicon, load_lexicon
 from nlp.places import PlaceResolver, resolve_place, unresolved_places, zone_at
 from nlp.records import RationaleRecord
 from nlp.storage import PLACE_BASE, store_extraction
 from nlp.typos import TypoCorrector
 from ontology.namespaces import INTERO
+from tests.nlp.sites import site_lexicon, site_store
 
-REPO = Path(__file__).resolve().parents[2]
 SITE = "https://example.org/site/riverside#"
 HB = "https://example.org/site/harbour#"
 T0 = dt.datetime(2026, 5, 4, 7, 0, tzinfo=dt.UTC)
 
 
-def _site_store() -> OxigraphStore:
-    store = OxigraphStore()
-    for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
-        store.load(f)
-    return store
-
-
-@cache
-def _lexicon(site: str = "riverside") -> Lexicon:
-    if site == "riverside":
-        return load_lexicon(_site_store())
-    store = OxigraphStore()
-    store.load(REPO / "tests" / "data" / "harbour_site.ttl")
-    return load_lexicon(store)
-
-
 @cache
 def _extractor(site: str = "riverside", model: bool = True) -> RationaleExtractor:
     return RationaleExtractor(
-        load_language(), _lexicon(site), semantic="default" if model else None
+        load_language(), site_lexicon(site), semantic="default" if model else None
     )
 
 
@@ -97,7 +79,7 @@ def test_a_lone_generic_place_word_here_is_the_record_place() -> None:
 
 
 def test_two_places_that_fit_equally_are_reported_not_guessed() -> None:
-    resolver = PlaceResolver(_lexicon("harbour"))
+    resolver = PlaceResolver(site_lexicon("harbour"))
     match = resolver.resolve("the lane")  # pier road? fish market lane? customs lane?
     assert match.iri is None
     berth = resolver.resolve("berth 6")  # a number decides: not berth 5
@@ -105,15 +87,17 @@ def test_two_places_that_fit_equally_are_reported_not_guessed() -> None:
 
 
 def test_a_fact_with_no_place_attaches_to_the_zone_holding_the_record_cell() -> None:
-    store = _site_store()
+    store = site_store()
     rec = RationaleRecord(text="slippery here", id="z1", cell=(66, 68), site=SITE + "riverside")
-    grounding = ground_record(rec, _lexicon(), store=store)
+    grounding = ground_record(rec, site_lexicon("riverside"), store=store)
     assert grounding.location == SITE + "ramp"  # the ramp holds cell (66, 68)
     outside = RationaleRecord(text="slippery", id="z2", cell=(45, 50), site=SITE + "riverside")
-    assert str(ground_record(outside, _lexicon(), store=store).location).endswith("cell-45-50")
+    assert str(ground_record(outside, site_lexicon("riverside"), store=store).location).endswith(
+        "cell-45-50"
+    )
     regions = load_regions(store, SITE + "map", shape=(80, 120), res=0.5)
     # the muddy area lies inside the west pathway: the smaller, more specific zone wins
-    assert zone_at(regions, _lexicon(), (30, 5)) == SITE + "muddyArea"
+    assert zone_at(regions, site_lexicon("riverside"), (30, 5)) == SITE + "muddyArea"
 
 
 # --- places the site does not model -------------------------------------------------------------
@@ -147,7 +131,7 @@ def test_the_other_one_of_two_routes_is_its_own_place() -> None:
 
 
 def test_an_unresolved_place_takes_effect_in_planning_once_resolved() -> None:
-    store = _site_store()
+    store = site_store()
     rec = RationaleRecord(
         text="keep out of the paint store", id="u1", time=T0, site=SITE + "riverside"
     )
@@ -288,7 +272,7 @@ def test_dry_ground_is_a_condition_of_its_own() -> None:
 
 
 def _store_with_mentions(texts: list[str]) -> Store:
-    store = _site_store()
+    store = site_store()
     ex = _extractor()
     for i, text in enumerate(texts):
         rec = RationaleRecord(text=text, id=f"m{i}", time=T0 + dt.timedelta(minutes=i))

@@ -8,33 +8,22 @@ same robot and kind, so the planner's task space no longer has them.
 from __future__ import annotations
 
 import datetime as dt
-from pathlib import Path
 
 import pytest
 
-from kg import OxigraphStore, Store
+from kg import Store
 from kg.hypergraph import load_task_space
 from nlp.facts import Fact
 from nlp.records import RationaleRecord
 from nlp.storage import store_extraction
-from tests.nlp.sites import site_extractor, site_facts
+from tests.nlp.sites import site_extractor, site_facts, site_store
 
-REPO = Path(__file__).resolve().parents[2]
 SITE = "https://example.org/site/riverside#"
 T0 = dt.datetime(2026, 5, 4, 8, 0, tzinfo=dt.UTC)
 
 
-def _site_store() -> OxigraphStore:
-    store = OxigraphStore()
-    for f in sorted((REPO / "examples" / "site").glob("*.ttl")):
-        store.load(f)
-    return store
-
-
 def _sequence(text: str, robot: str = "amr2") -> list[Fact]:
-    ex = site_extractor("riverside")
-    rec = RationaleRecord(text=text, id="w", robot=robot)
-    return [f for f in ex.extract(text, ex.context_for(rec)).facts if f.category == "task_sequence"]
+    return [f for f in site_facts(text, "riverside", robot) if f.category == "task_sequence"]
 
 
 @pytest.mark.parametrize(
@@ -99,7 +88,7 @@ def _kinds(waits: set[tuple[str, str, str | None]]) -> set[tuple[str, str | None
 
 
 def test_a_wait_called_off_ends_the_stored_wait_of_that_kind_only() -> None:
-    store = _site_store()
+    store = site_store()
     before = _waits(store, T0)  # the site's own preconditions
     _ingest(store, "w1", "wait for amr1 to clear the east pathway", T0)
     _ingest(store, "w2", "hold till the tiles are at the workspace", T0 + dt.timedelta(minutes=1))
