@@ -2473,13 +2473,11 @@ class RationaleExtractor:
             return []
         cue_char = sent.start_char + cue.start()
         # what the cue governs: up to the next clause break
-        after = re.split(r"[,;:]| but | so | then ", stext[cue.start() :] + " ", maxsplit=1)[0]
+        after = _first_clause(stext[cue.start() :] + " ")
         if after.strip() == cue.group(0).strip():
             # "hold on, waiting for the tubes to turn up": the cue alone, what it awaits next
             rest = stext[cue.end() :].lstrip(" ,;:-")
-            after = (
-                cue.group(0) + " " + re.split(r"[,;:]| but | so | then ", rest + " ", maxsplit=1)[0]
-            )
+            after = cue.group(0) + " " + _first_clause(rest + " ")
         robots = [m for m in mentions if m.kind == "robot"]
         own = (ctx.robot_id or "").lower()
         others = [r for r in robots if (r.robot_id or r.text).lower() != own]
@@ -2877,8 +2875,9 @@ class RationaleExtractor:
         lashing gang", "hold for the tilers"), unless they are said to come or arrive."""
         rest = sent.text.lower()[cue.end() :]
         head = re.match(r"\s*(?:for|on)?\s*(?:the |a |an |those |these )?", rest)
-        at = sent.start_char + cue.end() + (head.end() if head else 0)
-        group = _CREW.match(rest, head.end() if head else 0)
+        skip = head.end() if head else 0  # the words before the awaited noun phrase
+        at = sent.start_char + cue.end() + skip
+        group = _CREW.match(rest, skip)
         workers = next(
             (
                 m
@@ -2897,10 +2896,10 @@ class RationaleExtractor:
             words = doc[workers.start : workers.end].text.lower()
         else:
             return None
-        tail = rest[(head.end() if head else 0) + len(words) :]
+        tail = rest[skip + len(words) :]
         if re.match(r"\s*(?:\w+ )?(?:to )?(?:come|arrive|turn up|show up|get here)", tail):
             return None  # "waiting on the fitters to turn up": people to come
-        if _PATHWAY_VERBS.search(re.split(r"[,;:]| but | so | then ", tail, maxsplit=1)[0]):
+        if _PATHWAY_VERBS.search(_first_clause(tail)):
             return None  # "once the lashing gang are off it": the place, free of them
         return words
 
@@ -2944,7 +2943,7 @@ class RationaleExtractor:
         through, out of, past), its task done (a task verb or noun, "mid-", "busy"), else the
         place it is in (a pathway, or a workspace: see the caller's zone check)."""
         stext = sent.text.lower()
-        state = re.split(r"[,;:]| but | so | then ", stext[cue.start() :] + " ", maxsplit=1)[0]
+        state = _first_clause(stext[cue.start() :] + " ")
         lo, hi = sent.start_char + cue.start(), sent.start_char + cue.start() + len(state)
         lemmas = {t.lemma_.lower() for t in sent if lo <= t.idx < hi}
         lemmas |= {w[:-3] for w in re.findall(r"\b\w+ing\b", state)}
@@ -3065,7 +3064,7 @@ class RationaleExtractor:
                 and _leaving_traffic(doc, mentions, char)
             )
         if word in ("until", "till", "untill", "til", "once", "when") and _ARRIVAL.search(
-            re.split(r"[,;:]| but | so | then ", sent.text.lower()[cue.end() :], maxsplit=1)[0]
+            _first_clause(sent.text.lower()[cue.end() :])
         ):
             return True  # "till the pallet of blocks comes down to the yard": an arrival
         if (
@@ -4434,6 +4433,14 @@ def _without_planned(doc: Any, facts: list[Fact]) -> list[Fact]:
         )
     ]
     return [f for f in facts if not any(a <= f.span[0] < b for a, b in planned)]
+
+
+_CLAUSE_BREAK = re.compile(r"[,;:]| but | so | then ")
+
+
+def _first_clause(text: str) -> str:
+    """``text`` up to its first clause break (what a cue at its start governs)."""
+    return _CLAUSE_BREAK.split(text, maxsplit=1)[0]
 
 
 def _after_cue_phrase(stext: str, cue: re.Match[str]) -> str | None:
