@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
     .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|persona|
-        dev6|dev7|dev8|dev9|dev10|heldout]
+        dev6|dev7|dev8|dev9|dev10|dev11|dev12|heldout]
         [--errors] [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -19,7 +19,9 @@ and ``rationale_blind_dev5.jsonl`` (written from a rewritten copy of the definit
 scored only, its errors are never listed); ``rationale_blind_dev6.jsonl``/``dev7`` (one set
 written blind from the definitions alone, alternate notes; dev7 scored only) and
 ``rationale_blind_dev8.jsonl`` came later, then ``dev9``/``dev10`` (alternate notes of one
-set of 390 by three writers: sequences, notes and nothing, a two-week log; dev10 scored only).
+set of 390 by three writers: sequences, notes and nothing, a two-week log; dev10 scored only),
+then ``dev11``/``dev12`` (alternate notes of 220 by two writers, weighted to orderings and
+notes; dev12 scored only).
 Besides P/R/F1 it reports how many matched
 facts are attached to the right place: the zone (by label), an unresolved place (its label
 shares a word with the gold words) or, with no place named, the zone holding the record's cell
@@ -81,9 +83,11 @@ CELL_ORDER = {
     "dev8": "x-y",
     "dev9": "x-y",
     "dev10": "x-y",
+    "dev11": "x-y",
+    "dev12": "x-y",
 }
 # scored, their errors never listed: checks on text the rules were not tuned on
-SCORED_ONLY = ("dev4", "dev7", "dev10", "heldout")
+SCORED_ONLY = ("dev4", "dev7", "dev10", "dev12", "heldout")
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
@@ -118,6 +122,11 @@ BLIND = {
     # into dev9 (development) and dev10 (scored only)
     "dev9": ROOT / "tests" / "data" / "rationale_blind_dev9.jsonl",
     "dev10": ROOT / "tests" / "data" / "rationale_blind_dev10.jsonl",
+    # written blind on 2026-12-24 (night) from the same definitions by two writers: orderings
+    # (waits called off among them) and notes in varied wording; a three-day log by four
+    # supervisors. Alternate notes split into dev11 (development) and dev12 (scored only)
+    "dev11": ROOT / "tests" / "data" / "rationale_blind_dev11.jsonl",
+    "dev12": ROOT / "tests" / "data" / "rationale_blind_dev12.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {

@@ -265,8 +265,10 @@ _AVOID_PHRASE = re.compile(
 _KEEP_OUT = re.compile(
     r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
     r"keep " + _ROBOT_WORDS + r" out(?! from under)|"
-    r"off[- ]limits|no[- ]go|out of bounds|restricted|barricaded|fenced off|cordoned off|"
-    r"taped off|shut|blocked off|not allowed (?:in|on|into)|"
+    r"off[- ]limits|no[- ]go|out of bounds|"
+    # "restricted to 0.4 m/s": a limit, not a keep-out
+    r"restricted(?! to (?:a |an |about |around )?(?:\d|max|walking|crawl|slow|low|half))|"
+    r"barricaded|fenced off|cordoned off|taped off|shut|blocked off|not allowed (?:in|on|into)|"
     r"no\s+(?:robots|amrs|agvs|bots|vehicles)\s+(?:in|on|into|inside)|"
     r"closed to (?:robots|amrs|agvs)|"
     # "entry to berth 5 is prohibited", "access to the dig is forbidden for robots"
@@ -279,7 +281,8 @@ _REOPEN = re.compile(
     # a rule of keeping out taken away: "keep-out on berth 5 is lifted", "the no entry's gone"
     r"(?:keep[- ]?out|no[- ]?entry|no[- ]go|exclusion|closure|cordon|ban)\b"
     r"(?:(?!\b(?:till|until|untill|til|once|when|before|unless)\b)[^,.;]){0,30}?\b"
-    r"(?:lifted|removed|cancel+ed|ended|over|off|gone|taken down|scrapped|withdrawn)|"
+    r"(?:lifted|removed|cancel+ed|ended|over|off|gone|taken down|scrapped|withdrawn|finish(?:ed)?|"
+    r"done|no more)|"
     r"(?:may|can|allowed to|free to|ok to|okay to) (?:enter|go in|go back in|use it)\b"
     r"[^,.;]{0,12}\bagain)\b"
 )
@@ -304,8 +307,9 @@ _OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s
 # An order to hold back, said on its own beside what another robot is doing ("amr1 is in the
 # workspace, hang back"; "don't go in while the panda is working"; "bot3 is unloading, go after").
 _HOLD_CMD = re.compile(
-    r"\b(wait\w*|hold(?:ing)?(?: on| off| back| up| fire| position| here| it)?|hang(?:ing)? "
-    r"(?:on|back|fire|about|off)|sit tight|stand ?by|stay put|stay here|pause|park up|"
+    r"\b(wait\w*|hold(?:s|ing)?(?: on| off| back| up| fire| position| here| it)?|hang(?:ing)? "
+    r"(?:on|back|fire|about|off)|sit(?:s|ting)? tight|stand ?by|stay(?:s|ing)? put|stay here|pause|"
+    r"park up|idl(?:e|es|ing)|"
     r"(?:don'?t|do not|dont|can'?t|cannot|not) (?:go|move|enter|start|proceed|set off|head)\w*|"
     r"(?:you|u|then) go(?: in)? after|go after (?:it|that|them|him|her)|your turn)\b"
 )
@@ -321,7 +325,12 @@ _BUSY = re.compile(
 _NOT_FREE = re.compile(
     r"(?:\bnot|n'?t|\bnever)(?: \w+)? (?:free|empty|clear|vacant|emptied|cleared)\b"
 )
-_PERMISSION = re.compile(r"\b(?:permits?|permission|approval|sign[- ]?off|authori[sz]ation)\b")
+_PERMISSION = re.compile(
+    r"\b(?:permits?|permission|approval|sign[- ]?off|authori[sz]ation)\b|"
+    # someone to ask first: who to ask is a note ("ask Priya in the site office before ...")
+    r"\b(?:ask|check with|speak (?:to|with)|talk to|ring|phone|contact|get hold of|"
+    r"get the (?:ok|okay|nod|go-ahead) from)\b(?!(?:\s+\w+){0,3}?\s+to\s)"
+)
 _OBJECT_THERE = (
     r"\b(?:is|are|'s|s|gets?|has been|have been|been) (?:at|in|on|here|there|down|in place)\b"
 )
@@ -487,17 +496,21 @@ _FREE_WORDS = re.compile(
 # the hold for the lift", "stop waiting for the tiles", "amr2 released". What was awaited is the
 # precondition, negated: it no longer holds the robot back.
 _WAIT_OVER = re.compile(
-    r"\b(?:(?:cancel\w*|scrap\w*|drop(?:ped)?|lift(?:ed)?|ignore|forget(?: about)?|call(?:ed)? off|"
+    r"\b(?:(?:cancel\w*|scrap\w*|scratch\w*|bin|nix|drop(?:ped)?|lift(?:ed)?|ignore|"
+    r"forget(?: about)?|call(?:ed)? off|"
     r"remove\w*|end(?:ed)?|release\w*)(?: the| that| this| my| your| its| his| her| their)?"
     r"(?: previous| last| earlier| current)? (?:hold|wait|pause)s?|"
     r"(?:stop|quit|no more|no longer|no need (?:to|for)|needn'?t|need not) (?:need to )?"
     r"(?:wait|hold)(?:ing)?|"
     r"(?:no|don'?t|do not|dont|doesn'?t|does not|doesnt) (?:need to |have to )?"
-    r"(?:wait|hold)(?:ing)?"
+    r"(?:(?:sit|stand|stay|hang|be) (?:there |here |around |about |back )?)?(?:wait|hold)(?:ing)?"
     r"(?= (?:for|on|till|until|til|untill|any ?more)\b|\s*[,;.!-]|\s*$)|"
     r"(?:hold|wait|pause)(?:'s| is| has been| was| now)? (?:over|lifted|cancel+ed|released|"
     r"scrapped|ended)|"
-    r"releas(?:e|ed|ing)(?! (?:agent|oil|valve|lever|catch|brake)))\b"
+    r"(?<!not )(?<!n't )(?<!dont )(?<!never )"  # "do not release amr2 until ...": the wait
+    r"releas(?:e|ed|ing)(?! (?:agent|oil|valve|lever|catch|brake))"
+    # "release when bot3 exits": when the wait ends, not that it has
+    r"(?!(?:\s+(?:it|him|her|them|\w*\d))?\s+(?:when|once|after|until|till|til|as soon as|if)\b))\b"
 )
 # Another robot said out of the way beside a go-ahead: "bot7 is out of customs lane, bot3 can
 # go" (the wait for it is over).
@@ -508,9 +521,57 @@ _ROBOT_OUT = re.compile(
 _GO_AHEAD = re.compile(
     r"\b(?:can|may|could) (?:go|proceed|move|enter|carry on|continue|set off)|go ahead|"
     r"carry on|off (?:you|it|he|she) goes?|good to go|clear to go|free to go|proceed|resume|"
-    r"releas(?:e|ed)|your turn|on you go|send (?:it|him|her|them|\w+) (?:in|down|through|on)"
+    r"releas(?:e|ed)|your turn|on you go|send (?:it|him|her|them|\w+) (?:in|down|through|on)|"
+    r"(?:\b\w*\d|is|'s|now|got) (?:rolling|moving again|under way|on (?:its|the) way)|"
+    r"(?<!not )(?:can|may|could) (?:use|crack on|get (?:on|going)|head|resume)|crack on"
 )
-_DONE_WORDS = re.compile(r"\b(done|finish\w*|complet\w*|over|ends?|ended)\b")
+_DONE_WORDS = re.compile(
+    r"\b(done|finish\w*|complet\w*|over|ends?|ended|packed up|wrapped up|knocked off|"
+    r"(?:set|put|landed|lowered) (?:it |them |(?:the |those |these )?\w+ )?down)\b"
+)
+# What was awaited, said to have happened: a work done, an object come, a place free. Beside a
+# go-ahead ("stair lift on block A done. amr1 rolling", "Berth 5 is now clear; Bot 7 may
+# proceed") it says a wait is over, as a robot said out of the way does.
+_WORK_DONE = re.compile(
+    r"\b(?:(?:has|have|had|is|are|'s|'re|was|were|been|all|now|just|finally)\s+)*"
+    r"(?:done|finished|completed?|packed up|wrapped up|knocked off|parked up|"
+    r"set (?:it |them )?down)\b"
+)
+_OBJECT_HERE = re.compile(
+    r"\s*(?:(?:has|have|is|are|'s|'re|was|were|been|all|now|just|finally|already)\s+)*"
+    r"(?:arrived|landed|delivered|dropped(?: off)?|down|here|in|on site|unloaded|offloaded|"
+    r"(?:on|at|in) (?:the )?(?=\w))"
+)
+_PLACE_FREE = re.compile(
+    r"\s*(?:(?:is|'s|now|are|'re|has been|all|finally)\s+)*(?:clear|free|empty|vacant|emptied)\b"
+)
+# people said to leave a place: a wait for them is a wait for the place to be free ("until the
+# mooring gang is leaving from berth 5", "till the lads have cleared off the slab")
+_CREW_LEAVING = re.compile(
+    r"\b(?:crew|gang|team|squad|lads|people|workers|operatives|men|guys|"
+    + "|".join(_PERSON_NOUNS)
+    + r"|\w+(?:ers|ists))s?\b(?:\s+\w+){0,3}?\s+(?:is |are |have |has |'s |'re )?"
+    r"(?:leav\w*|left|gone|"
+    r"cleared (?:off|out|away)|clear(?:ed)? (?:of|out of|off)|moved (?:off|out|away)|out of)\b"
+)
+_WIND_SPEED = re.compile(
+    r"\b(?:wind|winds|gusts?|gusting|breeze|windspeed|wind speed)\b(?:\s+\w+){0,4}?\s*"
+    r"(?:of|above|over|up to|around|about|at|to|reaching|hitting|>|\+)?\s*$"
+)
+_THEY_LEAVE = re.compile(
+    r"\b(?:they|they'?re|theyre|everyone|everybody)\s*(?:are |have |'ve |'s |has |is )?"
+    r"(?:all )?(?:out|gone|left|off|clear|cleared (?:off|out))\b"
+)
+_LIFTING_MACHINE = re.compile(
+    r"\b(?:crane|cranes|gantry|hook|hoist|stacker|telehandler|forklift|excavator|tc\d*)(?:'s)?\b"
+)
+# who or what does a work: trades by their suffix ("the tilers", "scaffolders", "the welders")
+_WORKERS_NAMED = re.compile(
+    r"\b(?:job|work|works|crane|gantry|stacker|they|"
+    + "|".join(_PERSON_NOUNS)
+    + r"|\w+(?:ers|ists|men))s?\b"
+)
+_NOT_DONE = re.compile(r"\b(?:not|n't|never|yet|nearly|almost|half|still)\b")
 _TASK_NOUN = re.compile(
     r"\b(hand-?overs?|handing over|hands? over|handed over|unloads?|unloaded|offloads?|"
     r"offloaded|delivers|delivered|pours|poured|"
@@ -559,13 +620,13 @@ _RULE_TYPES: tuple[tuple[str, re.Pattern[str]], ...] = (
     (
         "KeepLeft",
         re.compile(
-            r"\b((?:keep|stay|drive|hold|stick)(?: to| on)?(?: the)? left(?:-hand side)?)\b"
+            r"\b((?:keep|stay|drive|hold|stick)(?: to| on)?(?: the)?[- ]left(?:-hand side)?)\b"
         ),
     ),
     (
         "KeepRight",
         re.compile(
-            r"\b((?:keep|stay|drive|hold|stick)(?: to| on)?(?: the)? (?:right|rite)"
+            r"\b((?:keep|stay|drive|hold|stick)(?: to| on)?(?: the)?[- ](?:right|rite)"
             r"(?:-hand side)?)\b"
         ),
     ),
@@ -791,6 +852,7 @@ _ROBOT_PARTS = frozenset(
     {"camera", "sensor", "lidar", "scanner", "lens", "wheel", "tyre", "tire", "bumper", "chassis"}
 )
 # Nouns that, with "this" or "its current", say where the robot is ("at this location").
+_AREA_NOUNS = frozenset({"zone", "area", "place", "spot", "section", "part", "bit", "stretch"})
 _HERE_NOUNS = frozenset({"location", "spot", "point", "position", "place", "site", "posiiton"})
 # What a route verb takes in an idiom, not a way: "take care", "take your time", "take a look".
 _IDIOM_OBJECTS = frozenset(
@@ -905,6 +967,8 @@ _NOTE_CUES = re.compile(
     r"mon|tues?|weds?|thurs?|fri|weekend|dusk|dawn|overnight|all week|this [ap]m|"
     # permits and notices of the site's authorities
     r"permits?|booked|booking|closes|opens|police|security|audit|survey\w*|"
+    # who to ask
+    r"ask|check with|speak to|talk to|(?:ring|call|radio|phone) \w+ (?:on|in|at)|list|"
     # the state and upkeep of equipment
     r"replaced|swapped|calibrat\w*|servic\w*|repaired|cracked|faulty|fault|sticking|"
     r"broken down|puncture\w*|flat tyre|maintenance|mechanic|firmware|padlocked|locked up|"
@@ -928,7 +992,8 @@ _FAULT = re.compile(
     r"playing up|acting up|(?:has|have) (?:failed|"
     r"packed up|gone down)|(?:is|are|'s|s) (?:down|kaput|bust|u/s)\b(?! (?:to|by|"
     r"on|at|of|there|here|the|in)\b)|won't start|(?:is|are) faulty|"
-    r"(?:is |are |'s |s |gone |went )?off-?line\b)"
+    r"(?:is |are |'s |s |gone |went )?off-?line\b|(?:been |is |are |was )stood down|"
+    r"(?:is |are |'s |s |been )tagged out)"
     # "crane not working", "cables are dead now": the activity or the danger is not there (a
     # negated fact), not a note; "the lights are out": it is dark (limited visibility)
 )
@@ -1008,6 +1073,12 @@ _NOBODY = re.compile(
     # "everybody's cleared out", "everyone has gone home": all of them left
     r"(?:everybody|everyone|all the (?:lads|crew|workers|men|people))(?:'s| is| are| has| have)?"
     r" (?:\w+ )?(?:cleared out|cleared off|gone|left|knocked off|clocked off))\b"
+)
+# What may follow "nobody" when it says a place has no people: "nobody in the yard", "no one
+# working there", "nobody's around", "no-one left on quay 3".
+_NOBODY_THERE = re.compile(
+    r"\s*(?:$|[,.;!]|(?:is|are|was|were|'s|s|should be|allowed|to be|at all)\b|"
+    r"(?:in|on|at|of|from|inside|around|about|here|there|near|by|left|up|down|else)\b|\w+ing\b)"
 )
 # A negation as one token: "not", "n't", "never", "hasnt", "didnt".
 _NOT = re.compile(
@@ -1333,7 +1404,8 @@ class RationaleExtractor:
         ]
         # without what another fact of the note explains
         facts = _incidental_vehicles(doc, _accounted(_agents(doc, facts)))
-        facts = _placed_once(_dry_beside_ended_wet(_awaited_absence(facts)))
+        facts = _awaited_absence(_nobody_doing(doc, facts))
+        facts = _placed_once(_dry_beside_ended_wet(doc, facts))
         facts = _dedupe([self._evidence(f, ctx, text) for f in facts])
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
@@ -1428,6 +1500,12 @@ class RationaleExtractor:
                 t.lower_ in ("this", "its", "current", "present") for t in chunk
             ):
                 continue  # "at this location", "at its current position": the record's place
+            if (
+                root.lower_ in _HERE_NOUNS | _AREA_NOUNS
+                and any(t.lower_ in ("that", "same", "said") for t in chunk)
+                and any(m.kind in PLACE_KINDS and m.end <= start for m in out)
+            ):
+                continue  # "within that zone": the place named before (see _carried_places)
             if root.lower_ in _PART_WORDS and any(
                 m.kind in ("zone", "obstacle") and m.end in (start, chunk.start) for m in out
             ):
@@ -1829,6 +1907,8 @@ class RationaleExtractor:
                     used_q.add(qi)
                     continue
                 used_q.add(qi)
+                if _WIND_SPEED.search(doc.text[max(0, q.start - 40) : q.start].lower()):
+                    continue  # "gusts above 45 km/h": the weather's speed, not the robot's
                 place = self._place_for(clause, clauses, ci, sent_places, _tok_at(doc, q.start))
                 out.append(_quantity_fact(doc, q, self._subject(doc, place, ctx), 0.9))
             else:
@@ -2147,6 +2227,11 @@ class RationaleExtractor:
                         moves is not None
                         and re.sub(r"(?:es|s)$", "", moves.group(1)) in _MOTION_LEMMAS
                     )
+                    # "nobody wonders where I've gone": someone's thought, not a place's people
+                    and not (moves is not None and not _NOBODY_THERE.match(after))
+                    and not any(
+                        m.kind == "hazard" and doc[m.start].idx == cs + nobody.end() + 1 for m in ms
+                    )  # "nobody welding there": no hot work (negated with the hazard, below)
                 ):
                     claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
             claims.extend(self._activity_claims(ctext, ms, said | {c[1] for c in claims}, start=cs))
@@ -2493,7 +2578,15 @@ class RationaleExtractor:
         zones = _gated_places(doc, sent, [m for m in mentions if m.kind in PLACE_KINDS], cue_char)
         # a place in what the cue governs before one elsewhere in the sentence ("hold until the
         # pallet's at the workspace, and keep 1 m off the brick stack")
-        zones = [m for m in zones if 0 <= doc[m.start].idx - cue_char < len(after)] or zones
+        governed = [m for m in zones if 0 <= doc[m.start].idx - cue_char < len(after)]
+        # a place that does the work awaited is no place gated ("not going onto berth 5 till the
+        # gantry's finished"): the zone the robot is kept from, when the sentence names one
+        doers = [m for m in governed if doc[m.end - 1].dep_ in ("nsubj", "nsubjpass", "poss")]
+        elsewhere = [m for m in zones if m not in governed and m.kind == "zone"]
+        if governed and len(doers) == len(governed) and elsewhere:
+            zones = elsewhere
+        else:
+            zones = governed or zones
         gates = zones[-1].iri if zones else (ctx.zone or ctx.subject)
         applies = self._robot_iri(waiting) if waiting else ctx.robot
         objects = [m for m in mentions if m.kind == "object"]
@@ -2502,7 +2595,54 @@ class RationaleExtractor:
         pre: Precondition
         theme: Any = None
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
-        if cue.re in (_ANYONE_ELSE, _NOT_FREE) or (not others and _ANYONE_ELSE.search(stext)):
+        crew_leaving = (
+            not after_cue
+            and bool(
+                _CREW_LEAVING.search(after)
+                # "tilers back in workspace, amr2 wait til theyre out": the people named before
+                or (
+                    _THEY_LEAVE.search(after)
+                    and (
+                        _WORKERS_NAMED.search(stext[: cue.start()])
+                        or any(m.iri == INTERO.WorkersPresent for m in mentions)
+                    )
+                )
+            )
+        )
+        # "wait for the workspace", "hold for berth 5 to be clear": the place itself, free
+        lead = re.match(r"\s*(?:for |on )?(?:the )?", stext[cue.end() :])
+        place_at = sent.start_char + cue.end() + (lead.end() if lead else 0)
+        awaited_zone = next(
+            (
+                z
+                for z in mentions
+                if z.kind == "zone"
+                and doc[z.start].idx == place_at
+                and re.search(
+                    r"\b(?:for|on)\s+(?:the\s+)?$", stext[: cue.end() + (lead.end() if lead else 0)]
+                )
+                and re.match(
+                    # "wait on berth 5" is where to wait, unless the berth is to be free
+                    r"\s*(?:to (?:be )?(?:free|clear|empty|freed|cleared|emptied)\b"
+                    + (
+                        ""
+                        if re.search(r"\bon\s+(?:the\s+)?$", stext[: place_at - sent.start_char])
+                        else r"|$|[,.;:!-]|(?:and|then|so|before|b4)\b"
+                    )
+                    + ")",
+                    doc.text[doc[z.end - 1].idx + len(doc[z.end - 1]) : sent.end_char].lower(),
+                )
+            ),
+            None,
+        )
+        if awaited_zone is not None and not after_cue:
+            gates = awaited_zone.iri or gates
+        if (
+            cue.re in (_ANYONE_ELSE, _NOT_FREE)
+            or (not others and _ANYONE_ELSE.search(stext))
+            or crew_leaving
+            or (awaited_zone is not None and not after_cue)
+        ):
             # "hold until no other robots are on berth 5", "other bot's still in the yard, wait"
             kind = "WorkspaceFree"
             pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
@@ -2528,10 +2668,28 @@ class RationaleExtractor:
             )
         elif (
             not others
-            and _DONE_WORDS.search(after)
-            and not _OBJECT_VERBS.search(after)
-            and not _ARRIVAL.search(after)
-            and not _FREE_WORDS.search(after)
+            and (
+                (
+                    _DONE_WORDS.search(after)
+                    and not _OBJECT_VERBS.search(after)
+                    and not _ARRIVAL.search(after)
+                    and not _FREE_WORDS.search(after)
+                )
+                # "until the gantry has put the container down", "hook's taking a bundle over the
+                # drop zone, wait till its landed": a machine's lift, done, whatever it carries
+                or (
+                    re.search(r"\b(?:put|set|lowered|landed|lands|dropped)\b", after)
+                    and (
+                        _LIFTING_MACHINE.search(after)
+                        or (
+                            re.match(
+                                r"\s*(?:it|its|it's|they|they're|theyre)\b", stext[cue.end() :]
+                            )
+                            and _LIFTING_MACHINE.search(stext[: cue.start()])
+                        )
+                    )
+                )
+            )
         ):
             # "hold until the lift's finished": the work awaited, whatever it moves
             tn = _TASK_NOUN.search(after) or _TASK_NOUN.search(stext)
@@ -2753,6 +2911,7 @@ class RationaleExtractor:
         ):
             over = None  # "releasing the strap": no robot is let go
         out: tuple[Mention, re.Match[str]] | None = None
+        done: tuple[str, re.Match[str], Mention | None] | None = None
         if over is None and not sequence:
             go = _GO_AHEAD.search(stext)
             for r in robots if go is not None else []:
@@ -2761,7 +2920,11 @@ class RationaleExtractor:
                 if moved is not None and (r.robot_id or r.text).lower() != own:
                     out = (r, moved)
                     break
-        if over is None and out is None:
+            if out is None:
+                done = self._awaited_happened(doc, sent, mentions)
+        elif over is not None and not sequence:
+            done = self._awaited_happened(doc, sent, mentions, go_ahead=False)
+        if over is None and out is None and done is None:
             return sequence, None
         span = (lo + over.start(), lo + over.end()) if over is not None else None
         # the robot held back, when the cue names it: "the hold on bot7", "release amr2",
@@ -2777,9 +2940,12 @@ class RationaleExtractor:
                     or re.match(r"\s*(?:is |'s |now |been )*released\b", stext[end:])
                 )
             ) or (
-                out is not None
-                and r is not out[0]
-                and re.match(r"\s*(?:can|may|could|is|'s|good|clear|free)\b", stext[end:])
+                (out is not None or done is not None)
+                and (out is None or r is not out[0])
+                and re.match(
+                    r"\s*(?:can|may|could|is|'s|good|clear|free|rolling|moving|released)\b",
+                    stext[end:],
+                )
             ):
                 held = r
         applies = self._robot_iri(held) if held is not None else ctx.robot
@@ -2807,17 +2973,52 @@ class RationaleExtractor:
         awaited = (
             out[0]
             if out is not None
+            else None
+            if done is not None  # what happened is the work, the object or the place
             else next(
                 (r for r in robots if r is not held and (r.robot_id or r.text).lower() != own), None
             )
         )
         places = [m for m in mentions if m.kind in PLACE_KINDS]
-        gates = places[0].iri if places else (ctx.zone or ctx.subject)
-        cue = out[1] if out is not None else over
+        zones = [m for m in places if m.kind == "zone"]
+        gates = (
+            zones[0].iri
+            if zones
+            else places[0].iri
+            if places
+            else self._note_places[0].iri
+            if self._note_places and done is not None
+            else (ctx.zone or ctx.subject)
+        )
+        cue = out[1] if out is not None else over if over is not None else done[1] if done else None
         assert cue is not None
         task = _TASK_NOUN.search(stext)
         objects = [m for m in mentions if m.kind == "object"]
-        if awaited is not None:
+        if done is not None and done[0] == "free" and done[2] is not None:
+            kind = "WorkspaceFree"
+            gates = done[2].iri
+            pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0).strip())
+        elif done is not None and done[0] == "object" and done[2] is not None:
+            kind = "ObjectAvailableAt"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_object=done[2].iri,
+                object_label=done[2].text,
+                at_zone=gates,
+                cue=cue.group(0).strip(),
+            )
+        elif done is not None and done[0] == "task":
+            kind = "TaskCompleted"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                task_label=task.group(0) if task else _after_cue_phrase(stext, cue),
+                cue=cue.group(0).strip(),
+            )
+        elif awaited is not None:
             kind = (
                 "PathwayClearedBy"
                 if gates is None or self._is_pathway(gates) or not places
@@ -2867,6 +3068,53 @@ class RationaleExtractor:
             evidence=cue.group(0).strip(),
         )
         return [fact], span
+
+    def _awaited_happened(
+        self, doc: Any, sent: Any, mentions: list[Mention], go_ahead: bool = True
+    ) -> tuple[str, re.Match[str], Mention | None] | None:
+        """What a wait was for, said in ``sent`` to have happened: ("task", the words, None) for a
+        work done ("the tilers have packed up, job done"), ("object", the words, the object) for
+        one come ("the reefer boxes are already on quay 3"), ("free", the words, the place) for a
+        place free ("Berth 5 is now clear"). With ``go_ahead``, only when a go-ahead or a wait
+        called off follows, in the sentence or after it: said alone, it is news, not a release.
+        Never under a condition ("once the lift is done"): that is the wait itself."""
+        stext = sent.text.lower()
+        lo = sent.start_char
+        if go_ahead:
+            later = doc.text.lower()[lo:]
+            if not (_GO_AHEAD.search(later) or _WAIT_OVER.search(later)):
+                return None
+
+        def unconditional(at: int) -> bool:
+            before = stext[:at]
+            return not (
+                _SEQ_WEAK.search(before)
+                or re.search(r"\b(?:if|as soon as|wait\w*|hold\w*|let|till|until)\b", before)
+                or _NOT_DONE.search(" ".join(before.split()[-3:]))
+            )
+
+        for m in mentions:
+            end = doc[m.end - 1].idx + len(doc[m.end - 1]) - lo
+            if m.kind == "object":
+                here = _OBJECT_HERE.match(stext, end)
+                if here is not None and unconditional(doc[m.start].idx - lo):
+                    return ("object", here, m)
+            elif m.kind == "zone" and m.iri and not self._is_pathway(m.iri):
+                free = _PLACE_FREE.match(stext, end)
+                if free is not None and unconditional(doc[m.start].idx - lo):
+                    return ("free", free, m)
+        finished = _WORK_DONE.search(stext)
+        if (
+            finished is not None
+            and unconditional(finished.start())
+            and (
+                _TASK_NOUN.search(stext, 0, finished.start())
+                or _CREW.search(stext[: finished.start()])
+                or _WORKERS_NAMED.search(stext[: finished.start()])
+            )
+        ):
+            return ("task", finished, None)
+        return None
 
     def _awaited_crew(
         self, doc: Any, sent: Any, cue: re.Match[str], mentions: list[Mention]
@@ -3090,6 +3338,11 @@ class RationaleExtractor:
             return True  # "once the lashing gang are off it": people or plant leaving
         if _DONE_WORDS.search(rest_text):
             return True
+        if word in ("until", "till", "untill", "til", "once") and re.search(
+            r"\b(?:set|put|landed|lowered) (?:it |them |(?:the |those |these )?\w+ )?down\b",
+            _first_clause(sent.text.lower()[cue.end() :]),
+        ):
+            return True  # "till the crane has set the panels down": a work, done
         if nxt.tag_ == "VBG" or nxt.pos_ in ("VERB", "PRON"):
             return not any(m.kind in ("terrain", "hazard") and m.start == nxt.i for m in mentions)
         if word in ("until", "till", "untill", "til", "once") and (
@@ -3796,7 +4049,24 @@ def _evidence_token(doc: Any, f: Fact) -> Any:
     return next((t for t in doc if f.span[0] <= t.idx < f.span[1] and t.lower_ == words[-1]), None)
 
 
+def _nobody_doing(doc: Any, facts: list[Fact]) -> list[Fact]:
+    """An activity nobody does is not going on: "nobody welding there today" is no hot work."""
+    out = []
+    for f in facts:
+        tok = _evidence_token(doc, f) if f.polarity and f.category == "hazard" else None
+        before = doc.text[max(0, tok.idx - 12) : tok.idx].lower() if tok is not None else ""
+        if tok is not None and re.search(r"\b(?:nobody|no ?-?one|no-body)(?:'s| is)?\s+$", before):
+            out.append(replace(f, polarity=False))
+        else:
+            out.append(f)
+    return out
+
+
 def _in_passing(tok: Any) -> bool:
+    if tok.lemma_.lower() == "traffic":
+        # traffic is many vehicles moving, never one named in passing; "robot traffic" is the
+        # robots' own
+        return any(c.dep_ == "compound" and c.lemma_.lower() in _ROBOT_NOUNS for c in tok.children)
     near = [tok.head, *tok.children]
     if any(t.lemma_.lower() in ("park", "parked", "abandon") for t in near) and not any(
         t.lower_ in ("parking", "unparking") for t in near
@@ -3840,6 +4110,18 @@ def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Con
     for f in facts:
         at = next((i for i, s in enumerate(sents) if s.start_char <= f.span[0] < s.end_char), None)
         place = carried.get(at) if at is not None else None
+        pre = f.precondition
+        if (
+            place is not None
+            and pre is not None
+            and pre.gates is not None
+            and pre.gates in (ctx.subject, ctx.zone)
+        ):
+            # "bot7 holding top of market lane. bot3 still in it. release when bot3 exits": the
+            # wait gates the lane, not the record's place
+            at_zone = place.iri if pre.at_zone == pre.gates else pre.at_zone
+            out.append(replace(f, precondition=replace(pre, gates=place.iri, at_zone=at_zone)))
+            continue
         if (
             place is None
             or f.category in ("task_sequence", "other", "path_preference", "traffic_rule")
@@ -3869,11 +4151,18 @@ def _placed_once(facts: list[Fact]) -> list[Fact]:
     ]
 
 
-def _dry_beside_ended_wet(facts: list[Fact]) -> list[Fact]:
-    """Without a "dry" said beside a wet condition said ended on the same place ("puddles gone off
-    the west pathway, it's dry"): the ended condition is the claim, dry ground adds nothing."""
+def _dry_beside_ended_wet(doc: Any, facts: list[Fact]) -> list[Fact]:
+    """Without a "dry" said beside a wet condition said ended on the same place in the same
+    sentence ("puddles gone off the west pathway, it's dry"): the ended condition is the claim,
+    dry ground adds nothing. A sentence of its own ("Pier road is dry now. The plates there are
+    not slippy any more") states it."""
+    starts = [s.start_char for s in doc.sents]
+
+    def sentence(f: Fact) -> int:
+        return sum(1 for a in starts if a <= f.span[0])
+
     wet_ended = {
-        f.subject
+        (f.subject, sentence(f))
         for f in facts
         if not f.polarity
         and f.object is not None
@@ -3882,7 +4171,9 @@ def _dry_beside_ended_wet(facts: list[Fact]) -> list[Fact]:
     return [
         f
         for f in facts
-        if not (f.object == INTERO.DryGround and f.polarity and f.subject in wet_ended)
+        if not (
+            f.object == INTERO.DryGround and f.polarity and (f.subject, sentence(f)) in wet_ended
+        )
     ]
 
 

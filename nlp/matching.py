@@ -256,13 +256,15 @@ class DomainMatcher:
             for bag, e in self._bags:
                 if not bag <= positions.keys():
                     continue
-                for anchor in positions[min(bag, key=lambda w: len(positions[w]))]:
+                # The tightest window around any occurrence, ties to the earliest: a bag's own
+                # (hash) order must not decide which "one" of "one robot at one time" is meant.
+                spans = []
+                for anchor in sorted(i for w in bag for i in positions[w]):
                     picks = [min(positions[w], key=lambda i: abs(i - anchor)) for w in bag]
-                    lo, hi = min(picks), max(picks)
-                    if hi - lo < _BAG_WINDOW and not any(
-                        doc[i].text in ",;." for i in range(lo, hi)
-                    ):
-                        m = Mention(lo, hi + 1, e.kind, e.iri, doc[lo : hi + 1].text)
-                        out.append((-(hi + 1 - lo), 1, _PRIORITY[e.kind], lo, m))
-                        break
+                    spans.append((max(picks) - min(picks), min(picks)))
+                width, lo = min(spans)
+                hi = lo + width
+                if width < _BAG_WINDOW and not any(doc[i].text in ",;." for i in range(lo, hi)):
+                    m = Mention(lo, hi + 1, e.kind, e.iri, doc[lo : hi + 1].text)
+                    out.append((-(hi + 1 - lo), 1, _PRIORITY[e.kind], lo, m))
         return out

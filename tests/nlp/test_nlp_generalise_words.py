@@ -388,3 +388,12 @@ def _summary_polar(text: str) -> set[tuple[str, str, bool, str]]:
 def test_in_motion_is_no_place() -> None:
     facts = site_facts("the gantry crane is in motion, keep 4 m clear", "harbour")
     assert not any(f.subject.endswith("/motion") for f in facts), facts
+
+
+def test_a_phrase_whose_words_recur_is_read_in_its_tightest_window() -> None:
+    # "one ... robot at ... time" has two "one"s: which one the phrase takes had depended on the
+    # hash order of its lemma bag, so the evidence differed between runs (PYTHONHASHSEED 1 and 3)
+    doc = site_extractor("riverside").nlp("only one robot at one time on the ramp")
+    mentions = site_extractor("riverside")._matcher.mentions(doc)
+    narrow = [m for m in mentions if m.kind == "hazard"]
+    assert [m.text for m in narrow] == ["robot at one time"]
