@@ -845,6 +845,8 @@ _STATE_NOUNS = frozenset(
     | {"motion", "action", "charge", "circles", "circle", "vain"}
     # a manner or a speed: "unloading by hand", "back to a crawl", "at walking pace"
     | {"hand", "crawl", "pace", "standstill", "halt"}
+    # a means of reaching someone: "ch 4 on the radio", "on channel 2", "on the phone"
+    | {"radio", "channel", "phone", "mobile", "email", "whatsapp", "text"}
 )
 _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
 # A robot's own parts: "low sun into the cameras", "one went under the wheel" say no place.
@@ -969,6 +971,7 @@ _NOTE_CUES = re.compile(
     r"permits?|booked|booking|closes|opens|police|security|audit|survey\w*|"
     # who to ask
     r"ask|check with|speak to|talk to|(?:ring|call|radio|phone) \w+ (?:on|in|at)|list|"
+    r"ch\.? ?\d+|channel \d+|on the radio|"
     # the state and upkeep of equipment
     r"replaced|swapped|calibrat\w*|servic\w*|repaired|cracked|faulty|fault|sticking|"
     r"broken down|puncture\w*|flat tyre|maintenance|mechanic|firmware|padlocked|locked up|"

@@ -229,3 +229,8 @@ def test_a_machine_setting_its_load_down_is_a_work_done() -> None:
     assert _seq("bot3 waits until the box has been set down on quay 3", "harbour", "bot3") == {
         ("ObjectAvailableAt", True)
     }
+
+
+def test_a_radio_channel_is_how_to_reach_someone_not_a_place() -> None:
+    facts = site_facts("Tomasz looks after the south gate today, channel 3 on the radio")
+    assert [(f.category, f.subject.rsplit("#", 1)[-1]) for f in facts] == [("other", "southGate")]
