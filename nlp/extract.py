@@ -325,9 +325,10 @@ _BUSY = re.compile(
 _NOT_FREE = re.compile(
     r"(?:\bnot|n'?t|\bnever)(?: \w+)? (?:free|empty|clear|vacant|emptied|cleared)\b"
 )
-_PERMISSION = re.compile(
-    r"\b(?:permits?|permission|approval|sign[- ]?off|authori[sz]ation)\b|"
-    # someone to ask first: who to ask is a note ("ask Priya in the site office before ...")
+_PERMISSION = re.compile(r"\b(?:permits?|permission|approval|sign[- ]?off|authori[sz]ation)\b")
+# Someone to ask first ("ask Priya in the site office before ..."), not someone asked to do a
+# thing first ("ask the crane driver to finish the lift before ...").
+_WHO_TO_ASK = re.compile(
     r"\b(?:ask|check with|speak (?:to|with)|talk to|ring|phone|contact|get hold of|"
     r"get the (?:ok|okay|nod|go-ahead) from)\b(?!(?:\s+\w+){0,3}?\s+to\s)"
 )
@@ -525,17 +526,19 @@ _GO_AHEAD = re.compile(
     r"(?:\b\w*\d|is|'s|now|got) (?:rolling|moving again|under way|on (?:its|the) way)|"
     r"(?<!not )(?:can|may|could) (?:use|crack on|get (?:on|going)|head|resume)|crack on"
 )
+# a load put down: "the crane's set them down", "until the gantry has put the container down"
+_SET_DOWN = r"(?:set|put|landed|lowered) (?:it |them |(?:the |those |these )?\w+ )?down"
 _DONE_WORDS = re.compile(
     r"\b(done|finish\w*|complet\w*|over|ends?|ended|packed up|wrapped up|knocked off|"
-    r"(?:set|put|landed|lowered) (?:it |them |(?:the |those |these )?\w+ )?down)\b"
+    + _SET_DOWN
+    + r")\b"
 )
 # What was awaited, said to have happened: a work done, an object come, a place free. Beside a
 # go-ahead ("stair lift on block A done. amr1 rolling", "Berth 5 is now clear; Bot 7 may
 # proceed") it says a wait is over, as a robot said out of the way does.
 _WORK_DONE = re.compile(
     r"\b(?:(?:has|have|had|is|are|'s|'re|was|were|been|all|now|just|finally)\s+)*"
-    r"(?:done|finished|completed?|packed up|wrapped up|knocked off|parked up|"
-    r"set (?:it |them )?down)\b"
+    r"(?:done|finished|completed?|packed up|wrapped up|knocked off|parked up|" + _SET_DOWN + r")\b"
 )
 _OBJECT_HERE = re.compile(
     r"\s*(?:(?:has|have|is|are|'s|'re|was|were|been|all|now|just|finally|already)\s+)*"
@@ -853,8 +856,9 @@ _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
 _ROBOT_PARTS = frozenset(
     {"camera", "sensor", "lidar", "scanner", "lens", "wheel", "tyre", "tire", "bumper", "chassis"}
 )
-# Nouns that, with "this" or "its current", say where the robot is ("at this location").
+# Nouns that, with "that" or "same", are a place named before ("within that zone").
 _AREA_NOUNS = frozenset({"zone", "area", "place", "spot", "section", "part", "bit", "stretch"})
+# Nouns that, with "this" or "its current", say where the robot is ("at this location").
 _HERE_NOUNS = frozenset({"location", "spot", "point", "position", "place", "site", "posiiton"})
 # What a route verb takes in an idiom, not a way: "take care", "take your time", "take a look".
 _IDIOM_OBJECTS = frozenset(
@@ -2555,9 +2559,10 @@ class RationaleExtractor:
             if occupied is None or not robots_here:
                 return []
             cue = occupied
-        if _PERMISSION.search(stext):
-            # "need a permit from the site manager before driving the haul road": a permission
-            # awaited is no precondition the site models (a note, with the other notes)
+        if _PERMISSION.search(stext) or _WHO_TO_ASK.search(stext):
+            # "need a permit from the site manager before driving the haul road", "ask Priya
+            # first": a permission or a word awaited is no precondition the site models (a note,
+            # with the other notes)
             return []
         cue_char = sent.start_char + cue.start()
         # what the cue governs: up to the next clause break
@@ -2612,32 +2617,7 @@ class RationaleExtractor:
                 )
             )
         )
-        # "wait for the workspace", "hold for berth 5 to be clear": the place itself, free
-        lead = re.match(r"\s*(?:for |on )?(?:the )?", stext[cue.end() :])
-        place_at = sent.start_char + cue.end() + (lead.end() if lead else 0)
-        awaited_zone = next(
-            (
-                z
-                for z in mentions
-                if z.kind == "zone"
-                and doc[z.start].idx == place_at
-                and re.search(
-                    r"\b(?:for|on)\s+(?:the\s+)?$", stext[: cue.end() + (lead.end() if lead else 0)]
-                )
-                and re.match(
-                    # "wait on berth 5" is where to wait, unless the berth is to be free
-                    r"\s*(?:to (?:be )?(?:free|clear|empty|freed|cleared|emptied)\b"
-                    + (
-                        ""
-                        if re.search(r"\bon\s+(?:the\s+)?$", stext[: place_at - sent.start_char])
-                        else r"|$|[,.;:!-]|(?:and|then|so|before|b4)\b"
-                    )
-                    + ")",
-                    doc.text[doc[z.end - 1].idx + len(doc[z.end - 1]) : sent.end_char].lower(),
-                )
-            ),
-            None,
-        )
+        awaited_zone = _zone_awaited(doc, sent, cue, mentions)
         if awaited_zone is not None and not after_cue:
             gates = awaited_zone.iri or gates
         if (
@@ -3342,8 +3322,7 @@ class RationaleExtractor:
         if _DONE_WORDS.search(rest_text):
             return True
         if word in ("until", "till", "untill", "til", "once") and re.search(
-            r"\b(?:set|put|landed|lowered) (?:it |them |(?:the |those |these )?\w+ )?down\b",
-            _first_clause(sent.text.lower()[cue.end() :]),
+            r"\b" + _SET_DOWN + r"\b", _first_clause(sent.text.lower()[cue.end() :])
         ):
             return True  # "till the crane has set the panels down": a work, done
         if nxt.tag_ == "VBG" or nxt.pos_ in ("VERB", "PRON"):
@@ -4050,6 +4029,28 @@ def _evidence_token(doc: Any, f: Fact) -> Any:
     if not words:
         return None
     return next((t for t in doc if f.span[0] <= t.idx < f.span[1] and t.lower_ == words[-1]), None)
+
+
+def _zone_awaited(
+    doc: Any, sent: Any, cue: re.Match[str], mentions: list[Mention]
+) -> Mention | None:
+    """The zone a cue awaits itself, free: "wait for the workspace", "hold for berth 5 to be
+    clear". After "on" only when it is to be free: "wait on berth 5" says where to wait."""
+    stext = sent.text.lower()
+    lead = re.match(r"\s*(?:for |on )?(?:the )?", stext[cue.end() :])
+    said = stext[: cue.end() + (lead.end() if lead else 0)]
+    prep = re.search(r"\b(for|on)\s+(?:the\s+)?$", said)
+    at = sent.start_char + len(said)
+    zone = next((z for z in mentions if z.kind == "zone" and doc[z.start].idx == at), None)
+    if prep is None or zone is None:
+        return None
+    last = doc[zone.end - 1]
+    tail = doc.text[last.idx + len(last) : sent.end_char].lower()
+    if re.match(r"\s*to (?:be )?(?:free|clear|empty|freed|cleared|emptied)\b", tail) or (
+        prep.group(1) == "for" and re.match(r"\s*(?:$|[,.;:!-]|(?:and|then|so|before|b4)\b)", tail)
+    ):
+        return zone
+    return None
 
 
 def _nobody_doing(doc: Any, facts: list[Fact]) -> list[Fact]:
