@@ -548,12 +548,13 @@ _OBJECT_HERE = re.compile(
 _PLACE_FREE = re.compile(
     r"\s*(?:(?:is|'s|now|are|'re|has been|all|finally)\s+)*(?:clear|free|empty|vacant|emptied)\b"
 )
+# people by role or by trade ("the tilers", "scaffolders", "the welders"), as a regex alternation
+_PEOPLE = "|".join(_PERSON_NOUNS) + r"|\w+(?:ers|ists)"
 # people said to leave a place: a wait for them is a wait for the place to be free ("until the
 # mooring gang is leaving from berth 5", "till the lads have cleared off the slab")
 _CREW_LEAVING = re.compile(
-    r"\b(?:crew|gang|team|squad|lads|people|workers|operatives|men|guys|"
-    + "|".join(_PERSON_NOUNS)
-    + r"|\w+(?:ers|ists))s?\b(?:\s+\w+){0,3}?\s+(?:is |are |have |has |'s |'re )?"
+    r"\b(?:people|workers|operatives|men|guys|squad|" + _PEOPLE + r")s?\b"
+    r"(?:\s+\w+){0,3}?\s+(?:is |are |have |has |'s |'re )?"
     r"(?:leav\w*|left|gone|"
     r"cleared (?:off|out|away)|clear(?:ed)? (?:of|out of|off)|moved (?:off|out|away)|out of)\b"
 )
@@ -568,11 +569,9 @@ _THEY_LEAVE = re.compile(
 _LIFTING_MACHINE = re.compile(
     r"\b(?:crane|cranes|gantry|hook|hoist|stacker|telehandler|forklift|excavator|tc\d*)(?:'s)?\b"
 )
-# who or what does a work: trades by their suffix ("the tilers", "scaffolders", "the welders")
+# who or what does a work
 _WORKERS_NAMED = re.compile(
-    r"\b(?:job|work|works|crane|gantry|stacker|they|"
-    + "|".join(_PERSON_NOUNS)
-    + r"|\w+(?:ers|ists|men))s?\b"
+    r"\b(?:job|work|works|crane|gantry|stacker|they|\w+men|" + _PEOPLE + r")s?\b"
 )
 _NOT_DONE = re.compile(r"\b(?:not|n't|never|yet|nearly|almost|half|still)\b")
 _TASK_NOUN = re.compile(

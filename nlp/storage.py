@@ -633,15 +633,28 @@ def _with_values(query: str, variables: Sequence[str], rows: Iterable[Sequence[T
     return query.replace(slot, f"{head} {{ {data} }}", 1)
 
 
+def _select_values(
+    store: Store, name: str, variables: Sequence[str], rows: Sequence[Sequence[Term]]
+) -> Iterator[dict[str, Any]]:
+    """The rows of query ``name`` with ``rows`` in its ``VALUES`` block, :data:`_CHUNK` of them
+    per query (a long ``VALUES`` block is more than some endpoints take in one request).
+
+    Raises
+    ------
+    kg.StoreError
+        When a query fails.
+    """
+    for k in range(0, len(rows), _CHUNK):
+        yield from store.select(_with_values(_query(name), variables, rows[k : k + _CHUNK])).rows
+
+
 def _known_records(store: Store, records: Sequence[IRI]) -> set[IRI]:
     """Those of ``records`` that are stored (:func:`_stored_record_quads` has something to find)."""
-    todo = list(dict.fromkeys(records))
-    known: set[IRI] = set()
-    for k in range(0, len(todo), _CHUNK):
-        chunk = [(r,) for r in todo[k : k + _CHUNK]]
-        query = _with_values(_query("records_known.rq"), ["record"], chunk)
-        known.update(IRI(str(row["record"])) for row in store.select(query).rows)
-    return known
+    todo = [(r,) for r in dict.fromkeys(records)]
+    return {
+        IRI(str(row["record"]))
+        for row in _select_values(store, "records_known.rq", ["record"], todo)
+    }
 
 
 def _about_record(q: Quad, rec: IRI) -> bool:
@@ -710,12 +723,11 @@ class _FactIndex:
             When the query fails.
         """
         todo = [p for p in dict.fromkeys(pairs) if p not in self._pairs]
-        for k in range(0, len(todo), _CHUNK):
-            chunk = todo[k : k + _CHUNK]
-            query = _with_values(_query("facts_about_many.rq"), ["subject", "predicate"], chunk)
-            for row in self._store.select(query).rows:
-                self._add_row(row)
-            self._pairs.update(chunk)
+        for row in _select_values(
+            self._store, "facts_about_many.rq", ["subject", "predicate"], todo
+        ):
+            self._add_row(row)
+        self._pairs.update(todo)
 
     def in_turn(self, items: Sequence[_Item]) -> Iterator[tuple[_Item, bool]]:
         """``items`` in order, each with whether the store is as the items before it left it.
@@ -925,10 +937,8 @@ def _waits_called_off(store: Store, f: Fact, rows: list[dict[str, Any]]) -> list
     if pre is None or not nodes:
         return []
     details: dict[str, list[dict[str, Any]]] = {}
-    for k in range(0, len(nodes), _CHUNK):
-        chunk = [(n,) for n in nodes[k : k + _CHUNK]]
-        for d in store.select(_with_values(_query("precondition_details.rq"), ["pre"], chunk)).rows:
-            details.setdefault(str(d["pre"]), []).append(d)
+    for d in _select_values(store, "precondition_details.rq", ["pre"], [(n,) for n in nodes]):
+        details.setdefault(str(d["pre"]), []).append(d)
 
     def fits(d: dict[str, Any]) -> bool:
         if str(d["kind"]) != INTERO[pre.kind]:
