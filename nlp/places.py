@@ -23,13 +23,13 @@ __all__ = [
 
 import logging
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rapidfuzz import fuzz
+from rapidfuzz import fuzz, process
 
 from kg import IRI, Quad, Store, literal
 from kg.regions import MapRegions
@@ -226,6 +226,13 @@ class PlaceResolver:
                     self._initials.setdefault(ini, set()).add(e.iri)
             for cw in _class_words(e):
                 self._names.append((e, f"{normalise_place(e.label)} {cw}", cw.split()[-1]))
+        # which names hold each word: a mention is compared only with the names it could match
+        self._holding: dict[str, list[int]] = {}
+        for k, (_, name, _) in enumerate(self._names):
+            for w in dict.fromkeys(name.split()):
+                self._holding.setdefault(w, []).append(k)
+        self._name_texts = [name for _, name, _ in self._names]
+        self._holding_cache: dict[tuple[str, Callable[[str, str], bool]], frozenset[int]] = {}
         self._fuzzy_cache: dict[str, dict[str, float]] = {}
         self._kind_cache: dict[str, frozenset[str]] = {}
         self._literal_cache: dict[str, dict[str, float]] = {}
@@ -262,10 +269,8 @@ class PlaceResolver:
         found = self._literal_cache.get(query)
         if found is None:
             found = {}
-            words = query.split()
-            for e, name, head in self._names:
-                if not any(_word_is_in(w, name.split()) for w in words):
-                    continue
+            for k in sorted(self._holding_words(query, _word_in_name)):
+                e, name, head = self._names[k]
                 s = _similarity(query, name, head)
                 if s > found.get(e.iri, 0.0):
                     found[e.iri] = s
@@ -279,7 +284,8 @@ class PlaceResolver:
         found = self._fuzzy_cache.get(query)
         if found is None:
             found = {}
-            for e, name, head in self._names:
+            for k in self._candidates(query):
+                e, name, head = self._names[k]
                 s = _similarity(query, name, head)
                 if s > found.get(e.iri, 0.0):
                     found[e.iri] = s
@@ -287,6 +293,35 @@ class PlaceResolver:
                 self._fuzzy_cache.clear()
             self._fuzzy_cache[query] = found
         return found
+
+    def _holding_words(self, query: str, alike: Callable[[str, str], bool]) -> set[int]:
+        """The names holding a word ``alike`` one of ``query``'s (by index in ``self._names``;
+        cached per word and test: the words of mentions come back)."""
+        out: set[int] = set()
+        for w in dict.fromkeys(query.split()):
+            key = (w, alike)
+            found = self._holding_cache.get(key)
+            if found is None:
+                found = frozenset(
+                    k for n, holding in self._holding.items() if alike(w, n) for k in holding
+                )
+                if len(self._holding_cache) > 20_000:
+                    self._holding_cache.clear()
+                self._holding_cache[key] = found
+            out |= found
+        return out
+
+    def _candidates(self, query: str) -> list[int]:
+        """The names :func:`_similarity` can score above 0 for ``query``: those with a word like
+        one of the query's, and those alike as a whole, in the order of ``self._names``."""
+        ks = self._holding_words(query, _word_alike)
+        ks.update(
+            k
+            for _, _, k in process.extract(
+                query, self._name_texts, scorer=fuzz.ratio, score_cutoff=88, limit=None
+            )
+        )
+        return sorted(ks)
 
     def resolve(self, words: str) -> PlaceMatch:
         """The best zone for ``words``, an ambiguity, or no match (``iri`` None, no candidates)."""
@@ -344,9 +379,11 @@ class PlaceResolver:
         return PlaceMatch(top_iri, top)
 
 
+@lru_cache(maxsize=1 << 16)
 def _word_likeness(w: str, n: str) -> float:
     """How alike two words of place names are: equal, synonyms (0.9), or a typo of each other
-    (fuzzy: "blok", "block")."""
+    (fuzzy: "blok", "block"). Cached: every mention is compared with every name, and the words
+    of both come back."""
     if w == n:
         return 1.0
     group = _SYNONYM_OF.get(w)
@@ -359,12 +396,23 @@ def _word_likeness(w: str, n: str) -> float:
     return _typo_likeness(w, n)
 
 
+@lru_cache(maxsize=1 << 16)
 def _typo_likeness(w: str, n: str) -> float:
     """How alike ``w`` is to ``n`` as a misspelling of it; a number, or a kind of place spelt
     right ("path" is no typo of "patch"), is no misspelling of another word."""
     if w.isdigit() or w in _SYNONYM_OF:
         return 0.0
     return fuzz.ratio(w, n) / 100.0
+
+
+def _word_alike(w: str, n: str) -> bool:
+    """Whether ``w`` can make a name holding ``n`` score above 0 in :func:`_similarity`."""
+    return _word_likeness(w, n) >= 0.8
+
+
+def _word_in_name(w: str, n: str) -> bool:
+    """Whether ``w`` is the name word ``n``, as it is or misspelt (:func:`_word_is_in`)."""
+    return _word_is_in(w, [n])
 
 
 def _word_is_in(w: str, nw: list[str]) -> bool:
@@ -395,17 +443,18 @@ def _similarity(query: str, name: str, head: str) -> float:
         return whole
     if all(w in _GENERIC for w in qw) and query != name:
         return 0.0  # "the edge" alone names no place ("edge protection" is not meant)
+    likeness = [[_word_likeness(w, n) for n in nw] for w in qw]
     # each query word's best partner among the name's words
-    per_word = [max(_word_likeness(w, n) for n in nw) for w in qw]
+    per_word = [max(row) for row in likeness]
     covered = sum(1 for s in per_word if s >= 0.8)
     if covered == 0:
         return whole * 0.8
     precision = sum(per_word) / len(qw)  # the query says nothing the name does not
     recall = covered / len(nw)  # how much of the name the query says
-    if len(nw) >= 2 and head in nw and any(_word_likeness(w, head) >= 0.8 for w in qw):
+    said = [any(row[j] >= 0.8 for row in likeness) for j in range(len(nw))]
+    if len(nw) >= 2 and head in nw and said[nw.index(head)]:
         # the name's head noun said counts double: "the hole" is the "basement dig"
-        head_said = 1 + sum(1 for n in nw if any(_word_likeness(w, n) >= 0.8 for w in qw))
-        recall = max(recall, head_said / (len(nw) + 1))
+        recall = max(recall, (1 + sum(said)) / (len(nw) + 1))
     # a number must agree exactly: "berth 4" is not "berth 5"
     qd = {w for w in qw if w.isdigit()}
     nd = {w for w in nw if w.isdigit()}

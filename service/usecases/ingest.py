@@ -7,6 +7,7 @@ from __future__ import annotations
 __all__ = ["Ingestor", "Outcome"]
 
 import datetime as dt
+import gc
 import threading
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -45,6 +46,14 @@ class Outcome:
 
     result: IngestedRecord
     quads: list[Quad]
+
+
+@cache
+def _freeze_loaded_models() -> None:
+    """Once per process, after the first extractor loaded the language and embedding models:
+    their half a million objects live as long as the process, and a full garbage collection
+    walking them cost a third of a second of a 150-record ingest (``gc.freeze``)."""
+    gc.freeze()
 
 
 @cache
@@ -127,6 +136,7 @@ class Ingestor:
                 proposal_threshold=self._embedding[1],
                 note_probability=self._note_probability,
             )
+            _freeze_loaded_models()
             self._lexicons[site] = (token, lexicon, ex)
         return ex
 
