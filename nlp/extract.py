@@ -1031,6 +1031,13 @@ _NOT_HAPPENING = re.compile(
 _STOPPED = re.compile(
     r"\b(stopped|finished|halted|ceased|idle|stood down|packed up|shut down|switched off)\b"
 )
+# Verbs whose object is a work that ended ("finished lifting", "completed the lifts").
+_ENDING_LEMMAS = frozenset({"finish", "stop", "complete", "cease", "quit", "end", "halt"})
+# A machine put away: no longer at work ("crane's parked up", "gantry stowed for the day").
+_PUT_AWAY = re.compile(
+    r"\b(parked(?: up)?|stowed|(?:done|finished) for the day|knocked off|wrapped up|"
+    r"called it a day)\b"
+)
 # Hazards that are something working: a machine out of use is not doing them.
 _ACTIVITIES = frozenset(
     {INTERO.CraneOperation, INTERO.VehicleTraffic, INTERO.HotWork, INTERO.OverheadLoad}
@@ -2392,6 +2399,7 @@ class RationaleExtractor:
                         low,
                     )
                     or _STOPPED.search(low)
+                    or (prop.iri in _ACTIVITIES and _PUT_AWAY.search(low))
                     # a word of ending that can end what was proposed ("the dust has settled")
                     or any(
                         w in _CLEARING and w not in _SCOPED_CLEARING and ends(w, prop.iri)
@@ -3351,6 +3359,8 @@ class RationaleExtractor:
         root = ent.root
         ent_idx = set(range(m.start, m.end))
         toks = doc[clause.start : clause.end]
+        if m.iri in _ACTIVITIES and _work_ended(root):
+            return True  # "the crane has finished lifting over the yard": no load overhead now
         for tok in toks:
             if tok.i in ent_idx:
                 if tok.dep_ == "neg" and tok.i > m.start and not self._negative_name(m):
@@ -4352,6 +4362,15 @@ _CURED_EVENT = re.compile(
     r"\b(?:concrete|slab|screed|pour)\b(?:\s+\w+){0,2}?\s+(?:has |have |'s |is |now )*"
     r"(?:cured|set|hardened|gone off)\b"
 )
+
+
+def _work_ended(root: Any) -> bool:
+    """Whether the work ``root`` names is said ended by the verb it is the object of ("finished
+    lifting", "completed the lifts", "stopped operating") or a participle on it ("done
+    lifting")."""
+    if root.dep_ in ("xcomp", "dobj", "pcomp") and root.head.lemma_.lower() in _ENDING_LEMMAS:
+        return not any(c.dep_ == "neg" for c in root.head.children)
+    return any(c.dep_ == "amod" and c.lower_ in ("done", "finished") for c in root.children)
 
 
 def _ended_inside(m: Mention) -> bool:

@@ -1,0 +1,54 @@
+"""A work or a machine said to have ended its work: the activity is not going on, in sentences
+written for these tests (none is from a gold, blind or paraphrase set), with near misses (the
+same work said not ended, or at work)."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.nlp.sites import site_facts
+
+
+def _activities(text: str) -> set[tuple[str, bool]]:
+    return {
+        (str(f.object).rsplit("#", 1)[-1], f.polarity)
+        for f in site_facts(text)
+        if f.object is not None
+        and str(f.object).rsplit("#", 1)[-1] in ("OverheadLoad", "CraneOperation")
+    }
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the crane has stopped lifting over the laydown yard",
+        "crane's done lifting over the drop zone",
+        "they completed the lifts over the laydown yard this morning",
+        "tower crane finished hoisting over the drop zone",
+    ],
+)
+def test_a_work_said_ended_is_not_going_on(text: str) -> None:
+    found = _activities(text)
+    assert found and all(not polarity for _, polarity in found), found
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["tower crane is parked up for the day", "the crane's knocked off, wrapped up for today"],
+)
+def test_a_machine_put_away_is_not_at_work(text: str) -> None:
+    found = _activities(text)
+    assert ("CraneOperation", True) not in found, found
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "they haven't finished lifting over the drop zone",
+        "the crane hasn't stopped lifting over the laydown yard",
+        "crane still lifting over the laydown yard",
+    ],
+)
+def test_a_work_not_ended_is_going_on(text: str) -> None:
+    found = _activities(text)
+    assert found and all(polarity for _, polarity in found), found
