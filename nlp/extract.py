@@ -237,7 +237,9 @@ _PREFER_PHRASE = re.compile(
     r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
     r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
     r"stick(?:ing)? (?:to|with)|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
-    r"send (?:" + _ROBOT_WORDS + r" )?(?:via|down|through|along|up|by)|"
+    r"send(?:ing)? (?:" + _ROBOT_WORDS + r" )?(?:(?:a)?round )?(?:via|down|through|along|up|by)|"
+    # a robot and its way, the verb left out: "amr2 via the east pathway pls"
+    r"(?:amr|bot|agv|robot)\s?\d+,? (?:to go |should go |goes |going )?(?:via|by way of)|"
     r"go (?:down|along)|"
     r"stay(?:ing)? on (?!(?:the )?(?:left|right))|"
     r"route|(?:better|best|quicker|safer|smoother)"
@@ -248,6 +250,7 @@ _AVOID_PHRASE = re.compile(
     r"\b(avoid\w*|bypass\w*|stay(?:ing)? off|keep(?:ing)? off|stay(?:ing)? away from|"
     r"keep(?:ing)? away from|go(?:ing)? around|detour\w*|steer clear of|not through|never through|"
     r"don'?t use|do not use|don'?t take|do not take|not via|don'?t go (?:via|through)|"
+    r"not (?:round |around )?(?:by|past)(?= the\b)|"
     r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through|give (?:\S+ ){1,4}a miss|"
     r"(?:keep|stay)(?:ing)? (?:well |right )?away from|"
     r"(?:route|send|take|steer|drive) (?:(?:it|them|em|[a-z]+ ?\d+|" + _ROBOT_WORDS + r") )?"
@@ -359,6 +362,9 @@ _AVOID_IT = re.compile(
     r"\b(?:(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
     r"steer clear of|keep clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b|"
     r"give (?:it|that|them) a miss|"
+    # a way other than the place just named: "stuck on the ramp again, take it another way"
+    r"(?:route|send|take|steer|drive|go|find)\s+(?:(?:it|them|em|" + _ROBOT_WORDS + r")\s+)?"
+    r"(?:some ?other|another|a different)\s+(?:way|route)|"
     # "route round it if you can", "steer the bots clear of it"
     r"(?:route|send|take|steer|drive)\s+(?:(?:it|them|em|" + _ROBOT_WORDS + r")\s+)?"
     r"(?:round|around|clear of|away from)\s+(?:it|that|there)\b|keep "
@@ -2186,7 +2192,7 @@ class RationaleExtractor:
         for pattern, value in ((_AVOID_IT, False), (_PREFER_IT, True)):
             for a in pattern.finditer(stext):
                 prior = [m for m in places if doc[m.start].idx - lo < a.start()]
-                if not places and re.search(r"\b(it|that|there)$", a.group(0)):
+                if not places and re.search(r"\b(it|that|there|way|route)$", a.group(0)):
                     # "ice on the yard. Route round it": the place the sentence before named
                     prior = [m for m in self._note_places if m.end <= sent.start][-1:]
                 if prior and not any(f.value is value for f in prefs if f.subject == prior[-1].iri):
@@ -3483,7 +3489,7 @@ class RationaleExtractor:
             re.search(
                 r"\b(use|take|prefer\w*|pref|stick(?:ing)? (?:to|with)|keep(?:ing)? too?|via|"
                 r"keep \w+ (?:on|to)(?! \d)|through|"
-                r"follow|send|go (?:down|along)|"
+                r"follow|send(?:ing)?|go (?:down|along)|"
                 r"route|by|try|favou?r\w*|way to go|short ?cut|stay(?:ing)? on)\b",
                 ctext,
             )

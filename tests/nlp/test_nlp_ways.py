@@ -1,0 +1,49 @@
+"""Ways said short or by reference, in sentences written for these tests (none is from a gold,
+blind or paraphrase set): a robot and its way with the verb left out, a way "not round by" a
+place, "another way" than the place named before (in the sentence or the one before), a robot
+"sent round by" a way; near misses where the place named is where to go."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.nlp.sites import site_facts
+
+
+def _prefs(text: str, site: str = "riverside", robot: str = "amr1") -> set[tuple[str, bool]]:
+    return {
+        (str(f.subject).rsplit("#", 1)[-1], bool(f.value))
+        for f in site_facts(text, site, robot)
+        if f.category == "path_preference"
+    }
+
+
+@pytest.mark.parametrize(
+    ("text", "want"),
+    [
+        ("amr1 via the west pathway pls", {("westPathway", True)}),
+        (
+            "amr2 via west pathway, not past the skip",
+            {("westPathway", True), ("wasteSkip", False)},
+        ),
+        ("the ramp's a skating rink, take amr1 another way", {("ramp", False)}),
+        (
+            "cars parked all down the east pathway. Send it some other way.",
+            {("eastPathway", False)},
+        ),
+        ("I'm sending amr2 round by the west pathway this afternoon", {("westPathway", True)}),
+    ],
+)
+def test_a_way_said_short_or_by_reference(text: str, want: set[tuple[str, bool]]) -> None:
+    assert want <= _prefs(text)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "find another way to the drop zone",  # where to go, not a way to avoid
+        "bricks came in via the site entrance this morning",  # a delivery's way, no robot's
+    ],
+)
+def test_a_destination_or_a_delivery_is_no_way_to_avoid(text: str) -> None:
+    assert not any(not value for _, value in _prefs(text)), _prefs(text)
