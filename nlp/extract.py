@@ -311,7 +311,8 @@ _OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s
 # workspace, hang back"; "don't go in while the panda is working"; "bot3 is unloading, go after").
 _HOLD_CMD = re.compile(
     r"\b(wait\w*|hold(?:s|ing)?(?: on| off| back| up| fire| position| here| it)?|hang(?:ing)? "
-    r"(?:on|back|fire|about|off)|sit(?:s|ting)? tight|stand ?by|stay(?:s|ing)? put|stay here|pause|"
+    r"(?:on|back|fire|about|off)|sit(?:s|ting)? tight|stand ?by|stay(?:s|ing)? put|stay here|"
+    r"paus(?:e|es|ed|ing)|(?<=\d )held|"
     r"park up|idl(?:e|es|ing)|"
     r"(?:don'?t|do not|dont|can'?t|cannot|not) (?:go|move|enter|start|proceed|set off|head)\w*|"
     r"(?:you|u|then) go(?: in)? after|go after (?:it|that|them|him|her)|your turn)\b"

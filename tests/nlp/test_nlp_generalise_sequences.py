@@ -412,3 +412,30 @@ def test_a_ground_that_names_where_another_condition_is_is_the_place() -> None:
     facts = site_facts("oil on the plates at the top of the ramp, very slippy", "harbour")
     assert not any(f.object == INTERO.Ramp for f in facts)
     assert any(f.object == INTERO.Ramp for f in site_facts("steep ramp at berth 5", "harbour"))
+
+
+# --- a hold said "held" or "paused" beside another robot's move ---------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "amr2 held, amr1 still backing out of the west pathway",
+        "paused - amr1 is still reversing out of the east pathway",
+        "amr2 pausing, amr1 still coming up the east pathway",
+    ],
+)
+def test_a_hold_said_held_or_paused_waits_for_the_robot(text: str) -> None:
+    facts = site_facts(text, "riverside", "amr2")
+    assert any(
+        f.precondition is not None
+        and f.precondition.kind == "PathwayClearedBy"
+        and str(f.precondition.cleared_by).endswith("amr1")
+        for f in facts
+    ), facts
+
+
+def test_a_thing_held_is_no_hold() -> None:
+    # "held" of a load, not of the robot; nothing waits for amr1
+    facts = site_facts("the barrier is held open for amr1 on the east pathway", "riverside", "amr2")
+    assert not any(f.precondition is not None for f in facts), facts
