@@ -2257,9 +2257,15 @@ class RationaleExtractor:
             claims.extend(self._activity_claims(ctext, ms, said | {c[1] for c in claims}, start=cs))
             if not claims:
                 continue
+            # a machine at work is where it works ("reach stacker working quay 3": the quay)
+            zoned = any(m.kind == "zone" for m in ms)
             places = sorted(
                 (m for m in ms if m.kind in PLACE_KINDS),
-                key=lambda m: (not _after_locative(doc, m.start), m.start),
+                key=lambda m: (
+                    not _after_locative(doc, m.start),
+                    zoned and self._is_machine(m),
+                    m.start,
+                ),
             )
             subject, zlabel, from_text = self._subject(doc, places[0] if places else None, ctx)
             for kind, iri, polarity, evidence in claims:
@@ -2327,6 +2333,14 @@ class RationaleExtractor:
             if blind is not None:
                 out.append(("hazard", INTERO.BlindCorner, not negated, blind.group(0)))
         return out
+
+    def _is_machine(self, m: Mention) -> bool:
+        """Whether the place ``m`` names is a machine of the site (parked plant, a crane)."""
+        entry = self.lexicon.get(m.iri) if m.iri else None
+        return entry is not None and (
+            any(c.endswith(("#ParkedMachinery", "#CraneBase")) for c in entry.classes)
+            or bool(re.search(r"\b(crane|gantry)\b", entry.label.lower()))
+        )
 
     def _says_words_of(self, text: str, iri: str) -> bool:
         """Whether ``text`` has a word (stem) of one of the lexicon's names of ``iri``."""
@@ -4031,7 +4045,12 @@ def _incidental_vehicles(doc: Any, facts: list[Fact]) -> list[Fact]:
     vehicle in a past event ("rebar fell off the truck", "close one with a forklift")."""
     out: list[Fact] = []
     for f in facts:
-        if f.object == INTERO.VehicleTraffic and f.polarity:
+        if (
+            f.object == INTERO.VehicleTraffic
+            and f.polarity
+            # a machine of the site said at work: the evidence is what it does, no vehicle noun
+            and not _MACHINE_MOVES.fullmatch((f.evidence or "").lower())
+        ):
             tok = _evidence_token(doc, f)
             if tok is not None and _in_passing(tok):
                 continue

@@ -52,3 +52,23 @@ def test_a_machine_put_away_is_not_at_work(text: str) -> None:
 def test_a_work_not_ended_is_going_on(text: str) -> None:
     found = _activities(text)
     assert found and all(polarity for _, polarity in found), found
+
+
+def _hazards_at(text: str, site: str = "harbour") -> set[tuple[str, str]]:
+    return {
+        (str(f.object).rsplit("#", 1)[-1], str(f.subject).rsplit("#", 1)[-1])
+        for f in site_facts(text, site, "bot3")
+        if f.category == "hazard" and f.polarity
+    }
+
+
+def test_a_machine_at_work_is_a_hazard_where_it_works() -> None:
+    # the verb is the evidence, not a vehicle noun named in passing; the zone, not the machine
+    assert ("VehicleTraffic", "pierRoad") in _hazards_at("reach stacker working pier road today")
+    assert ("OverheadLoad", "quay3") in _hazards_at("box hanging off the gantry over quay 3")
+
+
+def test_a_machine_at_work_with_no_zone_named_is_at_the_machine() -> None:
+    assert ("VehicleTraffic", "reachStacker") in _hazards_at(
+        "the reach stacker keeps reversing to and fro"
+    )
