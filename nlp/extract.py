@@ -1401,7 +1401,9 @@ class RationaleExtractor:
             learned = self._notes.keeps(text) if ask_note and self._notes is not None else None
             facts.extend(self._other_facts(doc, mentions, ctx, learned=learned))
         elif self.keep_other:
-            facts = self._faults_beside(doc, spans, facts, ctx)
+            facts = self._planned_beside(
+                doc, spans, self._faults_beside(doc, spans, facts, ctx), ctx
+            )
         facts = _carried_places(doc, facts, note_places, ctx)
         facts = [
             replace(
@@ -3554,6 +3556,39 @@ class RationaleExtractor:
             places = [m for m in ms if m.kind in PLACE_KINDS]
             where = self._subject(doc, places[0] if places else None, ctx)
             out.append(_note(where, (cs, ce), fault.group(0)))
+        return out
+
+    def _planned_beside(
+        self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
+    ) -> list[Fact]:
+        """A sentence telling only what is planned ("grader booked thursday") beside sentences
+        that state facts is a note of its own, about the place it names (its conditions are not
+        there yet: :func:`_without_planned`)."""
+        out = list(facts)
+        before: list[Mention] = []
+        for sent in doc.sents:
+            places = [
+                m
+                for cs, _, ms in clauses
+                if sent.start_char <= cs < sent.end_char
+                for m in ms
+                if m.kind in PLACE_KINDS
+            ]
+            planned = _SCHEDULED.search(sent.text.lower())
+            if planned is not None and not any(
+                sent.start_char <= f.span[0] < sent.end_char for f in out
+            ):
+                # naming no place, the plan is for the one just named ("haul road rutted to
+                # bits. grader booked thursday")
+                # of the places it names, the one it is at ("skip swap at the laydown yard")
+                ranked = sorted(
+                    places,
+                    key=lambda m: (not _after_locative(doc, m.start), m.kind == "place", m.start),
+                )
+                place = ranked[0] if ranked else before[-1] if len(before) == 1 else None
+                where = self._subject(doc, place, ctx)
+                out.append(_note(where, (sent.start_char, sent.end_char), planned.group(0)))
+            before = places
         return out
 
     # evidence from the override direction
