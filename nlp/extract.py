@@ -236,7 +236,7 @@ _PREFER_PHRASE = re.compile(
     r"pref|try|keep " + _ROBOT_WORDS + r" (?:on|to)(?! (?:the )?(?:left|right)\b)(?! \d)|"
     r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
     r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
-    r"stick(?:ing)? (?:to|with)|keep(?:ing)? too? (?!(?:the )?(?:left|right))|follow|"
+    r"stick(?:ing)? (?:to|with)|keep(?:ing)? too? (?!(?:the )?(?:left|right))(?!\d|[.,]\d)|follow|"
     r"send(?:ing)? (?:" + _ROBOT_WORDS + r" )?(?:(?:a)?round )?(?:via|down|through|along|up|by)|"
     # a robot and its way, the verb left out: "amr2 via the east pathway pls"
     r"(?:amr|bot|agv|robot)\s?\d+,? (?:to go |should go |goes |going )?(?:via|by way of)|"
@@ -3337,6 +3337,12 @@ class RationaleExtractor:
             )
         ):
             return True  # "don't enter the workspace until it's clear": the place, free
+        if word in ("until", "till", "untill", "til") and re.match(
+            r"(?:further notice|(?:\w+ )?(?:say|says|said|tell|tells|told|hear|advised|notified)"
+            r"(?: \w+)? otherwise)\b",
+            rest_text,
+        ):
+            return False  # "10 cm a second till I say otherwise": how long, open-ended
         if word in ("until", "till", "untill", "til") and (
             nxt.lower_ in ("it", "they", "this", "that") or _until_time(f"until {rest_text}")
         ):

@@ -65,6 +65,14 @@ _add(
 _add("speed", 1609.344 / 3600.0, "mph", "miles per hour", "miles an hour", "mi/h")
 _add("speed", 0.01, "cm/s", "cm/sec", "cm per second", "centimetres per second")
 _add("speed", 0.001, "mm/s")
+# every spelling of a length "per second" people type ("10 cm a second", "0.3 metres a sec")
+_PER_SECOND = ("/s", "/sec", "/second", " per second", " per sec", " a second", " a sec")
+for _length, _factor in (
+    *((w, 1.0) for w in ("m", "metre", "metres", "meter", "meters")),
+    *((w, 0.01) for w in ("cm", "cms", "centimetre", "centimetres", "centimeter", "centimeters")),
+    *((w, 0.001) for w in ("mm", "millimetre", "millimetres", "millimeter", "millimeters")),
+):
+    _add("speed", _factor, *(f"{_length}{p}" for p in _PER_SECOND))
 _add(
     "length",
     1.0,

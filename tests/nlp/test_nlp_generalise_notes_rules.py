@@ -29,9 +29,11 @@ def test_a_keep_out_lifted_ends_it_and_one_until_then_holds(text: str, held: boo
 
 
 def test_a_plan_in_one_sentence_leaves_what_another_states() -> None:
+    # the plan is a note of its own, about the place the sentence before named
     facts = site_facts("haul road rutted to bits by the dumpers. grader booked thursday")
-    assert [(f.object_name, f.subject) for f in facts] == [
-        ("UnevenGround", RIVERSIDE + "westPathway")
+    assert [(f.category, f.object_name, f.subject) for f in facts] == [
+        ("terrain", "UnevenGround", RIVERSIDE + "westPathway"),
+        ("other", None, RIVERSIDE + "westPathway"),
     ]
 
 
@@ -87,3 +89,22 @@ def test_a_bare_speed_at_the_end_of_a_sentence_is_a_limit() -> None:
         (0.3, HARBOUR + "quay3")
     ]
     assert not [f for f in site_facts("firmware 0.3.1 installed") if f.category == "speed_limit"]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "15 cm a second on the ramp till I say otherwise",
+        "0.2 on the east pathway until further notice",
+        "slow to 0.3 until told otherwise",
+    ],
+)
+def test_a_limit_held_till_said_otherwise_is_no_wait(text: str) -> None:
+    facts = site_facts(text)
+    assert any(f.category == "speed_limit" for f in facts), facts
+    assert not any(f.category == "task_sequence" for f in facts), facts
+
+
+def test_a_hold_till_a_robot_is_off_is_still_a_wait() -> None:
+    facts = site_facts("hold at the ramp till amr2 is off it")
+    assert any(f.category == "task_sequence" for f in facts), facts

@@ -30,6 +30,10 @@ from nlp.quantities import find_quantities, to_si
         ("half a metre", 0.5, "length"),
         ("two metres", 2.0, "length"),
         ("250 mm", 0.25, "length"),
+        ("10 cm a second", 0.1, "speed"),
+        ("15cm per sec", 0.15, "speed"),
+        ("0.3 metres a sec", 0.3, "speed"),
+        ("5 cm deep", 0.05, "length"),
     ],
 )
 def test_units_are_normalised(text: str, value: float, kind: str) -> None:
