@@ -3337,14 +3337,33 @@ class RationaleExtractor:
             )
         ):
             return True  # "don't enter the workspace until it's clear": the place, free
+        if (
+            word in ("until", "till", "untill", "til")
+            and _HOLD_CMD.search(sent.text.lower()[: cue.start()])
+            and re.match(
+                r"(?:it|they|its)(?:'s|'re| is| are| has been| have been| gets?|(?<=its))\s+"
+                r"(?:\w+ly\s+)?"
+                r"(?:gritted|salted|swept|cleared|cleaned|fixed|repaired|filled|levell?ed|rolled|"
+                r"compacted|tidied|patched|done|finished)\b",
+                rest_text.replace(" '", "'"),
+            )
+        ):
+            return True  # "hold at the ramp till it's gritted": a work on the place, awaited
         if word in ("until", "till", "untill", "til") and re.match(
             r"(?:further notice|(?:\w+ )?(?:say|says|said|tell|tells|told|hear|advised|notified)"
             r"(?: \w+)? otherwise)\b",
             rest_text,
         ):
             return False  # "10 cm a second till I say otherwise": how long, open-ended
+        its_state = (  # "till its gritted": "it's" written without its apostrophe
+            nxt.lower_ == "its"
+            and nxt.i + 1 < len(doc)
+            and doc[nxt.i + 1].tag_ in ("VBN", "VBD", "JJ", "RB")
+        )
         if word in ("until", "till", "untill", "til") and (
-            nxt.lower_ in ("it", "they", "this", "that") or _until_time(f"until {rest_text}")
+            nxt.lower_ in ("it", "they", "this", "that")
+            or its_state
+            or _until_time(f"until {rest_text}")
         ):
             return False  # "until it dries out", "until eleven": how long the condition lasts
         if robot_after or obj_after or _TASK_NOUN.search(rest_text):

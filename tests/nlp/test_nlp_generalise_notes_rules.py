@@ -108,3 +108,17 @@ def test_a_limit_held_till_said_otherwise_is_no_wait(text: str) -> None:
 def test_a_hold_till_a_robot_is_off_is_still_a_wait() -> None:
     facts = site_facts("hold at the ramp till amr2 is off it")
     assert any(f.category == "task_sequence" for f in facts), facts
+
+
+@pytest.mark.parametrize(
+    ("text", "waits"),
+    [
+        ("hold amr1 at the top of the ramp till it's gritted", True),  # a work on it, awaited
+        ("amr1 waits by the skip until its swept", True),
+        ("ice on the ramp, 0.2 till its gritted", False),  # how long the limit holds
+        ("0.2 on the ramp till it's gritted", False),
+    ],
+)
+def test_a_work_on_the_place_awaited_only_under_a_hold(text: str, waits: bool) -> None:
+    facts = site_facts(text)
+    assert any(f.category == "task_sequence" for f in facts) is waits, facts
