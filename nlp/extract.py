@@ -1013,7 +1013,8 @@ _FAULT = re.compile(
 # What is happening, for hazards told that way (see RationaleExtractor._activity_claims).
 _LIFTED_OVER = re.compile(
     r"\b(?:lift(?:ed|ing)?|hoisted|hoisting|swung|swing(?:ing)?|hang(?:ing)?|craned|craning|flown|flying|"
-    r"going up|held|holding|slung)\b[^,;.]{0,40}?\b(?:over|above|across|overhead)\b"
+    r"going up|held|holding|slung|dangl(?:e|es|ed|ing)|suspended)\b[^,;.]{0,40}?"
+    r"(?<!all )\b(?:over|above|across|overhead)\b"  # "plugs dangling all over": strewn
 )
 _PASS_UNDER = re.compile(
     r"\b(?:go|get|pass|drive|walk|be|stop|park)\w*\s+(?:right\s+)?(?:under(?:neath)?|below|beneath)"
@@ -1795,10 +1796,14 @@ class RationaleExtractor:
             # of what is said ("crane swinging loads"), then the nearest; a place the site does
             # not know, after a word of origin, last ("glare off the water at berth 5")
             said_of = _subject_places(self._doc, clause.mentions, anchor)
+            # a machine is where the hazard comes from, a zone it is over is where it is ("a box
+            # swinging off the gantry over quay 3": quay 3)
+            located = any(z.kind == "zone" and _after_locative(self._doc, z.start) for z in places)
             best = min(
                 places,
                 key=lambda m: (
                     _from_source(self._doc, m),
+                    located and self._is_machine(m),
                     m not in said_of,
                     not _after_locative(self._doc, m.start),
                     abs(m.start - anchor),

@@ -72,3 +72,14 @@ def test_a_machine_at_work_with_no_zone_named_is_at_the_machine() -> None:
     assert ("VehicleTraffic", "reachStacker") in _hazards_at(
         "the reach stacker keeps reversing to and fro"
     )
+
+
+def test_a_load_off_a_machine_is_over_the_zone_named() -> None:
+    assert ("OverheadLoad", "quay3") in _hazards_at("a box swinging off the gantry over quay 3")
+    assert ("OverheadLoad", "berth5") in _hazards_at(
+        "pallet dangling from the gantry crane above berth 5, don't go under"
+    )
+
+
+def test_things_strewn_all_over_are_no_load_overhead() -> None:
+    assert not any(o == "OverheadLoad" for o, _ in _hazards_at("cables dangling all over quay 3"))
