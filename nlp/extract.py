@@ -37,7 +37,7 @@ from nlp.errors import ModelUnavailableError
 from nlp.facts import Extraction, Fact, Precondition, condition_claim, quantity_claim
 from nlp.lexicon import Lexicon
 from nlp.matching import DomainMatcher, Mention, known_words
-from nlp.places import PlaceMatch, PlaceResolver, normalise_place
+from nlp.places import PlaceMatch, PlaceResolver, normalise_place, only_directions
 from nlp.quantities import Quantity, find_quantities
 from nlp.records import MAX_TEXT_CHARS, RationaleRecord
 from nlp.semantic import (
@@ -1641,6 +1641,8 @@ class RationaleExtractor:
                         )
                     )
                 ]
+            if only_directions(words):
+                continue  # "go round by the south": a way to head, no place
             iri = str(place_iri(_place_words(words), scope=self.scope))
             unresolved[iri] = match.candidates
             out.append(Mention(start, end, "place", iri, _place_words(words)))

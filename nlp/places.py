@@ -16,6 +16,7 @@ from __future__ import annotations
 __all__ = [
     "PlaceMatch",
     "PlaceResolver",
+    "only_directions",
     "resolve_place",
     "unresolved_places",
     "zone_at",
@@ -42,6 +43,9 @@ if TYPE_CHECKING:
 logger = logging.getLogger(__name__)
 
 # Abbreviations people type in place names (English usage, not site vocabulary).
+_COMPASS = frozenset(
+    {"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest"}
+)
 _ABBREVIATIONS = {
     "ln": "lane",
     "rd": "road",
@@ -175,6 +179,13 @@ def normalise_place(text: str) -> str:
     # "quay3" -> "quay 3"
     out = " ".join(words)
     return re.sub(r"(?<=[a-z])(?=\d)|(?<=\d)(?=[a-z]{2,})", " ", out)
+
+
+def only_directions(words: str) -> bool:
+    """Whether ``words`` are compass directions alone ("south", "north to south"): a way to
+    head, no place."""
+    said = normalise_place(words).split()
+    return bool(said) and set(said) <= _COMPASS
 
 
 def _class_words(entry: LexEntry) -> list[str]:
@@ -326,7 +337,8 @@ class PlaceResolver:
     def resolve(self, words: str) -> PlaceMatch:
         """The best zone for ``words``, an ambiguity, or no match (``iri`` None, no candidates)."""
         query = normalise_place(words)
-        if not query:
+        if not query or only_directions(query):
+            # a way to head ("north to south", "go east"), no place: "south" is not the south gate
             return PlaceMatch(None, 0.0)
         raw = words.strip()
         if re.fullmatch(r"[A-Z]{2,4}", raw):

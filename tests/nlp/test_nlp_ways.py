@@ -47,3 +47,15 @@ def test_a_way_said_short_or_by_reference(text: str, want: set[tuple[str, bool]]
 )
 def test_a_destination_or_a_delivery_is_no_way_to_avoid(text: str) -> None:
     assert not any(not value for _, value in _prefs(text)), _prefs(text)
+
+
+def test_a_compass_direction_is_no_place() -> None:
+    # "south" is a way to head, not the south gate
+    facts = site_facts("one way only on here, north to south")
+    assert facts and all(f.subject == "urn:rec" for f in facts), facts
+    assert not any(f.place_unresolved for f in site_facts("go round by the south"))
+
+
+def test_a_place_named_by_its_direction_is_still_that_place() -> None:
+    (f,) = [f for f in site_facts("one way only at the south gate") if f.category == "traffic_rule"]
+    assert str(f.subject).endswith("#southGate")
