@@ -35,7 +35,7 @@ from typing import Any
 from nlp.clauses import extract_clauses
 from nlp.errors import ModelUnavailableError
 from nlp.facts import Extraction, Fact, Precondition, condition_claim, quantity_claim
-from nlp.lexicon import Lexicon
+from nlp.lexicon import LexEntry, Lexicon
 from nlp.matching import DomainMatcher, Mention, known_words
 from nlp.places import PlaceMatch, PlaceResolver, normalise_place, only_directions
 from nlp.quantities import Quantity, find_quantities
@@ -237,7 +237,7 @@ _PREFER_PHRASE = re.compile(
     r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
     r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
     r"stick(?:ing)? (?:to|with)|keep(?:ing)? too? (?!(?:the )?(?:left|right))(?!\d|[.,]\d)|follow|"
-    r"send(?:ing)? (?:" + _ROBOT_WORDS + r" )?(?:(?:a)?round )?(?:via|down|through|along|up|by)|"
+    r"send(?:ing)? (?:" + _ROBOT_WORDS + r" )?(?:a?round )?(?:via|down|through|along|up|by)|"
     # a robot and its way, the verb left out: "amr2 via the east pathway pls"
     r"(?:amr|bot|agv|robot)\s?\d+,? (?:to go |should go |goes |going )?(?:via|by way of)|"
     r"go (?:down|along)|"
@@ -2319,11 +2319,8 @@ class RationaleExtractor:
                 entry = self.lexicon.get(m.iri) if m.iri else None
                 if entry is None or m.kind not in PLACE_KINDS:
                     continue
-                crane = bool(
-                    re.search(r"\b(crane|gantry)\b", entry.label.lower())
-                    or any(c.endswith("#CraneBase") for c in entry.classes)
-                )
-                machine = any(c.endswith("#ParkedMachinery") for c in entry.classes)
+                crane = _is_crane(entry)
+                machine = _is_plant(entry)
                 # what the machine itself does: said right after its name ("the crane's lifting"),
                 # not what passes it ("going round past the crane", "lorries turning near it")
                 last = self._doc[m.end - 1]
@@ -2346,10 +2343,7 @@ class RationaleExtractor:
     def _is_machine(self, m: Mention) -> bool:
         """Whether the place ``m`` names is a machine of the site (parked plant, a crane)."""
         entry = self.lexicon.get(m.iri) if m.iri else None
-        return entry is not None and (
-            any(c.endswith(("#ParkedMachinery", "#CraneBase")) for c in entry.classes)
-            or bool(re.search(r"\b(crane|gantry)\b", entry.label.lower()))
-        )
+        return entry is not None and (_is_crane(entry) or _is_plant(entry))
 
     def _says_words_of(self, text: str, iri: str) -> bool:
         """Whether ``text`` has a word (stem) of one of the lexicon's names of ``iri``."""
@@ -3610,9 +3604,8 @@ class RationaleExtractor:
             if planned is not None and not any(
                 sent.start_char <= f.span[0] < sent.end_char for f in out
             ):
-                # naming no place, the plan is for the one just named ("haul road rutted to
-                # bits. grader booked thursday")
-                # of the places it names, the one it is at ("skip swap at the laydown yard")
+                # of the places it names, the one it is at ("skip swap at the laydown yard");
+                # naming none, the one just named ("haul road rutted. grader booked thursday")
                 ranked = sorted(
                     places,
                     key=lambda m: (not _after_locative(doc, m.start), m.kind == "place", m.start),
@@ -4455,6 +4448,18 @@ _CURED_EVENT = re.compile(
     r"\b(?:concrete|slab|screed|pour)\b(?:\s+\w+){0,2}?\s+(?:has |have |'s |is |now )*"
     r"(?:cured|set|hardened|gone off)\b"
 )
+
+
+def _is_crane(entry: LexEntry) -> bool:
+    """Whether a place of the site is a crane (by its label or its crane base class)."""
+    return bool(re.search(r"\b(crane|gantry)\b", entry.label.lower())) or any(
+        c.endswith("#CraneBase") for c in entry.classes
+    )
+
+
+def _is_plant(entry: LexEntry) -> bool:
+    """Whether a place of the site is a machine parked on it (a reach stacker, a digger)."""
+    return any(c.endswith("#ParkedMachinery") for c in entry.classes)
 
 
 def _work_ended(root: Any) -> bool:
