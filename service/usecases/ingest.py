@@ -52,7 +52,9 @@ class Outcome:
 def _freeze_loaded_models() -> None:
     """Once per process, after the first extractor loaded the language and embedding models:
     their half a million objects live as long as the process, and a full garbage collection
-    walking them cost a third of a second of a 150-record ingest (``gc.freeze``)."""
+    walking them cost a third of a second of a 150-record ingest (``gc.freeze``). Collected first,
+    so that no garbage of the loading is frozen with them (frozen cycles are never freed)."""
+    gc.collect()
     gc.freeze()
 
 
