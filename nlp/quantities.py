@@ -22,28 +22,8 @@ def _add(kind: str, factor: float, *names: str) -> None:
         _UNITS[n] = (factor, kind)
 
 
-_add(
-    "speed",
-    1.0,
-    "m/s",
-    "m/sec",
-    "m / s",
-    "mps",
-    "m s-1",
-    "ms-1",
-    "meters per second",
-    "metres per second",
-    "meter per second",
-    "metre per second",
-    "meters a second",
-    "metres a second",
-    "metre a second",
-    "meter a second",
-    "meters/second",
-    "metres/second",
-    "m per s",
-    "m per sec",
-)
+# metres per second written short (the spellings "<length> per second" are made below)
+_add("speed", 1.0, "m / s", "mps", "m s-1", "ms-1", "m per s")
 _add(
     "speed",
     1000.0 / 3600.0,
@@ -63,8 +43,6 @@ _add(
     "kmh.",
 )
 _add("speed", 1609.344 / 3600.0, "mph", "miles per hour", "miles an hour", "mi/h")
-_add("speed", 0.01, "cm/s", "cm/sec", "cm per second", "centimetres per second")
-_add("speed", 0.001, "mm/s")
 # every spelling of a length "per second" people type ("10 cm a second", "0.3 metres a sec")
 _PER_SECOND = ("/s", "/sec", "/second", " per second", " per sec", " a second", " a sec")
 for _length, _factor in (

@@ -19,17 +19,21 @@ def _activities(text: str) -> set[tuple[str, bool]]:
 
 
 @pytest.mark.parametrize(
-    "text",
+    ("text", "going_on"),
     [
-        "the crane has stopped lifting over the laydown yard",
-        "crane's done lifting over the drop zone",
-        "they completed the lifts over the laydown yard this morning",
-        "tower crane finished hoisting over the drop zone",
+        ("the crane has stopped lifting over the laydown yard", False),
+        ("crane's done lifting over the drop zone", False),
+        ("they completed the lifts over the laydown yard this morning", False),
+        ("tower crane finished hoisting over the drop zone", False),
+        # near misses: the ending negated, or no ending
+        ("they haven't finished lifting over the drop zone", True),
+        ("the crane hasn't stopped lifting over the laydown yard", True),
+        ("crane still lifting over the laydown yard", True),
     ],
 )
-def test_a_work_said_ended_is_not_going_on(text: str) -> None:
+def test_a_work_is_going_on_unless_said_ended(text: str, going_on: bool) -> None:
     found = _activities(text)
-    assert found and all(not polarity for _, polarity in found), found
+    assert found and all(polarity is going_on for _, polarity in found), found
 
 
 @pytest.mark.parametrize(
@@ -39,19 +43,6 @@ def test_a_work_said_ended_is_not_going_on(text: str) -> None:
 def test_a_machine_put_away_is_not_at_work(text: str) -> None:
     found = _activities(text)
     assert ("CraneOperation", True) not in found, found
-
-
-@pytest.mark.parametrize(
-    "text",
-    [
-        "they haven't finished lifting over the drop zone",
-        "the crane hasn't stopped lifting over the laydown yard",
-        "crane still lifting over the laydown yard",
-    ],
-)
-def test_a_work_not_ended_is_going_on(text: str) -> None:
-    found = _activities(text)
-    assert found and all(polarity for _, polarity in found), found
 
 
 def _hazards_at(text: str, site: str = "harbour") -> set[tuple[str, str]]:
