@@ -723,6 +723,14 @@ _OF_PLACE = frozenset(
         "corner",
         "outside",
         "inside",
+        "bottom",
+        "top",
+        "foot",
+        "rear",
+        "ends",
+        "sides",
+        "edges",
+        "corners",
     }
 )
 # Words after which "to the X" names a place ("next to the cabin", "keep to the track").
@@ -805,6 +813,7 @@ _GENERIC_PLACE = frozenset(
         "here",
         "there",
         "end",
+        "ends",
         "middle",
         "top",
         "bottom",
@@ -879,6 +888,7 @@ _PART_WORDS = frozenset(
         "side",
         "sides",
         "end",
+        "ends",
         "corner",
         "top",
         "bottom",
@@ -1030,7 +1040,16 @@ _MACHINE_MOVES = re.compile(
 )
 _CORNER_BLIND = re.compile(
     r"\bcorner\b[^,;.]{0,40}?\b(?:is|'s|are|gets)\s+(?:\w+\s+)?blind\b|"
-    r"\bblind\s+(?:round|around)\b"
+    r"\bblind\s+(?:round|around)\b|"
+    # what a blind corner is, told by what happens at it: someone comes out unseen from behind
+    # a thing ("stepped out from behind B stack", "walked straight out from behind the cabin"),
+    # people go round it blind, nothing can be seen round it
+    r"\b(?:out|round|around) from behind\b|"
+    r"\b(?:step|walk|come|came|pop|nip|jump|wander|pull)\w*\s+(?:straight\s+|right\s+|just\s+)?"
+    r"out\s+(?:from|of nowhere|in front|on|round|around)\b|"
+    r"\b(?:round|around)\s+(?:it|them|the corner)\s+blind\b|"
+    r"\b(?:no|zero)\s+(?:sight\s?lines?|line of sight|view)\s+(?:at|round|around|where|on|of)\b|"
+    r"\bblind\s+(?:spot|end|bend|junction|exit|turn)s?\b"
 )
 _NOT_HAPPENING = re.compile(
     r"\b(?:not|no|n't|never|stopped|finished|done|over for|parked up|off for)\b"
@@ -1903,7 +1922,14 @@ class RationaleExtractor:
                 continue  # "torch-cutting rebar", "lifting steel": what is worked, not the ground
             place = self._place_for(clause, clauses, ci, sent_places, m.start)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
-            polarity = not self._negated(doc, clause, m) and not _ended_inside(m)
+            if m.absent:
+                # "back to full width": words of absence, which a negation or a "only" right
+                # before turns round ("not wide enough", "only really wide enough for one")
+                before = doc[max(0, m.start - 3) : m.start].text.lower()
+                turned = r"\b(?:not|never|no longer|only|barely|just|hardly|scarcely)\b|n't\b"
+                polarity = re.search(turned, before) is not None
+            else:
+                polarity = not self._negated(doc, clause, m) and not _ended_inside(m)
             if not polarity and _in_since_clause(root):
                 continue  # "rubble everywhere since the crew left": when, not a state now
             cat, predicate = condition_claim(m.kind, m.iri)
@@ -2268,8 +2294,19 @@ class RationaleExtractor:
                 continue
             # a machine at work is where it works ("reach stacker working quay 3": the quay)
             zoned = any(m.kind == "zone" for m in ms)
+            here = [m for m in ms if m.kind in PLACE_KINDS]
+            if not here and re.search(r"\b(?:it|them|there)\b", ctext):
+                # "corner of the reefer stacks, blokes walk round it blind": the one place the
+                # sentence named before
+                sent = next(s for s in doc.sents if s.start_char <= cs < s.end_char)
+                named = {
+                    m.iri: m
+                    for m in self._note_places
+                    if sent.start <= m.start and doc[m.start].idx < cs and m.kind in PLACE_KINDS
+                }
+                here = list(named.values()) if len(named) == 1 else []
             places = sorted(
-                (m for m in ms if m.kind in PLACE_KINDS),
+                here,
                 key=lambda m: (
                     not _after_locative(doc, m.start),
                     zoned and self._is_machine(m),
@@ -2326,7 +2363,9 @@ class RationaleExtractor:
                 last = self._doc[m.end - 1]
                 after = max(0, last.idx + len(last) - start)
                 lifting = _MACHINE_LIFTS.search(ctext, after, after + 40)
-                moving = _MACHINE_MOVES.search(ctext, after, after + 40)
+                moving = _MACHINE_MOVES.search(ctext, after, after + 40) or _doing(
+                    self._doc, m.end, ctext, start
+                )
                 at_work = lifting or moving
                 if crane and at_work is not None and INTERO.CraneOperation not in said:
                     out.append(("hazard", INTERO.CraneOperation, True, at_work.group(0)))
@@ -2337,7 +2376,10 @@ class RationaleExtractor:
         if INTERO.BlindCorner not in said:
             blind = _CORNER_BLIND.search(ctext)
             if blind is not None:
-                out.append(("hazard", INTERO.BlindCorner, not negated, blind.group(0)))
+                # "no sightline at the corner": the cue's own "no" is the hazard, not its end
+                rest = ctext[: blind.start()] + " " + ctext[blind.end() :]
+                ended = bool(_NOT_HAPPENING.search(rest)) or bool(_WHILE_IT.search(rest))
+                out.append(("hazard", INTERO.BlindCorner, not ended, blind.group(0)))
         return out
 
     def _is_machine(self, m: Mention) -> bool:
@@ -4460,6 +4502,36 @@ def _is_crane(entry: LexEntry) -> bool:
 def _is_plant(entry: LexEntry) -> bool:
     """Whether a place of the site is a machine parked on it (a reach stacker, a digger)."""
     return any(c.endswith("#ParkedMachinery") for c in entry.classes)
+
+
+# Verbs in -ing that say where a thing is or how it is, not that it is at work.
+_STILL_LEMMAS = frozenset(
+    {"park", "stand", "sit", "wait", "idle", "block", "rest", "stop", "leak", "lie", "charge"}
+    | {"be", "stay", "remain", "break", "need", "get", "look", "seem", "shelter", "hold"}
+    # what it causes, not what it does: "gantry causing multipath"
+    | {"cause", "make", "create", "give", "interfere", "affect", "throw", "kick"}
+)
+# Words between a machine's name and what it is doing ("the gantry's still trundling").
+_DOING_LEAD = frozenset(
+    {"is", "'s", "are", "'re", "was", "were", "still", "now", "keeps", "kept", "been", "just"}
+    | {"constantly", "always", "forever", "busy", "currently", "again"}
+)
+
+
+def _doing(doc: Any, end: int, ctext: str, start: int) -> re.Match[str] | None:
+    """What a machine named up to token ``end`` is doing, said by a verb in -ing right after its
+    name ("reach stacker shuffling boxes", "the gantry keeps trundling up and down"), as a match
+    in the clause's text ``ctext`` (which starts at character ``start``); None for a verb of
+    standing still ("parked", "waiting", "blocking the lane")."""
+    i = end
+    while i < len(doc) and i - end < 3 and doc[i].lower_ in _DOING_LEAD:
+        i += 1
+    if i >= len(doc):
+        return None
+    tok = doc[i]
+    if not tok.lower_.endswith("ing") or tok.tag_ != "VBG" or tok.lemma_.lower() in _STILL_LEMMAS:
+        return None
+    return re.compile(re.escape(tok.lower_)).search(ctext, max(0, tok.idx - start))
 
 
 def _work_ended(root: Any) -> bool:

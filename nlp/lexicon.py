@@ -75,6 +75,8 @@ class LexEntry:
     classes: frozenset[str] = frozenset()
     site: str | None = None
     robot_id: str | None = None
+    # words saying the condition is not there ("full width" for a narrow passage)
+    absent: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -198,6 +200,7 @@ def load_lexicon(
     classes: dict[str, set[str]] = defaultdict(set)
     sites: dict[str, str] = {}
     robot_ids: dict[str, str] = {}
+    absent: dict[str, list[str]] = defaultdict(list)
     for s in sources:
         for row in s.select(_query("lexicon_labels.rq")).rows:
             thing, cls = str(row["thing"]), str(row["cls"])
@@ -218,6 +221,9 @@ def load_lexicon(
                 labels[thing] = label
             if rid:
                 robot_ids[thing] = rid
+            gone = _text(row.get("absent"))
+            if gone and normalise_phrase(gone) not in absent[thing]:
+                absent[thing].append(normalise_phrase(gone))
     entries: list[LexEntry] = []
     for thing, names in phrases.items():
         if site is not None and thing in sites and sites[thing] != site:
@@ -235,6 +241,7 @@ def load_lexicon(
                 classes=frozenset(classes[thing]),
                 site=sites.get(thing),
                 robot_id=robot_ids.get(thing),
+                absent=tuple(absent.get(thing, ())),
             )
         )
     entries.sort(key=lambda e: (KINDS.index(e.kind), e.iri))

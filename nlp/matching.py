@@ -43,6 +43,8 @@ class Mention:
     text: str
     fuzzy: bool = False
     robot_id: str | None = None
+    # matched by words saying the condition is not there (``LexEntry.absent``): "full width"
+    absent: bool = False
 
     @property
     def label(self) -> str:
@@ -136,6 +138,7 @@ class DomainMatcher:
         self._phrases = PhraseMatcher(nlp.vocab, attr="LOWER")
         self._fuzzy = Matcher(nlp.vocab)
         self._keys: dict[int, LexEntry] = {}
+        self._absent_keys: set[int] = set()
         self._vocab = frozenset(w for e in lexicon.entries for p in e.phrases for w in p.split())
         for entry in lexicon.entries:
             key = f"{entry.kind}|{entry.iri}"
@@ -156,13 +159,26 @@ class DomainMatcher:
             if fuzzy_patterns:
                 self._fuzzy.add(key, fuzzy_patterns)
             self._keys[nlp.vocab.strings[key]] = entry
+            if entry.absent:
+                gone = f"{key}|absent"
+                self._phrases.add(gone, [nlp.make_doc(p) for p in entry.absent])
+                self._keys[nlp.vocab.strings[gone]] = entry
+                self._absent_keys.add(nlp.vocab.strings[gone])
 
     def mentions(self, doc: Any) -> list[Mention]:
         """Non-overlapping mentions, longest first, exact before fuzzy, places before conditions."""
         found: list[tuple[int, int, int, int, Mention]] = []
         for match_id, start, end in self._phrases(doc):
             e = self._keys[match_id]
-            m = Mention(start, end, e.kind, e.iri, doc[start:end].text, robot_id=e.robot_id)
+            m = Mention(
+                start,
+                end,
+                e.kind,
+                e.iri,
+                doc[start:end].text,
+                robot_id=e.robot_id,
+                absent=match_id in self._absent_keys,
+            )
             found.append((-(end - start), 0, _PRIORITY[e.kind], start, m))
         typo_like = any(
             len(t.text) >= 6
