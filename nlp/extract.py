@@ -780,6 +780,9 @@ _ROUTE_VERBS = frozenset(
         "skip",
     }
 )
+# Nouns that name how a robot goes or how wide a way is, never where: "back to normal speed".
+_NEVER_PLACE = frozenset({"speed", "pace", "width", "limit", "grip", "traction", "visibility"})
+_SIDE_WORDS = frozenset({"left", "right", "side", "hand", "-", "lane", "sides"})
 # Nouns too vague to name a place on their own ("the ground", "the track here").
 _GENERIC_PLACE = frozenset(
     {
@@ -1057,6 +1060,16 @@ _NOT_HAPPENING = re.compile(
 # A machine or a work said to have stopped, inside the words that name it.
 _STOPPED = re.compile(
     r"\b(stopped|finished|halted|ceased|idle|stood down|packed up|shut down|switched off)\b"
+)
+# A crane's work said ended, right after its name ("crane's finished", "stood down for the day").
+_CRANE_ENDED = re.compile(
+    r"\W*(?:(?:has|have|had|is|'s|was|been|now|just|all)\s+)*(?:finished|done|stood down|"
+    r"stowed|parked(?: up)?|packed up|completed|stopped|knocked off|called it a day|"
+    r"(?:off|down) for the day)\b"
+)
+# Words before a thing whose change is awaited: "until the gantry has finished".
+_AWAITED_LEAD = re.compile(
+    r"\b(?:until|till|til|untill|before|once|when|after|for|unless)\s+(?:the\s+|that\s+)?(?:\w+\s+)?$"
 )
 # Verbs whose object is a work that ended ("finished lifting", "completed the lifts").
 _ENDING_LEMMAS = frozenset({"finish", "stop", "complete", "cease", "quit", "end", "halt"})
@@ -1359,7 +1372,16 @@ class RationaleExtractor:
         will embed (so that a batch embeds all of its texts in one call)."""
         self._doc = doc
         text = doc.text
-        mentions, unresolved = self._with_places(doc, _in_context(doc, self._matcher.mentions(doc)))
+        found = self._matcher.mentions(doc)
+        kept = _in_context(doc, found)
+        # condition words the rules read as something else ("two way traffic", "the brickies'
+        # sand"): their clauses are read, the learned layer does not read them again
+        read_as_other = [
+            (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1]))
+            for m in found
+            if _speaker_or_owner(doc, m) or _rule_traffic(doc, m)
+        ]
+        mentions, unresolved = self._with_places(doc, kept)
         note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         self._note_places = note_places
         facts: list[Fact] = []
@@ -1410,7 +1432,7 @@ class RationaleExtractor:
             and not _NOTE_CUES.search(text)
         )
         if self._proposer is not None:
-            todo = self._proposal_todo(doc, spans, facts)
+            todo = self._proposal_todo(doc, spans, facts, read_as_other)
             yield [t[2] for t in todo] + ([text.lower()] if ask_note else [])
             self._doc = doc  # other docs of the batch ran meanwhile
             self._note_places = note_places
@@ -1777,6 +1799,10 @@ class RationaleExtractor:
         tagged = any(t.like_num or (len(t.text) == 1 and t.text.isupper()) for t in span)
         if root.lower_ in _GENERIC_PLACE and not modified:
             return False
+        if root.lemma_.lower() in _NEVER_PLACE:
+            return False  # "back to normal speed", "at full width"
+        if all(t.lower_ in _SIDE_WORDS for t in span if t.pos_ != "DET"):
+            return False  # "the right side is for trucks": a side of the way, not a place
         if end < len(doc) and doc[end].lower_ in ("here", "there") and not tagged:
             return False
         if any(t.pos_ == "PROPN" and t.lower_ in ("gps", "lidar") for t in span):
@@ -2289,7 +2315,15 @@ class RationaleExtractor:
                     )  # "nobody welding there": no hot work (negated with the hazard, below)
                 ):
                     claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
-            claims.extend(self._activity_claims(ctext, ms, said | {c[1] for c in claims}, start=cs))
+            sent = next(s for s in doc.sents if s.start_char <= cs < s.end_char)
+            in_sentence = {
+                f.object for f in [*facts, *out] if sent.start_char <= f.span[0] < sent.end_char
+            }
+            claims.extend(
+                self._activity_claims(
+                    ctext, ms, said | {c[1] for c in claims}, start=cs, in_sentence=in_sentence
+                )
+            )
             if not claims:
                 continue
             # a machine at work is where it works ("reach stacker working quay 3": the quay)
@@ -2298,7 +2332,6 @@ class RationaleExtractor:
             if not here and re.search(r"\b(?:it|them|there)\b", ctext):
                 # "corner of the reefer stacks, blokes walk round it blind": the one place the
                 # sentence named before
-                sent = next(s for s in doc.sents if s.start_char <= cs < s.end_char)
                 named = {
                     m.iri: m
                     for m in self._note_places
@@ -2333,7 +2366,13 @@ class RationaleExtractor:
         return out
 
     def _activity_claims(
-        self, ctext: str, mentions: list[Mention], said: set[str | None], *, start: int = 0
+        self,
+        ctext: str,
+        mentions: list[Mention],
+        said: set[str | None],
+        *,
+        start: int = 0,
+        in_sentence: frozenset[str | None] | set[str | None] = frozenset(),
     ) -> list[tuple[str, str, bool, str]]:
         """Hazards told by what is happening rather than named: a load lifted over a place or a
         warning not to pass under one (overhead load), a crane or a machine of the site at work
@@ -2350,7 +2389,27 @@ class RationaleExtractor:
                 none_over = re.search(
                     r"\b(?:nothing|none|no (?:loads?|lifts?))\s+(?:\w+\s+)?$", ctext[: told.start()]
                 )
-                out.append(("hazard", INTERO.OverheadLoad, none_over is None, told.group(0)))
+                if none_over is not None and re.match(r"lift", told.group(0)):
+                    # "no more lifts over the drop zone": the crane's work is not going on
+                    if INTERO.CraneOperation not in said:
+                        out.append(("hazard", INTERO.CraneOperation, False, told.group(0)))
+                else:
+                    out.append(("hazard", INTERO.OverheadLoad, none_over is None, told.group(0)))
+        if INTERO.CraneOperation not in said | in_sentence | {c[1] for c in out}:
+            # a crane said to have ended its work: "crane's finished", "crane stood down for the
+            # day", "ship's crane stowed", "the gantry has completed discharging"
+            for m in mentions:
+                entry = self.lexicon.get(m.iri) if m.iri else None
+                if entry is None or m.kind not in PLACE_KINDS or not _is_crane(entry):
+                    continue
+                last = self._doc[m.end - 1]
+                after = max(0, last.idx + len(last) - start)
+                ended = _CRANE_ENDED.match(ctext, after, after + 50)
+                lead = ctext[: max(0, self._doc[m.start].idx - start)]
+                if ended is not None and not _AWAITED_LEAD.search(lead):
+                    # not "hold until the crane has finished": an end awaited, not one told
+                    out.append(("hazard", INTERO.CraneOperation, False, ended.group(0)))
+                    break
         if not negated:
             for m in mentions:
                 entry = self.lexicon.get(m.iri) if m.iri else None
@@ -2378,8 +2437,8 @@ class RationaleExtractor:
             if blind is not None:
                 # "no sightline at the corner": the cue's own "no" is the hazard, not its end
                 rest = ctext[: blind.start()] + " " + ctext[blind.end() :]
-                ended = bool(_NOT_HAPPENING.search(rest)) or bool(_WHILE_IT.search(rest))
-                out.append(("hazard", INTERO.BlindCorner, not ended, blind.group(0)))
+                gone = bool(_NOT_HAPPENING.search(rest)) or bool(_WHILE_IT.search(rest))
+                out.append(("hazard", INTERO.BlindCorner, not gone, blind.group(0)))
         return out
 
     def _is_machine(self, m: Mention) -> bool:
@@ -2396,11 +2455,12 @@ class RationaleExtractor:
         return any(w[:4] in words for p in entry.phrases for w in p.split() if len(w) >= 3)
 
     def _proposal_todo(
-        self, doc: Any, clauses: _Clauses, facts: list[Fact]
+        self, doc: Any, clauses: _Clauses, facts: list[Fact], read: list[tuple[int, int]]
     ) -> list[tuple[int, int, str, Mention | None]]:
-        """The clauses no rule gave a fact for that say something besides a place's name:
+        """The clauses no rule gave a fact for, nor read otherwise (``read``: the spans of
+        condition words read as something else), that say something besides a place's name:
         ``(start, end, text, place)``."""
-        covered = [f.span for f in facts]
+        covered = [f.span for f in facts] + read
         todo: list[tuple[int, int, str, Mention | None]] = []
         for cs, ce, ms in clauses:
             if any(cs <= a < ce or a <= cs < b for a, b in covered):
@@ -4080,6 +4140,16 @@ def _leaving_traffic(doc: Any, mentions: list[Mention], after_char: int) -> bool
     )
 
 
+# People said to have done something, as against being at it: "cleaners been through", "the
+# sparky's isolated it", "lads have been round".
+_DID_IT = re.compile(
+    r"^\W*(?:(?:have|has|had|'ve|'s)\s+)?(?:just\s+|already\s+)?(?:been\b|\w+ed\b)"
+)
+# A vehicle said to have made something and gone: "has left deep ruts", "'s been".
+_MADE_IT = re.compile(
+    r"^\W*(?:(?:has|have|had|'s|'ve)\s+)(?:been|left|made|churned|cut|torn|dug|chewed)\b|"
+    r"^\W*(?:left|made|churned|tore|chewed)\b"
+)
 _PEOPLE_ABOUT = re.compile(
     r"^\W*(?:\w+\s+){0,2}?(?:are\s+|is\s+)?(?:about|around|everywhere|all over|on foot|walking|"
     r"milling|wandering|present|in the way)\b"
@@ -4093,9 +4163,38 @@ def _agents(doc: Any, facts: list[Fact]) -> list[Fact]:
     chippies about") stay."""
     out: list[Fact] = []
     for f in facts:
-        if f.object == INTERO.WorkersPresent and f.polarity:
+        if f.object == INTERO.VehicleTraffic and f.polarity:
+            # a vehicle that made another condition and went: "the dumper has left deep ruts",
+            # "ruts where the telehandler's been"
             sent = doc.char_span(f.span[0], max(f.span[0] + 1, f.span[1]), alignment_mode="expand")
             lo, hi = (sent.sent.start_char, sent.sent.end_char) if sent is not None else (0, 10**9)
+            made = any(
+                g.category in ("hazard", "terrain")
+                and g.object not in (INTERO.VehicleTraffic, INTERO.WorkersPresent, None)
+                and lo <= g.span[0] < hi
+                for g in facts
+            )
+            if made and _MADE_IT.match(doc.text[f.span[1] : f.span[1] + 30].lower()):
+                continue
+        if f.object == INTERO.WorkersPresent:
+            sent = doc.char_span(f.span[0], max(f.span[0] + 1, f.span[1]), alignment_mode="expand")
+            lo, hi = (sent.sent.start_char, sent.sent.end_char) if sent is not None else (0, 10**9)
+            # people who ended another condition ("the gang's moved off, no more welding",
+            # "lads have cleared the rubbish", "cleaners been through, not slippy now"): that
+            # condition's end is what is said, not where the people are
+            ended = any(
+                g.category in ("hazard", "terrain")
+                and g.object not in (INTERO.WorkersPresent, None)
+                and not g.polarity
+                and lo <= g.span[0] < hi
+                for g in facts
+            )
+            after = doc.text[f.span[1] : f.span[1] + 30].lower()
+            if ended and (not f.polarity or _DID_IT.match(after)):
+                continue
+            if not f.polarity:
+                out.append(f)
+                continue
             other = any(
                 g.category == "hazard"
                 and g.object not in (INTERO.WorkersPresent, INTERO.LocalisationLoss)
@@ -4559,9 +4658,17 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
     return [
         replace(m, iri=INTERO.WetConcrete)
         if m.iri == INTERO.PavedGround and _CURED_EVENT.search(m.text.lower())
+        # "no more lifts over the drop zone", "the crane lift over the yard": lifts are the
+        # crane's work
+        else replace(m, iri=INTERO.CraneOperation)
+        if m.iri == INTERO.OverheadLoad
+        and doc[m.start].lemma_.lower() == "lift"
+        and doc[m.start].pos_ == "NOUN"
         else m
         for m in mentions
         if not _vocative(doc, m)
+        and not _speaker_or_owner(doc, m)
+        and not _rule_traffic(doc, m)
         and not _dropping_not_falling(doc, m)
         and not _across_place(m, mentions)
         and not _a_time_of_day(doc, m)
@@ -4698,6 +4805,51 @@ def _dropping_not_falling(doc: Any, m: Mention) -> bool:
     return nxt[:1] == ["off"] and (len(nxt) < 2 or nxt[1] in ("at", "for", "to", "outside", "by"))
 
 
+# Verbs of saying and thinking: people who "say", "reckon" or "want" something are a source.
+_SAYING_LEMMAS = frozenset(
+    {"say", "reckon", "tell", "ask", "want", "think", "reckons", "report", "warn", "mention"}
+    | {"suggest", "recommend", "advise", "reckon", "confirm", "radio", "shout", "request"}
+)
+
+
+def _speaker_or_owner(doc: Any, m: Mention) -> bool:
+    """Whether a mention of people names whose word or whose thing it is, not who is there: "the
+    banksman says keep 3 m off", "lads reckon customs lane's the best way", "the brickies'
+    mixer", "brickies' sand all round the mixer"."""
+    if m.iri != INTERO.WorkersPresent:
+        return False
+    last = doc[m.end - 1]
+    owned = m.end + 1 < len(doc) and doc[m.end].tag_ == "POS" and doc[m.end + 1].tag_ != "VBG"
+    if owned or (last.dep_ == "poss" and last.head.pos_ in ("NOUN", "PROPN")):
+        return True  # not "the crew's pouring the slab"
+    if last.dep_ in ("nsubj", "nsubjpass") and last.head.lemma_.lower() in _SAYING_LEMMAS:
+        return True
+    # the parse often takes "says" for a plural noun: the word itself, right after
+    nxt = doc[m.end].lower_ if m.end < len(doc) else ""
+    return nxt in ("says", "said", "reckons", "reckon", "reckoned", "wants", "asked", "told")
+
+
+def _rule_traffic(doc: Any, m: Mention) -> bool:
+    """Whether vehicles are named as a traffic rule's words, not as being there: "two way
+    traffic allowed again", "one-way, with traffic travelling from east to west", "keep left,
+    trucks use the right", "right side is for the trucks"."""
+    if m.iri != INTERO.VehicleTraffic:
+        return False
+    sent = doc[m.start].sent
+    before = doc[max(sent.start, m.start - 5) : m.start].text.lower()
+    after = doc[m.end : min(sent.end, m.end + 3)].text.lower()
+    if re.match(r"(?:use|uses|have|get|keep to|on) (?:the )?(?:right|left)\b", after) or re.search(
+        r"\b(?:right|left)(?: hand)?(?: side| lane)?(?: is)? for(?: the)?$", before
+    ):
+        return True
+    if doc[m.start : m.end].text.lower() != "traffic":
+        return False
+    return bool(
+        re.search(r"\b(?:one|two)[\s-]?way$", before)
+        or re.match(r"(?:travel\w*|flow\w*|runs?|running|goes|going|moving)\s+(?:from|to)\b", after)
+    )
+
+
 def _vocative(doc: Any, m: Mention) -> bool:
     """Whether a mention of people is whom the note speaks to, not who is there: one word set off
     by a comma at either end of its sentence ("southbound only, lads"; "folks, slow down")."""
@@ -4760,6 +4912,10 @@ _SUPERVISOR_WORDS = frozenset(
 )
 
 
+# Nouns that, left, are a place left, though no zone is named: "the crew have left the area".
+_LEFT_PLACES = frozenset({"area", "zone", "site", "place", "section", "building", "floor", "level"})
+
+
 def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
     low = tok.lower_
     if tok.dep_ == "compound" or (tok.pos_ == "NOUN" and tok.dep_ not in ("ROOT", "conj")):
@@ -4778,6 +4934,7 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         c.dep_ in ("dobj", "attr", "oprd")
         and not any(t.is_punct for t in doc[tok.i : c.i])  # "left, normal speed": a misparse
         and not any(m.start <= c.i < m.end and m.kind in PLACE_KINDS for m in clause.mentions)
+        and c.lower_ not in _LEFT_PLACES  # "workers have left the area": gone
         for c in tok.children
     ):
         return True  # "the welders left sparks everywhere": left behind ("left the yard": gone)

@@ -280,7 +280,7 @@ class DomainMatcher:
                     spans.append((max(picks) - min(picks), min(picks)))
                 width, lo = min(spans)
                 hi = lo + width
-                if width < _BAG_WINDOW and not any(doc[i].text in ",;." for i in range(lo, hi)):
+                if width < _BAG_WINDOW and not any(doc[i].text in ",;.:" for i in range(lo, hi)):
                     m = Mention(lo, hi + 1, e.kind, e.iri, doc[lo : hi + 1].text)
                     out.append((-(hi + 1 - lo), 1, _PRIORITY[e.kind], lo, m))
         return out

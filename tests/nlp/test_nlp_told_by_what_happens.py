@@ -106,3 +106,80 @@ def test_a_condition_said_absent_by_its_opposite(
     text: str, condition: str, place: str, polarity: bool
 ) -> None:
     assert (condition, place, polarity) in _conditions(text)
+
+
+def _people(text: str, site: str = "riverside", robot: str = "amr1") -> set[bool]:
+    return {
+        f.polarity
+        for f in site_facts(text, site, robot)
+        if str(f.object).rsplit("#", 1)[-1] == "WorkersPresent"
+    }
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # whose word it is
+        "the banksman says keep 4 metres off the tower crane base",
+        "lads reckon the west pathway is the better way today",
+        # whose thing it is
+        "the plasterers' van is blocking the north gate",
+        "brickies' sand spread all over the laydown yard",
+        # who ended another condition: that end is what is said
+        "lads have cleared the rubbish off the ramp",
+        "cleaners been through the workspace, not slippy now",
+        "no more welding by the formwork stack, the gang's moved off",
+    ],
+)
+def test_people_as_source_owner_or_who_ended_it_are_no_fact_of_their_own(text: str) -> None:
+    assert _people(text) == set(), text
+
+
+@pytest.mark.parametrize(
+    ("text", "there"),
+    [
+        # near misses: people who are there, or who left and nothing else is said
+        ("the banksman is standing at the north gate", True),
+        ("the crew's laying kerbs along the ramp", True),
+        ("the mud's gone from the ramp but lads are working there now", True),
+        ("workers have left the area, normal speed again", False),
+        ("the crew have left the site for the day", False),
+    ],
+)
+def test_people_there_or_gone_stay_a_fact(text: str, there: bool) -> None:
+    assert _people(text) == {there}, text
+
+
+def _traffic(text: str) -> set[bool]:
+    return {
+        f.polarity for f in site_facts(text) if str(f.object).rsplit("#", 1)[-1] == "VehicleTraffic"
+    }
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # a vehicle that made another condition and went
+        "the tipper has left deep ruts all down the west pathway",
+        "potholes everywhere the telehandler's been on the laydown yard",
+        # vehicles as a traffic rule's words
+        "west pathway is two-way again, two way traffic allowed",
+        "keep left on the east pathway, the dumpers use the right",
+        "stay on the left at the north gate, right side is for the lorries",
+    ],
+)
+def test_vehicles_that_made_a_condition_or_name_a_rule_are_no_traffic(text: str) -> None:
+    assert True not in _traffic(text), text
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # near misses: vehicles at work there
+        "dumpers running up and down the west pathway, ruts everywhere",
+        "heavy traffic at the north gate this morning",
+        "lorries queuing on the west pathway, keep left",
+    ],
+)
+def test_vehicles_at_work_stay_traffic(text: str) -> None:
+    assert True in _traffic(text), text

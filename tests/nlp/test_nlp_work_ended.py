@@ -74,3 +74,27 @@ def test_a_load_off_a_machine_is_over_the_zone_named() -> None:
 
 def test_things_strewn_all_over_are_no_load_overhead() -> None:
     assert not any(o == "OverheadLoad" for o, _ in _hazards_at("cables dangling all over quay 3"))
+
+
+@pytest.mark.parametrize(
+    ("text", "place"),
+    [
+        # a crane said to have ended its work, at the place of its lifts when one is named
+        ("crane's done, no more lifts over the laydown yard", "laydownYard"),
+        ("tower crane stood down for the day - no lifts over the drop zone", "dropZone"),
+        ("the tower crane has finished for today", "towerCraneBase"),
+    ],
+)
+def test_a_crane_said_ended_is_no_crane_operation(text: str, place: str) -> None:
+    found = {
+        (str(f.object).rsplit("#", 1)[-1], str(f.subject).rsplit("#", 1)[-1], f.polarity)
+        for f in site_facts(text)
+        if f.category == "hazard"
+    }
+    assert found == {("CraneOperation", place, False)}, found
+
+
+def test_lifts_are_the_cranes_work() -> None:
+    # "no lifts" is no crane operation; a load lifted over a place stays a load overhead
+    assert _activities("no lifts over the drop zone this afternoon") == {("CraneOperation", False)}
+    assert ("OverheadLoad", True) in _activities("pallets being lifted over the drop zone")
