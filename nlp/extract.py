@@ -535,17 +535,21 @@ _GO_AHEAD = re.compile(
 )
 # a load put down: "the crane's set them down", "until the gantry has put the container down"
 _SET_DOWN = r"(?:set|put|landed|lowered) (?:it |them |(?:the |those |these )?\w+ )?down"
-_DONE_WORDS = re.compile(
-    r"\b(done|finish\w*|complet\w*|over|ends?|ended|packed up|wrapped up|knocked off|"
-    + _SET_DOWN
-    + r")\b"
+# One vocabulary of endings for the patterns that follow: a work ended ("done", "packed up"), a
+# machine stopped ("stood down", "switched off") or put away ("parked up", "stowed").
+_ENDED_WORDS = r"done|packed up|wrapped up|knocked off|" + _SET_DOWN
+_STOPPED_WORDS = r"stopped|finished|halted|ceased|idle|stood down|packed up|shut down|switched off"
+_PUT_AWAY_WORDS = (
+    r"parked(?: up)?|stowed|(?:done|finished) for the day|knocked off|wrapped up|called it a day"
 )
+# the words between a thing and its ending: "has", "'s been", "now", "finally"
+_ENDING_LEAD = r"(?:(?:has|have|had|is|are|'s|'re|was|were|been|all|now|just|finally)\s+)*"
+_DONE_WORDS = re.compile(r"\b(finish\w*|complet\w*|over|ends?|ended|" + _ENDED_WORDS + r")\b")
 # What was awaited, said to have happened: a work done, an object come, a place free. Beside a
 # go-ahead ("stair lift on block A done. amr1 rolling", "Berth 5 is now clear; Bot 7 may
 # proceed") it says a wait is over, as a robot said out of the way does.
 _WORK_DONE = re.compile(
-    r"\b(?:(?:has|have|had|is|are|'s|'re|was|were|been|all|now|just|finally)\s+)*"
-    r"(?:done|finished|completed?|packed up|wrapped up|knocked off|parked up|" + _SET_DOWN + r")\b"
+    r"\b" + _ENDING_LEAD + r"(?:finished|completed?|parked up|" + _ENDED_WORDS + r")\b"
 )
 _OBJECT_HERE = re.compile(
     r"\s*(?:(?:has|have|is|are|'s|'re|was|were|been|all|now|just|finally|already)\s+)*"
@@ -1058,14 +1062,12 @@ _NOT_HAPPENING = re.compile(
     r"\b(?:not|no|n't|never|stopped|finished|done|over for|parked up|off for)\b"
 )
 # A machine or a work said to have stopped, inside the words that name it.
-_STOPPED = re.compile(
-    r"\b(stopped|finished|halted|ceased|idle|stood down|packed up|shut down|switched off)\b"
-)
+_STOPPED = re.compile(rf"\b({_STOPPED_WORDS})\b")
 # A crane's work said ended, right after its name ("crane's finished", "stood down for the day").
 _CRANE_ENDED = re.compile(
-    r"\W*(?:(?:has|have|had|is|'s|was|been|now|just|all)\s+)*(?:finished|done|stood down|"
-    r"stowed|parked(?: up)?|packed up|completed|stopped|knocked off|called it a day|"
-    r"(?:off|down) for the day)\b"
+    r"\W*"
+    + _ENDING_LEAD
+    + rf"(?:done|completed|(?:off|down) for the day|{_STOPPED_WORDS}|{_PUT_AWAY_WORDS})\b"
 )
 # Words before a thing whose change is awaited: "until the gantry has finished".
 _AWAITED_LEAD = re.compile(
@@ -1074,10 +1076,7 @@ _AWAITED_LEAD = re.compile(
 # Verbs whose object is a work that ended ("finished lifting", "completed the lifts").
 _ENDING_LEMMAS = frozenset({"finish", "stop", "complete", "cease", "quit", "end", "halt"})
 # A machine put away: no longer at work ("crane's parked up", "gantry stowed for the day").
-_PUT_AWAY = re.compile(
-    r"\b(parked(?: up)?|stowed|(?:done|finished) for the day|knocked off|wrapped up|"
-    r"called it a day)\b"
-)
+_PUT_AWAY = re.compile(rf"\b({_PUT_AWAY_WORDS})\b")
 # Hazards that are something working: a machine out of use is not doing them.
 _ACTIVITIES = frozenset(
     {INTERO.CraneOperation, INTERO.VehicleTraffic, INTERO.HotWork, INTERO.OverheadLoad}
