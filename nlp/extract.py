@@ -263,6 +263,9 @@ _AVOID_PHRASE = re.compile(
     r"travel\w*|run\w*|pass\w*|cross\w*|rout\w*)\s+(?:through|thru|across|down|along|via|over|"
     r"past|up|round|around|by)|"
     r"stop (?:using|sending|taking|going|driving|routing|cutting|running)|"
+    # "no shortcuts through the laydown yard", "don't take the shortcut over the gravel patch"
+    r"(?:no|not|never|don'?t|do not|dont)\s+(?:more\s+|take\s+|use\s+)?(?:the\s+|a\s+|any\s+)?"
+    r"short\s?-?cuts?\s+(?:through|thru|across|over|via)|"
     r"keep(?:ing)? clear of|stay(?:ing)? clear of)\b"
 )
 _KEEP_OUT = re.compile(
@@ -363,6 +366,10 @@ _AVOID_IT = re.compile(
     r"\b(?:(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
     r"steer clear of|keep clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b|"
     r"give (?:it|that|them) a miss|"
+    # "cones out on pier road, don't route that way"
+    r"(?:don'?t|do not|dont|never)\s+(?:go|route|send|take|drive|head)\s+(?:(?:it|them|em|"
+    + _ROBOT_WORDS
+    + r")\s+)?(?:that|this)\s+way|"
     # a way other than the place just named: "stuck on the ramp again, take it another way"
     r"(?:route|send|take|steer|drive|go|find)\s+(?:(?:it|them|em|" + _ROBOT_WORDS + r")\s+)?"
     r"(?:some ?other|another|a different)\s+(?:way|route)|"
@@ -388,7 +395,7 @@ _PREFER_IT = re.compile(
     r"\b(?<!don't )(?<!dont )(?<!not )(?<!never )(?:(?:use|take|try|follow|favou?r)\s+"
     r"(?:it|that one|this one|(?:that|this) (?:way|route|road|lane|path))|"
     r"go (?:that|this) way)(?=\s*(?:[,.;!]|$|and\b|then\b|instead|today|now|again|please|pls|"
-    r"always|from now|for now))"
+    r"always|from now|for now|to (?:get|go) to\b|to reach\b))"
 )
 # Words that tell one place from another of its kind ("the north one", "the other one").
 _WHICH_ONE = frozenset(
@@ -426,6 +433,7 @@ _PERSON_NOUNS = (
     *("mechanic", "fitter", "electrician", "engineer", "foreman", "supervisor", "banksman"),
     *("driver", "manager", "inspector", "surveyor", "sparky", "sparkie", "plumber", "welder"),
     *("crew", "gang", "team", "guy", "bloke", "man", "lad", "lads", "boss"),
+    *("master", "police", "gaffer", "vendor", "officer", "officers"),
 )
 # A group at work: its work is what a wait for it awaits ("hold for the lashing gang").
 _CREW = re.compile(r"(?:\w+ )?(?:crew|gang|team|squad|lads)\b")
@@ -785,7 +793,17 @@ _ROUTE_VERBS = frozenset(
     }
 )
 # Nouns that name how a robot goes or how wide a way is, never where: "back to normal speed".
-_NEVER_PLACE = frozenset({"speed", "pace", "width", "limit", "grip", "traction", "visibility"})
+_NEVER_PLACE = frozenset(
+    {"speed", "pace", "width", "limit", "grip", "traction", "visibility"}
+    # events and times: what happens at a place, or when
+    | {"delivery", "deliveries", "drill", "inspection", "visit", "talk", "order", "percent"}
+    | {"o'clock", "morning", "afternoon", "evening", "night", "today", "tomorrow", "tonight"}
+)
+# What is said of a way: "the north strip is clear", "the river track's quicker".
+_WAY_STATES = frozenset(
+    {"clear", "open", "closed", "blocked", "free", "shut", "passable", "impassable", "flooded"}
+    | {"better", "best", "quicker", "quickest", "faster", "fastest", "shorter", "safer"}
+)
 _SIDE_WORDS = frozenset({"left", "right", "side", "hand", "-", "lane", "sides"})
 # Nouns too vague to name a place on their own ("the ground", "the track here").
 _GENERIC_PLACE = frozenset(
@@ -1656,7 +1674,7 @@ class RationaleExtractor:
                     or (nxt.start == end + 2 and doc[end : end + 2].text.lower() == "next to")
                 )
             )
-            if not (
+            if _names_no_place(root) or not (
                 anaphor
                 or landmark
                 or match.candidates
@@ -1798,8 +1816,10 @@ class RationaleExtractor:
         tagged = any(t.like_num or (len(t.text) == 1 and t.text.isupper()) for t in span)
         if root.lower_ in _GENERIC_PLACE and not modified:
             return False
-        if root.lemma_.lower() in _NEVER_PLACE:
-            return False  # "back to normal speed", "at full width"
+        if _names_no_place(root):
+            return False
+        if len(span) == 1 and len(span.text) == 1:
+            return False  # "E-stop on amr2 sticks": a letter alone names nothing
         if all(t.lower_ in _SIDE_WORDS for t in span if t.pos_ != "DET"):
             return False  # "the right side is for trucks": a side of the way, not a place
         if end < len(doc) and doc[end].lower_ in ("here", "there") and not tagged:
@@ -1818,12 +1838,16 @@ class RationaleExtractor:
         if root.dep_ in ("nsubj", "nsubjpass", "ROOT", "compound"):
             if tagged:
                 return True  # "berth 4 is one way", "stack A closed off"
-            # "fish market floor is slippery": the subject of a condition's copula
+            # "fish market floor is slippery": the subject of a condition's copula; "the north
+            # strip is clear", "the river track's quicker": of a way's state
             return (
                 modified
                 and root.dep_ == "nsubj"
                 and head.lemma_ == "be"
-                and any(t.i in conditions for t in head.subtree if not start <= t.i < end)
+                and (
+                    any(t.i in conditions for t in head.subtree if not start <= t.i < end)
+                    or any(c.dep_ == "acomp" and c.lower_ in _WAY_STATES for c in head.children)
+                )
             )
         return False
 
@@ -2068,6 +2092,12 @@ class RationaleExtractor:
                     )
                 ):
                     target = None  # "don't drive over the wet concrete near X": the concrete
+                if target is not None and re.search(
+                    r"\b(?:to (?:get|go|head|come) (?:to|into)|to reach|on (?:the|its) way to)"
+                    r"\s+(?:the\s+)?$",
+                    ptext[cue.end() : doc[target.start].idx - c_start_char],
+                ):
+                    target = None  # "use it to get to the drop zone": where to go, not the way
                 value = avoid is None and not negated_verb
                 if prefer and avoid is None and not self._prefer_verb_ok(doc, clause, target):
                     target = None
@@ -4809,6 +4839,14 @@ _SAYING_LEMMAS = frozenset(
     {"say", "reckon", "tell", "ask", "want", "think", "reckons", "report", "warn", "mention"}
     | {"suggest", "recommend", "advise", "reckon", "confirm", "radio", "shout", "request"}
 )
+
+
+def _names_no_place(root: Any) -> bool:
+    """Whether a noun chunk with this head names no place, whatever words it shares with place
+    names: how one goes ("back to normal speed"), an event or a time ("delivery due at the north
+    gate", "at 10 o'clock"), or people ("a permit from the site manager")."""
+    words = {root.lower_, root.lemma_.lower()}
+    return bool(words & _NEVER_PLACE) or bool(words & set(_PERSON_NOUNS))
 
 
 def _speaker_or_owner(doc: Any, m: Mention) -> bool:

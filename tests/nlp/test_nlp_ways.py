@@ -59,3 +59,37 @@ def test_a_compass_direction_is_no_place() -> None:
 def test_a_place_named_by_its_direction_is_still_that_place() -> None:
     (f,) = [f for f in site_facts("one way only at the south gate") if f.category == "traffic_rule"]
     assert str(f.subject).endswith("#southGate")
+
+
+@pytest.mark.parametrize(
+    ("text", "want"),
+    [
+        ("the ramp is a mess today, don't send it that way", {("ramp", False)}),
+        ("cones all along the east pathway, don't route that way", {("eastPathway", False)}),
+        ("no shortcuts through the laydown yard today", {("laydownYard", False)}),
+        ("don't take a short cut across the loose gravel patch", {("looseGravelPatch", False)}),
+    ],
+)
+def test_a_way_avoided_by_reference_or_as_a_shortcut(
+    text: str, want: set[tuple[str, bool]]
+) -> None:
+    assert want <= _prefs(text)
+
+
+@pytest.mark.parametrize(
+    ("text", "way"),
+    [
+        # where to go is no way to take: only the way is preferred
+        ("use the west pathway to get to the drop zone", "westPathway"),
+        ("take the east pathway to reach the workspace", "eastPathway"),
+    ],
+)
+def test_a_destination_is_not_the_way(text: str, way: str) -> None:
+    assert _prefs(text) == {(way, True)}
+
+
+def test_a_way_said_by_it_is_not_where_it_leads() -> None:
+    # the way is "it" (a strip no zone is known for), the drop zone where it leads
+    assert ("dropZone", True) not in _prefs(
+        "the north strip is clear, use it to get to the drop zone"
+    )
