@@ -798,6 +798,7 @@ _NEVER_PLACE = frozenset(
     # events and times: what happens at a place, or when
     | {"delivery", "deliveries", "drill", "inspection", "visit", "talk", "order", "percent"}
     | {"o'clock", "morning", "afternoon", "evening", "night", "today", "tomorrow", "tonight"}
+    | {"tide", "distance"}
 )
 # What is said of a way: "the north strip is clear", "the river track's quicker".
 _WAY_STATES = frozenset(
@@ -1840,13 +1841,31 @@ class RationaleExtractor:
                 return True  # "berth 4 is one way", "stack A closed off"
             # "fish market floor is slippery": the subject of a condition's copula; "the north
             # strip is clear", "the river track's quicker": of a way's state
+            # ("slipway is slimy": one word will do for a condition, not for a state)
             return (
-                modified
-                and root.dep_ == "nsubj"
+                root.dep_ == "nsubj"
                 and head.lemma_ == "be"
                 and (
-                    any(t.i in conditions for t in head.subtree if not start <= t.i < end)
-                    or any(c.dep_ == "acomp" and c.lower_ in _WAY_STATES for c in head.children)
+                    (
+                        modified
+                        and any(t.i in conditions for t in head.subtree if not start <= t.i < end)
+                    )
+                    or (
+                        root.pos_ in ("NOUN", "PROPN")
+                        and root.lower_ not in _ROBOT_PARTS | {"gps", "signal", "roller"}
+                        and any(
+                            t.i in conditions
+                            for c in head.children
+                            if c.dep_ in ("acomp", "attr")
+                            for t in c.subtree
+                        )
+                    )
+                    or (
+                        modified
+                        and any(
+                            c.dep_ == "acomp" and c.lower_ in _WAY_STATES for c in head.children
+                        )
+                    )
                 )
             )
         return False
@@ -1859,28 +1878,45 @@ class RationaleExtractor:
         ci: int,
         sent_places: list[Mention],
         anchor: int,
+        condition: str | None = None,
     ) -> Mention | None:
-        places = [m for m in clause.mentions if m.kind in PLACE_KINDS]
+        doc = self._doc
+        named = bool(sent_places)
+        zoned = any(m.kind in ("zone", "obstacle") for m in sent_places)
+        ambient = condition == INTERO.LimitedVisibility
+
+        def usable(m: Mention) -> bool:
+            # never a thing seen from where the note is ("you can't see the skip from the
+            # slab"); for poor sight, never where the haze comes from ("mist off the river"):
+            # sight is poor where one looks from
+            return (
+                m.kind in PLACE_KINDS
+                and not _seen(doc, m)
+                and not (ambient and _from_source(doc, m))
+            )
+
+        places = [m for m in clause.mentions if usable(m)]
+        sent_places = [m for m in sent_places if usable(m)]
         if places:
             # a place after a locating word ("over the formwork stack") before one that is part
             # of what is said ("crane swinging loads"), then the nearest; a place the site does
             # not know, after a word of origin, last ("glare off the water at berth 5")
-            said_of = _subject_places(self._doc, clause.mentions, anchor)
+            said_of = _subject_places(doc, clause.mentions, anchor)
             # a machine is where the hazard comes from, a zone it is over is where it is ("a box
             # swinging off the gantry over quay 3": quay 3)
-            located = any(z.kind == "zone" and _after_locative(self._doc, z.start) for z in places)
+            located = any(z.kind == "zone" and _after_locative(doc, z.start) for z in places)
             best = min(
                 places,
                 key=lambda m: (
-                    _from_source(self._doc, m),
+                    _from_source(doc, m),
                     located and self._is_machine(m),
                     m not in said_of,
-                    not _after_locative(self._doc, m.start),
+                    not _after_locative(doc, m.start),
                     abs(m.start - anchor),
                 ),
             )
             zones = [m for m in sent_places if m.kind in ("zone", "obstacle")]
-            if _from_source(self._doc, best) and zones:
+            if _from_source(doc, best) and zones:
                 return zones[0]  # "poor visibility at berth 5, glare off the water": berth 5
             return best
         # A fragment like "ramp: mud" or "mud, north gate" names the place in a neighbour clause
@@ -1888,7 +1924,7 @@ class RationaleExtractor:
         for j in (ci - 1, ci + 1):
             if 0 <= j < len(clauses):
                 nb = clauses[j]
-                nb_places = [m for m in nb.mentions if m.kind in PLACE_KINDS]
+                nb_places = [m for m in nb.mentions if usable(m)]
                 nb_conditions = [m for m in nb.mentions if m.kind in ("terrain", "hazard")]
                 if nb_places and not nb_conditions:
                     return nb_places[0]
@@ -1897,14 +1933,14 @@ class RationaleExtractor:
         # Otherwise the place named last before this clause in the sentence ("potholes by the
         # south gate, 0.2 m/s max").
         for j in range(ci - 1, -1, -1):
-            prev = [m for m in clauses[j].mentions if m.kind in PLACE_KINDS]
-            known = [m for m in prev if not _from_source(self._doc, m)]
-            if known or (prev and not any(m.kind in ("zone", "obstacle") for m in sent_places)):
+            prev = [m for m in clauses[j].mentions if usable(m)]
+            known = [m for m in prev if not _from_source(doc, m)]
+            if known or (prev and not zoned):
                 return (known or prev)[-1]
         # A sentence naming no place in a note that names one ("Quay 3 is wet. Max 0.4 m/s."),
         # unless it says it is about where the robot is
         if (
-            not sent_places
+            not named
             and len({m.iri for m in self._note_places}) == 1
             and not re.search(
                 r"\b(here|this spot|this bit|where (?:it|i|we) (?:is|am|are))\b",
@@ -1969,7 +2005,7 @@ class RationaleExtractor:
                 )
             ):
                 continue  # "torch-cutting rebar", "lifting steel": what is worked, not the ground
-            place = self._place_for(clause, clauses, ci, sent_places, m.start)
+            place = self._place_for(clause, clauses, ci, sent_places, m.start, m.iri)
             subject, zlabel, from_text = self._subject(doc, place, ctx)
             if m.absent:
                 # "back to full width": words of absence, which a negation or a "only" right
@@ -3819,6 +3855,21 @@ def _negations_spelt_out(text: str) -> str:
         r"\b(is|was|are|were|does|do|did|could|would|should|has|have|had|wo)n'?t\b", r"\1 not", low
     )
     return re.sub(r"n't\b", " not", low)
+
+
+_SEEING = frozenset({"see", "spot", "notice", "make", "tell"})
+
+
+def _seen(doc: Any, m: Mention) -> bool:
+    """Whether place ``m`` is what can or cannot be seen from a viewpoint the note gives, not
+    where the sight is poor: "can't see the skip from the slab", "the skip isn't visible from
+    here" ("can barely make out the market lane" is about the lane)."""
+    root = doc[m.start : m.end].root
+    seen = (root.dep_ == "dobj" and root.head.lemma_.lower() in _SEEING) or (
+        root.dep_ == "nsubj"
+        and any(c.lower_ in ("visible", "invisible") for c in root.head.children)
+    )
+    return seen and any(t.lower_ == "from" and t.i > root.i for t in root.head.subtree)
 
 
 def _from_source(doc: Any, m: Mention) -> bool:

@@ -41,3 +41,28 @@ def test_a_way_said_clear_or_quicker_is_a_place() -> None:
         if f.category == "path_preference"
     }
     assert prefs == {("back-track", True)}, prefs
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # what is seen, or where the haze comes from, is not where it is
+        "fog so thick you can't see the skip from here",
+        "mist coming off the river, can barely see a thing",
+        "glare off the glazing, can't see",
+    ],
+)
+def test_a_thing_seen_or_a_source_is_not_where_poor_sight_is(text: str) -> None:
+    seen = {
+        str(f.subject).rsplit("/", 1)[-1]
+        for f in site_facts(text)
+        if str(f.object).rsplit("#", 1)[-1] == "LimitedVisibility"
+    }
+    assert seen and not seen & {"riverside#wasteSkip", "river", "glazing"}, seen
+
+
+def test_one_word_said_to_be_in_a_condition_is_a_place() -> None:
+    # near misses: a sensor or a machine said to be so is no place
+    assert "slipway" in _subjects("slipway is slimy")
+    assert "gps" not in _subjects("gps is rubbish here")
+    assert "tide" not in _subjects("weed on the west pathway, slippery at high tide")
