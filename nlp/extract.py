@@ -308,7 +308,19 @@ _NOT_YET = re.compile(
     r"\b(?:(?:not|\w*n'?t|never) (?:\w+ ){0,4}yet|still (?:waiting|not)\w*|(?:has|have)n'?t "
     r"(?:arrived|come|turned up|landed)|not (?:here|there|arrived|in) yet|held it|holding)\b"
 )
-_OCCUPIED = re.compile(r"\b(occupied by|in use by|still (?:on|in|at|inside|blocking))\b")
+_OCCUPIED = re.compile(
+    r"\b(occupied by|in use by|still (?:on|in|at|inside|blocking|using|has)|"
+    # "bot7 hasn't cleared customs lane", "agv1 hasn't got off the market lane yet"
+    r"(?:has|have)n'?t (?:got off|got out of|cleared|left|come off|come out of|moved off)|"
+    r"has not (?:got off|got out of|cleared|left|come off)|"
+    # "bot3 still backing out of berth 5", "still working its way out from under the gantry"
+    r"still (?:backing|reversing|working its way|making its way|coming) (?:out|off)|"
+    # "you follow bot7 through the market lane": it goes first
+    r"(?:you|u|this robot|this one)(?: (?:is|are) to| should| must| can)? follow)\b"
+)
+_FOLLOW = re.compile(
+    r"\b(?:you|u|this robot|this one)(?: (?:is|are) to| should| must| can)? follow\b"
+)
 _OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s?\b")
 # An order to hold back, said on its own beside what another robot is doing ("amr1 is in the
 # workspace, hang back"; "don't go in while the panda is working"; "bot3 is unloading, go after").
@@ -1976,7 +1988,8 @@ class RationaleExtractor:
         ctext = clause.text(doc).lower()
         c_start_char = doc[clause.start].idx
         c_end_char = doc[clause.end - 1].idx + len(doc[clause.end - 1])
-        seq_clause = bool(_SEQ_STRONG.search(ctext))
+        # "you follow bot7 through the market lane": an order of going, not a way preferred
+        seq_clause = bool(_SEQ_STRONG.search(ctext) or _FOLLOW.search(ctext))
         conditions = [m for m in clause.mentions if m.kind in ("terrain", "hazard")]
         # conditions
         for m in conditions:

@@ -439,3 +439,23 @@ def test_a_thing_held_is_no_hold() -> None:
     # "held" of a load, not of the robot; nothing waits for amr1
     facts = site_facts("the barrier is held open for amr1 on the east pathway", "riverside", "amr2")
     assert not any(f.precondition is not None for f in facts), facts
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # another robot still in the way, said by what it has not done yet or is still doing
+        "hold on, amr2 hasn't got off the west pathway yet",
+        "amr2 hasn't cleared the east pathway, wait",
+        "amr2 still backing out of the east pathway, hold",
+        # an order of going: the other robot first
+        "you follow amr2 through the east pathway",
+        "amr2 first along the west pathway, this robot is to follow",
+    ],
+)
+def test_another_robot_in_the_way_is_a_pathway_to_clear(text: str) -> None:
+    facts = site_facts(text, "riverside", "amr1")
+    kinds = {str(f.object).rsplit("#", 1)[-1] for f in facts if f.category == "task_sequence"}
+    assert kinds == {"PathwayClearedBy"}, facts
+    # following is an order of going, not a way preferred
+    assert not any(f.category == "path_preference" for f in facts), facts
