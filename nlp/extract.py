@@ -308,6 +308,9 @@ _NOT_YET = re.compile(
     r"\b(?:(?:not|\w*n'?t|never) (?:\w+ ){0,4}yet|still (?:waiting|not)\w*|(?:has|have)n'?t "
     r"(?:arrived|come|turned up|landed)|not (?:here|there|arrived|in) yet|held it|holding)\b"
 )
+# "you follow bot7 through the market lane": the other robot goes first
+_FOLLOW_WORDS = r"(?:you|u|this robot|this one)(?: (?:is|are) to| should| must| can)? follow"
+_FOLLOW = re.compile(rf"\b{_FOLLOW_WORDS}\b")
 _OCCUPIED = re.compile(
     r"\b(occupied by|in use by|still (?:on|in|at|inside|blocking|using|has)|"
     # "bot7 hasn't cleared customs lane", "agv1 hasn't got off the market lane yet"
@@ -315,11 +318,8 @@ _OCCUPIED = re.compile(
     r"has not (?:got off|got out of|cleared|left|come off)|"
     # "bot3 still backing out of berth 5", "still working its way out from under the gantry"
     r"still (?:backing|reversing|working its way|making its way|coming) (?:out|off)|"
-    # "you follow bot7 through the market lane": it goes first
-    r"(?:you|u|this robot|this one)(?: (?:is|are) to| should| must| can)? follow)\b"
-)
-_FOLLOW = re.compile(
-    r"\b(?:you|u|this robot|this one)(?: (?:is|are) to| should| must| can)? follow\b"
+    + _FOLLOW_WORDS
+    + r")\b"
 )
 _OTHER_ROBOT = re.compile(r"\b(?:the )?other (?:bot|robot|amr|agv|vehicle|unit)s?\b")
 # An order to hold back, said on its own beside what another robot is doing ("amr1 is in the
