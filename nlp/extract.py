@@ -817,6 +817,7 @@ _WAY_STATES = frozenset(
     {"clear", "open", "closed", "blocked", "free", "shut", "passable", "impassable", "flooded"}
     | {"better", "best", "quicker", "quickest", "faster", "fastest", "shorter", "safer"}
 )
+# The words of a side of a way, which is no place of its own: "the right side is for trucks".
 _SIDE_WORDS = frozenset({"left", "right", "side", "hand", "-", "lane", "sides"})
 # Nouns too vague to name a place on their own ("the ground", "the track here").
 _GENERIC_PLACE = frozenset(
@@ -4900,8 +4901,8 @@ def _dropping_not_falling(doc: Any, m: Mention) -> bool:
 
 # Verbs of saying and thinking: people who "say", "reckon" or "want" something are a source.
 _SAYING_LEMMAS = frozenset(
-    {"say", "reckon", "tell", "ask", "want", "think", "reckons", "report", "warn", "mention"}
-    | {"suggest", "recommend", "advise", "reckon", "confirm", "radio", "shout", "request"}
+    {"say", "reckon", "tell", "ask", "want", "think", "report", "warn", "mention", "suggest"}
+    | {"recommend", "advise", "confirm", "radio", "shout", "request"}
 )
 
 
