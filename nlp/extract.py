@@ -1085,7 +1085,7 @@ _CORNER_BLIND = re.compile(
     # people go round it blind, nothing can be seen round it
     r"\b(?:out|round|around) from behind\b|"
     r"\b(?:step|walk|come|came|pop|nip|jump|wander|pull)\w*\s+(?:straight\s+|right\s+|just\s+)?"
-    r"out\s+(?:from|of nowhere|in front|on|round|around)\b|"
+    r"out\s+(?:from|of nowhere|in front|round|around)\b|"
     r"\b(?:round|around)\s+(?:it|them|the corner)\s+blind\b|"
     r"\b(?:no|zero)\s+(?:sight\s?lines?|line of sight|view)\s+(?:at|round|around|where|on|of)\b|"
     r"\bblind\s+(?:spot|end|bend|junction|exit|turn)s?\b"

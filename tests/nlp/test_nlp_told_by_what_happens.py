@@ -40,6 +40,7 @@ def test_someone_coming_out_unseen_is_a_blind_corner(text: str, place: str) -> N
         # near misses: out of a place in plain view, a robot's own blind sensor
         "amr1 came out of the laydown yard onto the west pathway",
         "the lads walked out to the drop zone for their break",
+        "a lad walked out on the ramp with the survey pole",
     ],
 )
 def test_coming_out_in_plain_view_is_no_blind_corner(text: str) -> None:
