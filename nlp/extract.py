@@ -447,6 +447,7 @@ _PERSON_NOUNS = (
     *("crew", "gang", "team", "guy", "bloke", "man", "lad", "lads", "boss"),
     *("master", "police", "gaffer", "vendor", "officer", "officers"),
 )
+_PERSON_WORDS = frozenset(_PERSON_NOUNS)
 # A group at work: its work is what a wait for it awaits ("hold for the lashing gang").
 _CREW = re.compile(r"(?:\w+ )?(?:crew|gang|team|squad|lads)\b")
 _PERSON_AWAITED = re.compile(
@@ -484,6 +485,7 @@ _TASK_VERBS = frozenset(
     }
 )
 # Words before a "then" that make it a time, not the next step ("heaving from then").
+_UNTIL_WORDS = frozenset({"until", "till", "untill", "til"})
 _SINCE_WORDS = frozenset({"from", "since", "till", "until", "til", "by", "before", "after"})
 _SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
@@ -910,6 +912,8 @@ _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
 _ROBOT_PARTS = frozenset(
     {"camera", "sensor", "lidar", "scanner", "lens", "wheel", "tyre", "tire", "bumper", "chassis"}
 )
+# Nouns said to be in a condition that are a sensor or a machine, not a place ("gps is rubbish")
+_NO_SUBJECT_PLACE = _ROBOT_PARTS | {"gps", "signal", "roller"}
 # Nouns that, with "that" or "same", are a place named before ("within that zone").
 _AREA_NOUNS = frozenset({"zone", "area", "place", "spot", "section", "part", "bit", "stretch"})
 # Nouns that, with "this" or "its current", say where the robot is ("at this location").
@@ -1404,14 +1408,14 @@ class RationaleExtractor:
         self._doc = doc
         text = doc.text
         found = self._matcher.mentions(doc)
-        kept = _in_context(doc, found)
         # condition words the rules read as something else ("two way traffic", "the brickies'
-        # sand"): their clauses are read, the learned layer does not read them again
+        # sand"): no condition, and their clauses are read, the learned layer does not read them
+        # again
+        other = [m for m in found if _speaker_or_owner(doc, m) or _rule_traffic(doc, m)]
         read_as_other = [
-            (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1]))
-            for m in found
-            if _speaker_or_owner(doc, m) or _rule_traffic(doc, m)
+            (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1])) for m in other
         ]
+        kept = [m for m in _in_context(doc, found) if m not in other]
         mentions, unresolved = self._with_places(doc, kept)
         note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         self._note_places = note_places
@@ -1865,7 +1869,7 @@ class RationaleExtractor:
                     )
                     or (
                         root.pos_ in ("NOUN", "PROPN")
-                        and root.lower_ not in _ROBOT_PARTS | {"gps", "signal", "roller"}
+                        and root.lower_ not in _NO_SUBJECT_PLACE
                         and any(
                             t.i in conditions
                             for c in head.children
@@ -3511,7 +3515,7 @@ class RationaleExtractor:
         ):
             return True  # "till the pallet of blocks comes down to the yard": an arrival
         if (
-            word in ("until", "till", "untill", "til")
+            word in _UNTIL_WORDS
             and any(m.kind in PLACE_KINDS for m in mentions)
             and re.match(
                 r"(?:it|they)(?:'s|'re| is| are) (?:\w+ly )?(?:clear|empty|free)\b",
@@ -3520,7 +3524,7 @@ class RationaleExtractor:
         ):
             return True  # "don't enter the workspace until it's clear": the place, free
         if (
-            word in ("until", "till", "untill", "til")
+            word in _UNTIL_WORDS
             and _HOLD_CMD.search(sent.text.lower()[: cue.start()])
             and re.match(
                 r"(?:it|they|its)(?:'s|'re| is| are| has been| have been| gets?|(?<=its))\s+"
@@ -3531,7 +3535,7 @@ class RationaleExtractor:
             )
         ):
             return True  # "hold at the ramp till it's gritted": a work on the place, awaited
-        if word in ("until", "till", "untill", "til") and re.match(
+        if word in _UNTIL_WORDS and re.match(
             r"(?:further notice|(?:\w+ )?(?:say|says|said|tell|tells|told|hear|advised|notified)"
             r"(?: \w+)? otherwise)\b",
             rest_text,
@@ -3542,7 +3546,7 @@ class RationaleExtractor:
             and nxt.i + 1 < len(doc)
             and doc[nxt.i + 1].tag_ in ("VBN", "VBD", "JJ", "RB")
         )
-        if word in ("until", "till", "untill", "til") and (
+        if word in _UNTIL_WORDS and (
             nxt.lower_ in ("it", "they", "this", "that")
             or its_state
             or _until_time(f"until {rest_text}")
@@ -4257,11 +4261,12 @@ def _agents(doc: Any, facts: list[Fact]) -> list[Fact]:
     chippies about") stay."""
     out: list[Fact] = []
     for f in facts:
+        if f.object in (INTERO.VehicleTraffic, INTERO.WorkersPresent):
+            sent = doc.char_span(f.span[0], max(f.span[0] + 1, f.span[1]), alignment_mode="expand")
+            lo, hi = (sent.sent.start_char, sent.sent.end_char) if sent is not None else (0, 10**9)
         if f.object == INTERO.VehicleTraffic and f.polarity:
             # a vehicle that made another condition and went: "the dumper has left deep ruts",
             # "ruts where the telehandler's been"
-            sent = doc.char_span(f.span[0], max(f.span[0] + 1, f.span[1]), alignment_mode="expand")
-            lo, hi = (sent.sent.start_char, sent.sent.end_char) if sent is not None else (0, 10**9)
             made = any(
                 g.category in ("hazard", "terrain")
                 and g.object not in (INTERO.VehicleTraffic, INTERO.WorkersPresent, None)
@@ -4271,8 +4276,6 @@ def _agents(doc: Any, facts: list[Fact]) -> list[Fact]:
             if made and _MADE_IT.match(doc.text[f.span[1] : f.span[1] + 30].lower()):
                 continue
         if f.object == INTERO.WorkersPresent:
-            sent = doc.char_span(f.span[0], max(f.span[0] + 1, f.span[1]), alignment_mode="expand")
-            lo, hi = (sent.sent.start_char, sent.sent.end_char) if sent is not None else (0, 10**9)
             # people who ended another condition ("the gang's moved off, no more welding",
             # "lads have cleared the rubbish", "cleaners been through, not slippy now"): that
             # condition's end is what is said, not where the people are
@@ -4697,6 +4700,7 @@ def _is_plant(entry: LexEntry) -> bool:
     return any(c.endswith("#ParkedMachinery") for c in entry.classes)
 
 
+_WORD = re.compile(r"\w+")
 # Verbs in -ing that say where a thing is or how it is, not that it is at work.
 _STILL_LEMMAS = frozenset(
     {"park", "stand", "sit", "wait", "idle", "block", "rest", "stop", "leak", "lie", "charge"}
@@ -4724,7 +4728,7 @@ def _doing(doc: Any, end: int, ctext: str, start: int) -> re.Match[str] | None:
     tok = doc[i]
     if not tok.lower_.endswith("ing") or tok.tag_ != "VBG" or tok.lemma_.lower() in _STILL_LEMMAS:
         return None
-    return re.compile(re.escape(tok.lower_)).search(ctext, max(0, tok.idx - start))
+    return _WORD.match(ctext, max(0, tok.idx - start))
 
 
 def _work_ended(root: Any) -> bool:
@@ -4761,8 +4765,6 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
         else m
         for m in mentions
         if not _vocative(doc, m)
-        and not _speaker_or_owner(doc, m)
-        and not _rule_traffic(doc, m)
         and not _dropping_not_falling(doc, m)
         and not _across_place(m, mentions)
         and not _a_time_of_day(doc, m)
@@ -4911,7 +4913,7 @@ def _names_no_place(root: Any) -> bool:
     names: how one goes ("back to normal speed"), an event or a time ("delivery due at the north
     gate", "at 10 o'clock"), or people ("a permit from the site manager")."""
     words = {root.lower_, root.lemma_.lower()}
-    return bool(words & _NEVER_PLACE) or bool(words & set(_PERSON_NOUNS))
+    return bool(words & _NEVER_PLACE) or bool(words & _PERSON_WORDS)
 
 
 def _speaker_or_owner(doc: Any, m: Mention) -> bool:
