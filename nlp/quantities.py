@@ -43,30 +43,24 @@ _add(
     "kmh.",
 )
 _add("speed", 1609.344 / 3600.0, "mph", "miles per hour", "miles an hour", "mi/h")
+# the spellings of metres, centimetres and millimetres, as lengths and "per second" as speeds
+_LENGTHS = (
+    (1.0, ("m", "metre", "metres", "meter", "meters")),
+    (0.01, ("cm", "cms", "centimetre", "centimetres", "centimeter", "centimeters")),
+    (0.001, ("mm", "millimetre", "millimetres", "millimeter", "millimeters")),
+)
 # every spelling of a length "per second" people type ("10 cm a second", "0.3 metres a sec")
 _PER_SECOND = ("/s", "/sec", "/second", " per second", " per sec", " a second", " a sec")
-for _length, _factor in (
-    *((w, 1.0) for w in ("m", "metre", "metres", "meter", "meters")),
-    *((w, 0.01) for w in ("cm", "cms", "centimetre", "centimetres", "centimeter", "centimeters")),
-    *((w, 0.001) for w in ("mm", "millimetre", "millimetres", "millimeter", "millimeters")),
-):
-    _add("speed", _factor, *(f"{_length}{p}" for p in _PER_SECOND))
-_add(
-    "length",
-    1.0,
-    "m",
-    "meter",
-    "meters",
-    "metre",
-    "metres",
-    "mtr",
-    "mtrs",
-    "mt",
-    "mts",
-    "metres'",
-)
-_add("length", 0.01, "cm", "cms", "centimeter", "centimeters", "centimetre", "centimetres")
-_add("length", 0.001, "mm", "millimeter", "millimeters", "millimetre", "millimetres")
+
+
+def _add_lengths() -> None:
+    for factor, names in _LENGTHS:
+        _add("length", factor, *names)
+        _add("speed", factor, *(f"{n}{p}" for n in names for p in _PER_SECOND))
+
+
+_add_lengths()
+_add("length", 1.0, "mtr", "mtrs", "mt", "mts", "metres'")
 _add("length", 1000.0, "km", "kilometer", "kilometers", "kilometre", "kilometres")
 _add("length", 0.3048, "ft", "feet", "foot")
 # not "yard" alone: "a yard", "the 2 yard" name places far more often than a length
