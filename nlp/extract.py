@@ -963,6 +963,10 @@ _PART_WORDS = frozenset(
         "rim",
     }
 )
+# Parts of a machine: "stay 3 m from its legs" is the gantry's
+_MACHINE_PARTS = frozenset({"legs", "leg", "outriggers", "boom", "jib"})
+# Parts named alone ("welding on the stairs", "off the kerb"): of a place the note names
+_PART_ONLY_WORDS = frozenset({"stairs", "steps", "kerb", "curb", "flr", "row"}) | _MACHINE_PARTS
 # "the lane by the bricks": what puts a place beside a landmark
 _BESIDE = frozenset(
     {"by", "beside", "next", "alongside", "along", "behind", "past", "near", "outside"}
@@ -1412,10 +1416,10 @@ class RationaleExtractor:
         # sand"): no condition, and their clauses are read, the learned layer does not read them
         # again
         other = [m for m in found if _speaker_or_owner(doc, m) or _rule_traffic(doc, m)]
+        kept, sinking = _sinking_in(doc, [m for m in _in_context(doc, found) if m not in other])
         read_as_other = [
-            (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1])) for m in other
+            (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1])) for m in (*other, *sinking)
         ]
-        kept = [m for m in _in_context(doc, found) if m not in other]
         mentions, unresolved = self._with_places(doc, kept)
         note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         self._note_places = note_places
@@ -1738,7 +1742,62 @@ class RationaleExtractor:
             if any(z.kind in ("zone", "obstacle") and m.end < z.start <= m.end + 3 for z in out):
                 out.remove(m)
                 unresolved.pop(m.iri or "", None)
-        return self._beside_landmarks(doc, out, unresolved), unresolved
+        out = self._beside_landmarks(doc, out, unresolved)
+        return self._parts_of_wholes(doc, out, unresolved), unresolved
+
+    def _parts_of_wholes(
+        self, doc: Any, mentions: list[Mention], unresolved: dict[str, tuple[str, ...]]
+    ) -> list[Mention]:
+        """A place named only by a part ("the west side", "the office door", "its legs", "the
+        kerb") is that part of a place the note names (see :meth:`_whole_of`); with none named
+        it stays a place of its own words."""
+        out = list(mentions)
+        for m in mentions:
+            if not self._is_part(doc, m) or doc[m.start : m.end].root.i != m.end - 1:
+                continue
+            whole = self._whole_of(doc, m, out)
+            if whole is not None:
+                out[out.index(m)] = replace(m, kind=whole[0], iri=whole[1], fuzzy=True)
+                unresolved.pop(m.iri or "", None)
+        return out
+
+    def _whole_of(self, doc: Any, m: Mention, mentions: list[Mention]) -> tuple[str, str] | None:
+        """The kind and IRI of the place the part ``m`` is of: the one named right after "of" or
+        "to" ("the legs of the lighting tower", unknown: none); for a machine's part the machine
+        named before it, in a place's words or as at work ("the gantry's working berth 5, keep
+        off its legs"); else the first place its sentence names before it (the sentence's
+        topic), else the nearest after it, else the one place the note names."""
+        wholes = [
+            z
+            for z in mentions
+            if z is not m and z.kind in ("zone", "obstacle", "place") and not self._is_part(doc, z)
+        ]
+        sent = doc[m.start].sent
+        in_sent = [z for z in wholes if sent.start <= z.start < sent.end]
+        if m.end < len(doc) and doc[m.end].lower_ in ("of", "to"):
+            named = [z for z in in_sent if m.end < z.start <= m.end + 3]
+            return (named[0].kind, str(named[0].iri)) if named else None
+        before = [z for z in in_sent if z.end <= m.start]
+        if doc[m.start : m.end].root.lower_ in _MACHINE_PARTS:
+            machines = [z for z in before if self._is_machine(z)]
+            if machines:
+                return machines[0].kind, str(machines[0].iri)
+            said = doc[sent.start : m.start].text
+            for e in self.lexicon.entries:
+                if (_is_crane(e) or _is_plant(e)) and self._says_words_of(said, e.iri):
+                    return e.kind, e.iri
+        after = [z for z in in_sent if z.start >= m.end]
+        if before or after:
+            z = (before or after)[0]
+            return z.kind, str(z.iri)
+        if len({z.iri for z in wholes}) == 1:
+            return wholes[0].kind, str(wholes[0].iri)
+        return None
+
+    @staticmethod
+    def _is_part(doc: Any, m: Mention) -> bool:
+        root = doc[m.start : m.end].root
+        return m.kind == "place" and root.lower_ in _PART_WORDS | _PART_ONLY_WORDS
 
     def _beside_landmarks(
         self, doc: Any, mentions: list[Mention], unresolved: dict[str, tuple[str, ...]]
@@ -1858,13 +1917,25 @@ class RationaleExtractor:
                 return True  # "berth 4 is one way", "stack A closed off"
             # "fish market floor is slippery": the subject of a condition's copula; "the north
             # strip is clear", "the river track's quicker": of a way's state
-            # ("slipway is slimy": one word will do for a condition, not for a state)
+            # ("slipway is slimy": one word will do for a condition, not for a state); "the
+            # tool store has mud": of what a place has
+            said = ("acomp", "attr") if head.lemma_ == "be" else ("dobj",)
             return (
                 root.dep_ == "nsubj"
-                and head.lemma_ == "be"
+                and head.lemma_ in ("be", "have")
                 and (
                     (
                         modified
+                        and any(
+                            t.i in conditions
+                            for c in head.children
+                            if c.dep_ in said
+                            for t in c.subtree
+                        )
+                    )
+                    or (
+                        modified
+                        and head.lemma_ == "be"
                         and any(t.i in conditions for t in head.subtree if not start <= t.i < end)
                     )
                     or (
@@ -1873,12 +1944,13 @@ class RationaleExtractor:
                         and any(
                             t.i in conditions
                             for c in head.children
-                            if c.dep_ in ("acomp", "attr")
+                            if c.dep_ in said
                             for t in c.subtree
                         )
                     )
                     or (
                         modified
+                        and head.lemma_ == "be"
                         and any(
                             c.dep_ == "acomp" and c.lower_ in _WAY_STATES for c in head.children
                         )
@@ -4754,6 +4826,18 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
     and a "drop" that is a delivery or a signal; "the concrete has cured" as wet concrete (ended,
     see :func:`_ended_inside`), not the paved ground "cured concrete" would name."""
     return [
+        _read_in_context(doc, m)
+        for m in mentions
+        if not _vocative(doc, m)
+        and not _dropping_not_falling(doc, m)
+        and not _across_place(m, mentions)
+        and not _a_time_of_day(doc, m)
+        and not _landmark(doc, m, mentions)
+    ]
+
+
+def _read_in_context(doc: Any, m: Mention) -> Mention:
+    return (
         replace(m, iri=INTERO.WetConcrete)
         if m.iri == INTERO.PavedGround and _CURED_EVENT.search(m.text.lower())
         # "no more lifts over the drop zone", "the crane lift over the yard": lifts are the
@@ -4763,13 +4847,64 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
         and doc[m.start].lemma_.lower() == "lift"
         and doc[m.start].pos_ == "NOUN"
         else m
+    )
+
+
+# What wheels do in soft ground, mud or loose stuff alike ("wheels sinking", "tyres dig in")
+_SINKING_LEMMAS = frozenset({"sink", "dig", "spin", "bog", "bury"})
+# Loose stuff wheels sink in, by the words of its names (a zone's name included: "the gravel
+# patch"); its condition, and the condition gravel is when wheels sink in it
+_LOOSE_STUFF = {
+    "gravel": INTERO.LooseGravel,
+    "shingle": INTERO.LooseGravel,
+    "chippings": INTERO.LooseGravel,
+    "stones": INTERO.LooseGravel,
+    "sand": INTERO.Sand,
+    "snow": INTERO.Snow,
+}
+_SINKS_IN = {
+    INTERO.LooseGravel: INTERO.LooseGravel,
+    INTERO.Gravel: INTERO.LooseGravel,
+    INTERO.Sand: INTERO.Sand,
+    INTERO.Snow: INTERO.Snow,
+}
+
+
+def _sinking_in(doc: Any, mentions: list[Mention]) -> tuple[list[Mention], list[Mention]]:
+    """Wheels sinking where a sentence names loose stuff are its looseness, no mud: "pea shingle
+    all over the yard, wheels digging in" is loose gravel alone; "gravel over the sidings, wheels
+    sinking" is loose gravel, not gravel and mud; "not the gravel patch, wheels sink in that
+    stuff" is loose gravel (the patch's name says what). Mud named as mud stays mud. Returns
+    the mentions and the sinking words read as the loose stuff's."""
+    sinking = [
+        m
         for m in mentions
-        if not _vocative(doc, m)
-        and not _dropping_not_falling(doc, m)
-        and not _across_place(m, mentions)
-        and not _a_time_of_day(doc, m)
-        and not _landmark(doc, m, mentions)
+        if m.iri == INTERO.Mud
+        and any(t.lemma_.lower() in _SINKING_LEMMAS for t in doc[m.start : m.end])
     ]
+    out = list(mentions)
+    absorbed: list[Mention] = []
+    for m in sinking:
+        sent = doc[m.start].sent
+        near = [z for z in out if z is not m and sent.start <= z.start < sent.end]
+        stuff = [z for z in near if z.iri in _SINKS_IN]
+        named = [
+            _LOOSE_STUFF[t.lower_]
+            for z in near
+            if z.kind in ("zone", "obstacle")
+            for t in doc[z.start : z.end]
+            if t.lower_ in _LOOSE_STUFF
+        ]
+        if not stuff and not named:
+            continue
+        out = [
+            replace(z, iri=_SINKS_IN[str(z.iri)]) if z in stuff else z for z in out if z is not m
+        ]
+        if stuff:
+            absorbed.append(m)
+        else:
+            out.append(replace(m, iri=named[0]))
+    return sorted(out, key=lambda m: m.start), absorbed
 
 
 def _a_time_of_day(doc: Any, m: Mention) -> bool:

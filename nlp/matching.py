@@ -87,6 +87,7 @@ def known_words(nlp: Any) -> frozenset[str]:
 
 
 _BAG_WINDOW = 5
+_SAID_OF = 2  # the sort rank of a bag whose words a copula links (after exact and in-window)
 _BAG_STOP = frozenset({"the", "a", "an", "of", "on", "in", "to", "up", "down", "is", "are"})
 
 
@@ -234,7 +235,7 @@ class DomainMatcher:
                 chosen.append(t)
         # Bags may share words with places ("crane is lifting": the crane is the obstacle too)
         # and replace a shorter condition they contain ("gravel is loose": loose gravel).
-        for *_, b in sorted(self._bag_matches(doc), key=lambda f: f[:4]):
+        for _, how, _, _, b in sorted(self._bag_matches(doc), key=lambda f: f[:4]):
             span = set(range(b.start, b.end))
             overlap = [
                 c
@@ -246,8 +247,11 @@ class DomainMatcher:
                 for c in chosen
             ):
                 continue  # already said, or part of a place's name ("the loose gravel patch")
+            # (a bag said of a noun is that noun's words: "gravel ... is loose" replaces gravel)
             if all(
-                c.start >= b.start and c.end <= b.end and c.end - c.start < b.end - b.start
+                c.start >= b.start
+                and c.end <= b.end
+                and (c.end - c.start < b.end - b.start or how == _SAID_OF)
                 for c in overlap
             ):
                 chosen = [c for c in chosen if c not in overlap]
@@ -283,4 +287,29 @@ class DomainMatcher:
                 if width < _BAG_WINDOW and not any(doc[i].text in ",;.:" for i in range(lo, hi)):
                     m = Mention(lo, hi + 1, e.kind, e.iri, doc[lo : hi + 1].text)
                     out.append((-(hi + 1 - lo), 1, _PRIORITY[e.kind], lo, m))
+                    continue
+                said = _said_of(doc, bag, positions)
+                if said is not None:
+                    # only the noun's words: a place between them stays a place
+                    m = Mention(said, said + 1, e.kind, e.iri, doc[said].text)
+                    out.append((-2, _SAID_OF, _PRIORITY[e.kind], said, m))
         return out
+
+
+def _said_of(doc: Any, bag: frozenset[str], positions: dict[str, list[int]]) -> int | None:
+    """The noun of a two-word bag whose other word is said of it by a copula, however far
+    apart ("the gravel over the old sidings is loose": loose gravel), else None."""
+    if len(bag) != 2:
+        return None
+    first, second = sorted(bag)
+    for i in positions[first]:
+        for j in positions[second]:
+            for noun, said in ((doc[i], doc[j]), (doc[j], doc[i])):
+                if (
+                    noun.dep_ in ("nsubj", "nsubjpass")
+                    and said.dep_ in ("acomp", "attr", "oprd")
+                    and noun.head.i == said.head.i
+                    and noun.head.lemma_ in ("be", "get", "go", "stay", "remain", "look", "feel")
+                ):
+                    return int(noun.i)
+    return None
