@@ -270,6 +270,9 @@ _AVOID_PHRASE = re.compile(
 )
 _KEEP_OUT = re.compile(
     r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
+    # nothing and nobody going in: "no robot goes into the dig", "nobody goes in the yard"
+    r"(?:no|nothing|nobody|no one|no-one)\b[^,;.]{0,20}?\b(?:goes|go|enters?)\s+(?:in|into|inside)|"
+    r"(?:must|should|may) not enter|stays out(?! from under)|"
     r"keep " + _ROBOT_WORDS + r" out(?! from under)|"
     r"off[- ]limits|no[- ]go|out of bounds|"
     # "restricted to 0.4 m/s": a limit, not a keep-out
@@ -511,7 +514,8 @@ _OBJECT_VERBS = re.compile(
 # A thing arriving, whatever it is: "till the tubes turn up", "until it's here", "the pallet
 # comes down to the yard".
 _ARRIVAL = re.compile(
-    r"\b(arriv\w*|turn(?:s|ed|ing)? up|show(?:s|ed|ing)? up|(?:comes?|coming|came) (?:in|down|over|"
+    r"\b(ar{1,2}(?:i|ri)?v(?:i?e[sd]?|ing|als?)|turn(?:s|ed|ing)? up|show(?:s|ed|ing)? up|"
+    r"(?:comes?|coming|came) (?:in|down|over|"
     r"across|through the gate)|(?:is|are|it'?s|they'?re|be|been) (?:here|there|in place|on site)|"
     r"(?:'s|is|are|'re) (?:on|in) there|"
     r"(?:gets?|got|getting) (?:here|there|delivered)|(?:been |is |are |be |being )delivered|"
@@ -599,6 +603,30 @@ _THEY_LEAVE = re.compile(
     r"\b(?:they|they'?re|theyre|everyone|everybody)\s*(?:are |have |'ve |'s |has |is )?"
     r"(?:all )?(?:out|gone|left|off|clear|cleared (?:off|out))\b"
 )
+# a load's work awaited as done: "to be unloaded", "has been offloaded", "done unloading"
+_UNLOADING_DONE = re.compile(
+    r"\b(?:(?:be|been|is|are|gets?|got|getting)\s+(?:un|off)loaded"
+    r"|(?:done|finish\w*|through)\s+(?:un|off)loading"
+    r"|(?:un|off)load(?:s|ed)?(?:\s+\w+){0,4}?\s+(?:done|finished|complete))\b"
+)
+# what brings a load and is unloaded: its unloading is a task ("the truck's been unloaded")
+_CARRIER = re.compile(
+    r"\b(?:truck|lorr(?:y|ies)|wagon|van|trailer|artic|hgv|flatbed|ship|vessel|boat|barge|"
+    r"deliver(?:y|ies))s?\b"
+)
+
+
+def _unloading_done(after: str) -> re.Match[str] | None:
+    """The words saying a load's work is done in the text after a wait's cue: someone done
+    unloading, or a carrier (a truck, a delivery) unloaded; a thing unloaded is a thing that
+    comes (None)."""
+    m = _UNLOADING_DONE.search(after)
+    if m is None:
+        return None
+    passive = re.match(r"(?:be|been|is|are|gets?|got|getting)\b", m.group(0))
+    return m if not passive or _CARRIER.search(after[: m.start()]) else None
+
+
 _LIFTING_MACHINE = re.compile(
     r"\b(?:crane|cranes|gantry|hook|hoist|stacker|telehandler|forklift|excavator|tc\d*)(?:'s)?\b"
 )
@@ -1415,11 +1443,18 @@ class RationaleExtractor:
         # condition words the rules read as something else ("two way traffic", "the brickies'
         # sand"): no condition, and their clauses are read, the learned layer does not read them
         # again
-        other = [m for m in found if _speaker_or_owner(doc, m) or _rule_traffic(doc, m)]
+        payload = [m.span() for m in _PAYLOAD.finditer(text.lower())]  # the robot's own load
+        other = [
+            m
+            for m in found
+            if _speaker_or_owner(doc, m)
+            or _rule_traffic(doc, m)
+            or (m.iri == INTERO.OverheadLoad and any(a <= doc[m.start].idx < b for a, b in payload))
+        ]
         kept, sinking = _sinking_in(doc, [m for m in _in_context(doc, found) if m not in other])
         read_as_other = [
             (doc[m.start].idx, doc[m.end - 1].idx + len(doc[m.end - 1])) for m in (*other, *sinking)
-        ]
+        ] + payload
         mentions, unresolved = self._with_places(doc, kept)
         note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         self._note_places = note_places
@@ -1520,6 +1555,7 @@ class RationaleExtractor:
         """Mentions plus the places the lexicon's phrases missed: linked to a zone by meaning
         (:class:`nlp.places.PlaceResolver`), else kept as unresolved places (``kind`` "place",
         IRI from :func:`nlp.storage.place_iri`). Returns the unresolved IRIs with candidates."""
+        mentions = self._hazards_entered(doc, mentions)
         taken: set[int] = set()
         for m in mentions:
             if m.kind in (*PLACE_KINDS, "robot", "task"):
@@ -1744,6 +1780,38 @@ class RationaleExtractor:
                 unresolved.pop(m.iri or "", None)
         out = self._beside_landmarks(doc, out, unresolved)
         return self._parts_of_wholes(doc, out, unresolved), unresolved
+
+    def _hazards_entered(self, doc: Any, mentions: list[Mention]) -> list[Mention]:
+        """A hazard named as where robots must not go is the zone it names ("no robots in the
+        dig", "keep out of the basement dig", "nothing goes into the excavation": the excavation
+        zone, entry forbidden; no hazard said there), when the site has a zone of those words."""
+        out = []
+        for m in mentions:
+            if m.kind != "hazard" or not _KEEP_OUT.search(doc[m.start].sent.text.lower()):
+                out.append(m)
+                continue
+            # the zone may be named inside the hazard's words ("out of the basement dig")
+            inner = [
+                z
+                for z in mentions
+                if z.kind in ("zone", "obstacle") and m.start < z.start and z.end == m.end
+            ]
+            i = (inner[0].start if inner else m.start) - 1
+            while i >= 0 and (doc[i].pos_ in ("DET", "ADJ") or doc[i].lower_ in ("the", "that")):
+                i -= 1
+            entered = i >= 0 and (
+                doc[i].lower_ in ("in", "into", "inside", "within")
+                or (i > 0 and doc[i - 1 : i + 1].text.lower() == "out of")
+            )
+            if entered and inner:
+                continue  # the zone is its own mention already
+            if entered:
+                match = self._resolver.resolve(doc[i + 1 : m.end].text)
+                entry = self.lexicon.get(match.iri) if match.iri else None
+                if entry is not None and entry.kind in ("zone", "obstacle"):
+                    m = Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
+            out.append(m)
+        return out
 
     def _parts_of_wholes(
         self, doc: Any, mentions: list[Mention], unresolved: dict[str, tuple[str, ...]]
@@ -2978,6 +3046,18 @@ class RationaleExtractor:
             kind = "TaskCompleted"
             pre = Precondition(
                 kind, gates=gates, applies_to=applies, task_label=crew, cue=cue.group(0)
+            )
+        elif not others and (unloading := _unloading_done(after)) is not None:
+            # "wait for the truck to be unloaded", "till the forklift's done unloading": the
+            # work on what came, not its coming (not "till the crates are unloaded": they come)
+            kind = "TaskCompleted"
+            pre = Precondition(
+                kind,
+                gates=gates,
+                applies_to=applies,
+                requires_task=tasks[0].iri if tasks else None,
+                task_label=tasks[0].text if tasks else unloading.group(0),
+                cue=cue.group(0),
             )
         elif not others and (arrival := _ARRIVAL.search(after)) is not None:
             # "waiting for the scaffold tubes to turn up", "load of sand due in, wait till it's
@@ -4850,6 +4930,15 @@ def _read_in_context(doc: Any, m: Mention) -> Mention:
     )
 
 
+# The robot's own load, not one overhead: "with a load on", "load bouncing", "its load" (not
+# "with a load on the hook")
+_PAYLOAD = re.compile(
+    r"\b(?:with (?:a|the|her|its|his) (?:full )?load"
+    r"(?!\s+(?:on|in|over|under) (?:the|its|his|her|a)\b)(?: on)?"
+    r"|(?:its|her|his|the robot'?s|the bot'?s|our) load"
+    r"|load(?:'s| is| keeps| was)? (?:bounc|jump|rattl|slid|wobbl|slipp|shift)\w*"
+    r"|carrying (?:a|the) load)\b"
+)
 # What wheels do in soft ground, mud or loose stuff alike ("wheels sinking", "tyres dig in")
 _SINKING_LEMMAS = frozenset({"sink", "dig", "spin", "bog", "bury"})
 # Loose stuff wheels sink in, by the words of its names (a zone's name included: "the gravel
@@ -5061,7 +5150,12 @@ def _speaker_or_owner(doc: Any, m: Mention) -> bool:
     owned = m.end + 1 < len(doc) and doc[m.end].tag_ == "POS" and doc[m.end + 1].tag_ != "VBG"
     if owned or (last.dep_ == "poss" and last.head.pos_ in ("NOUN", "PROPN")):
         return True  # not "the crew's pouring the slab"
-    if last.dep_ in ("nsubj", "nsubjpass") and last.head.lemma_.lower() in _SAYING_LEMMAS:
+    # who says it, or one of them ("Dave on the crane crew wanted me to...", "Dave, crane crew,
+    # asked me to slow it")
+    who = last
+    while who.dep_ in ("pobj", "prep", "appos", "compound") and who.head.i != who.i:
+        who = who.head
+    if who.dep_ in ("nsubj", "nsubjpass") and who.head.lemma_.lower() in _SAYING_LEMMAS:
         return True
     # the parse often takes "says" for a plural noun: the word itself, right after
     nxt = doc[m.end].lower_ if m.end < len(doc) else ""

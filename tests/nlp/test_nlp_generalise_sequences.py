@@ -84,6 +84,27 @@ def test_what_a_wait_awaits(text: str, kind: str) -> None:
     assert kind in {k for k, _ in _waits(text)}, _waits(text)
 
 
+@pytest.mark.parametrize(
+    ("text", "kind"),
+    [
+        # the work on what came, not its coming
+        ("hold at the gate till the tile lorry's been offloaded", "TaskCompleted"),
+        (
+            "wait for the delivery to be unloaded at the laydown yard, then carry on",
+            "TaskCompleted",
+        ),
+        ("park up until the telehandler is done unloading by the skip", "TaskCompleted"),
+        # near misses: a thing coming, its word misspelt or not
+        ("wait for the timber to arive at the laydown yard", "ObjectAvailableAt"),
+        ("hang on till the pallets arrvie at the skip", "ObjectAvailableAt"),
+        ("wait till the unloaded pallets are here", "ObjectAvailableAt"),
+        ("hold till the blocks are unloaded at the laydown yard", "ObjectAvailableAt"),
+    ],
+)
+def test_unloading_done_is_a_task_and_arriving_an_object(text: str, kind: str) -> None:
+    assert {k for k, _ in _waits(text)} == {kind}, _waits(text)
+
+
 def test_a_robot_that_must_be_clear_is_not_a_free_place() -> None:
     # the robot is what must go, not the place that must be empty of anyone
     kinds = {k for k, _ in _waits("amr2 has to be clear of the west pathway before the run starts")}
@@ -216,6 +237,46 @@ def test_entry_forbidden_is_no_entry(text: str) -> None:
     facts = site_facts(text)
     assert any(f.predicate == INTERO.keepOut and f.polarity for f in facts), text
     assert not any(f.zone_label in ("entry", "entering") for f in facts)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # nothing or nobody going in, or staying out
+        "nothing goes into the laydown yard this morning",
+        "nobody goes in the workspace while the arm is running",
+        "amr2 stays out of the laydown yard",
+    ],
+)
+def test_nothing_going_in_is_no_entry(text: str) -> None:
+    facts = site_facts(text)
+    keep_out = {str(f.subject).rsplit("#", 1)[-1] for f in facts if f.predicate == INTERO.keepOut}
+    assert keep_out and keep_out <= {"laydownYard", "workspace"}, keep_out
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # a hazard named as where not to go is the zone of those words
+        "no robots in the hole, it's open",
+        "keep amr1 out of the trench",
+        "nothing goes into the excavation today",
+    ],
+)
+def test_a_hazard_named_as_where_not_to_go_is_its_zone(text: str) -> None:
+    facts = site_facts(text)
+    keep_out = {str(f.subject).rsplit("#", 1)[-1] for f in facts if f.predicate == INTERO.keepOut}
+    assert keep_out == {"excavationZone"}, keep_out
+
+
+def test_a_hazard_named_beside_a_rule_stays_a_hazard() -> None:
+    # near miss: the trench is a hazard by the gate, not where the rule keeps robots out of
+    objects = {
+        str(f.object).rsplit("#", 1)[-1]
+        for f in site_facts("trench open by the north gate, keep out")
+        if f.category == "hazard"
+    }
+    assert objects == {"Excavation"}, objects
 
 
 # --- the supervisor's own act, a time of day, people referred back to ---------------------------

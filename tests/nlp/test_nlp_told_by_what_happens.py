@@ -123,6 +123,9 @@ def _people(text: str, site: str = "riverside", robot: str = "amr1") -> set[bool
         # whose word it is
         "the banksman says keep 4 metres off the tower crane base",
         "lads reckon the west pathway is the better way today",
+        # one of them who says it
+        "Dave on the crane crew wanted me to ease off past the laydown yard",
+        "Tom, the tower crane crew, wants amr1 kept away from the base",
         # whose thing it is
         "the plasterers' van is blocking the north gate",
         "brickies' sand spread all over the laydown yard",
@@ -145,6 +148,7 @@ def test_people_as_source_owner_or_who_ended_it_are_no_fact_of_their_own(text: s
         ("the mud's gone from the ramp but lads are working there now", True),
         ("workers have left the area, normal speed again", False),
         ("the crew have left the site for the day", False),
+        ("the lads from the scaffold gang are working by block A", True),
     ],
 )
 def test_people_there_or_gone_stay_a_fact(text: str, there: bool) -> None:
@@ -184,3 +188,23 @@ def test_vehicles_that_made_a_condition_or_name_a_rule_are_no_traffic(text: str)
 )
 def test_vehicles_at_work_stay_traffic(text: str) -> None:
     assert True in _traffic(text), text
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # the robot's own load is no load overhead
+        "with a load on keep it under 0.5 down the west pathway",
+        "ramp is rough, its load keeps sliding about",
+        "the load's rattling on the cobbles, slow down",
+    ],
+)
+def test_the_robots_own_load_is_no_load_overhead(text: str) -> None:
+    loads = {f for f in site_facts(text) if str(f.object).rsplit("#", 1)[-1] == "OverheadLoad"}
+    assert not loads, loads
+
+
+def test_a_load_swung_overhead_stays_a_load_overhead() -> None:
+    # near miss: a load the crane swings, said with the same word
+    objects = {str(f.object).rsplit("#", 1)[-1] for f in site_facts("load swinging over the ramp")}
+    assert "OverheadLoad" in objects, objects
