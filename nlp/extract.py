@@ -111,6 +111,21 @@ _CUE_WORDS = (
     "amrs",
     "agvs",
     "nobody",
+    # words of ways and routes ("sitck to the lane", "no shortucts", "the track's fatser")
+    "stick",
+    "shortcut",
+    "shortcuts",
+    "preferred",
+    "prefer",
+    "route",
+    "routed",
+    "routing",
+    "designated",
+    "quickest",
+    "quicker",
+    "faster",
+    "drive",
+    "entry",
     # prepositions that say where ("thorugh the gate", "towrads the wall")
     "through",
     "towards",
@@ -5134,9 +5149,13 @@ _SAYING_LEMMAS = frozenset(
 
 def _names_no_place(root: Any) -> bool:
     """Whether a noun chunk with this head names no place, whatever words it shares with place
-    names: how one goes ("back to normal speed"), an event or a time ("delivery due at the north
-    gate", "at 10 o'clock"), or people ("a permit from the site manager")."""
+    names: how one goes ("back to normal speed", "the shortcut over the gravel"), an event or a
+    time ("delivery due at the north gate", "at 10 o'clock"), or people ("a permit from the site
+    manager")."""
     words = {root.lower_, root.lemma_.lower()}
+    if root.lower_ in ("shortcut", "shortcuts") and root.i + 1 < len(root.doc):
+        # a way of going named by where it goes: "the shortcut over the gravel patch"
+        return root.doc[root.i + 1].lower_ in ("over", "through", "thru", "across", "via")
     return bool(words & _NEVER_PLACE) or bool(words & _PERSON_WORDS)
 
 

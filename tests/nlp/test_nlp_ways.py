@@ -93,3 +93,26 @@ def test_a_way_said_by_it_is_not_where_it_leads() -> None:
     assert ("dropZone", True) not in _prefs(
         "the north strip is clear, use it to get to the drop zone"
     )
+
+
+@pytest.mark.parametrize(
+    ("text", "want"),
+    [
+        # the words of ways misspelt
+        ("sitck to the west pathway today", {("westPathway", True)}),
+        ("dont dirve thru the laydown yard", {("laydownYard", False)}),
+        # a shortcut named by where it goes is that place
+        ("don't take the shortcut through the laydown yard", {("laydownYard", False)}),
+        ("no shrotcuts across the laydown yard", {("laydownYard", False)}),
+    ],
+)
+def test_ways_misspelt_and_shortcuts_by_where_they_go(
+    text: str, want: set[tuple[str, bool]]
+) -> None:
+    assert _prefs(text) == want
+
+
+def test_a_shortcut_named_alone_is_a_place_of_its_own() -> None:
+    # near miss: no place says which shortcut: it is kept as a place of its own words
+    prefs = _prefs("take the shortcut, it's quicker")
+    assert {(s.rsplit("/", 1)[-1], v) for s, v in prefs} == {("shortcut", True)}, prefs
