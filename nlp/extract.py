@@ -4928,7 +4928,31 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
         and not _across_place(m, mentions)
         and not _a_time_of_day(doc, m)
         and not _landmark(doc, m, mentions)
+        and not _names_a_thing(doc, m)
     ]
+
+
+# Things a ground's word may name by what they hold or make ("the ice plant", "sand bags")
+_THING_HEADS = frozenset(
+    {"plant", "delivery", "lorry", "truck", "wagon", "bag", "machine", "factory", "store"}
+    | {"shed", "box", "pallet", "bin", "silo", "bunker", "merchant", "supplier", "order", "van"}
+)
+
+
+_SPILLING = frozenset({"spill", "tip", "dump", "split", "burst", "fall", "drop", "spread", "empty"})
+
+
+def _names_a_thing(doc: Any, m: Mention) -> bool:
+    """Whether a ground's word names a thing by what it holds or makes, not the ground: "the ice
+    plant", "the ice delivery", "sand bags" (not "ice patch", "gravel track", nor a sand
+    delivery spilled)."""
+    if m.kind != "terrain" or m.end - m.start != 1:
+        return False
+    tok = doc[m.start]
+    if tok.dep_ != "compound" or tok.head.lemma_.lower() not in _THING_HEADS:
+        return False
+    # what it held on the ground: "the sand delivery's spilled across the lane"
+    return tok.head.head.lemma_.lower() not in _SPILLING
 
 
 def _read_in_context(doc: Any, m: Mention) -> Mention:

@@ -97,6 +97,14 @@ def _one_doubled_letter_more(word: str, cand: str) -> bool:
     )
 
 
+def _plural_of_y(word: str) -> str | None:
+    """The plural ``word`` means when it adds "s" to a noun in consonant and "y" ("lorrys":
+    "lorries"; "days" and "keys" are right as they are)."""
+    if len(word) >= 5 and word.endswith("ys") and word[-3] not in "aeiouy":
+        return word[:-2] + "ies"
+    return None
+
+
 class TypoCorrector:
     """See the module docstring. ``vocabulary``: the lexicon's words and the rules' cue words;
     ``known``: words never corrected (English words the model knows)."""
@@ -142,6 +150,9 @@ class TypoCorrector:
         low = _RUN.sub(r"\1\1", word.lower())
         if low in self._words and (low in self._standalone or low in self._known):
             return low if low != word.lower() else None
+        plural = _plural_of_y(low)
+        if plural is not None and (plural in self._words or plural[:-3] + "y" in self._known):
+            return plural  # "lorrys", "batterys": the plural of a noun in -y
         if len(low) < 4 or low in self._known or self._inflection_of_known(low):
             return None
         limit = 1 if len(low) <= 7 else 2

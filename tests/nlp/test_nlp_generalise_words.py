@@ -397,3 +397,31 @@ def test_a_phrase_whose_words_recur_is_read_in_its_tightest_window() -> None:
     mentions = site_extractor("riverside")._matcher.mentions(doc)
     narrow = [m for m in mentions if m.kind == "hazard"]
     assert [m.text for m in narrow] == ["robot at one time"]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        # a ground's word naming a thing by what it holds or makes
+        "the ice delivery is late, wait for it at berth 5",
+        "the sand lorry is parked on quay 3",
+        "gravel bags stacked along berth 5",
+    ],
+)
+def test_a_grounds_word_naming_a_thing_is_no_ground(text: str) -> None:
+    terrain = {o for c, o, _, _ in _summary_polar(text) if c == "terrain"}
+    assert not terrain, terrain
+
+
+@pytest.mark.parametrize(
+    ("text", "terrain"),
+    [
+        # near misses: the ground itself, said with a noun after it
+        ("ice patch on quay 3", "Ice"),
+        ("sand drifts along quay 3", "Sand"),
+        # what the thing held, spilled on the ground
+        ("the sand delivery got tipped all over quay 3", "Sand"),
+    ],
+)
+def test_a_grounds_word_before_a_noun_of_the_ground_is_the_ground(text: str, terrain: str) -> None:
+    assert terrain in {o for c, o, _, _ in _summary_polar(text) if c == "terrain"}

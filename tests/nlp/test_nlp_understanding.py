@@ -209,6 +209,14 @@ def test_the_stem_of_a_contraction_is_not_corrected() -> None:
     assert corrector.correct("the gravle isn't loose").text == "the gravel isn't loose"
 
 
+def test_a_plural_in_ys_of_a_noun_in_y_is_its_plural() -> None:
+    corrector = TypoCorrector(["lorries"], known=["lorry", "day", "key", "city"])
+    assert corrector.correct("two lorrys and three citys").text == "two lorries and three cities"
+    # near misses: a vowel before the "y" makes "ys" right; an unknown word stays
+    assert corrector.correct("keys for two days").text == "keys for two days"
+    assert corrector.correct("the glorys").text == "the glorys"
+
+
 # --- typed traffic rules ------------------------------------------------------------------------
 
 
