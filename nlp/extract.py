@@ -4955,7 +4955,28 @@ def _names_a_thing(doc: Any, m: Mention) -> bool:
     return tok.head.head.lemma_.lower() not in _SPILLING
 
 
+# What goes wrong with a thing: "no GPS dropouts", "no signal problems"
+_FAULT_NOUNS = frozenset(
+    {"dropout", "drop-out", "problem", "issue", "trouble", "error", "glitch", "fault", "loss"}
+    | {"jump", "drama", "bother", "outage"}
+)
+
+
 def _read_in_context(doc: Any, m: Mention) -> Mention:
+    if (
+        m.kind == "hazard"
+        and m.end - m.start >= 2
+        and doc[m.start].lower_ == "no"
+        and m.end < len(doc)
+        and doc[m.end].lemma_.lower() in _FAULT_NOUNS
+        and doc[m.end - 1].head.i == m.end
+    ):
+        # "no GPS dropouts": the "no" of a phrase for the loss ("no gps") says none of the
+        # faults it names, the loss said absent (not "no gps signal": a loss)
+        start = m.start + 1
+        while start < m.end - 1 and doc[start].lower_ in ("more", "any"):
+            start += 1
+        return replace(m, start=start, end=m.end + 1, text=doc[start : m.end + 1].text)
     return (
         replace(m, iri=INTERO.WetConcrete)
         if m.iri == INTERO.PavedGround and _CURED_EVENT.search(m.text.lower())
