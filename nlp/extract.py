@@ -286,7 +286,8 @@ _AVOID_PHRASE = re.compile(
 _KEEP_OUT = re.compile(
     r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
     # nothing and nobody going in: "no robot goes into the dig", "nobody goes in the yard"
-    r"(?:no|nothing|nobody|no one|no-one)\b[^,;.]{0,20}?\b(?:goes|go|enters?)\s+(?:in|into|inside)|"
+    r"(?:no|nothing|nobody|no one|no-one)\b(?!\s+(?:need|reason|point|problem|harm)\b)"
+    r"[^,;.]{0,20}?\b(?:goes|go|enters?)\s+(?:in|into|inside)|"
     r"(?:must|should|may) not enter|stays out(?! from under)|"
     r"keep " + _ROBOT_WORDS + r" out(?! from under)|"
     r"off[- ]limits|no[- ]go|out of bounds|"
@@ -4939,6 +4940,7 @@ _THING_HEADS = frozenset(
 )
 
 
+# What puts the thing's load on the ground: "the sand delivery's spilled", "got tipped"
 _SPILLING = frozenset({"spill", "tip", "dump", "split", "burst", "fall", "drop", "spread", "empty"})
 
 
@@ -4963,6 +4965,7 @@ _FAULT_NOUNS = frozenset(
 
 
 def _read_in_context(doc: Any, m: Mention) -> Mention:
+    """One mention as its sentence reads it (see :func:`_in_context`)."""
     if (
         m.kind == "hazard"
         and m.end - m.start >= 2

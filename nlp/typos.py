@@ -3,7 +3,8 @@
 A word is corrected only when it is not an English word the language model knows, not a lexicon
 word already, and exactly one lexicon word (or rule cue) lies within a small optimal-string-
 alignment distance of it (rapidfuzz; a swap of two letters counts one edit): one edit for words
-of up to seven letters, two for longer ones, and the first letter must agree. Runs of three or
+of up to seven letters, two for longer ones, and the first letter must agree. A plural in "-ys"
+of a noun in consonant and "y" is its plural ("lorrys": "lorries"). Runs of three or
 more equal letters are squeezed first ("muddd"), and shorthand is written out ("@" "at", "w/"
 "with", "outta" "out of"). Offsets of the corrected text map back to the
 original, so that the spans of facts point into what the person typed.

@@ -269,6 +269,12 @@ def test_a_hazard_named_as_where_not_to_go_is_its_zone(text: str) -> None:
     assert keep_out == {"excavationZone"}, keep_out
 
 
+def test_no_need_to_go_in_is_no_entry() -> None:
+    # near miss: "no need to go into" forbids nothing
+    facts = site_facts("no need to go into the laydown yard, it's empty")
+    assert not any(f.predicate == INTERO.keepOut for f in facts), facts
+
+
 def test_a_hazard_named_beside_a_rule_stays_a_hazard() -> None:
     # near miss: the trench is a hazard by the gate, not where the rule keeps robots out of
     objects = {
