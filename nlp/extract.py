@@ -301,20 +301,24 @@ _KEEP_OUT = re.compile(
     r"(?:prohibited|forbidden|banned|not (?:permitted|allowed))|"
     r"(?:prohibited|forbidden|banned) (?:to|for) (?:robots|amrs|agvs|bots))\b"
 )
+# the spellings of "until" people type, written once for every pattern below
+_UNTIL_SPELLINGS = "until|till|til|untill"
 _REOPEN = re.compile(
     r"\b(re-?opened|open again|back open|open now|is open|reopen\w*|"
     # a rule of keeping out taken away: "keep-out on berth 5 is lifted", "the no entry's gone"
     r"(?:keep[- ]?out|no[- ]?entry|no[- ]go|exclusion|closure|cordon|ban)\b"
-    r"(?:(?!\b(?:till|until|untill|til|once|when|before|unless)\b)[^,.;]){0,30}?\b"
+    r"(?:(?!\b(?:" + _UNTIL_SPELLINGS + r"|once|when|before|unless)\b)[^,.;]){0,30}?\b"
     r"(?:lifted|removed|cancel+ed|ended|over|off|gone|taken down|scrapped|withdrawn|finish(?:ed)?|"
     r"done|no more)|"
     r"(?:may|can|allowed to|free to|ok to|okay to) (?:enter|go in|go back in|use it)\b"
     r"[^,.;]{0,12}\bagain)\b"
 )
 _SEQ_STRONG = re.compile(
-    r"\b(wait(?:ing|ed|s)? (?:for|till|until|on|til)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
-    r"in sync with|hold(?:ing)? (?:for|until|till|til|untill|on)|"
-    r"hang(?:ing)? (?:on |about |fire |back )?(?:for|until|till|til)|"
+    r"\b(wait(?:ing|ed|s)? (?:"
+    + _UNTIL_SPELLINGS
+    + r"|for|on)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
+    r"in sync with|hold(?:ing)? (?:" + _UNTIL_SPELLINGS + r"|for|on)|"
+    r"hang(?:ing)? (?:on |about |fire |back )?(?:" + _UNTIL_SPELLINGS + r"|for)|"
     r"let (?:\w+ ){1,3}(?:go|pass) first|"
     r"let (?:\w+ ){1,3}(?:through|by|past)(?: first)?|"
     r"give (?:\w+ ){1,2}(?:a minute|a min|a sec|a second|a moment|time) to|"
@@ -470,7 +474,9 @@ _PERSON_WORDS = frozenset(_PERSON_NOUNS)
 # A group at work: its work is what a wait for it awaits ("hold for the lashing gang").
 _CREW = re.compile(r"(?:\w+ )?(?:crew|gang|team|squad|lads)\b")
 _PERSON_AWAITED = re.compile(
-    r"\s*(?:for|on|till|until)?\s*(?:the |a |an )?(?:\w+ )?(?:"
+    r"\s*(?:"
+    + _UNTIL_SPELLINGS
+    + r"|for|on)?\s*(?:the |a |an )?(?:\w+ )?(?:"
     + "|".join(_PERSON_NOUNS)
     + r"|someone|somebody)s?\b"
 )
@@ -504,9 +510,9 @@ _TASK_VERBS = frozenset(
     }
 )
 # Words before a "then" that make it a time, not the next step ("heaving from then").
-_UNTIL_WORDS = frozenset({"until", "till", "untill", "til"})
-_SINCE_WORDS = frozenset({"from", "since", "till", "until", "til", "by", "before", "after"})
-_SEQ_WEAK = re.compile(r"\b(before|b4|after|until|till|untill|til|once|behind|when|then)\b")
+_UNTIL_WORDS = frozenset(_UNTIL_SPELLINGS.split("|"))
+_SINCE_WORDS = _UNTIL_WORDS | {"from", "since", "by", "before", "after"}
+_SEQ_WEAK = re.compile(r"\b(" + _UNTIL_SPELLINGS + r"|before|b4|after|once|behind|when|then)\b")
 _PATHWAY_VERBS = re.compile(
     r"\b(clear\w*|pass\w*|leave\w*|left|exit\w*|through|thru|gets? out|move[sd]? out|cross\w*|"
     r"go(?:es)? first|behind|out of|gone|past|drive[sn]? (?:by|past)|backs? out|reverse[sd]? out|"
@@ -554,13 +560,15 @@ _WAIT_OVER = re.compile(
     r"(?:wait|hold)(?:ing)?|"
     r"(?:no|don'?t|do not|dont|doesn'?t|does not|doesnt) (?:need to |have to )?"
     r"(?:(?:sit|stand|stay|hang|be) (?:there |here |around |about |back )?)?(?:wait|hold)(?:ing)?"
-    r"(?= (?:for|on|till|until|til|untill|any ?more)\b|\s*[,;.!-]|\s*$)|"
+    r"(?= (?:" + _UNTIL_SPELLINGS + r"|for|on|any ?more)\b|\s*[,;.!-]|\s*$)|"
     r"(?:hold|wait|pause)(?:'s| is| has been| was| now)? (?:over|lifted|cancel+ed|released|"
     r"scrapped|ended)|"
     r"(?<!not )(?<!n't )(?<!dont )(?<!never )"  # "do not release amr2 until ...": the wait
     r"releas(?:e|ed|ing)(?! (?:agent|oil|valve|lever|catch|brake))"
     # "release when bot3 exits": when the wait ends, not that it has
-    r"(?!(?:\s+(?:it|him|her|them|\w*\d))?\s+(?:when|once|after|until|till|til|as soon as|if)\b))\b"
+    r"(?!(?:\s+(?:it|him|her|them|\w*\d))?\s+(?:"
+    + _UNTIL_SPELLINGS
+    + r"|when|once|after|as soon as|if)\b))\b"
 )
 # Another robot said out of the way beside a go-ahead: "bot7 is out of customs lane, bot3 can
 # go" (the wait for it is over).
@@ -1155,7 +1163,9 @@ _CRANE_ENDED = re.compile(
 )
 # Words before a thing whose change is awaited: "until the gantry has finished".
 _AWAITED_LEAD = re.compile(
-    r"\b(?:until|till|til|untill|before|once|when|after|for|unless)\s+(?:the\s+|that\s+)?(?:\w+\s+)?$"
+    r"\b(?:"
+    + _UNTIL_SPELLINGS
+    + r"|before|once|when|after|for|unless)\s+(?:the\s+|that\s+)?(?:\w+\s+)?$"
 )
 # Verbs whose object is a work that ended ("finished lifting", "completed the lifts").
 _ENDING_LEMMAS = frozenset({"finish", "stop", "complete", "cease", "quit", "end", "halt"})
@@ -2316,7 +2326,9 @@ class RationaleExtractor:
                     prefer
                     and avoid is None
                     and re.match(r"send|go", prefer.group(0))
-                    and re.search(r"\b(once|until|till|til|before|b4|first|after)\b", sent_low)
+                    and re.search(
+                        r"\b(" + _UNTIL_SPELLINGS + r"|once|before|b4|first|after)\b", sent_low
+                    )
                     and not re.search(r"\bthen\b", sent_low)
                 ):
                     target = None  # "let bot7 go down market lane first": the way it waits for
@@ -2337,7 +2349,7 @@ class RationaleExtractor:
         keep_out = _KEEP_OUT.search(ctext)
         reopen = _REOPEN.search(ctext)
         if reopen is not None and re.search(
-            r"\b(?:till|until|untill|til|once|when|before|b4|unless)\b[^,.;]*$",
+            r"\b(?:" + _UNTIL_SPELLINGS + r"|once|when|before|b4|unless)\b[^,.;]*$",
             ctext[: reopen.start()],
         ):
             reopen = None  # "keep out till the ban is lifted": the rule holds until then
@@ -2880,7 +2892,7 @@ class RationaleExtractor:
         strong = _SEQ_STRONG.search(stext)
         if (
             strong is not None
-            and re.search(r"\b(?:until|till|til)$", strong.group(0))
+            and re.search(r"\b(?:" + _UNTIL_SPELLINGS + r")$", strong.group(0))
             and _UNTIL.match("until " + stext[strong.end() :].lstrip())
         ):
             strong = None  # "on hold till 8": a time, no event awaited (a note, if any)
@@ -3456,7 +3468,9 @@ class RationaleExtractor:
             before = stext[:at]
             return not (
                 _SEQ_WEAK.search(before)
-                or re.search(r"\b(?:if|as soon as|wait\w*|hold\w*|let|till|until)\b", before)
+                or re.search(
+                    r"\b(?:" + _UNTIL_SPELLINGS + r"|if|as soon as|wait\w*|hold\w*|let)\b", before
+                )
                 or _NOT_DONE.search(" ".join(before.split()[-3:]))
             )
 
@@ -4715,7 +4729,7 @@ def _bounded_rule(facts: list[Fact], sequence: list[Fact], sent: Any) -> list[Fa
             or (f.category == "path_preference" and f.value is False)
         )
     ]
-    if not ruled or not re.search(r"\b(until|till|til|untill)\b", stext):
+    if not ruled or not re.search(r"\b(" + _UNTIL_SPELLINGS + r")\b", stext):
         return sequence
     if re.search(r"\b(?:don'?t|do not|dont|never|not) (?:enter|go|take|send|move|head)\b", stext):
         return sequence  # "don't go in till it's done": a wait (the caller drops the rule)
@@ -4731,7 +4745,7 @@ def _explained_by_sequence(
     rule); "nobody else on q3" speaks of robots, not of workers."""
     lo, hi = sent.start_char, sent.end_char
     stext = sent.text.lower()
-    conditional = re.search(r"\b(while|until|till|til|once|before|b4)\b", stext)
+    conditional = re.search(r"\b(" + _UNTIL_SPELLINGS + r"|while|once|before|b4)\b", stext)
     robot_priority = any(
         m.kind == "robot"
         and re.match(
@@ -4761,7 +4775,7 @@ def _explained_by_sequence(
             lo + c.end()
             for f in sequence
             if f.precondition is not None
-            for c in [re.search(r"\b(until|till|til|untill|once|before|b4|when)\b", stext)]
+            for c in [re.search(r"\b(" + _UNTIL_SPELLINGS + r"|once|before|b4|when)\b", stext)]
             if c is not None
         ),
         default=hi,
@@ -5354,10 +5368,12 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         return True  # "live cable on the deck. stopped.": the supervisor stopped the robot
     if low in ("over", "done", "finished", "stopped") and tok.i > clause.start:
         # "... until the pour is done": the condition itself is not what is done
-        return bool(re.search(r"\b(until|till|once|after|when)\b", clause.text(doc).lower()))
+        return bool(
+            re.search(r"\b(" + _UNTIL_SPELLINGS + r"|once|after|when)\b", clause.text(doc).lower())
+        )
     # "avoid the lane till the mud's been scraped off": a clearing still to come
     before = doc[clause.start : tok.i].text.lower()
-    return bool(re.search(r"\b(until|till|til|untill|before|b4|unless|once)\b", before))
+    return bool(re.search(r"\b(" + _UNTIL_SPELLINGS + r"|before|b4|unless|once)\b", before))
 
 
 def _quantity_fact(
@@ -5516,7 +5532,7 @@ _HOUR_WORDS = {
     )
 }
 _UNTIL = re.compile(
-    r"\b(?:until|till|til|untill|up to)\s+(?:about\s+|around\s+)?"
+    r"\b(?:" + _UNTIL_SPELLINGS + r"|up to)\s+(?:about\s+|around\s+)?"
     r"(?P<h>noon|midday|\d{1,2}|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve)"
     r"(?:[:.h](?P<m>\d{2}))?\s*(?P<ampm>am|pm|a\.m\.|p\.m\.)?(?:\s*o'?clock)?(?!\w|[:./]\d)",
     re.IGNORECASE,
