@@ -629,7 +629,7 @@ _THEY_LEAVE = re.compile(
 )
 # a load's work awaited as done: "to be unloaded", "has been offloaded", "done unloading"
 _UNLOADING_DONE = re.compile(
-    r"\b(?:(?:be|been|is|are|gets?|got|getting)\s+(?:un|off)loaded"
+    r"\b(?:(?P<passive>be|been|is|are|gets?|got|getting)\s+(?:un|off)loaded"
     r"|(?:done|finish\w*|through)\s+(?:un|off)loading"
     r"|(?:un|off)load(?:s|ed)?(?:\s+\w+){0,4}?\s+(?:done|finished|complete))\b"
 )
@@ -647,8 +647,7 @@ def _unloading_done(after: str) -> re.Match[str] | None:
     m = _UNLOADING_DONE.search(after)
     if m is None:
         return None
-    passive = re.match(r"(?:be|been|is|are|gets?|got|getting)\b", m.group(0))
-    return m if not passive or _CARRIER.search(after[: m.start()]) else None
+    return m if not m.group("passive") or _CARRIER.search(after[: m.start()]) else None
 
 
 _LIFTING_MACHINE = re.compile(
@@ -2013,42 +2012,20 @@ class RationaleExtractor:
             # strip is clear", "the river track's quicker": of a way's state
             # ("slipway is slimy": one word will do for a condition, not for a state); "the
             # tool store has mud": of what a place has
+            if root.dep_ != "nsubj" or head.lemma_ not in ("be", "have"):
+                return False
             said = ("acomp", "attr") if head.lemma_ == "be" else ("dobj",)
-            return (
-                root.dep_ == "nsubj"
-                and head.lemma_ in ("be", "have")
+            has_condition = any(
+                t.i in conditions for c in head.children if c.dep_ in said for t in c.subtree
+            )
+            noun = root.pos_ in ("NOUN", "PROPN") and root.lower_ not in _NO_SUBJECT_PLACE
+            if head.lemma_ == "have":
+                return has_condition and (modified or noun)
+            return (noun and has_condition) or (
+                modified
                 and (
-                    (
-                        modified
-                        and any(
-                            t.i in conditions
-                            for c in head.children
-                            if c.dep_ in said
-                            for t in c.subtree
-                        )
-                    )
-                    or (
-                        modified
-                        and head.lemma_ == "be"
-                        and any(t.i in conditions for t in head.subtree if not start <= t.i < end)
-                    )
-                    or (
-                        root.pos_ in ("NOUN", "PROPN")
-                        and root.lower_ not in _NO_SUBJECT_PLACE
-                        and any(
-                            t.i in conditions
-                            for c in head.children
-                            if c.dep_ in said
-                            for t in c.subtree
-                        )
-                    )
-                    or (
-                        modified
-                        and head.lemma_ == "be"
-                        and any(
-                            c.dep_ == "acomp" and c.lower_ in _WAY_STATES for c in head.children
-                        )
-                    )
+                    any(t.i in conditions for t in head.subtree if not start <= t.i < end)
+                    or any(c.dep_ == "acomp" and c.lower_ in _WAY_STATES for c in head.children)
                 )
             )
         return False
@@ -2518,6 +2495,7 @@ class RationaleExtractor:
         """Conditions stated by what happens rather than named: localisation from a sensor's
         trouble or recovery, the absence of workers from "nobody"."""
         out: list[Fact] = []
+        sentences = list(doc.sents)  # once, not per clause
         for cs, ce, ms in clauses:
             ctext = doc.text[cs:ce].lower()
             claims: list[tuple[str, str, bool, str]] = []
@@ -2566,7 +2544,7 @@ class RationaleExtractor:
                     )  # "nobody welding there": no hot work (negated with the hazard, below)
                 ):
                     claims.append(("hazard", INTERO.WorkersPresent, False, nobody.group(0)))
-            sent = next(s for s in doc.sents if s.start_char <= cs < s.end_char)
+            sent = next(s for s in sentences if s.start_char <= cs < s.end_char)
             in_sentence = {
                 f.object for f in [*facts, *out] if sent.start_char <= f.span[0] < sent.end_char
             }
@@ -5028,12 +5006,7 @@ _LOOSE_STUFF = {
     "sand": INTERO.Sand,
     "snow": INTERO.Snow,
 }
-_SINKS_IN = {
-    INTERO.LooseGravel: INTERO.LooseGravel,
-    INTERO.Gravel: INTERO.LooseGravel,
-    INTERO.Sand: INTERO.Sand,
-    INTERO.Snow: INTERO.Snow,
-}
+_SINKS_IN = frozenset(_LOOSE_STUFF.values()) | {INTERO.Gravel}
 
 
 def _sinking_in(doc: Any, mentions: list[Mention]) -> tuple[list[Mention], list[Mention]]:
@@ -5064,7 +5037,9 @@ def _sinking_in(doc: Any, mentions: list[Mention]) -> tuple[list[Mention], list[
         if not stuff and not named:
             continue
         out = [
-            replace(z, iri=_SINKS_IN[str(z.iri)]) if z in stuff else z for z in out if z is not m
+            replace(z, iri=INTERO.LooseGravel) if z in stuff and z.iri == INTERO.Gravel else z
+            for z in out
+            if z is not m
         ]
         if stuff:
             absorbed.append(m)
