@@ -2965,6 +2965,19 @@ class RationaleExtractor:
         pre: Precondition
         theme: Any = None
         done = bool(_DONE_WORDS.search(stext) or _TASK_NOUN.search(after))
+
+        def task_done(label: str | None, cleared_by: str | None = None) -> Precondition:
+            # a work awaited as done: the task named, else the words that name it
+            return Precondition(
+                "TaskCompleted",
+                gates=gates,
+                applies_to=applies,
+                requires_task=tasks[0].iri if tasks else None,
+                task_label=tasks[0].text if tasks else label,
+                cleared_by=cleared_by,
+                cue=cue.group(0),
+            )
+
         crew_leaving = (
             not after_cue
             and bool(
@@ -3039,14 +3052,7 @@ class RationaleExtractor:
             # "hold until the lift's finished": the work awaited, whatever it moves
             tn = _TASK_NOUN.search(after) or _TASK_NOUN.search(stext)
             kind = "TaskCompleted"
-            pre = Precondition(
-                kind,
-                gates=gates,
-                applies_to=applies,
-                requires_task=tasks[0].iri if tasks else None,
-                task_label=tasks[0].text if tasks else (tn.group(0) if tn else None),
-                cue=cue.group(0),
-            )
+            pre = task_done(tn.group(0) if tn else None)
         elif (crew := self._awaited_crew(doc, sent, cue, mentions)) is not None:
             # "hold for the mooring gang at the bollards": the work they are doing there
             kind = "TaskCompleted"
@@ -3057,14 +3063,7 @@ class RationaleExtractor:
             # "wait for the truck to be unloaded", "till the forklift's done unloading": the
             # work on what came, not its coming (not "till the crates are unloaded": they come)
             kind = "TaskCompleted"
-            pre = Precondition(
-                kind,
-                gates=gates,
-                applies_to=applies,
-                requires_task=tasks[0].iri if tasks else None,
-                task_label=tasks[0].text if tasks else unloading.group(0),
-                cue=cue.group(0),
-            )
+            pre = task_done(unloading.group(0))
         elif not others and (arrival := _ARRIVAL.search(after)) is not None:
             # "waiting for the scaffold tubes to turn up", "load of sand due in, wait till it's
             # here": a thing coming, named or not
@@ -3105,18 +3104,9 @@ class RationaleExtractor:
                 cue=cue.group(0),
             )
         elif others and done and not _PATHWAY_VERBS.search(after):
-            task_iri = tasks[0].iri if tasks else None
             tn = _TASK_NOUN.search(stext)
             kind = "TaskCompleted"
-            pre = Precondition(
-                kind,
-                gates=gates,
-                applies_to=applies,
-                requires_task=task_iri,
-                task_label=tasks[0].text if tasks else (tn.group(0) if tn else None),
-                cleared_by=self._robot_iri(others[0]),
-                cue=cue.group(0),
-            )
+            pre = task_done(tn.group(0) if tn else None, self._robot_iri(others[0]))
         elif others and (_PATHWAY_VERBS.search(after) or re.search(r"\bqueue", stext)):
             kind = "PathwayClearedBy"
             pre = Precondition(
