@@ -43,3 +43,20 @@ def site_facts(text: str, site: str = "riverside", robot: str = "amr1") -> list[
     base = ex.context_for_robot(robot)
     ctx = Context(subject="urn:rec", robot=base.robot, robot_id=robot)
     return list(ex.extract(text, ctx).facts)
+
+
+# the robot whose supervisor types a test's sentence, by site
+_ROBOT = {"riverside": "amr1", "harbour": "bot3"}
+
+
+def subject_names(
+    text: str, site: str = "riverside", robot: str | None = None, *, notes: bool = True
+) -> set[str]:
+    """The local names (after the last "/" or "#") of the subjects of ``text``'s facts, typed by
+    ``robot``'s supervisor (the site's own robot by default); without the notes' ("other")
+    facts when ``notes`` is False."""
+    return {
+        str(f.subject).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
+        for f in site_facts(text, site, robot or _ROBOT[site])
+        if notes or f.category != "other"
+    }

@@ -6,11 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.nlp.sites import site_facts
-
-
-def _subjects(text: str) -> set[str]:
-    return {str(f.subject).rsplit("/", 1)[-1].rsplit("#", 1)[-1] for f in site_facts(text)}
+from tests.nlp.sites import site_facts, subject_names
 
 
 @pytest.mark.parametrize(
@@ -22,7 +18,7 @@ def _subjects(text: str) -> set[str]:
     ],
 )
 def test_an_event_a_time_or_people_is_no_place(text: str, place: str) -> None:
-    found = _subjects(text)
+    found = subject_names(text)
     assert place in found, found
     assert not any(
         s.startswith(("delivery", "inspection", "site-manager", "normal")) for s in found
@@ -30,7 +26,7 @@ def test_an_event_a_time_or_people_is_no_place(text: str, place: str) -> None:
 
 
 def test_a_letter_alone_is_no_place() -> None:
-    assert "e" not in _subjects("E-stop on amr1 keeps sticking, reported it to the vendor")
+    assert "e" not in subject_names("E-stop on amr1 keeps sticking, reported it to the vendor")
 
 
 def test_a_way_said_clear_or_quicker_is_a_place() -> None:
@@ -63,6 +59,6 @@ def test_a_thing_seen_or_a_source_is_not_where_poor_sight_is(text: str) -> None:
 
 def test_one_word_said_to_be_in_a_condition_is_a_place() -> None:
     # near misses: a sensor or a machine said to be so is no place
-    assert "slipway" in _subjects("slipway is slimy")
-    assert "gps" not in _subjects("gps is rubbish here")
-    assert "tide" not in _subjects("weed on the west pathway, slippery at high tide")
+    assert "slipway" in subject_names("slipway is slimy")
+    assert "gps" not in subject_names("gps is rubbish here")
+    assert "tide" not in subject_names("weed on the west pathway, slippery at high tide")

@@ -7,15 +7,11 @@ from __future__ import annotations
 
 import pytest
 
-from tests.nlp.sites import site_facts
+from tests.nlp.sites import site_facts, subject_names
 
 
-def _subjects(text: str, site: str = "riverside", robot: str = "amr1") -> set[str]:
-    return {
-        str(f.subject).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
-        for f in site_facts(text, site, robot)
-        if f.category != "other"
-    }
+def _subjects(text: str, site: str = "riverside") -> set[str]:
+    return subject_names(text, site, notes=False)
 
 
 @pytest.mark.parametrize(
@@ -46,7 +42,7 @@ def _subjects(text: str, site: str = "riverside", robot: str = "amr1") -> set[st
     ],
 )
 def test_a_part_is_of_the_place_named(text: str, site: str, place: str) -> None:
-    found = _subjects(text, site, "bot3" if site == "harbour" else "amr1")
+    found = _subjects(text, site)
     assert found == {place}, found
 
 
@@ -67,7 +63,7 @@ def test_a_machines_part_is_the_machines_when_named_at_work() -> None:
     ],
 )
 def test_a_part_of_no_named_place_stays_its_own(text: str, site: str, part: str) -> None:
-    found = _subjects(text, site, "bot3" if site == "harbour" else "amr1")
+    found = _subjects(text, site)
     assert found == {part}, found
 
 
