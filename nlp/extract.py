@@ -650,9 +650,30 @@ def _unloading_done(after: str) -> re.Match[str] | None:
     return m if not m.group("passive") or _CARRIER.search(after[: m.start()]) else None
 
 
-_LIFTING_MACHINE = re.compile(
-    r"\b(?:crane|cranes|gantry|hook|hoist|stacker|telehandler|forklift|excavator|tc\d*)(?:'s)?\b"
+_LIFTERS = r"crane|cranes|gantry|hook|hoist|stacker|telehandler|forklift|excavator|tc\d*"
+_LIFTING_MACHINE = re.compile(r"\b(?:" + _LIFTERS + r")(?:'s)?\b")
+# A machine or people having done a work, after "until" ("till the crane's lifted the panels
+# off", "until the sparkies have isolated the supply"): the work awaited, done. Said of a thing
+# ("until the ramp has dried") it is how long a condition lasts.
+_WORK_DONE_BY = re.compile(
+    r"^\s*(?:the |that |those |these |our |your )?(?:\w+ ){0,2}?"
+    r"(?:"
+    + _LIFTERS
+    + r"|digger|dumper|roller|grader|"
+    + _PEOPLE
+    + r"|crew|gang|team|lads|guys|squad)s?(?:'s|'ve| has| have)\s+(?:\w+ly\s+)?"
+    r"(?!been\b|got\b|gone\b|left\b)\w+(?:ed|en|ne|t|ug|id|wn)\b"
 )
+_UNTIL_WORD = re.compile(r"\b(?:" + _UNTIL_SPELLINGS + r")\b")
+
+
+def _work_done_awaited(text: str) -> bool:
+    """Whether ``text`` awaits a work a machine or people will have done (:data:`_WORK_DONE_BY`
+    after its "until")."""
+    until = _UNTIL_WORD.search(text)
+    return until is not None and _WORK_DONE_BY.match(text[until.end() :]) is not None
+
+
 # who or what does a work
 _WORKERS_NAMED = re.compile(
     r"\b(?:job|work|works|crane|gantry|stacker|they|\w+men|" + _PEOPLE + r")s?\b"
@@ -1093,9 +1114,14 @@ _NOTE_CUES = re.compile(
     # the state and upkeep of equipment
     r"replaced|swapped|calibrat\w*|servic\w*|repaired|cracked|faulty|fault|sticking|"
     r"broken down|puncture\w*|flat tyre|maintenance|mechanic|firmware|padlocked|locked up|"
-    r"expir\w*)\b",
+    r"expir\w*|"
+    # what was planned and is off or moved
+    r"cancell?ed|called off|postponed|rescheduled|put back to|on order)\b",
     re.IGNORECASE,
 )
+# A plan called off: what it would have brought is not there ("hot work permit cancelled", "the
+# concrete pour has been called off").
+_CALLED_OFF = re.compile(r"\b(?:cancell?ed|called off|postponed|scrapped|rescheduled)\b")
 # A permit, or what someone in charge said: a note of its own beside the facts it comes with
 # ("hot works permit issued for the ice plant till 4", "the foreman says the west pathway is
 # open again from monday", "per the manager, ...").
@@ -1178,7 +1204,9 @@ _ACTIVITIES = frozenset(
 # pour booked for thurs", "new banksman on the yard from monday", "permit for the excavation").
 _SCHEDULED = re.compile(
     r"\b(booked|scheduled|planned|due|(?:from|starting) (?:mon|tue|wed|thu|fri|sat|sun)\w*|"
-    r"next (?:week|month)|will need|expir\w*|runs? out (?:on|at|by|this|next))\b"
+    r"next (?:week|month)|will need|expir\w*|runs? out (?:on|at|by|this|next)|"
+    # "open till tomorrow" is what is, until then
+    r"(?<!till )(?<!until )(?<!til )(?<!by )(?:tomorrow|tmrw))\b"
 )
 
 # Localisation stated as what a sensor does: a positioning word with a word of trouble ("lidar
@@ -1543,7 +1571,10 @@ class RationaleExtractor:
             facts.extend(self._other_facts(doc, mentions, ctx, learned=learned))
         elif self.keep_other:
             facts = self._planned_beside(
-                doc, spans, self._faults_beside(doc, spans, facts, ctx), ctx
+                doc,
+                spans,
+                self._called_off(doc, spans, self._faults_beside(doc, spans, facts, ctx), ctx),
+                ctx,
             )
         facts = _carried_places(doc, facts, note_places, ctx)
         facts = [
@@ -1608,7 +1639,7 @@ class RationaleExtractor:
             if span is not None:
                 taken.update(range(span.start, span.end))  # a rule's or a limit's words: no place
         for cue in _KEEP_OUT.finditer(lowered):
-            word = re.match(r"(?:no )?(?:entry|access|entering|going in)\b", cue.group(0))
+            word = re.match(r"(?:no )?(?:entry|access|entering|going in|go)\b", cue.group(0))
             span = doc.char_span(cue.start(), cue.start() + word.end()) if word else None
             if span is not None:
                 taken.update(range(span.start, span.end))  # "access to the dig is forbidden"
@@ -2548,9 +2579,17 @@ class RationaleExtractor:
             in_sentence = {
                 f.object for f in [*facts, *out] if sent.start_char <= f.span[0] < sent.end_char
             }
+            # the work a wait awaits is not under way as a hazard ("hold till the crane's
+            # lifted the panels off"): only what is said before its "until"
+            awaited = _UNTIL_WORD.search(ctext) if INTERO.TaskCompleted in in_sentence else None
+            told = ctext[: awaited.start()] if awaited is not None else ctext
             claims.extend(
                 self._activity_claims(
-                    ctext, ms, said | {c[1] for c in claims}, start=cs, in_sentence=in_sentence
+                    told,
+                    [m for m in ms if doc[m.start].idx < cs + len(told)],
+                    said | {c[1] for c in claims},
+                    start=cs,
+                    in_sentence=in_sentence,
                 )
             )
             if not claims:
@@ -3035,6 +3074,7 @@ class RationaleExtractor:
                 )
                 # "until the gantry has put the container down", "hook's taking a bundle over the
                 # drop zone, wait till its landed": a machine's lift, done, whatever it carries
+                or _work_done_awaited(after)
                 or (
                     re.search(r"\b(?:put|set|lowered|landed|lands|dropped)\b", after)
                     and (
@@ -3712,6 +3752,8 @@ class RationaleExtractor:
             return True  # "once the lashing gang are off it": people or plant leaving
         if _DONE_WORDS.search(rest_text):
             return True
+        if _work_done_awaited(sent.text.lower()[cue.start() :]):
+            return True  # "till the crane's lifted the panels off"
         if word in ("until", "till", "untill", "til", "once") and re.search(
             r"\b" + _SET_DOWN + r"\b", _first_clause(sent.text.lower()[cue.end() :])
         ):
@@ -3887,7 +3929,7 @@ class RationaleExtractor:
         if not _NOTE_CUES.search(doc.text) and learned is None:
             return []
         places = [m for m in mentions if m.kind in PLACE_KINDS and m.iri]
-        place = places[0] if places else None
+        place = places[0] if places else self._zone_of_words(doc, mentions)
         subject, zlabel, from_text = self._subject(doc, place, ctx)
         clauses = extract_clauses(doc)
         c = clauses[0] if clauses else None
@@ -3896,6 +3938,19 @@ class RationaleExtractor:
         if learned is not None and not _NOTE_CUES.search(doc.text):
             note = replace(note, confidence=round(0.3 * learned, 3))
         return [note]
+
+    def _zone_of_words(self, doc: Any, mentions: list[Mention]) -> Mention | None:
+        """The zone a hazard's or a machine's words name, for a note naming no place ("permit
+        for the excavation expires friday": the excavation zone; "crane inspection at 7": the
+        crane's base), when the site has one zone of those words."""
+        for m in mentions:
+            if m.kind not in ("hazard", "object", "obstacle"):
+                continue
+            match = self._resolver.resolve(doc[m.start : m.end].text)
+            entry = self.lexicon.get(match.iri) if match.iri else None
+            if entry is not None and entry.kind in ("zone", "obstacle"):
+                return Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
+        return None
 
     def _faults_beside(
         self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
@@ -3915,8 +3970,32 @@ class RationaleExtractor:
             if any(f.category == "other" for f in inside):
                 continue
             places = [m for m in ms if m.kind in PLACE_KINDS]
-            where = self._subject(doc, places[0] if places else None, ctx)
+            where = self._subject(doc, places[0] if places else self._zone_of_words(doc, ms), ctx)
             out.append(_note(where, (cs, ce), fault.group(0)))
+        return out
+
+    def _called_off(
+        self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
+    ) -> list[Fact]:
+        """A clause saying a plan is called off ("hot work permit for quay 3 cancelled", "the
+        pour on the ramp has been called off") is a note of its own, about the place it names,
+        and the conditions the plan would have brought are not there (negated)."""
+        out = list(facts)
+        for cs, ce, ms in clauses:
+            cue = _CALLED_OFF.search(doc.text[cs:ce].lower())
+            if cue is None:
+                continue
+            out = [
+                replace(f, polarity=False)
+                if cs <= f.span[0] < ce and f.category in ("terrain", "hazard")
+                else f
+                for f in out
+            ]
+            if any(f.category == "other" and cs <= f.span[0] < ce for f in out):
+                continue
+            places = [m for m in ms if m.kind in PLACE_KINDS]
+            where = self._subject(doc, places[0] if places else self._zone_of_words(doc, ms), ctx)
+            out.append(_note(where, (cs, ce), cue.group(0)))
         return out
 
     def _planned_beside(
@@ -3928,13 +4007,8 @@ class RationaleExtractor:
         out = list(facts)
         before: list[Mention] = []
         for sent in doc.sents:
-            places = [
-                m
-                for cs, _, ms in clauses
-                if sent.start_char <= cs < sent.end_char
-                for m in ms
-                if m.kind in PLACE_KINDS
-            ]
+            said = [m for cs, _, ms in clauses if sent.start_char <= cs < sent.end_char for m in ms]
+            places = [m for m in said if m.kind in PLACE_KINDS]
             planned = _SCHEDULED.search(sent.text.lower())
             if planned is not None and not any(
                 sent.start_char <= f.span[0] < sent.end_char for f in out
@@ -3945,7 +4019,13 @@ class RationaleExtractor:
                     places,
                     key=lambda m: (not _after_locative(doc, m.start), m.kind == "place", m.start),
                 )
-                place = ranked[0] if ranked else before[-1] if len(before) == 1 else None
+                place = (
+                    ranked[0]
+                    if ranked
+                    else before[-1]
+                    if len(before) == 1
+                    else self._zone_of_words(doc, said)
+                )
                 where = self._subject(doc, place, ctx)
                 out.append(_note(where, (sent.start_char, sent.end_char), planned.group(0)))
             before = places
@@ -4699,7 +4779,9 @@ def _bounded_rule(facts: list[Fact], sequence: list[Fact], sent: Any) -> list[Fa
     ]
     if not ruled or not re.search(r"\b(" + _UNTIL_SPELLINGS + r")\b", stext):
         return sequence
-    if re.search(r"\b(?:don'?t|do not|dont|never|not) (?:enter|go|take|send|move|head)\b", stext):
+    if re.search(
+        r"\b(?:(?:don'?t|do not|dont|never|not) (?:enter|go|take|send|move|head)|no go)\b", stext
+    ):
         return sequence  # "don't go in till it's done": a wait (the caller drops the rule)
     return [f for f in sequence if f.object != INTERO.TaskCompleted]
 
@@ -4762,7 +4844,7 @@ def _explained_by_sequence(
             if (
                 f.predicate == INTERO.keepOut
                 and conditional
-                and re.search(r"\b(?:don'?t|do not|dont|never) (?:enter|go in)", stext)
+                and re.search(r"\b(?:(?:don'?t|do not|dont|never) (?:enter|go in)|no go\b)", stext)
             ):
                 continue
             if f.object == INTERO.GiveWay and robot_priority:

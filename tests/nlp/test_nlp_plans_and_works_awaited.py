@@ -1,0 +1,121 @@
+"""Plans called off or set for tomorrow, notes about the zone a hazard's words name, and waits
+for a work a machine or people will have done (sentences written for these tests; none is from a
+gold, blind or paraphrase set), with near misses."""
+
+from __future__ import annotations
+
+import pytest
+
+from ontology.namespaces import INTERO
+from tests.nlp.sites import site_facts
+
+
+def _local(iri: object) -> str:
+    return str(iri).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
+
+
+def _notes(text: str, site: str = "riverside") -> list[str]:
+    return [_local(f.subject) for f in site_facts(text, site) if f.category == "other"]
+
+
+def _objects(text: str, site: str = "riverside") -> set[str]:
+    return {_local(f.object) for f in site_facts(text, site) if f.object is not None}
+
+
+# --- what was planned and is off, moved or for tomorrow ------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "place"),
+    [
+        ("the concrete pour on the ramp has been called off", "ramp"),
+        ("block delivery to the laydown yard cancelled", "laydownYard"),
+        ("sweeper visit for the west pathway postponed", "westPathway"),
+        ("new barrier for the brick stack is on order", "brickStack"),
+    ],
+)
+def test_a_plan_called_off_is_a_note_of_its_place(text: str, place: str) -> None:
+    assert _notes(text) == [place]
+
+
+def test_what_a_plan_called_off_would_have_brought_is_not_there() -> None:
+    facts = site_facts("the concrete pour on the ramp has been called off")
+    assert [(f.object, f.polarity) for f in facts if f.category == "terrain"] == [
+        (INTERO.WetConcrete, False)
+    ]
+
+
+def test_a_visit_set_for_tomorrow_states_no_hazard_now() -> None:
+    # the crane is inspected tomorrow: nothing is lifted now, a note at the crane's base
+    text = "crane inspection tomorrow at 8, no lifts till it's passed"
+    assert not {"CraneOperation", "OverheadLoad"} & _objects(text)
+    assert _notes(text) == ["towerCraneBase"]
+
+
+def test_a_condition_lasting_till_tomorrow_is_there_now() -> None:
+    text = "trench dug right across the west pathway, open till tomorrow"
+    assert "Excavation" in _objects(text)
+
+
+# --- a note about a hazard's zone ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site", "place"),
+    [
+        ("permit for the excavation runs out on friday", "riverside", "excavationZone"),
+        ("gantry inspection on thursday", "harbour", "gantry"),
+    ],
+)
+def test_a_note_naming_a_zone_by_its_hazard_or_machine_is_about_that_zone(
+    text: str, site: str, place: str
+) -> None:
+    assert _notes(text, site) == [place]
+
+
+def test_a_note_naming_no_zone_stays_on_the_record() -> None:
+    assert _notes("generator service booked for wednesday") == ["urn:rec"]
+
+
+# --- a work a machine or people will have done ---------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "wait by the formwork stack till the crane's lifted the panels off",
+        "hold till the scaffolders have moved the tower",
+        "amr1 stays back from the workspace until the sparkies have isolated the supply",
+    ],
+)
+def test_a_wait_for_a_work_done_by_a_machine_or_people(text: str) -> None:
+    facts = site_facts(text)
+    assert any(
+        f.precondition is not None and f.precondition.kind == "TaskCompleted" for f in facts
+    ), facts
+
+
+def test_the_work_awaited_is_no_hazard_under_way() -> None:
+    text = "wait by the formwork stack till the crane's lifted the panels off"
+    assert INTERO.CraneOperation not in {f.object for f in site_facts(text)}
+
+
+def test_a_thing_having_changed_is_how_long_a_condition_lasts() -> None:
+    # the ramp drying is no work anybody does: no wait
+    facts = site_facts("ramp is slippery, go slow on it until the sun has dried it")
+    assert not any(f.category == "task_sequence" for f in facts), facts
+
+
+# --- "no go" -------------------------------------------------------------------------------------
+
+
+def test_no_go_until_a_work_is_done_is_a_wait_not_a_standing_rule() -> None:
+    facts = site_facts("no go on the ramp till the crane is finished")
+    assert any(f.category == "task_sequence" for f in facts), facts
+    assert not any(f.predicate == INTERO.keepOut for f in facts), facts
+
+
+def test_a_no_go_names_no_place_of_its_own() -> None:
+    # "no go" is a rule's words, not the excavation's "no-go zone"
+    facts = site_facts("it's a no go on the east pathway today")
+    assert {_local(f.subject) for f in facts if f.predicate == INTERO.keepOut} == {"eastPathway"}
