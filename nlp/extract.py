@@ -3928,9 +3928,7 @@ class RationaleExtractor:
         reads it as a note (``learned``: its probability), kept with a lower confidence."""
         if not _NOTE_CUES.search(doc.text) and learned is None:
             return []
-        places = [m for m in mentions if m.kind in PLACE_KINDS and m.iri]
-        place = places[0] if places else self._zone_of_words(doc, mentions)
-        subject, zlabel, from_text = self._subject(doc, place, ctx)
+        subject, zlabel, from_text = self._subject(doc, self._noted_place(doc, mentions), ctx)
         clauses = extract_clauses(doc)
         c = clauses[0] if clauses else None
         evidence = f"{c.subject} | {c.relation} | {c.object}" if c else doc.text
@@ -3938,6 +3936,11 @@ class RationaleExtractor:
         if learned is not None and not _NOTE_CUES.search(doc.text):
             note = replace(note, confidence=round(0.3 * learned, 3))
         return [note]
+
+    def _noted_place(self, doc: Any, mentions: list[Mention]) -> Mention | None:
+        """The place a note is about: the first place it names, else :meth:`_zone_of_words`."""
+        places = [m for m in mentions if m.kind in PLACE_KINDS and m.iri]
+        return places[0] if places else self._zone_of_words(doc, mentions)
 
     def _zone_of_words(self, doc: Any, mentions: list[Mention]) -> Mention | None:
         """The zone a hazard's or a machine's words name, for a note naming no place ("permit
@@ -3969,8 +3972,7 @@ class RationaleExtractor:
             out = [f for f in out if f not in inside or f.object not in _ACTIVITIES]
             if any(f.category == "other" for f in inside):
                 continue
-            places = [m for m in ms if m.kind in PLACE_KINDS]
-            where = self._subject(doc, places[0] if places else self._zone_of_words(doc, ms), ctx)
+            where = self._subject(doc, self._noted_place(doc, ms), ctx)
             out.append(_note(where, (cs, ce), fault.group(0)))
         return out
 
@@ -3993,8 +3995,7 @@ class RationaleExtractor:
             ]
             if any(f.category == "other" and cs <= f.span[0] < ce for f in out):
                 continue
-            places = [m for m in ms if m.kind in PLACE_KINDS]
-            where = self._subject(doc, places[0] if places else self._zone_of_words(doc, ms), ctx)
+            where = self._subject(doc, self._noted_place(doc, ms), ctx)
             out.append(_note(where, (cs, ce), cue.group(0)))
         return out
 
