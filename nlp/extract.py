@@ -2491,8 +2491,12 @@ class RationaleExtractor:
                     add(first, True, "better than")
                 add(m, False, cmp.group(0))
                 continue
-            if cmp.group(1) in ("not", "never") and not re.search(r",\s*(?:but\s+)?not", before):
-                continue  # "A, not B" contrasts; "not the X" elsewhere is the clause's business
+            if (
+                cmp.group(1) in ("not", "never")
+                and not re.search(r",\s*(?:but\s+)?not", before)
+                and not any(_contrasted_place(doc, k, places) for k in (m.start - 1, m.start - 2))
+            ):
+                continue  # "A, not B" and "A not B" contrast; "not the X" elsewhere is the clause's
             if cmp.group(1) == "over" and not re.search(r"\bprefer", stext):
                 continue  # "loads over the lane": a place, not a comparison
             values = [f.value for f in prefs if f.subject != self._subject(doc, m, ctx)[0]]
@@ -3891,7 +3895,9 @@ class RationaleExtractor:
 
     def _negated_verb(self, doc: Any, clause: _Clause) -> bool:
         return any(
-            t.dep_ == "neg" or t.lower_ in ("never", "dont") for t in doc[clause.start : clause.end]
+            (t.dep_ == "neg" or t.lower_ in ("never", "dont"))
+            and not _contrasted_place(doc, t.i, clause.mentions)
+            for t in doc[clause.start : clause.end]
         )
 
     def _negation_before_phrase(self, ctext: str, match: re.Match[str] | None) -> bool:
@@ -5356,6 +5362,16 @@ def _place_span(doc: Any, chunk: Any) -> tuple[int, int]:
         if doc[nxt].like_num:
             end = nxt + 1
     return start, end
+
+
+def _contrasted_place(doc: Any, i: int, mentions: Sequence[Mention]) -> bool:
+    """Whether the token ``i`` is a "not" between two places ("use the west pathway not the east
+    pathway"): it contrasts them, it negates no verb."""
+    if i < 1 or doc[i].lower_ not in ("not", "never"):
+        return False
+    after = {i + 1, i + 2} if i + 1 < len(doc) and doc[i + 1].pos_ == "DET" else {i + 1}
+    places = [m for m in mentions if m.kind in PLACE_KINDS]
+    return any(m.end == i for m in places) and any(m.start in after for m in places)
 
 
 def clauses_of(doc: Any, mentions: list[Mention]) -> list[tuple[int, int, list[Mention]]]:

@@ -119,3 +119,29 @@ def test_a_no_go_names_no_place_of_its_own() -> None:
     # "no go" is a rule's words, not the excavation's "no-go zone"
     facts = site_facts("it's a no go on the east pathway today")
     assert {_local(f.subject) for f in facts if f.predicate == INTERO.keepOut} == {"eastPathway"}
+
+
+# --- "A not B" -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "preferred", "avoided"),
+    [
+        ("take the west pathway not the ramp", "westPathway", "ramp"),
+        ("send it round by the laydown yard never the ramp", "laydownYard", "ramp"),
+    ],
+)
+def test_a_not_between_two_places_contrasts_them(text: str, preferred: str, avoided: str) -> None:
+    values = {
+        _local(f.subject): f.value for f in site_facts(text) if f.category == "path_preference"
+    }
+    assert values == {preferred: True, avoided: False}
+
+
+def test_a_not_before_the_verb_still_avoids_its_place() -> None:
+    values = {
+        _local(f.subject): f.value
+        for f in site_facts("don't use the west pathway")
+        if f.category == "path_preference"
+    }
+    assert values == {"westPathway": False}
