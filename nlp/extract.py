@@ -1843,6 +1843,10 @@ class RationaleExtractor:
         zone, entry forbidden; no hazard said there), when the site has a zone of those words."""
         out = []
         for m in mentions:
+            zone = self._avoided_zone(doc, m)
+            if zone is not None:
+                out.append(zone)
+                continue
             if m.kind != "hazard" or not _KEEP_OUT.search(doc[m.start].sent.text.lower()):
                 out.append(m)
                 continue
@@ -1868,6 +1872,22 @@ class RationaleExtractor:
                     m = Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
             out.append(m)
         return out
+
+    def _avoided_zone(self, doc: Any, m: Mention) -> Mention | None:
+        """A condition named as the way not to go is the zone of its words, when the site has
+        one ("don't cut across the loose gravel", "stay off the soft ground"): the zone
+        avoided, not the condition said to be there."""
+        if m.kind not in ("terrain", "hazard"):
+            return None
+        sent = doc[m.start].sent
+        lead = doc.text[sent.start_char : doc[m.start].idx].lower()
+        if not re.search(r"(?:" + _AVOID_PHRASE.pattern + r")\s+(?:the\s+|that\s+)?$", lead):
+            return None
+        match = self._resolver.resolve(doc[m.start : m.end].text)
+        entry = self.lexicon.get(match.iri) if match.iri else None
+        if entry is None or entry.kind != "zone":
+            return None
+        return Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
 
     def _parts_of_wholes(
         self, doc: Any, mentions: list[Mention], unresolved: dict[str, tuple[str, ...]]

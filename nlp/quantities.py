@@ -1,9 +1,9 @@
 """Quantities in rationale text, normalised to SI: speeds to m/s, lengths to metres.
 
 Handles decimal points and commas ("0.3", "1,5"), leading-dot decimals (".5"), number words
-("two metres", "half a metre"), glued units ("5kmh", "2m"), ranges ("2-3 km/h": the first number)
-and the usual spellings of each unit ("m/s", "mps", "km/h", "kph", "mph", "metres", "cm", "ft",
-"yards").
+("two metres", "half a metre"), halves ("two and a half metres", "a metre and a half"), glued
+units ("5kmh", "2m"), ranges ("2-3 km/h": the first number) and the usual spellings of each unit
+("m/s", "mps", "km/h", "kph", "mph", "metres", "cm", "ft", "yards").
 """
 
 from __future__ import annotations
@@ -96,9 +96,13 @@ _num = r"(?:\d+(?:[.,]\d+)?|[.,]\d+)"
 _word = "|".join(
     sorted((re.escape(w).replace(r"\ ", r"\s+") for w in _WORD_NUMBERS), key=len, reverse=True)
 )
+# "two and a half metres", "a metre and a half": half a unit more
+_HALF = r"\s+(?:and|&)\s+a\s+half(?![\w-])"
 _QUANTITY = re.compile(
-    rf"(?<![\w.])(?P<num>{_num})(?:\s*(?:-|–|to)\s*(?P<num2>{_num}))?\s*(?P<unit>{_unit_alt})(?![\w/])"
-    rf"|(?<![\w])(?P<word>{_word})\s+(?P<wunit>{_unit_alt})(?![\w/])",
+    rf"(?<![\w.])(?P<num>{_num})(?:\s*(?:-|–|to)\s*(?P<num2>{_num}))?(?P<half>{_HALF})?"
+    rf"\s*(?P<unit>{_unit_alt})(?![\w/])(?P<half_after>{_HALF})?"
+    rf"|(?<![\w])(?P<word>{_word})(?P<whalf>{_HALF})?\s+(?P<wunit>{_unit_alt})(?![\w/])"
+    rf"(?P<whalf_after>{_HALF})?",
     re.IGNORECASE,
 )
 # Units that are too ambiguous to follow a number word ("a m", "one in").
@@ -169,6 +173,8 @@ def find_quantities(text: str) -> list[Quantity]:
             if unit.lower() in _WORD_UNIT_STOP:
                 continue
             value = _WORD_NUMBERS[re.sub(r"\s+", " ", m.group("word").lower())]
+        if any(m.group(g) for g in ("half", "half_after", "whalf", "whalf_after")):
+            value += 0.5
         si, kind = to_si(value, unit)
         found.append(Quantity(round(si, 12), kind, value, unit, m.start(), m.end()))
     return found

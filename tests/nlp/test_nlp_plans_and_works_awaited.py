@@ -145,3 +145,19 @@ def test_a_not_before_the_verb_still_avoids_its_place() -> None:
         if f.category == "path_preference"
     }
     assert values == {"westPathway": False}
+
+
+# --- a condition named as the way not to go ------------------------------------------------------
+
+
+def test_a_condition_named_as_the_way_not_to_go_is_its_zone_avoided() -> None:
+    facts = site_facts("stay off the loose gravel")
+    assert [(f.category, _local(f.subject), f.value) for f in facts] == [
+        ("path_preference", "looseGravelPatch", False)
+    ]
+
+
+def test_a_condition_no_zone_is_named_by_stays_a_condition() -> None:
+    # the site has no zone of wet concrete: the concrete is what the sentence speaks of
+    facts = site_facts("don't drive on the wet concrete")
+    assert INTERO.WetConcrete in {f.object for f in facts}

@@ -34,6 +34,11 @@ from nlp.quantities import find_quantities, to_si
         ("15cm per sec", 0.15, "speed"),
         ("0.3 metres a sec", 0.3, "speed"),
         ("5 cm deep", 0.05, "length"),
+        # halves, before the unit and after it
+        ("two and a half metres", 2.5, "length"),
+        ("keep a metre and a half off it", 1.5, "length"),
+        ("1 and a half m", 1.5, "length"),
+        ("3 m and a half-hour slot", 3.0, "length"),  # a half-hour is no half metre
     ],
 )
 def test_units_are_normalised(text: str, value: float, kind: str) -> None:
