@@ -1645,11 +1645,18 @@ class RationaleExtractor:
                 taken.update(range(span.start, span.end))  # "access to the dig is forbidden"
         out = list(mentions)
         unresolved: dict[str, tuple[str, ...]] = {}
-        chunks = list(doc.noun_chunks)
+        chunks = [_with_number_after(doc, c) for c in doc.noun_chunks]
         for tok in doc:  # "the north one": no noun chunk, but a place by anaphora
             mods = [c.i for c in tok.children if c.dep_ in ("compound", "amod", "det")]
             if tok.lower_ == "one" and len(mods) >= 2:
                 chunks.append(doc[min(mods) : tok.i + 1])
+            elif (
+                tok.pos_ == "NUM"
+                and mods
+                and max(mods) == tok.i - 1
+                and not any(c.start <= tok.i < c.end for c in chunks)
+            ):
+                chunks.append(doc[min(mods) : tok.i + 1])  # "gate one is shut": no noun chunk
         chunks.sort(key=lambda c: c.start)
         used: set[int] = set()
         for k, chunk in enumerate(chunks):
@@ -1705,16 +1712,28 @@ class RationaleExtractor:
                 m.kind in ("zone", "obstacle") and m.end in (start, chunk.start) for m in out
             ):
                 continue  # "block A entrance" (parsed "block" + "A entrance"): the zone's part
-            if root.lower_ != "one" and (
-                root.like_num or all(t.like_num or t.is_punct for t in doc[start:end])
+            # "gate one is shut": a name with its number, no "one" standing for a place
+            numbered = root.pos_ == "NUM" and any(
+                c.dep_ == "compound" and c.i == root.i - 1 and c.lower_ not in _WHICH_ONE
+                for c in root.children
+            )
+            if (
+                root.lower_ != "one"
+                and not numbered
+                and (root.like_num or all(t.like_num or t.is_punct for t in doc[start:end]))
             ):
                 continue
-            if root.lower_ == "one" and (
-                start == root.i or not any(m.kind in PLACE_KINDS and m.end <= start for m in out)
+            if (
+                root.lower_ == "one"
+                and not numbered
+                and (
+                    start == root.i
+                    or not any(m.kind in PLACE_KINDS and m.end <= start for m in out)
+                )
             ):
                 continue  # "send this one down": which one is not said, no place
             words = doc[start:end].text
-            if root.lower_ == "one" and start < root.i:
+            if root.lower_ == "one" and start < root.i and not numbered:
                 # "the south track, the north one is closed": the north track ("the preferred
                 # one" distinguishes no place: a word of which one is needed)
                 before = [m for m in out if m.kind in PLACE_KINDS and m.end <= start]
@@ -2621,9 +2640,10 @@ class RationaleExtractor:
             # a machine at work is where it works ("reach stacker working quay 3": the quay)
             zoned = any(m.kind == "zone" for m in ms)
             here = [m for m in ms if m.kind in PLACE_KINDS]
-            if not here and re.search(r"\b(?:it|them|there)\b", ctext):
-                # "corner of the reefer stacks, blokes walk round it blind": the one place the
-                # sentence named before
+            if not here and not _HERE_WORDS.search(ctext):
+                # "corner of the reefer stacks, blokes walk round it blind", "fog on q3 and the
+                # gps is wandering too": the one place the sentence named before ("gps is
+                # rubbish here": the record's own)
                 named = {
                     m.iri: m
                     for m in self._note_places
@@ -4680,6 +4700,24 @@ def _in_passing(tok: Any) -> bool:
     return not any(c.lower_ in ("still", "now") for c in verb.children)
 
 
+def _with_number_after(doc: Any, chunk: Any) -> Any:
+    """``chunk`` with the number that follows and qualifies its head ("at gate one", "berth
+    three"): a name's number the parser leaves outside the chunk."""
+    nxt = chunk.end
+    if (
+        nxt < len(doc)
+        and doc[nxt].pos_ == "NUM"
+        and doc[nxt].head.i == chunk.root.i
+        and doc[nxt].dep_ in ("nummod", "appos", "npadvmod")
+    ):
+        return doc[chunk.start : nxt + 1]
+    return chunk
+
+
+# Words for the record's own place.
+_HERE_WORDS = re.compile(r"\b(?:here|this (?:spot|bit|place|point|location|end|side))\b")
+
+
 def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Context) -> list[Fact]:
     """A sentence that names no place goes on about the one the sentence before named ("The
     gantry is moving boxes above berth 5. Robots shall not pass under the load."): its facts
@@ -4687,8 +4725,8 @@ def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Con
     sents = list(doc.sents)
     carried: dict[int, Mention] = {}
     for i, sent in enumerate(sents[1:], 1):
-        if any(sent.start <= m.start < sent.end for m in places) or re.search(
-            r"\b(?:here|this (?:spot|bit|place|point|location|end|side))\b", sent.text.lower()
+        if any(sent.start <= m.start < sent.end for m in places) or _HERE_WORDS.search(
+            sent.text.lower()
         ):
             continue  # "The ramp is icy. Here it's fine": the record's own place
         before = [m for m in places if sents[i - 1].start <= m.start < sents[i - 1].end and m.iri]

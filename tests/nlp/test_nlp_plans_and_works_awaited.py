@@ -161,3 +161,36 @@ def test_a_condition_no_zone_is_named_by_stays_a_condition() -> None:
     # the site has no zone of wet concrete: the concrete is what the sentence speaks of
     facts = site_facts("don't drive on the wet concrete")
     assert INTERO.WetConcrete in {f.object for f in facts}
+
+
+# --- places a clause does not name again, and names with their number ----------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site", "place"),
+    [
+        ("fog down on quay 3, and the gps keeps drifting as well", "harbour", "quay3"),
+        ("mud all over the ramp, and the lidar keeps jumping", "riverside", "ramp"),
+    ],
+)
+def test_a_sensor_trouble_in_a_clause_naming_no_place_is_at_the_sentence_s_place(
+    text: str, site: str, place: str
+) -> None:
+    (loss,) = [f for f in site_facts(text, site) if f.category == "localization"]
+    assert _local(loss.subject) == place
+
+
+def test_a_sensor_trouble_said_here_is_at_the_record() -> None:
+    text = "fog down on quay 3, and the gps is rubbish here"
+    (loss,) = [f for f in site_facts(text, "harbour") if f.category == "localization"]
+    assert _local(loss.subject) == "urn:rec"
+
+
+@pytest.mark.parametrize("text", ["gate one is shut", "deep mud just inside gate one"])
+def test_a_name_with_its_number_written_out_is_that_place(text: str) -> None:
+    assert "northGate" in {_local(f.subject) for f in site_facts(text)}
+
+
+def test_which_one_is_still_no_numbered_name() -> None:
+    # "the north one", with no place named before it, says which one of nothing
+    assert not any(f.place_unresolved for f in site_facts("the north one is shut"))
