@@ -1599,10 +1599,21 @@ class RationaleExtractor:
         # without what another fact of the note explains
         facts = _incidental_vehicles(doc, _accounted(_agents(doc, facts)))
         facts = _awaited_absence(_nobody_doing(doc, facts))
-        facts = _placed_once(_dry_beside_ended_wet(doc, facts))
+        facts = _placed_once(_dry_beside_ended_wet(doc, self._slopes_of_ramps(facts)))
         facts = _dedupe([self._evidence(f, ctx, text) for f in facts])
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
+
+    def _slopes_of_ramps(self, facts: list[Fact]) -> list[Fact]:
+        """A slope said of a zone named a ramp is that ramp's ("the ramp's steeper than it
+        looks"): the built ramp, not naturally sloping ground."""
+        out = []
+        for f in facts:
+            entry = self.lexicon.get(f.subject or "") if f.object == INTERO.Slope else None
+            if entry is not None and any("ramp" in p.split() for p in entry.phrases):
+                f = replace(f, object=INTERO.Ramp)
+            out.append(f)
+        return out
 
     # places named by meaning, and places the site does not model
     def _with_places(

@@ -136,6 +136,19 @@ class DomainMatcher:
             if len(bag) >= 2:
                 self._bags.append((bag, e))
         self._bag_words = frozenset(w for b, _ in self._bags for w in b)
+        # One-word condition phrases by lemma, for their other forms ("narrows", "squeezing"):
+        # only a lemma one entry alone has
+        # of adjectives only ("narrows", "steeper"): a noun's or a verb's other forms name other
+        # things ("sand" is not "sanding", "packed" is not "packed up")
+        single = [(e, p) for e in conditions for p in e.phrases if " " not in p and len(p) >= 4]
+        by_lemma: dict[str, set[str]] = {}
+        entry_of: dict[str, LexEntry] = {}
+        for (e, _), d in zip(single, nlp.pipe([p for _, p in single]), strict=True):
+            for t in d:
+                if t.pos_ == "ADJ" and t.lemma_.lower() == t.lower_:
+                    by_lemma.setdefault(t.lemma_.lower(), set()).add(e.iri)
+                    entry_of[t.lemma_.lower()] = e
+        self._single = {w: entry_of[w] for w, iris in by_lemma.items() if len(iris) == 1}
         self._phrases = PhraseMatcher(nlp.vocab, attr="LOWER")
         self._fuzzy = Matcher(nlp.vocab)
         self._keys: dict[int, LexEntry] = {}
@@ -200,6 +213,11 @@ class DomainMatcher:
             )
             found.append((-(end - start), 1, _PRIORITY[e.kind], start, m))
         for tok in doc:
+            lemma = tok.lemma_.lower()
+            other_form = self._single.get(lemma) if lemma != tok.lower_ else None
+            if other_form is not None and tok.pos_ in ("VERB", "NOUN", "ADJ"):
+                m = Mention(tok.i, tok.i + 1, other_form.kind, other_form.iri, tok.text)
+                found.append((-1, 1, _PRIORITY[other_form.kind], tok.i, m))
             if _ROBOT_ID.match(tok.text):
                 rid = re.sub(r"[-_\s]", "", tok.lower_)
                 m = Mention(tok.i, tok.i + 1, "robot", None, tok.text, robot_id=rid)

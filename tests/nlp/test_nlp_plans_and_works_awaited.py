@@ -194,3 +194,34 @@ def test_a_name_with_its_number_written_out_is_that_place(text: str) -> None:
 def test_which_one_is_still_no_numbered_name() -> None:
     # "the north one", with no place named before it, says which one of nothing
     assert not any(f.place_unresolved for f in site_facts("the north one is shut"))
+
+
+# --- other forms of a condition's adjective, and a ramp's slope ----------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "condition"),
+    [
+        ("the east pathway narrows right down by the hoarding", INTERO.NarrowPassage),
+        ("west pathway is getting muddier by the hour", INTERO.Mud),
+    ],
+)
+def test_another_form_of_a_condition_s_adjective_names_it(text: str, condition: str) -> None:
+    assert condition in {f.object for f in site_facts(text)}
+
+
+def test_a_noun_s_other_form_names_no_condition() -> None:
+    # "sanding" is work on a surface, not sand on the ground
+    assert INTERO.Sand not in {f.object for f in site_facts("lads sanding the doors in block A")}
+
+
+@pytest.mark.parametrize(
+    ("text", "terrain"),
+    [
+        ("the ramp is steeper than it looks, take it slow", INTERO.Ramp),
+        ("ramp's steep, crawl down it", INTERO.Ramp),
+        ("the west pathway is steeper than it looks, take it slow", INTERO.Slope),
+    ],
+)
+def test_a_slope_said_of_a_ramp_is_the_ramp(text: str, terrain: str) -> None:
+    assert [f.object for f in site_facts(text) if f.category == "terrain"] == [terrain]
