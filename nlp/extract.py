@@ -1155,6 +1155,16 @@ _PASS_UNDER = re.compile(
     r"(?:\s+(?:a|the|that|any|it|them)\b(?:\s+(?:\w+\s+)?(?:load|box|container|reefer|lift|pallet|"
     r"bundle|boxes|loads|crane|hook))?|(?=\s*(?:[,.;!]|$)))"
 )
+# A lifting machine taking a load over a place ("hook's taking a bundle right over the drop
+# zone", "crane bringing steel over the yard"): a load overhead.
+_CARRIED_OVER = re.compile(
+    r"\b(?:" + _LIFTERS + r")(?:'s| is| are|s)?\s+(?:\w+\s+)?(?:taking|bringing|carrying|moving|"
+    r"sending|swinging|passing|flying|slewing)\b[^,;.]{0,40}?\b(?:over|above|overhead)\b"
+)
+# A motion said to be allowed ("then it can drive under"), not warned against.
+_ALLOWED = re.compile(
+    r"\b(?:can|may|could|free to|ok to|okay to|allowed to|good to|safe to)\s+(?:now\s+)?$"
+)
 # "keep 5 m from the reach stacker while it's lifting": when the rule applies, not what happens
 _WHILE_IT = re.compile(r"\b(?:while|when|whenever|if)\s+(?:it'?s|it is|they'?re|they are)\b")
 _MACHINE_LIFTS = re.compile(r"\b(lift\w*|hoist\w*|doing lifts|picking up boxes|slew\w*|swing\w*)\b")
@@ -1930,6 +1940,23 @@ class RationaleExtractor:
             if not self._is_part(doc, m) or doc[m.start : m.end].root.i != m.end - 1:
                 continue
             whole = self._whole_of(doc, m, out)
+            if whole is None:
+                # "the dig's been backfilled on the west side": of the zone the hazard's words
+                # name, when the sentence names no place
+                sent = doc[m.start].sent
+                named = [
+                    z
+                    for z in out
+                    if z is not m and sent.start <= z.start < sent.end and z.kind in PLACE_KINDS
+                ]
+                zone = (
+                    None
+                    if named
+                    else self._zone_of_words(
+                        doc, [h for h in out if sent.start <= h.start < m.start]
+                    )
+                )
+                whole = (zone.kind, zone.iri) if zone is not None and zone.iri else None
             if whole is not None:
                 out[out.index(m)] = replace(m, kind=whole[0], iri=whole[1], fuzzy=True)
                 unresolved.pop(m.iri or "", None)
@@ -2704,8 +2731,14 @@ class RationaleExtractor:
         negated = bool(_NOT_HAPPENING.search(ctext)) or bool(_WHILE_IT.search(ctext))
         if INTERO.OverheadLoad not in said:
             under = _PASS_UNDER.search(ctext)
+            if under is not None and _ALLOWED.search(ctext[: under.start()]):
+                under = None  # "then it can drive under": allowed, no load warned of
             # a crane said to work over a place is crane operation, not also a load overhead
-            over = None if negated or INTERO.CraneOperation in said else _LIFTED_OVER.search(ctext)
+            over = (
+                None
+                if negated or INTERO.CraneOperation in said
+                else _LIFTED_OVER.search(ctext) or _CARRIED_OVER.search(ctext)
+            )
             told = under or over
             if told is not None:
                 # "nothing hanging over the handover area now": no load overhead any more
@@ -5469,8 +5502,11 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         return True  # "the repair patch", "the fill area": a name, nothing ended
     nxt = doc[tok.i + 1].lower_ if tok.i + 1 < len(doc) else ""
     prev = doc[tok.i - 1].lower_ if tok.i > 0 else ""
-    if low == "clear" and (nxt in ("of", "from") or prev in ("keep", "stay", "steer")):
-        return True
+    if low == "clear" and (
+        nxt in ("of", "from", "across", "through", "over", "round", "around", "past", "along")
+        or prev in ("keep", "stay", "steer")
+    ):
+        return True  # "keep clear of", "a trench dug clear across the lane": no clearing
     if low in ("left",) and prev in ("keep", "turn", "stay", "on", "the", "to", "bear"):
         return True
     if low in ("away",) and prev in ("stay", "keep", "far", "metres", "meters", "m"):

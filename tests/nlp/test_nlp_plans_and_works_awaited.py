@@ -225,3 +225,35 @@ def test_a_noun_s_other_form_names_no_condition() -> None:
 )
 def test_a_slope_said_of_a_ramp_is_the_ramp(text: str, terrain: str) -> None:
     assert [f.object for f in site_facts(text) if f.category == "terrain"] == [terrain]
+
+
+# --- loads carried over, passing under allowed, "clear across", a hazard zone's part -------------
+
+
+def test_a_lifting_machine_taking_a_load_over_a_place_is_a_load_overhead() -> None:
+    facts = site_facts("the crane is bringing steel over the laydown yard")
+    assert (INTERO.OverheadLoad, "laydownYard") in {(f.object, _local(f.subject)) for f in facts}
+
+
+def test_a_vehicle_carrying_across_a_place_is_no_load_overhead() -> None:
+    facts = site_facts("the dumper is taking spoil across the laydown yard")
+    assert INTERO.OverheadLoad not in {f.object for f in facts}
+
+
+def test_passing_under_allowed_warns_of_no_load() -> None:
+    text = "bot3 waits till the gantry has set the box down on quay 3, then it can drive under."
+    assert INTERO.OverheadLoad not in {f.object for f in site_facts(text, "harbour")}
+
+
+def test_clear_across_is_no_clearing() -> None:
+    facts = site_facts("crew dug a trench clear across the west pathway for the drain")
+    assert [(f.object, f.polarity) for f in facts if f.category == "hazard"] == [
+        (INTERO.Excavation, True)
+    ]
+
+
+def test_the_side_of_a_hazard_named_zone_is_that_zone() -> None:
+    facts = site_facts("the dig's been backfilled on the west side")
+    assert [(f.object, f.polarity, _local(f.subject)) for f in facts] == [
+        (INTERO.Excavation, False, "excavationZone")
+    ]
