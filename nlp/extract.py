@@ -1632,7 +1632,7 @@ class RationaleExtractor:
         """Mentions plus the places the lexicon's phrases missed: linked to a zone by meaning
         (:class:`nlp.places.PlaceResolver`), else kept as unresolved places (``kind`` "place",
         IRI from :func:`nlp.storage.place_iri`). Returns the unresolved IRIs with candidates."""
-        mentions = self._hazards_entered(doc, mentions)
+        mentions = self._hazards_entered(doc, _poured_places(doc, self._new_things(doc, mentions)))
         taken: set[int] = set()
         for m in mentions:
             if m.kind in (*PLACE_KINDS, "robot", "task"):
@@ -1910,6 +1910,25 @@ class RationaleExtractor:
                 entry = self.lexicon.get(match.iri) if match.iri else None
                 if entry is not None and entry.kind in ("zone", "obstacle"):
                     m = Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
+            out.append(m)
+        return out
+
+    def _new_things(self, doc: Any, mentions: list[Mention]) -> list[Mention]:
+        """A zone's name said with "a" or "another" is a thing of that kind, not the zone ("they've
+        knocked up a ply ramp into the work area": a ramp there, not the site's ramp), when the
+        words also name a condition."""
+        out = []
+        for m in mentions:
+            i = m.start - 1
+            while i >= 0 and m.start - i <= 3 and doc[i].pos_ in ("ADJ", "NOUN", "PROPN"):
+                i -= 1  # "a ply ramp", "a new timber ramp"
+            kinds = [
+                e
+                for e in self.lexicon.lookup(m.text, "terrain", "hazard")
+                if m.kind == "zone" and i >= 0 and doc[i].lower_ in ("a", "an", "another")
+            ]
+            if kinds:
+                m = Mention(m.start, m.end, kinds[0].kind, kinds[0].iri, m.text)
             out.append(m)
         return out
 
@@ -4742,6 +4761,37 @@ def _in_passing(tok: Any) -> bool:
     if verb.tag_ != "VBD" or verb.lemma_.lower() in _VEHICLE_MOTION:
         return False
     return not any(c.lower_ in ("still", "now") for c in verb.children)
+
+
+def _poured_places(doc: Any, mentions: list[Mention]) -> list[Mention]:
+    """``mentions`` and the pouring of a place named as what is poured ("they poured the bottom
+    of the ramp this morning", "the workspace was poured"): wet concrete, the verb its words;
+    without the pouring of rain ("it's pouring down on the ramp")."""
+    # "it's pouring down": rain, no concrete
+    out = [
+        m
+        for m in mentions
+        if not (
+            m.iri == INTERO.WetConcrete
+            and any(
+                t.lemma_.lower() == "pour"
+                and (
+                    any(c.dep_ == "nsubj" and c.lower_ == "it" for c in t.children)
+                    or (t.i + 1 < len(doc) and doc[t.i + 1].lower_ == "down")
+                )
+                for t in doc[m.start : m.end]
+            )
+        )
+    ]
+    said = {i for m in out for i in range(m.start, m.end)}
+    places = [m for m in out if m.kind in PLACE_KINDS]
+    for tok in doc:
+        if tok.lemma_.lower() != "pour" or tok.pos_ != "VERB" or tok.i in said:
+            continue
+        objects = [c for c in tok.children if c.dep_ in ("dobj", "nsubjpass")]
+        if any(m.start <= t.i < m.end for c in objects for t in c.subtree for m in places):
+            out.append(Mention(tok.i, tok.i + 1, "terrain", INTERO.WetConcrete, tok.text))
+    return sorted(out, key=lambda m: m.start)
 
 
 def _with_number_after(doc: Any, chunk: Any) -> Any:

@@ -45,6 +45,14 @@ _SHORTHAND = {
     "asap": "as soon as possible",
     "mkt": "market",
     "conc": "concrete",
+    # negations typed without their apostrophe: the parser reads "hasn't" as "has" + "not"
+    **{
+        f"{verb}nt": f"{verb}n't"
+        for verb in (
+            *("is", "are", "was", "were", "has", "have", "had", "does", "did"),
+            *("could", "would", "should", "need", "must"),
+        )
+    },
 }
 # A compass point as its letter before a way or a side: "W lane", "e lane", "N gate", "S. end".
 _COMPASS = {"n": "north", "s": "south", "e": "east", "w": "west"}

@@ -234,7 +234,10 @@ def test_take_care_names_no_place() -> None:
 
 @pytest.mark.parametrize(
     ("typed", "meant"),
-    [("@", "at"), ("w/", "with"), ("outta", "out of"), ("thru", "through"), ("&", "and")],
+    [
+        *(("@", "at"), ("w/", "with"), ("outta", "out of"), ("thru", "through"), ("&", "and")),
+        *(("isnt", "isn't"), ("hasnt", "hasn't"), ("doesnt", "doesn't")),
+    ],
 )
 def test_shorthand_is_written_out(typed: str, meant: str) -> None:
     fixed = site_extractor("riverside")._typos.correct(f"mud {typed} the ramp")

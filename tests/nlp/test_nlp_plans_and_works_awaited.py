@@ -257,3 +257,32 @@ def test_the_side_of_a_hazard_named_zone_is_that_zone() -> None:
     assert [(f.object, f.polarity, _local(f.subject)) for f in facts] == [
         (INTERO.Excavation, False, "excavationZone")
     ]
+
+
+# --- a thing of a zone's kind, and a place poured ------------------------------------------------
+
+
+def test_a_zone_s_name_said_with_a_is_a_thing_of_that_kind() -> None:
+    facts = site_facts("they've knocked up a ply ramp over the kerb into the workspace")
+    assert [(f.object, _local(f.subject)) for f in facts] == [(INTERO.Ramp, "workspace")]
+
+
+def test_the_zone_named_with_the_is_the_zone() -> None:
+    facts = site_facts("the ramp is icy")
+    assert [(f.object, _local(f.subject)) for f in facts] == [(INTERO.Ice, "ramp")]
+
+
+@pytest.mark.parametrize(
+    ("text", "place"),
+    [
+        ("they poured the bottom of the ramp this morning", "ramp"),
+        ("the west end of the workspace was poured an hour ago", "workspace"),
+    ],
+)
+def test_a_place_poured_is_wet_concrete(text: str, place: str) -> None:
+    facts = site_facts(text)
+    assert (INTERO.WetConcrete, place) in {(f.object, _local(f.subject)) for f in facts}
+
+
+def test_rain_pouring_down_is_no_concrete() -> None:
+    assert INTERO.WetConcrete not in {f.object for f in site_facts("it's pouring down on the ramp")}
