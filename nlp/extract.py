@@ -1133,6 +1133,11 @@ _AUTHORITY = re.compile(
     r"per the (?:manager|foreman|site manager|harbour master|boss|office)|"
     r"(?:asked|told|instructed) by\b)"
 )
+# A note saying it has nothing to say ("handover from day shift, nothing to report").
+_NOTHING_TO_SAY = re.compile(
+    r"\b(?:nothing|nothin|nowt|naught) (?:to (?:report|flag|note|add|mention)|wrong|new|"
+    r"unusual|of note)\b|\bno (?:change|changes) to (?:robot|the robots?|operations)"
+)
 # Equipment out of use: a note of its own, whatever else the text says.
 _FAULT = re.compile(
     r"\b(?:out of (?:action|service|order|use|commission)|broken ?down|broke down|packed in|"
@@ -4035,8 +4040,10 @@ class RationaleExtractor:
         is kept as an ``other`` fact about the place it names, else the record's place; text
         without such a cue (a greeting, "see email") gives nothing, unless the learned layer
         reads it as a note (``learned``: its probability), kept with a lower confidence."""
-        if not _NOTE_CUES.search(doc.text) and learned is None:
-            return []
+        if (not _NOTE_CUES.search(doc.text) and learned is None) or _NOTHING_TO_SAY.search(
+            doc.text.lower()
+        ):
+            return []  # "back from the charger, nothing to flag": nothing to keep
         subject, zlabel, from_text = self._subject(doc, self._noted_place(doc, mentions), ctx)
         clauses = extract_clauses(doc)
         c = clauses[0] if clauses else None

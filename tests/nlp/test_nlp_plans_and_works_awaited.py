@@ -286,3 +286,21 @@ def test_a_place_poured_is_wet_concrete(text: str, place: str) -> None:
 
 def test_rain_pouring_down_is_no_concrete() -> None:
     assert INTERO.WetConcrete not in {f.object for f in site_facts("it's pouring down on the ramp")}
+
+
+# --- a note with nothing to say -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "amr1 back on the charger, nothing to report",
+        "end of shift handover, nothing wrong with either robot",
+    ],
+)
+def test_a_note_saying_it_has_nothing_to_say_is_not_kept(text: str) -> None:
+    assert site_facts(text) == []
+
+
+def test_a_note_with_something_to_say_is_kept() -> None:
+    assert _notes("amr1 back on the charger, battery swap booked for monday") != []
