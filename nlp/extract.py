@@ -204,6 +204,8 @@ _CLEARING = frozenset(
         "flattened",
         "thawed",
         "melted",
+        "burnt",  # "frost's burnt off", "the fog burned off"
+        "burned",
         "settled",
         "pumped",
         "set",
@@ -1637,7 +1639,9 @@ class RationaleExtractor:
         """Mentions plus the places the lexicon's phrases missed: linked to a zone by meaning
         (:class:`nlp.places.PlaceResolver`), else kept as unresolved places (``kind`` "place",
         IRI from :func:`nlp.storage.place_iri`). Returns the unresolved IRIs with candidates."""
-        mentions = self._hazards_entered(doc, _poured_places(doc, self._new_things(doc, mentions)))
+        mentions = self._hazards_entered(
+            doc, _poured_places(doc, _debris_of_kind(doc, self._new_things(doc, mentions)))
+        )
         taken: set[int] = set()
         for m in mentions:
             if m.kind in (*PLACE_KINDS, "robot", "task"):
@@ -1720,6 +1724,10 @@ class RationaleExtractor:
                 continue  # "in progress", "at the moment", "in use", "on hold": a state or a time
             if root.lemma_.lower() in _ROBOT_NOUNS:
                 continue  # "too narrow for two robots", "clear of other bots": robots, no place
+            if root.lower_ in ("shop", "place") and re.search(
+                r"\ball over (?:the )?$", doc.text[: doc[chunk.start].idx].lower()
+            ):
+                continue  # "offcuts all over the shop": everywhere, no place
             if root.lemma_.lower() in _ROBOT_PARTS and start == root.i:
                 continue  # "straight into the cameras", "under the wheel": the robot's own parts
             if root.lemma_.lower() in _PERSON_NOUNS and start == root.i:
@@ -4770,6 +4778,24 @@ def _in_passing(tok: Any) -> bool:
     return not any(c.lower_ in ("still", "now") for c in verb.children)
 
 
+def _debris_of_kind(doc: Any, mentions: list[Mention]) -> list[Mention]:
+    """``mentions`` without a debris word that a terrain's word right before it says the kind
+    of ("rebar offcuts", "loose rebar offcuts": rebar, not debris as well)."""
+    out = []
+    for m in mentions:
+        before = next((b for b in mentions if b.end == m.start), None)
+        if (
+            m.iri == INTERO.Debris
+            and before is not None
+            and before.kind == "terrain"
+            and doc[before.end - 1].dep_ in ("compound", "amod", "nmod")
+            and doc[before.end - 1].head.i in range(m.start, m.end)
+        ):
+            continue
+        out.append(m)
+    return out
+
+
 def _poured_places(doc: Any, mentions: list[Mention]) -> list[Mention]:
     """``mentions`` and the pouring of a place named as what is poured ("they poured the bottom
     of the ramp this morning", "the workspace was poured"): wet concrete, the verb its words;
@@ -5555,7 +5581,10 @@ _LEFT_PLACES = frozenset({"area", "zone", "site", "place", "section", "building"
 
 def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
     low = tok.lower_
-    if tok.dep_ == "compound" or (tok.pos_ == "NOUN" and tok.dep_ not in ("ROOT", "conj")):
+    participle = low == "gone" or low.endswith("ed")  # "puddle at gate 2 gone": parsed a noun
+    if tok.dep_ == "compound" or (
+        tok.pos_ == "NOUN" and tok.dep_ not in ("ROOT", "conj") and not participle
+    ):
         return True  # "the repair patch", "the fill area": a name, nothing ended
     nxt = doc[tok.i + 1].lower_ if tok.i + 1 < len(doc) else ""
     prev = doc[tok.i - 1].lower_ if tok.i > 0 else ""

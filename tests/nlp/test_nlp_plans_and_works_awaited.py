@@ -304,3 +304,40 @@ def test_a_note_saying_it_has_nothing_to_say_is_not_kept(text: str) -> None:
 
 def test_a_note_with_something_to_say_is_kept() -> None:
     assert _notes("amr1 back on the charger, battery swap booked for monday") != []
+
+
+# --- debris of a kind, endings, "all over the shop" ---------------------------------------------
+
+
+def test_offcuts_of_rebar_are_rebar_not_debris_as_well() -> None:
+    facts = site_facts("rebar offcuts lying round the workspace, watch the tyres")
+    assert [(f.object, _local(f.subject)) for f in facts if f.category == "terrain"] == [
+        (INTERO.Rebar, "workspace")
+    ]
+
+
+def test_offcuts_of_no_condition_are_debris() -> None:
+    facts = site_facts("timber offcuts all over the ramp")
+    assert [f.object for f in facts if f.category == "terrain"] == [INTERO.Debris]
+
+
+def test_all_over_the_shop_names_no_place() -> None:
+    facts = site_facts("timber offcuts all over the shop by the ramp")
+    assert {_local(f.subject) for f in facts} == {"ramp"}
+
+
+@pytest.mark.parametrize(
+    ("text", "condition"),
+    [("frost's burnt off the ramp now", INTERO.Ice), ("the fog burned off by ten", None)],
+)
+def test_burnt_off_ends_frost_and_fog(text: str, condition: str | None) -> None:
+    facts = [f for f in site_facts(text) if f.category in ("terrain", "hazard")]
+    assert facts and not any(f.polarity for f in facts), facts
+    if condition is not None:
+        assert {f.object for f in facts} == {condition}
+
+
+def test_a_condition_gone_parsed_as_a_noun_is_still_gone() -> None:
+    # the parser reads "gone" as a noun after "gate 2": still the puddle's end
+    facts = site_facts("puddle at gate 2 gone, drained overnight")
+    assert [(f.object, f.polarity) for f in facts] == [(INTERO.Puddle, False)]
