@@ -982,6 +982,8 @@ _STATE_NOUNS = frozenset(
     | {"radio", "channel", "phone", "mobile", "email", "whatsapp", "text"}
 )
 _ROBOT_NOUNS = frozenset({"robot", "bot", "amr", "agv", "ugv"})
+# Names of the whole site: "the whole terminal", "on site" name no place of it.
+_WHOLE_SITE = frozenset({"site", "terminal", "port", "harbour", "harbor", "premises", "job"})
 # A robot's own parts: "low sun into the cameras", "one went under the wheel" say no place.
 _ROBOT_PARTS = frozenset(
     {"camera", "sensor", "lidar", "scanner", "lens", "wheel", "tyre", "tire", "bumper", "chassis"}
@@ -1640,7 +1642,10 @@ class RationaleExtractor:
         (:class:`nlp.places.PlaceResolver`), else kept as unresolved places (``kind`` "place",
         IRI from :func:`nlp.storage.place_iri`). Returns the unresolved IRIs with candidates."""
         mentions = self._hazards_entered(
-            doc, _poured_places(doc, _debris_of_kind(doc, self._new_things(doc, mentions)))
+            doc,
+            _poured_places(
+                doc, _debris_of_kind(doc, _not_addressed(doc, self._new_things(doc, mentions)))
+            ),
         )
         taken: set[int] = set()
         for m in mentions:
@@ -1724,6 +1729,10 @@ class RationaleExtractor:
                 continue  # "in progress", "at the moment", "in use", "on hold": a state or a time
             if root.lemma_.lower() in _ROBOT_NOUNS:
                 continue  # "too narrow for two robots", "clear of other bots": robots, no place
+            if root.lower_ in _WHOLE_SITE and (
+                start == root.i or any(t.lower_ in ("whole", "entire", "all") for t in chunk)
+            ):
+                continue  # "1 m/s max on the whole terminal", "across the site": everywhere
             if root.lower_ in ("shop", "place") and re.search(
                 r"\ball over (?:the )?$", doc.text[: doc[chunk.start].idx].lower()
             ):
@@ -4776,6 +4785,30 @@ def _in_passing(tok: Any) -> bool:
     if verb.tag_ != "VBD" or verb.lemma_.lower() in _VEHICLE_MOTION:
         return False
     return not any(c.lower_ in ("still", "now") for c in verb.children)
+
+
+_THANKS = re.compile(
+    r"\b(?:thanks|thank you|cheers|ta|nice one|good (?:job|work|stuff)|well done|great work|"
+    r"morning|evening|night|hi|hello|hey)[,!]?\s+$"
+)
+
+
+def _not_addressed(doc: Any, mentions: list[Mention]) -> list[Mention]:
+    """``mentions`` without the people a note speaks to ("nice one lads", "cheers guys"): no
+    workers there."""
+    out = []
+    for m in mentions:
+        sent = doc[m.start].sent
+        lead = doc.text[sent.start_char : doc[m.start].idx].lower()
+        tail = doc.text[doc[m.end - 1].idx + len(doc[m.end - 1]) : sent.end_char]
+        if (
+            m.iri == INTERO.WorkersPresent
+            and _THANKS.search(lead)
+            and re.fullmatch(r"[\s.!,]*", tail)
+        ):
+            continue
+        out.append(m)
+    return out
 
 
 def _debris_of_kind(doc: Any, mentions: list[Mention]) -> list[Mention]:

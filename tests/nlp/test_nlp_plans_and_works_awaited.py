@@ -341,3 +341,26 @@ def test_a_condition_gone_parsed_as_a_noun_is_still_gone() -> None:
     # the parser reads "gone" as a noun after "gate 2": still the puddle's end
     facts = site_facts("puddle at gate 2 gone, drained overnight")
     assert [(f.object, f.polarity) for f in facts] == [(INTERO.Puddle, False)]
+
+
+# --- the people a note speaks to, and the whole site ---------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text", ["quay 3 clear now, cheers lads", "all sorted on quay 3. Nice one guys!"]
+)
+def test_the_people_a_note_thanks_are_no_workers_there(text: str) -> None:
+    assert INTERO.WorkersPresent not in {f.object for f in site_facts(text, "harbour")}
+
+
+def test_people_at_work_are_still_workers() -> None:
+    facts = site_facts("lads working on quay 3, slow down", "harbour")
+    assert INTERO.WorkersPresent in {f.object for f in facts}
+
+
+def test_the_whole_site_names_no_place_of_it() -> None:
+    (limit,) = [
+        f for f in site_facts("1 m/s max on the whole terminal", "harbour") if f.value is not None
+    ]
+    assert _local(limit.subject) == "urn:rec"
+    assert not limit.place_unresolved
