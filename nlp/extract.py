@@ -1140,7 +1140,10 @@ _AUTHORITY = re.compile(
 # A note saying it has nothing to say ("handover from day shift, nothing to report").
 _NOTHING_TO_SAY = re.compile(
     r"\b(?:nothing|nothin|nowt|naught) (?:to (?:report|flag|note|add|mention)|wrong|new|"
-    r"unusual|of note)\b|\bno (?:change|changes) to (?:robot|the robots?|operations)"
+    r"unusual|of note)\b|\bno (?:change|changes) to (?:robot|the robots?|operations)|"
+    # a past event that went as planned: "unloaded without any trouble", "drill went fine"
+    r"\bwithout (?:any )?(?:trouble|problems?|issues?|incident)\b|"
+    r"\bwent (?:fine|well|ok|okay|smoothly|to plan)\b"
 )
 # Equipment out of use: a note of its own, whatever else the text says.
 _FAULT = re.compile(

@@ -296,6 +296,8 @@ def test_rain_pouring_down_is_no_concrete() -> None:
     [
         "amr1 back on the charger, nothing to report",
         "end of shift handover, nothing wrong with either robot",
+        "the scaffold inspection on monday went fine",
+        "yesterday's delivery at the drop zone was unloaded without any problems",
     ],
 )
 def test_a_note_saying_it_has_nothing_to_say_is_not_kept(text: str) -> None:
