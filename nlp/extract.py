@@ -455,6 +455,8 @@ _PRIORITY = re.compile(
     r"\s*(?:first\b|then (?:you|u|me|us|amr\d|bot\d|agv\d)\b|goes first|"
     r"(?:has|have|gets?|'s got) (?:the )?(?:priority|right of way|right-of-way)\b)"
 )
+# An avoid phrase right before what it avoids ("stay off the ...").
+_AVOIDED_BEFORE = re.compile(r"(?:" + _AVOID_PHRASE.pattern + r")\s+(?:the\s+|that\s+)?$")
 _FORBIDDEN_MOTION = re.compile(r"(?:don'?t|do not|dont|never|not)\s")
 # Someone else in a place, robot or person, that must be gone first.
 _ANYONE_ELSE = re.compile(
@@ -1964,8 +1966,9 @@ class RationaleExtractor:
         if m.kind not in ("terrain", "hazard"):
             return None
         sent = doc[m.start].sent
-        lead = doc.text[sent.start_char : doc[m.start].idx].lower()
-        if not re.search(r"(?:" + _AVOID_PHRASE.pattern + r")\s+(?:the\s+|that\s+)?$", lead):
+        # the few words just before it (an avoid phrase is short; Doc.text joins every token)
+        lead = doc[max(sent.start, m.start - 8) : m.start].text.lower() + " "
+        if not _AVOIDED_BEFORE.search(lead):
             return None
         match = self._resolver.resolve(doc[m.start : m.end].text)
         entry = self.lexicon.get(match.iri) if match.iri else None
@@ -2652,8 +2655,9 @@ class RationaleExtractor:
         trouble or recovery, the absence of workers from "nobody"."""
         out: list[Fact] = []
         sentences = list(doc.sents)  # once, not per clause
+        text = doc.text  # once: Doc.text joins every token
         for cs, ce, ms in clauses:
-            ctext = doc.text[cs:ce].lower()
+            ctext = text[cs:ce].lower()
             claims: list[tuple[str, str, bool, str]] = []
             said = {
                 f.object
@@ -4099,8 +4103,9 @@ class RationaleExtractor:
         activity of that equipment is happening in it (no crane operation from a crane that is
         out of service)."""
         out = list(facts)
+        text = doc.text  # once: Doc.text joins every token
         for cs, ce, ms in clauses:
-            low = doc.text[cs:ce].lower()
+            low = text[cs:ce].lower()
             fault = _FAULT.search(low) or _AUTHORITY.search(low)
             if fault is None:
                 continue
@@ -4119,8 +4124,9 @@ class RationaleExtractor:
         pour on the ramp has been called off") is a note of its own, about the place it names,
         and the conditions the plan would have brought are not there (negated)."""
         out = list(facts)
+        text = doc.text  # once: Doc.text joins every token
         for cs, ce, ms in clauses:
-            cue = _CALLED_OFF.search(doc.text[cs:ce].lower())
+            cue = _CALLED_OFF.search(text[cs:ce].lower())
             if cue is None:
                 continue
             out = [
@@ -4801,15 +4807,11 @@ def _not_addressed(doc: Any, mentions: list[Mention]) -> list[Mention]:
     workers there."""
     out = []
     for m in mentions:
-        sent = doc[m.start].sent
-        lead = doc.text[sent.start_char : doc[m.start].idx].lower()
-        tail = doc.text[doc[m.end - 1].idx + len(doc[m.end - 1]) : sent.end_char]
-        if (
-            m.iri == INTERO.WorkersPresent
-            and _THANKS.search(lead)
-            and re.fullmatch(r"[\s.!,]*", tail)
-        ):
-            continue
+        if m.iri == INTERO.WorkersPresent:
+            sent = doc[m.start].sent
+            lead = doc[max(sent.start, m.start - 4) : m.start].text.lower() + " "
+            if _THANKS.search(lead) and all(t.is_punct for t in doc[m.end : sent.end]):
+                continue
         out.append(m)
     return out
 
