@@ -102,6 +102,21 @@ def _lemma_bags(nlp: Any, phrases: list[str]) -> list[frozenset[str]]:
     return [cached[p] for p in phrases]
 
 
+_ADJECTIVES: weakref.WeakKeyDictionary[Any, dict[str, str]] = weakref.WeakKeyDictionary()
+
+
+def _adjectives(nlp: Any, words: list[str]) -> list[str]:
+    """Each word itself when the model tags it an adjective in its base form, else "" (cached
+    per model: a matcher is rebuilt whenever the store's names change)."""
+    cached = _ADJECTIVES.setdefault(nlp, {})
+    todo = list(dict.fromkeys(w for w in words if w not in cached))
+    for word, d in zip(todo, nlp.pipe(todo), strict=True):
+        cached[word] = next(
+            (t.lower_ for t in d if t.pos_ == "ADJ" and t.lemma_.lower() == t.lower_), ""
+        )
+    return [cached[w] for w in words]
+
+
 def _hyphen_variants(entry: LexEntry) -> list[str]:
     """The entry's phrases written the other way round, hyphen or space ("drop-off area" for
     "drop off area", "one way" for "one-way"): people type either."""
@@ -120,8 +135,8 @@ def _hyphen_variants(entry: LexEntry) -> list[str]:
 
 class DomainMatcher:
     """Every lexicon phrase, matched on lower-cased text (exact), on long unknown words (fuzzy,
-    for typos) and as a bag of lemmas within a few words (for "crane is lifting", "loss of GPS"),
-    plus robot ids."""
+    for typos), as a bag of lemmas within a few words (for "crane is lifting", "loss of GPS")
+    and, for one-word condition adjectives, by lemma ("narrows", "steeper"), plus robot ids."""
 
     def __init__(self, nlp: Any, lexicon: Lexicon) -> None:
         from spacy.matcher import Matcher, PhraseMatcher
@@ -136,18 +151,16 @@ class DomainMatcher:
             if len(bag) >= 2:
                 self._bags.append((bag, e))
         self._bag_words = frozenset(w for b, _ in self._bags for w in b)
-        # One-word condition phrases by lemma, for their other forms ("narrows", "squeezing"):
-        # only a lemma one entry alone has
-        # of adjectives only ("narrows", "steeper"): a noun's or a verb's other forms name other
-        # things ("sand" is not "sanding", "packed" is not "packed up")
+        # One-word condition adjectives, for their other forms ("narrows", "steeper"); a noun's
+        # or a verb's other forms name other things ("sanding" is no sand, "packed up" no packed
+        # ground). Only a lemma one entry alone has.
         single = [(e, p) for e in conditions for p in e.phrases if " " not in p and len(p) >= 4]
         by_lemma: dict[str, set[str]] = {}
         entry_of: dict[str, LexEntry] = {}
-        for (e, _), d in zip(single, nlp.pipe([p for _, p in single]), strict=True):
-            for t in d:
-                if t.pos_ == "ADJ" and t.lemma_.lower() == t.lower_:
-                    by_lemma.setdefault(t.lemma_.lower(), set()).add(e.iri)
-                    entry_of[t.lemma_.lower()] = e
+        for (e, _), adjective in zip(single, _adjectives(nlp, [p for _, p in single]), strict=True):
+            if adjective:
+                by_lemma.setdefault(adjective, set()).add(e.iri)
+                entry_of[adjective] = e
         self._single = {w: entry_of[w] for w, iris in by_lemma.items() if len(iris) == 1}
         self._phrases = PhraseMatcher(nlp.vocab, attr="LOWER")
         self._fuzzy = Matcher(nlp.vocab)
