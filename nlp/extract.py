@@ -28,7 +28,7 @@ __all__ = ["PLACE_KINDS", "Context", "RationaleExtractor", "check_text"]
 
 import logging
 import re
-from collections.abc import Generator, Iterable, Sequence
+from collections.abc import Callable, Generator, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -1100,6 +1100,7 @@ _BARE_SPEED = re.compile(
 )
 
 # A note about when or what state something is in: schedules, times, equipment status.
+_CALLED_OFF_WORDS = r"cancell?ed|called off|postponed|rescheduled"
 _NOTE_CUES = re.compile(
     r"\b(tomorrow|tonight|later today|this (?:afternoon|evening)|next week|"
     + "".join(f"{d}s?|" for d in _DAYS)
@@ -1122,12 +1123,12 @@ _NOTE_CUES = re.compile(
     r"broken down|puncture\w*|flat tyre|maintenance|mechanic|firmware|padlocked|locked up|"
     r"expir\w*|"
     # what was planned and is off or moved
-    r"cancell?ed|called off|postponed|rescheduled|put back to|on order)\b",
+     + _CALLED_OFF_WORDS + r"|put back to|on order)\b",
     re.IGNORECASE,
 )
 # A plan called off: what it would have brought is not there ("hot work permit cancelled", "the
 # concrete pour has been called off").
-_CALLED_OFF = re.compile(r"\b(?:cancell?ed|called off|postponed|scrapped|rescheduled)\b")
+_CALLED_OFF = re.compile(r"\b(?:" + _CALLED_OFF_WORDS + r"|scrapped)\b")
 # A permit, or what someone in charge said: a note of its own beside the facts it comes with
 # ("hot works permit issued for the ice plant till 4", "the foreman says the west pathway is
 # open again from monday", "per the manager, ...").
@@ -1646,12 +1647,15 @@ class RationaleExtractor:
         """Mentions plus the places the lexicon's phrases missed: linked to a zone by meaning
         (:class:`nlp.places.PlaceResolver`), else kept as unresolved places (``kind`` "place",
         IRI from :func:`nlp.storage.place_iri`). Returns the unresolved IRIs with candidates."""
-        mentions = self._hazards_entered(
-            doc,
-            _poured_places(
-                doc, _debris_of_kind(doc, _not_addressed(doc, self._new_things(doc, mentions)))
-            ),
-        )
+        # mentions read again in their sentence, one pass after another
+        for read in (
+            self._new_things,
+            _not_addressed,
+            _debris_of_kind,
+            _poured_places,
+            self._hazards_entered,
+        ):
+            mentions = read(doc, mentions)
         taken: set[int] = set()
         for m in mentions:
             if m.kind in (*PLACE_KINDS, "robot", "task"):
@@ -1933,12 +1937,20 @@ class RationaleExtractor:
             if entered and inner:
                 continue  # the zone is its own mention already
             if entered:
-                match = self._resolver.resolve(doc[i + 1 : m.end].text)
-                entry = self.lexicon.get(match.iri) if match.iri else None
-                if entry is not None and entry.kind in ("zone", "obstacle"):
-                    m = Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
+                m = self._zone_named(doc, i + 1, m) or m
             out.append(m)
         return out
+
+    def _zone_named(
+        self, doc: Any, start: int, m: Mention, kinds: tuple[str, ...] = ("zone", "obstacle")
+    ) -> Mention | None:
+        """``m`` as the zone (or obstacle) the words from ``start`` to its end name, when the
+        site has one of those words and ``kinds``."""
+        match = self._resolver.resolve(doc[start : m.end].text)
+        entry = self.lexicon.get(match.iri) if match.iri else None
+        if entry is None or entry.kind not in kinds:
+            return None
+        return Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
 
     def _new_things(self, doc: Any, mentions: list[Mention]) -> list[Mention]:
         """A zone's name said with "a" or "another" is a thing of that kind, not the zone ("they've
@@ -1968,13 +1980,9 @@ class RationaleExtractor:
         sent = doc[m.start].sent
         # the few words just before it (an avoid phrase is short; Doc.text joins every token)
         lead = doc[max(sent.start, m.start - 8) : m.start].text.lower() + " "
-        if not _AVOIDED_BEFORE.search(lead):
-            return None
-        match = self._resolver.resolve(doc[m.start : m.end].text)
-        entry = self.lexicon.get(match.iri) if match.iri else None
-        if entry is None or entry.kind != "zone":
-            return None
-        return Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
+        return (
+            self._zone_named(doc, m.start, m, ("zone",)) if _AVOIDED_BEFORE.search(lead) else None
+        )
 
     def _parts_of_wholes(
         self, doc: Any, mentions: list[Mention], unresolved: dict[str, tuple[str, ...]]
@@ -1987,23 +1995,6 @@ class RationaleExtractor:
             if not self._is_part(doc, m) or doc[m.start : m.end].root.i != m.end - 1:
                 continue
             whole = self._whole_of(doc, m, out)
-            if whole is None:
-                # "the dig's been backfilled on the west side": of the zone the hazard's words
-                # name, when the sentence names no place
-                sent = doc[m.start].sent
-                named = [
-                    z
-                    for z in out
-                    if z is not m and sent.start <= z.start < sent.end and z.kind in PLACE_KINDS
-                ]
-                zone = (
-                    None
-                    if named
-                    else self._zone_of_words(
-                        doc, [h for h in out if sent.start <= h.start < m.start]
-                    )
-                )
-                whole = (zone.kind, zone.iri) if zone is not None and zone.iri else None
             if whole is not None:
                 out[out.index(m)] = replace(m, kind=whole[0], iri=whole[1], fuzzy=True)
                 unresolved.pop(m.iri or "", None)
@@ -2014,7 +2005,9 @@ class RationaleExtractor:
         "to" ("the legs of the lighting tower", unknown: none); for a machine's part the machine
         named before it, in a place's words or as at work ("the gantry's working berth 5, keep
         off its legs"); else the first place its sentence names before it (the sentence's
-        topic), else the nearest after it, else the one place the note names."""
+        topic), else the nearest after it, else the one place the note names; with no place
+        named in its sentence, the zone a hazard's words before it name ("the dig's been
+        backfilled on the west side")."""
         wholes = [
             z
             for z in mentions
@@ -2024,7 +2017,11 @@ class RationaleExtractor:
         in_sent = [z for z in wholes if sent.start <= z.start < sent.end]
         if m.end < len(doc) and doc[m.end].lower_ in ("of", "to"):
             named = [z for z in in_sent if m.end < z.start <= m.end + 3]
-            return (named[0].kind, str(named[0].iri)) if named else None
+            return (
+                (named[0].kind, str(named[0].iri))
+                if named
+                else self._hazard_whole(doc, m, sent, mentions)
+            )
         before = [z for z in in_sent if z.end <= m.start]
         if doc[m.start : m.end].root.lower_ in _MACHINE_PARTS:
             machines = [z for z in before if self._is_machine(z)]
@@ -2040,7 +2037,20 @@ class RationaleExtractor:
             return z.kind, str(z.iri)
         if len({z.iri for z in wholes}) == 1:
             return wholes[0].kind, str(wholes[0].iri)
-        return None
+        return self._hazard_whole(doc, m, sent, mentions)
+
+    def _hazard_whole(
+        self, doc: Any, m: Mention, sent: Any, mentions: list[Mention]
+    ) -> tuple[str, str] | None:
+        """The zone the words of a hazard before the part ``m`` name, when its sentence names no
+        other place."""
+        if any(
+            z is not m and sent.start <= z.start < sent.end and z.kind in PLACE_KINDS
+            for z in mentions
+        ):
+            return None
+        zone = self._zone_of_words(doc, [h for h in mentions if sent.start <= h.start < m.start])
+        return (zone.kind, zone.iri) if zone is not None and zone.iri else None
 
     @staticmethod
     def _is_part(doc: Any, m: Mention) -> bool:
@@ -4086,14 +4096,12 @@ class RationaleExtractor:
         """The zone a hazard's or a machine's words name, for a note naming no place ("permit
         for the excavation expires friday": the excavation zone; "crane inspection at 7": the
         crane's base), when the site has one zone of those words."""
-        for m in mentions:
-            if m.kind not in ("hazard", "object", "obstacle"):
-                continue
-            match = self._resolver.resolve(doc[m.start : m.end].text)
-            entry = self.lexicon.get(match.iri) if match.iri else None
-            if entry is not None and entry.kind in ("zone", "obstacle"):
-                return Mention(m.start, m.end, entry.kind, entry.iri, m.text, fuzzy=True)
-        return None
+        named = (
+            self._zone_named(doc, m.start, m)
+            for m in mentions
+            if m.kind in ("hazard", "object", "obstacle")
+        )
+        return next((z for z in named if z is not None), None)
 
     def _faults_beside(
         self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
@@ -4102,20 +4110,14 @@ class RationaleExtractor:
         out", "crane out of service") is a note of its own beside the other facts, and no
         activity of that equipment is happening in it (no crane operation from a crane that is
         out of service)."""
-        out = list(facts)
-        text = doc.text  # once: Doc.text joins every token
-        for cs, ce, ms in clauses:
-            low = text[cs:ce].lower()
-            fault = _FAULT.search(low) or _AUTHORITY.search(low)
-            if fault is None:
-                continue
-            inside = [f for f in out if cs <= f.span[0] < ce]
-            out = [f for f in out if f not in inside or f.object not in _ACTIVITIES]
-            if any(f.category == "other" for f in inside):
-                continue
-            where = self._subject(doc, self._noted_place(doc, ms), ctx)
-            out.append(_note(where, (cs, ce), fault.group(0)))
-        return out
+        return self._notes_beside(
+            doc,
+            clauses,
+            facts,
+            ctx,
+            lambda low: _FAULT.search(low) or _AUTHORITY.search(low),
+            lambda f: None if f.object in _ACTIVITIES else f,
+        )
 
     def _called_off(
         self, doc: Any, clauses: _Clauses, facts: list[Fact], ctx: Context
@@ -4123,19 +4125,37 @@ class RationaleExtractor:
         """A clause saying a plan is called off ("hot work permit for quay 3 cancelled", "the
         pour on the ramp has been called off") is a note of its own, about the place it names,
         and the conditions the plan would have brought are not there (negated)."""
+        return self._notes_beside(
+            doc,
+            clauses,
+            facts,
+            ctx,
+            _CALLED_OFF.search,
+            lambda f: replace(f, polarity=False) if f.category in ("terrain", "hazard") else f,
+        )
+
+    def _notes_beside(
+        self,
+        doc: Any,
+        clauses: _Clauses,
+        facts: list[Fact],
+        ctx: Context,
+        cue_of: Callable[[str], re.Match[str] | None],
+        revise: Callable[[Fact], Fact | None],
+    ) -> list[Fact]:
+        """``facts`` with a note for each clause whose lower-cased text ``cue_of`` finds a cue
+        in (about the place the clause names), unless the clause has a note already; the
+        clause's facts go through ``revise`` first (``None``: dropped)."""
         out = list(facts)
         text = doc.text  # once: Doc.text joins every token
         for cs, ce, ms in clauses:
-            cue = _CALLED_OFF.search(text[cs:ce].lower())
+            cue = cue_of(text[cs:ce].lower())
             if cue is None:
                 continue
-            out = [
-                replace(f, polarity=False)
-                if cs <= f.span[0] < ce and f.category in ("terrain", "hazard")
-                else f
-                for f in out
-            ]
-            if any(f.category == "other" and cs <= f.span[0] < ce for f in out):
+            inside = [f for f in out if cs <= f.span[0] < ce]
+            revised = [revise(f) if cs <= f.span[0] < ce else f for f in out]
+            out = [f for f in revised if f is not None]
+            if any(f.category == "other" for f in inside):
                 continue
             where = self._subject(doc, self._noted_place(doc, ms), ctx)
             out.append(_note(where, (cs, ce), cue.group(0)))
