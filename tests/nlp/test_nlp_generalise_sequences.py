@@ -25,6 +25,13 @@ def _waits(text: str, site: str = "riverside") -> set[tuple[str, str | None]]:
     return out
 
 
+def _kept_out(text: str) -> set[str]:
+    """The local names of the places ``text`` keeps robots out of."""
+    return {
+        str(f.subject).rsplit("#", 1)[-1] for f in site_facts(text) if f.predicate == INTERO.keepOut
+    }
+
+
 def _zone(label: str, site: str = "riverside") -> str:
     iri = PlaceResolver(site_lexicon(site)).resolve(label).iri
     assert iri is not None
@@ -249,8 +256,7 @@ def test_entry_forbidden_is_no_entry(text: str) -> None:
     ],
 )
 def test_nothing_going_in_is_no_entry(text: str) -> None:
-    facts = site_facts(text)
-    keep_out = {str(f.subject).rsplit("#", 1)[-1] for f in facts if f.predicate == INTERO.keepOut}
+    keep_out = _kept_out(text)
     assert keep_out and keep_out <= {"laydownYard", "workspace"}, keep_out
 
 
@@ -264,8 +270,7 @@ def test_nothing_going_in_is_no_entry(text: str) -> None:
     ],
 )
 def test_a_hazard_named_as_where_not_to_go_is_its_zone(text: str) -> None:
-    facts = site_facts(text)
-    keep_out = {str(f.subject).rsplit("#", 1)[-1] for f in facts if f.predicate == INTERO.keepOut}
+    keep_out = _kept_out(text)
     assert keep_out == {"excavationZone"}, keep_out
 
 

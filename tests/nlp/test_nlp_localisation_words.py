@@ -16,16 +16,6 @@ from tests.nlp.sites import site_facts
         ("amr1 lost loc on ramp top", True),
         ("gps is reliable again by block A", False),
         ("loc fine now on the ramp", False),
-    ],
-)
-def test_a_negated_good_word_is_the_loss(text: str, lost: bool) -> None:
-    found = [f.polarity for f in site_facts(text) if f.object_name == "LocalisationLoss"]
-    assert found == [lost]
-
-
-@pytest.mark.parametrize(
-    ("text", "lost"),
-    [
         # the "no" of a phrase for the loss, said of the faults it names: none of them
         ("no gps dropouts by block A today", False),
         ("no more GPS dropouts at the ramp", False),
@@ -34,6 +24,6 @@ def test_a_negated_good_word_is_the_loss(text: str, lost: bool) -> None:
         ("no gps signal by block A", True),
     ],
 )
-def test_no_faults_of_a_signal_is_no_loss(text: str, lost: bool) -> None:
+def test_a_negated_good_word_or_no_faults_of_a_signal(text: str, lost: bool) -> None:
     found = [f.polarity for f in site_facts(text) if f.object_name == "LocalisationLoss"]
     assert found == [lost]
