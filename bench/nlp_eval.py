@@ -1,7 +1,7 @@
 """Rationale extraction quality and speed on the labelled set, next to a plain OpenIE baseline.
 
     .venv/bin/python bench/nlp_eval.py [--split all|dev|dev2|dev3|dev4|dev5|para|para2|persona|
-        dev6|dev7|dev8|dev9|dev10|dev11|dev12|heldout]
+        dev6|dev7|dev8|dev9|dev10|dev11|dev12|dev13|dev14|heldout]
         [--errors] [--runs N] [--set gold|blind|speed|both] [--no-model]
 
 Prints precision, recall and F1 per category and overall for intero's extractor and for the SVO
@@ -21,7 +21,8 @@ written blind from the definitions alone, alternate notes; dev7 scored only) and
 ``rationale_blind_dev8.jsonl`` came later, then ``dev9``/``dev10`` (alternate notes of one
 set of 390 by three writers: sequences, notes and nothing, a two-week log; dev10 scored only),
 then ``dev11``/``dev12`` (alternate notes of 220 by two writers, weighted to orderings and
-notes; dev12 scored only).
+notes; dev12 scored only), then ``dev13``/``dev14`` (alternate notes of 340 by two writers,
+each as several supervisors; dev14 scored only).
 Besides P/R/F1 it reports how many matched
 facts are attached to the right place: the zone (by label), an unresolved place (its label
 shares a word with the gold words) or, with no place named, the zone holding the record's cell
@@ -85,9 +86,11 @@ CELL_ORDER = {
     "dev10": "x-y",
     "dev11": "x-y",
     "dev12": "x-y",
+    "dev13": "x-y",
+    "dev14": "x-y",
 }
 # scored, their errors never listed: checks on text the rules were not tuned on
-SCORED_ONLY = ("dev4", "dev7", "dev10", "dev12", "heldout")
+SCORED_ONLY = ("dev4", "dev7", "dev10", "dev12", "dev14", "heldout")
 BLIND = {
     "dev": ROOT / "tests" / "data" / "rationale_blind_dev.jsonl",
     "dev2": ROOT / "tests" / "data" / "rationale_blind_dev2.jsonl",  # cells as (x, y)
@@ -127,6 +130,13 @@ BLIND = {
     # supervisors. Alternate notes split into dev11 (development) and dev12 (scored only)
     "dev11": ROOT / "tests" / "data" / "rationale_blind_dev11.jsonl",
     "dev12": ROOT / "tests" / "data" / "rationale_blind_dev12.jsonl",
+    # written blind on 2026-12-25 from the same definitions by two writers, each as several
+    # supervisors (a UK foreman on his phone, a graduate engineer, radio shorthand, non-native
+    # English; an American superintendent, a safety officer, a crane coordinator, run-on notes,
+    # many typos), weighted to variant names, effects, endings and orderings. Alternate notes
+    # split into dev13 (development) and dev14 (scored only)
+    "dev13": ROOT / "tests" / "data" / "rationale_blind_dev13.jsonl",
+    "dev14": ROOT / "tests" / "data" / "rationale_blind_dev14.jsonl",
     "heldout": ROOT / "bench" / "data" / "rationale_blind_heldout.jsonl",
 }
 SITES = {

@@ -286,7 +286,7 @@ _AVOID_PHRASE = re.compile(
     r"keep(?:ing)? clear of|stay(?:ing)? clear of)\b"
 )
 _KEEP_OUT = re.compile(
-    r"\b(no entry|no access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
+    r"\b(no[- ]entry|no[- ]access|do not enter|don'?t enter|dont enter|keep out|stay out|closed|"
     # nothing and nobody going in: "no robot goes into the dig", "nobody goes in the yard"
     r"(?:no|nothing|nobody|no one|no-one)\b(?!\s+(?:need|reason|point|problem|harm)\b)"
     r"[^,;.]{0,20}?\b(?:goes|go|enters?)\s+(?:in|into|inside)|"
@@ -617,6 +617,13 @@ _PLACE_FREE = re.compile(
 _PEOPLE = "|".join(_PERSON_NOUNS) + r"|\w+(?:ers|ists)"
 # people said to leave a place: a wait for them is a wait for the place to be free ("until the
 # mooring gang is leaving from berth 5", "till the lads have cleared off the slab")
+# the words after people that say they leave: "... have all left", "... are off quay 3"
+_LEAVING_AFTER = re.compile(
+    r"(?:\s+(?:is|are|have|has|'s|'re|'ve|all|now|finally|got))*\s*"
+    r"(?:leav\w*|left|gone|cleared (?:off|out|away)|clear(?:ed)? (?:of|out of|off)|"
+    r"moved (?:off|out|away)|out of|off (?:the |it\b|there\b))",
+    re.IGNORECASE,
+)
 _CREW_LEAVING = re.compile(
     r"\b(?:people|workers|operatives|men|guys|squad|" + _PEOPLE + r")s?\b"
     r"(?:\s+\w+){0,3}?\s+(?:is |are |have |has |'s |'re )?"
@@ -1145,9 +1152,14 @@ _NOTHING_TO_SAY = re.compile(
     r"\b(?:nothing|nothin|nowt|naught) (?:to (?:report|flag|note|add|mention)|wrong|new|"
     r"unusual|of note)\b|\bno (?:change|changes) to (?:robot|the robots?|operations)|"
     # a past event that went as planned: "unloaded without any trouble", "drill went fine"
-    r"\bwithout (?:any )?(?:trouble|problems?|issues?|incident)\b|"
-    r"\bwent (?:fine|well|ok|okay|smoothly|to plan)\b"
+    r"\bwithout (?:any )?(?:trouble|problems?|issues?|incident|findings|faults?|defects?)\b|"
+    r"\bwent (?:fine|well|ok|okay|smoothly|to plan)\b|"
+    # a check or a test that calls for nothing: "no further action is required", "all secure"
+    r"\bno (?:further|more) action (?:is |was )?(?:required|needed|necessary)\b|"
+    r"\bneeds? no (?:restrictions?|changes?)\b|\ball (?:secure|quiet|normal)\b|"
+    r"\beverything (?:is |'s |was )?(?:normal|as normal|fine|ok|okay|good)\b"
 )
+_BUT = re.compile(r"\b(?:but|except|apart from|however|although|though)\b")
 # Equipment out of use: a note of its own, whatever else the text says.
 _FAULT = re.compile(
     r"\b(?:out of (?:action|service|order|use|commission)|broken ?down|broke down|packed in|"
@@ -1602,6 +1614,8 @@ class RationaleExtractor:
                 ctx,
             )
         facts = _carried_places(doc, facts, note_places, ctx)
+        # a wait for a place the site does not model carries that place's words
+        place_words = {m.iri: m.text for m in mentions if m.kind == "place" and m.iri}
         facts = [
             replace(
                 f,
@@ -1610,7 +1624,12 @@ class RationaleExtractor:
                 confidence=round(max(0.05, f.confidence - 0.15), 3),
             )
             if f.subject in unresolved
-            else replace(f, place_unresolved=True, candidates=unresolved[_gated(f)])
+            else replace(
+                f,
+                place_unresolved=True,
+                candidates=unresolved[_gated(f)],
+                zone_label=f.zone_label or place_words.get(_gated(f)),
+            )
             if _gated(f) in unresolved
             else f
             for f in facts
@@ -1629,13 +1648,36 @@ class RationaleExtractor:
         reason = None if facts else _no_fact_reason(doc, mentions)
         return Extraction(text=text, facts=tuple(facts), reason=reason)
 
+    def _named_before(self, doc: Any, start: int, end: int, mentions: list[Mention]) -> Any:
+        """The zone (a :class:`LexEntry`) that "the" and one noun at ``doc[start:end]`` refer
+        back to: the one place named before it in the note whose name has that noun for its
+        head ("Quay 3 ... on the quay", "the office lane ... the north end of the lane").
+        ``None`` when the words are more than that noun, or no place or two places fit."""
+        while start < end and doc[start].lower_ in ("the", "that"):
+            start += 1
+        if end - start != 1 or start == 0 or doc[start - 1].lower_ not in ("the", "that"):
+            return None
+        noun = doc[start].lemma_.lower()
+        if doc[start].pos_ != "NOUN":
+            return None
+        fits = {}
+        for m in mentions:
+            entry = self.lexicon.get(m.iri or "") if m.end <= start - 1 else None
+            if entry is None or entry.kind not in ("zone", "obstacle"):
+                continue
+            heads = {_name_head(p) for p in (*entry.phrases, doc[m.start : m.end].text.lower())}
+            if noun in heads:
+                fits[entry.iri] = entry
+        return next(iter(fits.values())) if len(fits) == 1 else None
+
     def _slopes_of_ramps(self, facts: list[Fact]) -> list[Fact]:
-        """A slope said of a zone named a ramp is that ramp's ("the ramp's steeper than it
-        looks"): the built ramp, not naturally sloping ground."""
+        """A slope said of a zone declared a ramp (``intero:hasTerrain intero:Ramp``) is that
+        ramp's ("the ramp's steeper than it looks"): the built ramp, not naturally sloping
+        ground."""
         out = []
         for f in facts:
             entry = self.lexicon.get(f.subject or "") if f.object == INTERO.Slope else None
-            if entry is not None and any("ramp" in p.split() for p in entry.phrases):
+            if entry is not None and str(INTERO.Ramp) in entry.terrain:
                 f = replace(f, object=INTERO.Ramp)
             out.append(f)
         return out
@@ -1689,19 +1731,7 @@ class RationaleExtractor:
                 taken.update(range(span.start, span.end))  # "access to the dig is forbidden"
         out = list(mentions)
         unresolved: dict[str, tuple[str, ...]] = {}
-        chunks = [_with_number_after(doc, c) for c in doc.noun_chunks]
-        for tok in doc:  # "the north one": no noun chunk, but a place by anaphora
-            mods = [c.i for c in tok.children if c.dep_ in ("compound", "amod", "det")]
-            if tok.lower_ == "one" and len(mods) >= 2:
-                chunks.append(doc[min(mods) : tok.i + 1])
-            elif (
-                tok.pos_ == "NUM"
-                and mods
-                and max(mods) == tok.i - 1
-                and not any(c.start <= tok.i < c.end for c in chunks)
-            ):
-                chunks.append(doc[min(mods) : tok.i + 1])  # "gate one is shut": no noun chunk
-        chunks.sort(key=lambda c: c.start)
+        chunks = _place_chunks(doc)
         used: set[int] = set()
         for k, chunk in enumerate(chunks):
             start, end = _place_span(doc, chunk)
@@ -1765,8 +1795,11 @@ class RationaleExtractor:
             ):
                 continue  # "block A entrance" (parsed "block" + "A entrance"): the zone's part
             # "gate one is shut": a name with its number, no "one" standing for a place
+            sign = 1 if root.i > 0 and doc[root.i - 1].lower_ in ("#", "no", "no.", "nr") else 0
             numbered = root.pos_ == "NUM" and any(
-                c.dep_ == "compound" and c.i == root.i - 1 and c.lower_ not in _WHICH_ONE
+                c.dep_ in ("compound", "nmod")
+                and c.i == root.i - 1 - sign
+                and c.lower_ not in _WHICH_ONE
                 for c in root.children
             )
             if (
@@ -1814,8 +1847,11 @@ class RationaleExtractor:
                     and n_end not in taken
                 ):
                     n_end += 1
+                whole = self._named_before(doc, end + 1, n_end, out)
                 part = (
-                    self._resolver.resolve(doc[end + 1 : n_end].text)
+                    PlaceMatch(whole.iri, 1.0)
+                    if whole is not None
+                    else self._resolver.resolve(doc[end + 1 : n_end].text)
                     if n_end > end + 1
                     else PlaceMatch(None, 0.0)
                 )
@@ -1831,6 +1867,12 @@ class RationaleExtractor:
                 and len(normalise_place(words).split()) == 1
             ):
                 continue  # "across the track here": the track the robot is on, its own place
+            named = self._named_before(doc, start, end, out)
+            if named is not None:
+                # "Quay 3 is busy ... give way on the quay": the quay named before
+                out.append(Mention(start, end, named.kind, named.iri, words, fuzzy=True))
+                used.update(range(start, end))
+                continue
             match = self._resolver.resolve(words)
             if match.iri is not None:
                 entry = self.lexicon.get(match.iri)
@@ -3167,6 +3209,13 @@ class RationaleExtractor:
             not after_cue
             and bool(
                 _CREW_LEAVING.search(after)
+                # "once the stevedores have all left the berth": people the lexicon names
+                or any(
+                    m.iri == INTERO.WorkersPresent
+                    and 0 <= doc[m.start].idx - cue_char < len(after)
+                    and _LEAVING_AFTER.match(doc.text, doc[m.end - 1].idx + len(doc[m.end - 1]))
+                    for m in mentions
+                )
                 # "tilers back in workspace, amr2 wait til theyre out": the people named before
                 or (
                     _THEY_LEAVE.search(after)
@@ -3991,6 +4040,7 @@ class RationaleExtractor:
                     and tok.i + 1 < len(doc)
                     and doc[tok.i + 1].lower_ in ("of", "from")
                     and all(doc[j].pos_ in ("DET", "ADP", "ADJ") for j in range(tok.i + 1, m.start))
+                    and not _kept_clear(doc, tok)
                 ):
                     return True  # "cleared of debris", "free of ice"
                 if (
@@ -4074,9 +4124,11 @@ class RationaleExtractor:
         is kept as an ``other`` fact about the place it names, else the record's place; text
         without such a cue (a greeting, "see email") gives nothing, unless the learned layer
         reads it as a note (``learned``: its probability), kept with a lower confidence."""
-        if (not _NOTE_CUES.search(doc.text) and learned is None) or _NOTHING_TO_SAY.search(
-            doc.text.lower()
-        ):
+        lowered = doc.text.lower()
+        nothing = _NOTHING_TO_SAY.search(lowered)
+        if nothing is not None and _BUT.search(lowered, nothing.end()):
+            nothing = None  # "all quiet tonight, but the pilot boat's due at quay 3": a note
+        if (not _NOTE_CUES.search(doc.text) and learned is None) or nothing is not None:
             return []  # "back from the charger, nothing to flag": nothing to keep
         subject, zlabel, from_text = self._subject(doc, self._noted_place(doc, mentions), ctx)
         clauses = extract_clauses(doc)
@@ -4816,21 +4868,25 @@ def _in_passing(tok: Any) -> bool:
     return not any(c.lower_ in ("still", "now") for c in verb.children)
 
 
+# a greeting only where the note starts, after a stop or as "good night": "the night lads" are
+# workers of the night shift
 _THANKS = re.compile(
-    r"\b(?:thanks|thank you|cheers|ta|nice one|good (?:job|work|stuff)|well done|great work|"
-    r"morning|evening|night|hi|hello|hey)[,!]?\s+$"
+    r"(?:\b(?:thanks|thank you|cheers|ta|nice one|good (?:job|work|stuff)|well done|great work)"
+    r"|(?:^|[,.!?;:]\s*|\bgood\s+)(?:morning|evening|night)|(?:^|[,.!?;:]\s*)(?:hi|hello|hey))"
+    r"[,!]?\s+$"
 )
 
 
 def _not_addressed(doc: Any, mentions: list[Mention]) -> list[Mention]:
-    """``mentions`` without the people a note speaks to ("nice one lads", "cheers guys"): no
-    workers there."""
+    """``mentions`` without the people a note speaks to ("nice one lads", "morning guys, the
+    ramp's icy"): no workers there."""
     out = []
     for m in mentions:
         if m.iri == INTERO.WorkersPresent:
             sent = doc[m.start].sent
-            lead = doc[max(sent.start, m.start - 4) : m.start].text.lower() + " "
-            if _THANKS.search(lead) and all(t.is_punct for t in doc[m.end : sent.end]):
+            lead = doc[sent.start : m.start].text.lower() + " "
+            rest = doc[m.end : sent.end]
+            if _THANKS.search(lead) and (not len(rest) or rest[0].is_punct):
                 continue
         out.append(m)
     return out
@@ -4885,18 +4941,36 @@ def _poured_places(doc: Any, mentions: list[Mention]) -> list[Mention]:
     return sorted(out, key=lambda m: m.start)
 
 
-def _with_number_after(doc: Any, chunk: Any) -> Any:
-    """``chunk`` with the number that follows and qualifies its head ("at gate one", "berth
-    three"): a name's number the parser leaves outside the chunk."""
-    nxt = chunk.end
-    if (
-        nxt < len(doc)
-        and doc[nxt].pos_ == "NUM"
-        and doc[nxt].head.i == chunk.root.i
-        and doc[nxt].dep_ in ("nummod", "appos", "npadvmod")
-    ):
-        return doc[chunk.start : nxt + 1]
-    return chunk
+def _place_chunks(doc: Any) -> list[Any]:
+    """The spans that may name a place, in order: the noun chunks, each with the number that
+    follows and qualifies its head ("at gate one", "berth three": a name's number the parser
+    leaves outside the chunk), and the names the parser gives no chunk: a number with its
+    modifiers ("gate one is shut", parsed with "one" as the head) and "one" standing for a place
+    ("the north one")."""
+    chunks: list[Any] = []
+    for chunk in doc.noun_chunks:
+        nxt = chunk.end
+        if (
+            nxt < len(doc)
+            and doc[nxt].pos_ == "NUM"
+            and doc[nxt].head.i == chunk.root.i
+            and doc[nxt].dep_ in ("nummod", "appos", "npadvmod")
+        ):
+            chunk = doc[chunk.start : nxt + 1]
+        chunks.append(chunk)
+    for tok in doc:
+        mods = [c.i for c in tok.children if c.dep_ in ("compound", "amod", "det", "nmod")]
+        # "Berth #5", "gate no. 2": the sign between a name and its number
+        sign = 1 if tok.i > 0 and doc[tok.i - 1].lower_ in ("#", "no", "no.", "nr") else 0
+        anaphor = tok.lower_ == "one" and len(mods) >= 2
+        if anaphor or (
+            tok.pos_ == "NUM"
+            and mods
+            and max(mods) == tok.i - 1 - sign
+            and not any(c.start <= tok.i < c.end for c in chunks)
+        ):
+            chunks.append(doc[min(mods) : tok.i + 1])
+    return sorted(chunks, key=lambda c: c.start)
 
 
 # Words for the record's own place.
@@ -4921,13 +4995,27 @@ def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Con
             carried[i] = before[-1]
         elif not before and i - 1 in carried:
             carried[i] = carried[i - 1]  # "Mud on the ramp. Slowed it. Ruts too."
-    if not carried:
+    # a wait said before its reason ("bot7 holding. gantry lifting over q3."): the place the
+    # next sentence names, when that is one
+    ahead: dict[int, Mention] = {}
+    for i, sent in enumerate(sents[:-1]):
+        if any(sent.start <= m.start < sent.end for m in places) or _HERE_WORDS.search(
+            sent.text.lower()
+        ):
+            continue
+        after = [m for m in places if sents[i + 1].start <= m.start < sents[i + 1].end and m.iri]
+        after = [m for m in after if m.kind == "zone"] or after
+        if len({m.iri for m in after}) == 1:
+            ahead[i] = after[0]
+    if not carried and not ahead:
         return facts
     out = []
     for f in facts:
         at = next((i for i, s in enumerate(sents) if s.start_char <= f.span[0] < s.end_char), None)
         place = carried.get(at) if at is not None else None
         pre = f.precondition
+        if place is None and pre is not None and at is not None:
+            place = ahead.get(at)
         if (
             place is not None
             and pre is not None
@@ -5121,6 +5209,13 @@ def _place_words(words: str) -> str:
     return re.sub(r"^(?:the|a|an)\s+", "", words.strip(), flags=re.IGNORECASE).strip(" ,.;:!?")
 
 
+# a rule said not needed: "no need to give way here", "robots no longer need to keep left"
+_RULE_NOT_NEEDED = re.compile(
+    r"\b(?:no (?:longer )?(?:any )?need (?:to|for)|needn'?t|need not|"
+    r"(?:do|does)(?:n'?t| not) (?:have|need) to|no (?:longer )?(?:required|necessary) to)\s*$"
+)
+
+
 def _typed_rules(ctext: str, sent_text: str = "") -> list[tuple[str, str, bool, str | None]]:
     """``(rule type, words, polarity, detail)`` of each typed traffic rule a clause states (the
     detail, a direction or whom to give way to, may stand elsewhere in its sentence)."""
@@ -5131,9 +5226,11 @@ def _typed_rules(ctext: str, sent_text: str = "") -> list[tuple[str, str, bool, 
         if m is None:
             continue
         before = ctext[: m.start()]
-        polarity = not re.search(
-            r"\b(no longer|not|n't|isn't|never|no more)\s*(?:\w+\s+)?$", before
-        ) and not re.search(r"\b(anymore|any more|lifted|cancelled|over)\b", ctext[m.end() :])
+        polarity = (
+            not re.search(r"\b(no longer|not|n't|isn't|never|no more)\s*(?:\w+\s+)?$", before)
+            and not _RULE_NOT_NEEDED.search(before)
+            and not re.search(r"\b(anymore|any more|lifted|cancelled|over)\b", ctext[m.end() :])
+        )
         detail = None
         if rule_type == "OneWay":
             d = _ONE_WAY_DETAIL.search(ctext) or _ONE_WAY_DETAIL.search(sent_text)
@@ -5574,6 +5671,25 @@ def _vocative(doc: Any, m: Mention) -> bool:
     return at_end or at_start
 
 
+_NAME_PREPOSITIONS = frozenset(
+    {"to", "of", "by", "at", "on", "in", "near", "behind", "beside", "next", "from", "for"}
+)
+
+
+def _name_head(name: str) -> str:
+    """The noun a place's name ends with, past its number or letter and before a preposition
+    ("quay 3" -> "quay", "container stack b" -> "stack", "ramp to the yard" -> "ramp"),
+    singular."""
+    words = []
+    for w in re.findall(r"[a-z]+", name.lower()):
+        if w in _NAME_PREPOSITIONS:
+            break
+        if len(w) > 1 and w not in ("no", "nr", "number", "the"):
+            words.append(w)
+    head = words[-1] if words else ""
+    return head[:-1] if head.endswith("s") and not head.endswith("ss") else head
+
+
 def _place_span(doc: Any, chunk: Any) -> tuple[int, int]:
     """A noun chunk without its determiner, stretched over the numbers, tags and nouns that
     follow it ("berth 4", "the reefer plugs", "stack B")."""
@@ -5635,6 +5751,23 @@ _SUPERVISOR_WORDS = frozenset(
 
 # Nouns that, left, are a place left, though no zone is named: "the crew have left the area".
 _LEFT_PLACES = frozenset({"area", "zone", "site", "place", "section", "building", "floor", "level"})
+
+
+_KEEP_VERBS = frozenset({"keep", "stay", "remain", "steer", "hold", "park", "give", "pass"})
+
+
+def _kept_clear(doc: Any, tok: Any) -> bool:
+    """Whether the "clear" at ``tok`` is a distance kept ("keep bot3 two metres clear of the
+    sparks", "stay well clear of the outriggers"), not a place free of something."""
+    if tok.lower_ != "clear":
+        return False
+    if tok.head.lemma_.lower() in _KEEP_VERBS and tok.head.i < tok.i:
+        return True
+    before = [t.lower_ for t in doc[max(tok.sent.start, tok.i - 6) : tok.i]]
+    return bool(before) and (
+        before[-1] in ("well", "m", "metres", "meters", "metre", "meter", "ft", "feet", "foot")
+        or any(w in ("keep", "keeping", "stay", "staying", "steer", "remain") for w in before)
+    )
 
 
 def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:

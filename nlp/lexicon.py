@@ -77,6 +77,8 @@ class LexEntry:
     robot_id: str | None = None
     # words saying the condition is not there ("full width" for a narrow passage)
     absent: tuple[str, ...] = ()
+    # the terrain kinds a place is declared to have (``intero:hasTerrain``)
+    terrain: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
@@ -201,6 +203,7 @@ def load_lexicon(
     sites: dict[str, str] = {}
     robot_ids: dict[str, str] = {}
     absent: dict[str, list[str]] = defaultdict(list)
+    terrain: dict[str, set[str]] = defaultdict(set)
     for s in sources:
         for row in s.select(_query("lexicon_labels.rq")).rows:
             thing, cls = str(row["thing"]), str(row["cls"])
@@ -224,6 +227,8 @@ def load_lexicon(
             gone = _text(row.get("absent"))
             if gone and normalise_phrase(gone) not in absent[thing]:
                 absent[thing].append(normalise_phrase(gone))
+            if row.get("terrain") is not None:
+                terrain[thing].add(str(row["terrain"]))
     entries: list[LexEntry] = []
     for thing, names in phrases.items():
         if site is not None and thing in sites and sites[thing] != site:
@@ -242,6 +247,7 @@ def load_lexicon(
                 site=sites.get(thing),
                 robot_id=robot_ids.get(thing),
                 absent=tuple(absent.get(thing, ())),
+                terrain=frozenset(terrain.get(thing, ())),
             )
         )
     entries.sort(key=lambda e: (KINDS.index(e.kind), e.iri))

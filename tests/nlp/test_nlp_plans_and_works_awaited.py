@@ -6,8 +6,11 @@ from __future__ import annotations
 
 import pytest
 
+from nlp.extract import Context, RationaleExtractor
+from nlp.language import load_language
+from nlp.lexicon import load_lexicon
 from ontology.namespaces import INTERO
-from tests.nlp.sites import site_facts
+from tests.nlp.sites import site_facts, site_store
 
 
 def _local(iri: object) -> str:
@@ -227,6 +230,20 @@ def test_a_slope_said_of_a_ramp_is_the_ramp(text: str, terrain: str) -> None:
     assert [f.object for f in site_facts(text) if f.category == "terrain"] == [terrain]
 
 
+def test_a_ramp_is_the_zone_declared_one_whatever_its_name() -> None:
+    # a site whose west pathway is declared a ramp: its slope is the ramp's, by the data
+    store = site_store()
+    store.load(
+        "@prefix intero: <https://w3id.org/intero/ns#> .\n"
+        "<https://example.org/site/riverside#westPathway> intero:hasTerrain intero:Ramp .",
+        format="turtle",
+    )
+    ex = RationaleExtractor(load_language(), load_lexicon(store))
+    ctx = Context(subject="urn:rec", robot_id="amr1")
+    facts = ex.extract("the west pathway is steeper than it looks", ctx).facts
+    assert [f.object for f in facts if f.category == "terrain"] == [INTERO.Ramp]
+
+
 # --- loads carried over, passing under allowed, "clear across", a hazard zone's part -------------
 
 
@@ -349,15 +366,28 @@ def test_a_condition_gone_parsed_as_a_noun_is_still_gone() -> None:
 
 
 @pytest.mark.parametrize(
-    "text", ["quay 3 clear now, cheers lads", "all sorted on quay 3. Nice one guys!"]
+    "text",
+    [
+        "quay 3 clear now, cheers lads",
+        "all sorted on quay 3. Nice one guys!",
+        "night lads, quay 3 is icy",
+        "quay 3 is icy. morning guys - watch it",
+    ],
 )
-def test_the_people_a_note_thanks_are_no_workers_there(text: str) -> None:
+def test_the_people_a_note_thanks_or_greets_are_no_workers_there(text: str) -> None:
     assert INTERO.WorkersPresent not in {f.object for f in site_facts(text, "harbour")}
 
 
-def test_people_at_work_are_still_workers() -> None:
-    facts = site_facts("lads working on quay 3, slow down", "harbour")
-    assert INTERO.WorkersPresent in {f.object for f in facts}
+@pytest.mark.parametrize(
+    "text",
+    [
+        "lads working on quay 3, slow down",
+        "quay 3 is busy with the night lads",
+        "thanks, lads on quay 3",
+    ],
+)
+def test_people_at_work_are_still_workers(text: str) -> None:
+    assert INTERO.WorkersPresent in {f.object for f in site_facts(text, "harbour")}
 
 
 def test_the_whole_site_names_no_place_of_it() -> None:

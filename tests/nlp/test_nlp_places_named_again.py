@@ -1,0 +1,185 @@
+"""A place named again by its kind ("the quay"), a distance kept clear of a hazard, rules said
+no longer needed, numbered names with a sign, waits said before their reason, and notes with
+nothing to say (sentences written for these tests; none is from a gold, blind or paraphrase set),
+with near misses."""
+
+from __future__ import annotations
+
+import pytest
+
+from ontology.namespaces import INTERO
+from tests.nlp.sites import site_facts
+
+
+def _local(iri: object) -> str:
+    return str(iri).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
+
+
+def _placed(text: str, site: str = "riverside") -> set[tuple[str, str]]:
+    """(category, local name of the place) of each fact; a wait's place is the zone it gates."""
+    out = set()
+    for f in site_facts(text, site):
+        pre = f.precondition
+        place = (pre.gates or pre.at_zone) if pre is not None else f.subject
+        out.add((f.category, _local(place)))
+    return out
+
+
+# --- "the quay", "the lane": the place of that kind named before --------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site", "place"),
+    [
+        (
+            "quay 3 is heaving with straddle carriers, give way to them on the quay",
+            "harbour",
+            "quay3",
+        ),
+        ("Forklifts all over berth 5. 0.5 max on the berth please.", "harbour", "berth5"),
+        (
+            "the office lane is busy today; robots must not reverse in the lane",
+            "riverside",
+            "eastPathway",
+        ),
+        ("stack B is being restacked, keep bot3 off the far end of the stack", "harbour", "stackB"),
+    ],
+)
+def test_a_place_named_again_by_its_kind_is_the_place_named_before(
+    text: str, site: str, place: str
+) -> None:
+    facts = site_facts(text, site)
+    assert facts
+    assert {_local(f.subject) for f in facts} == {place}, facts
+    assert not any(f.place_unresolved for f in facts)
+
+
+def test_a_kind_two_places_named_before_share_is_no_place_of_them() -> None:
+    # both lanes were named: "the lane" says which of them no more than "a lane" would
+    text = "use fish market lane, customs lane is shut; 0.4 max in the lane"
+    (limit,) = [f for f in site_facts(text, "harbour") if f.category == "speed_limit"]
+    assert _local(limit.subject) not in ("fishMarketLane", "customsLane")
+
+
+def test_a_name_s_words_after_a_preposition_are_no_kind_of_it() -> None:
+    # "ramp to the yard" is an altLabel of the ramp: "the yard" is not the ramp named again
+    text = "hold amr1 at the ramp until the timber is down in the yard"
+    assert ("task_sequence", "ramp") not in _placed(text)
+
+
+# --- a distance kept clear of a hazard ---------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "hazard"),
+    [
+        ("grinding on the ramp rail, keep amr1 three metres clear of the sparks", INTERO.HotWork),
+        (
+            "mobile crane set up at the drop zone, stay well clear of the outriggers",
+            INTERO.CraneOperation,
+        ),
+    ],
+)
+def test_a_distance_kept_clear_of_a_hazard_leaves_the_hazard_there(text: str, hazard: str) -> None:
+    facts = [f for f in site_facts(text) if f.object == hazard]
+    assert facts and all(f.polarity for f in facts), facts
+
+
+def test_a_place_said_clear_of_a_condition_is_still_without_it() -> None:
+    (ice,) = [f for f in site_facts("the ramp is clear of ice now") if f.object == INTERO.Ice]
+    assert not ice.polarity
+
+
+# --- rules said not needed, no-entry zones, numbered names with a sign ---------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "no need to give way at the drop zone any longer",
+        "robots no longer need to give way at the drop zone",
+        "the bots don't have to give way at the drop zone today",
+    ],
+)
+def test_a_rule_said_not_needed_is_lifted(text: str) -> None:
+    (rule,) = [f for f in site_facts(text) if f.object == INTERO.GiveWay]
+    assert not rule.polarity
+
+
+def test_a_rule_still_needed_holds() -> None:
+    (rule,) = [
+        f
+        for f in site_facts("robots need to give way at the drop zone")
+        if f.object == INTERO.GiveWay
+    ]
+    assert rule.polarity
+
+
+@pytest.mark.parametrize(
+    "text", ["the ramp is a no-entry zone tonight", "the ramp is now a strict no-entry area"]
+)
+def test_a_no_entry_zone_written_with_a_hyphen_keeps_robots_out(text: str) -> None:
+    rules = [f for f in site_facts(text) if f.predicate == INTERO.keepOut]
+    assert [(_local(f.subject), f.polarity) for f in rules] == [("ramp", True)]
+
+
+@pytest.mark.parametrize("text", ["Berth #5 is shut to robots", "Berth no. 5 is shut to robots"])
+def test_a_name_with_a_sign_before_its_number_is_that_place(text: str) -> None:
+    assert "berth5" in {_local(f.subject) for f in site_facts(text, "harbour")}
+
+
+# --- waits: at a place the site does not model, and said before their reason -------------------
+
+
+def test_a_wait_at_an_unmodelled_place_carries_that_place_s_words() -> None:
+    text = "mixer truck at the batching plant. amr1 wait till the truck is done"
+    (wait,) = [f for f in site_facts(text) if f.category == "task_sequence"]
+    assert wait.place_unresolved
+    assert wait.zone_label is not None and "batching plant" in wait.zone_label
+
+
+def test_a_wait_said_before_its_reason_gates_the_place_the_reason_names() -> None:
+    text = "bot3 holding. reach stacker working on quay 3. wait till it's done"
+    assert ("task_sequence", "quay3") in _placed(text, "harbour")
+
+
+def test_a_wait_whose_own_sentence_names_the_place_keeps_it() -> None:
+    text = "bot3 holding at berth 5. reach stacker working on quay 3."
+    places = {p for c, p in _placed(text, "harbour") if c == "task_sequence"}
+    assert "quay3" not in places
+
+
+# --- notes with nothing to say -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "amr2 stopped for its weekly check, done without findings",
+        "It was a drill. No further action is required.",
+        "bot3 parked up by berth 5, all secure for the night",
+        "everything normal on the east pathway this morning",
+    ],
+)
+def test_a_note_with_nothing_to_say_is_not_kept(text: str) -> None:
+    site = "harbour" if "bot3" in text else "riverside"
+    assert not [f for f in site_facts(text, site) if f.category == "other"]
+
+
+def test_nothing_to_say_but_something_after_is_a_note() -> None:
+    text = (
+        "all quiet on site tonight, but the scaffold delivery is booked for 6 am at the drop zone"
+    )
+    assert ("other", "dropZone") in _placed(text)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "bot7 can carry on once the dockers have all left quay 3",
+        "hold bot7 till the stevedores are off the quay 3 apron",
+    ],
+)
+def test_a_wait_for_people_the_lexicon_names_to_leave_is_for_the_place_free(text: str) -> None:
+    kinds = {f.precondition.kind for f in site_facts(text, "harbour") if f.precondition}
+    assert kinds == {"WorkspaceFree"}
