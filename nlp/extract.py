@@ -202,6 +202,8 @@ _CLEARING = frozenset(
         "levelled",
         "leveled",
         "flattened",
+        "rolled",  # only loose gravel (intero:endedBy)
+        "compacted",
         "thawed",
         "melted",
         "burnt",  # "frost's burnt off", "the fog burned off"
@@ -400,7 +402,8 @@ _GO_OTHER_WAY = re.compile(
     r"divert\w*|re-?rout\w*|find a way round|use the other)\b"
 )
 _AVOID_IT = re.compile(
-    r"\b(?:(?:avoid|stay off|keep off|stay away from|keep away from|go (?:round|around)|bypass|"
+    r"\b(?:(?:avoid(?:ing|in)?|stay(?:ing|in)? off|keep(?:ing|in)? off|stay away from|"
+    r"keep away from|go (?:round|around)|bypass|plan (?:round|around)|"
     r"steer clear of|keep clear of|(?<!the )skip)\s+(?:it|that|there|this one|that one)\b|"
     r"give (?:it|that|them) a miss|"
     # "cones out on pier road, don't route that way"
@@ -896,6 +899,8 @@ _NEVER_PLACE = frozenset(
     | {"delivery", "deliveries", "drill", "inspection", "visit", "talk", "order", "percent"}
     | {"o'clock", "morning", "afternoon", "evening", "night", "today", "tomorrow", "tonight"}
     | {"tide", "distance"}
+    # ways of reaching people: "ring him on the usual number", "on channel 4"
+    | {"number", "channel", "phone", "mobile", "email", "extension"}
 )
 # What is said of a way: "the north strip is clear", "the river track's quicker".
 _WAY_STATES = frozenset(
@@ -1759,6 +1764,8 @@ class RationaleExtractor:
             root = chunk.root if start <= chunk.root.i < end else doc[start:end].root
             if root.i in conditions or root.pos_ == "PRON" or root.lower_ in _TIME_WORDS:
                 continue
+            if chunk.start > 0 and _obstructed_by(doc[chunk.start - 1]):
+                continue  # "narrowed by the barriers", "blocked by a pallet jack": what did it
             if root.lower_ in _STATE_NOUNS or (
                 root.lower_ == "hold"
                 and start == root.i
@@ -1894,6 +1901,7 @@ class RationaleExtractor:
             nxt = chunks[k + 1] if k + 1 < len(chunks) else None
             landmark = (
                 root.lower_ in _PATH_HEADS
+                and not (end < len(doc) and _obstructed_by(doc[end]))  # "blocked ... by a jack"
                 and not (start > 0 and doc[start - 1].lemma_.lower() in ("give", "of", "one"))
                 and nxt is not None
                 and (
@@ -1947,7 +1955,7 @@ class RationaleExtractor:
             if any(z.kind in ("zone", "obstacle") and m.end < z.start <= m.end + 3 for z in out):
                 out.remove(m)
                 unresolved.pop(m.iri or "", None)
-        out = self._beside_landmarks(doc, out, unresolved)
+        out = self._conditions_by_landmarks(doc, self._beside_landmarks(doc, out, unresolved))
         return self._parts_of_wholes(doc, out, unresolved), unresolved
 
     def _hazards_entered(self, doc: Any, mentions: list[Mention]) -> list[Mention]:
@@ -2011,6 +2019,36 @@ class RationaleExtractor:
             if kinds:
                 m = Mention(m.start, m.end, kinds[0].kind, kinds[0].iri, m.text)
             out.append(m)
+        return out
+
+    def _conditions_by_landmarks(self, doc: Any, mentions: list[Mention]) -> list[Mention]:
+        """``mentions`` with a landmark that locates a ground condition's zone standing for it:
+        "the mud patch by the dig", "the loose gravel next to the ramp" are the muddy area and
+        the loose-gravel patch (zones named by the condition's words, beside the landmark on the
+        grid map), not the dig or the ramp. Ground only: a hazard beside a way is a hazard of
+        that way ("the dig next to the west pathway is widening")."""
+        out = list(mentions)
+        for m in mentions:
+            if m.kind != "terrain":
+                continue
+            i = m.end
+            if i < len(doc) and doc[i].lower_ in _AREA_NOUNS | {"patch", "bit", "spot"}:
+                i += 1  # "the mud patch", "the gravel bit"
+            lead = doc[i : i + 2].text.lower()
+            if not re.match(r"(?:by|near|beside|alongside|behind|next to)\b", lead):
+                continue
+            landmark = next(
+                (z for z in out if z.kind in ("zone", "obstacle") and i < z.start <= i + 4), None
+            )
+            zone = self._zone_named(doc, m.start, m, ("zone",))
+            if (
+                landmark is None
+                or zone is None
+                or zone.iri == landmark.iri
+                or zone.iri not in self.lexicon.neighbours(landmark.iri or "")
+            ):
+                continue
+            out[out.index(landmark)] = replace(landmark, kind=zone.kind, iri=zone.iri, fuzzy=True)
         return out
 
     def _avoided_zone(self, doc: Any, m: Mention) -> Mention | None:
@@ -2695,9 +2733,19 @@ class RationaleExtractor:
                 prior = [m for m in places if doc[m.start].idx - lo < a.start()]
                 if not places and re.search(r"\b(it|that|there|way|route)$", a.group(0)):
                     # "ice on the yard. Route round it": the place the sentence before named
-                    prior = [m for m in self._note_places if m.end <= sent.start][-1:]
-                if prior and not any(f.value is value for f in prefs if f.subject == prior[-1].iri):
-                    add(prior[-1], value, a.group(0))
+                    prior = [m for m in self._note_places if m.end <= sent.start]
+                    sent_before = doc[prior[-1].start].sent.start if prior else 0
+                    prior = [m for m in prior if m.start >= sent_before]  # that sentence's
+                # a thing no zone matched is not what "it" is when the clause is about a zone
+                # named before it ("east pathway blocked by a pallet jack, don't use it")
+                it = prior[-1] if prior else None
+                if it is not None and it.kind == "place":
+                    topics = [m for m in prior if m.kind == "zone" and _is_topic(doc, m)]
+                    it = topics[-1] if topics else it
+                if it is not None and not any(
+                    f.value is value for f in prefs if f.subject == it.iri
+                ):
+                    add(it, value, a.group(0))
         return out + new
 
     def _cue_conditions(
@@ -5674,6 +5722,24 @@ def _vocative(doc: Any, m: Mention) -> bool:
 _NAME_PREPOSITIONS = frozenset(
     {"to", "of", "by", "at", "on", "in", "near", "behind", "beside", "next", "from", "for"}
 )
+
+
+_OBSTRUCTING = frozenset({"block", "narrow", "obstruct", "close", "shut", "bar", "restrict"})
+
+
+def _obstructed_by(tok: Any) -> bool:
+    """Whether ``tok`` is the "by" naming what obstructs a way ("blocked at the south end by a
+    pallet jack"), not a landmark ("parked by the welfare cabin": the parser calls both an
+    agent)."""
+    return tok.lower_ == "by" and tok.dep_ == "agent" and tok.head.lemma_.lower() in _OBSTRUCTING
+
+
+def _is_topic(doc: Any, m: Mention) -> bool:
+    """Whether the place ``m`` is what its clause is about: its subject, a fragment's head or
+    the words its sentence starts with ("east pathway blocked by a pallet jack")."""
+    root = doc[m.start : m.end].root
+    first = all(t.pos_ == "DET" for t in doc[root.sent.start : m.start])  # "east pathway ..."
+    return first or root.dep_ in ("nsubj", "nsubjpass", "ROOT")
 
 
 def _name_head(name: str) -> str:

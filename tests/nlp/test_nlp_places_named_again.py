@@ -183,3 +183,80 @@ def test_nothing_to_say_but_something_after_is_a_note() -> None:
 def test_a_wait_for_people_the_lexicon_names_to_leave_is_for_the_place_free(text: str) -> None:
     kinds = {f.precondition.kind for f in site_facts(text, "harbour") if f.precondition}
     assert kinds == {"WorkspaceFree"}
+
+
+# --- "avoid it": the place it is; ground located by a landmark ----------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "site", "place"),
+    [
+        ("customs lane is covered in broken pallets, bot7 avoiding it", "harbour", "customsLane"),
+        ("the ramp is rutted to bits, until it's graded plan round it", "riverside", "ramp"),
+        ("east pathway blocked halfway by a pallet jack. don't use it", "riverside", "eastPathway"),
+    ],
+)
+def test_a_way_avoided_as_it_is_the_place_the_note_is_about(
+    text: str, site: str, place: str
+) -> None:
+    prefs = [f for f in site_facts(text, site) if f.category == "path_preference"]
+    assert [(_local(f.subject), f.value) for f in prefs] == [(place, False)]
+
+
+def test_it_after_a_thing_and_no_zone_is_that_thing() -> None:
+    # no zone is the clause's topic: "it" is the unmodelled thing named last
+    text = "pallets stacked outside the tool store, avoid it"
+    prefs = [f for f in site_facts(text) if f.category == "path_preference"]
+    assert prefs and all(f.place_unresolved for f in prefs)
+
+
+@pytest.mark.parametrize(
+    ("text", "terrain", "zone"),
+    [
+        (
+            "the loose gravel next to the ramp is like a beach today",
+            INTERO.LooseGravel,
+            "looseGravelPatch",
+        ),
+        ("that mud patch by the dig has got worse overnight", INTERO.Mud, "muddyArea"),
+    ],
+)
+def test_ground_located_by_a_landmark_is_the_zone_its_words_name(
+    text: str, terrain: str, zone: str
+) -> None:
+    assert (terrain, zone) in {(f.object, _local(f.subject)) for f in site_facts(text)}
+
+
+@pytest.mark.parametrize(
+    ("text", "zone"),
+    [
+        ("the dig next to the west pathway keeps getting wider", "westPathway"),
+        ("mud by the brick stack", "brickStack"),
+    ],
+)
+def test_a_hazard_or_a_condition_naming_no_zone_stays_with_its_landmark(
+    text: str, zone: str
+) -> None:
+    facts = [f for f in site_facts(text) if f.category in ("terrain", "hazard")]
+    assert facts and {_local(f.subject) for f in facts} == {zone}
+
+
+def test_loose_gravel_rolled_is_gone() -> None:
+    text = "the loose gravel patch got rolled this morning"
+    (gravel,) = [f for f in site_facts(text) if f.object == INTERO.LooseGravel]
+    assert not gravel.polarity
+
+
+def test_mud_rolled_over_is_still_mud() -> None:
+    # "rolled" ends loose gravel only (intero:endedBy in the ontology)
+    (mud,) = [
+        f
+        for f in site_facts("the mud on the ramp got rolled over by a dumper")
+        if f.object == INTERO.Mud
+    ]
+    assert mud.polarity
+
+
+def test_a_phone_number_is_no_place() -> None:
+    text = "I'm off tomorrow, Jo is covering, call her on the site number if the robots play up"
+    assert not any(f.place_unresolved for f in site_facts(text))
