@@ -292,7 +292,8 @@ _KEEP_OUT = re.compile(
     # nothing and nobody going in: "no robot goes into the dig", "nobody goes in the yard"
     r"(?:no|nothing|nobody|no one|no-one)\b(?!\s+(?:need|reason|point|problem|harm)\b)"
     r"[^,;.]{0,20}?\b(?:goes|go|enters?)\s+(?:in|into|inside)|"
-    r"(?:must|should|may) not enter|stays out(?! from under)|"
+    r"(?:must|should|may|shall|will|are|is) not (?:to )?enter|(?:can'?t|cannot|can not|"
+    r"mustn'?t|shouldn'?t|shan'?t|won'?t|must never|shall never) enter|stays out(?! from under)|"
     r"keep " + _ROBOT_WORDS + r" out(?! from under)|"
     r"off[- ]limits|no[- ]go|out of bounds|"
     # "restricted to 0.4 m/s": a limit, not a keep-out
@@ -1983,6 +1984,12 @@ class RationaleExtractor:
             entered = i >= 0 and (
                 doc[i].lower_ in ("in", "into", "inside", "within")
                 or (i > 0 and doc[i - 1 : i + 1].text.lower() == "out of")
+                # "keep out the dig": "of" left out
+                or (
+                    i > 0
+                    and doc[i].lower_ == "out"
+                    and doc[i - 1].lemma_.lower() in ("keep", "stay")
+                )
             )
             if entered and inner:
                 continue  # the zone is its own mention already
@@ -2257,6 +2264,18 @@ class RationaleExtractor:
             # strip is clear", "the river track's quicker": of a way's state
             # ("slipway is slimy": one word will do for a condition, not for a state); "the
             # tool store has mud": of what a place has
+            if (
+                modified
+                and root.dep_ in ("nsubj", "nsubjpass")
+                and (
+                    head.lemma_.lower() in _SURFACE_WORK
+                    or any(
+                        c.lemma_.lower() in _SURFACE_WORK and c.pos_ == "VERB"
+                        for c in head.children
+                    )
+                )
+            ):
+                return True  # "reefer row is swept clean", "the back lane's been gritted"
             if root.dep_ != "nsubj" or head.lemma_ not in ("be", "have"):
                 return False
             said = ("acomp", "attr") if head.lemma_ == "be" else ("dobj",)
@@ -2575,6 +2594,11 @@ class RationaleExtractor:
             ctext[: reopen.start()],
         ):
             reopen = None  # "keep out till the ban is lifted": the rule holds until then
+        if reopen is not None and any(
+            m.iri in _OPEN_HOLES and doc[m.start].idx - c_start_char < reopen.start()
+            for m in clause.mentions
+        ):
+            reopen = None  # "the trench is open and unprotected": a hole open, no way reopened
         if keep_out or reopen:
             place = (
                 places[0]
@@ -5724,6 +5748,15 @@ _NAME_PREPOSITIONS = frozenset(
 )
 
 
+# Conditions that are dangerous when "open": said of them, "open" reopens no way.
+_OPEN_HOLES = frozenset(
+    {INTERO.Excavation, INTERO.UnfinishedStructure, INTERO.Pothole, INTERO.ElectricalHazard}
+)
+# Work done on a surface, said of a place: its subject names a place ("reefer row is swept").
+_SURFACE_WORK = frozenset(
+    {"sweep", "clean", "grade", "resurface", "hose", "wash", "grit", "salt", "plough", "plow"}
+    | {"tarmac", "roll", "level", "scrape", "brush", "mop"}
+)
 _OBSTRUCTING = frozenset({"block", "narrow", "obstruct", "close", "shut", "bar", "restrict"})
 
 

@@ -260,3 +260,36 @@ def test_mud_rolled_over_is_still_mud() -> None:
 def test_a_phone_number_is_no_place() -> None:
     text = "I'm off tomorrow, Jo is covering, call her on the site number if the robots play up"
     assert not any(f.place_unresolved for f in site_facts(text))
+
+
+# --- entry forbidden in other words; a hole "open"; a place swept -------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "Robots shall not enter the ramp before the inspection.",
+        "the bots are not to enter the ramp today",
+        "amr1 mustn't enter the ramp",
+        "keep out the ramp, it's a mess",
+    ],
+)
+def test_entry_forbidden_keeps_robots_out(text: str) -> None:
+    rules = [f for f in site_facts(text) if f.predicate == INTERO.keepOut]
+    assert [(_local(f.subject), f.polarity) for f in rules] == [("ramp", True)]
+
+
+def test_a_hole_said_open_reopens_no_way() -> None:
+    text = "there's a trench across the east pathway. The trench is open and unfenced."
+    assert not [f for f in site_facts(text) if f.predicate == INTERO.keepOut]
+
+
+def test_a_way_said_open_again_is_reopened() -> None:
+    (rule,) = [f for f in site_facts("the ramp is open again") if f.predicate == INTERO.keepOut]
+    assert not rule.polarity
+
+
+def test_a_place_the_site_does_not_model_said_swept_is_that_place() -> None:
+    text = "The back lane is swept clean, no more debris."
+    (debris,) = [f for f in site_facts(text) if f.object == INTERO.Debris]
+    assert not debris.polarity and debris.place_unresolved
