@@ -30,6 +30,7 @@ import logging
 import re
 from collections.abc import Callable, Generator, Iterable, Sequence
 from dataclasses import dataclass, replace
+from functools import cache
 from typing import Any
 
 from nlp.clauses import extract_clauses
@@ -50,7 +51,7 @@ from nlp.semantic import (
     load_semantic_model,
 )
 from nlp.storage import accounted_for_by, ends, incompatible_with, place_iri
-from nlp.typos import Corrected, TypoCorrector
+from nlp.typos import Corrected, TypoCorrector, inflection_of_known
 from ontology.namespaces import INTERO, RDFS
 
 logger = logging.getLogger(__name__)
@@ -136,6 +137,20 @@ _CUE_WORDS = (
     "along",
     "outside",
 )
+
+
+@cache
+def _pattern_words() -> frozenset[str]:
+    """The words of five letters or more the rules' patterns spell out ("longer", "closed",
+    "empty"): a typo may hide any of them. Stems ("slipp" of "slipp(?:y|ery)") are left out by
+    the caller, which keeps only English words."""
+    words: set[str] = set()
+    for value in globals().values():
+        if isinstance(value, re.Pattern):
+            plain = re.sub(r"\\[a-zA-Z]", " ", value.pattern)  # "\bwait": no "bwait"
+            words.update(re.findall(r"(?<![a-z])[a-z]{5,}(?![a-z])", plain))
+    return frozenset(words)
+
 
 # --- grammar cues (English function words and phrases, not domain vocabulary) -------------------
 _NEG_WORDS = frozenset({"no", "not", "n't", "never", "without", "none", "nothing", "nt", "non"})
@@ -1416,9 +1431,13 @@ class RationaleExtractor:
         # words that end a condition are cues too ("fog's cleaerd"); short ones ("set", "over")
         # would correct too much
         cues = set(_CUE_WORDS) | {w for w in _CLEARING if len(w) >= 5} | set(_DAYS)
+        # English words the model knows, and its function words ("than" is no typo of "thank")
+        known = known_words(nlp) | frozenset(nlp.Defaults.stop_words)
+        # the rules' own words: "no longr", "closd", "emmpty" (English words, not stems)
+        cues |= {w for w in _pattern_words() if w in known or inflection_of_known(w, known)}
         vocab |= cues
         alone = {p for e in lexicon.entries for p in e.phrases if " " not in p} | cues
-        self._typos = TypoCorrector(vocab, known_words(nlp), standalone=alone)
+        self._typos = TypoCorrector(vocab, known, standalone=alone)
         self._note_places: list[Mention] = []  # the places the note being read names
 
     # -- public --------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ original, so that the spans of facts point into what the person typed.
 
 from __future__ import annotations
 
-__all__ = ["Corrected", "TypoCorrector"]
+__all__ = ["Corrected", "TypoCorrector", "inflection_of_known"]
 
 import bisect
 import re
@@ -45,6 +45,13 @@ _SHORTHAND = {
     "asap": "as soon as possible",
     "mkt": "market",
     "conc": "concrete",
+    # contractions typed without their apostrophe ("theyre" is no typo of "there")
+    "theyre": "they're",
+    "youre": "you're",
+    "theyve": "they've",
+    "theres": "there's",
+    "thats": "that's",
+    "whats": "what's",
     # negations typed without their apostrophe: the parser reads "hasn't" as "has" + "not"
     **{
         f"{verb}nt": f"{verb}n't"
@@ -106,12 +113,44 @@ def _one_doubled_letter_more(word: str, cand: str) -> bool:
     )
 
 
+def _two_swapped(word: str, cand: str) -> bool:
+    """Whether ``word`` is ``cand`` with two neighbouring letters swapped."""
+    if len(word) != len(cand):
+        return False
+    diff = [i for i in range(len(word)) if word[i] != cand[i]]
+    return len(diff) == 2 and diff[1] == diff[0] + 1 and word[diff[0]] == cand[diff[1]]
+
+
+def _one_missed(word: str, cand: str) -> bool:
+    """Whether ``word`` is ``cand`` with one letter left out."""
+    return len(cand) == len(word) + 1 and any(
+        cand[:i] + cand[i + 1 :] == word for i in range(len(cand))
+    )
+
+
 def _plural_of_y(word: str) -> str | None:
     """The plural ``word`` means when it adds "s" to a noun in consonant and "y" ("lorrys":
     "lorries"; "days" and "keys" are right as they are)."""
     if len(word) >= 5 and word.endswith("ys") and word[-3] not in "aeiouy":
         return word[:-2] + "ies"
     return None
+
+
+def inflection_of_known(low: str, known: frozenset[str]) -> bool:
+    """Whether ``low`` is an inflection of a word in ``known`` ("thinks", "drifting", "jammed",
+    "wider"): the model's word index holds base forms only."""
+    for suffix in _SUFFIXES:
+        if not low.endswith(suffix) or len(low) - len(suffix) < 3:
+            continue
+        stem = low[: -len(suffix)]
+        options = {stem, stem + "e"}
+        if len(stem) >= 2 and stem[-1] == stem[-2]:
+            options.add(stem[:-1])  # "jammed", "slipping"
+        if stem.endswith("i"):
+            options.add(stem[:-1] + "y")  # "dries", "muddier"
+        if options & known:
+            return True
+    return False
 
 
 class TypoCorrector:
@@ -138,22 +177,7 @@ class TypoCorrector:
         self._known = frozenset(known)
 
     def _inflection_of_known(self, low: str) -> bool:
-        """Whether ``low`` is an inflection of a known English word ("thinks", "drifting",
-        "jammed", "wider"): the model's word index holds base forms only."""
-        if not self._known:
-            return False
-        for suffix in _SUFFIXES:
-            if not low.endswith(suffix) or len(low) - len(suffix) < 3:
-                continue
-            stem = low[: -len(suffix)]
-            options = {stem, stem + "e"}
-            if len(stem) >= 2 and stem[-1] == stem[-2]:
-                options.add(stem[:-1])  # "jammed", "slipping"
-            if stem.endswith("i"):
-                options.add(stem[:-1] + "y")  # "dries", "muddier"
-            if options & self._known:
-                return True
-        return False
+        return inflection_of_known(low, self._known)
 
     def _best(self, word: str) -> str | None:
         low = _RUN.sub(r"\1\1", word.lower())
@@ -179,11 +203,16 @@ class TypoCorrector:
         found.sort()
         best = [c for d, c in found if d == found[0][0]]
         if len(best) > 1:
-            # the commonest slips decide a tie: a key pressed twice ("snoww", "reebar"), then two
-            # keys swapped or one missed (same length: "puddels" is "puddles", not "puddel")
-            doubled = [c for c in best if _one_doubled_letter_more(low, c)]
-            same_length = [c for c in best if len(c) == len(low)]
-            best = doubled if len(doubled) == 1 else same_length
+            # the commonest slips decide a tie: a key pressed twice ("snoww", "reebar"), two
+            # keys swapped ("puddels" is "puddles", not "puddel"), a key missed ("stak" is
+            # "stack", not "stay"), then one pressed for another
+            for slip in (_one_doubled_letter_more, _two_swapped, _one_missed):
+                slipped = [c for c in best if slip(low, c)]
+                if slipped:
+                    best = slipped
+                    break
+            else:
+                best = [c for c in best if len(c) == len(low)]
         return best[0] if len(best) == 1 else None  # two equally near: not a typo we can fix
 
     def correct(self, text: str) -> Corrected:

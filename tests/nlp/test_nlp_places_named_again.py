@@ -293,3 +293,42 @@ def test_a_place_the_site_does_not_model_said_swept_is_that_place() -> None:
     text = "The back lane is swept clean, no more debris."
     (debris,) = [f for f in site_facts(text) if f.object == INTERO.Debris]
     assert not debris.polarity and debris.place_unresolved
+
+
+# --- typos of the rules' own words ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "rule", "polarity"),
+    [
+        ("east pathway no longr one way", INTERO.OneWay, False),
+        ("ramp no lnoger one way", INTERO.OneWay, False),
+    ],
+)
+def test_a_typo_of_a_rule_s_word_is_read(text: str, rule: str, polarity: bool) -> None:
+    (f,) = [f for f in site_facts(text) if f.object == rule]
+    assert f.polarity is polarity
+
+
+def test_a_typo_of_a_wait_s_word_is_read() -> None:
+    kinds = {
+        f.precondition.kind
+        for f in site_facts("only go into the workspace once it's emmpty")
+        if f.precondition is not None
+    }
+    assert kinds == {"WorkspaceFree"}
+
+
+def test_a_missed_letter_beats_another_letter_for_a_tie() -> None:
+    # "stak" is one edit from "stack" (a letter missed) and from "stay" (one for another)
+    facts = site_facts("bot3 lost itself twice by stak B", "harbour")
+    assert "stackB" in {_local(f.subject) for f in facts}
+
+
+def test_function_words_and_bare_contractions_are_no_typos() -> None:
+    # "than" is no "thank", "theyre" no "there": the preferences and the wait stay as said
+    text = "rather it used the west pathway than the laydown yard, until theyre done"
+    prefs = {
+        (_local(f.subject), f.value) for f in site_facts(text) if f.category == "path_preference"
+    }
+    assert ("westPathway", True) in prefs
