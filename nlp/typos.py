@@ -143,7 +143,10 @@ def inflection_of_known(low: str, known: frozenset[str]) -> bool:
         if not low.endswith(suffix) or len(low) - len(suffix) < 3:
             continue
         stem = low[: -len(suffix)]
-        options = {stem, stem + "e"}
+        # a three-letter stem takes "-er" only as a form ("wid" of "wider"): short words would
+        # make "seter" (set + er) and "theer" (the + er) inflections
+        short = len(stem) == 3 and suffix in ("er", "est", "ly")
+        options = {stem + "e"} if short else {stem, stem + "e"}
         if len(stem) >= 2 and stem[-1] == stem[-2]:
             options.add(stem[:-1])  # "jammed", "slipping"
         if stem.endswith("i"):

@@ -209,6 +209,20 @@ def test_the_stem_of_a_contraction_is_not_corrected() -> None:
     assert corrector.correct("the gravle isn't loose").text == "the gravel isn't loose"
 
 
+def test_a_short_word_with_er_is_no_inflection_that_hides_a_typo() -> None:
+    # "seter" is no "set" + "er": it is "steer" with two letters swapped; "wider" is "wide"'s
+    corrector = TypoCorrector(["steer", "there", "widen"], known=["set", "the", "wide"])
+    assert corrector.correct("seter round it, theer").text == "steer round it, there"
+    assert corrector.correct("wider now").text == "wider now"
+
+
+def test_a_tie_goes_to_the_commonest_slip() -> None:
+    # one edit each: "stak" misses a letter of "stack" and swaps one of "stay"
+    corrector = TypoCorrector(["stack", "stay", "puddles", "puddle"])
+    assert corrector.correct("by stak B").text == "by stack B"
+    assert corrector.correct("puddels").text == "puddles"
+
+
 def test_a_plural_in_ys_of_a_noun_in_y_is_its_plural() -> None:
     corrector = TypoCorrector(["lorries"], known=["lorry", "day", "key", "city"])
     assert corrector.correct("two lorrys and three citys").text == "two lorries and three cities"
