@@ -143,12 +143,19 @@ def inflection_of_known(low: str, known: frozenset[str]) -> bool:
         if not low.endswith(suffix) or len(low) - len(suffix) < 3:
             continue
         stem = low[: -len(suffix)]
+        options = set()
         # a three-letter stem takes "-er" only as a form ("wid" of "wider"): short words would
         # make "seter" (set + er) and "theer" (the + er) inflections
-        short = len(stem) == 3 and suffix in ("er", "est", "ly")
-        options = {stem + "e"} if short else {stem, stem + "e"}
-        if len(stem) >= 2 and stem[-1] == stem[-2]:
-            options.add(stem[:-1])  # "jammed", "slipping"
+        if not (len(stem) == 3 and suffix in ("er", "est", "ly")):
+            options.add(stem)
+        if suffix == "d" and not stem.endswith("e") and len(stem) > 3:
+            options.discard(stem)  # "hoped", not "closd" ("bund" may be a word)
+        if suffix == "es" and not stem.endswith(("s", "x", "z", "ch", "sh", "o")):
+            options.discard(stem)  # "boxes", not "workes"
+        if suffix in ("ing", "ed", "er", "est"):
+            options.add(stem + "e")  # "hoping", "wider" (not "cabls": "cables" keeps its "e")
+            if len(stem) >= 2 and stem[-1] == stem[-2]:
+                options.add(stem[:-1])  # "jammed", "slipping" (not "soliid")
         if stem.endswith("i"):
             options.add(stem[:-1] + "y")  # "dries", "muddier"
         if options & known:
@@ -191,6 +198,7 @@ class TypoCorrector:
             return plural  # "lorrys", "batterys": the plural of a noun in -y
         if len(low) < 4 or low in self._known or self._inflection_of_known(low):
             return None
+
         limit = 1 if len(low) <= 7 else 2
         found: list[tuple[int, str]] = []
         for cand in self._vocab.get(low[0], ()):
@@ -201,9 +209,17 @@ class TypoCorrector:
             d = OSA.distance(low, cand, score_cutoff=limit)
             if d <= limit:
                 found.append((d, cand))
+        found.sort()
+        if not found or found[0][0] > 1:
+            # a key pressed twice in a known word ("swwapping"): that word, not a far one
+            for i in range(len(low) - 1):
+                single = low[:i] + low[i + 1 :]
+                if low[i] == low[i + 1] and (
+                    single in self._known or self._inflection_of_known(single)
+                ):
+                    return single
         if not found:
             return None
-        found.sort()
         best = [c for d, c in found if d == found[0][0]]
         if len(best) > 1:
             # the commonest slips decide a tie: a key pressed twice ("snoww", "reebar"), two

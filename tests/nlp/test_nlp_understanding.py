@@ -216,6 +216,21 @@ def test_a_short_word_with_er_is_no_inflection_that_hides_a_typo() -> None:
     assert corrector.correct("wider now").text == "wider now"
 
 
+def test_only_real_inflections_hide_a_typo() -> None:
+    # "closd" is no "clos" + "d", "workes" no "work" + "es", "cabls" no "cable" + "s"
+    corrector = TypoCorrector(["closed", "works", "cables"], known=["close", "work", "cable"])
+    assert corrector.correct("closd").text == "closed"
+    assert corrector.correct("roadworkes").text == "roadworkes"  # too far from any word
+    assert corrector.correct("workes and cabls").text == "works and cables"
+    assert corrector.correct("closed works, cables").text == "closed works, cables"
+
+
+def test_a_key_pressed_twice_in_a_known_word_gives_that_word() -> None:
+    corrector = TypoCorrector(["stopping", "slow"], known=["swap", "swapping"])
+    assert corrector.correct("swwapping").text == "swapping"
+    assert corrector.correct("sloww").text == "slow"
+
+
 def test_a_tie_goes_to_the_commonest_slip() -> None:
     # one edit each: "stak" misses a letter of "stack" and swaps one of "stay"
     corrector = TypoCorrector(["stack", "stay", "puddles", "puddle"])
