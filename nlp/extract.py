@@ -651,7 +651,8 @@ _CREW_LEAVING = re.compile(
 )
 _WIND_SPEED = re.compile(
     r"\b(?:wind|winds|gusts?|gusting|breeze|windspeed|wind speed)\b(?:\s+\w+){0,4}?\s*"
-    r"(?:of|above|over|up to|around|about|at|to|reaching|hitting|>|\+)?\s*$"
+    r"(?:of|above|over|up to|around|about|at|to|reaching|hitting|exceed\w*|beyond|past|topping|"
+    r">|\+)?\s*$"
 )
 _THEY_LEAVE = re.compile(
     r"\b(?:they|they'?re|theyre|everyone|everybody)\s*(?:are |have |'ve |'s |has |is )?"
@@ -1202,6 +1203,9 @@ _PASS_UNDER = re.compile(
     r"\b(?:go|get|pass|drive|walk|be|stop|park)\w*\s+(?:right\s+)?(?:under(?:neath)?|below|beneath)"
     r"(?:\s+(?:a|the|that|any|it|them)\b(?:\s+(?:\w+\s+)?(?:load|box|container|reefer|lift|pallet|"
     r"bundle|boxes|loads|crane|hook))?|(?=\s*(?:[,.;!]|$)))"
+    # robots banned from under it, no verb: "no robot under the boxes", "no one beneath the hook"
+    r"|\bno\s+(?:robots?|bots?|amrs?|one)\s+(?:right\s+)?(?:under(?:neath)?|below|"
+    r"beneath)\b(?:\s+(?:a|the|that|any|it|them)\b)?"
 )
 # A lifting machine taking a load over a place ("hook's taking a bundle right over the drop
 # zone", "crane bringing steel over the yard"): a load overhead.
@@ -1276,7 +1280,8 @@ _POSITIONING = re.compile(
 _POSITION_TROUBLE = re.compile(
     r"\b(lost|los(?:es|ing)|strug+l\w*|blind\w*|jump\w*|drift\w*|fail\w*|can'?t|cannot|"
     r"confus\w*|unreliable|poor|bad|weak|flaky|patchy|spotty|dropp?\w*|dead|black hole|"
-    r"all over|wander\w*|useless|rubbish|garbage|wrong|off|jittery|jumpy|no fix|float\w*|"
+    r"all over|wander\w*|useless|rubbish|garbage|junk|shocking|terrible|awful|hopeless|wrong|off|"
+    r"jittery|jumpy|no fix|float\w*|"
     r"mess\w* up|playing up|acting up|not working|down|out)\b"
 )
 _POSITION_RECOVERY = re.compile(
@@ -2936,6 +2941,8 @@ class RationaleExtractor:
                 none_over = re.search(
                     r"\b(?:nothing|none|no (?:loads?|lifts?))\s+(?:\w+\s+)?$", ctext[: told.start()]
                 )
+                if none_over is not None and _GOING_UNDER.match(told.group(0)):
+                    none_over = None  # "nothing passes under the boom": a ban, the boom is there
                 if none_over is not None and re.match(r"lift", told.group(0)):
                     # "no more lifts over the drop zone": the crane's work is not going on
                     if INTERO.CraneOperation not in said:
@@ -4106,6 +4113,10 @@ class RationaleExtractor:
                         and _through_preposition(root, head)
                     ):
                         continue  # "can't see a thing in this fog": the fog is there
+                    if tok.dep_ == "neg" and _in_adverbial_clause(root, head):
+                        continue  # "can't see a thing once it's dark": the dark is there
+                    if _robots_banned(tok):
+                        continue  # "no robot under the load": a ban, the load is there
                     # "do not drive on wet concrete": the driving is forbidden, not the concrete
                     if (
                         tok.dep_ == "neg"
@@ -4453,6 +4464,35 @@ def _after_locative(doc: Any, start: int) -> bool:
     if word in _LOCATIVE:
         return True
     return word in ("to", "of") and i > 0 and doc[i - 1].lower_ in _TO_PLACE | _OF_PLACE
+
+
+# Going somewhere, said of what may not: "nothing passes under", "nobody goes beneath".
+_GOING_UNDER = re.compile(r"(?:pass|go|driv|travel|enter|walk|mov|cross|stand)\w*\s", re.I)
+
+
+def _in_adverbial_clause(tok: Any, head: Any) -> bool:
+    """Whether ``tok`` stands in an adverbial clause of ``head`` ("once it's dark", "when ...")."""
+    node = tok
+    for _ in range(12):
+        if node.i == head.i or node.head.i == node.i:
+            return False
+        if node.dep_ == "advcl" and node.head.i == head.i:
+            return True
+        node = node.head
+    return False
+
+
+def _robots_banned(neg: Any) -> bool:
+    """Whether the negation ``neg`` forbids robots, people or anything to be somewhere ("no
+    robot under the boxes", "nothing passes under the boom", "no one under the load"): it says
+    nothing of the condition there ("nobody welding there" does: no one at work is no work)."""
+    low = neg.lower_
+    if low == "no" and neg.dep_ == "det":
+        noun = neg.head.lemma_.lower()
+        return noun in _ROBOT_NOUNS or noun == "one"  # "no vehicles" is no traffic: no ban
+    if low in ("nothing", "nobody") and neg.dep_ in ("nsubj", "nsubjpass"):
+        return neg.head.lemma_.lower() in _MOTION_LEMMAS | {"travel", "move", "park"}
+    return False
 
 
 def _through_preposition(tok: Any, head: Any) -> bool:
@@ -5432,7 +5472,27 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
         and not _a_time_of_day(doc, m)
         and not _landmark(doc, m, mentions)
         and not _names_a_thing(doc, m)
+        and not _said_of_a_sensor(doc, m)
     ]
+
+
+# What a robot senses its place with: "gps is junk here" says how it works, not what lies there.
+_SENSOR_SUBJECTS = frozenset(
+    {"gps", "gnss", "rtk", "signal", "lidar", "scanner", "sensor", "camera", "positioning"}
+    | {"localisation", "localization", "nav", "navigation", "slam", "amcl", "odometry", "fix"}
+)
+
+
+def _said_of_a_sensor(doc: Any, m: Mention) -> bool:
+    """Whether the words matched are what a sensor is said to be ("the GPS is rubbish", "lidar's
+    junk by the mast"): its working, not a condition of the ground."""
+    root = doc[m.start : m.end].root
+    if root.dep_ not in ("attr", "acomp") or root.head.lemma_.lower() not in _BECOMING_VERBS:
+        return False
+    return any(
+        c.dep_ in ("nsubj", "nsubjpass") and c.lower_ in _SENSOR_SUBJECTS
+        for c in root.head.children
+    )
 
 
 # Things a ground's word may name by what they hold or make ("the ice plant", "sand bags")
@@ -5588,7 +5648,9 @@ _WORKING_VERBS = frozenset(
     | {"unload", "sort", "fetch", "move", "shift", "bag"}
 )
 # Verbs that say what a thing is or has become: "the road is / looks / has turned to mud".
-_STATE_VERBS = frozenset({"be", "look", "seem", "get", "become", "turn", "stay", "remain", "feel"})
+_BECOMING_VERBS = frozenset(
+    {"be", "look", "seem", "get", "become", "turn", "stay", "remain", "feel"}
+)
 
 
 def _subject_places(doc: Any, mentions: list[Mention], anchor: int) -> list[Mention]:
@@ -5601,7 +5663,7 @@ def _subject_places(doc: Any, mentions: list[Mention], anchor: int) -> list[Ment
     for _ in range(4):
         subj = [c for c in tok.children if c.dep_ in ("nsubj", "nsubjpass")]
         if subj:
-            if subj[-1].dep_ == "nsubj" and tok.lemma_ not in _STATE_VERBS:
+            if subj[-1].dep_ == "nsubj" and tok.lemma_ not in _BECOMING_VERBS:
                 return []
             inside = {t.i for t in subj[-1].subtree}  # of two, the one next to the verb
             if (

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rapidfuzz import fuzz, process
+from spacy.lang.en.stop_words import STOP_WORDS
 
 from kg import IRI, Quad, Store, literal
 from kg.regions import MapRegions
@@ -341,7 +342,11 @@ class PlaceResolver:
             # a way to head ("north to south", "go east"), no place: "south" is not the south gate
             return PlaceMatch(None, 0.0)
         raw = words.strip()
-        if re.fullmatch(r"[A-Z]{2,4}", raw):
+        # initials, in capitals ("EP") or typed lower case ("stopped nr tc"), never a word
+        # of English grammar ("so" is no "site office")
+        if re.fullmatch(r"[A-Z]{2,4}", raw) or (
+            re.fullmatch(r"[a-z]{2,4}", raw) and raw not in STOP_WORDS
+        ):
             found = self._initials.get(raw.lower(), set())
             zones = {i for i in found if self._kind.get(i) == "zone"}
             if len(found) > 1 and len(zones) == 1:

@@ -78,6 +78,7 @@ _TOKEN = re.compile(
     re.IGNORECASE,
 )
 _RUN = re.compile(r"(\w)\1{2,}")
+_O_FOR_ZERO = re.compile(r"(?<![\w.])[oO]\.(?=\d)")
 _CONTRACTED = re.compile(r"['\u2019]t\b")  # "aren't" ("mudd's" is still corrected)
 _SUFFIXES = ("ing", "es", "s", "ed", "d", "er", "est", "ly")
 
@@ -240,6 +241,11 @@ class TypoCorrector:
         changes: list[tuple[str, str]] = []
         last = 0
         new_len = 0
+        typed = text
+        # the letter O typed for a zero ("keep it at o.2"): same length, the offsets stay
+        text = _O_FOR_ZERO.sub(lambda z: "0" + z.group(0)[1:], text)
+        if text != typed:
+            changes.append(("o.", "0."))
         for m in _TOKEN.finditer(text):
             word = m.group(0)
             key = word.lower().rstrip(".")
@@ -265,4 +271,4 @@ class TypoCorrector:
         if not changes:
             return Corrected(text, text)
         parts.append(text[last:])
-        return Corrected("".join(parts), text, tuple(marks), tuple(changes))
+        return Corrected("".join(parts), typed, tuple(marks), tuple(changes))
