@@ -38,7 +38,13 @@ from nlp.errors import ModelUnavailableError
 from nlp.facts import Extraction, Fact, Precondition, condition_claim, quantity_claim
 from nlp.lexicon import LexEntry, Lexicon
 from nlp.matching import DomainMatcher, Mention, known_words
-from nlp.places import PlaceMatch, PlaceResolver, normalise_place, only_directions
+from nlp.places import (
+    PlaceMatch,
+    PlaceResolver,
+    described_as,
+    normalise_place,
+    only_directions,
+)
 from nlp.quantities import Quantity, find_quantities
 from nlp.records import MAX_TEXT_CHARS, RationaleRecord
 from nlp.semantic import (
@@ -1419,7 +1425,9 @@ class RationaleExtractor:
         self.keep_other = keep_other
         self._matcher = DomainMatcher(nlp, lexicon)
         self.semantic = _semantic_model(semantic)
-        self._resolver = PlaceResolver(lexicon, semantic=self.semantic)
+        self._resolver = PlaceResolver(
+            lexicon, semantic=self.semantic, described=described_as(nlp, lexicon.entries)
+        )
         self._proposer = (
             ConditionProposer(self.semantic, lexicon, threshold=proposal_threshold)
             if self.semantic is not None

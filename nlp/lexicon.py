@@ -79,6 +79,8 @@ class LexEntry:
     absent: tuple[str, ...] = ()
     # the terrain kinds a place is declared to have (``intero:hasTerrain``)
     terrain: frozenset[str] = frozenset()
+    # what the site model says the thing is (its ``rdfs:comment``): "Paved slab at the foot of ..."
+    comment: str = ""
 
 
 @dataclass(frozen=True)
@@ -204,6 +206,7 @@ def load_lexicon(
     robot_ids: dict[str, str] = {}
     absent: dict[str, list[str]] = defaultdict(list)
     terrain: dict[str, set[str]] = defaultdict(set)
+    comments: dict[str, str] = {}
     for s in sources:
         for row in s.select(_query("lexicon_labels.rq")).rows:
             thing, cls = str(row["thing"]), str(row["cls"])
@@ -229,6 +232,9 @@ def load_lexicon(
                 absent[thing].append(normalise_phrase(gone))
             if row.get("terrain") is not None:
                 terrain[thing].add(str(row["terrain"]))
+            comment = _text(row.get("comment"))
+            if comment and thing not in comments:
+                comments[thing] = comment
     entries: list[LexEntry] = []
     for thing, names in phrases.items():
         if site is not None and thing in sites and sites[thing] != site:
@@ -248,6 +254,7 @@ def load_lexicon(
                 robot_id=robot_ids.get(thing),
                 absent=tuple(absent.get(thing, ())),
                 terrain=frozenset(terrain.get(thing, ())),
+                comment=comments.get(thing, "") if kind in ("zone", "obstacle") else "",
             )
         )
     entries.sort(key=lambda e: (KINDS.index(e.kind), e.iri))

@@ -24,11 +24,12 @@ __all__ = [
 
 import logging
 import re
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache, lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rapidfuzz import fuzz, process
 from spacy.lang.en.stop_words import STOP_WORDS
@@ -202,6 +203,41 @@ def _initials(phrase: str) -> str:
     return "".join(w[0] for w in words) if len(words) >= 2 else ""
 
 
+# Nouns too general to name one place however a description uses them ("low ground on the
+# west pathway" does not make every "ground" the muddy area).
+_GENERAL_PLACE_NOUNS = frozenset(
+    {"ground", "area", "zone", "place", "site", "part", "space", "road", "way", "path", "route"}
+    | {"surface", "floor", "level", "spot", "section", "strip", "side", "end", "edge", "bit"}
+)
+
+
+def described_as(nlp: Any, entries: Sequence[LexEntry]) -> dict[str, str]:
+    """The noun each place's description calls it, where it names that place alone: "Paved
+    slab at the foot of the building ..." makes "the slab" the workspace. A description that
+    opens with a clause ("Delivery trucks come in here") calls its place nothing; a noun of
+    another place's names, of two descriptions or too general to name one place is left out."""
+    heads: dict[str, str] = {}
+    for e in entries:
+        if e.kind not in ("zone", "obstacle") or not e.comment:
+            continue
+        doc = nlp(re.split(r"[;:.]", e.comment, maxsplit=1)[0])
+        chunk = next(iter(doc.noun_chunks), None)
+        if chunk is None or chunk.root.dep_ != "ROOT" or doc[: chunk.start].text.strip():
+            continue  # not a description opening with what the place is
+        head = chunk.root.lower_
+        if len(head) >= 3 and head.isalpha() and head not in _GENERAL_PLACE_NOUNS:
+            heads[e.iri] = head
+    counts = Counter(heads.values())
+    named = Counter(
+        w
+        for e in entries
+        if e.kind in ("zone", "obstacle")
+        for p in e.phrases
+        for w in set(normalise_place(p).split())
+    )
+    return {iri: head for iri, head in heads.items() if counts[head] == 1 and named[head] == 0}
+
+
 @dataclass(frozen=True, slots=True)
 class PlaceMatch:
     """The zone a mention means (``iri``) with a confidence, or the candidates of an ambiguity."""
@@ -220,7 +256,10 @@ class PlaceResolver:
         *,
         semantic: SemanticModel | None = None,
         threshold: float = RESOLVE_THRESHOLD,
+        described: dict[str, str] | None = None,
     ) -> None:
+        """``described``: a place's IRI to the noun its description calls it ("slab" for "Paved
+        slab at the foot of the building"), from :func:`described_as`."""
         self.threshold = threshold
         self.semantic = semantic
         self._entries = [e for e in lexicon.entries if e.kind in ("zone", "obstacle")]
@@ -229,6 +268,8 @@ class PlaceResolver:
         self._initials: dict[str, set[str]] = {}
         self._heads: dict[str, set[str]] = {}
         for e in self._entries:
+            if described and e.iri in described:
+                self._names.append((e, described[e.iri], described[e.iri]))
             for p in e.phrases:
                 n = normalise_place(p)
                 if n:

@@ -1,12 +1,15 @@
 """Robots banned from under a load, a negation that does not reach an adverbial clause, a
-sensor said to be bad, the wind's speed, a letter O for a zero and initials typed lower case
-(sentences written for these tests; none is from a gold, blind or paraphrase set), with near
-misses."""
+sensor said to be bad, the wind's speed, a letter O for a zero, initials typed lower case and a
+place called what its description calls it (sentences written for these tests; none is from a
+gold, blind or paraphrase set), with near misses."""
 
 from __future__ import annotations
 
 import pytest
 
+from nlp.language import load_language
+from nlp.lexicon import LexEntry
+from nlp.places import described_as
 from ontology.namespaces import INTERO
 from tests.nlp.sites import site_facts
 
@@ -112,3 +115,31 @@ def test_initials_typed_lower_case_name_the_place() -> None:
         _local(f.subject) != "siteOffice"
         for f in site_facts("mud by the gate so slow down", "riverside")
     )
+
+
+# --- a place called what its description calls it ----------------------------------------------
+
+
+def _zone(name: str, phrases: tuple[str, ...], comment: str) -> LexEntry:
+    return LexEntry(f"urn:x:{name}", "zone", phrases[0], phrases, comment=comment)
+
+
+def test_the_noun_a_description_calls_a_place_names_it() -> None:
+    entries = [
+        _zone("pad", ("work pad",), "Paved slab at the foot of the block where the arm works."),
+        _zone("gate", ("north gate",), "Delivery trucks come in here and unload."),
+        _zone("low", ("wet corner",), "Low ground beside the dig where run-off collects."),
+        _zone("yard", ("laydown yard",), "Gravel yard by the south gate."),
+        _zone("apron", ("drop zone",), "Gravel apron inside the gate; an apron of hardcore."),
+        _zone("apron2", ("car park",), "Tarmac apron by the office."),
+    ]
+    found = described_as(load_language(), entries)
+    # a clause says nothing the place is; "ground" is too general; "yard" is a name already;
+    # two places described as an apron make "apron" neither
+    assert found == {"urn:x:pad": "slab"}
+
+
+def test_a_site_place_named_by_its_description_takes_the_fact() -> None:
+    facts = site_facts("oil spill on the slab by the panda, slippy", "riverside")
+    assert {(f.category, _local(f.subject)) for f in facts} == {("terrain", "workspace")}
+    assert not any(f.place_unresolved for f in facts)
