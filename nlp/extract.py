@@ -281,6 +281,8 @@ _PREFER_PHRASE = re.compile(
     # a robot and its way, the verb left out: "amr2 via the east pathway pls"
     r"(?:amr|bot|agv|robot)\s?\d+,? (?:to go |should go |goes |going )?(?:via|by way of)|"
     r"go (?:down|along)|"
+    # a way chosen over another, the preposition left out: "go east lane instead"
+    r"go(?= (?:the )?(?:[\w-]+ ){1,3}instead\b)|"
     r"stay(?:ing)? on (?!(?:the )?(?:left|right))|"
     r"route|(?:better|best|quicker|safer|smoother)"
     r"(?: to go)? (?:via|through|by)|go (?:round |around )?(?:via|through|by)|(?:is|are) (?:better|"
@@ -1238,7 +1240,7 @@ _CORNER_BLIND = re.compile(
     # people go round it blind, nothing can be seen round it
     r"\b(?:out|round|around) from behind\b|"
     r"\b(?:step|walk|come|came|pop|nip|jump|wander|pull)\w*\s+(?:straight\s+|right\s+|just\s+)?"
-    r"out\s+(?:from|of nowhere|in front|round|around)\b|"
+    r"out\s+(?:from|of nowhere|in front|round|around|blind)\b|"
     r"\b(?:round|around)\s+(?:it|them|the corner)\s+blind\b|"
     r"\b(?:no|zero)\s+(?:sight\s?lines?|line of sight|view)\s+(?:at|round|around|where|on|of)\b|"
     r"\bblind\s+(?:spot|end|bend|junction|exit|turn)s?\b"
@@ -4217,7 +4219,7 @@ class RationaleExtractor:
             re.search(
                 r"\b(use|take|prefer\w*|pref|stick(?:ing)? (?:to|with)|keep(?:ing)? too?|via|"
                 r"keep \w+ (?:on|to)(?! \d)|through|"
-                r"follow|send(?:ing)?|go (?:down|along)|"
+                r"follow|send(?:ing)?|go (?:down|along)|go (?:the )?(?:[\w-]+ ){1,3}instead|"
                 r"route|by|try|favou?r\w*|way to go|short ?cut|stay(?:ing)? on)\b",
                 ctext,
             )
@@ -4636,6 +4638,10 @@ def _arriving_thing(sent: Any, mentions: list[Mention], after_char: int) -> Any:
 
     for v in sent:
         lemma = v.lemma_.lower()
+        if v.lower_ in ("'s", "’s") and v.dep_ == "case" and v.tag_ == "VBZ":
+            if located(v) and thing(v.head):
+                return v.head  # "before the rebar's on the drop zone", "'s" read as possessive
+            continue
         subj = [c for c in v.children if c.dep_ in ("nsubj", "nsubjpass")]
         if not subj and v.dep_ == "xcomp":
             subj = [c for c in v.head.children if c.dep_ in ("nsubj", "nsubjpass")]
@@ -4994,6 +5000,8 @@ def _in_passing(tok: Any) -> bool:
     ):
         return True  # "lorries parked where the map has open space": standing, not traffic
     if tok.dep_ == "compound" and tok.head.pos_ in ("NOUN", "PROPN"):
+        if tok.head.lower_.endswith("ing") and tok.head.i > tok.i:
+            return False  # "truck backing in" (a verb the parser took for a noun): moving
         return tok.head.lemma_.lower() not in _TRAFFIC_HEADS
     if tok.dep_ == "pobj" and tok.head.dep_ == "agent":
         return True

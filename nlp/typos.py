@@ -45,6 +45,12 @@ _SHORTHAND = {
     "asap": "as soon as possible",
     "mkt": "market",
     "conc": "concrete",
+    # shorthand of place words: the parser reads "by blk A" as a preposition and a sentence
+    "blk": "block",
+    "cnr": "corner",
+    "rd": "road",
+    "bldg": "building",
+    "b4": "before",
     # contractions typed without their apostrophe ("theyre" is no typo of "there")
     "theyre": "they're",
     "youre": "you're",
@@ -199,6 +205,10 @@ class TypoCorrector:
             return plural  # "lorrys", "batterys": the plural of a noun in -y
         if len(low) < 4 or low in self._known or self._inflection_of_known(low):
             return None
+        if len(low) >= 5 and low.endswith("in"):
+            dropped = low + "g"  # "backin", "spinnin", "nothin": the g people leave off
+            if dropped in self._known or self._inflection_of_known(dropped):
+                return dropped
 
         limit = 1 if len(low) <= 7 else 2
         found: list[tuple[int, str]] = []

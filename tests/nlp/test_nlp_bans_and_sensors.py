@@ -10,6 +10,7 @@ import pytest
 from nlp.language import load_language
 from nlp.lexicon import LexEntry
 from nlp.places import described_as
+from nlp.typos import TypoCorrector
 from ontology.namespaces import INTERO
 from tests.nlp.sites import site_facts
 
@@ -143,3 +144,54 @@ def test_a_site_place_named_by_its_description_takes_the_fact() -> None:
     facts = site_facts("oil spill on the slab by the panda, slippy", "riverside")
     assert {(f.category, _local(f.subject)) for f in facts} == {("terrain", "workspace")}
     assert not any(f.place_unresolved for f in facts)
+
+
+# --- words typed short ----------------------------------------------------------------------
+
+
+def test_a_vehicle_before_a_verb_the_parser_takes_for_a_noun_is_traffic() -> None:
+    # "truck backing in" parses as a compound noun ("the truck backing")
+    assert ("hazard", "VehicleTraffic", True) in _claims("truck backing in at gate 1", "riverside")
+    # a vehicle naming a thing is still no traffic
+    assert not _claims("the truck driver is at gate 1", "riverside")
+
+
+def test_the_g_left_off_a_verb_in_ing_is_read() -> None:
+    corrector = TypoCorrector(["slow"], known=["back", "spin", "nothing", "cabin", "lift"])
+    fixed = corrector.correct("backin in, spinnin, nothin, liftin; the cabin stays")
+    assert fixed.text == "backing in, spinning, nothing, lifting; the cabin stays"
+
+
+@pytest.mark.parametrize(
+    ("text", "place"),
+    [("mud by blk A", "blockA"), ("puddles all down the haul rd", "westPathway")],
+)
+def test_shorthand_of_place_words_is_read(text: str, place: str) -> None:
+    facts = site_facts(text, "riverside")
+    assert facts
+    assert {_local(f.subject) for f in facts} == {place}, facts
+
+
+def test_people_walking_out_blind_tell_a_blind_corner() -> None:
+    claims = _claims("careful at the corner of the brick stack, lads step out blind", "riverside")
+    assert ("hazard", "BlindCorner", True) in claims
+
+
+def test_an_arrival_awaited_with_is_shortened_to_s() -> None:
+    # "the rebar's on": the parser reads a possessive; it is the rebar arriving
+    (wait,) = [
+        f
+        for f in site_facts("dont go before the rebar's on the drop zone", "riverside")
+        if f.category == "task_sequence"
+    ]
+    assert wait.precondition is not None
+    assert wait.precondition.kind == "ObjectAvailableAt"
+
+
+def test_a_way_gone_instead_without_a_preposition_is_preferred() -> None:
+    facts = site_facts("amr2 avoid the haul road, go east lane instead", "riverside")
+    prefs = {(_local(f.subject), f.value) for f in facts if f.category == "path_preference"}
+    assert prefs == {("westPathway", False), ("eastPathway", True)}
+    assert not [
+        f for f in site_facts("go slow instead", "riverside") if f.category == "path_preference"
+    ]
