@@ -284,7 +284,9 @@ _PREFER_PHRASE = re.compile(
     # a way chosen over another, the preposition left out: "go east lane instead"
     r"go(?= (?:the )?(?:[\w-]+ ){1,3}instead\b)|"
     r"stay(?:ing)? on (?!(?:the )?(?:left|right))|"
-    r"route|(?:better|best|quicker|safer|smoother)"
+    # "route" the verb, not the noun ("the route past the office is muddy" prefers nothing)
+    r"(?<!the )(?<!a )(?<!this )(?<!that )(?<!our )route(?! (?:is|was|has)\b)|"
+    r"(?:better|best|quicker|safer|smoother)"
     r"(?: to go)? (?:via|through|by)|go (?:round |around )?(?:via|through|by)|(?:is|are) (?:better|"
     r"best|quicker|safer|smoother))\b"
 )
@@ -1890,6 +1892,30 @@ class RationaleExtractor:
                 ):
                     n_end += 1
                 whole = self._named_before(doc, end + 1, n_end, out)
+                if (
+                    whole is None
+                    and n_end == end + 1
+                    and n_end < len(doc)
+                    and doc[n_end].lower_ in ("it", "them", "that")
+                ):
+                    # "the south edge of it": of the place named last, not one locating it
+                    # ("the storage yard by the back gate ... the south edge of it")
+                    before = [m for m in out if m.kind in ("zone", "obstacle") and m.end <= start]
+                    unlocating = [m for m in before if not _locating(doc, m)]
+                    before = unlocating or before
+                    if before and before[-1].iri is not None:
+                        out.append(
+                            Mention(
+                                start,
+                                n_end + 1,
+                                before[-1].kind,
+                                before[-1].iri,
+                                doc[start : n_end + 1].text,
+                                True,
+                            )
+                        )
+                        used.update(range(start, n_end + 1))
+                        continue
                 part = (
                     PlaceMatch(whole.iri, 1.0)
                     if whole is not None
@@ -4478,6 +4504,15 @@ def _after_locative(doc: Any, start: int) -> bool:
 
 # Going somewhere, said of what may not: "nothing passes under", "nobody goes beneath".
 _GOING_UNDER = re.compile(r"(?:pass|go|driv|travel|enter|walk|mov|cross|stand)\w*\s", re.I)
+
+
+def _locating(doc: Any, m: Mention) -> bool:
+    """Whether the place ``m`` is named right after a word locating another by it ("by the
+    back gate", "next to the skip")."""
+    i = m.start - 1
+    while i >= 0 and doc[i].pos_ == "DET":
+        i -= 1
+    return i >= 0 and doc[i].lower_ in ("by", "near", "beside", "behind", "past", "to", "next")
 
 
 def _in_adverbial_clause(tok: Any, head: Any) -> bool:

@@ -195,3 +195,34 @@ def test_a_way_gone_instead_without_a_preposition_is_preferred() -> None:
     assert not [
         f for f in site_facts("go slow instead", "riverside") if f.category == "path_preference"
     ]
+
+
+# --- "the far end of it", "the route" -------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the laydown yard is fine, but mud along the far end of it",
+        "the storage yard by the back gate is dry, puddles along the south edge of it though",
+    ],
+)
+def test_a_part_of_it_is_of_the_place_named_before(text: str) -> None:
+    facts = [f for f in site_facts(text, "riverside") if f.category == "terrain"]
+    wet = [f for f in facts if f.object in (INTERO.Mud, INTERO.Puddle)]
+    assert wet
+    assert {_local(f.subject) for f in wet} == {"laydownYard"}
+    assert not any(f.place_unresolved for f in facts)
+
+
+def test_a_route_said_muddy_is_no_route_preferred() -> None:
+    facts = site_facts("the route past the site office is muddy", "riverside")
+    assert not [f for f in facts if f.category == "path_preference"]
+    assert any(f.object == INTERO.Mud for f in facts)
+    # the verb still routes
+    (pref,) = [
+        f
+        for f in site_facts("route it via the east lane", "riverside")
+        if f.category == "path_preference"
+    ]
+    assert pref.value is True
