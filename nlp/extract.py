@@ -238,6 +238,8 @@ _CLEARING = frozenset(
         "collected",
         "shifted",
         "isolated",
+        "knocked",  # "the crew have knocked off": only workers (intero:endedBy), only "off"
+        "clocked",
         "dead",
         "washed",
         "hosed",
@@ -5524,7 +5526,24 @@ def _in_context(doc: Any, mentions: list[Mention]) -> list[Mention]:
         and not _landmark(doc, m, mentions)
         and not _names_a_thing(doc, m)
         and not _said_of_a_sensor(doc, m)
+        and not _people_knocked_off(doc, m)
     ]
+
+
+def _people_knocked_off(doc: Any, m: Mention) -> bool:
+    """Whether "knocked off" is people stopping work ("crew have knocked off", "the lads
+    knocked off early"), not something knocked off a height."""
+    if m.iri != INTERO.FallingDebris or not m.text.lower().startswith("knock"):
+        return False
+    verb = doc[m.start]
+    return any(
+        c.dep_ == "nsubj"
+        and (
+            c.lemma_.lower() in _PERSON_WORDS
+            or c.lower_ in ("they", "we", "everyone", "everybody", "workers", "people", "trades")
+        )
+        for c in verb.children
+    )
 
 
 # What a robot senses its place with: "gps is junk here" says how it works, not what lies there.
@@ -6031,6 +6050,10 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         return True  # "the welders left sparks everywhere": left behind ("left the yard": gone)
     if low == "packed" and nxt not in ("up", "away", "off", "in"):
         return True  # "hard packed": firm, not "packed up"
+    if low in ("knocked", "clocked") and nxt != "off":
+        return True  # "knocked a cone over": no work ended
+    if low == "washed" and nxt in ("up", "in", "ashore", "down"):
+        return True  # "seaweed washed up on the pier": brought there, not washed off
     stop = max(
         [t.i + 1 for t in doc[clause.start : tok.i] if t.text in (".", "!", "-", ";", ":")],
         default=clause.start,

@@ -226,3 +226,30 @@ def test_a_route_said_muddy_is_no_route_preferred() -> None:
         if f.category == "path_preference"
     ]
     assert pref.value is True
+
+
+# --- people stop work, things wash up ---------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text", ["the crew have knocked off in the laydown yard", "lads have clocked off on the ramp"]
+)
+def test_people_knocking_off_end_their_presence_and_drop_nothing(text: str) -> None:
+    claims = _claims(text, "riverside")
+    assert ("hazard", "WorkersPresent", False) in claims
+    assert not any(obj == "FallingDebris" or pol for _, obj, pol in claims), claims
+
+
+def test_things_knocked_off_a_height_still_fall() -> None:
+    claims = _claims("bricks knocked off the scaffold onto the east lane", "riverside")
+    assert ("hazard", "FallingDebris", True) in claims
+    assert ("hazard", "WorkersPresent", True) in _claims(
+        "the lads knocked a cone over on the ramp", "riverside"
+    )
+
+
+def test_what_washed_up_is_there() -> None:
+    claims = _claims("seaweed washed up on the pier, slippery")
+    assert ("terrain", "Slippery", True) in claims
+    assert ("terrain", "Slippery", False) not in claims
+    assert ("terrain", "Slippery", False) in _claims("the pier's been washed off, not slippery now")
