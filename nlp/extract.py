@@ -2872,6 +2872,13 @@ class RationaleExtractor:
                         claims.append(("hazard", INTERO.LocalisationLoss, False, sensor.group(0)))
                     elif _POSITION_TROUBLE.search(rest) or re.search(r"(n'?t|not|no)", rest):
                         claims.append(("hazard", INTERO.LocalisationLoss, True, sensor.group(0)))
+            if INTERO.WetConcrete not in said and INTERO.PavedGround not in said:
+                cured = _CURED_EVENT.search(ctext.lower())
+                if cured is not None and not re.search(
+                    r"\b(?:yet|not|if|once|when|until|till)\b", ctext.lower()
+                ):
+                    # "the concrete has set on berth 5": the wet concrete is no more
+                    claims.append(("terrain", INTERO.WetConcrete, False, cured.group(0)))
             if INTERO.WorkersPresent not in said:
                 nobody = _NOBODY.search(ctext)
                 after = ctext[nobody.end() :] if nobody is not None else ""
@@ -5446,8 +5453,8 @@ _ADDRESS_WORDS = frozenset(
 
 
 _CURED_EVENT = re.compile(
-    r"\b(?:concrete|slab|screed|pour)\b(?:\s+\w+){0,2}?\s+(?:has |have |'s |is |now )*"
-    r"(?:cured|set|hardened|gone off)\b"
+    r"\b(?:concrete|slab|screed|pour)\b(?:\s+\w+){0,2}?(?:\s+|(?='s))(?:has |have |'s |is |now )*"
+    r"(?:cured|set(?! (?:up|out|down|off|aside)\b)|hardened|gone off)\b"
 )
 
 

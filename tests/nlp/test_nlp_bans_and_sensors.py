@@ -253,3 +253,25 @@ def test_what_washed_up_is_there() -> None:
     assert ("terrain", "Slippery", True) in claims
     assert ("terrain", "Slippery", False) not in claims
     assert ("terrain", "Slippery", False) in _claims("the pier's been washed off, not slippery now")
+
+
+# --- concrete that has set ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text", ["the concrete has set on berth 5 now", "concrete's set on berth 5, all good"]
+)
+def test_concrete_said_set_is_wet_concrete_ended(text: str) -> None:
+    assert ("terrain", "WetConcrete", False) in _claims(text), site_facts(text, "harbour")
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the concrete pump is set up on berth 5, keep 4 m from it",
+        "the concrete on berth 5 hasn't set yet",
+        "wait till the concrete has set on berth 5",
+    ],
+)
+def test_concrete_not_said_set_ends_nothing(text: str) -> None:
+    assert ("terrain", "WetConcrete", False) not in _claims(text), site_facts(text, "harbour")
