@@ -60,3 +60,8 @@ def subject_names(
         for f in site_facts(text, site, robot or _ROBOT[site])
         if notes or f.category != "other"
     }
+
+
+def local_name(iri: object) -> str:
+    """The last segment of an IRI ("westPathway" of ``...riverside#westPathway``)."""
+    return str(iri).rsplit("/", 1)[-1].rsplit("#", 1)[-1]

@@ -12,15 +12,11 @@ from nlp.lexicon import LexEntry
 from nlp.places import described_as
 from nlp.typos import TypoCorrector
 from ontology.namespaces import INTERO
-from tests.nlp.sites import site_facts
-
-
-def _local(iri: object) -> str:
-    return str(iri).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
+from tests.nlp.sites import local_name, site_facts
 
 
 def _claims(text: str, site: str = "harbour") -> set[tuple[str, str, bool]]:
-    return {(f.category, _local(f.object), f.polarity) for f in site_facts(text, site)}
+    return {(f.category, local_name(f.object), f.polarity) for f in site_facts(text, site)}
 
 
 # --- "no robot under the boxes": a ban, the load is there ---------------------------------------
@@ -103,17 +99,17 @@ def test_the_wind_forecast_to_exceed_a_speed_is_no_limit() -> None:
 def test_a_letter_o_for_a_zero_is_the_zero(text: str, value: float) -> None:
     (limit,) = [f for f in site_facts(text, "riverside") if f.category == "speed_limit"]
     assert limit.value == pytest.approx(value)
-    assert _local(limit.subject) == "ramp"
+    assert local_name(limit.subject) == "ramp"
 
 
 def test_initials_typed_lower_case_name_the_place() -> None:
     facts = site_facts("amr2 stopped nr tc, crane slewing with a load", "riverside")
     crane = [f for f in facts if f.object == INTERO.CraneOperation]
     assert crane
-    assert {_local(f.subject) for f in crane} == {"towerCraneBase"}
+    assert {local_name(f.subject) for f in crane} == {"towerCraneBase"}
     # a word of grammar is no initials: "so" is not the site office
     assert all(
-        _local(f.subject) != "siteOffice"
+        local_name(f.subject) != "siteOffice"
         for f in site_facts("mud by the gate so slow down", "riverside")
     )
 
@@ -142,7 +138,7 @@ def test_the_noun_a_description_calls_a_place_names_it() -> None:
 
 def test_a_site_place_named_by_its_description_takes_the_fact() -> None:
     facts = site_facts("oil spill on the slab by the panda, slippy", "riverside")
-    assert {(f.category, _local(f.subject)) for f in facts} == {("terrain", "workspace")}
+    assert {(f.category, local_name(f.subject)) for f in facts} == {("terrain", "workspace")}
     assert not any(f.place_unresolved for f in facts)
 
 
@@ -169,7 +165,7 @@ def test_the_g_left_off_a_verb_in_ing_is_read() -> None:
 def test_shorthand_of_place_words_is_read(text: str, place: str) -> None:
     facts = site_facts(text, "riverside")
     assert facts
-    assert {_local(f.subject) for f in facts} == {place}, facts
+    assert {local_name(f.subject) for f in facts} == {place}, facts
 
 
 def test_people_walking_out_blind_tell_a_blind_corner() -> None:
@@ -190,7 +186,7 @@ def test_an_arrival_awaited_with_is_shortened_to_s() -> None:
 
 def test_a_way_gone_instead_without_a_preposition_is_preferred() -> None:
     facts = site_facts("amr2 avoid the haul road, go east lane instead", "riverside")
-    prefs = {(_local(f.subject), f.value) for f in facts if f.category == "path_preference"}
+    prefs = {(local_name(f.subject), f.value) for f in facts if f.category == "path_preference"}
     assert prefs == {("westPathway", False), ("eastPathway", True)}
     assert not [
         f for f in site_facts("go slow instead", "riverside") if f.category == "path_preference"
@@ -211,7 +207,7 @@ def test_a_part_of_it_is_of_the_place_named_before(text: str) -> None:
     facts = [f for f in site_facts(text, "riverside") if f.category == "terrain"]
     wet = [f for f in facts if f.object in (INTERO.Mud, INTERO.Puddle)]
     assert wet
-    assert {_local(f.subject) for f in wet} == {"laydownYard"}
+    assert {local_name(f.subject) for f in wet} == {"laydownYard"}
     assert not any(f.place_unresolved for f in facts)
 
 

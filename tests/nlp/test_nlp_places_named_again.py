@@ -8,11 +8,7 @@ from __future__ import annotations
 import pytest
 
 from ontology.namespaces import INTERO
-from tests.nlp.sites import site_facts
-
-
-def _local(iri: object) -> str:
-    return str(iri).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
+from tests.nlp.sites import local_name, site_facts
 
 
 def _placed(text: str, site: str = "riverside") -> set[tuple[str, str]]:
@@ -21,7 +17,7 @@ def _placed(text: str, site: str = "riverside") -> set[tuple[str, str]]:
     for f in site_facts(text, site):
         pre = f.precondition
         place = (pre.gates or pre.at_zone) if pre is not None else f.subject
-        out.add((f.category, _local(place)))
+        out.add((f.category, local_name(place)))
     return out
 
 
@@ -50,7 +46,7 @@ def test_a_place_named_again_by_its_kind_is_the_place_named_before(
 ) -> None:
     facts = site_facts(text, site)
     assert facts
-    assert {_local(f.subject) for f in facts} == {place}, facts
+    assert {local_name(f.subject) for f in facts} == {place}, facts
     assert not any(f.place_unresolved for f in facts)
 
 
@@ -58,7 +54,7 @@ def test_a_kind_two_places_named_before_share_is_no_place_of_them() -> None:
     # both lanes were named: "the lane" says which of them no more than "a lane" would
     text = "use fish market lane, customs lane is shut; 0.4 max in the lane"
     (limit,) = [f for f in site_facts(text, "harbour") if f.category == "speed_limit"]
-    assert _local(limit.subject) not in ("fishMarketLane", "customsLane")
+    assert local_name(limit.subject) not in ("fishMarketLane", "customsLane")
 
 
 def test_a_name_s_words_after_a_preposition_are_no_kind_of_it() -> None:
@@ -120,12 +116,12 @@ def test_a_rule_still_needed_holds() -> None:
 )
 def test_a_no_entry_zone_written_with_a_hyphen_keeps_robots_out(text: str) -> None:
     rules = [f for f in site_facts(text) if f.predicate == INTERO.keepOut]
-    assert [(_local(f.subject), f.polarity) for f in rules] == [("ramp", True)]
+    assert [(local_name(f.subject), f.polarity) for f in rules] == [("ramp", True)]
 
 
 @pytest.mark.parametrize("text", ["Berth #5 is shut to robots", "Berth no. 5 is shut to robots"])
 def test_a_name_with_a_sign_before_its_number_is_that_place(text: str) -> None:
-    assert "berth5" in {_local(f.subject) for f in site_facts(text, "harbour")}
+    assert "berth5" in {local_name(f.subject) for f in site_facts(text, "harbour")}
 
 
 # --- waits: at a place the site does not model, and said before their reason -------------------
@@ -200,7 +196,7 @@ def test_a_way_avoided_as_it_is_the_place_the_note_is_about(
     text: str, site: str, place: str
 ) -> None:
     prefs = [f for f in site_facts(text, site) if f.category == "path_preference"]
-    assert [(_local(f.subject), f.value) for f in prefs] == [(place, False)]
+    assert [(local_name(f.subject), f.value) for f in prefs] == [(place, False)]
 
 
 def test_it_after_a_thing_and_no_zone_is_that_thing() -> None:
@@ -224,7 +220,7 @@ def test_it_after_a_thing_and_no_zone_is_that_thing() -> None:
 def test_ground_located_by_a_landmark_is_the_zone_its_words_name(
     text: str, terrain: str, zone: str
 ) -> None:
-    assert (terrain, zone) in {(f.object, _local(f.subject)) for f in site_facts(text)}
+    assert (terrain, zone) in {(f.object, local_name(f.subject)) for f in site_facts(text)}
 
 
 @pytest.mark.parametrize(
@@ -238,7 +234,7 @@ def test_a_hazard_or_a_condition_naming_no_zone_stays_with_its_landmark(
     text: str, zone: str
 ) -> None:
     facts = [f for f in site_facts(text) if f.category in ("terrain", "hazard")]
-    assert facts and {_local(f.subject) for f in facts} == {zone}
+    assert facts and {local_name(f.subject) for f in facts} == {zone}
 
 
 def test_loose_gravel_rolled_is_gone() -> None:
@@ -276,7 +272,7 @@ def test_a_phone_number_is_no_place() -> None:
 )
 def test_entry_forbidden_keeps_robots_out(text: str) -> None:
     rules = [f for f in site_facts(text) if f.predicate == INTERO.keepOut]
-    assert [(_local(f.subject), f.polarity) for f in rules] == [("ramp", True)]
+    assert [(local_name(f.subject), f.polarity) for f in rules] == [("ramp", True)]
 
 
 def test_a_hole_said_open_reopens_no_way() -> None:
@@ -322,13 +318,15 @@ def test_a_typo_of_a_wait_s_word_is_read() -> None:
 def test_a_missed_letter_beats_another_letter_for_a_tie() -> None:
     # "stak" is one edit from "stack" (a letter missed) and from "stay" (one for another)
     facts = site_facts("bot3 lost itself twice by stak B", "harbour")
-    assert "stackB" in {_local(f.subject) for f in facts}
+    assert "stackB" in {local_name(f.subject) for f in facts}
 
 
 def test_function_words_and_bare_contractions_are_no_typos() -> None:
     # "than" is no "thank", "theyre" no "there": the preferences and the wait stay as said
     text = "rather it used the west pathway than the laydown yard, until theyre done"
     prefs = {
-        (_local(f.subject), f.value) for f in site_facts(text) if f.category == "path_preference"
+        (local_name(f.subject), f.value)
+        for f in site_facts(text)
+        if f.category == "path_preference"
     }
     assert ("westPathway", True) in prefs

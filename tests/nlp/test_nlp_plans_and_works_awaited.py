@@ -10,19 +10,15 @@ from nlp.extract import Context, RationaleExtractor
 from nlp.language import load_language
 from nlp.lexicon import load_lexicon
 from ontology.namespaces import INTERO
-from tests.nlp.sites import site_facts, site_store
-
-
-def _local(iri: object) -> str:
-    return str(iri).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
+from tests.nlp.sites import local_name, site_facts, site_store
 
 
 def _notes(text: str, site: str = "riverside") -> list[str]:
-    return [_local(f.subject) for f in site_facts(text, site) if f.category == "other"]
+    return [local_name(f.subject) for f in site_facts(text, site) if f.category == "other"]
 
 
 def _objects(text: str, site: str = "riverside") -> set[str]:
-    return {_local(f.object) for f in site_facts(text, site) if f.object is not None}
+    return {local_name(f.object) for f in site_facts(text, site) if f.object is not None}
 
 
 # --- what was planned and is off, moved or for tomorrow ------------------------------------------
@@ -121,7 +117,9 @@ def test_no_go_until_a_work_is_done_is_a_wait_not_a_standing_rule() -> None:
 def test_a_no_go_names_no_place_of_its_own() -> None:
     # "no go" is a rule's words, not the excavation's "no-go zone"
     facts = site_facts("it's a no go on the east pathway today")
-    assert {_local(f.subject) for f in facts if f.predicate == INTERO.keepOut} == {"eastPathway"}
+    assert {local_name(f.subject) for f in facts if f.predicate == INTERO.keepOut} == {
+        "eastPathway"
+    }
 
 
 # --- "A not B" -----------------------------------------------------------------------------------
@@ -136,14 +134,14 @@ def test_a_no_go_names_no_place_of_its_own() -> None:
 )
 def test_a_not_between_two_places_contrasts_them(text: str, preferred: str, avoided: str) -> None:
     values = {
-        _local(f.subject): f.value for f in site_facts(text) if f.category == "path_preference"
+        local_name(f.subject): f.value for f in site_facts(text) if f.category == "path_preference"
     }
     assert values == {preferred: True, avoided: False}
 
 
 def test_a_not_before_the_verb_still_avoids_its_place() -> None:
     values = {
-        _local(f.subject): f.value
+        local_name(f.subject): f.value
         for f in site_facts("don't use the west pathway")
         if f.category == "path_preference"
     }
@@ -155,7 +153,7 @@ def test_a_not_before_the_verb_still_avoids_its_place() -> None:
 
 def test_a_condition_named_as_the_way_not_to_go_is_its_zone_avoided() -> None:
     facts = site_facts("stay off the loose gravel")
-    assert [(f.category, _local(f.subject), f.value) for f in facts] == [
+    assert [(f.category, local_name(f.subject), f.value) for f in facts] == [
         ("path_preference", "looseGravelPatch", False)
     ]
 
@@ -180,18 +178,18 @@ def test_a_sensor_trouble_in_a_clause_naming_no_place_is_at_the_sentence_s_place
     text: str, site: str, place: str
 ) -> None:
     (loss,) = [f for f in site_facts(text, site) if f.category == "localization"]
-    assert _local(loss.subject) == place
+    assert local_name(loss.subject) == place
 
 
 def test_a_sensor_trouble_said_here_is_at_the_record() -> None:
     text = "fog down on quay 3, and the gps is rubbish here"
     (loss,) = [f for f in site_facts(text, "harbour") if f.category == "localization"]
-    assert _local(loss.subject) == "urn:rec"
+    assert local_name(loss.subject) == "urn:rec"
 
 
 @pytest.mark.parametrize("text", ["gate one is shut", "deep mud just inside gate one"])
 def test_a_name_with_its_number_written_out_is_that_place(text: str) -> None:
-    assert "northGate" in {_local(f.subject) for f in site_facts(text)}
+    assert "northGate" in {local_name(f.subject) for f in site_facts(text)}
 
 
 def test_which_one_is_still_no_numbered_name() -> None:
@@ -249,7 +247,9 @@ def test_a_ramp_is_the_zone_declared_one_whatever_its_name() -> None:
 
 def test_a_lifting_machine_taking_a_load_over_a_place_is_a_load_overhead() -> None:
     facts = site_facts("the crane is bringing steel over the laydown yard")
-    assert (INTERO.OverheadLoad, "laydownYard") in {(f.object, _local(f.subject)) for f in facts}
+    assert (INTERO.OverheadLoad, "laydownYard") in {
+        (f.object, local_name(f.subject)) for f in facts
+    }
 
 
 def test_a_vehicle_carrying_across_a_place_is_no_load_overhead() -> None:
@@ -271,7 +271,7 @@ def test_clear_across_is_no_clearing() -> None:
 
 def test_the_side_of_a_hazard_named_zone_is_that_zone() -> None:
     facts = site_facts("the dig's been backfilled on the west side")
-    assert [(f.object, f.polarity, _local(f.subject)) for f in facts] == [
+    assert [(f.object, f.polarity, local_name(f.subject)) for f in facts] == [
         (INTERO.Excavation, False, "excavationZone")
     ]
 
@@ -281,12 +281,12 @@ def test_the_side_of_a_hazard_named_zone_is_that_zone() -> None:
 
 def test_a_zone_s_name_said_with_a_is_a_thing_of_that_kind() -> None:
     facts = site_facts("they've knocked up a ply ramp over the kerb into the workspace")
-    assert [(f.object, _local(f.subject)) for f in facts] == [(INTERO.Ramp, "workspace")]
+    assert [(f.object, local_name(f.subject)) for f in facts] == [(INTERO.Ramp, "workspace")]
 
 
 def test_the_zone_named_with_the_is_the_zone() -> None:
     facts = site_facts("the ramp is icy")
-    assert [(f.object, _local(f.subject)) for f in facts] == [(INTERO.Ice, "ramp")]
+    assert [(f.object, local_name(f.subject)) for f in facts] == [(INTERO.Ice, "ramp")]
 
 
 @pytest.mark.parametrize(
@@ -298,7 +298,7 @@ def test_the_zone_named_with_the_is_the_zone() -> None:
 )
 def test_a_place_poured_is_wet_concrete(text: str, place: str) -> None:
     facts = site_facts(text)
-    assert (INTERO.WetConcrete, place) in {(f.object, _local(f.subject)) for f in facts}
+    assert (INTERO.WetConcrete, place) in {(f.object, local_name(f.subject)) for f in facts}
 
 
 def test_rain_pouring_down_is_no_concrete() -> None:
@@ -330,7 +330,7 @@ def test_a_note_with_something_to_say_is_kept() -> None:
 
 def test_offcuts_of_rebar_are_rebar_not_debris_as_well() -> None:
     facts = site_facts("rebar offcuts lying round the workspace, watch the tyres")
-    assert [(f.object, _local(f.subject)) for f in facts if f.category == "terrain"] == [
+    assert [(f.object, local_name(f.subject)) for f in facts if f.category == "terrain"] == [
         (INTERO.Rebar, "workspace")
     ]
 
@@ -342,7 +342,7 @@ def test_offcuts_of_no_condition_are_debris() -> None:
 
 def test_all_over_the_shop_names_no_place() -> None:
     facts = site_facts("timber offcuts all over the shop by the ramp")
-    assert {_local(f.subject) for f in facts} == {"ramp"}
+    assert {local_name(f.subject) for f in facts} == {"ramp"}
 
 
 @pytest.mark.parametrize(
@@ -394,5 +394,5 @@ def test_the_whole_site_names_no_place_of_it() -> None:
     (limit,) = [
         f for f in site_facts("1 m/s max on the whole terminal", "harbour") if f.value is not None
     ]
-    assert _local(limit.subject) == "urn:rec"
+    assert local_name(limit.subject) == "urn:rec"
     assert not limit.place_unresolved
