@@ -254,7 +254,9 @@ _SLOW_CUES = re.compile(
 _FAST_CUES = re.compile(r"\b(fast\w*|quick\w*|speed(?:ing)? up|hurry\w*|rush\w*|faster|briskly)\b")
 _MARGIN_CUES = re.compile(
     r"\b(keep\w*|stay\w*|clearance|clear of|margin|buffer|distance|away|back|berth|gap|at least|"
-    r"min(?:imum)?|offset|maintain|leave|give)\b"
+    r"min(?:imum)?|offset|maintain|leave|give|"
+    # "no closer than 2 m", "a 15 m exclusion around it", "stand off 3 m", "2 m either side"
+    r"closer than|nearer than|exclusion|exclude\w*|stand[- ]?off|either side|each side|radius)\b"
 )
 _SPEED_WORD_LIMIT = re.compile(
     r"\b(?:speed limit|limit|max(?:imum)?|top speed|speed|no more than|not more than|at most|"

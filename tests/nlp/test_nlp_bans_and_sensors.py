@@ -271,3 +271,26 @@ def test_concrete_said_set_is_wet_concrete_ended(text: str) -> None:
 )
 def test_concrete_not_said_set_ends_nothing(text: str) -> None:
     assert ("terrain", "WetConcrete", False) not in _claims(text), site_facts(text, "harbour")
+
+
+# --- distances said other ways ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "value", "place"),
+    [
+        ("no closer than 2 m to the crane base", 2.0, "towerCraneBase"),
+        ("3 m exclusion zone around the skip", 3.0, "wasteSkip"),
+        ("stand off 1.5m from the dig barrier", 1.5, "excavationBarrier"),
+        ("allow 2 m either side of the skip", 2.0, "wasteSkip"),
+    ],
+)
+def test_a_distance_kept_said_other_ways_is_a_margin(text: str, value: float, place: str) -> None:
+    (margin,) = [f for f in site_facts(text, "riverside") if f.category == "safety_margin"]
+    assert margin.value == pytest.approx(value)
+    assert local_name(margin.subject) == place
+
+
+def test_a_size_is_no_margin() -> None:
+    facts = site_facts("the skip is 3 m wide", "riverside")
+    assert not [f for f in facts if f.category == "safety_margin"]
