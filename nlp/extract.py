@@ -929,7 +929,7 @@ _NEVER_PLACE = frozenset(
     # events and times: what happens at a place, or when
     | {"delivery", "deliveries", "drill", "inspection", "visit", "talk", "order", "percent"}
     | {"o'clock", "morning", "afternoon", "evening", "night", "today", "tomorrow", "tonight"}
-    | {"tide", "distance"}
+    | {"tide", "distance", "weekend", "weekends", *_DAYS, *(f"{d}s" for d in _DAYS)}
     # ways of reaching people: "ring him on the usual number", "on channel 4"
     | {"number", "channel", "phone", "mobile", "email", "extension"}
 )
@@ -1162,7 +1162,7 @@ _NOTE_CUES = re.compile(
     r"ask|check with|speak to|talk to|(?:ring|call|radio|phone) \w+ (?:on|in|at)|list|"
     r"ch\.? ?\d+|channel \d+|on the radio|"
     # the state and upkeep of equipment
-    r"replaced|swapped|calibrat\w*|servic\w*|repaired|cracked|faulty|fault|sticking|"
+    r"replaced|swapped|(?:re)?calibrat\w*|servic\w*|repaired|cracked|faulty|fault|sticking|"
     r"broken down|puncture\w*|flat tyre|maintenance|mechanic|firmware|padlocked|locked up|"
     r"expir\w*|"
     # what was planned and is off or moved
@@ -1281,6 +1281,8 @@ _ACTIVITIES = frozenset(
 _SCHEDULED = re.compile(
     r"\b(booked|scheduled|planned|due|(?:from|starting) (?:mon|tue|wed|thu|fri|sat|sun)\w*|"
     r"next (?:week|month)|will need|expir\w*|runs? out (?:on|at|by|this|next)|"
+    # a work to come: "the laydown yard will be resurfaced over the weekend"
+    r"(?:will|'ll|going to|gonna) be (?:\w+ly )?\w+ed|"
     # "open till tomorrow" is what is, until then
     r"(?<!till )(?<!until )(?<!til )(?<!by )(?:tomorrow|tmrw))\b"
 )

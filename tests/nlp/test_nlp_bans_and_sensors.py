@@ -294,3 +294,25 @@ def test_a_distance_kept_said_other_ways_is_a_margin(text: str, value: float, pl
 def test_a_size_is_no_margin() -> None:
     facts = site_facts("the skip is 3 m wide", "riverside")
     assert not [f for f in facts if f.category == "safety_margin"]
+
+
+# --- plans, and days ---------------------------------------------------------------------------
+
+
+def test_a_work_that_will_be_done_is_a_note_not_its_result() -> None:
+    facts = site_facts("the laydown yard will be resurfaced over the weekend", "riverside")
+    assert [f.category for f in facts] == ["other"]
+    assert local_name(facts[0].subject) == "laydownYard"
+    # done, it is the result
+    assert ("terrain", "PavedGround", True) in _claims("the ramp's been resurfaced", "riverside")
+
+
+def test_days_name_no_place() -> None:
+    facts = site_facts("site closes at 5 on fridays", "riverside")
+    assert facts
+    assert not any(f.place_unresolved for f in facts)
+
+
+def test_recalibrating_equipment_is_a_note() -> None:
+    facts = site_facts("the panda arm needs recalibrating", "riverside")
+    assert [f.category for f in facts] == ["other"]
