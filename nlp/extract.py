@@ -284,7 +284,7 @@ _PREFER_PHRASE = re.compile(
     r"send(?:ing)? (?:" + _ROBOT_WORDS + r" )?(?:a?round )?(?:via|down|through|along|up|by)|"
     # a robot and its way, the verb left out: "amr2 via the east pathway pls"
     r"(?:amr|bot|agv|robot)\s?\d+,? (?:to go |should go |goes |going )?(?:via|by way of)|"
-    r"go (?:down|along)|"
+    r"go (?:down|along)|long way round (?:via|through|thru|by|along|down|using)|"
     # a way chosen over another, the preposition left out: "go east lane instead"
     r"go(?= (?:the )?(?:[\w-]+ ){1,3}instead\b)|"
     r"stay(?:ing)? on (?!(?:the )?(?:left|right))|"
@@ -305,7 +305,9 @@ _AVOID_PHRASE = re.compile(
     r"(?:round|around)(?! by)|"
     r"keep(?:ing)? (?:" + _ROBOT_WORDS + r") (?:off|away from|clear of)|"
     r"(?<!the )(?<!a )skip(?:ping)?(?= the | it\b| that\b)|"
-    r"(?:the )?long way round|"
+    # "the long way round" avoids what it goes round, not the way it goes by ("... via X")
+    r"(?:the )?long way round(?! (?:via|through|thru|by|along|down|using)\b)|"
+    r"don'?t bother (?:with|going (?:via|through|down|along))|do not bother with|"
     # a motion forbidden along a route: "don't drive through X", "never cut across X"
     r"(?:don'?t|do not|dont|never|not)\s+(?:\w+\s+)?(?:go(?:ing)?|driv\w*|cut\w*|head\w*|"
     r"travel\w*|run\w*|pass\w*|cross\w*|rout\w*)\s+(?:through|thru|across|down|along|via|over|"
@@ -5843,6 +5845,11 @@ def _names_no_place(root: Any) -> bool:
     time ("delivery due at the north gate", "at 10 o'clock"), or people ("a permit from the site
     manager")."""
     words = {root.lower_, root.lemma_.lower()}
+    if root.lower_ == "way" and any(
+        c.dep_ == "amod" and c.lower_ in ("long", "longer", "longest", "roundabout")
+        for c in root.children
+    ):
+        return True  # "the long way round": how one goes, no place
     if root.lower_ in ("shortcut", "shortcuts") and root.i + 1 < len(root.doc):
         # a way of going named by where it goes: "the shortcut over the gravel patch"
         return root.doc[root.i + 1].lower_ in ("over", "through", "thru", "across", "via")

@@ -316,3 +316,22 @@ def test_days_name_no_place() -> None:
 def test_recalibrating_equipment_is_a_note() -> None:
     facts = site_facts("the panda arm needs recalibrating", "riverside")
     assert [f.category for f in facts] == ["other"]
+
+
+# --- ways not bothered with, the long way round -------------------------------------------------
+
+
+def test_a_way_not_bothered_with_is_avoided() -> None:
+    facts = site_facts("don't bother with the haul road, use the east lane", "riverside")
+    prefs = {(local_name(f.subject), f.value) for f in facts if f.category == "path_preference"}
+    assert prefs == {("westPathway", False), ("eastPathway", True)}
+
+
+def test_the_long_way_round_by_a_way_prefers_that_way() -> None:
+    facts = site_facts("take the long way round via the haul road", "riverside")
+    prefs = {(local_name(f.subject), f.value) for f in facts if f.category == "path_preference"}
+    assert prefs == {("westPathway", True)}
+    # round a place, it is avoided
+    facts = site_facts("go the long way round the skip", "riverside")
+    prefs = {(local_name(f.subject), f.value) for f in facts if f.category == "path_preference"}
+    assert prefs == {("wasteSkip", False)}
