@@ -42,6 +42,7 @@ from nlp.places import (
     PlaceMatch,
     PlaceResolver,
     described_as,
+    name_head,
     normalise_place,
     only_directions,
 )
@@ -1715,7 +1716,7 @@ class RationaleExtractor:
             entry = self.lexicon.get(m.iri or "") if m.end <= start - 1 else None
             if entry is None or entry.kind not in ("zone", "obstacle"):
                 continue
-            heads = {_name_head(p) for p in (*entry.phrases, doc[m.start : m.end].text.lower())}
+            heads = {name_head(p) for p in (*entry.phrases, doc[m.start : m.end].text.lower())}
             if noun in heads:
                 fits[entry.iri] = entry
         return next(iter(fits.values())) if len(fits) == 1 else None
@@ -1900,37 +1901,18 @@ class RationaleExtractor:
                 ):
                     n_end += 1
                 whole = self._named_before(doc, end + 1, n_end, out)
-                if (
-                    whole is None
-                    and n_end == end + 1
-                    and n_end < len(doc)
-                    and doc[n_end].lower_ in ("it", "them", "that")
-                ):
+                part = PlaceMatch(None, 0.0)
+                if whole is not None:
+                    part = PlaceMatch(whole.iri, 1.0)
+                elif n_end > end + 1:
+                    part = self._resolver.resolve(doc[end + 1 : n_end].text)
+                elif n_end < len(doc) and doc[n_end].lower_ in ("it", "them", "that"):
                     # "the south edge of it": of the place named last, not one locating it
                     # ("the storage yard by the back gate ... the south edge of it")
                     before = [m for m in out if m.kind in ("zone", "obstacle") and m.end <= start]
-                    unlocating = [m for m in before if not _locating(doc, m)]
-                    before = unlocating or before
+                    before = [m for m in before if not _locating(doc, m)] or before
                     if before and before[-1].iri is not None:
-                        out.append(
-                            Mention(
-                                start,
-                                n_end + 1,
-                                before[-1].kind,
-                                before[-1].iri,
-                                doc[start : n_end + 1].text,
-                                True,
-                            )
-                        )
-                        used.update(range(start, n_end + 1))
-                        continue
-                part = (
-                    PlaceMatch(whole.iri, 1.0)
-                    if whole is not None
-                    else self._resolver.resolve(doc[end + 1 : n_end].text)
-                    if n_end > end + 1
-                    else PlaceMatch(None, 0.0)
-                )
+                        part, n_end = PlaceMatch(before[-1].iri, 1.0), n_end + 1
                 if part.iri is not None:
                     entry = self.lexicon.get(part.iri)
                     kind = entry.kind if entry is not None else "zone"
@@ -2107,7 +2089,7 @@ class RationaleExtractor:
             if m.kind != "terrain":
                 continue
             i = m.end
-            if i < len(doc) and doc[i].lower_ in _AREA_NOUNS | {"patch", "bit", "spot"}:
+            if i < len(doc) and doc[i].lower_ in _AREA_NOUNS | {"patch"}:
                 i += 1  # "the mud patch", "the gravel bit"
             lead = doc[i : i + 2].text.lower()
             if not re.match(r"(?:by|near|beside|alongside|behind|next to)\b", lead):
@@ -5559,13 +5541,6 @@ def _people_knocked_off(doc: Any, m: Mention) -> bool:
     )
 
 
-# What a robot senses its place with: "gps is junk here" says how it works, not what lies there.
-_SENSOR_SUBJECTS = frozenset(
-    {"gps", "gnss", "rtk", "signal", "lidar", "scanner", "sensor", "camera", "positioning"}
-    | {"localisation", "localization", "nav", "navigation", "slam", "amcl", "odometry", "fix"}
-)
-
-
 def _said_of_a_sensor(doc: Any, m: Mention) -> bool:
     """Whether the words matched are what a sensor is said to be ("the GPS is rubbish", "lidar's
     junk by the mast"): its working, not a condition of the ground."""
@@ -5573,7 +5548,8 @@ def _said_of_a_sensor(doc: Any, m: Mention) -> bool:
     if root.dep_ not in ("attr", "acomp") or root.head.lemma_.lower() not in _BECOMING_VERBS:
         return False
     return any(
-        c.dep_ in ("nsubj", "nsubjpass") and c.lower_ in _SENSOR_SUBJECTS
+        c.dep_ in ("nsubj", "nsubjpass")
+        and (c.lower_ in _NO_SUBJECT_PLACE or _POSITIONING.fullmatch(c.lower_) is not None)
         for c in root.head.children
     )
 
@@ -5912,11 +5888,6 @@ def _vocative(doc: Any, m: Mention) -> bool:
     return at_end or at_start
 
 
-_NAME_PREPOSITIONS = frozenset(
-    {"to", "of", "by", "at", "on", "in", "near", "behind", "beside", "next", "from", "for"}
-)
-
-
 # Conditions that are dangerous when "open": said of them, "open" reopens no way.
 _OPEN_HOLES = frozenset(
     {INTERO.Excavation, INTERO.UnfinishedStructure, INTERO.Pothole, INTERO.ElectricalHazard}
@@ -5942,20 +5913,6 @@ def _is_topic(doc: Any, m: Mention) -> bool:
     root = doc[m.start : m.end].root
     first = all(t.pos_ == "DET" for t in doc[root.sent.start : m.start])  # "east pathway ..."
     return first or root.dep_ in ("nsubj", "nsubjpass", "ROOT")
-
-
-def _name_head(name: str) -> str:
-    """The noun a place's name ends with, past its number or letter and before a preposition
-    ("quay 3" -> "quay", "container stack b" -> "stack", "ramp to the yard" -> "ramp"),
-    singular."""
-    words = []
-    for w in re.findall(r"[a-z]+", name.lower()):
-        if w in _NAME_PREPOSITIONS:
-            break
-        if len(w) > 1 and w not in ("no", "nr", "number", "the"):
-            words.append(w)
-    head = words[-1] if words else ""
-    return head[:-1] if head.endswith("s") and not head.endswith("ss") else head
 
 
 def _place_span(doc: Any, chunk: Any) -> tuple[int, int]:

@@ -16,6 +16,8 @@ from __future__ import annotations
 __all__ = [
     "PlaceMatch",
     "PlaceResolver",
+    "described_as",
+    "name_head",
     "only_directions",
     "resolve_place",
     "unresolved_places",
@@ -48,7 +50,7 @@ logger = logging.getLogger(__name__)
 _COMPASS = frozenset(
     {"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest"}
 )
-_ABBREVIATIONS = {
+ABBREVIATIONS = {
     "ln": "lane",
     "rd": "road",
     "st": "street",
@@ -175,7 +177,7 @@ def normalise_place(text: str) -> str:
     for w in _TOKEN.findall(text.lower().replace("'s", "")):
         w = _ADJECTIVE_FORMS.get(w, w)
         w = _NUMBER_WORDS.get(w, w)
-        w = _ABBREVIATIONS.get(w, w)
+        w = ABBREVIATIONS.get(w, w)
         if w and w not in _STOP:
             words.append(w)
     # "quay3" -> "quay 3"
@@ -478,16 +480,33 @@ def _word_is_in(w: str, nw: list[str]) -> bool:
     return w not in _GENERIC and any(w == n or _typo_likeness(w, n) >= 0.8 for n in nw)
 
 
-def _head_noun(phrase: str) -> str:
-    """The head noun of a name: its last word before a preposition ("ramp to the yard" is a
-    ramp, "pathway by the office" a pathway), normalised like the name."""
+def _before_preposition(phrase: str) -> list[str]:
+    """The words of a name before its first preposition ("ramp to the yard": "ramp")."""
     words = _TOKEN.findall(phrase.lower().replace("'s", ""))
     for k, w in enumerate(words):
         if k and w in _NAME_PREPOSITIONS:
-            words = words[:k]
-            break
-    kept = normalise_place(" ".join(words)).split()
+            return words[:k]
+    return words
+
+
+def _head_noun(phrase: str) -> str:
+    """The head noun of a name: its last word before a preposition ("ramp to the yard" is a
+    ramp, "pathway by the office" a pathway), normalised like the name."""
+    kept = normalise_place(" ".join(_before_preposition(phrase))).split()
     return kept[-1] if kept else ""
+
+
+def name_head(name: str) -> str:
+    """The noun a name ends with, past its number or letter and before a preposition ("quay 3":
+    "quay", "container stack b": "stack", "ramp to the yard": "ramp"), singular: what "the quay"
+    refers back to."""
+    words = [
+        w
+        for w in _before_preposition(name)
+        if w.isalpha() and len(w) > 1 and w not in ("no", "nr", "number", "the")
+    ]
+    head = words[-1] if words else ""
+    return head[:-1] if head.endswith("s") and not head.endswith("ss") else head
 
 
 def _similarity(query: str, name: str, head: str) -> float:

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 from rapidfuzz.distance import OSA
 
+from nlp.places import ABBREVIATIONS
+
 # Shorthand people type for English words (not site vocabulary): written out before parsing.
 _SHORTHAND = {
     "@": "at",
@@ -43,13 +45,11 @@ _SHORTHAND = {
     "susp": "suspended",
     "approx": "approximately",
     "asap": "as soon as possible",
-    "mkt": "market",
     "conc": "concrete",
-    # shorthand of place words: the parser reads "by blk A" as a preposition and a sentence
-    "blk": "block",
+    # shorthand of place words (those of place names, as the resolver reads them): the parser
+    # reads "by blk A" as a preposition and a sentence
+    **{short: ABBREVIATIONS[short] for short in ("mkt", "blk", "rd", "bldg")},
     "cnr": "corner",
-    "rd": "road",
-    "bldg": "building",
     "b4": "before",
     # contractions typed without their apostrophe ("theyre" is no typo of "there")
     "theyre": "they're",
