@@ -249,6 +249,17 @@ _CLEARING = frozenset(
         "mopped",
     }
 )
+# Clearing verbs that take what they clear as their object ("washed the mud off the lane",
+# "picked up the rubble"); each only where the condition is ended by it (intero:endedBy).
+_REMOVING = frozenset(
+    {
+        *("cleared", "removed", "filled", "fixed", "repaired", "swept", "cleaned", "washed"),
+        *("hosed", "brushed", "wiped", "mopped", "scraped", "picked", "collected", "shifted"),
+        *("isolated", "drained", "pumped", "patched", "backfilled", "tidied"),
+    }
+)
+_AWAITED_MARKS = frozenset({"once", "when", "before", "b4", "after", "unless", "if"})
+_CONTRACTED_FILLERS = frozenset({"all", "now", "been", "completely", "totally", "finally", "just"})
 _SLOW_CUES = re.compile(
     r"\b(slow\w*|cautious\w*|careful\w*|crawl\w*|halt\w*|stop\w*|brake\w*|easy|gently|gentle)\b"
 )
@@ -1635,7 +1646,7 @@ class RationaleExtractor:
                     for f in facts
                 ]
         spans = clauses_of(doc, mentions)  # read once: every pass below walks them
-        facts = _fine_now(doc, spans, facts)
+        facts = self._named_condition_ended(doc, spans, _fine_now(doc, spans, facts))
         facts = _another_way(doc, facts)
         facts.extend(self._speed_words(doc, ctx, spans, quantities, facts))
         facts.extend(self._cue_conditions(doc, spans, facts, ctx))
@@ -1665,6 +1676,7 @@ class RationaleExtractor:
                 ctx,
             )
         facts = _carried_places(doc, facts, note_places, ctx)
+        facts = _coordinated_places(doc, facts, note_places)
         # a wait for a place the site does not model carries that place's words
         place_words = {m.iri: m.text for m in mentions if m.kind == "place" and m.iri}
         facts = [
@@ -2423,6 +2435,62 @@ class RationaleExtractor:
         ):
             return self._note_places[0]
         return None
+
+    def _named_condition_ended(self, doc: Any, clauses: _Clauses, facts: list[Fact]) -> list[Fact]:
+        """A zone the site declares wet or loose ground (``intero:hasTerrain``: the muddy area,
+        the loose-gravel patch), opening a clause that says it dried out or is fine or firm
+        again ("the muddy corner has dried out", "mud patch is fine now"): that ground is gone
+        there, said of the declared condition, not as dry ground beside it."""
+        out = list(facts)
+        for cs, ce, ms in clauses:
+            zones = [m for m in ms if m.kind == "zone" and m.iri]
+            if not zones or doc[zones[0].start].idx > cs + 5:
+                continue  # the zone's name opens the clause (after an article): its subject
+            zone = zones[0]
+            entry = self.lexicon.get(zone.iri or "")
+            declared = [
+                t for t in sorted(entry.terrain if entry else ()) if t not in _STANDING_SURFACES
+            ]
+            if not declared:
+                continue
+            here = [i for i, f in enumerate(out) if cs <= f.span[0] < ce]
+            if any(str(out[i].object) in declared and out[i].subject == zone.iri for i in here):
+                continue  # the clause says it of the declared ground itself ("no more mud")
+            wet = [t for t in declared if t in incompatible_with(INTERO.DryGround)]
+            dry = [
+                i
+                for i in here
+                if out[i].object == INTERO.DryGround
+                and out[i].polarity
+                and out[i].subject == zone.iri
+            ]
+            rest = doc.text[doc[zone.end - 1].idx + len(doc[zone.end - 1]) : ce].lower()
+            said = _SAID_FINE.match("x" + rest)
+            fine = said is not None and not re.search(r"\bnot?\b|n't", said.group("name"))
+            firm = fine and said is not None and said.group("state") in ("firm", "hard", "solid")
+            if dry and wet:
+                f = out[dry[0]]
+                out[dry[0]] = replace(f, object=wet[0], polarity=False)
+            elif fine and not any(out[i].category in ("terrain", "hazard") for i in here):
+                ended = [t for t in declared if _firmed(t)] if firm else declared
+                if not ended:
+                    continue
+                category, predicate = condition_claim("terrain", ended[0])
+                out.append(
+                    Fact(
+                        category=category,
+                        subject=zone.iri,
+                        predicate=predicate,
+                        object=ended[0],
+                        polarity=False,
+                        confidence=_CONDITION_CONF,
+                        span=(doc[zone.start].idx, ce),
+                        zone_label=zone.text,
+                        subject_from_text=True,
+                        evidence=doc.text[doc[zone.start].idx : ce],
+                    )
+                )
+        return out
 
     def _subject(
         self, doc: Any, place: Mention | None, ctx: Context
@@ -4113,6 +4181,8 @@ class RationaleExtractor:
         toks = doc[clause.start : clause.end]
         if m.iri in _ACTIVITIES and _work_ended(root):
             return True  # "the crane has finished lifting over the yard": no load overhead now
+        if _said_fine(doc, clause, m):
+            return True  # "the muddy corner is fine now": the place named by its mud has none
         for tok in toks:
             if tok.i in ent_idx:
                 if tok.dep_ == "neg" and tok.i > m.start and not self._negative_name(m):
@@ -4179,11 +4249,18 @@ class RationaleExtractor:
                 ):
                     return True  # "cleared of debris", "free of ice"
                 if (
-                    low in ("cleared", "removed", "filled", "fixed", "repaired", "swept", "cleaned")
+                    low in _REMOVING
+                    and ends(low, m.iri)
                     and root.head == tok
                     and root.dep_ in ("dobj", "nsubjpass")
+                    and not _not_done(tok)
+                    # "avoid the haul road until they've scraped the mud off it": still there
+                    and not any(
+                        c.dep_ == "mark" and c.lower_ in _UNTIL_WORDS | _AWAITED_MARKS
+                        for c in tok.children
+                    )
                 ):
-                    return True
+                    return True  # "they washed the mud off customs lane", "picked up the rubble"
             else:
                 if low in ("free",) and tok.i == m.end:
                     return True  # "gravel free", "ice-free"
@@ -4198,10 +4275,25 @@ class RationaleExtractor:
                     # negation scope: "rubble everywhere since the crew left" -- the crew left,
                     # not the rubble; a clearing verb with a subject of its own says nothing of m
                     own = [c for c in tok.children if c.dep_ in ("nsubj", "nsubjpass", "expl")]
-                    if not own or any(
-                        m.start <= c.i < m.end
-                        or (root.dep_ in ("compound", "amod") and root.head.i == c.i)
-                        for c in own
+                    if (
+                        not own
+                        or _contracted_is(doc, m, tok)
+                        or any(
+                            m.start <= c.i < m.end
+                            or (root.dep_ in ("compound", "amod") and root.head.i == c.i)
+                            # "the mud's all gone": "'s" read as a possessive of "all"
+                            or _contracted_is(doc, m, tok)
+                            # "quay 3 ice has cleared": the place's ice, parsed as its object
+                            or (
+                                any(
+                                    p.kind in PLACE_KINDS and p.start <= c.i < p.end
+                                    for p in clause.mentions
+                                )
+                                and c.left_edge.i <= m.start
+                                and m.end - 1 <= c.right_edge.i
+                            )
+                            for c in own
+                        )
                     ):
                         return True
                 if low in _RECOVERY and m.iri == INTERO.LocalisationLoss and tok.i - m.end <= 3:
@@ -4439,8 +4531,9 @@ def _state_denied(span: Any) -> bool:
     for tok in span or []:
         if tok.dep_ != "neg" or tok.head.lemma_.lower() not in ("be", "look", "seem", "feel"):
             continue
-        if any(c.dep_ in ("acomp", "attr", "oprd") for c in tok.head.children):
-            return True
+        said = [c.lower_ for c in tok.head.children if c.dep_ in ("acomp", "attr", "oprd")]
+        if said and not any(w in _ALL_RIGHT for w in said):
+            return True  # (not "isn't fine", "doesn't look good": the condition is there)
     return False
 
 
@@ -5215,6 +5308,67 @@ def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Con
             out.append(f)
         else:
             out.append(replace(f, subject=place.iri, zone_label=place.text, subject_from_text=True))
+    return out
+
+
+# Words that may stand between two places a condition is said of ("ice on both pier road and
+# quay 3", "iced over, and so is pier road", "lost the fix by the cabin and again by the stack").
+_JOINING_PLACES = frozenset(
+    {"and", "&", "plus", ",", "the", "on", "at", "in", "by", "near", "round", "around", "beside"}
+    | {"so", "is", "are", "'s", "again", "then", "also", "too", "both", "along", "across"}
+)
+# ... and after the second ("and the pier road too")
+_AFTER_JOINED = frozenset(
+    {"too", "as", "well", "also", ",", ".", "!", "both", "now", "today", "again", "is", "are"}
+    | {"'s", "'re"}
+)
+_SPREADING = frozenset({"terrain", "hazard", "localization", "speed_limit"})
+
+
+def _coordinated_places(doc: Any, facts: list[Fact], places: list[Mention]) -> list[Fact]:
+    """Facts of a condition said of one place copied to a place joined to it with nothing
+    said of its own ("q3 is iced over and the pier road too", "customs lane and pier road are
+    both flooded"): two places, one condition, a fact for each."""
+    out = list(facts)
+    for p in places:
+        if not p.iri or any(f.subject == p.iri for f in out):
+            continue
+        p_start = doc[p.start].idx
+        sent = doc[p.start].sent
+        for f in facts:
+            if (
+                f.category not in _SPREADING
+                or not f.subject_from_text
+                or f.subject == p.iri
+                or not sent.start_char <= f.span[0] < sent.end_char
+            ):
+                continue
+            m = next(
+                (
+                    x
+                    for x in places
+                    if x.iri == f.subject and sent.start <= x.start < p.start and x is not p
+                ),
+                None,
+            )
+            if m is None or _between_bound(doc, m) or _between_bound(doc, p):
+                continue
+            m_end = doc[m.end - 1].idx + len(doc[m.end - 1])
+            after_m = m_end if f.span[0] > p_start else max(m_end, f.span[1])
+            between = [t for t in doc[m.end : p.start] if t.idx >= after_m]
+            if not any(t.lower_ in ("and", "&", "plus", "again") for t in between) or any(
+                t.lower_ not in _JOINING_PLACES for t in between
+            ):
+                continue
+            if any(
+                t.lower_ not in _AFTER_JOINED and not f.span[0] <= t.idx < f.span[1]
+                for t in doc[p.end : sent.end]
+            ):
+                continue  # something else is said of the second place
+            out.append(
+                replace(f, subject=p.iri, zone_label=p.text, place_unresolved=p.kind == "place")
+            )
+            break
     return out
 
 
@@ -5993,6 +6147,66 @@ def _kept_clear(doc: Any, tok: Any) -> bool:
         before[-1] in ("well", "m", "metres", "meters", "metre", "meter", "ft", "feet", "foot")
         or any(w in ("keep", "keeping", "stay", "staying", "steer", "remain") for w in before)
     )
+
+
+# Surfaces that stay what they are when said fine ("the gravel's fine to drive on").
+_ALL_RIGHT = frozenset({"fine", "ok", "okay", "good", "great", "safe", "better", "alright"})
+_STANDING_SURFACES = frozenset(
+    {
+        *(INTERO.Gravel, INTERO.PavedGround, INTERO.CompactedSoil, INTERO.DryGround),
+        *(INTERO.Grass, INTERO.Ramp, INTERO.Slope, INTERO.SteelPlate, INTERO.Sand),
+    }
+)
+_SAID_FINE = re.compile(
+    r"^(?P<name>[\w -]{0,30}?)(?:'s|’s| is| are|'re| has been| have been| was| looks?| seems?"
+    r"| feels?)\s+(?:all |now |really |quite |nice and |back to |perfectly )?"
+    r"(?P<state>fine|ok|okay|good|normal|firm|hard|solid)\b(?! (?:for|to|with|by|enough)\b)"
+)
+
+
+def _said_fine(doc: Any, clause: _Clause, m: Mention) -> bool:
+    """Whether the place a condition's word names is said fine or firm again, the word in the
+    subject ("the muddy corner is fine now", "the icy bit's back to normal", "mud patch is
+    firm again"): the condition is gone. Firm or hard ends only wet ground; a lasting surface
+    ("the gravel's fine") is not ended by being fine."""
+    if m.iri is None or m.kind not in ("terrain", "hazard") or m.iri in _STANDING_SURFACES:
+        return False
+    if any(t.pos_ not in ("DET", "PRON") for t in doc[clause.start : m.start]):
+        return False  # the condition's words open the clause: they are its subject
+    rest = doc[m.start : clause.end].text.lower()
+    said = _SAID_FINE.match(rest)
+    if (
+        said is None
+        or _NOT.search(said.group("name"))
+        or re.search(r"\bnot?\b", said.group("name"))
+    ):
+        return False
+    firm = said.group("state") in ("firm", "hard", "solid")
+    return not firm or _firmed(str(m.iri))
+
+
+def _firmed(condition: str) -> bool:
+    """Whether ground said firm again is rid of ``condition``: wet ground and loose gravel."""
+    return condition == INTERO.LooseGravel or condition in incompatible_with(INTERO.DryGround)
+
+
+def _not_done(verb: Any) -> bool:
+    """Whether a clearing ``verb`` is said not done ("didn't scrape", "nobody has swept",
+    "haven't picked it up yet")."""
+    return any(
+        c.dep_ == "neg"
+        or (c.dep_ in ("nsubj", "nsubjpass") and c.lower_ in ("nobody", "noone", "nothing", "none"))
+        or (c.dep_ == "advmod" and c.lower_ == "yet")
+        for c in verb.children
+    )
+
+
+def _contracted_is(doc: Any, m: Mention, tok: Any) -> bool:
+    """Whether ``tok`` follows ``m`` as its verb after an "'s" the parse read as a possessive
+    ("the rubble's all gone", "mud's been cleared")."""
+    if m.end >= tok.i or doc[m.end].lower_ not in ("'s", "’s", "s"):
+        return False
+    return all(doc[j].lower_ in _CONTRACTED_FILLERS for j in range(m.end + 1, tok.i))
 
 
 def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:

@@ -10,7 +10,7 @@ __all__ = ["DomainMatcher", "Mention", "known_words"]
 
 import re
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from nlp.lexicon import LexEntry, Lexicon
@@ -253,6 +253,28 @@ class DomainMatcher:
         chosen: list[Mention] = []
         for *_, m in found:
             if any(i in taken for i in range(m.start, m.end)):
+                # two names of one place overlapping ("the pier" and "pier road" in "the pier
+                # road"): one mention of all their words
+                same = [
+                    j
+                    for j, c in enumerate(chosen)
+                    if c.iri is not None
+                    and c.iri == m.iri
+                    and c.kind == m.kind
+                    and c.start < m.end
+                    and m.start < c.end
+                ]
+                if same and not any(
+                    i in taken
+                    for i in range(
+                        min(m.start, chosen[same[0]].start), max(m.end, chosen[same[0]].end)
+                    )
+                    if not chosen[same[0]].start <= i < chosen[same[0]].end
+                ):
+                    c = chosen[same[0]]
+                    lo, hi = min(c.start, m.start), max(c.end, m.end)
+                    chosen[same[0]] = replace(c, start=lo, end=hi, text=doc[lo:hi].text)
+                    taken.update(range(lo, hi))
                 continue
             taken.update(range(m.start, m.end))
             chosen.append(m)
