@@ -72,6 +72,13 @@ _add("length", 0.0254, "inch", "inches", "in")
 _WORD_NUMBERS = {
     "half a": 0.5,
     "half": 0.5,
+    "a quarter of a": 0.25,
+    "quarter of a": 0.25,
+    "a quarter": 0.25,
+    "three quarters of a": 0.75,
+    "a couple of": 2.0,
+    "a couple": 2.0,
+    "couple of": 2.0,
     "a": 1.0,
     "one": 1.0,
     "two": 2.0,
@@ -83,10 +90,16 @@ _WORD_NUMBERS = {
     "eight": 8.0,
     "nine": 9.0,
     "ten": 10.0,
+    "eleven": 11.0,
+    "twelve": 12.0,
     "fifteen": 15.0,
     "twenty": 20.0,
+    "twenty five": 25.0,
+    "twenty-five": 25.0,
     "thirty": 30.0,
+    "forty": 40.0,
     "fifty": 50.0,
+    "a hundred": 100.0,
 }
 
 _unit_alt = "|".join(

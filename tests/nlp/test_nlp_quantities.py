@@ -39,6 +39,13 @@ from nlp.quantities import find_quantities, to_si
         ("keep a metre and a half off it", 1.5, "length"),
         ("1 and a half m", 1.5, "length"),
         ("3 m and a half-hour slot", 3.0, "length"),  # a half-hour is no half metre
+        # quarters, a couple, the numbers past ten
+        ("keep a couple of metres off it", 2.0, "length"),
+        ("a couple metres back", 2.0, "length"),
+        ("a quarter metre per second", 0.25, "speed"),
+        ("three quarters of a metre", 0.75, "length"),
+        ("twelve feet", 12 * 0.3048, "length"),
+        ("twenty five metres", 25.0, "length"),
     ],
 )
 def test_units_are_normalised(text: str, value: float, kind: str) -> None:
@@ -56,7 +63,18 @@ def test_range_takes_the_first_number_and_spans_are_exact() -> None:
     assert b.si_value == 1.0 and text[b.start : b.end] == "1 m"
 
 
-@pytest.mark.parametrize("text", ["2 in the corridor", "in a minute", "wait 5 min", "robot 2", ""])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "2 in the corridor",
+        "in a minute",
+        "wait 5 min",
+        "robot 2",
+        "",
+        "a couple of bots",
+        "a few m",
+    ],
+)
 def test_no_false_quantities(text: str) -> None:
     assert find_quantities(text) == []
 
