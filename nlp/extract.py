@@ -362,9 +362,10 @@ _REOPEN = re.compile(
     r"[^,.;]{0,12}\bagain)\b"
 )
 _SEQ_STRONG = re.compile(
-    r"\b(wait(?:ing|ed|s)? (?:"
-    + _UNTIL_SPELLINGS
-    + r"|for|on)|as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
+    r"\b(wait(?:ing|ed|s)? (?:" + _UNTIL_SPELLINGS + r"|for|on)|"
+    # "for" left out: "waiting the other robot leave", "wait amr2 to go out"
+    r"wait(?:ing)? (?=(?:the |an? )?(?:other |second |first |next )?(?:robot|bot|amr|agv)\w*)|"
+    r"as soon as|queue(?:d|ing|s)?|synchroni[sz]\w*|"
     r"in sync with|hold(?:ing)? (?:" + _UNTIL_SPELLINGS + r"|for|on)|"
     r"hang(?:ing)? (?:on |about |fire |back )?(?:" + _UNTIL_SPELLINGS + r"|for)|"
     r"let (?:\w+ ){1,3}(?:go|pass) first|"
@@ -1476,6 +1477,7 @@ class RationaleExtractor:
         alone = {p for e in lexicon.entries for p in e.phrases if " " not in p} | cues
         self._typos = TypoCorrector(vocab, known, standalone=alone)
         self._note_places: list[Mention] = []  # the places the note being read names
+        self._unresolved_words: dict[str, str] = {}  # the words of its places the site lacks
 
     # -- public --------------------------------------------------------------------------------
 
@@ -1610,6 +1612,7 @@ class RationaleExtractor:
         mentions, unresolved = self._with_places(doc, kept)
         note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         self._note_places = note_places
+        self._unresolved_words = {m.iri: m.text for m in note_places if m.kind == "place" and m.iri}
         facts: list[Fact] = []
         quantities = _with_bare_clearances(text, find_quantities(text))
         used_q: set[int] = set()
@@ -3438,7 +3441,7 @@ class RationaleExtractor:
             kind = "WorkspaceFree"
             pre = Precondition(kind, gates=gates, applies_to=applies, cue=cue.group(0))
         elif cue.re in (_BUSY, _LET_ROBOT, _PRIORITY):
-            kind = self._busy_kind(sent, cue)
+            kind = self._busy_kind(sent, cue, [m for m in mentions if m.kind in PLACE_KINDS])
             tn = _TASK_NOUN.search(after)
             pre = Precondition(
                 kind,
@@ -3635,6 +3638,12 @@ class RationaleExtractor:
                 cue=cue.group(0),
             )
         transit = _TRANSIT.search(stext[cue.start() :])
+        if (
+            transit is not None
+            and transit.group(0) == "off"
+            and self.lexicon.get(gates or "") is None
+        ):
+            transit = None  # "got off the lashing platform": left a place, not passed along it
         if (
             pre.kind == "PathwayClearedBy"
             and zones
@@ -3969,7 +3978,7 @@ class RationaleExtractor:
             return busy, r
         return None
 
-    def _busy_kind(self, sent: Any, cue: re.Match[str]) -> str:
+    def _busy_kind(self, sent: Any, cue: re.Match[str], places: Sequence[Mention] = ()) -> str:
         """What a robot's stated state makes the waiting robot wait for: its way clear (moving
         through, out of, past), its task done (a task verb or noun, "mid-", "busy"), else the
         place it is in (a pathway, or a workspace: see the caller's zone check)."""
@@ -3978,6 +3987,14 @@ class RationaleExtractor:
         lo, hi = sent.start_char + cue.start(), sent.start_char + cue.start() + len(state)
         lemmas = {t.lemma_.lower() for t in sent if lo <= t.idx < hi}
         lemmas |= {w[:-3] for w in re.findall(r"\b\w+ing\b", state)}
+        located = [
+            m
+            for m in places
+            if re.search(
+                r"\b(?:in|at|on|inside|into|near|by)\s+(?:the\s+)?" + re.escape(m.text.lower()),
+                state,
+            )
+        ]
         if cue.re is _PRIORITY:
             return "PathwayClearedBy"
         if _PATHWAY_VERBS.search(state) or lemmas & {"come", "move", "drive", "reverse", "back"}:
@@ -3987,7 +4004,7 @@ class RationaleExtractor:
         ):
             return "WorkspaceFree"  # "while bot9's charging there": the place is taken
         if (
-            _TASK_NOUN.search(state)
+            _TASK_NOUN.search(_without(state, located))  # "in the handover area": a place
             or lemmas & _TASK_VERBS
             or re.search(r"\b(mid[- ]?\w*|busy|finish\w*|complet\w*|done)\b", state)
         ):
@@ -4011,7 +4028,10 @@ class RationaleExtractor:
     def _is_pathway(self, iri: str) -> bool:
         entry = self.lexicon.get(iri)
         if entry is None:
-            return False  # a place the site does not model: nothing says it is a lane
+            # a place the site does not model: a lane if its words end in one ("the service
+            # road"), else nothing says it is one ("the lashing platform")
+            words = self._unresolved_words.get(iri, "")
+            return bool(words) and name_head(words) in _WAY_NOUNS
         return INTERO.Pathway in entry.classes or any("Pathway" in c for c in entry.classes)
 
     def _weak_cue_ok(
@@ -5313,6 +5333,12 @@ def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Con
 
 # Words that may stand between two places a condition is said of ("ice on both pier road and
 # quay 3", "iced over, and so is pier road", "lost the fix by the cabin and again by the stack").
+# Head nouns of a way along which robots drive (a place the site does not model named so is a
+# pathway: "the service road", "the back lane").
+_WAY_NOUNS = frozenset(
+    {"road", "lane", "path", "pathway", "corridor", "aisle", "track", "route", "passage"}
+    | {"walkway", "alley", "street", "gangway", "way", "drive", "avenue", "roadway", "strip"}
+)
 _JOINING_PLACES = frozenset(
     {"and", "&", "plus", ",", "the", "on", "at", "in", "by", "near", "round", "around", "beside"}
     | {"so", "is", "are", "'s", "again", "then", "also", "too", "both", "along", "across"}

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from nlp.lexicon import LexEntry, Lexicon
+from nlp.typos import inflection_of_known
 
 # Robot ids people type: "v1", "amr-2", "AGV3", "r2", "robot 4", "bot B".
 _ROBOT_ID = re.compile(r"^(?:v|r|amr|agv|ugv|amrs?|bot|rb|mr|robot)[-_]?\d{1,3}$", re.IGNORECASE)
@@ -218,7 +219,10 @@ class DomainMatcher:
         for match_id, start, end in self._fuzzy(doc) if typo_like else ():
             e = self._keys[match_id]
             if all(
-                t.lower_ in self._known or t.lemma_.lower() in self._known for t in doc[start:end]
+                t.lower_ in self._known
+                or t.lemma_.lower() in self._known
+                or inflection_of_known(t.lower_, self._known)  # "handing" (not "banding")
+                for t in doc[start:end]
             ):
                 continue  # a real English word ("slowing"), not a typo of "sloping"
             m = Mention(

@@ -1,0 +1,73 @@
+"""Waits for a robot to leave a place that is no lane, a robot said to be in a place named for a
+task, a wait typed without its "for", and a real word fuzzy matching never reads as a typo
+(sentences written for these tests; none is from a gold, blind or paraphrase set)."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.nlp.sites import local_name, site_facts
+
+
+def _waits(text: str, site: str, robot: str) -> set[tuple[str, str]]:
+    """(precondition kind, local name of the awaited robot) of the sequence facts."""
+    return {
+        (f.precondition.kind, local_name(f.precondition.cleared_by))
+        for f in site_facts(text, site, robot)
+        if f.category == "task_sequence" and f.precondition is not None
+    }
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "hold until bot3 has got off the pontoon",
+        "wait for bot3 to get off the weighbridge before you go",
+    ],
+)
+def test_leaving_a_place_the_site_lacks_and_no_lane_frees_it(text: str) -> None:
+    assert ("WorkspaceFree", "bot3") in _waits(text, "harbour", "bot7"), site_facts(
+        text, "harbour", "bot7"
+    )
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["hold until bot3 has cleared the service road", "wait till bot3 is off the back lane"],
+)
+def test_leaving_a_lane_the_site_lacks_clears_the_lane(text: str) -> None:
+    assert ("PathwayClearedBy", "bot3") in _waits(text, "harbour", "bot7")
+
+
+def test_a_robot_in_a_place_named_for_a_task_occupies_the_place() -> None:
+    assert _waits("hang on, amr2 is in the handover area", "riverside", "amr1") == {
+        ("WorkspaceFree", "amr2")
+    }
+
+
+def test_a_robot_doing_the_task_the_place_is_named_for_is_a_task() -> None:
+    assert ("TaskCompleted", "amr2") in _waits(
+        "amr2 is doing the handover, hold", "riverside", "amr1"
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "kind"),
+    [
+        ("waiting the other robot leave the laydown yard", "WorkspaceFree"),
+        ("wait amr2 to come out of the east pathway", "PathwayClearedBy"),
+    ],
+)
+def test_a_wait_typed_without_for_is_a_wait(text: str, kind: str) -> None:
+    assert kind in {k for k, _ in _waits(text, "riverside", "amr1")}, site_facts(text)
+
+
+def test_an_inflected_english_word_is_no_typo_of_a_lexicon_word() -> None:
+    # "handing" is one letter from "banding" (packaging left lying about): no debris
+    facts = site_facts("tell amr1 to wait, the panda needs to finish handing over", "riverside")
+    assert not any(local_name(f.object) == "Debris" for f in facts), facts
+
+
+def test_a_real_typo_is_still_read() -> None:
+    facts = site_facts("bandng strewn across the laydown yard", "riverside")
+    assert any(local_name(f.object) == "Debris" for f in facts), facts
