@@ -207,6 +207,7 @@ _CLEARING = frozenset(
         "done",
         "over",
         "stopped",
+        "ceased",
         "left",
         "moved",
         "tidied",
@@ -1269,6 +1270,8 @@ _CORNER_BLIND = re.compile(
 _NOT_HAPPENING = re.compile(
     r"\b(?:not|no|n't|never|stopped|finished|done|over for|parked up|off for)\b"
 )
+# a negation right before a machine's work ("isn't running", "is not working")
+_NOT_AT_WORK = re.compile(r"(?:\b(?:not|never|no longer)|n['’]t)\s+(?:\w+\s+)?$")
 # A machine or a work said to have stopped, inside the words that name it.
 _STOPPED = re.compile(rf"\b({_STOPPED_WORDS})\b")
 # A crane's work said ended, right after its name ("crane's finished", "stood down for the day").
@@ -3068,6 +3071,18 @@ class RationaleExtractor:
                     # not "hold until the crane has finished": an end awaited, not one told
                     out.append(("hazard", INTERO.CraneOperation, False, ended.group(0)))
                     break
+        for m in mentions if INTERO.CraneOperation not in said else ():
+            # "the tower crane isn't running": a crane said not at work
+            entry = self.lexicon.get(m.iri) if m.iri else None
+            if entry is None or m.kind not in PLACE_KINDS or not _is_crane(entry):
+                continue
+            last = self._doc[m.end - 1]
+            after = max(0, last.idx + len(last) - start)
+            work = _MACHINE_MOVES.search(ctext, after, after + 40)
+            if work is not None and _NOT_AT_WORK.search(ctext[after : work.start()]):
+                out.append(("hazard", INTERO.CraneOperation, False, work.group(0)))
+                negated = True  # nothing of it is at work below
+                break
         if not negated:
             for m in mentions:
                 entry = self.lexicon.get(m.iri) if m.iri else None
@@ -3179,7 +3194,9 @@ class RationaleExtractor:
                 bool(
                     re.search(
                         r"\b(no longer|no more|anymore|any more|gone|cleared|nothing|nobody|"
-                        r"finished|not (?:running|working|operating|lifting|moving))\b|^\s*no\b",
+                        r"finished|(?:is|are|was|were) stop)\b|^\s*no\b|"
+                        r"(?:n['’]t|\bnot|\bnt) (?:be )?(?:running|working|operating|lifting|"
+                        r"moving|in use)\b",
                         low,
                     )
                     or _STOPPED.search(low)
@@ -6273,7 +6290,7 @@ def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
         [t.i + 1 for t in doc[clause.start : tok.i] if t.text in (".", "!", "-", ";", ":")],
         default=clause.start,
     )
-    if low in ("stopped", "halted", "paused") and all(
+    if low in ("stopped", "halted", "paused", "ceased") and all(
         t.i == tok.i
         or not t.is_alpha
         or t.lower_ in _SUPERVISOR_WORDS

@@ -71,3 +71,25 @@ def test_an_inflected_english_word_is_no_typo_of_a_lexicon_word() -> None:
 def test_a_real_typo_is_still_read() -> None:
     facts = site_facts("bandng strewn across the laydown yard", "riverside")
     assert any(local_name(f.object) == "Debris" for f in facts), facts
+
+
+# --- a crane said not running, stopped or ceased -----------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the tower crane isn't running this afternoon, too much wind",
+        "tower crane's not working today",
+        "the tower crane is stop for the wind",
+        "crane lifting has ceased for today",
+    ],
+)
+def test_a_crane_not_running_is_no_crane_operation(text: str) -> None:
+    facts = [f for f in site_facts(text, "riverside") if local_name(f.object) == "CraneOperation"]
+    assert facts and not any(f.polarity for f in facts), site_facts(text, "riverside")
+
+
+def test_a_crane_running_is_still_a_crane_operation() -> None:
+    facts = site_facts("the tower crane is running, keep out from under it", "riverside")
+    assert any(local_name(f.object) == "CraneOperation" and f.polarity for f in facts), facts
