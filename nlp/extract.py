@@ -292,7 +292,8 @@ _PREFER_PHRASE = re.compile(
     r"prefer\w*|"
     r"pref|try|keep " + _ROBOT_WORDS + r" (?:on|to)(?! (?:the )?(?:left|right)\b)(?! \d)|"
     r"favou?r\w*|(?:is|'s) the (?:way|route) to go|(?:is|'s) the (?:quickest|fastest|shortest|"
-    r"best|easiest|safest|smoothest)|makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
+    r"best|easiest|safest|smoothest|better|quicker|faster|shorter|safer|easier)|"
+    r"makes? a (?:good|decent|quick|nice) (?:short ?cut|route)|"
     r"stick(?:ing)? (?:to|with)|keep(?:ing)? too? (?!(?:the )?(?:left|right))(?!\d|[.,]\d)|follow|"
     r"send(?:ing)? (?:" + _ROBOT_WORDS + r" )?(?:a?round )?(?:via|down|through|along|up|by)|"
     # a robot and its way, the verb left out: "amr2 via the east pathway pls"
@@ -2358,6 +2359,12 @@ class RationaleExtractor:
                 and (
                     any(t.i in conditions for t in head.subtree if not start <= t.i < end)
                     or any(c.dep_ == "acomp" and c.lower_ in _WAY_STATES for c in head.children)
+                    # "quay road is the quickest", "the service road's the better bet"
+                    or any(
+                        c.dep_ == "attr"
+                        and any(t.lower_ in _WAY_STATES for t in c.subtree if t.i <= c.i)
+                        for c in head.children
+                    )
                 )
             )
         return False
@@ -2665,6 +2672,17 @@ class RationaleExtractor:
                 cue = avoid or prefer
                 assert cue is not None
                 target = _first_after(doc, pref_places, clause, cue.end())
+                before = [m for m in pref_places if doc[m.end - 1].idx - c_start_char < cue.start()]
+                if (
+                    target is not None
+                    and before
+                    and re.match(r"(?:is|'s) the", cue.group(0))
+                    and re.fullmatch(
+                        r"\s*(?:\w+\s+)?(?:to|into|for)\s+(?:get\s+to\s+)?(?:the\s+)?",
+                        ptext[cue.end() : doc[target.start].idx - c_start_char],
+                    )
+                ):
+                    target = before[-1]  # "pier road is the quickest way to quay 3": the road
                 if (
                     avoid is not None
                     and _FORBIDDEN_MOTION.match(avoid.group(0))

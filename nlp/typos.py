@@ -86,6 +86,14 @@ _TOKEN = re.compile(
 _RUN = re.compile(r"(\w)\1{2,}")
 _O_FOR_ZERO = re.compile(r"(?<![\w.])[oO]\.(?=\d)")
 _CONTRACTED = re.compile(r"['\u2019]t\b")  # "aren't" ("mudd's" is still corrected)
+# "'s" for "is" before an article or a comparison, which the parser reads as a possessive ("the
+# north strip's the quickest route", "the track's faster"): spelt out. A possessive never
+# stands there ("the crane's hook").
+_IS_CONTRACTED = re.compile(
+    r"(?<=[a-z0-9])['\u2019]s(?= (?:the|a|an|faster|quicker|better|shorter|safer|quickest|"
+    r"fastest|best|shortest|safest|miles better|much better|way better)\b)",
+    re.IGNORECASE,
+)
 _SUFFIXES = ("ing", "es", "s", "ed", "d", "er", "est", "ly")
 
 
@@ -168,6 +176,10 @@ def inflection_of_known(low: str, known: frozenset[str]) -> bool:
         if options & known:
             return True
     return False
+
+
+def _start(m: re.Match[str]) -> int:
+    return m.start()
 
 
 class TypoCorrector:
@@ -256,7 +268,20 @@ class TypoCorrector:
         text = _O_FOR_ZERO.sub(lambda z: "0" + z.group(0)[1:], text)
         if text != typed:
             changes.append(("o.", "0."))
-        for m in _TOKEN.finditer(text):
+        spelt = {c.start(): c.end() for c in _IS_CONTRACTED.finditer(text)}
+        for m in sorted([*_TOKEN.finditer(text), *_IS_CONTRACTED.finditer(text)], key=_start):
+            if m.start() in spelt and m.re is _IS_CONTRACTED:
+                parts.append(text[last : m.start()])
+                new_len += m.start() - last
+                marks.append((new_len, m.start()))
+                parts.append(" is")
+                new_len += 3
+                marks.append((new_len, m.end()))
+                changes.append((m.group(0), " is"))
+                last = m.end()
+                continue
+            if any(a <= m.start() < b for a, b in spelt.items()):
+                continue
             word = m.group(0)
             key = word.lower().rstrip(".")
             fixed = _COMPASS[key] if m.group("compass") else _SHORTHAND.get(key)  # "susp. load"

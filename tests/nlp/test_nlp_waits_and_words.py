@@ -93,3 +93,38 @@ def test_a_crane_not_running_is_no_crane_operation(text: str) -> None:
 def test_a_crane_running_is_still_a_crane_operation() -> None:
     facts = site_facts("the tower crane is running, keep out from under it", "riverside")
     assert any(local_name(f.object) == "CraneOperation" and f.polarity for f in facts), facts
+
+
+# --- "'s" for "is", and a way the site lacks said the quickest --------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the back track's the quickest way to quay 3",
+        "the old quay road is the best route today",
+        "the service lane's the better way today",
+    ],
+)
+def test_a_way_the_site_lacks_said_the_best_is_preferred(text: str) -> None:
+    prefs = [f for f in site_facts(text, "harbour") if f.category == "path_preference"]
+    assert any(f.value is True and f.place_unresolved for f in prefs), site_facts(text, "harbour")
+
+
+def test_a_possessive_stays_a_possessive() -> None:
+    from nlp.typos import TypoCorrector
+
+    typos = TypoCorrector(frozenset({"crane"}), frozenset({"the", "crane", "hook", "strip"}))
+    fixed = typos.correct("the crane's hook, the north strip's the quickest")
+    assert fixed.text == "the crane's hook, the north strip is the quickest"
+    start = fixed.text.index(" is the")
+    assert fixed.original[fixed.to_original(start) : fixed.to_original(start + 3)] == "'s"
+
+
+def test_the_way_said_the_quickest_to_a_place_is_the_way_not_the_place() -> None:
+    prefs = [
+        f
+        for f in site_facts("pier road is the quickest way to quay 3", "harbour")
+        if f.category == "path_preference"
+    ]
+    assert [local_name(f.subject) for f in prefs] == ["pierRoad"]
