@@ -313,7 +313,7 @@ _AVOID_PHRASE = re.compile(
     r"keep(?:ing)? away from|go(?:ing)? around|detour\w*|steer clear of|not through|never through|"
     r"don'?t use|do not use|don'?t take|do not take|not via|don'?t go (?:via|through)|"
     r"not (?:round |around )?(?:by|past)(?= the\b)|"
-    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through|give (?:\S+ ){1,4}a miss|"
+    r"do not go (?:via|through)|no\s+(?:robots|amrs)\s+through|give (?:\S+ ){1,6}a miss|"
     r"(?:keep|stay)(?:ing)? (?:well |right )?away from|"
     r"(?:route|send|take|steer|drive) (?:(?:it|them|em|[a-z]+ ?\d+|" + _ROBOT_WORDS + r") )?"
     r"(?:round|around)(?! by)|"
@@ -326,7 +326,7 @@ _AVOID_PHRASE = re.compile(
     r"(?:don'?t|do not|dont|never|not)\s+(?:\w+\s+)?(?:go(?:ing)?|driv\w*|cut\w*|head\w*|"
     r"travel\w*|run\w*|pass\w*|cross\w*|rout\w*)\s+(?:through|thru|across|down|along|via|over|"
     r"past|up|round|around|by)|"
-    r"stop (?:using|sending|taking|going|driving|routing|cutting|running)|"
+    r"(?:stop|quit|no more|cease) (?:using|sending|taking|going|driving|routing|cutting|running)|"
     # "no shortcuts through the laydown yard", "don't take the shortcut over the gravel patch"
     r"(?:no|not|never|don'?t|do not|dont)\s+(?:more\s+|take\s+|use\s+)?(?:the\s+|a\s+|any\s+)?"
     r"short\s?-?cuts?\s+(?:through|thru|across|over|via)|"
@@ -2326,6 +2326,24 @@ class RationaleExtractor:
             return head.lower_ != "to" or head.head.lemma_.lower() in _TO_PLACE
         if root.dep_ in ("dobj",) and head.lemma_.lower() in _ROUTE_VERBS:
             return root.lower_ not in _IDIOM_OBJECTS  # "take care", "take a break"
+        if (
+            root.dep_ in ("dative", "dobj")
+            and head.lemma_.lower() == "give"
+            and any(c.lower_ == "miss" and c.i >= end for c in head.children)
+        ):
+            return True  # "give the road by the chandlery a miss"
+        if (
+            root.dep_ in ("conj", "appos")
+            and modified
+            and head.dep_ == "dobj"
+            and head.head.lemma_.lower() in _ROUTE_VERBS
+            and any(
+                t.lower_ in ("not", "never", "nor")
+                for t in doc[max(0, start - 3) : start]
+                if all(u.pos_ == "DET" for u in doc[t.i + 1 : start])
+            )
+        ):
+            return True  # "take the lane behind the cabins, not the north strip"
         if root.dep_ in ("nsubj", "nsubjpass", "ROOT", "compound"):
             if tagged:
                 return True  # "berth 4 is one way", "stack A closed off"

@@ -128,3 +128,20 @@ def test_the_way_said_the_quickest_to_a_place_is_the_way_not_the_place() -> None
         if f.category == "path_preference"
     ]
     assert [local_name(f.subject) for f in prefs] == ["pierRoad"]
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("give the track past the net store a miss this week", "track past the net store"),
+        ("use customs lane, not the old service road", "old service road"),
+        ("quit routing them down the back lane", "back lane"),
+    ],
+)
+def test_a_way_the_site_lacks_is_avoided(text: str, words: str) -> None:
+    avoided = [
+        f
+        for f in site_facts(text, "harbour")
+        if f.category == "path_preference" and f.value is False and f.place_unresolved
+    ]
+    assert any(words in (f.zone_label or "") for f in avoided), site_facts(text, "harbour")
