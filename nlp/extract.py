@@ -3092,28 +3092,27 @@ class RationaleExtractor:
                         out.append(("hazard", INTERO.CraneOperation, False, told.group(0)))
                 else:
                     out.append(("hazard", INTERO.OverheadLoad, none_over is None, told.group(0)))
+        # the cranes named, each with where its name ends in the clause's text
+        cranes = [
+            (m, max(0, self._doc[m.end - 1].idx + len(self._doc[m.end - 1]) - start))
+            for m in mentions
+            if m.iri
+            and m.kind in PLACE_KINDS
+            and (entry := self.lexicon.get(m.iri)) is not None
+            and _is_crane(entry)
+        ]
         if INTERO.CraneOperation not in said | in_sentence | {c[1] for c in out}:
             # a crane said to have ended its work: "crane's finished", "crane stood down for the
             # day", "ship's crane stowed", "the gantry has completed discharging"
-            for m in mentions:
-                entry = self.lexicon.get(m.iri) if m.iri else None
-                if entry is None or m.kind not in PLACE_KINDS or not _is_crane(entry):
-                    continue
-                last = self._doc[m.end - 1]
-                after = max(0, last.idx + len(last) - start)
+            for m, after in cranes:
                 ended = _CRANE_ENDED.match(ctext, after, after + 50)
                 lead = ctext[: max(0, self._doc[m.start].idx - start)]
                 if ended is not None and not _AWAITED_LEAD.search(lead):
                     # not "hold until the crane has finished": an end awaited, not one told
                     out.append(("hazard", INTERO.CraneOperation, False, ended.group(0)))
                     break
-        for m in mentions if INTERO.CraneOperation not in said else ():
+        for _, after in cranes if INTERO.CraneOperation not in said else ():
             # "the tower crane isn't running": a crane said not at work
-            entry = self.lexicon.get(m.iri) if m.iri else None
-            if entry is None or m.kind not in PLACE_KINDS or not _is_crane(entry):
-                continue
-            last = self._doc[m.end - 1]
-            after = max(0, last.idx + len(last) - start)
             work = _MACHINE_MOVES.search(ctext, after, after + 40)
             if work is not None and _NOT_AT_WORK.search(ctext[after : work.start()]):
                 out.append(("hazard", INTERO.CraneOperation, False, work.group(0)))
