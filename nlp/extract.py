@@ -347,9 +347,17 @@ _KEEP_OUT = re.compile(
     r"no\s+(?:robots|amrs|agvs|bots|vehicles)\s+(?:in|on|into|inside)|"
     r"closed to (?:robots|amrs|agvs)|"
     # "entry to berth 5 is prohibited", "access to the dig is forbidden for robots"
-    r"(?:entry|access|entering|going in)\b[^,;.]{0,40}?\b(?:is|are)?\s*(?:strictly\s+)?"
+    # (not the words of a place: "reversing on the access ramp is not permitted")
+    r"(?:entry|access(?! (?:ramp|road|lane|route|gate|point|way|track))|entering|going in)\b"
+    r"[^,;.]{0,40}?\b(?:is|are)?\s*(?:strictly\s+)?"
     r"(?:prohibited|forbidden|banned|not (?:permitted|allowed))|"
     r"(?:prohibited|forbidden|banned) (?:to|for) (?:robots|amrs|agvs|bots))\b"
+)
+# A manoeuvre named right before "not allowed": the rule is about it ("reversing not allowed on
+# customs lane"), not about going in.
+_MANOEUVRE_BEFORE = re.compile(
+    r"\b(?:revers\w*|overtak\w*|passing|turning|u-?turns?|parking|stopping|speeding|towing)"
+    r"\s+(?:is\s+|are\s+)?$"
 )
 # the spellings of "until" people type, written once for every pattern below
 _UNTIL_SPELLINGS = "until|till|til|untill"
@@ -2748,6 +2756,8 @@ class RationaleExtractor:
                     )
         # traffic rules
         keep_out = _KEEP_OUT.search(ctext)
+        if keep_out is not None and _MANOEUVRE_BEFORE.search(ctext[: keep_out.start()]):
+            keep_out = None  # "overtaking not allowed on the ramp": the manoeuvre, not entry
         reopen = _REOPEN.search(ctext)
         if reopen is not None and re.search(
             r"\b(?:" + _UNTIL_SPELLINGS + r"|once|when|before|b4|unless)\b[^,.;]*$",

@@ -145,3 +145,32 @@ def test_a_way_the_site_lacks_is_avoided(text: str, words: str) -> None:
         if f.category == "path_preference" and f.value is False and f.place_unresolved
     ]
     assert any(words in (f.zone_label or "") for f in avoided), site_facts(text, "harbour")
+
+
+# --- a manoeuvre not allowed is its rule, not a keep-out ---------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "rule", "site"),
+    [
+        ("reversing not allowed on customs lane today", "NoReversing", "harbour"),
+        ("overtaking is not allowed on pier road", "NoOvertaking", "harbour"),
+        ("any reversing up the access ramp is not permitted", "NoReversing", "riverside"),
+    ],
+)
+def test_a_manoeuvre_not_allowed_is_no_keep_out(text: str, rule: str, site: str) -> None:
+    facts = site_facts(text, site)
+    assert any(local_name(f.object) == rule for f in facts), facts
+    assert not any(f.category == "traffic_rule" and f.object is None for f in facts), facts
+
+
+@pytest.mark.parametrize(
+    ("text", "site"),
+    [
+        ("robots not allowed on customs lane", "harbour"),
+        ("entry to the access ramp is prohibited", "riverside"),
+    ],
+)
+def test_robots_or_entry_not_allowed_is_still_a_keep_out(text: str, site: str) -> None:
+    facts = site_facts(text, site)
+    assert any(f.category == "traffic_rule" and f.polarity for f in facts), facts
