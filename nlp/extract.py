@@ -39,6 +39,7 @@ from nlp.facts import Extraction, Fact, Precondition, condition_claim, quantity_
 from nlp.lexicon import LexEntry, Lexicon
 from nlp.matching import DomainMatcher, Mention, known_words
 from nlp.places import (
+    WAY_NOUNS,
     PlaceMatch,
     PlaceResolver,
     described_as,
@@ -1624,7 +1625,9 @@ class RationaleExtractor:
         mentions, unresolved = self._with_places(doc, kept)
         note_places = [m for m in mentions if m.kind in PLACE_KINDS]
         self._note_places = note_places
-        self._unresolved_words = {m.iri: m.text for m in note_places if m.kind == "place" and m.iri}
+        # the words of the places the site lacks (a wait for one carries them, below)
+        place_words = {m.iri: m.text for m in note_places if m.kind == "place" and m.iri}
+        self._unresolved_words = place_words
         facts: list[Fact] = []
         quantities = _with_bare_clearances(text, find_quantities(text))
         used_q: set[int] = set()
@@ -1677,6 +1680,7 @@ class RationaleExtractor:
             yield [t[2] for t in todo] + ([text.lower()] if ask_note else [])
             self._doc = doc  # other docs of the batch ran meanwhile
             self._note_places = note_places
+            self._unresolved_words = place_words
             facts.extend(self._proposals(doc, todo, facts, ctx))
         if facts and self.keep_other:
             facts = _without_planned(doc, facts)  # what is planned, not what is: a note, below
@@ -1693,7 +1697,6 @@ class RationaleExtractor:
         facts = _carried_places(doc, facts, note_places, ctx)
         facts = _coordinated_places(doc, facts, note_places)
         # a wait for a place the site does not model carries that place's words
-        place_words = {m.iri: m.text for m in mentions if m.kind == "place" and m.iri}
         facts = [
             replace(
                 f,
@@ -2504,14 +2507,13 @@ class RationaleExtractor:
                 and out[i].subject == zone.iri
             ]
             rest = doc.text[doc[zone.end - 1].idx + len(doc[zone.end - 1]) : ce].lower()
-            said = _SAID_FINE.match("x" + rest)
-            fine = said is not None and not re.search(r"\bnot?\b|n't", said.group("name"))
-            firm = fine and said is not None and said.group("state") in ("firm", "hard", "solid")
+            state = _fine_state("x" + rest)  # (a word standing for the zone's name)
             if dry and wet:
-                f = out[dry[0]]
-                out[dry[0]] = replace(f, object=wet[0], polarity=False)
-            elif fine and not any(out[i].category in ("terrain", "hazard") for i in here):
-                ended = [t for t in declared if _firmed(t)] if firm else declared
+                out[dry[0]] = replace(out[dry[0]], object=wet[0], polarity=False)
+            elif state is not None and not any(
+                out[i].category in ("terrain", "hazard") for i in here
+            ):
+                ended = [t for t in declared if _firmed(t)] if state in _FIRM else declared
                 if not ended:
                     continue
                 category, predicate = condition_claim("terrain", ended[0])
@@ -4052,10 +4054,7 @@ class RationaleExtractor:
         located = [
             m
             for m in places
-            if re.search(
-                r"\b(?:in|at|on|inside|into|near|by)\s+(?:the\s+)?" + re.escape(m.text.lower()),
-                state,
-            )
+            if lo <= sent.doc[m.start].idx < hi and _after_locative(sent.doc, m.start)
         ]
         if cue.re is _PRIORITY:
             return "PathwayClearedBy"
@@ -4093,7 +4092,7 @@ class RationaleExtractor:
             # a place the site does not model: a lane if its words end in one ("the service
             # road"), else nothing says it is one ("the lashing platform")
             words = self._unresolved_words.get(iri, "")
-            return bool(words) and name_head(words) in _WAY_NOUNS
+            return bool(words) and name_head(words) in WAY_NOUNS
         return INTERO.Pathway in entry.classes or any("Pathway" in c for c in entry.classes)
 
     def _weak_cue_ok(
@@ -5395,12 +5394,6 @@ def _carried_places(doc: Any, facts: list[Fact], places: list[Mention], ctx: Con
 
 # Words that may stand between two places a condition is said of ("ice on both pier road and
 # quay 3", "iced over, and so is pier road", "lost the fix by the cabin and again by the stack").
-# Head nouns of a way along which robots drive (a place the site does not model named so is a
-# pathway: "the service road", "the back lane").
-_WAY_NOUNS = frozenset(
-    {"road", "lane", "path", "pathway", "corridor", "aisle", "track", "route", "passage"}
-    | {"walkway", "alley", "street", "gangway", "way", "drive", "avenue", "roadway", "strip"}
-)
 _JOINING_PLACES = frozenset(
     {"and", "&", "plus", ",", "the", "on", "at", "in", "by", "near", "round", "around", "beside"}
     | {"so", "is", "are", "'s", "again", "then", "also", "too", "both", "along", "across"}
@@ -6261,16 +6254,20 @@ def _said_fine(doc: Any, clause: _Clause, m: Mention) -> bool:
         return False
     if any(t.pos_ not in ("DET", "PRON") for t in doc[clause.start : m.start]):
         return False  # the condition's words open the clause: they are its subject
-    rest = doc[m.start : clause.end].text.lower()
-    said = _SAID_FINE.match(rest)
-    if (
-        said is None
-        or _NOT.search(said.group("name"))
-        or re.search(r"\bnot?\b", said.group("name"))
-    ):
-        return False
-    firm = said.group("state") in ("firm", "hard", "solid")
-    return not firm or _firmed(str(m.iri))
+    state = _fine_state(doc[m.start : clause.end].text.lower())
+    return state is not None and (state not in _FIRM or _firmed(str(m.iri)))
+
+
+_FIRM = frozenset({"firm", "hard", "solid"})
+
+
+def _fine_state(words: str) -> str | None:
+    """The state ``words`` (a name, then what it is said to be) call the place of the name,
+    when it is fine or firm again and not said not to be ("... is fine now", "... isn't fine")."""
+    said = _SAID_FINE.match(words)
+    if said is None or re.search(r"\bnot?\b|n't", said.group("name")):
+        return None
+    return said.group("state")
 
 
 def _firmed(condition: str) -> bool:

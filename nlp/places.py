@@ -14,6 +14,7 @@ none fits it is an unresolved place of its own words.
 from __future__ import annotations
 
 __all__ = [
+    "WAY_NOUNS",
     "PlaceMatch",
     "PlaceResolver",
     "described_as",
@@ -123,6 +124,11 @@ _PLACE_SYNONYMS: tuple[frozenset[str], ...] = (
     frozenset({"building", "block", "structure"}),
 )
 _SYNONYM_OF = {w: group for group in _PLACE_SYNONYMS for w in group}
+# Head nouns of a way robots drive along: a place the site does not model named so is a pathway
+# ("the service road", "the back lane"); the pathway's synonyms and the names of roads.
+WAY_NOUNS = _SYNONYM_OF["pathway"] | {
+    *("road", "roadway", "route", "street", "drive", "avenue", "alley", "gangway", "way", "strip")
+}
 # Words that say nothing of which place by themselves ("the edge", "the area").
 _GENERIC = frozenset(
     {

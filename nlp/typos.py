@@ -178,10 +178,6 @@ def inflection_of_known(low: str, known: frozenset[str]) -> bool:
     return False
 
 
-def _start(m: re.Match[str]) -> int:
-    return m.start()
-
-
 class TypoCorrector:
     """See the module docstring. ``vocabulary``: the lexicon's words and the rules' cue words;
     ``known``: words never corrected (English words the model knows)."""
@@ -257,6 +253,21 @@ class TypoCorrector:
                 best = [c for c in best if len(c) == len(low)]
         return best[0] if len(best) == 1 else None  # two equally near: not a typo we can fix
 
+    def _fixed(self, text: str, m: re.Match[str]) -> str | None:
+        """What the word ``m`` of ``text`` is written out or corrected to, if anything."""
+        word = m.group(0)
+        key = word.lower().rstrip(".")
+        fixed = _COMPASS[key] if m.group("compass") else _SHORTHAND.get(key)  # "susp. load"
+        if fixed is None:
+            if word.lower() in self._standalone or word.lower() in self._known:
+                return None
+            if _CONTRACTED.match(text, m.end()):
+                return None  # "aren't": the stem of a contraction is no word to correct
+            fixed = self._best(word)
+        if fixed is None:
+            return None
+        return fixed[0].upper() + fixed[1:] if word[0].isupper() else fixed
+
     def correct(self, text: str) -> Corrected:
         parts: list[str] = []
         marks: list[tuple[int, int]] = []
@@ -268,33 +279,17 @@ class TypoCorrector:
         text = _O_FOR_ZERO.sub(lambda z: "0" + z.group(0)[1:], text)
         if text != typed:
             changes.append(("o.", "0."))
-        spelt = {c.start(): c.end() for c in _IS_CONTRACTED.finditer(text)}
-        for m in sorted([*_TOKEN.finditer(text), *_IS_CONTRACTED.finditer(text)], key=_start):
-            if m.start() in spelt and m.re is _IS_CONTRACTED:
-                parts.append(text[last : m.start()])
-                new_len += m.start() - last
-                marks.append((new_len, m.start()))
-                parts.append(" is")
-                new_len += 3
-                marks.append((new_len, m.end()))
-                changes.append((m.group(0), " is"))
-                last = m.end()
-                continue
-            if any(a <= m.start() < b for a, b in spelt.items()):
+        # the "'s" spelt out sorts before the "s" it holds, which is then skipped
+        found = sorted(
+            [*_IS_CONTRACTED.finditer(text), *_TOKEN.finditer(text)], key=lambda m: m.start()
+        )
+        for m in found:
+            if m.start() < last:
                 continue
             word = m.group(0)
-            key = word.lower().rstrip(".")
-            fixed = _COMPASS[key] if m.group("compass") else _SHORTHAND.get(key)  # "susp. load"
-            if fixed is None:
-                if word.lower() in self._standalone or word.lower() in self._known:
-                    continue
-                if _CONTRACTED.match(text, m.end()):
-                    continue  # "aren't": the stem of a contraction is no word to correct
-                fixed = self._best(word)
+            fixed = " is" if m.re is _IS_CONTRACTED else self._fixed(text, m)
             if fixed is None:
                 continue
-            if word[0].isupper():
-                fixed = fixed[0].upper() + fixed[1:]
             parts.append(text[last : m.start()])
             new_len += m.start() - last
             marks.append((new_len, m.start()))
