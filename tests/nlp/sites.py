@@ -65,3 +65,8 @@ def subject_names(
 def local_name(iri: object) -> str:
     """The last segment of an IRI ("westPathway" of ``...riverside#westPathway``)."""
     return str(iri).rsplit("/", 1)[-1].rsplit("#", 1)[-1]
+
+
+def fact_claims(text: str, site: str = "riverside") -> set[tuple[str, str, bool]]:
+    """(category, local name of the object, polarity) of each fact of ``text``."""
+    return {(f.category, local_name(f.object), f.polarity) for f in site_facts(text, site)}

@@ -12,11 +12,11 @@ from nlp.lexicon import LexEntry
 from nlp.places import described_as
 from nlp.typos import TypoCorrector
 from ontology.namespaces import INTERO
-from tests.nlp.sites import local_name, site_facts
+from tests.nlp.sites import fact_claims, local_name, site_facts
 
 
 def _claims(text: str, site: str = "harbour") -> set[tuple[str, str, bool]]:
-    return {(f.category, local_name(f.object), f.polarity) for f in site_facts(text, site)}
+    return fact_claims(text, site)
 
 
 # --- "no robot under the boxes": a ban, the load is there ---------------------------------------

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import pytest
 
-from tests.nlp.sites import local_name, site_facts
+from tests.nlp.sites import fact_claims, local_name, site_facts
 
 
 def _claims(text: str, site: str = "harbour") -> set[tuple[str, str, bool]]:
-    return {(f.category, local_name(f.object), f.polarity) for f in site_facts(text, site)}
+    return fact_claims(text, site)
 
 
 def _placed(text: str, site: str = "harbour") -> set[tuple[str, str, bool]]:
