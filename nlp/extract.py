@@ -261,7 +261,6 @@ _REMOVING = frozenset(
     }
 )
 _AWAITED_MARKS = frozenset({"once", "when", "before", "b4", "after", "unless", "if"})
-_CONTRACTED_FILLERS = frozenset({"all", "now", "been", "completely", "totally", "finally", "just"})
 _SLOW_CUES = re.compile(
     r"\b(slow\w*|cautious\w*|careful\w*|crawl\w*|halt\w*|stop\w*|brake\w*|easy|gently|gentle)\b"
 )
@@ -656,7 +655,11 @@ _PUT_AWAY_WORDS = (
     r"parked(?: up)?|stowed|(?:done|finished) for the day|knocked off|wrapped up|called it a day"
 )
 # the words between a thing and its ending: "has", "'s been", "now", "finally"
-_ENDING_LEAD = r"(?:(?:has|have|had|is|are|'s|'re|was|were|been|all|now|just|finally)\s+)*"
+_ENDING_LEAD_WORDS = frozenset(
+    {"has", "have", "had", "is", "are", "'s", "'re", "was", "were", "been", "all", "now", "just"}
+    | {"finally"}
+)
+_ENDING_LEAD = r"(?:(?:" + "|".join(sorted(_ENDING_LEAD_WORDS)) + r")\s+)*"
 _DONE_WORDS = re.compile(r"\b(finish\w*|complet\w*|over|ends?|ended|" + _ENDED_WORDS + r")\b")
 # What was awaited, said to have happened: a work done, an object come, a place free. Beside a
 # go-ahead ("stair lift on block A done. amr1 rolling", "Berth 5 is now clear; Bot 7 may
@@ -6291,7 +6294,10 @@ def _contracted_is(doc: Any, m: Mention, tok: Any) -> bool:
     ("the rubble's all gone", "mud's been cleared")."""
     if m.end >= tok.i or doc[m.end].lower_ not in ("'s", "’s", "s"):
         return False
-    return all(doc[j].lower_ in _CONTRACTED_FILLERS for j in range(m.end + 1, tok.i))
+    return all(
+        doc[j].lower_ in _ENDING_LEAD_WORDS | {"completely", "totally"}
+        for j in range(m.end + 1, tok.i)
+    )
 
 
 def _clearing_exempt(doc: Any, tok: Any, clause: _Clause) -> bool:
